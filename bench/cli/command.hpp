@@ -1,0 +1,33 @@
+#pragma once
+// scvbench subcommands register themselves here; one file per subcommand (bench/cli/<component>_<name>.cpp),
+// compiled in only when its component's library is built.
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace scv::cli {
+
+// Exit codes shared by every subcommand (users' scripts depend on them).
+constexpr int kExitOk = 0;
+constexpr int kExitFailed = 1;    // the run/command failed (e.g. a service died)
+constexpr int kExitBadInput = 2;  // bad arguments, config, scenario or input file
+
+struct Command {
+  std::string summary;  // one line for `scvbench help`
+  std::function<int(const std::vector<std::string>& args)> run;  // args after the subcommand name
+};
+
+std::map<std::string, Command>& commandRegistry();
+
+struct CommandRegistrar {
+  CommandRegistrar(const std::string& name, Command cmd) { commandRegistry()[name] = std::move(cmd); }
+};
+
+}  // namespace scv::cli
+
+#define SCV_CLI_CONCAT2(a, b) a##b
+#define SCV_CLI_CONCAT(a, b) SCV_CLI_CONCAT2(a, b)
+// SCV_REGISTER_COMMAND("simulate", "runs the plant open loop", &runSimulate);
+#define SCV_REGISTER_COMMAND(name, summary, fn) \
+  static ::scv::cli::CommandRegistrar SCV_CLI_CONCAT(scv_cmd_, __LINE__)(name, ::scv::cli::Command{summary, fn})

@@ -1,0 +1,64 @@
+#pragma once
+// Controller seam: the mpc service feeds a Controller one validated state per control period and
+// publishes what it returns. Controllers know nothing of DDS.
+#include <Eigen/Dense>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "scv/model/discrete_model.hpp"
+
+namespace YAML { class Node; }
+
+namespace scv::control {
+
+// Why the command has the value it has; published in the control command and counted in
+// summary.json. Values are part of the IDL contract (ControlCommand.status): append only.
+enum class ControllerStatus : int {
+  kOk = 0,            // optimal solution of this step applied
+  kFallback = 1,      // solve failed / infeasible / over budget: last certified terminal law applied
+  kInfeasible = 2,    // (reported with kFallback semantics by controllers that have no fallback)
+  kTimeout = 3,       // solve exceeded its time budget (fallback applied)
+  kInvalidInput = 4,  // state rejected (NaN/out of range): last good command held
+  kNotReady = 5,      // not enough history yet (first d steps): trim + terminal law
+};
+const char* toString(ControllerStatus s);
+
+struct ControlInput {
+  long step = 0;                        // control step index k
+  double t = 0.0;                       // bench time, s
+  scv::model::Vec4 x = scv::model::Vec4::Zero();      // state estimate [z, w, theta, q]
+  scv::model::Vec4 x_ref = scv::model::Vec4::Zero();  // reference state
+};
+
+struct ControlOutput {
+  scv::model::Vec2 u = scv::model::Vec2::Zero();  // absolute deflections [delta_f, delta_c], rad
+  ControllerStatus status = ControllerStatus::kOk;
+  double solve_time_ms = 0.0;  // wall time spent in step() (not deterministic; recorded apart)
+  int iterations = 0;          // solver iterations (0 for non-iterative controllers)
+  double cost_bound = 0.0;     // e.g. lambda1 + lambda2 for the LMI controllers, 0 otherwise
+};
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  virtual std::string name() const = 0;
+  // One control period. Must never return NaN/Inf in u.
+  virtual ControlOutput step(const ControlInput& in) = 0;
+  virtual void reset() = 0;
+};
+
+// Everything a controller may be designed from.
+struct ControllerContext {
+  scv::model::DiscreteDelayModel model;  // discretised at the control period
+  double V = 75.0;                       // forward speed, m/s (for Cd and references)
+};
+
+// Builds the controller named by mpc.controller ("baseline", "lmi-fcv", "lmi-ordinary", "sfc").
+// `mpc` is the scenario's mpc: section (already validated). Throws std::invalid_argument with the
+// list of valid names for an unknown one.
+std::unique_ptr<Controller> makeController(const std::string& name, const YAML::Node& mpc,
+                                           const ControllerContext& ctx);
+std::vector<std::string> controllerNames();
+
+}  // namespace scv::control

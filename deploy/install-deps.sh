@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs every build, run and test dependency of supercav-bench from Debian 12 packages.
+# Idempotent: packages already present are left alone; safe to run on every build.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config git
+  libeigen3-dev libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev
+  libfastrtps-dev fastddsgen
+  coinor-libipopt-dev
+  libsdp-dev            # CSDP: the independent reference SDP solver used by the tests
+  can-utils iproute2
+  gnuplot-nox           # scvbench report renders its PNG figures with gnuplot
+  qemu-system-x86 busybox-static cpio kmod  # CAN tests run in a real kernel under qemu
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+echo "install-deps: installing ${missing[*]}"
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

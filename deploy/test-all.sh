@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# The README's test command: installs dependencies, builds, runs every test (unit, integration,
+# and the CAN tests inside a qemu guest). Exit code is ctest's.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+deploy/build.sh
+# A killed Fast DDS participant leaves shared-memory segments behind; start clean.
+fastdds shm clean >/dev/null 2>&1 || true
+ctest --test-dir build --output-on-failure -j2 "$@"
