@@ -1,0 +1,76 @@
+#pragma once
+// The baseline controller: delay-aware discrete LQR with trim feed-forward.
+// Design model: the ZOH model x(k+1) = A x(k) + Ad x(k-d) + B u(k) + G at one polytope vertex
+// (default the nominal pi = 0 one, i.e. inside the cavity), written on the delay-augmented state
+//   X(k) = [x(k); x(k-1); ...; x(k-d)]  (4 (d + 1) states),
+//   X(k+1) = Aa X(k) + Ba (u(k) - u_trim)   (G is cancelled by the trim: B u_trim + G = 0).
+// The gain K solves the discrete algebraic Riccati equation (iterated to convergence at
+// construction; std::runtime_error if it does not converge) for the weights Q on x(k) (the delayed
+// states are not weighted) and R on u:
+//   u(k) = u_trim - K (X(k) - X_ref(k)),   X_ref(k) = [r(k); r(k-1); ...; r(k-d)].
+// Until d past states have been seen the history is padded with the first one (status kNotReady).
+// A state with a non-finite entry is rejected: the last command is held, status kInvalidInput, and
+// the history repeats the last valid state so that the delay alignment stays intact.
+#include <Eigen/Dense>
+#include <deque>
+#include <string>
+
+#include "scv/control/controller.hpp"
+
+namespace YAML { class Node; }
+
+namespace scv::control {
+
+struct BaselineConfig {
+  Eigen::Vector4d q_weights{1.0, 0.01, 1.0, 0.001};  // diag Q on [z, w, theta, q]
+  Eigen::Vector2d r_weights{1.0, 1.0};               // diag R on [delta_f, delta_c]
+  int design_vertex = -1;        // index into model.vertices; -1 = the vertex with pi1 = pi3 = 0
+  int riccati_max_iterations = 200000;
+  double riccati_tolerance = 1e-11;  // relative change of P between iterations
+};
+
+// Reads mpc.baseline (all keys optional) with scv::common::ConfigReader: unknown keys and bad
+// values -> scv::common::ConfigError naming `file`, "mpc.baseline.<key>" and the line.
+BaselineConfig parseBaselineConfig(const YAML::Node& mpc, const std::string& file);
+
+struct RiccatiSolution {
+  Eigen::MatrixXd P;  // stabilising solution of the DARE
+  Eigen::MatrixXd K;  // u = -K x
+  int iterations = 0;
+  double residual = 0.0;  // max |DARE(P)| entry, relative to max |P|
+};
+// Discrete algebraic Riccati equation P = Q + A'PA - A'PB (R + B'PB)^-1 B'PA by fixed-point
+// iteration from P = Q; throws std::runtime_error naming the iteration count if it does not converge.
+RiccatiSolution solveDiscreteRiccati(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+                                     const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
+                                     int max_iterations = 200000, double tolerance = 1e-11);
+
+// The delay-augmented pair (Aa, Ba) of one vertex of the model (see above).
+void delayAugmentedModel(const scv::model::DiscreteDelayModel& m, int vertex, Eigen::MatrixXd& Aa,
+                         Eigen::MatrixXd& Ba);
+
+class BaselineController : public Controller {
+ public:
+  BaselineController(const ControllerContext& ctx, const BaselineConfig& cfg = {});
+  std::string name() const override { return "baseline"; }
+  ControlOutput step(const ControlInput& in) override;
+  void reset() override;
+
+  const Eigen::MatrixXd& gain() const { return K_; }           // 2 x 4 (d + 1)
+  const Eigen::MatrixXd& augmentedA() const { return Aa_; }
+  const Eigen::MatrixXd& augmentedB() const { return Ba_; }
+  const RiccatiSolution& riccati() const { return ric_; }
+  int designVertex() const { return vertex_; }
+
+ private:
+  scv::model::DiscreteDelayModel model_;
+  BaselineConfig cfg_;
+  int vertex_ = 0;
+  Eigen::MatrixXd Aa_, Ba_, K_;
+  RiccatiSolution ric_;
+  std::deque<Eigen::Vector4d> x_hist_, r_hist_;  // front = newest; size d + 1 once started
+  long valid_steps_ = 0;
+  Eigen::Vector2d last_u_;
+};
+
+}  // namespace scv::control

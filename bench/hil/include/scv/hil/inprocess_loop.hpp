@@ -1,0 +1,65 @@
+#pragma once
+// The closed loop in one process, without DDS: the same plant, sensor, controller and actuator
+// objects and the same order of operations as the DDS lockstep bench. It is the golden reference:
+// a lockstep DDS run of the same scenario must reproduce its numbers exactly.
+//
+// One bench tick k, t_k = k * tickPeriod():
+//   1. truth(k) = plant state at t_k (with planing force and contact of that state)
+//   2. sensor(k) = SensorEmulator::sample(t_k, truth(k))
+//   3. if k % sensor_decimation == 0: command(k) = controller.step({step = k / decimation, t_k,
+//      stateFromReading(sensor(k)), reference(t_k)}); otherwise the last command is held
+//   4. actuator(k) = ActuatorModel::step(tickPeriod(), command(k))
+//   5. the plant integrates [t_k, t_k + tickPeriod()] holding actuator(k).applied -> truth(k+1)
+// Metrics are fed at every control step with truth(k), reference(t_k) and command(k).
+// The actuator starts at the model's trim u_trim; the controller is reset at construction.
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "scv/control/controller.hpp"
+#include "scv/hil/actuator_model.hpp"
+#include "scv/hil/metrics.hpp"
+#include "scv/hil/reference.hpp"
+#include "scv/hil/scenario.hpp"
+#include "scv/hil/sensor_emulator.hpp"
+
+namespace scv::hil {
+
+struct TickRecord {
+  long tick = 0;
+  double t = 0.0;
+  Vec4 truth = Vec4::Zero();
+  double planing_force_N = 0.0;
+  bool contact = false;
+  SensorReading sensor;
+  Vec4 reference = Vec4::Zero();
+  bool control_step = false;         // the controller ran in this tick
+  long control_index = -1;           // its step index (the last one when !control_step)
+  scv::control::ControlOutput command;  // this tick's (or the held) command
+  ActuatorOutput actuator;
+};
+
+class InProcessLoop {
+ public:
+  // Builds the plant from config/vehicle.yaml (or vehicle_file) with the scenario's overrides, the
+  // discrete model at control_period_s, the controller named by mpc.controller, the sensor emulator
+  // and the actuator model. Throws scv::common::ConfigError / std::invalid_argument on bad config.
+  explicit InProcessLoop(const Scenario& scenario, const std::string& vehicle_file = "");
+  ~InProcessLoop();
+
+  // One bench tick (see above). Returns false once the scenario's duration is done.
+  bool tick(TickRecord* out = nullptr);
+  // Runs the remaining ticks; on_tick (optional) sees every record.
+  void run(const std::function<void(const TickRecord&)>& on_tick = {});
+
+  long ticksDone() const;
+  RunSummary summary() const;
+  const Scenario& scenario() const;
+  const scv::control::Controller& controller() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace scv::hil
