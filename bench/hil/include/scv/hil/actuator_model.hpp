@@ -4,6 +4,8 @@
 //   2. first-order lag (exact for a held input): y+ = y + (1 - exp(-dt / time_constant_s)) (c - y)
 //      (time_constant_s = 0: y+ = c)
 //   3. rate limit: |y+ - y| <= rate_max_rad_s * dt
+//   4. with the travel limit on, the position is clamped to the travel range (a range reduced at run
+//      time acts as a hard stop).
 // A stuck channel keeps its position. Non-finite commands are ignored (position held) and reported
 // as travel-saturated so that they show up in the recording. The paper scenarios disable the limits
 // and the lag.

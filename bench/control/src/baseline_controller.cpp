@@ -1,0 +1,166 @@
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "scv/common/config.hpp"
+#include "scv/control/baseline.hpp"
+
+namespace scv::control {
+
+using Eigen::MatrixXd;
+
+BaselineConfig parseBaselineConfig(const YAML::Node& mpc, const std::string& file) {
+  BaselineConfig c;
+  YAML::Node section;
+  if (mpc.IsDefined() && mpc.IsMap()) section = mpc["baseline"];
+  scv::common::ConfigReader r(section, file, "mpc.baseline");
+  const std::vector<double> q = r.numbers("q_weights", std::vector<double>{1.0, 0.01, 1.0, 0.001}, 4);
+  for (double v : q)
+    if (v < 0.0) r.fail("q_weights", "weights must be >= 0");
+  if (q[0] <= 0.0) r.fail("q_weights", "the depth weight must be > 0 (depth tracking would be unobservable in the cost)");
+  const std::vector<double> rw = r.numbers("r_weights", std::vector<double>{1.0, 1.0}, 2);
+  for (double v : rw)
+    if (v <= 0.0) r.fail("r_weights", "weights must be > 0");
+  c.q_weights = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
+  c.r_weights = Eigen::Vector2d(rw[0], rw[1]);
+  c.design_vertex = r.integer("design_vertex", -1);
+  if (c.design_vertex < -1) r.fail("design_vertex", "must be -1 (the pi = 0 vertex) or a vertex index");
+  c.riccati_max_iterations = r.integer("riccati_max_iterations", c.riccati_max_iterations);
+  if (c.riccati_max_iterations < 1) r.fail("riccati_max_iterations", "must be >= 1");
+  c.riccati_tolerance = r.positive("riccati_tolerance", c.riccati_tolerance);
+  r.rejectUnknown();
+  return c;
+}
+
+RiccatiSolution solveDiscreteRiccati(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q, const MatrixXd& R,
+                                     int max_iterations, double tolerance) {
+  const auto n = A.rows();
+  if (A.cols() != n || B.rows() != n || Q.rows() != n || Q.cols() != n || R.rows() != B.cols() || R.cols() != B.cols())
+    throw std::invalid_argument("solveDiscreteRiccati: inconsistent matrix sizes");
+  RiccatiSolution s;
+  MatrixXd P = Q;
+  for (int it = 1; it <= max_iterations; ++it) {
+    const MatrixXd BtP = B.transpose() * P;
+    const MatrixXd K = (R + BtP * B).ldlt().solve(BtP * A);
+    MatrixXd Pn = Q + A.transpose() * P * (A - B * K);
+    Pn = 0.5 * (Pn + Pn.transpose());
+    if (!Pn.allFinite()) throw std::runtime_error("solveDiscreteRiccati: iteration diverged (not stabilisable?)");
+    const double change = (Pn - P).cwiseAbs().maxCoeff();
+    const double scale = std::max(Pn.cwiseAbs().maxCoeff(), 1e-300);
+    P = std::move(Pn);
+    if (change <= tolerance * scale) {
+      s.iterations = it;
+      break;
+    }
+    if (it == max_iterations)
+      throw std::runtime_error("solveDiscreteRiccati: no convergence after " + std::to_string(max_iterations) +
+                               " iterations (relative change " + std::to_string(change / scale) + ")");
+  }
+  const MatrixXd BtP = B.transpose() * P;
+  s.K = (R + BtP * B).ldlt().solve(BtP * A);
+  s.P = P;
+  const MatrixXd res = Q + A.transpose() * P * A - A.transpose() * P * B * s.K - P;
+  s.residual = res.cwiseAbs().maxCoeff() / std::max(P.cwiseAbs().maxCoeff(), 1e-300);
+  return s;
+}
+
+void delayAugmentedModel(const scv::model::DiscreteDelayModel& m, int vertex, MatrixXd& Aa, MatrixXd& Ba) {
+  if (vertex < 0 || vertex >= static_cast<int>(m.A.size()) || vertex >= static_cast<int>(m.Ad.size()))
+    throw std::invalid_argument("delayAugmentedModel: vertex " + std::to_string(vertex) + " does not exist");
+  if (m.d < 0) throw std::invalid_argument("delayAugmentedModel: negative delay");
+  const int d = m.d;
+  const int n = 4 * (d + 1);
+  Aa = MatrixXd::Zero(n, n);
+  Ba = MatrixXd::Zero(n, 2);
+  if (d == 0) {
+    Aa.topLeftCorner(4, 4) = m.A[vertex] + m.Ad[vertex];
+  } else {
+    Aa.block(0, 0, 4, 4) = m.A[vertex];
+    Aa.block(0, 4 * d, 4, 4) = m.Ad[vertex];
+    for (int i = 1; i <= d; ++i) Aa.block(4 * i, 4 * (i - 1), 4, 4).setIdentity();  // x(k-i+1) -> slot i
+  }
+  Ba.topRows(4) = m.B;
+}
+
+namespace {
+int findDesignVertex(const scv::model::DiscreteDelayModel& m, int requested) {
+  if (requested >= 0) {
+    if (requested >= static_cast<int>(m.A.size()))
+      throw std::invalid_argument("baseline: design_vertex " + std::to_string(requested) + " out of range (model has " +
+                                  std::to_string(m.A.size()) + " vertices)");
+    return requested;
+  }
+  for (std::size_t i = 0; i < m.vertices.size() && i < m.A.size(); ++i)
+    if (m.vertices[i].pi1 == 0.0 && m.vertices[i].pi3 == 0.0) return static_cast<int>(i);
+  if (m.vertices.empty() && m.A.size() == 1) return 0;  // a single, nominal model
+  throw std::invalid_argument("baseline: the discrete model has no pi1 = pi3 = 0 vertex; set mpc.baseline.design_vertex");
+}
+}  // namespace
+
+BaselineController::BaselineController(const ControllerContext& ctx, const BaselineConfig& cfg)
+    : model_(ctx.model), cfg_(cfg) {
+  vertex_ = findDesignVertex(model_, cfg_.design_vertex);
+  delayAugmentedModel(model_, vertex_, Aa_, Ba_);
+  MatrixXd Q = MatrixXd::Zero(Aa_.rows(), Aa_.rows());
+  Q.topLeftCorner(4, 4) = cfg_.q_weights.asDiagonal();
+  const MatrixXd R = cfg_.r_weights.asDiagonal();
+  ric_ = solveDiscreteRiccati(Aa_, Ba_, Q, R, cfg_.riccati_max_iterations, cfg_.riccati_tolerance);
+  K_ = ric_.K;
+  if (!K_.allFinite()) throw std::runtime_error("baseline: LQR gain is not finite");
+  reset();
+}
+
+void BaselineController::reset() {
+  x_hist_.clear();
+  r_hist_.clear();
+  valid_steps_ = 0;
+  last_u_ = model_.u_trim;
+}
+
+ControlOutput BaselineController::step(const ControlInput& in) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ControlOutput out;
+  const std::size_t slots = static_cast<std::size_t>(model_.d) + 1;
+  auto finish = [&](ControlOutput& o) {
+    o.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return o;
+  };
+  if (!in.x.allFinite() || !in.x_ref.allFinite()) {
+    // Keep the delay line aligned with time: the rejected sample is replaced by the last valid one.
+    if (!x_hist_.empty()) {
+      x_hist_.push_front(x_hist_.front());
+      r_hist_.push_front(r_hist_.front());
+      x_hist_.pop_back();
+      r_hist_.pop_back();
+    }
+    out.u = last_u_;
+    out.status = ControllerStatus::kInvalidInput;
+    return finish(out);
+  }
+  if (x_hist_.empty()) {
+    x_hist_.assign(slots, in.x);
+    r_hist_.assign(slots, in.x_ref);
+  } else {
+    x_hist_.push_front(in.x);
+    r_hist_.push_front(in.x_ref);
+    x_hist_.pop_back();
+    r_hist_.pop_back();
+  }
+  ++valid_steps_;
+  Eigen::VectorXd e(4 * slots);
+  for (std::size_t i = 0; i < slots; ++i) e.segment<4>(4 * static_cast<Eigen::Index>(i)) = x_hist_[i] - r_hist_[i];
+  const Eigen::Vector2d u = model_.u_trim - K_ * e;
+  if (!u.allFinite()) {
+    out.u = last_u_;
+    out.status = ControllerStatus::kInvalidInput;
+    return finish(out);
+  }
+  last_u_ = u;
+  out.u = u;
+  out.status = valid_steps_ < static_cast<long>(slots) ? ControllerStatus::kNotReady : ControllerStatus::kOk;
+  return finish(out);
+}
+
+}  // namespace scv::control

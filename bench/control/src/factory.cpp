@@ -1,0 +1,46 @@
+// The controller factory: one entry per controller name. The LMI controllers ("lmi-fcv",
+// "lmi-ordinary", "sfc") are added here by their authors.
+#include <functional>
+#include <stdexcept>
+#include <utility>
+
+#include "scv/control/baseline.hpp"
+#include "scv/control/controller.hpp"
+
+namespace scv::control {
+namespace {
+
+using Builder = std::function<std::unique_ptr<Controller>(const YAML::Node& mpc, const ControllerContext& ctx)>;
+
+// The mpc: section was validated with its file name by loadScenario; a node handed in directly
+// (tests, tools) is reported under this pseudo-file.
+constexpr const char* kMpcSource = "<mpc section>";
+
+const std::vector<std::pair<std::string, Builder>>& builders() {
+  static const std::vector<std::pair<std::string, Builder>> table = {
+      {"baseline",
+       [](const YAML::Node& mpc, const ControllerContext& ctx) -> std::unique_ptr<Controller> {
+         return std::make_unique<BaselineController>(ctx, parseBaselineConfig(mpc, kMpcSource));
+       }},
+  };
+  return table;
+}
+
+}  // namespace
+
+std::vector<std::string> controllerNames() {
+  std::vector<std::string> names;
+  for (const auto& [name, builder] : builders()) names.push_back(name);
+  return names;
+}
+
+std::unique_ptr<Controller> makeController(const std::string& name, const YAML::Node& mpc,
+                                           const ControllerContext& ctx) {
+  for (const auto& [n, builder] : builders())
+    if (n == name) return builder(mpc, ctx);
+  std::string valid;
+  for (const auto& n : controllerNames()) valid += (valid.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("unknown controller '" + name + "' (valid: " + valid + ")");
+}
+
+}  // namespace scv::control

@@ -1,0 +1,7 @@
+# scv_hil: the plain HIL libraries (scenario, reference, sensor emulator, actuator model, metrics,
+# in-process closed loop). No DDS: the services are thin adapters around these.
+file(GLOB SCV_HIL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(scv_hil STATIC ${SCV_HIL_SOURCES})
+target_include_directories(scv_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(scv_hil PUBLIC scv_control scv_model scv_common Eigen3::Eigen yaml-cpp)
+target_compile_definitions(scv_hil PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")

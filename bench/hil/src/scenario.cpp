@@ -1,0 +1,225 @@
+#include "scv/hil/scenario.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+
+#include "scv/common/config.hpp"
+#include "scv/control/baseline.hpp"
+#include "scv/control/controller.hpp"
+
+namespace scv::hil {
+
+using scv::common::ConfigError;
+using scv::common::ConfigReader;
+using scv::common::Json;
+
+namespace {
+
+ReferenceSpec readReference(ConfigReader r) {
+  ReferenceSpec s;
+  s.type = r.choice("type", std::string("step"), {"step", "sine", "constant"});
+  s.offset_m = r.number("offset_m", 0.0);
+  s.start_s = r.nonNegative("start_s", 0.0);
+  if (s.type == "constant") {
+    s.amplitude_m = 0.0;
+    for (const char* k : {"amplitude_m", "frequency_hz"})
+      if (r.has(k)) r.fail(k, "not used by a constant reference (use offset_m)");
+  } else {
+    s.amplitude_m = r.number("amplitude_m", 1.0);
+  }
+  if (s.type == "sine") {
+    s.frequency_hz = r.positive("frequency_hz", 1.0);
+  } else if (s.type == "step" && r.has("frequency_hz")) {
+    r.fail("frequency_hz", "only a sine reference has a frequency");
+  }
+  return s;
+}
+
+SensorConfig readSensors(ConfigReader r) {
+  SensorConfig c;
+  for (int i = 0; i < 4; ++i) {
+    ConfigReader ch = r.child(kSensorChannelNames[i]);
+    SensorChannelConfig& s = c.channel[i];
+    s.enabled = ch.boolean("enabled", true);
+    s.noise_std = ch.nonNegative("noise_std", 0.0);
+    s.bias = ch.number("bias", 0.0);
+    s.quantum = ch.nonNegative("quantum", 0.0);
+    s.dropout_probability = ch.nonNegative("dropout_probability", 0.0);
+    if (s.dropout_probability > 1.0) ch.fail("dropout_probability", "must be in [0, 1]");
+  }
+  return c;
+}
+
+ActuatorConfig readActuator(ConfigReader r) {
+  ActuatorConfig c;
+  for (int i = 0; i < 2; ++i) {
+    ConfigReader ch = r.child(kActuatorChannelNames[i]);
+    ActuatorChannelConfig& a = c.channel[i];
+    const ActuatorChannelConfig def;
+    a.travel_limit = ch.boolean("travel_limit", def.travel_limit);
+    a.travel_min_rad = ch.number("travel_min_rad", def.travel_min_rad);
+    a.travel_max_rad = ch.number("travel_max_rad", def.travel_max_rad);
+    if (!(a.travel_min_rad < a.travel_max_rad)) ch.fail("travel_max_rad", "must be > travel_min_rad");
+    a.rate_limit = ch.boolean("rate_limit", def.rate_limit);
+    a.rate_max_rad_s = ch.positive("rate_max_rad_s", def.rate_max_rad_s);
+    a.time_constant_s = ch.nonNegative("time_constant_s", def.time_constant_s);
+    a.stuck = ch.boolean("stuck", false);
+  }
+  return c;
+}
+
+// A raw section that another library validates: only its shape is checked here.
+YAML::Node rawSection(ConfigReader& r, const std::string& key, YAML::NodeType::value expected, const char* what) {
+  YAML::Node n = r.node()[key];
+  r.skip(key);
+  if (!n.IsDefined() || n.IsNull()) return expected == YAML::NodeType::Sequence ? YAML::Node(YAML::NodeType::Sequence)
+                                                                                 : YAML::Node(YAML::NodeType::Map);
+  if (n.Type() != expected) r.fail(key, std::string("must be ") + what);
+  return YAML::Clone(n);
+}
+
+std::string fmt(double v) {
+  char buf[64];
+  auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+YAML::Node resolvedOf(const Scenario& s) {
+  YAML::Node y(YAML::NodeType::Map);
+  y["name"] = s.name;
+  y["file"] = s.file;
+  y["description"] = s.description;
+  y["duration_s"] = fmt(s.duration_s);
+  y["mode"] = s.mode;
+  y["seed"] = std::to_string(s.seed);
+  y["control_period_s"] = fmt(s.control_period_s);
+  y["sensor_decimation"] = std::to_string(s.sensor_decimation);
+  YAML::Node init(YAML::NodeType::Map);
+  for (int i = 0; i < 4; ++i) init[kSensorChannelNames[i]] = fmt(s.initial_state[i]);
+  y["initial_state"] = init;
+  YAML::Node ref(YAML::NodeType::Map);
+  ref["type"] = s.reference.type;
+  ref["offset_m"] = fmt(s.reference.offset_m);
+  ref["start_s"] = fmt(s.reference.start_s);
+  if (s.reference.type != "constant") ref["amplitude_m"] = fmt(s.reference.amplitude_m);
+  if (s.reference.type == "sine") ref["frequency_hz"] = fmt(s.reference.frequency_hz);
+  y["reference"] = ref;
+  YAML::Node sens(YAML::NodeType::Map);
+  for (int i = 0; i < 4; ++i) {
+    const auto& c = s.sensors.channel[i];
+    YAML::Node ch(YAML::NodeType::Map);
+    ch["enabled"] = c.enabled ? "true" : "false";
+    ch["noise_std"] = fmt(c.noise_std);
+    ch["bias"] = fmt(c.bias);
+    ch["quantum"] = fmt(c.quantum);
+    ch["dropout_probability"] = fmt(c.dropout_probability);
+    sens[kSensorChannelNames[i]] = ch;
+  }
+  y["sensors"] = sens;
+  YAML::Node act(YAML::NodeType::Map);
+  for (int i = 0; i < 2; ++i) {
+    const auto& c = s.actuator.channel[i];
+    YAML::Node ch(YAML::NodeType::Map);
+    ch["travel_limit"] = c.travel_limit ? "true" : "false";
+    ch["travel_min_rad"] = fmt(c.travel_min_rad);
+    ch["travel_max_rad"] = fmt(c.travel_max_rad);
+    ch["rate_limit"] = c.rate_limit ? "true" : "false";
+    ch["rate_max_rad_s"] = fmt(c.rate_max_rad_s);
+    ch["time_constant_s"] = fmt(c.time_constant_s);
+    ch["stuck"] = c.stuck ? "true" : "false";
+    act[kActuatorChannelNames[i]] = ch;
+  }
+  y["actuator"] = act;
+  y["vehicle"] = YAML::Clone(s.vehicle);
+  y["mpc"] = YAML::Clone(s.mpc);
+  y["can"] = YAML::Clone(s.can);
+  y["faults"] = YAML::Clone(s.faults);
+  y["bench"] = YAML::Clone(s.bench);
+  return y;
+}
+
+}  // namespace
+
+long Scenario::ticks() const { return std::lround(duration_s / tickPeriod()); }
+
+std::string Scenario::controllerName() const { return mpc["controller"].as<std::string>(); }
+
+Scenario loadScenario(const std::string& path, const std::vector<std::string>& set_overrides) {
+  YAML::Node root = scv::common::loadYamlFile(path);
+  if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  if (!root.IsMap()) throw ConfigError(path, "", scv::common::lineOf(root), "a scenario must be a YAML map");
+  for (const std::string& o : set_overrides) scv::common::applyOverride(root, o);
+
+  ConfigReader r(root, path);
+  Scenario s;
+  s.file = path;
+  s.name = r.string("name", std::filesystem::path(path).stem().string());
+  if (s.name.empty()) r.fail("name", "must not be empty");
+  s.description = r.string("description", std::string());
+  s.duration_s = r.positive("duration_s", 1.0);
+  s.mode = r.choice("mode", std::string("lockstep"), {"lockstep", "realtime"});
+  const int seed = r.integer("seed", 1);
+  if (seed < 0) r.fail("seed", "must be >= 0");
+  s.seed = static_cast<uint64_t>(seed);
+  s.control_period_s = r.positive("control_period_s", 0.008);
+  s.sensor_decimation = r.integer("sensor_decimation", 1);
+  if (s.sensor_decimation < 1) r.fail("sensor_decimation", "must be >= 1");
+  if (s.ticks() < 1) r.fail("duration_s", "shorter than one bench tick");
+  {
+    ConfigReader init = r.child("initial_state");
+    for (int i = 0; i < 4; ++i) s.initial_state[i] = init.number(kSensorChannelNames[i], 0.0);
+  }
+  s.reference = readReference(r.child("reference"));
+  s.sensors = readSensors(r.child("sensors"));
+  s.actuator = readActuator(r.child("actuator"));
+
+  s.vehicle = rawSection(r, "vehicle", YAML::NodeType::Map, "a map of config/vehicle.yaml overrides");
+  s.can = rawSection(r, "can", YAML::NodeType::Map, "a map");
+  s.faults = rawSection(r, "faults", YAML::NodeType::Sequence, "a list of faults");
+  s.bench = rawSection(r, "bench", YAML::NodeType::Map, "a map");
+
+  // mpc: controller and horizon are checked here; the controller's own keys by the factory.
+  {
+    YAML::Node mpc = r.node()["mpc"];
+    ConfigReader m = r.child("mpc");
+    const std::string controller = m.choice("controller", std::string("baseline"), scv::control::controllerNames());
+    const int horizon = m.integer("horizon", 3);
+    if (horizon < 1) m.fail("horizon", "must be >= 1");
+    if (m.has("baseline") || controller == "baseline") (void)scv::control::parseBaselineConfig(mpc, path);
+    YAML::Node out = (mpc.IsDefined() && !mpc.IsNull()) ? YAML::Clone(mpc) : YAML::Node(YAML::NodeType::Map);
+    if (mpc.IsDefined() && mpc.IsMap())
+      for (auto it = mpc.begin(); it != mpc.end(); ++it) m.skip(it->first.as<std::string>());
+    out["controller"] = controller;
+    out["horizon"] = std::to_string(horizon);
+    s.mpc = out;
+  }
+  r.rejectUnknown();
+  s.resolved = resolvedOf(s);
+  return s;
+}
+
+Json yamlToJson(const YAML::Node& n) {
+  if (!n.IsDefined() || n.IsNull()) return Json();
+  if (n.IsSequence()) {
+    Json a = Json::array();
+    for (const auto& e : n) a.push(yamlToJson(e));
+    return a;
+  }
+  if (n.IsMap()) {
+    Json o = Json::object();
+    for (auto it = n.begin(); it != n.end(); ++it) o.set(it->first.as<std::string>(), yamlToJson(it->second));
+    return o;
+  }
+  const std::string& text = n.Scalar();
+  if (n.Tag() != "!") {  // quoted scalars stay strings
+    if (text == "true") return Json(true);
+    if (text == "false") return Json(false);
+    double v = 0.0;
+    auto res = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (res.ec == std::errc() && res.ptr == text.data() + text.size() && !text.empty()) return Json(v);
+  }
+  return Json(text);
+}
+
+}  // namespace scv::hil
