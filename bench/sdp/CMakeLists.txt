@@ -1,0 +1,23 @@
+# scv_sdp: solver-independent SDP/LMI layer (LmiProblem, SDPA .dat-s I/O) and the production
+# interior-point solver. No DDS, no CSDP: the reference solver lives in scv_sdp_csdp (tests, bench).
+add_library(scv_sdp STATIC
+  src/sdp_problem.cpp
+  src/sdpa_io.cpp
+  src/lmi_problem.cpp
+  src/ipm_solver.cpp)
+target_include_directories(scv_sdp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(scv_sdp PUBLIC Eigen3::Eigen)
+
+# CSDP (Debian libsdp-dev) as an independent reference solver, only for tests and benchmarks.
+find_path(CSDP_INCLUDE_DIR csdp/declarations.h)
+find_library(CSDP_LIBRARY NAMES libsdp.a sdp)
+find_package(LAPACK)
+if(CSDP_INCLUDE_DIR AND CSDP_LIBRARY AND LAPACK_FOUND)
+  add_library(scv_sdp_csdp STATIC src/csdp_reference.cpp)
+  target_include_directories(scv_sdp_csdp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_include_directories(scv_sdp_csdp PRIVATE ${CSDP_INCLUDE_DIR}/csdp)
+  target_compile_definitions(scv_sdp_csdp PRIVATE NOSHORTS)
+  target_link_libraries(scv_sdp_csdp PUBLIC scv_sdp ${CSDP_LIBRARY} ${LAPACK_LIBRARIES} m)
+else()
+  message(WARNING "CSDP (libsdp-dev) not found: SDP reference tests and benchmarks are not built")
+endif()

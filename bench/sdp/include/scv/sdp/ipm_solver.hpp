@@ -1,0 +1,70 @@
+#pragma once
+// The production SDP solver: an infeasible-start primal-dual interior-point method (Mehrotra
+// predictor-corrector, HKM direction) for small dense block-diagonal SDPs in the convention of
+// sdp_problem.hpp. Written for the controller's online problems: a few dozen variables, blocks of
+// size <= ~40, each variable touching few entries. The Schur complement
+//   H_ij = tr(F_i Z^-1 F_j Y)
+// is formed block by block from the sparse F_i (only the rows an F_i touches enter the products),
+// and factorised densely (m is small).
+#include <Eigen/Dense>
+#include <string>
+#include <vector>
+
+#include "scv/sdp/sdp_problem.hpp"
+
+namespace scv::sdp {
+
+enum class SolverStatus {
+  kOptimal,             // gap and both residuals below tolerance
+  kInfeasible,          // primal (LMI) infeasible: a dual ray Y with F_i.Y = 0, F_0.Y > 0 was found
+  kUnbounded,           // dual infeasible: c'x -> -inf along a feasible ray
+  kMaxIterations,
+  kNumericalError,      // Schur complement not positive definite, or no progress
+  kTimeBudgetExceeded,  // stopped at the caller's wall-time budget
+};
+const char* toString(SolverStatus s);  // "optimal", "infeasible", ... (used in JSON output)
+
+struct SolverOptions {
+  int max_iterations = 60;
+  double gap_tolerance = 1e-9;          // (c'x - F0.Y) / (1 + |c'x| + |F0.Y|)
+  double feasibility_tolerance = 1e-9;  // relative primal and dual residuals
+  double time_budget_ms = 0.0;          // <= 0: no budget
+  double step_fraction = 0.95;          // fraction of the distance to the boundary
+  bool verbose = false;                 // one line per iteration on stderr
+};
+
+// Optional starting point. x alone: Z is the slack Z(x) shifted to be positive definite, Y as for a
+// cold start. x, Z and Y (e.g. the previous step's solution): Z and Y are pulled towards the
+// centre by `recentre` (a fraction of their mean eigenvalue added to the diagonal) so that the
+// iteration does not start on the boundary.
+struct WarmStart {
+  Eigen::VectorXd x;
+  std::vector<Eigen::MatrixXd> Z, Y;
+  double recentre = 0.1;
+};
+
+struct SolverResult {
+  SolverStatus status = SolverStatus::kNumericalError;
+  double primal_objective = 0.0;  // c'x
+  double dual_objective = 0.0;    // F_0 . Y
+  int iterations = 0;
+  double solve_time_ms = 0.0;
+  double primal_infeasibility = 0.0;  // ||sum F_i x_i - F_0 - Z|| / (1 + ||F_0||)
+  double dual_infeasibility = 0.0;    // ||c - F(Y)|| / (1 + ||c||)
+  double relative_gap = 0.0;
+  Eigen::VectorXd x;
+  std::vector<Eigen::MatrixXd> Z, Y;  // primal slack and dual matrix, one dense matrix per block
+};
+
+class IpmSolver {
+ public:
+  explicit IpmSolver(SolverOptions options = {}) : options_(options) {}
+  SolverOptions& options() { return options_; }
+  // Throws std::invalid_argument if the problem does not validate.
+  SolverResult solve(const SdpProblem& problem, const WarmStart* warm = nullptr) const;
+
+ private:
+  SolverOptions options_;
+};
+
+}  // namespace scv::sdp

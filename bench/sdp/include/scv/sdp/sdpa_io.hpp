@@ -1,0 +1,36 @@
+#pragma once
+// SDPA sparse format (.dat-s), the format CSDP, DSDP and SDPA read:
+//   "comment lines (first lines starting with \" or *)
+//   m                      number of variables
+//   nblocks                number of blocks
+//   s1 s2 ... snblocks     block sizes (negative = diagonal block); separators , { } ( ) allowed
+//   c1 ... cm              objective
+//   k b i j v              one line per nonzero upper-triangle entry of F_k (k = 0..m), 1-based
+// with SDPA's sign convention: min c'x s.t. sum_i F_i x_i - F_0 >= 0 (see sdp_problem.hpp).
+#include <iosfwd>
+#include <stdexcept>
+#include <string>
+
+#include "scv/sdp/sdp_problem.hpp"
+
+namespace scv::sdp {
+
+// A malformed file; what() is "<source>:<line>: <reason>".
+class SdpaParseError : public std::runtime_error {
+ public:
+  SdpaParseError(const std::string& source, int line, const std::string& reason);
+  int line() const { return line_; }
+
+ private:
+  int line_;
+};
+
+SdpProblem readSdpa(std::istream& in, const std::string& source_name = "<stream>");
+// Throws SdpaParseError (line 0) if the file cannot be opened.
+SdpProblem readSdpaFile(const std::string& path);
+
+// Writes with 17 significant digits so that a read gives back the same doubles.
+void writeSdpa(std::ostream& out, const SdpProblem& p, const std::string& comment = "");
+void writeSdpaFile(const std::string& path, const SdpProblem& p, const std::string& comment = "");
+
+}  // namespace scv::sdp

@@ -1,0 +1,360 @@
+#include "scv/sdp/ipm_solver.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+
+namespace scv::sdp {
+
+const char* toString(SolverStatus s) {
+  switch (s) {
+    case SolverStatus::kOptimal: return "optimal";
+    case SolverStatus::kInfeasible: return "infeasible";
+    case SolverStatus::kUnbounded: return "unbounded";
+    case SolverStatus::kMaxIterations: return "max_iter";
+    case SolverStatus::kNumericalError: return "numerical_error";
+    case SolverStatus::kTimeBudgetExceeded: return "time_budget_exceeded";
+  }
+  return "unknown";
+}
+
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using Clock = std::chrono::steady_clock;
+
+struct Ent {
+  int r, c;
+  double v;
+};
+// The part of one F_i that lies in one block.
+struct VarBlock {
+  int var;
+  std::vector<Ent> ents;  // upper triangle
+  std::vector<int> rows;  // distinct row indices of the full symmetric pattern
+};
+struct Block {
+  int n;
+  MatrixXd F0;
+  std::vector<VarBlock> vars;
+};
+struct Prepared {
+  int m = 0;
+  int ntot = 0;
+  std::vector<Block> blocks;
+  VectorXd c;
+  double normF0 = 0.0, normC = 0.0;
+};
+
+Prepared prepare(const SdpProblem& p) {
+  p.validate();
+  Prepared P;
+  P.m = p.numVariables();
+  P.c = p.c;
+  P.ntot = p.totalDim();
+  const int nb = p.numBlocks();
+  P.blocks.resize(nb);
+  for (int b = 0; b < nb; ++b) {
+    P.blocks[b].n = p.blockDim(b);
+    P.blocks[b].F0 = MatrixXd::Zero(P.blocks[b].n, P.blocks[b].n);
+  }
+  for (const SdpEntry& e : p.F[0]) {
+    P.blocks[e.block].F0(e.row, e.col) = e.value;
+    P.blocks[e.block].F0(e.col, e.row) = e.value;
+  }
+  std::vector<std::vector<Ent>> per_block(nb);
+  for (int i = 1; i <= P.m; ++i) {
+    for (auto& v : per_block) v.clear();
+    for (const SdpEntry& e : p.F[i]) per_block[e.block].push_back({e.row, e.col, e.value});
+    for (int b = 0; b < nb; ++b) {
+      if (per_block[b].empty()) continue;
+      VarBlock vb{i - 1, per_block[b], {}};
+      for (const Ent& e : vb.ents) {
+        vb.rows.push_back(e.r);
+        vb.rows.push_back(e.c);
+      }
+      std::sort(vb.rows.begin(), vb.rows.end());
+      vb.rows.erase(std::unique(vb.rows.begin(), vb.rows.end()), vb.rows.end());
+      P.blocks[b].vars.push_back(std::move(vb));
+    }
+  }
+  double f0 = 0.0;
+  for (const Block& b : P.blocks) f0 += b.F0.squaredNorm();
+  P.normF0 = std::sqrt(f0);
+  P.normC = P.c.norm();
+  return P;
+}
+
+// F . S for the upper-triangle entries of F and a (not necessarily symmetric) S.
+inline double dotEnts(const std::vector<Ent>& ents, const MatrixXd& S) {
+  double s = 0.0;
+  for (const Ent& e : ents) s += e.r == e.c ? e.v * S(e.r, e.r) : e.v * (S(e.r, e.c) + S(e.c, e.r));
+  return s;
+}
+
+// out_b = sum_i F_ib x_i
+void applyOperator(const Prepared& P, const VectorXd& x, std::vector<MatrixXd>& out) {
+  for (size_t b = 0; b < P.blocks.size(); ++b) {
+    const Block& B = P.blocks[b];
+    out[b].setZero(B.n, B.n);
+    for (const VarBlock& vb : B.vars) {
+      const double xi = x[vb.var];
+      if (xi == 0.0) continue;
+      for (const Ent& e : vb.ents) {
+        out[b](e.r, e.c) += e.v * xi;
+        if (e.r != e.c) out[b](e.c, e.r) += e.v * xi;
+      }
+    }
+  }
+}
+
+// F_i . S summed over blocks, for every i.
+void applyAdjoint(const Prepared& P, const std::vector<MatrixXd>& S, VectorXd& out) {
+  out.setZero(P.m);
+  for (size_t b = 0; b < P.blocks.size(); ++b)
+    for (const VarBlock& vb : P.blocks[b].vars) out[vb.var] += dotEnts(vb.ents, S[b]);
+}
+
+// Largest alpha with X + alpha dX >= 0, given the Cholesky factor of X (inf if unbounded).
+double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& dX) {
+  MatrixXd M = llt.matrixL().solve(dX);
+  M = llt.matrixL().solve(M.transpose().eval());
+  M = 0.5 * (M + M.transpose()).eval();
+  const double lmin = Eigen::SelfAdjointEigenSolver<MatrixXd>(M, Eigen::EigenvaluesOnly).eigenvalues()(0);
+  return lmin >= 0.0 ? std::numeric_limits<double>::infinity() : -1.0 / lmin;
+}
+
+inline void symmetrize(MatrixXd& M) { M = 0.5 * (M + M.transpose()).eval(); }
+
+}  // namespace
+
+SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) const {
+  const auto t0 = Clock::now();
+  auto elapsedMs = [&]() { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
+  const Prepared P = prepare(problem);
+  const int m = P.m;
+  const int nb = static_cast<int>(P.blocks.size());
+  const SolverOptions& o = options_;
+
+  SolverResult res;
+  VectorXd x = VectorXd::Zero(m);
+  std::vector<MatrixXd> Z(nb), Y(nb);
+
+  // Cold start as CSDP (initsoln): Y = 10 alpha I, Z = 10 beta I, x = 0, scaled by the data norms.
+  double alpha = 0.0, maxFi = 0.0;
+  {
+    std::vector<double> normFi(m, 0.0);
+    for (const Block& B : P.blocks)
+      for (const VarBlock& vb : B.vars)
+        for (const Ent& e : vb.ents) normFi[vb.var] += (e.r == e.c ? 1.0 : 2.0) * e.v * e.v;
+    for (int i = 0; i < m; ++i) {
+      normFi[i] = std::sqrt(normFi[i]);
+      maxFi = std::max(maxFi, normFi[i]);
+      alpha = std::max(alpha, (1.0 + std::fabs(P.c[i])) / (1.0 + normFi[i]));
+    }
+  }
+  const double n_total = static_cast<double>(P.ntot);
+  alpha *= n_total;
+  const double beta = (1.0 + std::max(maxFi, P.normF0)) / std::sqrt(n_total);
+  for (int b = 0; b < nb; ++b) {
+    Y[b] = 10.0 * alpha * MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n);
+    Z[b] = 10.0 * beta * MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n);
+  }
+  std::vector<MatrixXd> AX(nb), Rp(nb), AdX(nb), dZ(nb), dY(nb), S(nb), Zinv(nb), dZa(nb), dYa(nb);
+  if (warm && warm->x.size() == m && warm->x.allFinite()) {
+    x = warm->x;
+    const bool have_zy = static_cast<int>(warm->Z.size()) == nb && static_cast<int>(warm->Y.size()) == nb;
+    applyOperator(P, x, AX);
+    for (int b = 0; b < nb; ++b) {
+      const int n = P.blocks[b].n;
+      if (have_zy && warm->Z[b].rows() == n && warm->Y[b].rows() == n) {
+        const double zc = std::max(warm->Z[b].trace() / n, 1e-8), yc = std::max(warm->Y[b].trace() / n, 1e-8);
+        Z[b] = warm->Z[b] + warm->recentre * zc * MatrixXd::Identity(n, n);
+        Y[b] = warm->Y[b] + warm->recentre * yc * MatrixXd::Identity(n, n);
+      } else {
+        // Z from the slack of x, shifted so that its smallest eigenvalue is at least beta.
+        MatrixXd sl = AX[b] - P.blocks[b].F0;
+        const double lmin = Eigen::SelfAdjointEigenSolver<MatrixXd>(sl, Eigen::EigenvaluesOnly).eigenvalues()(0);
+        Z[b] = sl + std::max(0.0, beta - lmin) * MatrixXd::Identity(n, n);
+      }
+    }
+  }
+
+  MatrixXd H(m, m);
+  VectorXd rd(m), rhs(m), dx(m), fy(m);
+  std::vector<Eigen::LLT<MatrixXd>> lltZ(nb), lltY(nb);
+  MatrixXd T, G;
+  int stalled = 0;
+  res.status = SolverStatus::kMaxIterations;
+  int iter = 0;
+  for (;; ++iter) {
+    // Factorisations and residuals of the current iterate.
+    bool ok = true;
+    for (int b = 0; b < nb && ok; ++b) {
+      lltZ[b].compute(Z[b]);
+      lltY[b].compute(Y[b]);
+      ok = lltZ[b].info() == Eigen::Success && lltY[b].info() == Eigen::Success;
+      if (ok) Zinv[b] = lltZ[b].solve(MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n));
+    }
+    if (!ok) {
+      res.status = SolverStatus::kNumericalError;
+      break;
+    }
+    applyOperator(P, x, AX);
+    double rp2 = 0.0, dobj = 0.0, zy = 0.0;
+    for (int b = 0; b < nb; ++b) {
+      Rp[b] = AX[b] - P.blocks[b].F0 - Z[b];
+      rp2 += Rp[b].squaredNorm();
+      dobj += P.blocks[b].F0.cwiseProduct(Y[b]).sum();
+      zy += Z[b].cwiseProduct(Y[b]).sum();
+    }
+    applyAdjoint(P, Y, fy);
+    rd = P.c - fy;
+    const double pobj = P.c.dot(x);
+    const double mu = zy / n_total;
+    res.primal_objective = pobj;
+    res.dual_objective = dobj;
+    res.primal_infeasibility = std::sqrt(rp2) / (1.0 + P.normF0);
+    res.dual_infeasibility = rd.norm() / (1.0 + P.normC);
+    res.relative_gap = std::max(std::fabs(pobj - dobj), zy) / (1.0 + std::fabs(pobj) + std::fabs(dobj));
+    res.iterations = iter;
+    if (o.verbose)
+      std::fprintf(stderr, "ipm %2d pobj %+.10e dobj %+.10e gap %.2e pinf %.2e dinf %.2e mu %.2e\n", iter, pobj,
+                   dobj, res.relative_gap, res.primal_infeasibility, res.dual_infeasibility, mu);
+    if (res.primal_infeasibility < o.feasibility_tolerance && res.dual_infeasibility < o.feasibility_tolerance &&
+        res.relative_gap < o.gap_tolerance) {
+      res.status = SolverStatus::kOptimal;
+      break;
+    }
+    // Infeasibility certificates: a dual ray (F(Y) ~ 0, F_0.Y > 0) or a primal ray.
+    if (dobj > 0.0 && fy.norm() / dobj < 1e-8 && res.dual_infeasibility > o.feasibility_tolerance * 0.0 &&
+        dobj > 1e6 * (1.0 + P.normC)) {
+      res.status = SolverStatus::kInfeasible;
+      break;
+    }
+    if (pobj < 0.0) {
+      double r = 0.0;
+      for (int b = 0; b < nb; ++b) r += (P.blocks[b].F0 + Rp[b]).squaredNorm();
+      if (std::sqrt(r) / -pobj < 1e-8 && -pobj > 1e6 * (1.0 + P.normF0)) {
+        res.status = SolverStatus::kUnbounded;
+        break;
+      }
+    }
+    if (iter >= o.max_iterations) {
+      res.status = SolverStatus::kMaxIterations;
+      break;
+    }
+    if (o.time_budget_ms > 0.0 && elapsedMs() > o.time_budget_ms) {
+      res.status = SolverStatus::kTimeBudgetExceeded;
+      break;
+    }
+
+    // Schur complement H_ij = tr(F_i Z^-1 F_j Y), block by block. G = Z^-1 F_i Y uses only the
+    // rows of F_i Y that F_i touches.
+    H.setZero();
+    for (int b = 0; b < nb; ++b) {
+      const Block& B = P.blocks[b];
+      const int n = B.n;
+      for (size_t a = 0; a < B.vars.size(); ++a) {
+        const VarBlock& va = B.vars[a];
+        const int nr = static_cast<int>(va.rows.size());
+        T.setZero(nr, n);
+        for (const Ent& e : va.ents) {
+          const int pr = static_cast<int>(std::lower_bound(va.rows.begin(), va.rows.end(), e.r) - va.rows.begin());
+          T.row(pr) += e.v * Y[b].row(e.c);
+          if (e.r != e.c) {
+            const int pc =
+                static_cast<int>(std::lower_bound(va.rows.begin(), va.rows.end(), e.c) - va.rows.begin());
+            T.row(pc) += e.v * Y[b].row(e.r);
+          }
+        }
+        G.setZero(n, n);
+        for (int k = 0; k < nr; ++k) G.noalias() += Zinv[b].col(va.rows[k]) * T.row(k);
+        for (size_t c2 = a; c2 < B.vars.size(); ++c2) {
+          const VarBlock& vc = B.vars[c2];
+          H(va.var, vc.var) += dotEnts(vc.ents, G);
+        }
+      }
+    }
+    // only one triangle was accumulated per pair (a <= c2 in block order, which follows variable order)
+    for (int i = 0; i < m; ++i)
+      for (int j = i + 1; j < m; ++j) {
+        const double s = H(i, j) + H(j, i);
+        H(i, j) = H(j, i) = s;
+      }
+    Eigen::LLT<MatrixXd> lltH(H);
+    if (lltH.info() != Eigen::Success) {
+      res.status = SolverStatus::kNumericalError;
+      break;
+    }
+
+    auto solveDirection = [&](std::vector<MatrixXd>& Sm) {
+      applyAdjoint(P, Sm, rhs);
+      rhs -= rd;
+      dx = lltH.solve(rhs);
+      applyOperator(P, dx, AdX);
+      for (int b = 0; b < nb; ++b) {
+        dZ[b] = AdX[b] + Rp[b];
+        dY[b] = Sm[b] - Zinv[b] * AdX[b] * Y[b];
+        symmetrize(dY[b]);
+      }
+    };
+    auto stepLengths = [&](double& ap, double& ad) {
+      ap = ad = std::numeric_limits<double>::infinity();
+      for (int b = 0; b < nb; ++b) {
+        ap = std::min(ap, maxStep(lltZ[b], dZ[b]));
+        ad = std::min(ad, maxStep(lltY[b], dY[b]));
+      }
+    };
+    // Predictor (affine scaling, sigma = 0).
+    for (int b = 0; b < nb; ++b) {
+      S[b] = -Y[b] - Zinv[b] * Rp[b] * Y[b];
+      symmetrize(S[b]);
+    }
+    solveDirection(S);
+    double ap, ad;
+    stepLengths(ap, ad);
+    ap = std::min(1.0, ap);
+    ad = std::min(1.0, ad);
+    double zy_aff = 0.0;
+    for (int b = 0; b < nb; ++b) zy_aff += (Z[b] + ap * dZ[b]).cwiseProduct(Y[b] + ad * dY[b]).sum();
+    const double sigma = std::clamp(std::pow(std::max(zy_aff, 0.0) / zy, 3.0), 0.0, 1.0);
+    // Corrector with the second-order term.
+    for (int b = 0; b < nb; ++b) {
+      dZa[b] = dZ[b];
+      dYa[b] = dY[b];
+      S[b] = sigma * mu * Zinv[b] - Y[b] - Zinv[b] * (dZa[b] * dYa[b] + Rp[b] * Y[b]);
+      symmetrize(S[b]);
+    }
+    solveDirection(S);
+    stepLengths(ap, ad);
+    ap = std::min(1.0, o.step_fraction * ap);
+    ad = std::min(1.0, o.step_fraction * ad);
+    if (!dx.allFinite()) {
+      res.status = SolverStatus::kNumericalError;
+      break;
+    }
+    x += ap * dx;
+    for (int b = 0; b < nb; ++b) {
+      Z[b] += ap * dZ[b];
+      Y[b] += ad * dY[b];
+    }
+    stalled = (ap < 1e-6 && ad < 1e-6) ? stalled + 1 : 0;
+    if (stalled >= 3) {
+      res.status = SolverStatus::kNumericalError;
+      break;
+    }
+  }
+  res.iterations = iter;
+  res.x = std::move(x);
+  res.Z = std::move(Z);
+  res.Y = std::move(Y);
+  res.solve_time_ms = elapsedMs();
+  return res;
+}
+
+}  // namespace scv::sdp
