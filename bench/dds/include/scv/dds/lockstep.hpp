@@ -1,0 +1,51 @@
+#pragma once
+// The lockstep clock protocol, free of DDS so that it can be tested alone.
+//
+// The supervisor publishes BenchClock(k) (phase run). Every service does its work for tick k in the
+// order fixed by the data flow (plant truth(k) -> sensor sample(k) -> mpc command(k) -> actuator
+// state(k) -> plant integrates [t_k, t_k+T]) and then answers TickAck(k). Only when every expected
+// service has answered for k (and the recorder holds every sample of k) is BenchClock(k+1) sent.
+// After the last tick the supervisor sends BenchClock(phase stop).
+#include <cstdint>
+#include <map>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace scv::dds {
+
+class ProtocolError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Collects the acks of one tick at a time.
+class TickBarrier {
+ public:
+  explicit TickBarrier(std::vector<std::string> services);
+  // Starts waiting for tick k; acks of k that arrived early (before begin) are kept.
+  void begin(int64_t tick);
+  // Records service's ack of tick. Throws ProtocolError for an unknown service, a duplicate ack,
+  // or an ack of a tick that is already complete or more than one ahead (a lost/reordered ack).
+  void ack(const std::string& service, int64_t tick);
+  bool complete() const;
+  int64_t tick() const { return tick_; }
+  std::vector<std::string> missing() const;  // services not yet answered for the current tick
+
+ private:
+  std::vector<std::string> services_;
+  int64_t tick_ = -1;
+  std::set<std::string> answered_;
+  std::set<std::string> early_;  // answered tick_+1 already
+};
+
+// Bench time of tick k: k * dt, computed (not accumulated) so that every process gets the
+// bit-identical value for the same k.
+inline double tickTime(int64_t k, double dt) { return static_cast<double>(k) * dt; }
+
+// Number of ticks of a run of `duration` with tick period dt (rounded to the nearest integer:
+// 1.0 / 0.008 is 124.99999999999999 in binary).
+int64_t tickCount(double duration, double dt);
+
+}  // namespace scv::dds

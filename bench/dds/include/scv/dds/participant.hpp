@@ -1,0 +1,237 @@
+#pragma once
+// Thin typed wrappers over Fast DDS: a participant created from the bench's XML profile, and typed
+// writers/readers per topic (TopicTraits). Services and the supervisor use only these.
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "scv/dds/topics.hpp"
+
+namespace scv::dds {
+
+// Default QoS file: SCV_QOS_FILE in the environment, else the source tree's config/qos.
+std::string defaultQosFile();
+
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+template <class T>
+class Writer;
+template <class T>
+class Reader;
+
+class Participant {
+ public:
+  // Loads `qos_file` (once per process) and creates a participant of profile scv_participant on
+  // `domain`. `source` is stamped into every sample this participant's writers publish.
+  Participant(int domain, std::string source, const std::string& qos_file = defaultQosFile());
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  template <class T>
+  std::unique_ptr<Writer<T>> makeWriter() {
+    return std::make_unique<Writer<T>>(*this);
+  }
+  template <class T>
+  std::unique_ptr<Reader<T>> makeReader() {
+    return std::make_unique<Reader<T>>(*this);
+  }
+
+  const std::string& source() const { return source_; }
+  int domain() const { return domain_; }
+
+  // internal, used by Writer/Reader
+  template <class T>
+  eprosima::fastdds::dds::Topic* topic() {
+    return topicFor(TopicTraits<T>::kName, [] { return new typename TopicTraits<T>::PubSubType(); });
+  }
+  eprosima::fastdds::dds::Publisher* publisher() { return publisher_; }
+  eprosima::fastdds::dds::Subscriber* subscriber() { return subscriber_; }
+
+ private:
+  eprosima::fastdds::dds::Topic* topicFor(const char* name,
+                                          const std::function<eprosima::fastdds::dds::TopicDataType*()>& make);
+  int domain_;
+  std::string source_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::mutex topics_mutex_;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+// Publishes samples of T; stamps header.seq (0, 1, 2, ...) and header.source.
+template <class T>
+class Writer : public eprosima::fastdds::dds::DataWriterListener {
+ public:
+  explicit Writer(Participant& p) : participant_(p) {
+    writer_ = p.publisher()->create_datawriter_with_profile(p.topic<T>(), TopicTraits<T>::kWriterProfile, this,
+                                                            eprosima::fastdds::dds::StatusMask::publication_matched());
+    if (!writer_) throw DdsError(std::string("cannot create writer for ") + TopicTraits<T>::kName);
+  }
+  ~Writer() override { participant_.publisher()->delete_datawriter(writer_); }
+
+  // Stamps and publishes; returns false if the middleware refused (e.g. history full past the
+  // QoS max_blocking_time).
+  bool publish(T& sample) {
+    sample.header().seq(next_seq_);
+    sample.header().source(participant_.source());
+    if (!writer_->write(&sample)) return false;
+    ++next_seq_;
+    return true;
+  }
+  uint64_t published() const { return next_seq_; }
+  int matchedReaders() const { return matched_.load(); }
+  // Blocks until at least n readers matched or the timeout passed.
+  bool waitMatched(int n, std::chrono::milliseconds timeout) {
+    std::unique_lock lk(m_);
+    return cv_.wait_for(lk, timeout, [&] { return matched_.load() >= n; });
+  }
+  // Blocks until every published sample is acknowledged by every matched reliable reader.
+  bool waitAcknowledged(std::chrono::milliseconds timeout) {
+    eprosima::fastrtps::Duration_t d(static_cast<double>(timeout.count()) / 1000.0);
+    return writer_->wait_for_acknowledgments(d) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus& s) override {
+    {
+      std::lock_guard lk(m_);
+      matched_ = s.current_count;
+    }
+    cv_.notify_all();
+  }
+
+ private:
+  Participant& participant_;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  uint64_t next_seq_ = 0;
+  std::atomic<int> matched_{0};
+  std::mutex m_;
+  std::condition_variable cv_;
+};
+
+// Receives samples of T into a queue (taken by the middleware's listener thread).
+// Lockstep code waits for the next sample (waitNext); real-time code reads the newest (takeLatest).
+// An optional callback sees every sample as it arrives (the recorder), with the writer's handle.
+template <class T>
+class Reader : public eprosima::fastdds::dds::DataReaderListener {
+ public:
+  using Handle = eprosima::fastdds::dds::InstanceHandle_t;
+  using SampleCallback = std::function<void(const T&, const Handle& writer)>;
+  // alive_count changed: (alive_count, not_alive_count, handle of the writer that changed)
+  using LivelinessCallback = std::function<void(int, int, const Handle&)>;
+
+  explicit Reader(Participant& p) : participant_(p) {}
+  ~Reader() override {
+    if (reader_) participant_.subscriber()->delete_datareader(reader_);
+  }
+  // Creates the DDS reader; callbacks must be set before (they are read by the listener thread).
+  void start(SampleCallback on_sample = {}, LivelinessCallback on_liveliness = {}, bool queue = true) {
+    on_sample_ = std::move(on_sample);
+    on_liveliness_ = std::move(on_liveliness);
+    queue_samples_ = queue;
+    reader_ = participant_.subscriber()->create_datareader_with_profile(participant_.topic<T>(),
+                                                                        TopicTraits<T>::kReaderProfile, this);
+    if (!reader_) throw DdsError(std::string("cannot create reader for ") + TopicTraits<T>::kName);
+  }
+
+  // Next queued sample, waiting up to `timeout`; nullopt on timeout or after interrupt().
+  std::optional<T> waitNext(std::chrono::steady_clock::duration timeout) {
+    std::unique_lock lk(m_);
+    if (!cv_.wait_for(lk, timeout, [&] { return !queue_.empty() || interrupted_; })) return std::nullopt;
+    if (queue_.empty()) return std::nullopt;
+    T s = std::move(queue_.front());
+    queue_.pop_front();
+    return s;
+  }
+  // Drops all queued samples but the newest and returns it (nullopt if none arrived since last call).
+  std::optional<T> takeLatest() {
+    std::lock_guard lk(m_);
+    if (queue_.empty()) return std::nullopt;
+    T s = std::move(queue_.back());
+    queue_.clear();
+    return s;
+  }
+  // Wakes every waitNext() (shutdown).
+  void interrupt() {
+    {
+      std::lock_guard lk(m_);
+      interrupted_ = true;
+    }
+    cv_.notify_all();
+  }
+  uint64_t received() const { return received_.load(); }
+  int matchedWriters() const { return matched_.load(); }
+  bool waitMatched(int n, std::chrono::milliseconds timeout) {
+    std::unique_lock lk(m_);
+    return cv_.wait_for(lk, timeout, [&] { return matched_.load() >= n; });
+  }
+
+  void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
+    T sample;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (r->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      if (on_sample_) on_sample_(sample, info.publication_handle);
+      ++received_;
+      if (queue_samples_) {
+        {
+          std::lock_guard lk(m_);
+          queue_.push_back(sample);
+        }
+        cv_.notify_all();
+      }
+    }
+  }
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+    {
+      std::lock_guard lk(m_);
+      matched_ = s.current_count;
+    }
+    cv_.notify_all();
+  }
+  void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                             const eprosima::fastdds::dds::LivelinessChangedStatus& s) override {
+    if (on_liveliness_) on_liveliness_(s.alive_count, s.not_alive_count, s.last_publication_handle);
+  }
+
+ private:
+  Participant& participant_;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  SampleCallback on_sample_;
+  LivelinessCallback on_liveliness_;
+  bool queue_samples_ = true;
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::deque<T> queue_;
+  bool interrupted_ = false;
+  std::atomic<uint64_t> received_{0};
+  std::atomic<int> matched_{0};
+};
+
+}  // namespace scv::dds

@@ -1,0 +1,44 @@
+#pragma once
+// Real-time mode: a periodic loop on absolute deadlines (clock_nanosleep(CLOCK_MONOTONIC,
+// TIMER_ABSTIME)), so that a late wake-up never shifts the later periods. Period k starts at
+// epoch + k*T; its work must end before epoch + (k+1)*T, else it is a deadline miss. After a miss the
+// loop skips to the next period still ahead (no burst of catch-up periods) and says how many
+// periods elapsed, so that the plant can integrate the wall time that really passed.
+#include <cstdint>
+#include <ctime>
+#include <vector>
+
+namespace scv::dds {
+
+int64_t monotonicNowNs();
+void sleepUntilNs(int64_t t_ns);  // CLOCK_MONOTONIC, TIMER_ABSTIME, restarted on EINTR
+
+class PeriodicTimer {
+ public:
+  PeriodicTimer(int64_t period_ns, int64_t epoch_ns);
+  // Sleeps until the start of the next period and returns its index k. The period just finished is
+  // judged first: if now is already past its end, deadlineMisses() grows and the periods that
+  // can no longer be served are skipped (elapsedPeriods() > 1).
+  int64_t waitNext();
+  int64_t period() const { return k_; }                // index of the current period (-1 before the first)
+  int64_t elapsedPeriods() const { return elapsed_; }  // periods since the previous waitNext()
+  uint64_t deadlineMisses() const { return misses_; }
+  // Wake-up latency of the current period (actual wake - scheduled start), ns.
+  int64_t wakeLatencyNs() const { return wake_latency_ns_; }
+  // Actual interval between this wake-up and the previous one, ns (0 for the first).
+  int64_t lastIntervalNs() const { return last_interval_ns_; }
+  int64_t startOf(int64_t k) const { return epoch_ns_ + k * period_ns_; }
+  int64_t periodNs() const { return period_ns_; }
+
+ private:
+  int64_t period_ns_;
+  int64_t epoch_ns_;
+  int64_t k_ = -1;
+  int64_t elapsed_ = 0;
+  uint64_t misses_ = 0;
+  int64_t wake_latency_ns_ = 0;
+  int64_t last_interval_ns_ = 0;
+  int64_t last_wake_ns_ = 0;
+};
+
+}  // namespace scv::dds

@@ -1,0 +1,100 @@
+#pragma once
+// What every bench service shares: its command line, SIGTERM/SIGINT handling, a DDS participant,
+// the clock it follows, the tick acks it answers with, and a heartbeat (ServiceStatus) thread.
+//
+// Command line of every service (written by `scvbench run`, documented in docs/architecture.md):
+//   scv-<service> --scenario RUN_DIR/scenario.resolved.yaml --domain N --mode lockstep|realtime
+//                 --run-dir RUN_DIR [--qos FILE]
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "scv/dds/lockstep.hpp"
+#include "scv/dds/participant.hpp"
+
+namespace scv::dds {
+
+enum class Mode { kLockstep, kRealtime };
+Mode parseMode(const std::string& s);  // throws std::invalid_argument
+const char* toString(Mode m);
+
+struct ServiceArgs {
+  std::string scenario;  // resolved scenario file
+  int domain = -1;
+  Mode mode = Mode::kLockstep;
+  std::string run_dir = ".";
+  std::string qos = defaultQosFile();
+};
+// Throws std::invalid_argument naming the bad or missing option.
+ServiceArgs parseServiceArgs(int argc, char** argv);
+
+// SIGTERM/SIGINT set a flag (installed once per process); services poll it in Run().
+void installShutdownHandlers();
+bool shutdownRequested();
+void requestShutdown();
+
+// Wait granularity of blocking reads in service loops: how fast a service notices SIGTERM.
+inline constexpr std::chrono::milliseconds kPollSlice{50};
+
+class ServiceNode {
+ public:
+  // follows_clock: the service paces itself on BenchClock samples (the plant in lockstep, every
+  // service's start in real time); the others only watch the clock for the stop phase.
+  ServiceNode(const std::string& name, const ServiceArgs& args, bool follows_clock);
+  ~ServiceNode();
+
+  Participant& participant() { return *participant_; }
+  const std::string& name() const { return name_; }
+  const ServiceArgs& args() const { return args_; }
+
+  // Lockstep: waits for the next clock sample (run or stop). nullopt on shutdown request.
+  std::optional<BenchClock> waitClock();
+  // Real time: waits for the supervisor's start sample (phase run, epoch set); nullopt on shutdown.
+  std::optional<BenchClock> waitStart();
+  // True once the supervisor sent phase stop (non-blocking; real-time loops poll it).
+  bool stopReceived();
+  void ackTick(int64_t tick, double t);
+
+  // Waits for `reader` to deliver a sample whose header tick is `tick`, polling the shutdown flag.
+  // Samples of older ticks are a protocol violation (lost/reordered). nullopt on shutdown or stop.
+  template <class T>
+  std::optional<T> waitForTick(Reader<T>& reader, int64_t tick);
+
+  // Heartbeat contents.
+  void setState(ServiceState s, const std::string& message = "");
+  void setProgress(uint64_t ticks_done, uint64_t deadline_misses, double last_period_s, double t);
+  // Publishes one status sample now (also done by the heartbeat thread every 100 ms).
+  void publishStatus();
+
+ private:
+  void heartbeatLoop();
+  std::string name_;
+  ServiceArgs args_;
+  std::unique_ptr<Participant> participant_;
+  std::unique_ptr<Reader<BenchClock>> clock_;
+  std::unique_ptr<Writer<TickAck>> ack_;
+  std::unique_ptr<Writer<ServiceStatus>> status_;
+  std::mutex status_m_;
+  ServiceStatus status_sample_;
+  bool follows_clock_;
+  std::atomic<bool> stop_seen_{false};
+  std::atomic<bool> hb_quit_{false};
+  std::thread hb_;
+};
+
+template <class T>
+std::optional<T> ServiceNode::waitForTick(Reader<T>& reader, int64_t tick) {
+  while (!shutdownRequested() && !stop_seen_) {
+    auto s = reader.waitNext(kPollSlice);
+    if (!s) continue;
+    if (s->header().tick() == tick) return s;
+    throw ProtocolError(name_ + ": expected tick " + std::to_string(tick) + " on " + TopicTraits<T>::kName +
+                        ", got tick " + std::to_string(s->header().tick()));
+  }
+  return std::nullopt;
+}
+
+}  // namespace scv::dds

@@ -1,0 +1,132 @@
+#include "scv/dds/process_group.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+#include <thread>
+
+namespace scv::dds {
+
+std::string ChildExit::describe() const {
+  if (exited) return "exited with code " + std::to_string(code);
+  return "killed by signal " + std::to_string(signal) + " (" + strsignal(signal) + ")";
+}
+
+ProcessGroup::~ProcessGroup() {
+  if (pgid_ > 0) ::kill(-pgid_, SIGKILL);
+  for (auto& c : children_)
+    if (c.alive) reap(c, 0);
+}
+
+pid_t ProcessGroup::spawn(const std::string& name, const std::vector<std::string>& argv, const std::string& log_path) {
+  if (argv.empty()) throw std::invalid_argument("spawn: empty argv");
+  if (::access(argv[0].c_str(), X_OK) != 0) throw std::runtime_error("cannot execute " + argv[0] + ": " + std::strerror(errno));
+  std::vector<char*> cargv;
+  for (const auto& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
+  cargv.push_back(nullptr);
+  int log_fd = -1;
+  if (!log_path.empty()) {
+    log_fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (log_fd < 0) throw std::runtime_error("cannot open " + log_path + ": " + std::strerror(errno));
+  }
+  const pid_t parent = ::getpid();
+  const pid_t group = pgid_;
+  pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    // Child: only async-signal-safe calls until exec.
+    ::setpgid(0, group);  // group 0: become the leader of a new group
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(127);  // the supervisor died before prctl took effect
+    // The supervisor blocks/handles SIGINT and SIGTERM; the child starts from defaults.
+    sigset_t none;
+    sigemptyset(&none);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
+    ::signal(SIGINT, SIG_DFL);
+    ::signal(SIGTERM, SIG_DFL);
+    if (log_fd >= 0) {
+      ::dup2(log_fd, STDOUT_FILENO);
+      ::dup2(log_fd, STDERR_FILENO);
+    }
+    ::execv(cargv[0], cargv.data());
+    ::_exit(127);
+  }
+  // Parent: set the group too (whichever of parent/child runs first wins the race harmlessly).
+  ::setpgid(pid, group == 0 ? pid : group);
+  if (pgid_ == 0) pgid_ = pid;
+  if (log_fd >= 0) ::close(log_fd);
+  children_.push_back({name, pid, true});
+  return pid;
+}
+
+std::optional<ChildExit> ProcessGroup::reap(Child& c, int options) {
+  int status = 0;
+  pid_t r;
+  do {
+    r = ::waitpid(c.pid, &status, options);
+  } while (r < 0 && errno == EINTR);
+  if (r != c.pid) return std::nullopt;
+  c.alive = false;
+  ChildExit e;
+  e.name = c.name;
+  e.pid = c.pid;
+  if (WIFEXITED(status)) {
+    e.exited = true;
+    e.code = WEXITSTATUS(status);
+  } else if (WIFSIGNALED(status)) {
+    e.signal = WTERMSIG(status);
+  }
+  return e;
+}
+
+std::vector<ChildExit> ProcessGroup::poll() {
+  std::vector<ChildExit> out;
+  for (auto& c : children_)
+    if (c.alive)
+      if (auto e = reap(c, WNOHANG)) out.push_back(*e);
+  return out;
+}
+
+std::vector<ChildExit> ProcessGroup::stop(std::chrono::milliseconds grace) {
+  std::vector<ChildExit> out;
+  for (auto& c : children_)
+    if (c.alive) ::kill(c.pid, SIGTERM);
+  auto deadline = std::chrono::steady_clock::now() + grace;
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto ended = poll();
+    out.insert(out.end(), ended.begin(), ended.end());
+    if (running().empty()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  if (pgid_ > 0) ::kill(-pgid_, SIGKILL);  // stragglers, and anything they may have started
+  for (auto& c : children_)
+    if (c.alive)
+      if (auto e = reap(c, 0)) out.push_back(*e);
+  return out;
+}
+
+void ProcessGroup::signal(const std::string& name, int sig) {
+  for (auto& c : children_)
+    if (c.alive && c.name == name) ::kill(c.pid, sig);
+}
+
+std::optional<pid_t> ProcessGroup::pidOf(const std::string& name) const {
+  for (const auto& c : children_)
+    if (c.name == name) return c.pid;
+  return std::nullopt;
+}
+
+std::vector<std::string> ProcessGroup::running() const {
+  std::vector<std::string> r;
+  for (const auto& c : children_)
+    if (c.alive) r.push_back(c.name);
+  return r;
+}
+
+}  // namespace scv::dds

@@ -1,0 +1,144 @@
+#include "scv/dds/service_node.hpp"
+
+#include <csignal>
+#include <cstdlib>
+#include <stdexcept>
+
+namespace scv::dds {
+
+Mode parseMode(const std::string& s) {
+  if (s == "lockstep") return Mode::kLockstep;
+  if (s == "realtime") return Mode::kRealtime;
+  throw std::invalid_argument("mode must be lockstep or realtime, got '" + s + "'");
+}
+const char* toString(Mode m) { return m == Mode::kLockstep ? "lockstep" : "realtime"; }
+
+ServiceArgs parseServiceArgs(int argc, char** argv) {
+  ServiceArgs a;
+  for (int i = 1; i < argc; ++i) {
+    std::string opt = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::invalid_argument(opt + " needs a value");
+      return argv[++i];
+    };
+    if (opt == "--scenario")
+      a.scenario = value();
+    else if (opt == "--domain") {
+      std::string v = value();
+      char* end = nullptr;
+      long d = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end || d < 0 || d > 232) throw std::invalid_argument("--domain must be 0..232, got '" + v + "'");
+      a.domain = static_cast<int>(d);
+    } else if (opt == "--mode")
+      a.mode = parseMode(value());
+    else if (opt == "--run-dir")
+      a.run_dir = value();
+    else if (opt == "--qos")
+      a.qos = value();
+    else
+      throw std::invalid_argument("unknown option '" + opt + "'");
+  }
+  if (a.scenario.empty()) throw std::invalid_argument("--scenario is required");
+  if (a.domain < 0) throw std::invalid_argument("--domain is required");
+  return a;
+}
+
+namespace {
+volatile std::sig_atomic_t g_shutdown = 0;
+extern "C" void onShutdownSignal(int) { g_shutdown = 1; }
+}  // namespace
+
+void installShutdownHandlers() {
+  struct sigaction sa {};
+  sa.sa_handler = onShutdownSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
+}
+bool shutdownRequested() { return g_shutdown != 0; }
+void requestShutdown() { g_shutdown = 1; }
+
+ServiceNode::ServiceNode(const std::string& name, const ServiceArgs& args, bool follows_clock)
+    : name_(name), args_(args), follows_clock_(follows_clock) {
+  participant_ = std::make_unique<Participant>(args.domain, name, args.qos);
+  ack_ = participant_->makeWriter<TickAck>();
+  status_ = participant_->makeWriter<ServiceStatus>();
+  clock_ = participant_->makeReader<BenchClock>();
+  clock_->start(
+      [this](const BenchClock& c, const Reader<BenchClock>::Handle&) {
+        if (c.phase() == static_cast<int>(ClockPhase::kStop)) {
+          stop_seen_ = true;
+        }
+      },
+      {}, follows_clock_);
+  status_sample_.service(name);
+  status_sample_.state(static_cast<int>(ServiceState::kStarting));
+  hb_ = std::thread([this] { heartbeatLoop(); });
+}
+
+ServiceNode::~ServiceNode() {
+  hb_quit_ = true;
+  if (hb_.joinable()) hb_.join();
+  clock_.reset();
+  status_.reset();
+  ack_.reset();
+  participant_.reset();
+}
+
+std::optional<BenchClock> ServiceNode::waitClock() {
+  while (!shutdownRequested()) {
+    if (auto c = clock_->waitNext(kPollSlice)) return c;
+  }
+  return std::nullopt;
+}
+
+std::optional<BenchClock> ServiceNode::waitStart() {
+  while (auto c = waitClock()) {
+    if (c->phase() == static_cast<int>(ClockPhase::kStop)) return c;
+    if (c->epoch_monotonic_ns() > 0) return c;
+  }
+  return std::nullopt;
+}
+
+bool ServiceNode::stopReceived() { return stop_seen_.load(); }
+
+void ServiceNode::ackTick(int64_t tick, double t) {
+  TickAck a;
+  a.header().t_s(t);
+  a.header().tick(tick);
+  a.service(name_);
+  if (!ack_->publish(a)) throw DdsError(name_ + ": cannot publish tick ack " + std::to_string(tick));
+}
+
+void ServiceNode::setState(ServiceState s, const std::string& message) {
+  {
+    std::lock_guard lk(status_m_);
+    status_sample_.state(static_cast<int>(s));
+    status_sample_.message(message.substr(0, 255));
+  }
+  publishStatus();
+}
+
+void ServiceNode::setProgress(uint64_t ticks_done, uint64_t deadline_misses, double last_period_s, double t) {
+  std::lock_guard lk(status_m_);
+  status_sample_.ticks_done(ticks_done);
+  status_sample_.deadline_misses(deadline_misses);
+  status_sample_.last_period_s(last_period_s);
+  status_sample_.header().t_s(t);
+  status_sample_.header().tick(static_cast<int64_t>(ticks_done));
+}
+
+void ServiceNode::publishStatus() {
+  std::lock_guard lk(status_m_);
+  ServiceStatus s = status_sample_;
+  status_->publish(s);
+}
+
+void ServiceNode::heartbeatLoop() {
+  while (!hb_quit_) {
+    publishStatus();
+    for (int i = 0; i < 10 && !hb_quit_; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+}  // namespace scv::dds

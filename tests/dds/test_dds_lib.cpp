@@ -1,0 +1,355 @@
+// Unit tests of the DDS helper library: lockstep barrier, tick arithmetic, CSV format, domain
+// leases, process supervision, the periodic timer, and one typed round trip over DDS.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <thread>
+
+#include "scv/dds/csv.hpp"
+#include "scv/dds/domain_lease.hpp"
+#include "scv/dds/lockstep.hpp"
+#include "scv/dds/participant.hpp"
+#include "scv/dds/periodic_timer.hpp"
+#include "scv/dds/process_group.hpp"
+#include "scv/dds/service_node.hpp"
+
+namespace fs = std::filesystem;
+using namespace scv::dds;
+
+namespace {
+fs::path tempDir(const std::string& name) {
+  fs::path p = fs::temp_directory_path() / ("scv-dds-test-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+std::string readFile(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+TEST(TickBarrier, CompletesOnlyWhenEveryServiceAnswered) {
+  TickBarrier b({"plant", "sensor", "mpc", "gateway"});
+  b.begin(0);
+  b.ack("sensor", 0);
+  b.ack("plant", 0);
+  b.ack("mpc", 0);
+  EXPECT_FALSE(b.complete());
+  EXPECT_EQ(b.missing(), std::vector<std::string>{"gateway"});
+  b.ack("gateway", 0);
+  EXPECT_TRUE(b.complete());
+  b.begin(1);
+  EXPECT_FALSE(b.complete());
+  EXPECT_EQ(b.missing().size(), 4u);
+}
+
+TEST(TickBarrier, KeepsEarlyAcksOfTheNextTick) {
+  TickBarrier b({"a", "b"});
+  b.begin(0);
+  b.ack("a", 0);
+  b.ack("a", 1);  // a is fast: it already answered the next tick
+  b.ack("b", 0);
+  ASSERT_TRUE(b.complete());
+  b.begin(1);
+  EXPECT_EQ(b.missing(), std::vector<std::string>{"b"});
+}
+
+TEST(TickBarrier, RejectsLostReorderedDuplicateAndUnknownAcks) {
+  TickBarrier b({"a", "b"});
+  b.begin(0);
+  EXPECT_THROW(b.ack("c", 0), ProtocolError);
+  b.ack("a", 0);
+  EXPECT_THROW(b.ack("a", 0), ProtocolError);  // duplicate
+  EXPECT_THROW(b.ack("b", 2), ProtocolError);  // two ahead: tick 1 was lost
+  EXPECT_THROW(b.begin(1), ProtocolError);     // tick 0 incomplete
+  b.ack("b", 0);
+  EXPECT_THROW(b.begin(2), ProtocolError);  // ticks must follow each other
+  b.begin(1);
+  EXPECT_THROW(b.ack("a", 0), ProtocolError);  // an ack of a finished tick
+}
+
+TEST(Lockstep, TickTimeIsComputedNotAccumulated) {
+  const double dt = 0.008;
+  double acc = 0.0;
+  for (int k = 0; k < 1000; ++k) acc += dt;
+  EXPECT_NE(acc, 1000 * dt);  // accumulation drifts in binary
+  EXPECT_EQ(tickTime(1000, dt), 1000 * dt);
+  EXPECT_EQ(tickCount(1.0, 0.008), 125);  // 1.0 / 0.008 = 124.99999999999999
+  EXPECT_EQ(tickCount(2.0, 0.004), 500);
+  EXPECT_THROW(tickCount(1.0, 0.0), ProtocolError);
+}
+
+TEST(Csv, NumbersRoundTripExactly) {
+  for (double v : {0.1, 1.0 / 3.0, -2.5e-300, 6.02214076e23, 0.0, -0.0, 1e-7, 123456789.125}) {
+    std::string s;
+    appendNumber(s, v);
+    double back = 0;
+    auto r = std::from_chars(s.data(), s.data() + s.size(), back);
+    ASSERT_EQ(r.ec, std::errc()) << s;
+    EXPECT_EQ(std::signbit(back), std::signbit(v));
+    EXPECT_EQ(back, v) << s;
+  }
+  std::string s;
+  appendNumber(s, std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(s, "nan");
+}
+
+TEST(Csv, TextFieldsAreQuotedOnlyWhenNeeded) {
+  std::string s;
+  appendText(s, "plain");
+  s += '|';
+  appendText(s, "a,b \"c\"");
+  EXPECT_EQ(s, "plain|\"a,b \"\"c\"\"\"");
+}
+
+TEST(Csv, HeaderHasUnitsAndRowMatchesIt) {
+  PlantTruth p;
+  p.header().t_s(0.016);
+  p.header().tick(2);
+  p.header().seq(2);
+  p.header().source("plant");
+  p.z_m(0.25);
+  p.contact(1);
+  std::string row;
+  csvRow(row, p);
+  EXPECT_EQ(std::string(csvHeader<PlantTruth>()).substr(0, 24), "t_s,tick,seq,source,z_m,");
+  EXPECT_EQ(row, "0.016,2,2,plant,0.25,0,0,0,0,1,0,0,0");
+  auto count = [](const std::string& s) { return std::count(s.begin(), s.end(), ','); };
+  EXPECT_EQ(count(row), count(csvHeader<PlantTruth>()));
+  ControlCommand c;
+  std::string crow;
+  csvRow(crow, c);
+  EXPECT_EQ(count(crow), count(csvHeader<ControlCommand>()));
+  // the wall-clock solve time is not part of the deterministic command file
+  EXPECT_EQ(std::string(csvHeader<ControlCommand>()).find("solve_time"), std::string::npos);
+  SensorSample ss;
+  std::string srow;
+  csvRow(srow, ss);
+  EXPECT_EQ(count(srow), count(csvHeader<SensorSample>()));
+  ActuatorState as;
+  std::string arow;
+  csvRow(arow, as);
+  EXPECT_EQ(count(arow), count(csvHeader<ActuatorState>()));
+}
+
+TEST(CsvFile, WritesHeaderAndLinesAndFlushesOnClose) {
+  auto dir = tempDir("csvfile");
+  {
+    CsvFile f((dir / "x.csv").string(), "a_s,b_m", std::chrono::hours(1));
+    f.writeLine("1,2");
+    f.writeLine("3,4");
+    EXPECT_EQ(f.lines(), 2u);
+    // flush interval not reached: only the header is guaranteed on disk before flush()
+    f.flush();
+    EXPECT_EQ(readFile(dir / "x.csv"), "a_s,b_m\n1,2\n3,4\n");
+    f.writeLine("5,6");
+  }
+  EXPECT_EQ(readFile(dir / "x.csv"), "a_s,b_m\n1,2\n3,4\n5,6\n");
+  EXPECT_THROW(CsvFile("/nonexistent-dir/x.csv", "a"), std::runtime_error);
+  fs::remove_all(dir);
+}
+
+TEST(DomainLease, ExplicitIdIsExclusiveUntilReleased) {
+  auto dir = tempDir("lease");
+  {
+    auto a = DomainLease::acquire(150, dir.string());
+    EXPECT_EQ(a.id(), 150);
+    EXPECT_THROW(DomainLease::acquire(150, dir.string()), DomainBusy);
+  }
+  EXPECT_NO_THROW(DomainLease::acquire(150, dir.string()));
+  EXPECT_THROW(DomainLease::acquire(233, dir.string()), std::invalid_argument);
+  EXPECT_THROW(DomainLease::acquire(-1, dir.string()), std::invalid_argument);
+  fs::remove_all(dir);
+}
+
+TEST(DomainLease, AutoPicksDistinctFreeIds) {
+  auto dir = tempDir("lease-auto");
+  auto a = DomainLease::acquire(std::nullopt, dir.string());
+  auto b = DomainLease::acquire(std::nullopt, dir.string());
+  EXPECT_EQ(a.id(), DomainLease::kAutoFirst);
+  EXPECT_EQ(b.id(), DomainLease::kAutoFirst + 1);
+  EXPECT_THROW(DomainLease::acquire(a.id(), dir.string()), DomainBusy);
+  fs::remove_all(dir);
+}
+
+TEST(DomainLease, LockOfAKilledHolderIsReleased) {
+  auto dir = tempDir("lease-kill");
+  int ready[2];
+  ASSERT_EQ(pipe(ready), 0);
+  pid_t pid = fork();
+  if (pid == 0) {
+    auto l = DomainLease::acquire(160, dir.string());
+    char c = 'x';
+    (void)!write(ready[1], &c, 1);
+    pause();
+    _exit(0);
+  }
+  char c;
+  ASSERT_EQ(read(ready[0], &c, 1), 1);
+  EXPECT_THROW(DomainLease::acquire(160, dir.string()), DomainBusy);
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  EXPECT_NO_THROW(DomainLease::acquire(160, dir.string()));
+  fs::remove_all(dir);
+}
+
+TEST(ProcessGroup, ReportsExitCodesAndSignals) {
+  ProcessGroup g;
+  g.spawn("ok", {"/bin/sh", "-c", "exit 0"});
+  g.spawn("fails", {"/bin/sh", "-c", "exit 3"});
+  g.spawn("sleeper", {"/bin/sleep", "30"});
+  std::vector<ChildExit> ended;
+  for (int i = 0; i < 200 && ended.size() < 2; ++i) {
+    auto e = g.poll();
+    ended.insert(ended.end(), e.begin(), e.end());
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(ended.size(), 2u);
+  for (const auto& e : ended) {
+    if (e.name == "ok") EXPECT_TRUE(e.ok());
+    if (e.name == "fails") {
+      EXPECT_TRUE(e.exited);
+      EXPECT_EQ(e.code, 3);
+    }
+  }
+  EXPECT_EQ(g.running(), std::vector<std::string>{"sleeper"});
+  g.signal("sleeper", SIGKILL);
+  auto rest = g.stop(std::chrono::milliseconds(1000));
+  ASSERT_EQ(rest.size(), 1u);
+  EXPECT_FALSE(rest[0].exited);
+  EXPECT_EQ(rest[0].signal, SIGKILL);
+  EXPECT_NE(rest[0].describe().find("signal 9"), std::string::npos);
+}
+
+TEST(ProcessGroup, StopEscalatesToSigkillAndChildrenShareOneGroup) {
+  ProcessGroup g;
+  pid_t a = g.spawn("ignores-term", {"/bin/sh", "-c", "trap '' TERM; sleep 30 & wait; sleep 30"});
+  pid_t b = g.spawn("sleeper", {"/bin/sleep", "30"});
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(getpgid(a), g.pgid());
+  EXPECT_EQ(getpgid(b), g.pgid());
+  EXPECT_NE(g.pgid(), getpgrp());
+  auto t0 = std::chrono::steady_clock::now();
+  auto ended = g.stop(std::chrono::milliseconds(300));
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(3));
+  EXPECT_EQ(ended.size(), 2u);
+  EXPECT_TRUE(g.running().empty());
+  // Nothing is left in the group, grandchildren included (those are reaped by init, so allow a moment).
+  bool group_gone = false;
+  for (int i = 0; i < 200 && !group_gone; ++i) {
+    group_gone = kill(-g.pgid(), 0) != 0;
+    if (!group_gone) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_TRUE(group_gone);
+}
+
+TEST(ProcessGroup, ChildrenDieWithTheSupervisor) {
+  // A stand-in supervisor starts a child and is then SIGKILLed: PR_SET_PDEATHSIG must take the child.
+  int fds[2];
+  ASSERT_EQ(pipe(fds), 0);
+  pid_t sup = fork();
+  if (sup == 0) {
+    close(fds[0]);
+    ProcessGroup g;
+    pid_t child = g.spawn("sleeper", {"/bin/sleep", "30"});
+    (void)!write(fds[1], &child, sizeof child);
+    pause();
+    _exit(0);
+  }
+  close(fds[1]);
+  pid_t child = 0;
+  ASSERT_EQ(read(fds[0], &child, sizeof child), (ssize_t)sizeof child);
+  kill(sup, SIGKILL);
+  waitpid(sup, nullptr, 0);
+  bool gone = false;
+  for (int i = 0; i < 200 && !gone; ++i) {
+    gone = kill(child, 0) != 0;  // the child is reparented and reaped by init once killed
+    if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_TRUE(gone);
+}
+
+TEST(ProcessGroup, MissingBinaryIsAnError) {
+  ProcessGroup g;
+  EXPECT_THROW(g.spawn("nope", {"/nonexistent/scv-nothing"}), std::runtime_error);
+}
+
+TEST(PeriodicTimer, WakesOnAbsoluteDeadlinesAndCountsMisses) {
+  const int64_t T = 2'000'000;  // 2 ms
+  const int64_t epoch = monotonicNowNs() + 5'000'000;
+  PeriodicTimer timer(T, epoch);
+  EXPECT_EQ(timer.waitNext(), 0);
+  EXPECT_GE(monotonicNowNs(), epoch);
+  EXPECT_EQ(timer.waitNext(), 1);
+  EXPECT_GE(monotonicNowNs(), epoch + T);
+  EXPECT_EQ(timer.deadlineMisses(), 0u);
+  // overrun period 1 by ~3 periods: one miss, and the missed periods are skipped
+  sleepUntilNs(timer.startOf(1) + 3 * T + T / 2);
+  int64_t k = timer.waitNext();
+  EXPECT_EQ(timer.deadlineMisses(), 1u);
+  EXPECT_EQ(k, 5);
+  EXPECT_EQ(timer.elapsedPeriods(), 4);
+  EXPECT_GE(monotonicNowNs(), timer.startOf(5));
+}
+
+TEST(ServiceArgs, ParsesAndRejects) {
+  const char* ok[] = {"x", "--scenario", "s.yaml", "--domain", "17", "--mode", "realtime", "--run-dir", "/tmp/r"};
+  auto a = parseServiceArgs(9, const_cast<char**>(ok));
+  EXPECT_EQ(a.scenario, "s.yaml");
+  EXPECT_EQ(a.domain, 17);
+  EXPECT_EQ(a.mode, Mode::kRealtime);
+  EXPECT_EQ(a.run_dir, "/tmp/r");
+  const char* bad_domain[] = {"x", "--scenario", "s", "--domain", "300"};
+  EXPECT_THROW(parseServiceArgs(5, const_cast<char**>(bad_domain)), std::invalid_argument);
+  const char* bad_mode[] = {"x", "--scenario", "s", "--domain", "1", "--mode", "fast"};
+  EXPECT_THROW(parseServiceArgs(7, const_cast<char**>(bad_mode)), std::invalid_argument);
+  const char* missing[] = {"x", "--domain", "1"};
+  EXPECT_THROW(parseServiceArgs(3, const_cast<char**>(missing)), std::invalid_argument);
+  const char* unknown[] = {"x", "--scenario", "s", "--domain", "1", "--fast"};
+  EXPECT_THROW(parseServiceArgs(6, const_cast<char**>(unknown)), std::invalid_argument);
+}
+
+// One typed sample over DDS on the loopback-only profile: seq/source are stamped, values arrive intact.
+TEST(DdsRoundTrip, ReliableSampleArrivesStampedAndNothingInDevShm) {
+  auto before = std::distance(fs::directory_iterator("/dev/shm"), fs::directory_iterator{});
+  {
+    Participant pub(201, "test-pub");
+    Participant sub(201, "test-sub");
+    auto reader = sub.makeReader<SensorSample>();
+    reader->start();
+    auto writer = pub.makeWriter<SensorSample>();
+    ASSERT_TRUE(writer->waitMatched(1, std::chrono::seconds(5)));
+    ASSERT_TRUE(reader->waitMatched(1, std::chrono::seconds(5)));
+    for (int k = 0; k < 3; ++k) {
+      SensorSample s;
+      s.header().t_s(0.008 * k);
+      s.header().tick(k);
+      s.value({1.0 * k, 0.5, -0.25, std::numeric_limits<double>::quiet_NaN()});
+      s.valid({true, true, true, false});
+      ASSERT_TRUE(writer->publish(s));
+    }
+    for (int k = 0; k < 3; ++k) {
+      auto s = reader->waitNext(std::chrono::seconds(5));
+      ASSERT_TRUE(s.has_value());
+      EXPECT_EQ(s->header().seq(), static_cast<uint64_t>(k));
+      EXPECT_EQ(s->header().tick(), k);
+      EXPECT_EQ(std::string(s->header().source().c_str()), "test-pub");
+      EXPECT_EQ(s->value()[0], 1.0 * k);
+      EXPECT_TRUE(std::isnan(s->value()[3]));
+      EXPECT_FALSE(s->valid()[3]);
+    }
+    auto after_open = std::distance(fs::directory_iterator("/dev/shm"), fs::directory_iterator{});
+    EXPECT_EQ(after_open, before) << "the QoS profile must keep Fast DDS out of /dev/shm";
+  }
+}
