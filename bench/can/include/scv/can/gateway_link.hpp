@@ -1,0 +1,143 @@
+#pragma once
+// The actuator gateway's side of the CAN bus: encodes fin commands (FIN_CMD) and heartbeats onto a
+// SocketCAN interface and decodes the servo's feedback (ACT_FB). Plain library, no DDS.
+// Error handling (all counted in stats(), none fatal, the caller's loop keeps running):
+//  - interface missing or down: sends fail fast with a clear lastError(); the link retries to open
+//    every reopen_period_s and recovers when the interface is back (iface_down_events/recoveries);
+//  - transmit queue full (ENOBUFS, or EAGAIN on the socket buffer): bounded retry, then the frame is
+//    dropped and counted; the loop never blocks longer than max_tx_retries * tx_retry_backoff_s;
+//  - foreign ids and malformed frames (wrong dlc, RTR, bad size): ignored and counted;
+//  - feedback with a CRC error: values discarded, counted, reported (crc_ok = false);
+//  - feedback counter not in sequence: values used (they are the newest), flagged and counted.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "scv/can/can_socket.hpp"
+#include "scv/can/candump_log.hpp"
+#include "scv/can/protocol.hpp"
+
+namespace YAML { class Node; }
+
+namespace scv::can {
+
+struct CanLinkConfig {
+  bool enabled = false;
+  std::string iface = "vcan0";
+  std::string dbc_path;                   // resolved path of the DBC
+  double feedback_timeout_s = 0.05;       // how long poll(wait) waits for feedback; staleness bound
+  int max_tx_retries = 3;                 // on ENOBUFS/EAGAIN, per frame
+  double tx_retry_backoff_s = 0.0002;
+  double reopen_period_s = 0.2;           // how often a down/missing interface is retried
+  double heartbeat_period_s = 0.1;        // bench time between GW_HEARTBEAT frames (0: none)
+  bool log = true;                        // frame log to <run dir>/can.log
+};
+
+// The scenario's can: section. Keys: enabled, iface, dbc (relative paths are resolved against the
+// repository root `source_dir`), feedback_timeout_s, max_tx_retries, tx_retry_backoff_s,
+// reopen_period_s, heartbeat_period_s, log, and servo (the fin-servo emulator's section, see
+// servo_model.hpp; not read here). Unknown or ill-typed keys throw CanConfigError
+// "FILE:LINE: can.KEY: ...".
+CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file, const std::string& source_dir);
+
+struct ActuatorFeedback {
+  ActuatorFeedbackValues values;  // measured positions, status bits, counter
+  bool crc_ok = true;             // false: values must not be used (they are still decoded, for logs)
+  bool counter_ok = true;         // false: a frame was lost or repeated since the previous one
+  bool in_range = true;           // false: a value outside the DBC range (saturated to it)
+  double rx_time = 0.0;           // monotonic clock at reception, s
+  bool usable() const { return crc_ok; }
+};
+
+struct CanLinkStats {
+  uint64_t tx_frames = 0;            // frames accepted by the kernel (commands + heartbeats)
+  uint64_t tx_commands = 0;
+  uint64_t tx_heartbeats = 0;
+  uint64_t tx_dropped_enobufs = 0;   // dropped after the bounded retry (ENOBUFS/EAGAIN)
+  uint64_t tx_retries = 0;
+  uint64_t tx_failed_down = 0;       // not sent: interface down/missing
+  uint64_t tx_failed_other = 0;
+  uint64_t tx_failed_injected = 0;   // not sent: transmit-failure switch on (fault injection)
+  uint64_t commands_saturated = 0;   // a deflection clamped to the signal range
+  uint64_t commands_invalid = 0;     // NaN/Inf command: last valid command re-sent instead
+  uint64_t rx_frames = 0;
+  uint64_t rx_feedback = 0;          // ACT_FB frames decoded (including CRC/counter errors)
+  uint64_t rx_foreign = 0;           // ids the gateway does not consume
+  uint64_t rx_malformed = 0;         // ACT_FB with wrong dlc/RTR, or a frame of bad size
+  uint64_t rx_crc_errors = 0;
+  uint64_t rx_counter_errors = 0;
+  uint64_t rx_out_of_range = 0;
+  uint64_t feedback_timeouts = 0;    // poll(wait > 0) returned without feedback
+  uint64_t iface_down_events = 0;    // transitions up -> down/missing (and a missing one at start)
+  uint64_t iface_recoveries = 0;     // transitions down -> up
+};
+
+struct CanPollResult {
+  std::vector<ActuatorFeedback> feedback;  // in arrival order
+  bool iface_up = false;
+};
+
+struct SendResult {
+  bool sent = false;
+  EncodeFlags flags;
+  int error = 0;  // errno of the last failed attempt (0 when sent)
+};
+
+class GatewayCanLink {
+ public:
+  // `socket` defaults to a SocketCAN raw socket, `clock` to the system monotonic clock. The log is
+  // written to log_path when non-empty (the gateway passes <run dir>/can.log). Never throws for a
+  // missing interface (that is reported and retried); throws CanConfigError for a bad DBC.
+  GatewayCanLink(const CanLinkConfig& config, const std::string& log_path = "",
+                 std::unique_ptr<CanSocket> socket = nullptr, Clock* clock = nullptr);
+  ~GatewayCanLink();
+
+  // Encodes and sends one FIN_CMD (t: bench time, s; also schedules heartbeats). NaN/Inf deflections
+  // are not encoded: the last valid command is re-sent (counted in commands_invalid).
+  SendResult sendFinCommand(double t, const Vec2& deflections);
+  // Drains received frames. With wait_s > 0, waits up to wait_s for at least one ACT_FB frame
+  // (lockstep: the servo answers each command); a wait that ends without one counts a timeout.
+  CanPollResult poll(double wait_s = 0.0);
+
+  // The last usable feedback (CRC ok), if any.
+  const std::optional<ActuatorFeedback>& latestFeedback() const { return latest_; }
+  const CanLinkStats& stats() const { return stats_; }
+  bool ifaceUp() const { return up_; }
+  const std::string& lastError() const { return last_error_; }  // "" while healthy
+  const CanProtocol& protocol() const { return protocol_; }
+  const CanLinkConfig& config() const { return cfg_; }
+
+  // Fault injection ("CAN transmit failure"): while on, no frame is handed to the socket; each
+  // attempt counts in tx_failed_injected as a failed transmission.
+  void setTransmitFailure(bool on) { tx_fail_injected_ = on; }
+  bool transmitFailure() const { return tx_fail_injected_; }
+
+ private:
+  bool ensureOpen();
+  void markDown(int err, const char* during);
+  int transmit(const CanFrame& frame);
+  void handleFrame(const CanFrame& frame, CanPollResult& out);
+
+  CanLinkConfig cfg_;
+  CanProtocol protocol_;
+  std::unique_ptr<CanSocket> socket_;
+  Clock& clock_;
+  std::unique_ptr<CanLogWriter> log_;  // null: no frame log
+  CanLinkStats stats_;
+  bool up_ = false;
+  bool ever_up_ = false;
+  bool down_reported_ = false;
+  double next_reopen_ = 0.0;
+  std::string last_error_;
+  bool tx_fail_injected_ = false;
+  uint8_t cmd_counter_ = 0;
+  uint8_t hb_counter_ = 0;
+  std::optional<Vec2> last_valid_cmd_;
+  std::optional<double> next_heartbeat_t_;
+  std::optional<uint8_t> last_fb_counter_;
+  std::optional<ActuatorFeedback> latest_;
+};
+
+}  // namespace scv::can

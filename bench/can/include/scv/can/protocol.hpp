@@ -1,0 +1,94 @@
+#pragma once
+// The bench's fin-servo protocol on top of the DBC: fin command (gateway -> servo), actuator
+// feedback (servo -> gateway) and gateway heartbeat. Message and signal names are fixed here; ids,
+// layout and scaling come from the DBC. Every frame carries a 4-bit AliveCounter and a Crc8 byte
+// (CRC-8 SAE J1850 over all other data bytes, in order).
+#include <Eigen/Dense>
+#include <cstdint>
+#include <string>
+
+#include "scv/can/codec.hpp"
+#include "scv/can/dbc.hpp"
+#include "scv/can/frame.hpp"
+
+namespace scv::can {
+
+using Vec2 = Eigen::Vector2d;  // [delta_f, delta_c], rad (same type as scv::model::Vec2)
+
+inline constexpr const char* kFinCommandMessage = "FIN_CMD";
+inline constexpr const char* kFeedbackMessage = "ACT_FB";
+inline constexpr const char* kHeartbeatMessage = "GW_HEARTBEAT";
+
+struct FinCommand {
+  Vec2 deflection = Vec2::Zero();   // rad, as encoded (after saturation and quantisation)
+  bool saturated_flag = false;      // CmdSaturated signal
+  uint8_t counter = 0;
+};
+
+struct ServoStatus {
+  bool fin_travel_limit = false, cav_travel_limit = false;
+  bool fin_rate_limit = false, cav_rate_limit = false;
+  bool cmd_timeout = false, cmd_rejected = false, servo_fault = false;
+};
+
+struct ActuatorFeedbackValues {
+  Vec2 measured = Vec2::Zero();  // rad
+  ServoStatus status;
+  uint8_t counter = 0;
+};
+
+struct Heartbeat {
+  int state = 0;  // 0 init, 1 running, 2 degraded
+  uint8_t counter = 0;
+  uint32_t tx_dropped = 0;  // saturates at the signal maximum
+  uint32_t rx_errors = 0;
+};
+
+// What a received frame's checks found.
+struct FrameCheck {
+  bool length_ok = true;  // dlc equals the DBC's and the frame is not RTR
+  bool crc_ok = true;
+  bool in_range = true;   // every decoded value inside the DBC's [min, max]
+  bool ok() const { return length_ok && crc_ok && in_range; }
+};
+
+struct EncodeFlags {
+  bool saturated_f = false, saturated_c = false;
+  bool invalid = false;  // a NaN/Inf input (the caller must not send such a frame)
+};
+
+class CanProtocol {
+ public:
+  // Throws CanConfigError (naming the DBC file) if a message or signal the protocol needs is missing
+  // or if a Crc8/AliveCounter signal has the wrong shape.
+  explicit CanProtocol(const Dbc& dbc);
+
+  uint32_t finCommandId() const { return cmd_.def().id; }
+  uint32_t feedbackId() const { return fb_.def().id; }
+  uint32_t heartbeatId() const { return hb_.def().id; }
+  const Dbc& dbc() const { return dbc_; }
+
+  CanFrame encodeFinCommand(const Vec2& deflection, uint8_t counter, EncodeFlags* flags = nullptr) const;
+  FinCommand decodeFinCommand(const CanFrame& frame, FrameCheck* check) const;
+
+  CanFrame encodeFeedback(const ActuatorFeedbackValues& fb, EncodeFlags* flags = nullptr) const;
+  ActuatorFeedbackValues decodeFeedback(const CanFrame& frame, FrameCheck* check) const;
+
+  CanFrame encodeHeartbeat(const Heartbeat& hb) const;
+  Heartbeat decodeHeartbeat(const CanFrame& frame, FrameCheck* check) const;
+
+  // Recomputes and stores the Crc8 of a frame of one of the three messages (for tests and tools).
+  void sealCrc(CanFrame& frame) const;
+
+ private:
+  const MessageCodec& codecFor(const CanFrame& f) const;
+  FrameCheck check(const MessageCodec& codec, const CanFrame& frame) const;
+
+  Dbc dbc_;
+  MessageCodec cmd_, fb_, hb_;
+};
+
+// Counter continuity: a frame is in sequence if its counter is the previous one + 1 (mod 16).
+inline bool counterInSequence(uint8_t previous, uint8_t current) { return current == ((previous + 1) & 0x0F); }
+
+}  // namespace scv::can

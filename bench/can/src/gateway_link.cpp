@@ -1,0 +1,282 @@
+#include "scv/can/gateway_link.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+
+namespace scv::can {
+
+namespace {
+
+bool isDownError(int e) { return e == ENETDOWN || e == ENODEV || e == ENXIO || e == ENETUNREACH || e == EBADF; }
+
+std::string describe(int e) {
+  switch (e) {
+    case ENODEV: return "no such interface";
+    case ENETDOWN: return "interface is down";
+    case EAFNOSUPPORT: return "kernel has no CAN support (AF_CAN)";
+    default: return std::strerror(e);
+  }
+}
+
+std::string lineOf(const std::string& file, const YAML::Node& n) {
+  return file + ":" + std::to_string(n.Mark().line + 1);
+}
+
+}  // namespace
+
+CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file, const std::string& source_dir) {
+  CanLinkConfig c;
+  c.dbc_path = (std::filesystem::path(source_dir) / "config/can/supercav.dbc").string();
+  if (!can || can.IsNull()) return c;
+  if (!can.IsMap()) throw CanConfigError(lineOf(file, can) + ": can: must be a map");
+  for (const auto& kv : can) {
+    const std::string key = kv.first.as<std::string>();
+    const YAML::Node& v = kv.second;
+    const std::string where = lineOf(file, v) + ": can." + key;
+    auto number = [&](double min_allowed) {
+      double d = 0;
+      try {
+        d = v.as<double>();
+      } catch (const YAML::Exception&) {
+        throw CanConfigError(where + ": expected a number");
+      }
+      if (!std::isfinite(d) || d < min_allowed) {
+        std::ostringstream os;
+        os << where << ": must be a finite number >= " << min_allowed;
+        throw CanConfigError(os.str());
+      }
+      return d;
+    };
+    auto boolean = [&]() {
+      try {
+        return v.as<bool>();
+      } catch (const YAML::Exception&) {
+        throw CanConfigError(where + ": expected true or false");
+      }
+    };
+    auto string = [&]() {
+      if (!v.IsScalar() || v.Scalar().empty()) throw CanConfigError(where + ": expected a non-empty string");
+      return v.Scalar();
+    };
+    if (key == "enabled") c.enabled = boolean();
+    else if (key == "iface") {
+      c.iface = string();
+      if (c.iface.size() >= 16) throw CanConfigError(where + ": interface name longer than 15 characters");
+    } else if (key == "dbc") {
+      const std::filesystem::path p(string());
+      c.dbc_path = (p.is_absolute() ? p : std::filesystem::path(source_dir) / p).string();
+    } else if (key == "feedback_timeout_s") c.feedback_timeout_s = number(0.0);
+    else if (key == "max_tx_retries") {
+      const double d = number(0.0);
+      if (d != std::floor(d) || d > 100) throw CanConfigError(where + ": must be an integer in 0..100");
+      c.max_tx_retries = static_cast<int>(d);
+    } else if (key == "tx_retry_backoff_s") c.tx_retry_backoff_s = number(0.0);
+    else if (key == "reopen_period_s") c.reopen_period_s = number(0.0);
+    else if (key == "heartbeat_period_s") c.heartbeat_period_s = number(0.0);
+    else if (key == "log") c.log = boolean();
+    else if (key == "servo") {
+      // Read by the fin-servo emulator (parseServoConfig).
+    } else {
+      throw CanConfigError(lineOf(file, kv.first) + ": can." + key +
+                           ": unknown key (valid: enabled, iface, dbc, feedback_timeout_s, max_tx_retries, "
+                           "tx_retry_backoff_s, reopen_period_s, heartbeat_period_s, log, servo)");
+    }
+  }
+  if (c.max_tx_retries > 0 && c.max_tx_retries * c.tx_retry_backoff_s > 0.004)
+    throw CanConfigError(file + ": can.max_tx_retries * can.tx_retry_backoff_s exceeds 4 ms (half a control period)");
+  return c;
+}
+
+GatewayCanLink::GatewayCanLink(const CanLinkConfig& config, const std::string& log_path, std::unique_ptr<CanSocket> socket,
+                               Clock* clock)
+    : cfg_(config),
+      protocol_(loadDbc(config.dbc_path)),
+      socket_(socket ? std::move(socket) : makeSocketCanSocket()),
+      clock_(clock ? *clock : systemClock()) {
+  // Throws with the path if the run directory is not writable.
+  if (!log_path.empty()) log_ = std::make_unique<CanLogWriter>(log_path);
+  ensureOpen();
+}
+
+GatewayCanLink::~GatewayCanLink() = default;
+
+void GatewayCanLink::markDown(int err, const char* during) {
+  socket_->close();
+  up_ = false;
+  if (!down_reported_) {
+    ++stats_.iface_down_events;
+    down_reported_ = true;
+  }
+  std::ostringstream os;
+  os << "CAN interface " << cfg_.iface << ": " << describe(err) << " (" << during << "); retrying every "
+     << cfg_.reopen_period_s << " s";
+  last_error_ = os.str();
+  next_reopen_ = clock_.now() + cfg_.reopen_period_s;
+}
+
+bool GatewayCanLink::ensureOpen() {
+  if (up_ && socket_->isOpen()) return true;
+  if (down_reported_ && clock_.now() < next_reopen_) return false;
+  const int err = socket_->open(cfg_.iface);
+  if (err != 0) {
+    markDown(err, "open");
+    return false;
+  }
+  up_ = true;
+  if (down_reported_) ++stats_.iface_recoveries;
+  down_reported_ = false;
+  ever_up_ = true;
+  last_error_.clear();
+  return true;
+}
+
+int GatewayCanLink::transmit(const CanFrame& frame) {
+  if (tx_fail_injected_) {
+    ++stats_.tx_failed_injected;
+    return ECANCELED;
+  }
+  if (!ensureOpen()) {
+    ++stats_.tx_failed_down;
+    return ENETDOWN;
+  }
+  int err = socket_->send(frame);
+  // ENOBUFS: the interface's queue (qdisc) is full; EAGAIN: the socket's send buffer is. Both clear
+  // as the bus drains, so a few short retries recover most frames without stalling the loop.
+  for (int r = 0; (err == ENOBUFS || err == EAGAIN) && r < cfg_.max_tx_retries; ++r) {
+    ++stats_.tx_retries;
+    clock_.sleepFor(cfg_.tx_retry_backoff_s);
+    err = socket_->send(frame);
+  }
+  if (err == 0) {
+    ++stats_.tx_frames;
+    if (log_) log_->write(cfg_.iface, frame);
+    return 0;
+  }
+  if (err == ENOBUFS || err == EAGAIN) {
+    ++stats_.tx_dropped_enobufs;
+  } else if (isDownError(err)) {
+    ++stats_.tx_failed_down;
+    markDown(err, "send");
+  } else {
+    ++stats_.tx_failed_other;
+    last_error_ = "CAN interface " + cfg_.iface + ": send: " + describe(err);
+  }
+  return err;
+}
+
+SendResult GatewayCanLink::sendFinCommand(double t, const Vec2& deflections) {
+  SendResult res;
+  Vec2 cmd = deflections;
+  if (!std::isfinite(cmd[0]) || !std::isfinite(cmd[1])) {
+    // Never encode NaN/Inf: hold the last valid command (or neutral if there was none) so that the
+    // servo keeps receiving a sequence of valid frames.
+    ++stats_.commands_invalid;
+    res.flags.invalid = true;
+    cmd = last_valid_cmd_.value_or(Vec2::Zero());
+  } else {
+    last_valid_cmd_ = cmd;
+  }
+  EncodeFlags flags;
+  const CanFrame frame = protocol_.encodeFinCommand(cmd, cmd_counter_, &flags);
+  res.flags.saturated_f = flags.saturated_f;
+  res.flags.saturated_c = flags.saturated_c;
+  if (flags.saturated_f || flags.saturated_c) ++stats_.commands_saturated;
+  cmd_counter_ = (cmd_counter_ + 1) & 0x0F;  // the counter advances even if the frame is lost
+  res.error = transmit(frame);
+  res.sent = res.error == 0;
+  if (res.sent) ++stats_.tx_commands;
+
+  if (cfg_.heartbeat_period_s > 0 && (!next_heartbeat_t_ || t >= *next_heartbeat_t_ - 1e-9)) {
+    Heartbeat hb;
+    const bool degraded = !last_error_.empty() || stats_.tx_dropped_enobufs > 0 || stats_.rx_crc_errors > 0;
+    hb.state = degraded ? 2 : 1;
+    hb.counter = hb_counter_;
+    hb_counter_ = (hb_counter_ + 1) & 0x0F;
+    hb.tx_dropped = static_cast<uint32_t>(std::min<uint64_t>(stats_.tx_dropped_enobufs + stats_.tx_failed_down, 65535));
+    hb.rx_errors = static_cast<uint32_t>(
+        std::min<uint64_t>(stats_.rx_crc_errors + stats_.rx_counter_errors + stats_.rx_malformed, 65535));
+    if (transmit(protocol_.encodeHeartbeat(hb)) == 0) ++stats_.tx_heartbeats;
+    next_heartbeat_t_ = (next_heartbeat_t_ ? *next_heartbeat_t_ : t) + cfg_.heartbeat_period_s;
+    if (*next_heartbeat_t_ <= t) next_heartbeat_t_ = t + cfg_.heartbeat_period_s;  // after a long gap
+  }
+  return res;
+}
+
+void GatewayCanLink::handleFrame(const CanFrame& frame, CanPollResult& out) {
+  ++stats_.rx_frames;
+  if (log_) log_->write(cfg_.iface, frame);
+  if (frame.id != protocol_.feedbackId() || frame.extended != protocol_.dbc().findMessage(kFeedbackMessage)->extended) {
+    ++stats_.rx_foreign;
+    return;
+  }
+  FrameCheck chk;
+  ActuatorFeedback fb;
+  fb.values = protocol_.decodeFeedback(frame, &chk);
+  if (!chk.length_ok) {
+    ++stats_.rx_malformed;
+    return;
+  }
+  ++stats_.rx_feedback;
+  fb.rx_time = clock_.now();
+  fb.crc_ok = chk.crc_ok;
+  fb.in_range = chk.in_range;
+  if (!chk.crc_ok) {
+    ++stats_.rx_crc_errors;
+  } else {
+    if (last_fb_counter_ && !counterInSequence(*last_fb_counter_, fb.values.counter)) {
+      fb.counter_ok = false;
+      ++stats_.rx_counter_errors;
+    }
+    last_fb_counter_ = fb.values.counter;
+    if (!chk.in_range) ++stats_.rx_out_of_range;
+    latest_ = fb;
+  }
+  out.feedback.push_back(fb);
+}
+
+CanPollResult GatewayCanLink::poll(double wait_s) {
+  CanPollResult out;
+  if (!ensureOpen()) {
+    if (wait_s > 0) ++stats_.feedback_timeouts;
+    return out;
+  }
+  const double deadline = clock_.now() + wait_s;
+  bool got_feedback = false;
+  while (true) {
+    int timeout_ms = 0;
+    if (wait_s > 0 && !got_feedback) {
+      const double left = deadline - clock_.now();
+      if (left > 0) timeout_ms = std::max(1, static_cast<int>(std::ceil(left * 1000.0)));
+    }
+    CanFrame f;
+    const int err = socket_->receive(f, timeout_ms);
+    if (err == 0) {
+      const size_t before = out.feedback.size();
+      handleFrame(f, out);
+      if (out.feedback.size() > before) got_feedback = true;
+      continue;
+    }
+    if (err == EBADMSG) {
+      ++stats_.rx_frames;
+      ++stats_.rx_malformed;
+      continue;
+    }
+    if (err == EAGAIN) {
+      if (timeout_ms == 0) break;  // nothing more now, and no (more) waiting wanted
+      continue;                    // poll timed out: the next pass computes left <= 0 and exits
+    }
+    if (isDownError(err)) markDown(err, "receive");
+    else last_error_ = "CAN interface " + cfg_.iface + ": receive: " + describe(err);
+    break;
+  }
+  if (wait_s > 0 && !got_feedback) ++stats_.feedback_timeouts;
+  out.iface_up = up_;
+  return out;
+}
+
+}  // namespace scv::can

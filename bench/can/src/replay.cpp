@@ -1,0 +1,126 @@
+#include "scv/can/replay.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+namespace scv::can {
+
+namespace {
+
+[[noreturn]] void badArg(const std::string& what) { throw CanConfigError("scvbench replay: " + what); }
+
+uint32_t parseId(const std::string& s) {
+  size_t used = 0;
+  unsigned long v = 0;
+  try {
+    v = std::stoul(s, &used, 16);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (s.empty() || used != s.size() || v > 0x1FFFFFFFUL) badArg("--ids: '" + s + "' is not a hex CAN id (e.g. 210)");
+  return static_cast<uint32_t>(v);
+}
+
+}  // namespace
+
+ReplayCommandLine parseReplayArgs(const std::vector<std::string>& args) {
+  ReplayCommandLine cl;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) badArg(a + " needs a value");
+      return args[++i];
+    };
+    if (a == "--iface") {
+      cl.options.default_iface = value();
+    } else if (a == "--speed") {
+      const std::string v = value();
+      size_t used = 0;
+      double s = 0;
+      try {
+        s = std::stod(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != v.size() || !std::isfinite(s) || s <= 0) badArg("--speed '" + v + "' must be a number > 0");
+      cl.options.speed = s;
+    } else if (a == "--map") {
+      const std::string v = value();
+      const size_t eq = v.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == v.size()) badArg("--map '" + v + "' must be from=to (logged interface = output interface)");
+      cl.options.iface_map[v.substr(0, eq)] = v.substr(eq + 1);
+    } else if (a == "--ids") {
+      std::string v = value();
+      size_t b = 0;
+      while (b <= v.size()) {
+        size_t e = v.find(',', b);
+        if (e == std::string::npos) e = v.size();
+        cl.options.only_ids.insert(parseId(v.substr(b, e - b)));
+        b = e + 1;
+      }
+    } else if (!a.empty() && a[0] == '-') {
+      badArg("unknown option '" + a + "'");
+    } else if (cl.log_path.empty()) {
+      cl.log_path = a;
+    } else {
+      badArg("unexpected argument '" + a + "' (one LOG only)");
+    }
+  }
+  if (cl.log_path.empty()) badArg("missing LOG (a candump log file)");
+  if (cl.options.default_iface.empty()) badArg("missing --iface IFACE");
+  return cl;
+}
+
+Replayer::Replayer(ReplayOptions options, SocketFactory open_socket, Clock& clock)
+    : opt_(std::move(options)), open_socket_(std::move(open_socket)), clock_(clock) {
+  if (!(opt_.speed > 0) || !std::isfinite(opt_.speed)) throw CanConfigError("replay speed must be > 0");
+}
+
+std::string Replayer::outputIface(const std::string& logged) const {
+  auto it = opt_.iface_map.find(logged);
+  return it == opt_.iface_map.end() ? opt_.default_iface : it->second;
+}
+
+ReplayStats Replayer::play(const std::vector<LogEntry>& log) {
+  ReplayStats st;
+  std::map<std::string, std::unique_ptr<CanSocket>> sockets;
+  for (const auto& e : log) {
+    const std::string out = outputIface(e.iface);
+    if (!sockets.count(out)) {
+      auto s = open_socket_();
+      const int err = s->open(out);
+      if (err != 0) throw std::runtime_error("cannot open CAN interface " + out + ": " + std::strerror(err));
+      sockets[out] = std::move(s);
+    }
+  }
+  if (log.empty()) return st;
+  const int64_t t0_us = log.front().timeUs();
+  const double start = clock_.now();
+  for (const auto& e : log) {
+    if (!opt_.only_ids.empty() && !opt_.only_ids.count(e.frame.id)) {
+      ++st.skipped;
+      continue;
+    }
+    // Integer microseconds from the first frame: exact, whatever the epoch of the timestamps.
+    const double due = start + static_cast<double>(e.timeUs() - t0_us) * 1e-6 / opt_.speed;
+    clock_.sleepUntil(due);
+    const double lateness = clock_.now() - due;
+    if (lateness > 1e-3) ++st.late;
+    st.max_lateness_s = std::max(st.max_lateness_s, lateness);
+    CanSocket& sock = *sockets[outputIface(e.iface)];
+    int err = sock.send(e.frame);
+    for (int r = 0; (err == ENOBUFS || err == EAGAIN) && r < opt_.max_retries; ++r) {
+      ++st.retries;
+      clock_.sleepFor(opt_.retry_backoff_s);
+      err = sock.send(e.frame);
+    }
+    if (err == 0) ++st.sent;
+    else if (err == ENOBUFS || err == EAGAIN) ++st.dropped;
+    else ++st.failed;
+  }
+  return st;
+}
+
+}  // namespace scv::can
