@@ -13,8 +13,8 @@ using Eigen::MatrixXd;
 
 BaselineConfig parseBaselineConfig(const YAML::Node& mpc, const std::string& file) {
   BaselineConfig c;
-  YAML::Node section;
-  if (mpc.IsDefined() && mpc.IsMap()) section = mpc["baseline"];
+  YAML::Node section;  // stays null when absent (a missing key of a const node is not a valid node)
+  if (mpc.IsDefined() && mpc.IsMap() && mpc["baseline"]) section = mpc["baseline"];
   scv::common::ConfigReader r(section, file, "mpc.baseline");
   const std::vector<double> q = r.numbers("q_weights", std::vector<double>{1.0, 0.01, 1.0, 0.001}, 4);
   for (double v : q)

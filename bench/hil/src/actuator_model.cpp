@@ -50,16 +50,16 @@ ActuatorOutput ActuatorModel::step(double dt, const Vec2& commanded) {
         if (target < c.travel_min_rad || target > c.travel_max_rad) out.travel_saturated[i] = true;
         target = std::clamp(target, c.travel_min_rad, c.travel_max_rad);
       }
-      double delta = target - y;
-      if (c.time_constant_s > 0.0) delta *= -std::expm1(-dt / c.time_constant_s);
+      // Without a lag the target is reached exactly (no y + (target - y) rounding).
+      double next = c.time_constant_s > 0.0 ? y - std::expm1(-dt / c.time_constant_s) * (target - y) : target;
       if (c.rate_limit) {
         const double max_delta = c.rate_max_rad_s * dt;
-        if (std::abs(delta) > max_delta) {
-          delta = std::copysign(max_delta, delta);
+        if (std::abs(next - y) > max_delta) {
+          next = y + std::copysign(max_delta, next - y);
           out.rate_saturated[i] = true;
         }
       }
-      y += delta;
+      y = next;
       // A travel range reduced at run time pulls a position outside it back in.
       if (c.travel_limit) y = std::clamp(y, c.travel_min_rad, c.travel_max_rad);
     }

@@ -1,0 +1,146 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "scv/common/config.hpp"
+#include "scv/hil/scenario.hpp"
+
+using scv::common::ConfigError;
+using scv::hil::loadScenario;
+using scv::hil::Scenario;
+
+namespace {
+
+std::string scenarioPath(const std::string& name) { return std::string(SCV_CONFIG_DIR) + "/scenarios/" + name; }
+
+// Writes text to a fresh file in the test's temp dir and returns its path.
+std::string writeTemp(const std::string& name, const std::string& text) {
+  const auto dir = std::filesystem::temp_directory_path() / ("scv_hil_scenario_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / name).string();
+  std::ofstream(path) << text;
+  return path;
+}
+
+// Expects loadScenario to fail with exactly this key and line, naming the file in what().
+void expectError(const std::string& text, const std::string& key, int line, std::vector<std::string> sets = {}) {
+  const std::string path = writeTemp("bad.yaml", text);
+  try {
+    loadScenario(path, sets);
+    FAIL() << "no error for key " << key;
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key, key) << e.what();
+    EXPECT_EQ(e.line, line) << e.what();
+    EXPECT_EQ(e.file, path) << e.what();
+    EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+
+TEST(Scenario, StepFileLoads) {
+  const Scenario s = loadScenario(scenarioPath("step.yaml"));
+  EXPECT_EQ(s.name, "step");
+  EXPECT_EQ(s.duration_s, 1.0);
+  EXPECT_EQ(s.mode, "lockstep");
+  EXPECT_EQ(s.control_period_s, 0.008);
+  EXPECT_EQ(s.sensor_decimation, 1);
+  EXPECT_EQ(s.ticks(), 125);
+  EXPECT_EQ(s.reference.type, "step");
+  EXPECT_EQ(s.reference.amplitude_m, 1.0);
+  EXPECT_EQ(s.controllerName(), "baseline");
+  EXPECT_EQ(s.mpc["horizon"].as<int>(), 3);
+  EXPECT_FALSE(s.actuator.channel[0].travel_limit);
+  EXPECT_EQ(s.sensors.channel[0].noise_std, 0.0);
+}
+
+TEST(Scenario, SineFilesHaveThePaperFrequencies) {
+  const Scenario a = loadScenario(scenarioPath("sine-6pi.yaml"));
+  EXPECT_EQ(a.reference.type, "sine");
+  EXPECT_EQ(a.reference.frequency_hz, 3.0);  // sin(6 pi t) = sin(2 pi 3 t)
+  EXPECT_EQ(a.reference.amplitude_m, 1.0);
+  const Scenario b = loadScenario(scenarioPath("sine-2pi.yaml"));
+  EXPECT_EQ(b.reference.frequency_hz, 1.0);
+}
+
+TEST(Scenario, DefaultsApplyToAnEmptyFileAndAreResolved) {
+  const Scenario s = loadScenario(writeTemp("my-run.yaml", "# nothing\n"));
+  EXPECT_EQ(s.name, "my-run");  // the file's stem
+  EXPECT_EQ(s.duration_s, 1.0);
+  EXPECT_EQ(s.seed, 1u);
+  EXPECT_EQ(s.reference.type, "step");
+  EXPECT_EQ(s.controllerName(), "baseline");
+  EXPECT_EQ(s.resolved["control_period_s"].as<double>(), 0.008);
+  EXPECT_EQ(s.resolved["sensors"]["q"]["noise_std"].as<double>(), 0.0);
+  EXPECT_EQ(s.resolved["actuator"]["fin"]["rate_max_rad_s"].as<double>(), 10.0);
+  EXPECT_EQ(s.resolved["mpc"]["horizon"].as<int>(), 3);
+  EXPECT_TRUE(s.faults.IsSequence());
+  const std::string json = scv::hil::yamlToJson(s.resolved).dump(0);
+  EXPECT_NE(json.find("\"duration_s\":1,"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"enabled\":true"), std::string::npos) << json;
+}
+
+TEST(Scenario, OverridesAreAppliedBeforeValidation) {
+  const Scenario s = loadScenario(scenarioPath("step.yaml"),
+                                  {"duration_s=0.5", "sensors.z.noise_std=0.001", "reference.amplitude_m=2"});
+  EXPECT_EQ(s.duration_s, 0.5);
+  EXPECT_EQ(s.sensors.channel[0].noise_std, 0.001);
+  EXPECT_EQ(s.reference.amplitude_m, 2.0);
+  EXPECT_EQ(s.resolved["duration_s"].as<double>(), 0.5);
+  // an override of an unknown key is rejected like a typo in the file (no line: it came from --set)
+  expectError("duration_s: 1\n", "sensors.zz", 0, {"sensors.zz.noise_std=1"});
+}
+
+TEST(Scenario, DecimationSetsTheTick) {
+  const Scenario s = loadScenario(writeTemp("d.yaml", "control_period_s: 0.008\nsensor_decimation: 4\nduration_s: 0.1\n"));
+  EXPECT_DOUBLE_EQ(s.tickPeriod(), 0.002);
+  EXPECT_EQ(s.ticks(), 50);
+}
+
+TEST(Scenario, UnknownKeysAreReportedWithFileKeyAndLine) {
+  expectError("duration_s: 1.0\nduraton_s: 2\n", "duraton_s", 2);
+  expectError("reference:\n  type: step\n  amplitud_m: 1\n", "reference.amplitud_m", 3);
+  expectError("sensors:\n  z: {noise_std: 0.1}\n  depth: {noise_std: 0.1}\n", "sensors.depth", 3);
+  expectError("actuator:\n  fin:\n    rate_limt: true\n", "actuator.fin.rate_limt", 3);
+  expectError("mpc:\n  controller: baseline\n  baseline:\n    q_weight: [1, 1, 1, 1]\n", "mpc.baseline.q_weight", 4);
+}
+
+TEST(Scenario, IllTypedValuesAreReported) {
+  expectError("name: x\nduration_s: long\n", "duration_s", 2);
+  expectError("seed: 1.5\n", "seed", 1);
+  expectError("sensors:\n  z:\n    enabled: maybe\n", "sensors.z.enabled", 3);
+  expectError("reference: 1.0\n", "reference", 1);
+  expectError("faults: {a: 1}\n", "faults", 1);
+  expectError("vehicle: [1, 2]\n", "vehicle", 1);
+  expectError("mpc:\n  baseline:\n    q_weights: [1, 2]\n", "mpc.baseline.q_weights", 3);
+}
+
+TEST(Scenario, BadValuesAreReported) {
+  expectError("duration_s: -1\n", "duration_s", 1);
+  expectError("mode: fast\n", "mode", 1);
+  expectError("\ncontrol_period_s: 0\n", "control_period_s", 2);
+  expectError("sensor_decimation: 0\n", "sensor_decimation", 1);
+  expectError("reference:\n  type: ramp\n", "reference.type", 2);
+  expectError("reference:\n  type: step\n  frequency_hz: 3\n", "reference.frequency_hz", 3);
+  expectError("reference:\n  type: sine\n  frequency_hz: -3\n", "reference.frequency_hz", 3);
+  expectError("sensors:\n  w: {noise_std: -0.1}\n", "sensors.w.noise_std", 2);
+  expectError("sensors:\n  w: {dropout_probability: 1.5}\n", "sensors.w.dropout_probability", 2);
+  expectError("actuator:\n  cavitator: {travel_min_rad: 0.2, travel_max_rad: 0.1}\n", "actuator.cavitator.travel_max_rad", 2);
+  expectError("mpc:\n  controller: pid\n", "mpc.controller", 2);
+  expectError("mpc:\n  horizon: 0\n", "mpc.horizon", 2);
+  expectError("mpc:\n  baseline: {r_weights: [1, 0]}\n", "mpc.baseline.r_weights", 2);
+}
+
+TEST(Scenario, MissingFileAndSyntaxErrorsAreConfigErrors) {
+  EXPECT_THROW(loadScenario("/nonexistent/scenario.yaml"), ConfigError);
+  const std::string path = writeTemp("syntax.yaml", "a: [1, 2\nb: 3\n");
+  try {
+    loadScenario(path);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.file, path);
+    EXPECT_GT(e.line, 0);
+  }
+  expectError("- 1\n- 2\n", "", 1);
+}
