@@ -1,0 +1,10 @@
+# scv_faults: fault model, schedule, appliers, detectors and ledger. Plain library (no DDS): the
+# services own its appliers and detectors, the run supervisor its process faults and ledger.
+if(NOT TARGET scv_common)
+  message(STATUS "scv_faults: skipped (needs scv_common in SCV_COMPONENTS)")
+  return()
+endif()
+add_library(scv_faults STATIC
+  src/fault_spec.cpp src/fault_schedule.cpp src/appliers.cpp src/ledger.cpp src/detectors.cpp src/fault_cli.cpp)
+target_include_directories(scv_faults PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(scv_faults PUBLIC scv_common yaml-cpp)

@@ -1,0 +1,179 @@
+#pragma once
+// Plain state machines that notice faults and react: the mpc's SampleValidator, the gateway's
+// CommandWatchdog, and monitors for sequence numbers, actuator tracking and model residuals.
+// All take bench time as an argument (no clock of their own), so they are exact in lockstep and
+// testable with a fake clock. Each returns a Detection (for the ledger, published as a bench
+// event) on the transitions worth reporting, not on every sample.
+#include <array>
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "scv/faults/ledger.hpp"
+
+namespace scv::faults {
+
+// ------------------------------------------------------------------ mpc: sample validation
+struct SampleValidatorConfig {
+  // Accepted range per channel z, w, theta, q (m, m/s, rad, rad/s), inclusive.
+  std::array<double, 4> min{-100.0, -50.0, -1.0, -50.0};
+  std::array<double, 4> max{100.0, 50.0, 1.0, 50.0};
+  double hold_max_s = 0.04;  // the last good estimate is used at most this long after it arrived
+  double max_age_s = 0.0;    // > 0: a sample whose time stamp is older than this on arrival is rejected
+  int frozen_samples = 0;    // > 0: a channel repeating exactly the same value this many samples in a row is rejected
+};
+
+enum class EstimateState { kNoData, kValid, kHolding, kStale };
+const char* toString(EstimateState s);
+
+struct SampleVerdict {
+  bool accepted = false;            // this sample is the estimate
+  EstimateState state = EstimateState::kNoData;
+  std::array<double, 4> x{};        // the estimate to use: the sample, the held last good one, or NaN (stale/no data)
+  std::string reason;               // why the sample was rejected ("nan on z", ...); empty if accepted
+  std::optional<Detection> detection;
+  bool usable() const { return state == EstimateState::kValid || state == EstimateState::kHolding; }
+};
+
+// Accept -> kValid. Reject -> kHolding while the last good estimate is at most hold_max_s old,
+// then kStale (x NaN: the controller must not compute with it). The first good sample after that
+// recovers to kValid. A detection is returned for each new (reason, channel) within a rejection
+// episode and on becoming stale; an episode ends with the next accepted sample.
+class SampleValidator {
+ public:
+  explicit SampleValidator(SampleValidatorConfig config = {});
+  // A sample arrived at bench time t_now; sample_t is its time stamp.
+  SampleVerdict onSample(double t_now, double sample_t, const std::array<double, 4>& value,
+                         const std::array<bool, 4>& valid);
+  // A control period passed without a sample.
+  SampleVerdict onNoSample(double t_now);
+  EstimateState state() const { return state_; }
+  uint64_t rejected() const { return rejected_; }
+  const SampleValidatorConfig& config() const { return cfg_; }
+
+ private:
+  SampleVerdict reject(double t_now, const std::string& reason, DetectionSignal sig, const std::string& subject);
+  SampleValidatorConfig cfg_;
+  EstimateState state_ = EstimateState::kNoData;
+  std::array<double, 4> last_good_{};
+  double last_good_t_ = 0.0;
+  bool have_good_ = false;
+  std::set<std::string> reported_;  // "<signal>/<subject>" reported in this episode
+  std::array<double, 4> prev_value_{};
+  std::array<int, 4> repeats_{};
+  bool have_prev_ = false;
+  uint64_t rejected_ = 0;
+};
+
+// ------------------------------------------------------------------ gateway: command watchdog
+enum class FailSafeMode { kHold, kTrim };
+const char* toString(FailSafeMode m);  // "hold", "trim"
+
+struct CommandWatchdogConfig {
+  double period_s = 0.008;        // control period
+  double timeout_periods = 2.0;   // commands missing for more than this many periods -> fail-safe
+  FailSafeMode mode = FailSafeMode::kHold;
+  std::array<double, 2> trim_rad{0.099326, -0.032135};  // [delta_f, delta_c]; u* of docs/model-notes.md
+};
+
+enum class WatchdogState { kWaiting, kActive, kFailSafe };
+const char* toString(WatchdogState s);
+
+struct WatchdogOutput {
+  WatchdogState state = WatchdogState::kWaiting;
+  std::array<double, 2> u{};       // deflections to apply now
+  bool entered_fail_safe = false;  // this update
+  bool recovered = false;          // this update: commands returned after a fail-safe
+  std::optional<Detection> detection;
+};
+
+// kWaiting (no command yet: trim) -> kActive on the first command. kActive -> kFailSafe when no
+// command has arrived for more than timeout_periods * period_s (hold: the last command; trim: the
+// configured trim). kFailSafe -> kActive on the next command (recovery).
+class CommandWatchdog {
+ public:
+  explicit CommandWatchdog(CommandWatchdogConfig config = {});
+  // A command arrived at bench time t_now; command_t is its time stamp. A command stamped older
+  // than the newest one seen is ignored (duplicate or reordered sample).
+  void onCommand(double t_now, double command_t, const std::array<double, 2>& u);
+  // Call every gateway period (and whenever a command arrived) before applying u.
+  WatchdogOutput update(double t_now);
+  WatchdogState state() const { return state_; }
+  uint64_t failSafeEntries() const { return entries_; }
+
+ private:
+  CommandWatchdogConfig cfg_;
+  WatchdogState state_ = WatchdogState::kWaiting;
+  std::array<double, 2> last_u_{};
+  double last_rx_t_ = 0.0;
+  double newest_stamp_ = -1e300;
+  bool fresh_ = false;  // a command arrived since the last update
+  uint64_t entries_ = 0;
+};
+
+// ------------------------------------------------------------------ sequence numbers
+// Per reader and topic: gaps (lost samples), duplicates and out-of-order samples from the
+// SampleHeader.seq. Detections are rate-limited to one per signal per report_interval_s.
+class SequenceMonitor {
+ public:
+  SequenceMonitor(std::string topic, std::string reader, double report_interval_s = 1.0);
+  struct Result {
+    bool deliver = true;  // false for duplicates and for samples older than the newest (drop them)
+    std::optional<Detection> detection;
+  };
+  Result onSample(double t_now, uint64_t seq);
+  uint64_t lost() const { return lost_; }
+  uint64_t duplicates() const { return duplicates_; }
+  uint64_t reordered() const { return reordered_; }
+
+ private:
+  std::optional<Detection> report(double t, DetectionSignal s, const std::string& what);
+  std::string topic_, reader_;
+  double interval_;
+  bool have_ = false;
+  uint64_t newest_ = 0;
+  std::deque<uint64_t> recent_;  // the last 256 sequence numbers seen
+  std::array<double, 3> last_report_{-1e300, -1e300, -1e300};
+  uint64_t lost_ = 0, duplicates_ = 0, reordered_ = 0;
+};
+
+// ------------------------------------------------------------------ actuator tracking
+struct ActuatorTrackingConfig {
+  double tolerance_rad = 0.01;  // |expected - applied| above this ...
+  double persist_s = 0.05;      // ... for longer than this -> detection
+};
+// expected: where a healthy actuator would be (the command clamped to the nominal travel, after
+// its nominal lag if the caller models one). One detection per channel per episode.
+class ActuatorTrackingMonitor {
+ public:
+  explicit ActuatorTrackingMonitor(ActuatorTrackingConfig config = {});
+  std::vector<Detection> update(double t, const std::array<double, 2>& expected, const std::array<double, 2>& applied);
+
+ private:
+  ActuatorTrackingConfig cfg_;
+  std::array<std::optional<double>, 2> since_{};
+  std::array<bool, 2> reported_{};
+};
+
+// ------------------------------------------------------------------ model residual
+struct ResidualMonitorConfig {
+  std::array<double, 4> threshold{0.02, 0.5, 0.02, 0.5};  // |measured - predicted| per channel
+  int persist_samples = 3;                                 // consecutive samples over threshold
+};
+// measured vs the model's one-step prediction (computed by the mpc from its discrete model).
+// One detection per episode (ends after persist_samples consecutive samples within threshold).
+class ResidualMonitor {
+ public:
+  explicit ResidualMonitor(ResidualMonitorConfig config = {});
+  std::optional<Detection> update(double t, const std::array<double, 4>& measured, const std::array<double, 4>& predicted);
+
+ private:
+  ResidualMonitorConfig cfg_;
+  int over_ = 0, under_ = 0;
+  bool in_episode_ = false;
+};
+
+}  // namespace scv::faults
