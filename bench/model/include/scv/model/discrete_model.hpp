@@ -34,6 +34,16 @@ struct DiscreteDelayModel {
   // Ad_i = Ad_i * Cd^+ * Cd: the delay acts only through Cd x(k-d) =
   // [z(k-d), theta(k-d) - w(k-d)/V]. Controllers use it to reduce the delay variables.
   Mat24 Cd = Mat24::Zero();
+  // Added by the model library (append-only):
+  double tau = 0.024;                     // continuous delay L/V, s (d*T up to rounding)
+  std::string variant = "corrected";      // "corrected" or "as-printed" (model.variant)
+  // true when Ad_i = Ad_i Cd^+ Cd holds exactly (corrected variant); the printed Ad of the
+  // "as-printed" variant also acts on w(k-d) and theta(k-d) in another ratio, so it does not.
+  bool delay_factored = true;
+  // ZOH maps B and G through Gamma_i = int_0^T e^{A_i s} ds, which depends on the vertex: B and G
+  // above are the pi = 0 (inside the cavity) ones; these are per vertex (Euler: all equal to B, G).
+  std::vector<Mat42> B_vertex;
+  std::vector<Vec4> G_vertex;
 };
 
 }  // namespace scv::model

@@ -1,0 +1,66 @@
+#pragma once
+// Nonlinear pitch-plane dynamics of the supercavitating vehicle with gravity and the planing force
+// on delayed states:
+//   dz/dt = w - V theta,  dtheta/dt = q,
+//   M0 [dw/dt; dq/dt] = A0 [w; q] + B0 u + Fg + (F_plane + F_ext)/(pi rho m R^2 L) [1; s] + ...
+// (corrected equations, docs/model.md). The `as-printed` variant evaluates the paper's printed
+// eq. 10 instead, with pi1, pi3 taken from the state.
+#include <Eigen/Dense>
+
+#include "scv/model/cavity.hpp"
+#include "scv/model/discrete_model.hpp"
+#include "scv/model/params.hpp"
+#include "scv/model/planing.hpp"
+
+namespace scv::model {
+
+// The normalised rigid-body matrices of the corrected model (all divided by pi rho m R^2 L).
+struct RigidBodyMatrices {
+  Eigen::Matrix2d M0;  // [7/9, 17L/36; 17L/36, 11/60 R^2 + 133/405 L^2]
+  Eigen::Matrix2d A0;  // C V [(1-n)/(mL), -n/m; -n/m, -nL/m] + V [0, 7/9; 0, 17L/36]
+  Eigen::Matrix2d B0;  // C V^2 [-n/(mL), 1/(mL); -n/m, 0]
+  Eigen::Vector2d Fg;  // [7/9; 17L/36] g
+  double C = 0.0;      // 0.5 Cx0 (1 + sigma) (Rn/R)^2
+};
+RigidBodyMatrices rigidBodyMatrices(const VehicleParams& p);
+
+// A disturbance load (fault injection): a force at a body point plus a pure moment.
+struct ExternalLoad {
+  double force_N = 0.0;    // normal force, N, positive down
+  double arm_m = -1.0;     // where it acts, m behind the nose; < 0: at the centre of mass (17L/28)
+  double moment_Nm = 0.0;  // pitching moment about the nose, N m, positive nose-up
+};
+
+class VehicleDynamics {
+ public:
+  explicit VehicleDynamics(const VehicleParams& p);
+
+  // dx/dt for x = x(t), xd = x(t - tau), absolute deflections u. If planing is given, it receives
+  // the planing state of (x, xd).
+  Vec4 rhs(const Vec4& x, const Vec4& xd, const Vec2& u, PlaningState* planing = nullptr) const;
+
+  void setExternalLoad(const ExternalLoad& load);
+  const ExternalLoad& externalLoad() const { return load_; }
+
+  const VehicleParams& params() const { return p_; }
+  const Cavity& cavity() const { return cavity_; }
+  const PlaningGeometry& geometry() const { return geom_; }
+  const RigidBodyMatrices& rigidBody() const { return rb_; }
+
+ private:
+  VehicleParams p_;
+  Cavity cavity_;
+  PlaningGeometry geom_;
+  RigidBodyMatrices rb_;
+  Eigen::Matrix2d M0inv_;
+  double norm_ = 1.0;  // pi rho m R^2 L
+  ExternalLoad load_;
+  Eigen::Vector2d ext_hat_ = Eigen::Vector2d::Zero();  // normalised external load
+  // as-printed variant: the printed LPV matrices.
+  Mat4 pA0_, pA1_, pA3_, pAd1_, pAd3_;
+  Mat42 pB_;
+  Vec4 pG_;
+  Vec4 ext_state_ = Vec4::Zero();  // M0^-1 ext_hat placed in the (w, q) rows
+};
+
+}  // namespace scv::model
