@@ -1,0 +1,108 @@
+// scvbench can decode LOG [--dbc FILE]      decodes every frame of a candump log with the DBC
+// scvbench can encode MESSAGE SIG=VALUE...  [--dbc FILE] [--counter N]   prints ID#DATA (CRC sealed)
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "command.hpp"
+#include "scv/can/candump_log.hpp"
+#include "scv/can/codec.hpp"
+#include "scv/can/dbc.hpp"
+#include "scv/can/protocol.hpp"
+
+namespace {
+
+const char* kCanUsage =
+    "usage: scvbench can decode LOG [--dbc FILE]\n"
+    "       scvbench can encode MESSAGE SIGNAL=VALUE... [--dbc FILE] [--counter N]\n"
+    "  decode: one line per frame: time iface ID MESSAGE SIGNAL=VALUE... and crc=ok|BAD (or 'unknown')\n"
+    "  encode: prints ID#DATA for cansend; AliveCounter from --counter, Crc8 computed (CRC-8 SAE J1850)\n"
+    "  --dbc   default config/can/supercav.dbc\n";
+
+int decode(const std::string& log_path, const scv::can::Dbc& dbc) {
+  const scv::can::CanProtocol protocol(dbc);
+  const auto log = scv::can::readCanLog(log_path);
+  int bad = 0;
+  for (const auto& e : log) {
+    std::ostringstream os;
+    os << "(" << e.sec << "." << std::setw(6) << std::setfill('0') << e.usec << ") " << e.iface << " "
+       << scv::can::formatFrame(e.frame);
+    const scv::can::MessageDef* m = dbc.findMessage(e.frame.id, e.frame.extended);
+    if (!m) {
+      os << " unknown";
+    } else if (e.frame.rtr || e.frame.dlc != m->dlc) {
+      os << " " << m->name << " malformed(dlc " << int(e.frame.dlc) << ", expected " << m->dlc << ")";
+      ++bad;
+    } else {
+      os << " " << m->name;
+      for (const auto& [name, v] : scv::can::MessageCodec(*m).decode(e.frame)) os << " " << name << "=" << v;
+      scv::can::CanFrame sealed = e.frame;
+      protocol.sealCrc(sealed);
+      const bool crc_ok = sealed == e.frame;
+      os << " crc=" << (crc_ok ? "ok" : "BAD");
+      if (!crc_ok) ++bad;
+    }
+    std::cout << os.str() << "\n";
+  }
+  std::cerr << log.size() << " frames, " << bad << " malformed or with a CRC error\n";
+  return scv::cli::kExitOk;
+}
+
+int encode(const std::vector<std::string>& rest, const scv::can::Dbc& dbc, int counter) {
+  if (rest.empty()) throw scv::can::CanConfigError("encode: missing MESSAGE");
+  const scv::can::MessageDef* m = dbc.findMessage(rest[0]);
+  if (!m) throw scv::can::CanConfigError("encode: " + dbc.file + " has no message '" + rest[0] + "'");
+  std::map<std::string, double> values;
+  for (size_t i = 1; i < rest.size(); ++i) {
+    const size_t eq = rest[i].find('=');
+    if (eq == std::string::npos) throw scv::can::CanConfigError("encode: '" + rest[i] + "' must be SIGNAL=VALUE");
+    const std::string v = rest[i].substr(eq + 1);
+    size_t used = 0;
+    double d = 0;
+    try {
+      d = std::stod(v, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != v.size()) throw scv::can::CanConfigError("encode: '" + v + "' is not a number");
+    values[rest[i].substr(0, eq)] = d;
+  }
+  if (m->findSignal("AliveCounter") && !values.count("AliveCounter")) values["AliveCounter"] = counter;
+  std::vector<std::string> saturated;
+  scv::can::CanFrame f = scv::can::MessageCodec(*m).encode(values, &saturated);
+  if (m->findSignal("Crc8") && !values.count("Crc8")) scv::can::CanProtocol(dbc).sealCrc(f);
+  std::cout << scv::can::formatFrame(f) << "\n";
+  for (const auto& s : saturated) std::cerr << "saturated: " << s << "\n";
+  return scv::cli::kExitOk;
+}
+
+int runCan(const std::vector<std::string>& args) {
+  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
+    (args.empty() ? std::cerr : std::cout) << kCanUsage;
+    return args.empty() ? scv::cli::kExitBadInput : scv::cli::kExitOk;
+  }
+  try {
+    std::string dbc_path = std::string(SCV_SOURCE_DIR) + "/config/can/supercav.dbc";
+    int counter = 0;
+    std::vector<std::string> rest;
+    for (size_t i = 1; i < args.size(); ++i) {
+      if (args[i] == "--dbc" && i + 1 < args.size()) dbc_path = args[++i];
+      else if (args[i] == "--counter" && i + 1 < args.size()) counter = std::stoi(args[++i]);
+      else rest.push_back(args[i]);
+    }
+    const scv::can::Dbc dbc = scv::can::loadDbc(dbc_path);
+    if (args[0] == "decode") {
+      if (rest.size() != 1) throw scv::can::CanConfigError("decode: expected exactly one LOG");
+      return decode(rest[0], dbc);
+    }
+    if (args[0] == "encode") return encode(rest, dbc, counter);
+    throw scv::can::CanConfigError("unknown 'can' subcommand '" + args[0] + "' (decode, encode)");
+  } catch (const scv::can::CanConfigError& e) {
+    std::cerr << "scvbench can: " << e.what() << "\n" << kCanUsage;
+    return scv::cli::kExitBadInput;
+  }
+}
+
+}  // namespace
+
+SCV_REGISTER_COMMAND("can", "CAN tools: decode a candump log with the DBC, encode a frame for cansend", &runCan);

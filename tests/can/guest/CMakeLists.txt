@@ -1,0 +1,1 @@
+# guest tests: see run-in-guest.sh

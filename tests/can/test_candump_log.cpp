@@ -1,0 +1,87 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <fstream>
+
+#include "scv/can/candump_log.hpp"
+
+using namespace scv::can;
+
+TEST(CandumpLog, FormatsLikeCandump) {
+  LogEntry e;
+  e.sec = 1700000000;
+  e.usec = 42;
+  e.iface = "vcan0";
+  e.frame.id = 0x110;
+  e.frame.dlc = 3;
+  e.frame.data = {0x01, 0xAB, 0xFF};
+  EXPECT_EQ(formatLogLine(e), "(1700000000.000042) vcan0 110#01ABFF");
+  e.frame.extended = true;
+  e.frame.id = 0x1ABCDE0;
+  e.frame.dlc = 0;
+  EXPECT_EQ(formatLogLine(e), "(1700000000.000042) vcan0 01ABCDE0#");
+  CanFrame r;
+  r.id = 0x7FF;
+  r.rtr = true;
+  EXPECT_EQ(formatFrame(r), "7FF#R");
+}
+
+TEST(CandumpLog, ParsesWhatItFormatsExactly) {
+  for (const std::string line : {"(1700000000.123456) vcan0 110#E803C0FE000003A2", "(0.000001) can1 1FFFFFFF#00",
+                                 "(12.500000) vcan0 210#", "(3.000000) vcan0 123#R"}) {
+    EXPECT_EQ(formatLogLine(parseLogLine(line, "x")), line);
+  }
+  const LogEntry e = parseLogLine("(1700000000.123456) vcan0 110#e8.03", "x");  // cansend-style dots
+  EXPECT_EQ(e.sec, 1700000000);
+  EXPECT_EQ(e.usec, 123456);
+  EXPECT_EQ(e.timeUs(), 1700000000123456LL);
+  EXPECT_EQ(e.frame.dlc, 2);
+  EXPECT_EQ(e.frame.data[0], 0xE8);
+  // candump -L may append direction flags (" R"/" T"): ignored.
+  EXPECT_EQ(parseLogLine("(1.000000) vcan0 110#01 R", "x").frame.dlc, 1);
+}
+
+TEST(CandumpLog, MalformedLinesNameFileAndLine) {
+  const std::string path = ::testing::TempDir() + "/bad-" + std::to_string(getpid()) + ".log";
+  {
+    std::ofstream f(path);
+    f << "(1.000000) vcan0 110#00\n\n(2.000000) vcan0 110#0\n";
+  }
+  try {
+    readCanLog(path);
+    FAIL();
+  } catch (const CanConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ":3: frame data '0' has an odd number of hex digits");
+  }
+  for (const std::string bad : {"1.000000 vcan0 110#00", "(1.0) vcan0 110#00", "(1.000000) vcan0 110", "(1.000000) vcan0 800#00",
+                                "(1.000000) vcan0 110#000102030405060708", "(1.000000) vcan0 110##1122",
+                                "(1.000000) vcan0 11#00", "(1.000000) vcan0 1G0#00", "(1.000000) vcan0"}) {
+    EXPECT_THROW(parseLogLine(bad, "x"), CanConfigError) << bad;
+  }
+  unlink(path.c_str());
+}
+
+TEST(CandumpLog, WriterAppendsParseableLinesWithWallClockStamps) {
+  const std::string path = ::testing::TempDir() + "/w-" + std::to_string(getpid()) + ".log";
+  unlink(path.c_str());
+  const auto before = std::time(nullptr);
+  {
+    CanLogWriter w(path);
+    CanFrame f;
+    f.id = 0x210;
+    f.dlc = 8;
+    f.data = {1, 2, 3, 4, 5, 6, 7, 8};
+    w.write("vcan0", f);
+    f.data[0] = 9;
+    w.write("vcan0", f);
+  }
+  const auto log = readCanLog(path);
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_EQ(formatFrame(log[0].frame), "210#0102030405060708");
+  EXPECT_EQ(formatFrame(log[1].frame), "210#0902030405060708");
+  EXPECT_GE(log[0].sec, before);
+  EXPECT_LE(log[0].sec, std::time(nullptr));
+  EXPECT_LE(log[0].timeUs(), log[1].timeUs());
+  unlink(path.c_str());
+  EXPECT_THROW(CanLogWriter("/nonexistent-dir/x.log"), std::runtime_error);
+}
