@@ -16,7 +16,8 @@ bool isDownError(int e) { return e == ENETDOWN || e == ENODEV || e == ENXIO || e
 
 std::string describe(int e) {
   switch (e) {
-    case ENODEV: return "no such interface";
+    case ENODEV:
+    case ENXIO: return "no such interface";  // ENXIO: the socket's interface was deleted
     case ENETDOWN: return "interface is down";
     case EAFNOSUPPORT: return "kernel has no CAN support (AF_CAN)";
     default: return std::strerror(e);

@@ -1,1 +1,18 @@
-# guest tests: see run-in-guest.sh
+# Tests that need SocketCAN: built here, run only inside the qemu guest by the harness (the host
+# kernel has no CAN). One ctest entry boots the guest once and runs every group of vcan.list.
+add_executable(can_guest_tests guest_tests.cpp)
+target_link_libraries(can_guest_tests PRIVATE scv_can GTest::gtest GTest::gtest_main)
+target_compile_definitions(can_guest_tests PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
+
+if(TARGET scvbench OR "cli" IN_LIST SCV_COMPONENTS)
+  set(_guest_bins --bin $<TARGET_FILE:can_guest_tests> --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/scvbench
+                  --bin $<TARGET_FILE:scv-fin-servo>)
+else()
+  set(_guest_bins --bin $<TARGET_FILE:can_guest_tests> --bin $<TARGET_FILE:scv-fin-servo>)
+endif()
+add_test(NAME can_guest_vcan
+  COMMAND ${SCV_SOURCE_DIR}/tests/can/qemu/run-in-guest.sh
+          --tests ${CMAKE_CURRENT_SOURCE_DIR}/vcan.list ${_guest_bins}
+          --copy ${SCV_CONFIG_DIR}/can=${SCV_CONFIG_DIR}/can
+          --timeout 400)
+set_tests_properties(can_guest_vcan PROPERTIES LABELS "can" TIMEOUT 450)

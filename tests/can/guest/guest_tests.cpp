@@ -1,0 +1,423 @@
+// CAN tests that need a real kernel with SocketCAN: run by tests/can/qemu/run-in-guest.sh inside a
+// qemu guest, each in a fresh working directory with a fresh vcan0 up. Not run on the host.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+
+#include "guest_support.hpp"
+#include "scv/can/gateway_link.hpp"
+#include "scv/can/servo_model.hpp"
+
+using namespace scv::can;
+using namespace scv::can::guest;
+
+namespace {
+
+const std::string kDbc = std::string(SCV_CONFIG_DIR) + "/can/supercav.dbc";
+constexpr double kHalfLsb = 0.5e-4;  // deflection factor 1e-4 rad
+const char* kIp = "/usr/sbin/ip";    // iproute2 (busybox's own ip has no 'type vcan')
+const char* kTc = "/usr/sbin/tc";
+
+CanLinkConfig linkConfig(const std::string& iface = "vcan0") {
+  CanLinkConfig c;
+  c.enabled = true;
+  c.iface = iface;
+  c.dbc_path = kDbc;
+  c.heartbeat_period_s = 0;
+  c.reopen_period_s = 0.05;
+  return c;
+}
+
+std::vector<LogEntry> onlyId(const std::vector<LogEntry>& log, uint32_t id) {
+  std::vector<LogEntry> out;
+  for (const auto& e : log)
+    if (e.frame.id == id) out.push_back(e);
+  return out;
+}
+
+// candump -L has bound its socket once it runs; under TCG give it time to get there.
+constexpr double kCandumpStartup = 0.7;
+
+void addVcan(const std::string& name) {
+  ASSERT_EQ(sh(std::string(kIp) + " link add dev " + name + " type vcan && " + kIp + " link set up " + name), 0);
+}
+
+// Absolute-deadline period loop (as the real-time bench runs).
+class Period {
+ public:
+  explicit Period(double dt) : dt_(dt), next_(monotonic()) {}
+  void wait() {
+    next_ += dt_;
+    Clock& c = systemClock();
+    c.sleepUntil(next_);
+  }
+
+ private:
+  double dt_, next_;
+};
+
+}  // namespace
+
+TEST(GuestTx, CandumpCapturesCommandsThatDecodeToTheCommandedValues) {
+  Background dump("candump -L vcan0 > tx.log");
+  sleepSeconds(kCandumpStartup);
+  GatewayCanLink link(linkConfig(), "link.log");
+  ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+  std::vector<Vec2> commanded;
+  for (int k = 0; k < 60; ++k) {
+    Vec2 u(0.3 * std::sin(k / 5.0), -0.2 * std::cos(k / 7.0));
+    if (k % 10 == 9) u[0] = 0.8;  // beyond the DBC range: saturates, flagged
+    commanded.push_back(u);
+    ASSERT_TRUE(link.sendFinCommand(0.008 * k, u).sent) << link.lastError();
+    sleepSeconds(0.002);
+  }
+  sleepSeconds(0.3);
+  dump.stop(SIGINT);
+  const auto cap = onlyId(readCanLog("tx.log"), link.protocol().finCommandId());
+  ASSERT_EQ(cap.size(), commanded.size());
+  for (size_t k = 0; k < cap.size(); ++k) {
+    EXPECT_EQ(cap[k].iface, "vcan0");
+    FrameCheck chk;
+    const FinCommand c = link.protocol().decodeFinCommand(cap[k].frame, &chk);
+    ASSERT_TRUE(chk.ok()) << k;
+    const double want_f = std::clamp(commanded[k][0], -0.5236, 0.5236);
+    EXPECT_NEAR(c.deflection[0], want_f, kHalfLsb) << k;
+    EXPECT_NEAR(c.deflection[1], commanded[k][1], kHalfLsb) << k;
+    EXPECT_EQ(c.counter, k % 16);
+    EXPECT_EQ(c.saturated_flag, k % 10 == 9) << k;
+  }
+  // The link's own frame log holds the same frames in the same order.
+  const auto own = onlyId(readCanLog("link.log"), link.protocol().finCommandId());
+  ASSERT_EQ(own.size(), cap.size());
+  for (size_t k = 0; k < cap.size(); ++k) EXPECT_EQ(formatFrame(own[k].frame), formatFrame(cap[k].frame)) << k;
+  EXPECT_EQ(link.stats().commands_saturated, 6u);
+}
+
+TEST(GuestRx, CansendFramesAreDecodedOrRejectedAsSpecified) {
+  GatewayCanLink link(linkConfig(), "rx.log");
+  ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+  const CanProtocol& p = link.protocol();
+  ActuatorFeedbackValues v1, v2;
+  v1.measured = Vec2(0.1234, -0.0321);
+  v1.status.fin_rate_limit = true;
+  v1.counter = 0;
+  v2.measured = Vec2(-0.2, 0.05);
+  v2.status.cmd_timeout = true;
+  v2.counter = 1;
+  CanFrame bad_crc = p.encodeFeedback(v2);
+  bad_crc.data[7] ^= 0x5A;
+  const std::vector<std::string> frames = {formatFrame(p.encodeFeedback(v1)), formatFrame(bad_crc), "123#1122",
+                                           "210#0011" /* short */, "210#R" /* RTR */, formatFrame(p.encodeFeedback(v2))};
+  for (const auto& f : frames) ASSERT_EQ(sh("cansend vcan0 " + f), 0) << f;
+  std::vector<ActuatorFeedback> got;
+  const double until = monotonic() + 3.0;
+  while (got.size() < 3 && monotonic() < until) {
+    auto r = link.poll(0.1);
+    got.insert(got.end(), r.feedback.begin(), r.feedback.end());
+  }
+  ASSERT_EQ(got.size(), 3u);  // v1, the CRC-bad one, v2 (short/RTR/foreign are not feedback)
+  EXPECT_TRUE(got[0].crc_ok);
+  EXPECT_NEAR(got[0].values.measured[0], 0.1234, kHalfLsb);
+  EXPECT_NEAR(got[0].values.measured[1], -0.0321, kHalfLsb);
+  EXPECT_TRUE(got[0].values.status.fin_rate_limit);
+  EXPECT_FALSE(got[1].crc_ok);
+  EXPECT_TRUE(got[2].crc_ok);
+  EXPECT_TRUE(got[2].counter_ok);
+  EXPECT_TRUE(got[2].values.status.cmd_timeout);
+  const CanLinkStats& s = link.stats();
+  EXPECT_EQ(s.rx_frames, 6u);
+  EXPECT_EQ(s.rx_foreign, 1u);
+  EXPECT_EQ(s.rx_malformed, 2u);
+  EXPECT_EQ(s.rx_crc_errors, 1u);
+  EXPECT_EQ(s.rx_counter_errors, 0u);
+  ASSERT_TRUE(link.latestFeedback());
+  EXPECT_NEAR(link.latestFeedback()->values.measured[0], -0.2, kHalfLsb);
+  EXPECT_EQ(readCanLog("rx.log").size(), 6u);  // every received frame logged (incl. rejected)
+}
+
+TEST(GuestRx, CanplayerFramesReachTheLinkInOrder) {
+  GatewayCanLink link(linkConfig(), "");
+  ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+  {
+    std::ofstream f("play.log");
+    for (int k = 0; k < 20; ++k) {
+      ActuatorFeedbackValues v;
+      v.measured = Vec2(0.01 * k, -0.005 * k);
+      v.counter = static_cast<uint8_t>(k & 0x0F);
+      LogEntry e;
+      e.sec = 1700000000;
+      e.usec = 5000 * k;
+      e.iface = "can7";  // mapped onto vcan0 below, as canplayer's assignment does
+      e.frame = link.protocol().encodeFeedback(v);
+      f << formatLogLine(e) << "\n";
+    }
+  }
+  ASSERT_EQ(sh("canplayer -I play.log vcan0=can7"), 0);
+  std::vector<ActuatorFeedback> got;
+  const double until = monotonic() + 3.0;
+  while (got.size() < 20 && monotonic() < until) {
+    auto r = link.poll(0.1);
+    got.insert(got.end(), r.feedback.begin(), r.feedback.end());
+  }
+  ASSERT_EQ(got.size(), 20u);
+  for (int k = 0; k < 20; ++k) {
+    EXPECT_TRUE(got[k].crc_ok && got[k].counter_ok) << k;
+    EXPECT_NEAR(got[k].values.measured[0], 0.01 * k, kHalfLsb) << k;
+  }
+  EXPECT_EQ(link.stats().rx_counter_errors, 0u);
+}
+
+namespace {
+struct TimingError {
+  double mean_abs = 0, max_abs = 0, span_error = 0;
+};
+// Compares inter-frame intervals of two captures of the same sequence (the second scaled by speed).
+TimingError compareTiming(const std::vector<LogEntry>& rec, const std::vector<LogEntry>& rep, double speed) {
+  TimingError te;
+  std::vector<double> errs;
+  for (size_t i = 1; i < rec.size(); ++i) {
+    const double want = (rec[i].timeUs() - rec[i - 1].timeUs()) * 1e-6 / speed;
+    const double got = (rep[i].timeUs() - rep[i - 1].timeUs()) * 1e-6;
+    errs.push_back(std::abs(got - want));
+  }
+  te.mean_abs = std::accumulate(errs.begin(), errs.end(), 0.0) / errs.size();
+  te.max_abs = *std::max_element(errs.begin(), errs.end());
+  te.span_error = std::abs((rep.back().timeUs() - rep.front().timeUs()) * 1e-6 -
+                           (rec.back().timeUs() - rec.front().timeUs()) * 1e-6 / speed);
+  return te;
+}
+}  // namespace
+
+// Tolerances for timing in the TCG guest (see docs/can.md). The guest's clock and timer interrupts
+// are emulated by one host thread that also runs the guest kernel, the replayer and candump, on a
+// 2-core host shared with other builds: a single wake-up can be late by several ms. Measured here,
+// can-utils' own canplayer shows the same: mean |interval error| 2.5 ms, max 12.6 ms (ours: 2.3 to
+// 2.6 ms, max 10 to 17 ms). The replayer's schedule is absolute, so such lateness does not
+// accumulate: the span (first to last frame) stays within a few ms. Exact scheduling is proven on
+// the host with a fake clock (test_replay.cpp); here the bounds are what TCG can guarantee with
+// margin for a loaded host: no interval off by more than 40 ms (5 control periods), mean 5 ms,
+// span 20 ms over 1.1 s (< 2 %).
+constexpr double kMaxIntervalError = 0.040;  // s, any single inter-frame interval
+constexpr double kMeanIntervalError = 0.005;  // s
+constexpr double kSpanError = 0.020;          // s, first to last frame
+
+TEST(GuestReplay, ReplayReproducesIdsDataOrderAndTiming) {
+  // Record: the gateway link at the control period (8 ms) with heartbeats, to its frame log.
+  {
+    CanLinkConfig c = linkConfig();
+    c.heartbeat_period_s = 0.1;
+    GatewayCanLink link(c, "rec.log");
+    ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+    Period period(0.008);
+    for (int k = 0; k < 125; ++k) {
+      ASSERT_TRUE(link.sendFinCommand(0.008 * k, Vec2(0.1 * std::sin(k / 10.0), 0.02)).sent);
+      period.wait();
+    }
+  }
+  const auto rec = readCanLog("rec.log");
+  ASSERT_EQ(rec.size(), 125u + 10u);
+  addVcan("vcan1");
+  for (double speed : {1.0, 2.0}) {
+    const std::string cap = "replay-x" + std::to_string(static_cast<int>(speed)) + ".log";
+    Background dump("candump -L vcan1 > " + cap);
+    sleepSeconds(kCandumpStartup);
+    std::ostringstream cmd;
+    cmd << "scvbench replay rec.log --iface vcan9 --map vcan0=vcan1 --speed " << speed;
+    ASSERT_EQ(sh(cmd.str()), 0) << cmd.str();
+    sleepSeconds(0.3);
+    dump.stop(SIGINT);
+    const auto rep = readCanLog(cap);
+    ASSERT_EQ(rep.size(), rec.size()) << "speed " << speed;
+    for (size_t i = 0; i < rec.size(); ++i) {
+      EXPECT_EQ(rep[i].iface, "vcan1");
+      ASSERT_EQ(formatFrame(rep[i].frame), formatFrame(rec[i].frame)) << "frame " << i << " speed " << speed;
+    }
+    const TimingError te = compareTiming(rec, rep, speed);
+    std::printf("replay timing x%.0f: mean |dt error| %.3f ms, max %.3f ms, span error %.3f ms over %zu frames\n", speed,
+                te.mean_abs * 1e3, te.max_abs * 1e3, te.span_error * 1e3, rec.size());
+    EXPECT_LT(te.max_abs, kMaxIntervalError);
+    EXPECT_LT(te.mean_abs, kMeanIntervalError);
+    EXPECT_LT(te.span_error, kSpanError);
+  }
+  // can-utils' canplayer reads the bench's log as well.
+  Background dump("candump -L vcan1 > canplayer.log");
+  sleepSeconds(kCandumpStartup);
+  ASSERT_EQ(sh("canplayer -I rec.log vcan1=vcan0"), 0);
+  sleepSeconds(0.3);
+  dump.stop(SIGINT);
+  const auto rep = readCanLog("canplayer.log");
+  ASSERT_EQ(rep.size(), rec.size());
+  for (size_t i = 0; i < rec.size(); ++i) EXPECT_EQ(formatFrame(rep[i].frame), formatFrame(rec[i].frame)) << i;
+  const TimingError te = compareTiming(rec, rep, 1.0);
+  std::printf("canplayer timing: mean |dt error| %.3f ms, max %.3f ms, span error %.3f ms\n", te.mean_abs * 1e3,
+              te.max_abs * 1e3, te.span_error * 1e3);
+}
+
+TEST(GuestIfaceDown, InterfaceDownOrDeletedMidRunIsSurvivedReportedAndRecovered) {
+  GatewayCanLink link(linkConfig(), "down.log");
+  ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+  std::unique_ptr<CanSocket> probe;  // a receiver opened after the last re-creation
+  uint64_t probe_frames = 0;
+  bool saw_error_text = false;
+  Period period(0.008);
+  for (int k = 0; k < 220; ++k) {
+    if (k == 40) ASSERT_EQ(sh(std::string(kIp) + " link set vcan0 down"), 0);
+    if (k == 90) ASSERT_EQ(sh(std::string(kIp) + " link set vcan0 up"), 0);
+    if (k == 120) ASSERT_EQ(sh(std::string(kIp) + " link del vcan0"), 0);
+    if (k == 150) addVcan("vcan0");
+    if (k == 160) {
+      probe = makeSocketCanSocket();
+      ASSERT_EQ(probe->open("vcan0"), 0);
+    }
+    link.sendFinCommand(0.008 * k, Vec2(0.05, 0.01));  // must never throw
+    link.poll();
+    if (!link.lastError().empty()) saw_error_text = true;
+    if (probe) {
+      CanFrame f;
+      while (probe->receive(f, 0) == 0) probe_frames += f.id == link.protocol().finCommandId();
+    }
+    if (k == 60) {
+      EXPECT_FALSE(link.ifaceUp());
+      EXPECT_EQ(link.lastError().rfind("CAN interface vcan0: interface is down", 0), 0u) << link.lastError();
+    }
+    if (k == 135) {
+      EXPECT_FALSE(link.ifaceUp());
+      EXPECT_EQ(link.lastError().rfind("CAN interface vcan0: no such interface", 0), 0u) << link.lastError();
+    }
+    period.wait();
+  }
+  const CanLinkStats& s = link.stats();
+  std::printf("iface down: down events %llu, recoveries %llu, failed (down) %llu, sent %llu\n",
+              (unsigned long long)s.iface_down_events, (unsigned long long)s.iface_recoveries,
+              (unsigned long long)s.tx_failed_down, (unsigned long long)s.tx_commands);
+  EXPECT_TRUE(saw_error_text);
+  EXPECT_EQ(s.iface_down_events, 2u);
+  EXPECT_EQ(s.iface_recoveries, 2u);
+  EXPECT_TRUE(link.ifaceUp());
+  EXPECT_EQ(link.lastError(), "");
+  EXPECT_GT(s.tx_failed_down, 40u);  // ~50 periods down + ~30 deleted, minus reopen latency
+  // Every command after the probe opened reached the bus (the link recovered onto the new vcan0).
+  EXPECT_GE(probe_frames, 58u);
+  EXPECT_LE(probe_frames, 60u);
+}
+
+TEST(GuestTxQueue, FullTransmitQueueIsRetriedBoundedDroppedCountedAndSurvived) {
+  // A token bucket of 1 kbit/s with room for two frames: the kernel's qdisc overflows almost at
+  // once and can_send returns ENOBUFS, as a real controller's full queue does.
+  ASSERT_EQ(sh(std::string(kTc) + " qdisc add dev vcan0 root tbf rate 1kbit burst 16 limit 32"), 0);
+  CanLinkConfig c = linkConfig();
+  c.max_tx_retries = 3;
+  c.tx_retry_backoff_s = 0.0002;
+  GatewayCanLink link(c, "");
+  ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+  std::vector<double> call_s;
+  for (int k = 0; k < 100; ++k) {
+    const double t0 = monotonic();
+    link.sendFinCommand(0.008 * k, Vec2(0.1, 0.0));
+    call_s.push_back(monotonic() - t0);
+  }
+  std::sort(call_s.begin(), call_s.end());
+  const CanLinkStats& s = link.stats();
+  std::printf("full queue: sent %llu, dropped %llu, retries %llu, send call p50 %.2f ms, max %.2f ms\n",
+              (unsigned long long)s.tx_commands, (unsigned long long)s.tx_dropped_enobufs,
+              (unsigned long long)s.tx_retries, call_s[50] * 1e3, call_s.back() * 1e3);
+  EXPECT_GT(s.tx_dropped_enobufs, 80u);
+  EXPECT_EQ(s.tx_commands + s.tx_dropped_enobufs, 100u);
+  // Bounded retry: exactly 3 retries per dropped frame, never more than 3 per frame.
+  EXPECT_GE(s.tx_retries, 3 * s.tx_dropped_enobufs);
+  EXPECT_LE(s.tx_retries, 3u * 100u);
+  EXPECT_TRUE(link.ifaceUp());  // a full queue is not a down interface
+  // The bound in time is 3 x 0.2 ms of sleep plus four syscalls; under TCG one timer wake-up can be
+  // late by ~10-25 ms (see the replay tolerances), so only "never blocks" is asserted here.
+  EXPECT_LT(call_s[50], 0.010);
+  EXPECT_LT(call_s.back(), 0.100);
+  ASSERT_EQ(sh(std::string(kTc) + " qdisc del dev vcan0 root"), 0);
+  const uint64_t before = s.tx_commands;
+  for (int k = 0; k < 10; ++k) EXPECT_TRUE(link.sendFinCommand(1.0 + 0.008 * k, Vec2(0.1, 0.0)).sent);
+  EXPECT_EQ(link.stats().tx_commands, before + 10);
+}
+
+TEST(GuestServo, FinServoAnswersEachCommandLikeTheServoModel) {
+  ServoConfig sc;
+  sc.time_constant_s = 0.02;
+  sc.rate_limit_rad_s = 3.0;
+  sc.travel_rad = 0.4;
+  sc.period_s = 0.008;
+  Background servo("scv-fin-servo --iface vcan0 --tau 0.02 --rate 3 --travel 0.4 --period 0.008 --log servo.log 2> servo.err");
+  GatewayCanLink link(linkConfig(), "gw.log");
+  ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+  // Wait until the servo answers (process start-up under TCG), commanding neutral.
+  int warmup = 0;
+  for (; warmup < 100; ++warmup) {
+    link.sendFinCommand(0, Vec2::Zero());
+    if (!link.poll(0.1).feedback.empty()) break;
+  }
+  ASSERT_LT(warmup, 100) << "fin servo never answered";
+  link.poll(0.05);  // drain
+  ServoModel ref(sc);
+  for (int k = 0; k < 80; ++k) {
+    const Vec2 u(k < 40 ? 0.3 : -0.5, k < 40 ? -0.05 : 0.02);  // second half beyond travel
+    link.sendFinCommand(0.008 * k, u);
+    const CanPollResult r = link.poll(0.5);
+    ASSERT_EQ(r.feedback.size(), 1u) << "step " << k;
+    const ActuatorFeedback& fb = r.feedback[0];
+    EXPECT_TRUE(fb.crc_ok);
+    EXPECT_TRUE(fb.counter_ok) << k;
+    // The servo sees the quantised command; the reference gets the same.
+    const Vec2 uq((std::round(u[0] / 1e-4)) * 1e-4, std::round(u[1] / 1e-4) * 1e-4);
+    const ServoOutput want = ref.step(0.008, uq);
+    EXPECT_NEAR(fb.values.measured[0], want.position[0], kHalfLsb + 1e-9) << k;
+    EXPECT_NEAR(fb.values.measured[1], want.position[1], kHalfLsb + 1e-9) << k;
+    EXPECT_EQ(fb.values.status.fin_rate_limit, want.rate_limited[0]) << k;
+    EXPECT_EQ(fb.values.status.fin_travel_limit, want.travel_limited[0]) << k;
+    EXPECT_FALSE(fb.values.status.cmd_rejected);
+  }
+  // A command with a broken CRC is answered with CmdRejected, the previous command kept.
+  CanFrame bad = link.protocol().encodeFinCommand(Vec2(0.1, 0.1), 0);
+  bad.data[7] ^= 0xFF;
+  ASSERT_EQ(sh("cansend vcan0 " + formatFrame(bad)), 0);
+  const CanPollResult r = link.poll(0.5);
+  ASSERT_EQ(r.feedback.size(), 1u);
+  EXPECT_TRUE(r.feedback[0].values.status.cmd_rejected);
+  EXPECT_NEAR(r.feedback[0].values.measured[0], ref.step(0.008, Vec2(-0.5, 0.02)).position[0], kHalfLsb + 1e-9);
+  EXPECT_EQ(servo.stop(SIGTERM), 0);
+  std::ifstream err("servo.err");
+  std::stringstream ss;
+  ss << err.rdbuf();
+  EXPECT_NE(ss.str().find("rejected=1"), std::string::npos) << ss.str();
+}
+
+TEST(GuestServo, RealTimeServoSendsFeedbackEachPeriodAndFlagsCommandTimeout) {
+  GatewayCanLink link(linkConfig(), "");
+  ASSERT_TRUE(link.ifaceUp());
+  Background servo("scv-fin-servo --iface vcan0 --mode realtime --period 0.008 2> servo.err");
+  // Wait for the first feedback, then count for one second without sending any command.
+  double until = monotonic() + 10.0;
+  while (link.poll(0.1).feedback.empty() && monotonic() < until) {
+  }
+  std::vector<ActuatorFeedback> got;
+  until = monotonic() + 1.0;
+  while (monotonic() < until) {
+    auto r = link.poll(0.05);
+    got.insert(got.end(), r.feedback.begin(), r.feedback.end());
+  }
+  std::printf("real-time servo: %zu feedback frames in 1 s (125 nominal)\n", got.size());
+  // TCG: the servo's timer can slip, but its absolute schedule catches up; allow 20 % either way.
+  EXPECT_GT(got.size(), 100u);
+  EXPECT_LT(got.size(), 150u);
+  ASSERT_FALSE(got.empty());
+  EXPECT_TRUE(got.back().values.status.cmd_timeout);
+  // Commands clear the timeout flag.
+  for (int k = 0; k < 30; ++k) {
+    link.sendFinCommand(0.008 * k, Vec2(0.1, 0));
+    sleepSeconds(0.008);
+  }
+  auto r = link.poll(0.05);
+  ASSERT_FALSE(r.feedback.empty());
+  EXPECT_FALSE(r.feedback.back().values.status.cmd_timeout);
+  EXPECT_EQ(servo.stop(SIGTERM), 0);
+}
