@@ -164,7 +164,7 @@ int FaultSchedule::clear(const std::string& id, double t_now) {
       ++it;
       continue;
     }
-    if (it->spec.start_s > t_now) {  // not started: it never happens
+    if (it->spec.start_s > t_now + ScheduledFault::kTimeEps) {  // not started: it never happens
       it = faults_.erase(it);
       ++n;
       continue;
@@ -203,8 +203,8 @@ std::vector<FaultEvent> FaultSchedule::advance(double t) {
   std::vector<Pending> p;
   for (std::size_t i = 0; i < faults_.size(); ++i) {
     const auto& f = faults_[i];
-    if (!f.injected_reported && f.spec.start_s <= t) p.push_back({f.spec.start_s, 0, i});
-    if (!f.cleared_reported && f.end_s <= t) p.push_back({f.end_s, 1, i});
+    if (!f.injected_reported && f.spec.start_s <= t + ScheduledFault::kTimeEps) p.push_back({f.spec.start_s, 0, i});
+    if (!f.cleared_reported && f.end_s <= t + ScheduledFault::kTimeEps) p.push_back({f.end_s, 1, i});
   }
   std::sort(p.begin(), p.end(), [&](const Pending& a, const Pending& b) {
     if (a.change_s != b.change_s) return a.change_s < b.change_s;

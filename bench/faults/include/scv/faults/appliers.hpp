@@ -82,7 +82,8 @@ class SensorFaultApplier : public ScheduledApplier {
 // Decisions for the n-th pushed sample are drawn with counter n, so they depend only on the seed and
 // the push sequence. Delivery keeps push order (a delay that ends does not make newer samples
 // overtake delayed ones: ready times never decrease); only comm.reorder reorders: a sample picked
-// for reordering is held back and released right after the next sample that is released.
+// for reordering is held back and released right after the next sample (a pairwise swap: the
+// sample behind a held one is never held itself).
 // A duplicate is released immediately after its original. A held-back sample whose fault ends is
 // released at the next popReady.
 template <class T>
@@ -133,10 +134,10 @@ class CommFaultQueue : public ScheduledApplier {
         ++it;
       }
     }
-    while (!queue_.empty() && queue_.front().ready_s <= t) {
+    while (!queue_.empty() && queue_.front().ready_s <= t + 1e-9) {  // 1e-9: sums of periods
       Item item = std::move(queue_.front());
       queue_.erase(queue_.begin());
-      if (!item.reorder_by.empty()) {
+      if (!item.reorder_by.empty() && held_.empty()) {
         ++reordered_;
         item.reorder_by.clear();
         held_.push_back(std::move(item));

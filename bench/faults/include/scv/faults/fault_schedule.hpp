@@ -59,7 +59,10 @@ struct ScheduledFault {
   std::string end_reason;
   bool injected_reported = false;
   bool cleared_reported = false;
-  bool activeAt(double t) const { return spec.start_s <= t && t < end_s; }
+  // Bench times are sums of tick periods: a start or end within kTimeEps of a tick counts as at
+  // that tick (start_s: 0.4 applies at tick 50 of 8 ms however 50 * 0.008 rounds).
+  static constexpr double kTimeEps = 1e-9;
+  bool activeAt(double t) const { return spec.start_s <= t + kTimeEps && t + kTimeEps < end_s; }
 };
 
 // Result of handing a live command to a schedule.
