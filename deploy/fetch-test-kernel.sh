@@ -26,7 +26,13 @@ if have_kernel "$DEST"; then
 fi
 
 # The exact package behind the linux-image-amd64 metapackage, e.g. linux-image-6.1.0-58-amd64.
-pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/ {print $2; exit}')
+resolve() { apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/ {print $2; exit}'; }
+pkg=$(resolve)
+if [ -z "$pkg" ]; then
+  # A fresh machine may have no package lists yet.
+  $SUDO apt-get update -qq
+  pkg=$(resolve)
+fi
 if [ -z "$pkg" ]; then
   echo "fetch-test-kernel: cannot resolve linux-image-amd64 (run apt-get update?)" >&2
   exit 1

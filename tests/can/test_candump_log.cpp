@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <fstream>
 
 #include "scv/can/candump_log.hpp"
@@ -84,4 +85,49 @@ TEST(CandumpLog, WriterAppendsParseableLinesWithWallClockStamps) {
   EXPECT_LE(log[0].timeUs(), log[1].timeUs());
   unlink(path.c_str());
   EXPECT_THROW(CanLogWriter("/nonexistent-dir/x.log"), std::runtime_error);
+}
+
+// python-can (Debian python3-can, installed by deploy/install-deps.sh) reads the log the bench
+// writes: same timestamps, channels, ids, flags, lengths and data. A missing python3-can fails.
+TEST(CandumpLog, PythonCanReadsTheBenchLog) {
+  const std::string path = ::testing::TempDir() + "/py-" + std::to_string(getpid()) + ".log";
+  const std::string out = path + ".out";
+  unlink(path.c_str());
+  std::vector<LogEntry> entries;
+  const char* lines[] = {"(1700000000.000042) vcan0 110#E803C0FE000003A2", "(1700000000.008042) vcan0 210#0102",
+                         "(1700000001.500000) can1 1ABCDE01#DEADBEEF", "(1700000002.000001) vcan0 710#"};
+  {
+    CanLogWriter w(path);
+    for (const char* l : lines) {
+      entries.push_back(parseLogLine(l, "t"));
+      w.write(entries.back());
+    }
+  }
+  const std::string cmd = std::string("/usr/bin/python3 ") + SCV_SOURCE_DIR + "/tests/can/python_can_reads_log.py " + path +
+                          " > " + out + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << "python-can could not read the log (is python3-can installed?)";
+  std::ifstream in(out);
+  std::string line;
+  size_t i = 0;
+  for (; std::getline(in, line); ++i) {
+    ASSERT_LT(i, entries.size()) << line;
+    const LogEntry& e = entries[i];
+    char want[200];
+    std::string data;
+    for (int b = 0; b < e.frame.dlc; ++b) {
+      char h[3];
+      std::snprintf(h, sizeof h, "%02X", e.frame.data[b]);
+      data += h;
+    }
+    std::snprintf(want, sizeof want, "%lld.%06lld %s %X %d %d %d %s", (long long)e.sec, (long long)e.usec, e.iface.c_str(),
+                  e.frame.id, int(e.frame.extended), int(e.frame.rtr), int(e.frame.dlc), data.c_str());
+    // python prints the dlc-0 frame with an empty data field: strip a trailing space on both sides.
+    std::string w = want;
+    while (!w.empty() && w.back() == ' ') w.pop_back();
+    while (!line.empty() && line.back() == ' ') line.pop_back();
+    EXPECT_EQ(line, w);
+  }
+  EXPECT_EQ(i, entries.size());
+  unlink(path.c_str());
+  unlink(out.c_str());
 }
