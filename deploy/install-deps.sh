@@ -9,11 +9,12 @@ PACKAGES=(
   libfastrtps-dev fastddsgen
   coinor-libipopt-dev
   libsdp-dev            # CSDP: the independent reference SDP solver used by the tests
-  can-utils iproute2
+  can-utils iproute2 python3-can  # python3-can: a test reads the bench's can.log with python-can
   gnuplot-nox           # scvbench report renders its PNG figures with gnuplot
   qemu-system-x86 busybox-static cpio kmod  # CAN tests run in a real kernel under qemu
 )
 
+"$(dirname "$0")/fetch-test-kernel.sh"  # kernel with CAN for the qemu CAN tests (unpacked, not installed)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
