@@ -253,6 +253,18 @@ TEST(GatewayLinkConfig, ParsesTheCanSection) {
   EXPECT_EQ(c.dbc_path, "/repo/config/can/supercav.dbc");
   EXPECT_DOUBLE_EQ(c.feedback_timeout_s, 0.02);
   EXPECT_EQ(c.max_tx_retries, 2);
+  EXPECT_EQ(c.actuator_source, "model");
+  EXPECT_EQ(parseCanLinkConfig(YAML::Load("{enabled: true, actuator_source: can}"), "s.yaml", "/r").actuator_source, "can");
+}
+
+TEST(GatewayLinkConfig, StatsAsJson) {
+  CanLinkStats s;
+  s.tx_dropped_enobufs = 3;
+  s.iface_recoveries = 1;
+  const std::string j = statsJson(s);
+  EXPECT_NE(j.find("\"tx_dropped_enobufs\": 3,"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"iface_recoveries\": 1}"), std::string::npos) << j;
+  EXPECT_EQ(j.front(), '{');
 }
 
 TEST(GatewayLinkConfig, BadKeysNameFileLineAndKey) {
@@ -269,6 +281,8 @@ TEST(GatewayLinkConfig, BadKeysNameFileLineAndKey) {
   EXPECT_EQ(err("can:\n  max_tx_retries: 1.5\n"), "s.yaml:2: can.max_tx_retries: must be an integer in 0..100");
   EXPECT_EQ(err("can:\n  reopen_period_s: -1\n"), "s.yaml:2: can.reopen_period_s: must be a finite number >= 0");
   EXPECT_EQ(err("can:\n  enabled: maybe\n"), "s.yaml:2: can.enabled: expected true or false");
+  EXPECT_EQ(err("can:\n  enabled: true\n  actuator_source: servo\n"), "s.yaml:3: can.actuator_source: must be model or can, not 'servo'");
+  EXPECT_EQ(err("can:\n  actuator_source: can\n"), "s.yaml:2: can.actuator_source: 'can' needs can.enabled: true");
   EXPECT_EQ(err("can:\n  max_tx_retries: 10\n  tx_retry_backoff_s: 0.001\n"),
             "s.yaml: can.max_tx_retries * can.tx_retry_backoff_s exceeds 4 ms (half a control period)");
 }

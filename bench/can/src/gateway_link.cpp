@@ -80,17 +80,38 @@ CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file,
     else if (key == "reopen_period_s") c.reopen_period_s = number(0.0);
     else if (key == "heartbeat_period_s") c.heartbeat_period_s = number(0.0);
     else if (key == "log") c.log = boolean();
+    else if (key == "actuator_source") {
+      c.actuator_source = string();
+      if (c.actuator_source != "model" && c.actuator_source != "can")
+        throw CanConfigError(where + ": must be model or can, not '" + c.actuator_source + "'");
+    }
     else if (key == "servo") {
       // Read by the fin-servo emulator (parseServoConfig).
     } else {
       throw CanConfigError(lineOf(file, kv.first) + ": can." + key +
                            ": unknown key (valid: enabled, iface, dbc, feedback_timeout_s, max_tx_retries, "
-                           "tx_retry_backoff_s, reopen_period_s, heartbeat_period_s, log, servo)");
+                           "tx_retry_backoff_s, reopen_period_s, heartbeat_period_s, log, actuator_source, servo)");
     }
   }
+  if (c.actuator_source == "can" && !c.enabled)
+    throw CanConfigError(lineOf(file, can["actuator_source"]) + ": can.actuator_source: 'can' needs can.enabled: true");
   if (c.max_tx_retries > 0 && c.max_tx_retries * c.tx_retry_backoff_s > 0.004)
     throw CanConfigError(file + ": can.max_tx_retries * can.tx_retry_backoff_s exceeds 4 ms (half a control period)");
   return c;
+}
+
+std::string statsJson(const CanLinkStats& s) {
+  std::ostringstream os;
+  os << "{\"tx_frames\": " << s.tx_frames << ", \"tx_commands\": " << s.tx_commands << ", \"tx_heartbeats\": " << s.tx_heartbeats
+     << ", \"tx_dropped_enobufs\": " << s.tx_dropped_enobufs << ", \"tx_retries\": " << s.tx_retries
+     << ", \"tx_failed_down\": " << s.tx_failed_down << ", \"tx_failed_other\": " << s.tx_failed_other
+     << ", \"tx_failed_injected\": " << s.tx_failed_injected << ", \"commands_saturated\": " << s.commands_saturated
+     << ", \"commands_invalid\": " << s.commands_invalid << ", \"rx_frames\": " << s.rx_frames
+     << ", \"rx_feedback\": " << s.rx_feedback << ", \"rx_foreign\": " << s.rx_foreign << ", \"rx_malformed\": " << s.rx_malformed
+     << ", \"rx_crc_errors\": " << s.rx_crc_errors << ", \"rx_counter_errors\": " << s.rx_counter_errors
+     << ", \"rx_out_of_range\": " << s.rx_out_of_range << ", \"feedback_timeouts\": " << s.feedback_timeouts
+     << ", \"iface_down_events\": " << s.iface_down_events << ", \"iface_recoveries\": " << s.iface_recoveries << "}";
+  return os.str();
 }
 
 GatewayCanLink::GatewayCanLink(const CanLinkConfig& config, const std::string& log_path, std::unique_ptr<CanSocket> socket,

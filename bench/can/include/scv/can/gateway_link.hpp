@@ -33,12 +33,17 @@ struct CanLinkConfig {
   double reopen_period_s = 0.2;           // how often a down/missing interface is retried
   double heartbeat_period_s = 0.1;        // bench time between GW_HEARTBEAT frames (0: none)
   bool log = true;                        // frame log to <run dir>/can.log
+  // Where the plant's actuator state comes from: "model" (the gateway's own ActuatorModel; the
+  // frames still go out on the bus) or "can" (the servo's ACT_FB feedback frames). The issue calls
+  // this actuator.source; it lives in can: until the scenario loader accepts that key (see docs/can.md).
+  std::string actuator_source = "model";
 };
 
 // The scenario's can: section. Keys: enabled, iface, dbc (relative paths are resolved against the
 // repository root `source_dir`), feedback_timeout_s, max_tx_retries, tx_retry_backoff_s,
 // reopen_period_s, heartbeat_period_s, log, and servo (the fin-servo emulator's section, see
-// servo_model.hpp; not read here). Unknown or ill-typed keys throw CanConfigError
+// servo_model.hpp; not read here), actuator_source (model|can; can needs enabled: true).
+// Unknown or ill-typed keys throw CanConfigError
 // "FILE:LINE: can.KEY: ...".
 CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file, const std::string& source_dir);
 
@@ -73,6 +78,9 @@ struct CanLinkStats {
   uint64_t iface_down_events = 0;    // transitions up -> down/missing (and a missing one at start)
   uint64_t iface_recoveries = 0;     // transitions down -> up
 };
+
+// The counters as one JSON object (for DIR/can_stats.json and logs).
+std::string statsJson(const CanLinkStats& s);
 
 struct CanPollResult {
   std::vector<ActuatorFeedback> feedback;  // in arrival order
