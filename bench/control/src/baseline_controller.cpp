@@ -81,7 +81,8 @@ void delayAugmentedModel(const scv::model::DiscreteDelayModel& m, int vertex, Ma
     Aa.block(0, 4 * d, 4, 4) = m.Ad[vertex];
     for (int i = 1; i <= d; ++i) Aa.block(4 * i, 4 * (i - 1), 4, 4).setIdentity();  // x(k-i+1) -> slot i
   }
-  Ba.topRows(4) = m.B;
+  // ZOH maps B through the vertex's own Gamma_i; B_vertex is filled by scv_model (m.B is pi = 0's).
+  Ba.topRows(4) = vertex < static_cast<int>(m.B_vertex.size()) ? m.B_vertex[vertex] : m.B;
 }
 
 namespace {

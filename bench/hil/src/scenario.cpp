@@ -7,6 +7,7 @@
 #include "scv/common/config.hpp"
 #include "scv/control/baseline.hpp"
 #include "scv/control/controller.hpp"
+#include "scv/model/params.hpp"
 
 namespace scv::hil {
 
@@ -85,6 +86,83 @@ std::string fmt(double v) {
   return std::string(buf, res.ptr);
 }
 
+// Deep merge of overrides into base (maps recursively, everything else replaced).
+void mergeInto(YAML::Node base, const YAML::Node& overrides) {
+  for (auto it = overrides.begin(); it != overrides.end(); ++it) {
+    const std::string key = it->first.as<std::string>();
+    const YAML::Node& over = it->second;
+    if (over.IsMap() && base[key] && base[key].IsMap()) {
+      mergeInto(base[key], over);
+    } else {
+      base[key] = over;  // shares the node, so that its source line is kept for messages
+    }
+  }
+}
+
+YAML::Node vehicleParamsToYaml(const scv::model::VehicleParams& p) {
+  YAML::Node y(YAML::NodeType::Map);
+  YAML::Node v(YAML::NodeType::Map);
+  v["g"] = fmt(p.g);
+  v["m"] = fmt(p.m);
+  v["n"] = fmt(p.n);
+  v["Rn"] = fmt(p.Rn);
+  v["R"] = fmt(p.R);
+  v["L"] = fmt(p.L);
+  v["V"] = fmt(p.V);
+  v["sigma"] = fmt(p.sigma);
+  v["Cx0"] = fmt(p.Cx0);
+  v["rho"] = fmt(p.rho);
+  y["vehicle"] = v;
+  YAML::Node c(YAML::NodeType::Map);
+  c["model"] = p.cavity_model == scv::model::CavityModel::kFixed ? "fixed" : "logvinovich";
+  c["Rc"] = fmt(p.Rc_fixed);
+  c["Rc_dot"] = fmt(p.Rc_dot_fixed);
+  c["radius_factor"] = fmt(p.radius_factor);
+  c["rate_factor"] = fmt(p.rate_factor);
+  y["cavity"] = c;
+  YAML::Node m(YAML::NodeType::Map);
+  m["variant"] = scv::model::toString(p.variant);
+  y["model"] = m;
+  YAML::Node poly(YAML::NodeType::Map);
+  YAML::Node pi1(YAML::NodeType::Sequence), pi3(YAML::NodeType::Sequence);
+  pi1.push_back(fmt(p.pi1_min));
+  pi1.push_back(fmt(p.pi1_max));
+  pi3.push_back(fmt(p.pi3_min));
+  pi3.push_back(fmt(p.pi3_max));
+  pi1.SetStyle(YAML::EmitterStyle::Flow);
+  pi3.SetStyle(YAML::EmitterStyle::Flow);
+  poly["pi1"] = pi1;
+  poly["pi3"] = pi3;
+  y["polytope"] = poly;
+  YAML::Node integ(YAML::NodeType::Map);
+  integ["dt"] = fmt(p.dt);
+  y["integrator"] = integ;
+  return y;
+}
+
+// Resolves the vehicle section: overrides validated on their own first (so that a typo is reported
+// against the scenario file, key "vehicle.<...>" and line), then merged over the base file.
+// `section` is the scenario's own node (YAML::Clone drops source lines).
+scv::model::VehicleParams resolveVehicle(Scenario& s, const YAML::Node& section, const std::string& vehicle_file) {
+  try {
+    (void)scv::model::vehicleParamsFromYaml(section, s.file);
+  } catch (const ConfigError& e) {
+    throw ConfigError(e.file, e.key.empty() ? "vehicle" : "vehicle." + e.key, e.line, e.reason);
+  }
+  YAML::Node merged(YAML::NodeType::Map);
+  std::string source = "<built-in vehicle defaults>";
+  if (!vehicle_file.empty() && std::filesystem::exists(vehicle_file)) {
+    merged = scv::common::loadYamlFile(vehicle_file);
+    if (merged.IsNull()) merged = YAML::Node(YAML::NodeType::Map);
+    source = vehicle_file;
+    s.vehicle_file = vehicle_file;
+  }
+  if (!merged.IsMap()) throw ConfigError(vehicle_file, "", scv::common::lineOf(merged), "a vehicle config must be a map");
+  if (section.IsDefined() && section.IsMap()) mergeInto(merged, section);
+  // Cross-key errors can only show up here (base and overrides combined).
+  return scv::model::vehicleParamsFromYaml(merged, source + " + " + s.file + " vehicle:");
+}
+
 YAML::Node resolvedOf(const Scenario& s) {
   YAML::Node y(YAML::NodeType::Map);
   y["name"] = s.name;
@@ -131,7 +209,8 @@ YAML::Node resolvedOf(const Scenario& s) {
     act[kActuatorChannelNames[i]] = ch;
   }
   y["actuator"] = act;
-  y["vehicle"] = YAML::Clone(s.vehicle);
+  y["vehicle"] = vehicleParamsToYaml(s.vehicle_params);
+  y["vehicle_file"] = s.vehicle_file;
   y["mpc"] = YAML::Clone(s.mpc);
   y["can"] = YAML::Clone(s.can);
   y["faults"] = YAML::Clone(s.faults);
@@ -145,7 +224,10 @@ long Scenario::ticks() const { return std::lround(duration_s / tickPeriod()); }
 
 std::string Scenario::controllerName() const { return mpc["controller"].as<std::string>(); }
 
-Scenario loadScenario(const std::string& path, const std::vector<std::string>& set_overrides) {
+std::string defaultVehicleFile() { return std::string(SCV_CONFIG_DIR) + "/vehicle.yaml"; }
+
+Scenario loadScenario(const std::string& path, const std::vector<std::string>& set_overrides,
+                      const std::string& vehicle_file_arg) {
   YAML::Node root = scv::common::loadYamlFile(path);
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   if (!root.IsMap()) throw ConfigError(path, "", scv::common::lineOf(root), "a scenario must be a YAML map");
@@ -195,6 +277,21 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& s
     s.mpc = out;
   }
   r.rejectUnknown();
+
+  const std::string vehicle_file = vehicle_file_arg.empty() ? defaultVehicleFile() : vehicle_file_arg;
+  if (!vehicle_file_arg.empty() && !std::filesystem::exists(vehicle_file_arg))
+    throw ConfigError(vehicle_file_arg, "", 0, "vehicle config not found");
+  s.vehicle_params = resolveVehicle(s, r.node()["vehicle"], vehicle_file);
+  // The discrete model needs d = tau / T whole, the plant a whole number of integrator steps per tick.
+  const double d = s.vehicle_params.tau() / s.control_period_s;
+  if (std::abs(d - std::round(d)) > 1e-9 || std::round(d) < 1)
+    r.fail("control_period_s", "the delay tau = L/V = " + fmt(s.vehicle_params.tau()) +
+                                   " s must be a whole number (>= 1) of control periods");
+  const double sub = s.tickPeriod() / s.vehicle_params.dt;
+  if (std::abs(sub - std::round(sub)) > 1e-9 || std::round(sub) < 1)
+    r.fail(r.has("sensor_decimation") ? "sensor_decimation" : "control_period_s",
+           "the bench tick control_period_s / sensor_decimation = " + fmt(s.tickPeriod()) +
+               " s must be a whole number of vehicle integrator steps (dt = " + fmt(s.vehicle_params.dt) + " s)");
   s.resolved = resolvedOf(s);
   return s;
 }

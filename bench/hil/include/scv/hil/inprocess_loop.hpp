@@ -11,7 +11,8 @@
 //   4. actuator(k) = ActuatorModel::step(tickPeriod(), command(k))
 //   5. the plant integrates [t_k, t_k + tickPeriod()] holding actuator(k).applied -> truth(k+1)
 // Metrics are fed at every control step with truth(k), reference(t_k) and command(k).
-// The actuator starts at the model's trim u_trim; the controller is reset at construction.
+// The plant integrates with its own step (vehicle integrator.dt, tickPeriod() / dt substeps); the
+// actuator starts at the model's trim u_trim; the controller is reset at construction.
 #include <functional>
 #include <memory>
 #include <string>
@@ -39,12 +40,15 @@ struct TickRecord {
   ActuatorOutput actuator;
 };
 
+// What the mpc service must build its controller from (the same in both benches).
+scv::control::ControllerContext controllerContext(const Scenario& s);
+
 class InProcessLoop {
  public:
-  // Builds the plant from config/vehicle.yaml (or vehicle_file) with the scenario's overrides, the
-  // discrete model at control_period_s, the controller named by mpc.controller, the sensor emulator
-  // and the actuator model. Throws scv::common::ConfigError / std::invalid_argument on bad config.
-  explicit InProcessLoop(const Scenario& scenario, const std::string& vehicle_file = "");
+  // Builds the plant from scenario.vehicle_params, the discrete model at control_period_s (ZOH),
+  // the controller named by mpc.controller, the sensor emulator and the actuator model.
+  // Throws scv::common::ConfigError / std::invalid_argument on bad config.
+  explicit InProcessLoop(const Scenario& scenario);
   ~InProcessLoop();
 
   // One bench tick (see above). Returns false once the scenario's duration is done.

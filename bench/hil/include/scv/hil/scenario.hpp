@@ -13,6 +13,7 @@
 #include "scv/hil/reference.hpp"
 #include "scv/hil/sensor_emulator.hpp"
 #include "scv/hil/types.hpp"
+#include "scv/model/params.hpp"
 
 namespace scv::hil {
 
@@ -31,7 +32,11 @@ struct Scenario {
   ReferenceSpec reference;
   SensorConfig sensors;
   ActuatorConfig actuator;
-  YAML::Node vehicle;   // overrides of config/vehicle.yaml (validated through scv_model's loader)
+  // vehicle: overrides of config/vehicle.yaml with the same layout (sections vehicle, cavity, model,
+  // polytope, integrator), deep-merged over it and validated by scv_model's loader.
+  YAML::Node vehicle;
+  std::string vehicle_file;                 // the base file (config/vehicle.yaml; none: built-in defaults)
+  scv::model::VehicleParams vehicle_params; // the resolved parameters (base file + overrides)
   YAML::Node mpc;       // mpc.controller and mpc.horizon validated; the rest goes to makeController
   YAML::Node can;       // raw; validated by the CAN library
   YAML::Node faults;    // raw list; validated by the faults library
@@ -44,7 +49,14 @@ struct Scenario {
 };
 
 // Loads and validates path after applying every "a.b=value" of set_overrides (in order).
-Scenario loadScenario(const std::string& path, const std::vector<std::string>& set_overrides = {});
+// vehicle_file: the base vehicle config; empty = SCV_CONFIG_DIR/vehicle.yaml (built-in defaults
+// if that does not exist). Also checks that the delay L/V is a whole number of control periods and
+// that the integrator step divides the bench tick.
+Scenario loadScenario(const std::string& path, const std::vector<std::string>& set_overrides = {},
+                      const std::string& vehicle_file = "");
+
+// The default base vehicle config: SCV_CONFIG_DIR/vehicle.yaml.
+std::string defaultVehicleFile();
 
 // YAML -> JSON for summary.json: maps keep their order, scalars that parse as numbers or booleans
 // become numbers / booleans, the rest strings.

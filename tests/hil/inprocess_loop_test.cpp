@@ -1,0 +1,118 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "scv/hil/inprocess_loop.hpp"
+#include "scv/hil/scenario.hpp"
+
+using scv::hil::InProcessLoop;
+using scv::hil::loadScenario;
+using scv::hil::TickRecord;
+
+namespace {
+std::string scenarioPath(const std::string& name) { return std::string(SCV_CONFIG_DIR) + "/scenarios/" + name; }
+
+// Every deterministic number of a tick (solve_time_ms is wall time and left out).
+std::vector<double> flatten(const TickRecord& r) {
+  std::vector<double> v = {static_cast<double>(r.tick), r.t, r.planing_force_N, double(r.contact), double(r.control_step),
+                           static_cast<double>(r.control_index), r.command.u[0], r.command.u[1],
+                           static_cast<double>(r.command.status), r.actuator.applied[0], r.actuator.applied[1]};
+  for (int i = 0; i < 4; ++i) {
+    v.push_back(r.truth[i]);
+    v.push_back(r.sensor.value[i]);
+    v.push_back(r.sensor.valid[i]);
+    v.push_back(r.reference[i]);
+  }
+  return v;
+}
+std::vector<std::vector<double>> record(const scv::hil::Scenario& s) {
+  std::vector<std::vector<double>> rows;
+  InProcessLoop loop(s);
+  loop.run([&](const TickRecord& r) { rows.push_back(flatten(r)); });
+  return rows;
+}
+bool bitEqual(const std::vector<std::vector<double>>& a, const std::vector<std::vector<double>>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (std::size_t j = 0; j < a[i].size(); ++j)
+      if (!(a[i][j] == b[i][j] || (std::isnan(a[i][j]) && std::isnan(b[i][j])))) return false;
+  return true;
+}
+}  // namespace
+
+TEST(InProcessLoop, StepScenarioSettlesInTheTwoPercentBand) {
+  const auto s = loadScenario(scenarioPath("step.yaml"));
+  InProcessLoop loop(s);
+  double last_z = 0;
+  loop.run([&](const TickRecord& r) {
+    ASSERT_TRUE(r.truth.allFinite()) << "t=" << r.t;
+    ASSERT_TRUE(r.command.u.allFinite()) << "t=" << r.t;
+    last_z = r.truth[0];
+  });
+  EXPECT_EQ(loop.ticksDone(), 125);
+  const auto sum = loop.summary();
+  EXPECT_EQ(sum.control_steps, 125);
+  ASSERT_TRUE(sum.settling_time_s.has_value()) << "never settled; final z = " << last_z;
+  EXPECT_LT(*sum.settling_time_s, 0.9);  // settled with margin before the end of the 1 s run
+  EXPECT_NEAR(last_z, 1.0, 0.02);
+  EXPECT_EQ(sum.status_counts.at("invalid_input"), 0);
+  EXPECT_EQ(sum.status_counts.at("not_ready"), 3);  // the first d = 3 steps
+}
+
+TEST(InProcessLoop, TwoRunsAreIdentical) {
+  // With sensor noise so that the seed matters.
+  const auto s = loadScenario(scenarioPath("step.yaml"), {"sensors.z.noise_std=0.002", "sensors.q.noise_std=0.01",
+                                                          "duration_s=0.4"});
+  const auto a = record(s), b = record(s);
+  ASSERT_EQ(a.size(), 50u);
+  EXPECT_TRUE(bitEqual(a, b));
+  const auto c = record(loadScenario(scenarioPath("step.yaml"),
+                                     {"sensors.z.noise_std=0.002", "sensors.q.noise_std=0.01", "duration_s=0.4", "seed=2"}));
+  EXPECT_FALSE(bitEqual(a, c));  // and the seed is really used
+}
+
+TEST(InProcessLoop, OrderOfOperationsOfATick) {
+  // The command of tick k is computed from the sample of truth(k) and applied (no lag) during
+  // [t_k, t_k+1]; truth(0) is the initial state; the first command reaches the plant in tick 0.
+  const auto s = loadScenario(scenarioPath("step.yaml"), {"duration_s=0.04"});
+  std::vector<TickRecord> recs;
+  InProcessLoop loop(s);
+  loop.run([&](const TickRecord& r) { recs.push_back(r); });
+  ASSERT_EQ(recs.size(), 5u);
+  EXPECT_EQ(recs[0].truth, s.initial_state);
+  for (const auto& r : recs) {
+    EXPECT_EQ(r.t, 0.008 * r.tick);
+    for (int i = 0; i < 4; ++i) EXPECT_EQ(r.sensor.value[i], r.truth[i]);  // ideal sensors
+    EXPECT_EQ(r.actuator.applied, r.command.u);                           // ideal actuators
+    EXPECT_TRUE(r.control_step);
+    EXPECT_EQ(r.control_index, r.tick);
+  }
+  EXPECT_NE(recs[1].truth, recs[0].truth);  // the step command moved the plant during tick 0
+}
+
+TEST(InProcessLoop, DecimationRunsTheControllerEveryNthTick) {
+  const auto s = loadScenario(scenarioPath("step.yaml"), {"sensor_decimation=4", "duration_s=0.032"});
+  std::vector<TickRecord> recs;
+  InProcessLoop loop(s);
+  loop.run([&](const TickRecord& r) { recs.push_back(r); });
+  ASSERT_EQ(recs.size(), 16u);  // 0.032 s at 2 ms
+  for (const auto& r : recs) {
+    EXPECT_EQ(r.control_step, r.tick % 4 == 0);
+    EXPECT_EQ(r.control_index, r.tick / 4);
+    if (!r.control_step) {
+      EXPECT_EQ(r.command.u, recs[r.tick - r.tick % 4].command.u);  // held
+    }
+  }
+  EXPECT_EQ(loop.summary().control_steps, 4);
+}
+
+TEST(InProcessLoop, DeadDepthSensorHoldsTheCommand) {
+  const auto s = loadScenario(scenarioPath("step.yaml"), {"sensors.z.enabled=false", "duration_s=0.04"});
+  InProcessLoop loop(s);
+  loop.run([&](const TickRecord& r) {
+    EXPECT_EQ(r.command.status, scv::control::ControllerStatus::kInvalidInput);
+    EXPECT_TRUE(r.command.u.allFinite());
+  });
+  EXPECT_EQ(loop.summary().status_counts.at("invalid_input"), 5);
+}
