@@ -8,3 +8,9 @@ scv_add_gtest(can_unit_tests
 target_include_directories(can_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_subdirectory(guest)
+
+# Per-frame costs of the library (not a test): build/bin/can_benchmarks, figures in docs/performance.md.
+add_executable(can_benchmarks bench_can.cpp)
+target_include_directories(can_benchmarks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(can_benchmarks PRIVATE scv_can benchmark::benchmark)
+target_compile_definitions(can_benchmarks PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
