@@ -14,3 +14,24 @@ add_executable(can_benchmarks bench_can.cpp)
 target_include_directories(can_benchmarks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(can_benchmarks PRIVATE scv_can benchmark::benchmark)
 target_compile_definitions(can_benchmarks PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
+
+# The CAN subcommands of scvbench on the host (no bus needed): output and exit codes.
+if("cli" IN_LIST SCV_COMPONENTS)
+  add_test(NAME can_cli_encode_fin_command
+    COMMAND scvbench can encode FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 --counter 3)
+  set_tests_properties(can_cli_encode_fin_command PROPERTIES LABELS "unit;can"
+    PASS_REGULAR_EXPRESSION "^110#E803C0FE000003A2\n$")
+  add_test(NAME can_cli_decode_flags_crc
+    COMMAND scvbench can decode ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log)
+  set_tests_properties(can_cli_decode_flags_crc PROPERTIES LABELS "unit;can"
+    PASS_REGULAR_EXPRESSION "110#E803C0FE000003A2 FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=162 crc=ok\n.*110#E803C0FE00000380 FIN_CMD .* crc=BAD\n.*123#11 unknown")
+  # Bad input exits 2, naming the problem (PASS_REGULAR_EXPRESSION ignores the exit code: printed).
+  add_test(NAME can_cli_replay_bad_input
+    COMMAND sh -c "$0 replay ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log --speed 0 --iface vcan0; test $? -eq 2" $<TARGET_FILE:scvbench>)
+  add_test(NAME can_cli_replay_malformed_log
+    COMMAND sh -c "printf '(1.000000) vcan0 110#0\\n' > $1 && $0 replay $1 --iface vcan0 2>&1; echo rc=$?"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/malformed.log)
+  set_tests_properties(can_cli_replay_bad_input can_cli_replay_malformed_log PROPERTIES LABELS "unit;can")
+  set_tests_properties(can_cli_replay_malformed_log PROPERTIES
+    PASS_REGULAR_EXPRESSION "malformed.log:1: frame data '0' has an odd number of hex digits.*rc=2")
+endif()
