@@ -16,3 +16,8 @@ add_test(NAME can_guest_vcan
           --copy ${SCV_CONFIG_DIR}/can=${SCV_CONFIG_DIR}/can
           --timeout 400)
 set_tests_properties(can_guest_vcan PROPERTIES LABELS "can" TIMEOUT 450)
+
+# Benchmarks through the guest kernel (run with bench.list; see docs/performance.md).
+add_executable(can_guest_benchmarks guest_benchmarks.cpp)
+target_link_libraries(can_guest_benchmarks PRIVATE scv_can benchmark::benchmark)
+target_compile_definitions(can_guest_benchmarks PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")

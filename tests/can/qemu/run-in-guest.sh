@@ -108,6 +108,7 @@ while read -r name cmd; do
   echo "@@SCV-GUEST-BEGIN \$name"
   timeout ${SCV_GUEST_TEST_TIMEOUT:-120} sh -c "\$cmd" </dev/null 2>&1
   rc=\$?
+  echo
   echo "@@SCV-GUEST-END \$name rc=\$rc"
   cd /
 done < /scv/tests.list
@@ -131,16 +132,16 @@ set -e
 passed=0; failed=0; failed_names=()
 while read -r _ name rcfield; do
   if [ "$rcfield" = "rc=0" ]; then passed=$((passed + 1)); else failed=$((failed + 1)); failed_names+=("$name($rcfield)"); fi
-done < <(grep '^@@SCV-GUEST-END ' "$console" || true)
+done < <(grep -o '@@SCV-GUEST-END [^ ]* rc=[0-9]*' "$console" || true)
 missing=$((n_tests - passed - failed))
 status=0
 if [ "$qemu_rc" -eq 124 ] || [ "$qemu_rc" -eq 137 ]; then
   echo "run-in-guest: FAIL: guest timed out after ${timeout_s} s"; status=1
-elif ! grep -q '^@@SCV-GUEST-DONE' "$console"; then
+elif ! grep -q '@@SCV-GUEST-DONE' "$console"; then
   echo "run-in-guest: FAIL: guest ended without finishing the test list (kernel panic or crash of /init; qemu rc=$qemu_rc)"; status=1
 fi
-if grep -q '^@@SCV-GUEST-SETUP-FAILED' "$console"; then
-  echo "run-in-guest: FAIL: guest setup: $(grep '^@@SCV-GUEST-SETUP-FAILED' "$console" | head -n3 | tr '\n' ' ')"; status=1
+if grep -q '@@SCV-GUEST-SETUP-FAILED' "$console"; then
+  echo "run-in-guest: FAIL: guest setup: $(grep -o '@@SCV-GUEST-SETUP-FAILED.*' "$console" | head -n3 | tr '\n' ' ')"; status=1
 fi
 if grep -q 'Kernel panic' "$console"; then echo "run-in-guest: FAIL: kernel panic"; status=1; fi
 [ $failed -eq 0 ] || status=1
