@@ -132,6 +132,10 @@ TrimResult solveTrim(const VehicleDynamics& dynamics, const TrimRequest& request
   app->Options()->SetNumericValue("tol", 1e-12);
   app->Options()->SetNumericValue("constr_viol_tol", 1e-10);
   app->Options()->SetIntegerValue("max_iter", 200);
+  // The residuals are O(1-1000) per unit input: keep the problem unscaled and the bounds exact so
+  // that constr_viol_tol applies to dw/dt, dq/dt themselves.
+  app->Options()->SetStringValue("nlp_scaling_method", "none");
+  app->Options()->SetNumericValue("bound_relax_factor", 0.0);
   TrimResult r;
   if (app->Initialize() != Ipopt::Solve_Succeeded) {
     r.status = "Ipopt initialisation failed";
