@@ -131,8 +131,14 @@ class FinServoEmulator {
             handle(f);
             continue;
           }
-          if (err != EAGAIN && err != EBADMSG) lost(err);
-          if (clock_.now() >= next_tick || err != EAGAIN) break;
+          if (err != EAGAIN && err != EBADMSG) {
+            lost(err);
+            break;
+          }
+          if (err == EAGAIN && left_ms <= 0) {
+            clock_.sleepUntil(next_tick);  // the sub-millisecond rest: sleep, do not spin
+            break;
+          }
         }
         status_.cmd_timeout = clock_.now() - last_cmd_time_ > opt_.servo.command_timeout_s;
         answer(opt_.servo.period_s);

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <time.h>
+
 #include <cstdlib>
 #include <fstream>
 
@@ -65,7 +67,13 @@ TEST(CandumpLog, MalformedLinesNameFileAndLine) {
 TEST(CandumpLog, WriterAppendsParseableLinesWithWallClockStamps) {
   const std::string path = ::testing::TempDir() + "/w-" + std::to_string(getpid()) + ".log";
   unlink(path.c_str());
-  const auto before = std::time(nullptr);
+  // CLOCK_REALTIME as the writer uses (time() reads a coarser clock that may lag by a tick).
+  auto realtimeSec = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return static_cast<int64_t>(ts.tv_sec);
+  };
+  const int64_t before = realtimeSec();
   {
     CanLogWriter w(path);
     CanFrame f;
@@ -81,7 +89,7 @@ TEST(CandumpLog, WriterAppendsParseableLinesWithWallClockStamps) {
   EXPECT_EQ(formatFrame(log[0].frame), "210#0102030405060708");
   EXPECT_EQ(formatFrame(log[1].frame), "210#0902030405060708");
   EXPECT_GE(log[0].sec, before);
-  EXPECT_LE(log[0].sec, std::time(nullptr));
+  EXPECT_LE(log[0].sec, realtimeSec());
   EXPECT_LE(log[0].timeUs(), log[1].timeUs());
   unlink(path.c_str());
   EXPECT_THROW(CanLogWriter("/nonexistent-dir/x.log"), std::runtime_error);

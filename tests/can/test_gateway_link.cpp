@@ -224,6 +224,24 @@ TEST(GatewayLink, HeartbeatEveryPeriodOfBenchTime) {
   for (const auto& f : r.bus.sent) heartbeats += f.id == 0x710;
   EXPECT_EQ(heartbeats, 4);  // t = 0, 0.104, 0.2, 0.304 (first command at or after each 0.1 s mark)
   EXPECT_EQ(r.link->stats().tx_heartbeats, 4u);
+  FrameCheck chk;
+  auto lastHeartbeat = [&] {
+    for (auto it = r.bus.sent.rbegin(); it != r.bus.sent.rend(); ++it)
+      if (it->id == 0x710) return r.p().decodeHeartbeat(*it, &chk);
+    ADD_FAILURE() << "no heartbeat";
+    return Heartbeat{};
+  };
+  EXPECT_EQ(lastHeartbeat().state, 1);  // running
+  // A dropped frame makes the next heartbeat "degraded" (2), the one after "running" again.
+  r.bus.send_results = {ENOBUFS, ENOBUFS, ENOBUFS, ENOBUFS};
+  r.link->sendFinCommand(0.4, Vec2(0.1, 0));  // command dropped, heartbeat sent
+  ASSERT_EQ(r.bus.sent.back().id, 0x710u);
+  Heartbeat hb = lastHeartbeat();
+  EXPECT_EQ(hb.state, 2);
+  EXPECT_EQ(hb.tx_dropped, 1u);
+  r.link->sendFinCommand(0.5, Vec2(0.1, 0));
+  ASSERT_EQ(r.bus.sent.back().id, 0x710u);
+  EXPECT_EQ(lastHeartbeat().state, 1);
 }
 
 TEST(GatewayLink, EveryFrameSentOrReceivedIsLogged) {

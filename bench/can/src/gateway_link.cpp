@@ -215,7 +215,11 @@ SendResult GatewayCanLink::sendFinCommand(double t, const Vec2& deflections) {
 
   if (cfg_.heartbeat_period_s > 0 && (!next_heartbeat_t_ || t >= *next_heartbeat_t_ - 1e-9)) {
     Heartbeat hb;
-    const bool degraded = !last_error_.empty() || stats_.tx_dropped_enobufs > 0 || stats_.rx_crc_errors > 0;
+    // Degraded: a link error is active, or frames were lost / corrupted since the last heartbeat.
+    const uint64_t errors = stats_.tx_dropped_enobufs + stats_.tx_failed_down + stats_.tx_failed_other +
+                            stats_.rx_crc_errors + stats_.rx_counter_errors + stats_.rx_malformed;
+    const bool degraded = !last_error_.empty() || errors != errors_at_last_heartbeat_;
+    errors_at_last_heartbeat_ = errors;
     hb.state = degraded ? 2 : 1;
     hb.counter = hb_counter_;
     hb_counter_ = (hb_counter_ + 1) & 0x0F;

@@ -144,6 +144,7 @@ class GatewayCanLink {
   uint8_t hb_counter_ = 0;
   std::optional<Vec2> last_valid_cmd_;
   std::optional<double> next_heartbeat_t_;
+  uint64_t errors_at_last_heartbeat_ = 0;
   std::optional<uint8_t> last_fb_counter_;
   std::optional<ActuatorFeedback> latest_;
 };
