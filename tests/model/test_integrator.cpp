@@ -74,6 +74,33 @@ TEST(DelayRk4, FourthOrderOnNegativeUnitDelayByMethodOfSteps) {
   }
 }
 
+TEST(DelayRk4, FourthOrderOnNegativeUnitDelayOverEightUnits) {
+  // Same equation further out: on [k, k+1] the solution has degree k+1, beyond what RK4 + cubic
+  // Hermite reproduce exactly, so the error shows the design order. Method of steps, closed form:
+  //   x(t) = sum_{j=0}^{floor(t)+1} (-1)^j (t - j + 1)^j / j!
+  const auto exact = [](double t) {
+    double s = 0, fact = 1;
+    for (int j = 0; j <= static_cast<int>(std::floor(t)) + 1; ++j) {
+      if (j > 0) fact *= j;
+      s += std::pow(-1.0, j) * std::pow(t - j + 1, j) / fact;
+    }
+    return s;
+  };
+  EXPECT_NEAR(exact(2.5), 1 - 2.5 + 1.5 * 1.5 / 2 - 0.5 * 0.5 * 0.5 / 6, 1e-15);
+  std::vector<double> e;
+  for (int n : {5, 10, 20, 40}) {
+    DelayRk4<1> integ(1.0 / n, 1.0, 0.0, Vec1(1.0), Vec1(1.0), 1.0);
+    const auto f = [](double, const Vec1&, const Vec1& xd) { return Vec1(-xd); };
+    for (int k = 0; k < 8 * n; ++k) integ.step(f);
+    e.push_back(std::abs(integ.state()(0) - exact(8.0)));
+  }
+  for (std::size_t i = 0; i + 1 < e.size(); ++i) {
+    const double p = order(e[i], e[i + 1]);
+    EXPECT_GT(p, 3.7) << "observed order " << p << " (errors " << e[i] << ", " << e[i + 1] << ")";
+    EXPECT_LT(p, 4.5);
+  }
+}
+
 TEST(DelayRk4, FourthOrderWithInputJumpAtAStepBoundary) {
   // Left/right derivatives are kept per interval: the jump of the input at t = 0.5 does not cost
   // order. If the integrator is not told (it then reuses the old right-hand side's derivative as
