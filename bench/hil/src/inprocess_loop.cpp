@@ -60,7 +60,7 @@ bool InProcessLoop::tick(TickRecord* out) {
   const double t = static_cast<double>(m.k) * m.tick_s;
   // 1. truth(k)
   const Vec4 truth = m.plant.state();
-  const scv::model::PlaningState& planing = m.plant.lastPlaning();
+  const scv::model::PlaningState planing = m.plant.lastPlaning();
   const bool contact = planing.contact != scv::model::Contact::kInside;
   // 2. sensor(k)
   const SensorReading reading = m.sensor.sample(t, truth);
@@ -93,6 +93,7 @@ bool InProcessLoop::tick(TickRecord* out) {
     out->truth = truth;
     out->planing_force_N = planing.force_N;
     out->contact = contact;
+    out->planing = planing;
     out->sensor = reading;
     out->reference = ref;
     out->control_step = control_step;

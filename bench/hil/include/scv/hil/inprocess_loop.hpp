@@ -23,6 +23,7 @@
 #include "scv/hil/reference.hpp"
 #include "scv/hil/scenario.hpp"
 #include "scv/hil/sensor_emulator.hpp"
+#include "scv/model/planing.hpp"
 
 namespace scv::hil {
 
@@ -32,6 +33,7 @@ struct TickRecord {
   Vec4 truth = Vec4::Zero();
   double planing_force_N = 0.0;
   bool contact = false;
+  scv::model::PlaningState planing;  // of truth(k): contact side, h', pi1, pi3, force
   SensorReading sensor;
   Vec4 reference = Vec4::Zero();
   bool control_step = false;         // the controller ran in this tick
