@@ -1,5 +1,6 @@
 // Integrator throughput: simulated seconds per wall second of VehiclePlant at the default 0.5 ms
-// step (4-5 right-hand-side evaluations per step). Reported in docs/performance.md.
+// step (4-5 right-hand-side evaluations per step), rates per wall second (UseRealTime). Reported in
+// docs/performance.md.
 //   build/bin/scv_bench_integrator --benchmark_min_time=2
 #include <benchmark/benchmark.h>
 
@@ -34,6 +35,6 @@ void BM_PlantTrimmedCruise(benchmark::State& s) { runSecond(s, false); }
 void BM_PlantWithContact(benchmark::State& s) { runSecond(s, true); }
 }  // namespace
 
-BENCHMARK(BM_PlantTrimmedCruise)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PlantWithContact)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlantTrimmedCruise)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PlantWithContact)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();
