@@ -62,6 +62,9 @@ TEST(CsvWriter, RejectsWrongRowSizeAndUnwritablePath) {
   CsvWriter w((dir / "a.csv").string(), {"a", "b"});
   EXPECT_THROW(w.writeRow({1.0}), std::invalid_argument);
   EXPECT_THROW(CsvWriter("/nonexistent/dir/a.csv", {"a"}), std::runtime_error);
+  EXPECT_THROW(CsvWriter((dir / "b.csv").string(), {}), std::invalid_argument);
+  EXPECT_THROW(CsvWriter((dir / "c.csv").string(), {"a", "b,c"}), std::invalid_argument);
+  EXPECT_THROW(CsvWriter((dir / "d.csv").string(), {"a", ""}), std::invalid_argument);
 }
 
 TEST(ReadCsv, ParsesWithSpacesCrlfBlankLinesAndColumnAccess) {

@@ -54,6 +54,9 @@ CsvWriter::CsvWriter(const std::string& path, std::vector<std::string> header)
     : path_(path), header_(std::move(header)), out_(path, std::ios::out | std::ios::trunc | std::ios::binary) {
   if (!out_) throw std::runtime_error(path + ": cannot open for writing");
   if (header_.empty()) throw std::invalid_argument(path + ": CSV header must not be empty");
+  for (const auto& h : header_)
+    if (h.empty() || h.find_first_of(",\r\n") != std::string::npos)
+      throw std::invalid_argument(path + ": CSV column name '" + h + "' is empty or contains a separator");
   std::string h;
   for (std::size_t i = 0; i < header_.size(); ++i) h += (i ? "," : "") + header_[i];
   h += "\n";

@@ -24,7 +24,8 @@ std::string formatNumber(double v);
 
 class CsvWriter {
  public:
-  // Creates/truncates path and writes the header. Throws std::runtime_error if it cannot.
+  // Creates/truncates path and writes the header. Throws std::runtime_error if it cannot, and
+  // std::invalid_argument for an empty header or a column name that is empty or contains ',' / EOL.
   CsvWriter(const std::string& path, std::vector<std::string> header);
   // One row; its size must equal the header's (std::invalid_argument otherwise).
   void writeRow(const std::vector<double>& row);
