@@ -187,6 +187,7 @@ class FinServoEmulator {
     last_counter_ = cmd.counter;
     status_.cmd_rejected = false;
     command_ = cmd.deflection;
+    applied_counter_ = cmd.counter;
     last_cmd_time_ = clock_.now();
     return true;
   }
@@ -200,6 +201,7 @@ class FinServoEmulator {
     fb.status.cav_travel_limit = out.travel_limited[1];
     fb.status.fin_rate_limit = out.rate_limited[0];
     fb.status.cav_rate_limit = out.rate_limited[1];
+    fb.cmd_counter_echo = applied_counter_;
     fb.counter = counter_;
     counter_ = (counter_ + 1) & 0x0F;
     const scv::can::CanFrame frame = protocol_.encodeFeedback(fb);
@@ -228,6 +230,7 @@ class FinServoEmulator {
   scv::can::ServoStatus status_;
   std::optional<uint8_t> last_counter_;
   uint8_t counter_ = 0;
+  uint8_t applied_counter_ = 0;  // echoed in ACT_FB.CmdCounterEcho
   double last_cmd_time_ = 0;
   bool reported_down_ = false;
   uint64_t commands_ = 0, rejected_ = 0, counter_errors_ = 0, sent_ = 0, dropped_ = 0, overruns_ = 0;

@@ -37,7 +37,7 @@ TEST(Dbc, ProjectFileDefinesTheThreeMessages) {
   EXPECT_DOUBLE_EQ(f->maximum, 0.5236);
   EXPECT_EQ(f->unit, "rad");
   EXPECT_EQ(dbc.findMessage("ACT_FB")->id, 0x210u);
-  EXPECT_EQ(dbc.findMessage("ACT_FB")->signals.size(), 11u);
+  EXPECT_EQ(dbc.findMessage("ACT_FB")->signals.size(), 12u);
   EXPECT_EQ(dbc.findMessage("GW_HEARTBEAT")->id, 0x710u);
   EXPECT_EQ(dbc.findMessage(0x210, false)->name, "ACT_FB");
   EXPECT_EQ(dbc.findMessage(0x210, true), nullptr);

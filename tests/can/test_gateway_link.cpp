@@ -203,6 +203,37 @@ TEST(GatewayLink, PollWaitsForFeedbackAndCountsATimeout) {
   EXPECT_EQ(r.link->stats().feedback_timeouts, 1u);
 }
 
+TEST(GatewayLink, AwaitCommandAnswerSkipsLateAnswersToOlderCommands) {
+  LinkRig r;
+  auto answer = [&](double pos, uint8_t echo, uint8_t counter) {
+    ActuatorFeedbackValues v;
+    v.measured = Vec2(pos, 0);
+    v.cmd_counter_echo = echo;
+    v.counter = counter;
+    return r.p().encodeFeedback(v);
+  };
+  r.link->sendFinCommand(0, Vec2(0.1, 0));      // counter 0
+  r.link->sendFinCommand(0.008, Vec2(0.2, 0));  // counter 1
+  CanFrame corrupt = answer(0.9, 1, 1);
+  corrupt.data[0] ^= 0x10;
+  // The late answer to command 0 and a corrupt answer to command 1 come first, then the real one.
+  r.bus.rx = {{0, answer(0.11, 0, 0)}, {0, corrupt}, {0, answer(0.21, 1, 2)}};
+  auto fb = r.link->awaitCommandAnswer(0.05);
+  ASSERT_TRUE(fb);
+  EXPECT_NEAR(fb->values.measured[0], 0.21, 0.5e-4);
+  EXPECT_EQ(r.link->stats().feedback_timeouts, 0u);
+  // No answer: a timeout, counted once.
+  r.link->sendFinCommand(0.016, Vec2(0.3, 0));
+  r.bus.rx = {{0, answer(0.22, 1, 3)}};  // still the answer to command 1
+  EXPECT_FALSE(r.link->awaitCommandAnswer(0.05));
+  EXPECT_EQ(r.link->stats().feedback_timeouts, 1u);
+  // A command that was not sent has no answer to wait for.
+  r.link->setTransmitFailure(true);
+  r.link->sendFinCommand(0.024, Vec2(0.3, 0));
+  EXPECT_FALSE(r.link->awaitCommandAnswer(0.05));
+  EXPECT_EQ(r.link->stats().feedback_timeouts, 2u);
+}
+
 TEST(GatewayLink, TransmitFailureSwitchBlocksSending) {
   LinkRig r;
   r.link->setTransmitFailure(true);

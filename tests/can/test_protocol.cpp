@@ -78,6 +78,7 @@ TEST(Protocol, FeedbackStatusBitsAndRange) {
   v.status.cmd_timeout = true;
   v.status.servo_fault = true;
   v.counter = 15;
+  v.cmd_counter_echo = 9;
   FrameCheck chk;
   const ActuatorFeedbackValues d = p.decodeFeedback(p.encodeFeedback(v), &chk);
   EXPECT_TRUE(chk.ok());
@@ -90,6 +91,7 @@ TEST(Protocol, FeedbackStatusBitsAndRange) {
   EXPECT_TRUE(d.status.cmd_timeout);
   EXPECT_TRUE(d.status.servo_fault);
   EXPECT_EQ(d.counter, 15);
+  EXPECT_EQ(d.cmd_counter_echo, 9);
 
   // A sender writing a raw value beyond the DBC range (1.0 rad): flagged, saturated to the range.
   CanFrame wild = p.encodeFeedback(v);

@@ -208,10 +208,12 @@ SendResult GatewayCanLink::sendFinCommand(double t, const Vec2& deflections) {
   res.flags.saturated_f = flags.saturated_f;
   res.flags.saturated_c = flags.saturated_c;
   if (flags.saturated_f || flags.saturated_c) ++stats_.commands_saturated;
+  const uint8_t counter = cmd_counter_;
   cmd_counter_ = (cmd_counter_ + 1) & 0x0F;  // the counter advances even if the frame is lost
   res.error = transmit(frame);
   res.sent = res.error == 0;
   if (res.sent) ++stats_.tx_commands;
+  last_sent_counter_ = res.sent ? std::optional<uint8_t>(counter) : std::nullopt;
 
   if (cfg_.heartbeat_period_s > 0 && (!next_heartbeat_t_ || t >= *next_heartbeat_t_ - 1e-9)) {
     Heartbeat hb;
@@ -263,6 +265,25 @@ void GatewayCanLink::handleFrame(const CanFrame& frame, CanPollResult& out) {
     latest_ = fb;
   }
   out.feedback.push_back(fb);
+}
+
+std::optional<ActuatorFeedback> GatewayCanLink::awaitCommandAnswer(double timeout_s) {
+  if (!last_sent_counter_) {
+    ++stats_.feedback_timeouts;
+    return std::nullopt;
+  }
+  const double deadline = clock_.now() + timeout_s;
+  while (true) {
+    const double left = deadline - clock_.now();
+    const uint64_t timeouts = stats_.feedback_timeouts;
+    const CanPollResult r = poll(left > 0 ? left : 0.0);
+    stats_.feedback_timeouts = timeouts;  // counted once, below
+    for (const auto& fb : r.feedback)
+      if (fb.usable() && fb.values.cmd_counter_echo == *last_sent_counter_) return fb;
+    if (!r.iface_up || clock_.now() >= deadline) break;
+  }
+  ++stats_.feedback_timeouts;
+  return std::nullopt;
 }
 
 CanPollResult GatewayCanLink::poll(double wait_s) {

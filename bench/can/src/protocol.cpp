@@ -49,7 +49,7 @@ CanProtocol::CanProtocol(const Dbc& dbc)
   requireSignals(dbc, cmd_.def(), {"FinDeflectionCmd", "CavitatorDeflectionCmd", "CmdSaturated", "AliveCounter", "Crc8"});
   requireSignals(dbc, fb_.def(),
                  {"FinPositionMeas", "CavitatorPositionMeas", "FinTravelLimit", "CavTravelLimit", "FinRateLimit",
-                  "CavRateLimit", "CmdTimeout", "CmdRejected", "ServoFault", "AliveCounter", "Crc8"});
+                  "CavRateLimit", "CmdTimeout", "CmdRejected", "ServoFault", "CmdCounterEcho", "AliveCounter", "Crc8"});
   requireSignals(dbc, hb_.def(), {"GatewayState", "AliveCounter", "TxDropped", "RxErrors", "Crc8"});
 }
 
@@ -130,6 +130,7 @@ CanFrame CanProtocol::encodeFeedback(const ActuatorFeedbackValues& fb, EncodeFla
   encodeSignal(d, *m.findSignal("CmdTimeout"), s.cmd_timeout);
   encodeSignal(d, *m.findSignal("CmdRejected"), s.cmd_rejected);
   encodeSignal(d, *m.findSignal("ServoFault"), s.servo_fault);
+  encodeSignal(d, *m.findSignal("CmdCounterEcho"), fb.cmd_counter_echo & 0x0F);
   encodeSignal(d, *m.findSignal("AliveCounter"), fb.counter & 0x0F);
   sealCrc(f);
   if (flags) {
@@ -159,6 +160,7 @@ ActuatorFeedbackValues CanProtocol::decodeFeedback(const CanFrame& frame, FrameC
   s.cmd_timeout = getBit(m, frame, "CmdTimeout");
   s.cmd_rejected = getBit(m, frame, "CmdRejected");
   s.servo_fault = getBit(m, frame, "ServoFault");
+  out.cmd_counter_echo = static_cast<uint8_t>(get(m, frame, "CmdCounterEcho"));
   out.counter = static_cast<uint8_t>(get(m, frame, "AliveCounter"));
   return out;
 }

@@ -369,6 +369,7 @@ TEST(GuestServo, FinServoAnswersEachCommandLikeTheServoModel) {
     const CanPollResult r = link.poll(0.5);
     ASSERT_EQ(r.feedback.size(), 1u) << "step " << k;
     const ActuatorFeedback& fb = r.feedback[0];
+    EXPECT_EQ(fb.values.cmd_counter_echo, (warmup + 1 + k) % 16) << k;  // answers this very command
     EXPECT_TRUE(fb.crc_ok);
     EXPECT_TRUE(fb.counter_ok) << k;
     // The servo sees the quantised command; the reference gets the same.

@@ -109,6 +109,12 @@ class GatewayCanLink {
   // (lockstep: the servo answers each command); a wait that ends without one counts a timeout.
   CanPollResult poll(double wait_s = 0.0);
 
+  // Lockstep: waits at most timeout_s for the usable ACT_FB whose CmdCounterEcho is the counter of
+  // the last FIN_CMD sent (the servo's answer to it); answers to older commands that arrive first
+  // are consumed (and logged) but not returned, so a late answer can never shift the loop by one
+  // step. None (and feedback_timeouts + 1) if the answer does not come or the command was not sent.
+  std::optional<ActuatorFeedback> awaitCommandAnswer(double timeout_s);
+
   // The last usable feedback (CRC ok), if any.
   const std::optional<ActuatorFeedback>& latestFeedback() const { return latest_; }
   const CanLinkStats& stats() const { return stats_; }
@@ -141,6 +147,7 @@ class GatewayCanLink {
   std::string last_error_;
   bool tx_fail_injected_ = false;
   uint8_t cmd_counter_ = 0;
+  std::optional<uint8_t> last_sent_counter_;  // counter of the last FIN_CMD the kernel accepted
   uint8_t hb_counter_ = 0;
   std::optional<Vec2> last_valid_cmd_;
   std::optional<double> next_heartbeat_t_;

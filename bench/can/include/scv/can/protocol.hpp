@@ -35,6 +35,7 @@ struct ActuatorFeedbackValues {
   Vec2 measured = Vec2::Zero();  // rad
   ServoStatus status;
   uint8_t counter = 0;
+  uint8_t cmd_counter_echo = 0;  // AliveCounter of the last valid FIN_CMD the servo applied
 };
 
 struct Heartbeat {
