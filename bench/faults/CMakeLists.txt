@@ -8,3 +8,7 @@ add_library(scv_faults STATIC
   src/fault_spec.cpp src/fault_schedule.cpp src/appliers.cpp src/ledger.cpp src/detectors.cpp src/fault_cli.cpp)
 target_include_directories(scv_faults PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(scv_faults PUBLIC scv_common yaml-cpp)
+
+# Per-call cost of appliers and detectors (docs/faults.md, "Performance").
+add_executable(scv_bench_faults bench_faults.cpp)
+target_link_libraries(scv_bench_faults PRIVATE scv_faults benchmark::benchmark)

@@ -4,6 +4,7 @@ endif()
 scv_add_gtest(test_faults
   SOURCES test_fault_spec.cpp test_fault_schedule.cpp test_sensor_faults.cpp test_comm_faults.cpp
           test_actuator_plant_process.cpp test_detectors.cpp test_ledger.cpp test_fault_cli.cpp
+          test_docs.cpp
   LIBS scv_faults)
 # The scvbench subcommands' exit codes and messages (cli is configured after this directory, so
 # the target is referred to by generator expression only).
@@ -23,4 +24,8 @@ if("cli" IN_LIST SCV_COMPONENTS)
            COMMAND sh -c "$<TARGET_FILE:scvbench> clear f1 2>&1; test $? -eq 1")
   set_tests_properties(faults_cli_clear_not_reachable PROPERTIES LABELS unit
     PASS_REGULAR_EXPRESSION "cannot clear fault f1: the bench is not reachable")
+endif()
+# The faults wired into an in-process closed loop (needs the HIL and model libraries).
+if(TARGET scv_hil)
+  scv_add_gtest(test_faults_loop SOURCES test_faults_loop.cpp LIBS scv_faults scv_hil LABELS integration)
 endif()

@@ -131,7 +131,7 @@ std::vector<KindSpec> buildKinds() {
                {DS::kModelResidual}, std::nullopt});
   k.push_back({"plant.force_pulse", FaultClass::kPlant, plant,
                {{"force_n", "N", 200.0, -1e5, 1e5, {}, "external normal force at the centre of mass, positive down"},
-                {"moment_nm", "N m", 0.0, -1e5, 1e5, {}, "external pitch moment, positive nose-up"}},
+                {"moment_nm", "N m", 0.0, -1e5, 1e5, {}, "external pitch moment about the nose, positive nose-up (scv_model ExternalLoad)"}},
                "an external force/moment acts for the fault's duration (default 0.05 s)",
                "mpc model residual",
                {DS::kModelResidual}, 0.05});

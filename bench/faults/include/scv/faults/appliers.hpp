@@ -213,6 +213,7 @@ class PlantFaultApplier : public ScheduledApplier {
   PlantFaultApplier(const std::vector<FaultSpec>& faults, double nominal_speed_m_s, uint64_t seed = 0);
   // Several radius faults multiply; several speed faults: the latest started wins; forces add.
   PlantPerturbation at(double t) const;
+  double nominalSpeed() const { return nominal_speed_; }
 
  private:
   double nominal_speed_;
