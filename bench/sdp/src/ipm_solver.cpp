@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 
@@ -119,12 +120,55 @@ void applyAdjoint(const Prepared& P, const std::vector<MatrixXd>& S, VectorXd& o
     for (const VarBlock& vb : P.blocks[b].vars) out[vb.var] += dotEnts(vb.ents, S[b]);
 }
 
-// Largest alpha with X + alpha dX >= 0, given the Cholesky factor of X (inf if unbounded).
-double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& dX) {
+// Smallest eigenvalue of a symmetric tridiagonal matrix by Sturm-sequence bisection, to a relative
+// accuracy of ~1e-5 of the spectral radius, or `floor` if no eigenvalue is below it (enough for a step length that is scaled by 0.95 anyway).
+double tridiagonalMinEigenvalue(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double floor) {
+  const int n = static_cast<int>(a.size());
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (int i = 0; i < n; ++i) {
+    const double r = (i > 0 ? std::fabs(b[i - 1]) : 0.0) + (i < n - 1 ? std::fabs(b[i]) : 0.0);
+    lo = std::min(lo, a[i] - r);
+    hi = std::max(hi, a[i] + r);
+  }
+  const double tol = 1e-5 * std::max(std::fabs(lo), std::fabs(hi)) + 1e-300;
+  // count of eigenvalues < x
+  auto countBelow = [&](double x) {
+    int cnt = 0;
+    double q = a[0] - x;
+    if (q < 0) ++cnt;
+    for (int i = 1; i < n; ++i) {
+      if (q == 0.0) q = 1e-300;
+      q = a[i] - x - b[i - 1] * b[i - 1] / q;
+      if (q < 0) ++cnt;
+    }
+    return cnt;
+  };
+  // Eigenvalues above `floor` all give the same (capped) step: no need to locate them.
+  if (floor > lo && countBelow(floor) == 0) return floor;
+  hi = std::min(hi, floor);
+  while (hi - lo > tol) {
+    const double mid = 0.5 * (lo + hi);
+    if (countBelow(mid) >= 1) hi = mid;
+    else lo = mid;
+  }
+  return lo;  // a lower bound within tol: the step stays inside the cone
+}
+
+// Largest alpha with X + alpha dX >= 0, given the Cholesky factor of X (inf if unbounded):
+// alpha = -1 / lambda_min(L^-1 dX L^-T).
+// Steps >= max_needed are not distinguished (the caller caps them).
+double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& dX, double max_needed) {
+  const int n = static_cast<int>(dX.rows());
   MatrixXd M = llt.matrixL().solve(dX);
   M = llt.matrixL().solve(M.transpose().eval());
   M = 0.5 * (M + M.transpose()).eval();
-  const double lmin = Eigen::SelfAdjointEigenSolver<MatrixXd>(M, Eigen::EigenvaluesOnly).eigenvalues()(0);
+  double lmin;
+  if (n == 1) {
+    lmin = M(0, 0);
+  } else {
+    Eigen::Tridiagonalization<MatrixXd> tri(M);
+    lmin = tridiagonalMinEigenvalue(tri.diagonal(), tri.subDiagonal(), -1.0 / max_needed);
+  }
   return lmin >= 0.0 ? std::numeric_limits<double>::infinity() : -1.0 / lmin;
 }
 
@@ -225,7 +269,7 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
     if (o.verbose)
       std::fprintf(stderr, "ipm %2d pobj %+.10e dobj %+.10e gap %.2e pinf %.2e dinf %.2e mu %.2e\n", iter, pobj,
                    dobj, res.relative_gap, res.primal_infeasibility, res.dual_infeasibility, mu);
-    if (res.primal_infeasibility < o.feasibility_tolerance && res.dual_infeasibility < o.feasibility_tolerance &&
+    if (res.primal_infeasibility < o.feasibility_tolerance && res.dual_infeasibility < o.dual_feasibility_tolerance &&
         res.relative_gap < o.gap_tolerance) {
       res.status = SolverStatus::kOptimal;
       break;
@@ -296,23 +340,27 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
       applyAdjoint(P, Sm, rhs);
       rhs -= rd;
       dx = lltH.solve(rhs);
+      // Two steps of iterative refinement: H is ill-conditioned near the optimum and the dual
+      // residual F(Y) - c inherits the solve's error.
+      for (int ref = 0; ref < 2; ++ref) dx += lltH.solve(rhs - H * dx);
       applyOperator(P, dx, AdX);
       for (int b = 0; b < nb; ++b) {
         dZ[b] = AdX[b] + Rp[b];
-        dY[b] = Sm[b] - Zinv[b] * AdX[b] * Y[b];
+        dY[b] = Sm[b] - lltZ[b].solve(AdX[b] * Y[b]);
         symmetrize(dY[b]);
       }
     };
+    const double max_needed = 1.0 / o.step_fraction;
     auto stepLengths = [&](double& ap, double& ad) {
       ap = ad = std::numeric_limits<double>::infinity();
       for (int b = 0; b < nb; ++b) {
-        ap = std::min(ap, maxStep(lltZ[b], dZ[b]));
-        ad = std::min(ad, maxStep(lltY[b], dY[b]));
+        ap = std::min(ap, maxStep(lltZ[b], dZ[b], max_needed));
+        ad = std::min(ad, maxStep(lltY[b], dY[b], max_needed));
       }
     };
     // Predictor (affine scaling, sigma = 0).
     for (int b = 0; b < nb; ++b) {
-      S[b] = -Y[b] - Zinv[b] * Rp[b] * Y[b];
+      S[b] = -Y[b] - lltZ[b].solve(Rp[b] * Y[b]);
       symmetrize(S[b]);
     }
     solveDirection(S);
@@ -327,7 +375,7 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
     for (int b = 0; b < nb; ++b) {
       dZa[b] = dZ[b];
       dYa[b] = dY[b];
-      S[b] = sigma * mu * Zinv[b] - Y[b] - Zinv[b] * (dZa[b] * dYa[b] + Rp[b] * Y[b]);
+      S[b] = sigma * mu * Zinv[b] - Y[b] - lltZ[b].solve(dZa[b] * dYa[b] + Rp[b] * Y[b]);
       symmetrize(S[b]);
     }
     solveDirection(S);
@@ -338,6 +386,7 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
       res.status = SolverStatus::kNumericalError;
       break;
     }
+    if (o.verbose) std::fprintf(stderr, "      step primal %.3f dual %.3f sigma %.3f\n", ap, ad, sigma);
     x += ap * dx;
     for (int b = 0; b < nb; ++b) {
       Z[b] += ap * dZ[b];

@@ -27,7 +27,11 @@ const char* toString(SolverStatus s);  // "optimal", "infeasible", ... (used in 
 struct SolverOptions {
   int max_iterations = 60;
   double gap_tolerance = 1e-9;          // (c'x - F0.Y) / (1 + |c'x| + |F0.Y|)
-  double feasibility_tolerance = 1e-9;  // relative primal and dual residuals
+  double feasibility_tolerance = 1e-9;       // relative primal residual
+  // Relative dual residual. Near the optimum of badly scaled problems the Schur complement is
+  // ill-conditioned (cond ~ 1e16) and the dual residual stalls around 1e-6 while the primal point
+  // is feasible to 1e-12; callers that only use x may relax this.
+  double dual_feasibility_tolerance = 1e-9;
   double time_budget_ms = 0.0;          // <= 0: no budget
   double step_fraction = 0.95;          // fraction of the distance to the boundary
   bool verbose = false;                 // one line per iteration on stderr
