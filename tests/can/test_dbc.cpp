@@ -33,8 +33,8 @@ TEST(Dbc, ProjectFileDefinesTheThreeMessages) {
   EXPECT_TRUE(f->little_endian);
   EXPECT_TRUE(f->is_signed);
   EXPECT_DOUBLE_EQ(f->factor, 0.0001);
-  EXPECT_DOUBLE_EQ(f->minimum, -0.5236);
-  EXPECT_DOUBLE_EQ(f->maximum, 0.5236);
+  EXPECT_DOUBLE_EQ(f->minimum, -1.0);
+  EXPECT_DOUBLE_EQ(f->maximum, 1.0);
   EXPECT_EQ(f->unit, "rad");
   EXPECT_EQ(dbc.findMessage("ACT_FB")->id, 0x210u);
   EXPECT_EQ(dbc.findMessage("ACT_FB")->signals.size(), 12u);

@@ -66,7 +66,7 @@ TEST(GatewayLink, SentCommandDecodesToTheCommandedValues) {
 
 TEST(GatewayLink, SaturationAndNanAreCountedNotSentRaw) {
   LinkRig r;
-  SendResult res = r.link->sendFinCommand(0, Vec2(0.1, 2.0));
+  SendResult res = r.link->sendFinCommand(0, Vec2(0.1, 2.5));
   EXPECT_TRUE(res.flags.saturated_c);
   EXPECT_EQ(r.link->stats().commands_saturated, 1u);
   res = r.link->sendFinCommand(0.008, Vec2(std::nan(""), 0.0));
@@ -76,7 +76,7 @@ TEST(GatewayLink, SaturationAndNanAreCountedNotSentRaw) {
   FrameCheck chk;
   const FinCommand held = r.p().decodeFinCommand(r.bus.sent.back(), &chk);
   EXPECT_NEAR(held.deflection[0], 0.1, 0.5e-4);  // the last valid command, re-sent
-  EXPECT_DOUBLE_EQ(held.deflection[1], 0.5236);
+  EXPECT_DOUBLE_EQ(held.deflection[1], 1.0);
 }
 
 TEST(GatewayLink, MissingInterfaceIsReportedRetriedAndRecovered) {

@@ -14,7 +14,7 @@ constexpr double kHalfLsb = 0.5e-4;  // the deflections' factor is 1e-4 rad
 
 TEST(Protocol, FinCommandRoundTripWithinHalfAnLsb) {
   const CanProtocol p(projectDbc());
-  for (double f : {0.0, 0.099326, -0.2, 0.52359}) {
+  for (double f : {0.0, 0.099326, -0.2, -0.613762, 0.99995}) {
     for (double c : {0.0, -0.032135, 0.3}) {
       EncodeFlags flags;
       const CanFrame frame = p.encodeFinCommand(Vec2(f, c), 7, &flags);
@@ -35,13 +35,13 @@ TEST(Protocol, FinCommandRoundTripWithinHalfAnLsb) {
 TEST(Protocol, SaturatedCommandIsFlaggedOnTheWire) {
   const CanProtocol p(projectDbc());
   EncodeFlags flags;
-  const CanFrame frame = p.encodeFinCommand(Vec2(0.9, -0.1), 0, &flags);
+  const CanFrame frame = p.encodeFinCommand(Vec2(1.2, -0.1), 0, &flags);
   EXPECT_TRUE(flags.saturated_f);
   EXPECT_FALSE(flags.saturated_c);
   FrameCheck chk;
   const FinCommand cmd = p.decodeFinCommand(frame, &chk);
   EXPECT_TRUE(chk.ok());
-  EXPECT_DOUBLE_EQ(cmd.deflection[0], 0.5236);
+  EXPECT_DOUBLE_EQ(cmd.deflection[0], 1.0);
   EXPECT_TRUE(cmd.saturated_flag);
 }
 
@@ -93,15 +93,15 @@ TEST(Protocol, FeedbackStatusBitsAndRange) {
   EXPECT_EQ(d.counter, 15);
   EXPECT_EQ(d.cmd_counter_echo, 9);
 
-  // A sender writing a raw value beyond the DBC range (1.0 rad): flagged, saturated to the range.
+  // A sender writing a raw value beyond the DBC range (2.0 rad): flagged, saturated to the range.
   CanFrame wild = p.encodeFeedback(v);
-  wild.data[0] = 0x10;  // raw 10000 = 0x2710
-  wild.data[1] = 0x27;
+  wild.data[0] = 0x20;  // raw 20000 = 0x4E20
+  wild.data[1] = 0x4E;
   p.sealCrc(wild);
   const ActuatorFeedbackValues w = p.decodeFeedback(wild, &chk);
   EXPECT_TRUE(chk.crc_ok);
   EXPECT_FALSE(chk.in_range);
-  EXPECT_DOUBLE_EQ(w.measured[0], 0.5236);
+  EXPECT_DOUBLE_EQ(w.measured[0], 1.0);
 }
 
 TEST(Protocol, WrongLengthAndRtrAreMalformed) {

@@ -70,7 +70,7 @@ TEST(GuestTx, CandumpCapturesCommandsThatDecodeToTheCommandedValues) {
   std::vector<Vec2> commanded;
   for (int k = 0; k < 60; ++k) {
     Vec2 u(0.3 * std::sin(k / 5.0), -0.2 * std::cos(k / 7.0));
-    if (k % 10 == 9) u[0] = 0.8;  // beyond the DBC range: saturates, flagged
+    if (k % 10 == 9) u[0] = 1.3;  // beyond the DBC range: saturates, flagged
     commanded.push_back(u);
     ASSERT_TRUE(link.sendFinCommand(0.008 * k, u).sent) << link.lastError();
     sleepSeconds(0.002);
@@ -84,7 +84,7 @@ TEST(GuestTx, CandumpCapturesCommandsThatDecodeToTheCommandedValues) {
     FrameCheck chk;
     const FinCommand c = link.protocol().decodeFinCommand(cap[k].frame, &chk);
     ASSERT_TRUE(chk.ok()) << k;
-    const double want_f = std::clamp(commanded[k][0], -0.5236, 0.5236);
+    const double want_f = std::clamp(commanded[k][0], -1.0, 1.0);
     EXPECT_NEAR(c.deflection[0], want_f, kHalfLsb) << k;
     EXPECT_NEAR(c.deflection[1], commanded[k][1], kHalfLsb) << k;
     EXPECT_EQ(c.counter, k % 16);
