@@ -21,3 +21,25 @@ set_tests_properties(can_guest_vcan PROPERTIES LABELS "can" TIMEOUT 450)
 add_executable(can_guest_benchmarks guest_benchmarks.cpp)
 target_link_libraries(can_guest_benchmarks PRIVATE scv_can benchmark::benchmark)
 target_compile_definitions(can_guest_benchmarks PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
+
+# The closed lockstep loop over vcan (closed_loop.sh): registered at the end of the configure step,
+# once the services and scvbench targets exist (they are defined after this directory).
+function(scv_can_add_closed_loop_test guest_dir)
+  if(TARGET scv-actuator-gateway AND TARGET scv-plant AND TARGET scv-sensor-emulator AND TARGET scv-mpc
+     AND TARGET scvbench AND TARGET scv-fin-servo)
+    file(READ ${guest_dir}/closed_loop.list _list)
+    string(REPLACE "CONFIG_DIR" "${SCV_CONFIG_DIR}" _list "${_list}")
+    file(WRITE ${CMAKE_BINARY_DIR}/tests/can/guest/closed_loop.list "${_list}")
+    add_test(NAME can_guest_closed_loop
+      COMMAND ${SCV_SOURCE_DIR}/tests/can/qemu/run-in-guest.sh
+              --tests ${CMAKE_BINARY_DIR}/tests/can/guest/closed_loop.list
+              --bin $<TARGET_FILE:scvbench> --bin $<TARGET_FILE:scv-fin-servo>
+              --bin $<TARGET_FILE:scv-plant> --bin $<TARGET_FILE:scv-sensor-emulator>
+              --bin $<TARGET_FILE:scv-mpc> --bin $<TARGET_FILE:scv-actuator-gateway>
+              --copy ${SCV_CONFIG_DIR}=${SCV_CONFIG_DIR}
+              --copy ${guest_dir}/closed_loop.sh=/scv/tests/closed_loop.sh
+              --memory 1024 --timeout 400)
+    set_tests_properties(can_guest_closed_loop PROPERTIES LABELS "can" TIMEOUT 450)
+  endif()
+endfunction()
+cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL scv_can_add_closed_loop_test "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -1,0 +1,60 @@
+#!/bin/sh
+# Guest test: the closed lockstep loop over vcan with the fin-servo emulator,
+#   mpc -> gateway -> CAN (FIN_CMD) -> scv-fin-servo -> CAN (ACT_FB) -> gateway -> actuator state -> plant,
+# against the same scenario through the gateway's own actuator model.
+# usage: closed_loop.sh CONFIG_DIR   (run by run-in-guest.sh in a fresh directory, vcan0 up)
+set -u
+cfg=$1
+scenario=$cfg/scenarios/step.yaml
+fail() { echo "closed-loop: FAIL: $*"; exit 1; }
+field() { grep -o "\"$2\": *[^,}]*" "$1" | head -n1 | sed 's/.*: *//'; }
+
+/usr/sbin/ip link set lo up
+
+# Reference: the gateway's actuator model (ideal actuators in step.yaml), no CAN.
+scvbench run "$scenario" --out model > model.out 2>&1 || { cat model.out; fail "model-path run failed"; }
+
+# Over CAN, with an ideal servo (no lag, rate or travel limit: the actuator step.yaml describes), so
+# the only difference to the model path is the bus: 1e-4 rad quantisation of command and feedback.
+scv-fin-servo --iface vcan0 --tau 0 --rate 0 --travel 0 --log servo.log 2> servo.err &
+servo=$!
+sleep 1
+scvbench run "$scenario" --out can --set can.enabled=true --set can.actuator_source=can > can.out 2>&1
+rc=$?
+kill -TERM $servo; wait $servo
+servo_rc=$?
+cat can.out | tail -n 5
+[ $rc -eq 0 ] || { cat can.out; fail "CAN run exit $rc"; }
+[ $servo_rc -eq 0 ] || fail "fin servo exit $servo_rc"
+cat servo.err
+
+steps=$(field can/summary.json control_steps)
+settle_can=$(field can/summary.json settling_time_s)
+settle_model=$(field model/summary.json settling_time_s)
+echo "closed-loop: control steps $steps, settling time over CAN $settle_can s, model path $settle_model s"
+[ "$settle_can" != "null" ] && [ -n "$settle_can" ] || fail "the loop over CAN did not settle"
+awk -v a="$settle_can" -v b="$settle_model" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 0.0081) }' ||
+  fail "settling time over CAN ($settle_can s) differs from the model path ($settle_model s) by more than one control period"
+
+# Every control step crossed the bus both ways, in the gateway's frame log.
+[ -s can/can.log ] || fail "no can/can.log"
+n_cmd=$(grep -c ' 110#' can/can.log)
+n_fb=$(grep -c ' 210#' can/can.log)
+echo "closed-loop: can.log has $n_cmd FIN_CMD and $n_fb ACT_FB frames"
+[ "$n_cmd" -eq "$steps" ] || fail "$n_cmd FIN_CMD frames for $steps control steps"
+[ "$n_fb" -eq "$steps" ] || fail "$n_fb ACT_FB frames for $steps control steps"
+[ -s can/can_stats.json ] || fail "no can/can_stats.json"
+cat can/can_stats.json
+for k in feedback_timeouts rx_crc_errors rx_counter_errors tx_dropped_enobufs tx_failed_down; do
+  [ "$(field can/can_stats.json $k)" = "0" ] || fail "can_stats.json: $k is not 0"
+done
+scvbench can decode can/can.log > decoded.txt 2>/dev/null || fail "scvbench can decode failed"
+grep -q 'crc=BAD' decoded.txt && fail "a frame of the run has a bad CRC"
+
+# The applied deflections over CAN follow the model path's within the bus quantisation as it
+# propagates through the loop (assert 2e-3 rad; printed).
+awk -F, 'NR == FNR { if (FNR > 1) f[FNR] = $5; next }
+         FNR > 1 { d = $5 - f[FNR]; if (d < 0) d = -d; if (d > m) m = d }
+         END { printf "closed-loop: max |delta_f(can) - delta_f(model)| = %.2e rad\n", m; exit !(m < 2e-3) }' \
+  model/actuator_state.csv can/actuator_state.csv || fail "applied deflections over CAN differ from the model path"
+echo "closed-loop: PASS"
