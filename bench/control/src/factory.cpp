@@ -6,6 +6,7 @@
 
 #include "scv/control/baseline.hpp"
 #include "scv/control/controller.hpp"
+#include "scv/control/lmi_controller.hpp"
 
 namespace scv::control {
 namespace {
@@ -17,11 +18,20 @@ using Builder = std::function<std::unique_ptr<Controller>(const YAML::Node& mpc,
 constexpr const char* kMpcSource = "<mpc section>";
 
 const std::vector<std::pair<std::string, Builder>>& builders() {
+  // The paper's LMI controllers (lmi_controller.hpp): mpc.horizon and mpc.lmi.* (docs/controller.md).
+  auto lmi = [](LmiController::Kind kind) {
+    return [kind](const YAML::Node& mpc, const ControllerContext& ctx) -> std::unique_ptr<Controller> {
+      return std::make_unique<LmiController>(kind, ctx, parseLmiControllerConfig(mpc, kMpcSource));
+    };
+  };
   static const std::vector<std::pair<std::string, Builder>> table = {
       {"baseline",
        [](const YAML::Node& mpc, const ControllerContext& ctx) -> std::unique_ptr<Controller> {
          return std::make_unique<BaselineController>(ctx, parseBaselineConfig(mpc, kMpcSource));
        }},
+      {"lmi-fcv", lmi(LmiController::Kind::kFcv)},
+      {"lmi-ordinary", lmi(LmiController::Kind::kOrdinary)},
+      {"sfc", lmi(LmiController::Kind::kSfc)},
   };
   return table;
 }

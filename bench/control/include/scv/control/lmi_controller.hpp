@@ -1,0 +1,164 @@
+#pragma once
+// The paper's robust LMI predictive controllers (section III), on the tracking error
+//   e(k) = x(k) - x_ref(k),  du(k) = u(k) - u_trim,  e(k+1) = A e(k) + Ad e(k-d) + B du(k)
+// (a constant depth is an equilibrium since A(:,1) + Ad(:,1) = 0 and B u_trim + G = 0).
+//
+// Decision variables of the online SDP at step k (see docs/controller.md for every choice):
+//   U = [du(k); ...; du(k+N-1)]       N free control moves (none for lmi-ordinary, N = 0)
+//   lambda1 >= sum_{i=1}^{N-1} |e(k+i)|^2_Qbar + sum_{i=0}^{N-1} |du(k+i)|^2_Rbar    (eq. 27, per vertex)
+//   lambda2 >= V(k+N) = e(k+N)' P e(k+N) + sum_{j=1}^{d} (Cd e(k+N-j))' Pd~ (Cd e(k+N-j))   (eq. 28)
+//   terminal law du = K1 e + K2 e(k-d), K2 = K2~ Cd, with P = lambda2 Q^-1, Pd~ = lambda2 Kd~^-1 and
+//   the Lyapunov-Krasovskii decrease at every vertex (eq. 30, Y1 = K1 E1, Y2 = K2~ E2)
+// minimising lambda1 + lambda2. Predictions inside eqs. 27/28 use one vertex for the whole horizon
+// (l = 4 vertices -> 12 LMIs for N = 3, as in the paper).
+#include <Eigen/Dense>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "scv/control/controller.hpp"
+#include "scv/sdp/ipm_solver.hpp"
+#include "scv/sdp/lmi_problem.hpp"
+#include "scv/sdp/sdp_problem.hpp"
+
+namespace YAML { class Node; }
+
+namespace scv::control {
+
+struct LmiControllerConfig {
+  int horizon = 3;                                   // N; forced to 0 by lmi-ordinary and sfc
+  Eigen::Vector4d q_weights{1.0, 0.01, 1.0, 0.001};  // Qbar = diag, on [z, w, theta, q]
+  Eigen::Vector2d r_weights{1.0, 1.0};               // Rbar = diag, on [delta_f, delta_c]
+  // "common": one P, Pd~ for all vertices (decrease certified for any time variation of the
+  // parameters inside the polytope; slack E1 = Q, E2 = Kd~, which loses nothing with a common P).
+  // "vertex": P_i, Pd~_i per vertex with slack E1, E2, as printed in the paper (decrease certified
+  // for a parameter frozen at any point of the polytope).
+  std::string lyapunov = "common";
+  double time_budget_ms = 6.0;   // per solve; <= 0 disables (deterministic lockstep runs)
+  bool warm_start = false;       // start the IPM from the previous step's solution
+  double gap_tolerance = 1e-7;   // IPM relative gap and feasibility tolerances
+  int max_iterations = 50;
+  // Coordinates of the LMIs: e~ = diag(state_scale) e (an equivalent problem; balances P for the IPM).
+  Eigen::Vector4d state_scale{1.0, 1.0, 1.0, 1.0};
+  Eigen::Vector4d sfc_design_error{-1.0, 0.0, 0.0, 0.0};  // sfc: e = x - x_ref the gains are designed at
+};
+
+// Reads mpc.horizon and the mpc.lmi section (all keys optional; documented in docs/controller.md)
+// with scv::common::ConfigReader: unknown keys / bad values -> ConfigError naming file, key, line.
+LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::string& file);
+
+// The terminal law and certificate data recovered from one SDP solution.
+struct LmiSolution {
+  Eigen::VectorXd U;          // 2N stacked du(k+i)
+  double lambda1 = 0.0, lambda2 = 0.0;
+  std::vector<Eigen::Matrix4d> Q;    // one (common) or one per vertex
+  std::vector<Eigen::MatrixXd> Kd;   // r x r, r = rows of the delay map (2 with the Cd reduction)
+  std::vector<Eigen::Matrix4d> P;    // lambda2 Q^-1
+  std::vector<Eigen::MatrixXd> Pd;   // lambda2 Kd^-1 (reduced, r x r)
+  Eigen::Matrix<double, 2, 4> K1 = Eigen::Matrix<double, 2, 4>::Zero();
+  Eigen::Matrix<double, 2, 4> K2 = Eigen::Matrix<double, 2, 4>::Zero();  // K2~ Cd
+  bool finite() const;
+};
+
+// Builds the online SDP of one step for given error history; reusable across steps (the structure
+// is built once, only F_0 changes with the state).
+class LmiOnlineProblem {
+ public:
+  LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, const LmiControllerConfig& cfg, double V);
+
+  int horizon() const { return N_; }
+  int delay() const { return d_; }
+  int numVertices() const { return static_cast<int>(A_.size()); }
+  int numLmis() const { return static_cast<int>(tmpl_.block_sizes.size()); }
+  int numDecisionVariables() const { return m_dec_; }
+  // Cd actually used (the model's, or I4 when some Ad_i does not factor through it).
+  const Eigen::MatrixXd& delayMap() const { return Cd_; }
+
+  // e0 = e(k); past[j-1] = e(k-j), j = 1..d.
+  scv::sdp::SdpProblem build(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past) const;
+  LmiSolution extract(const Eigen::VectorXd& x) const;
+
+  // Independent a posteriori checks by direct matrix computation (not from the solver's slack):
+  struct Certificate {
+    double stage_cost_margin = 0.0;     // min over vertices of lambda1 - predicted stage cost
+    double terminal_margin = 0.0;       // min over vertices of lambda2 - V(k+N)
+    double decrease_max_eig = 0.0;      // max over vertices of lambda_max(Delta V + stage cost form)
+    double decrease_scale = 0.0;        // |P| + |Pd| + |Qbar| + |K|^2|Rbar|, for relative tolerances
+  };
+  Certificate certify(const LmiSolution& s, const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past) const;
+
+  // Predicted errors e(k+1..k+N) at one vertex for the moves U (for tests and certificates).
+  std::vector<Eigen::Vector4d> predict(int vertex, const Eigen::VectorXd& U, const Eigen::Vector4d& e0,
+                                       const std::vector<Eigen::Vector4d>& past) const;
+
+ private:
+  int N_, d_;
+  bool vertex_lyapunov_;
+  Eigen::Matrix4d Qbar_;
+  Eigen::Matrix2d Rbar_;
+  std::vector<Eigen::Matrix4d> A_, Ad_;
+  std::vector<Eigen::MatrixXd> Adr_;  // Ad_i = Adr_i Cd
+  Eigen::Matrix<double, 4, 2> B_;
+  Eigen::MatrixXd Cd_;
+  Eigen::Vector4d S_ = Eigen::Vector4d::Ones();
+  // variable layout
+  int m_dec_ = 0, m_par_ = 0;
+  int u_first_ = -1, lambda1_ = -1, lambda2_ = -1;
+  std::vector<scv::sdp::SymMatrixVar> Qv_, Kdv_;
+  scv::sdp::MatrixVar Y1_, Y2_, E1_, E2_;
+  bool has_slack_ = false;
+  scv::sdp::SdpProblem tmpl_;
+  // F_0 = base - sum_s theta_s * coeff at each position of the union pattern
+  std::vector<scv::sdp::SdpEntry> f0_pattern_;
+  struct ParamCoef {
+    int position, param;
+    double value;
+  };
+  std::vector<ParamCoef> f0_coefs_;
+};
+
+class LmiController : public Controller {
+ public:
+  enum class Kind { kFcv, kOrdinary, kSfc };
+  LmiController(Kind kind, const ControllerContext& ctx, const LmiControllerConfig& cfg);
+  std::string name() const override;
+  ControlOutput step(const ControlInput& in) override;
+  void reset() override;
+
+  // Diagnostics (for scvbench sdp export, tests and benchmarks).
+  const LmiOnlineProblem& problem() const { return *problem_; }
+  const std::optional<scv::sdp::SdpProblem>& lastSdp() const { return last_sdp_; }
+  const scv::sdp::SolverResult& lastResult() const { return last_result_; }
+  const std::optional<LmiSolution>& lastSolution() const { return last_solution_; }
+  bool hasCertifiedLaw() const { return has_certified_; }
+  const Eigen::Matrix<double, 2, 4>& certifiedK1() const { return K1c_; }
+  const Eigen::Matrix<double, 2, 4>& certifiedK2() const { return K2c_; }
+  // The current error history used by the last step (e(k), e(k-1), ..., e(k-d)).
+  std::vector<Eigen::Vector4d> lastHistory() const { return {hist_.begin(), hist_.end()}; }
+
+ private:
+  Eigen::Vector2d terminalLaw(const Eigen::Vector4d& e0, const Eigen::Vector4d& ed) const;
+
+  Kind kind_;
+  ControllerContext ctx_;
+  LmiControllerConfig cfg_;
+  std::unique_ptr<LmiOnlineProblem> problem_;
+  scv::sdp::IpmSolver solver_;
+  std::deque<Eigen::Vector4d> hist_;  // front = e(k)
+  long steps_seen_ = 0;
+  Eigen::Vector2d last_u_;
+  bool has_certified_ = false;
+  Eigen::Matrix<double, 2, 4> K1c_ = Eigen::Matrix<double, 2, 4>::Zero(), K2c_ = Eigen::Matrix<double, 2, 4>::Zero();
+  // the offline design (sfc's law, and the fallback before the first online certificate)
+  bool has_offline_ = false;
+  Eigen::Matrix<double, 2, 4> K1o_ = Eigen::Matrix<double, 2, 4>::Zero(), K2o_ = Eigen::Matrix<double, 2, 4>::Zero();
+  std::optional<scv::sdp::SdpProblem> last_sdp_;
+  scv::sdp::SolverResult last_result_;
+  std::optional<LmiSolution> last_solution_;
+  bool have_warm_ = false;
+  scv::sdp::WarmStart warm_;
+};
+
+}  // namespace scv::control

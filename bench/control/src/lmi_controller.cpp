@@ -1,0 +1,456 @@
+#include "scv/control/lmi_controller.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <tuple>
+
+#include "scv/common/config.hpp"
+
+namespace scv::control {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using scv::sdp::AffineExpr;
+using scv::sdp::AffineMatrix;
+using scv::sdp::LmiBlock;
+using scv::sdp::LmiProblem;
+using scv::sdp::SdpEntry;
+using scv::sdp::SdpProblem;
+using Mat24 = Eigen::Matrix<double, 2, 4>;
+
+LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::string& file) {
+  LmiControllerConfig c;
+  YAML::Node section;
+  if (mpc.IsDefined() && mpc.IsMap()) {
+    if (mpc["horizon"]) {
+      scv::common::ConfigReader top(mpc, file, "mpc");
+      c.horizon = top.integer("horizon");
+      if (c.horizon < 1) top.fail("horizon", "must be >= 1");
+    }
+    section = mpc["lmi"];
+  }
+  scv::common::ConfigReader r(section, file, "mpc.lmi");
+  const std::vector<double> q = r.numbers("q_weights", std::vector<double>{1.0, 0.01, 1.0, 0.001}, 4);
+  for (double v : q)
+    if (v <= 0.0) r.fail("q_weights", "weights must be > 0 (Qbar^{1/2} enters the LMIs)");
+  const std::vector<double> rw = r.numbers("r_weights", std::vector<double>{1.0, 1.0}, 2);
+  for (double v : rw)
+    if (v <= 0.0) r.fail("r_weights", "weights must be > 0");
+  c.q_weights = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
+  c.r_weights = Eigen::Vector2d(rw[0], rw[1]);
+  c.lyapunov = r.choice("lyapunov", std::string("common"), {"common", "vertex"});
+  c.time_budget_ms = r.nonNegative("time_budget_ms", c.time_budget_ms);
+  c.warm_start = r.boolean("warm_start", c.warm_start);
+  c.gap_tolerance = r.positive("gap_tolerance", c.gap_tolerance);
+  if (c.gap_tolerance >= 1e-2) r.fail("gap_tolerance", "must be < 1e-2");
+  c.max_iterations = r.integer("max_iterations", c.max_iterations);
+  if (c.max_iterations < 1) r.fail("max_iterations", "must be >= 1");
+  const std::vector<double> e = r.numbers("sfc_design_error", std::vector<double>{-1.0, 0.0, 0.0, 0.0}, 4);
+  c.sfc_design_error = Eigen::Vector4d(e[0], e[1], e[2], e[3]);
+  if (c.sfc_design_error.norm() == 0.0) r.fail("sfc_design_error", "must not be zero (the design would be unbounded)");
+  r.rejectUnknown();
+  return c;
+}
+
+bool LmiSolution::finite() const {
+  if (!U.allFinite() || !std::isfinite(lambda1) || !std::isfinite(lambda2) || !K1.allFinite() || !K2.allFinite())
+    return false;
+  for (const auto& p : P)
+    if (!p.allFinite()) return false;
+  for (const auto& p : Pd)
+    if (!p.allFinite()) return false;
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, const LmiControllerConfig& cfg,
+                                   double V)
+    : N_(cfg.horizon), d_(model.d), vertex_lyapunov_(cfg.lyapunov == "vertex") {
+  if (N_ < 0) throw std::invalid_argument("LMI controller: horizon must be >= 0");
+  if (d_ < 1) throw std::invalid_argument("LMI controller: delay d must be >= 1 (d = " + std::to_string(d_) + ")");
+  if (model.A.empty() || model.A.size() != model.Ad.size())
+    throw std::invalid_argument("LMI controller: the model has no polytope vertices");
+  Qbar_ = cfg.q_weights.asDiagonal();
+  Rbar_ = cfg.r_weights.asDiagonal();
+  A_ = model.A;
+  Ad_ = model.Ad;
+  B_ = model.B;
+  // The delay reduction Pd = Cd' Pd~ Cd, K2 = K2~ Cd needs every Ad_i = Adr_i Cd.
+  MatrixXd Cd = model.Cd;
+  if (Cd.isZero(0.0)) {
+    Cd = MatrixXd::Zero(2, 4);
+    Cd(0, 0) = 1.0;
+    Cd(1, 1) = -1.0 / V;
+    Cd(1, 2) = 1.0;
+  }
+  const MatrixXd Cd_pinv = Cd.completeOrthogonalDecomposition().pseudoInverse();
+  bool factors = true;
+  for (const auto& Ad : Ad_)
+    if ((Ad - Ad * Cd_pinv * Cd).norm() > 1e-6 * (1.0 + Ad.norm())) factors = false;  // printed data has ~6 digits
+  Cd_ = factors ? Cd : MatrixXd(MatrixXd::Identity(4, 4));  // full 4x4 delay variables otherwise
+  const int r = static_cast<int>(Cd_.rows());
+  for (const auto& Ad : Ad_) Adr_.push_back(factors ? MatrixXd(Ad * Cd_pinv) : MatrixXd(Ad));
+
+  // The LMIs are written in scaled coordinates e~ = S e (S = diag(state_scale)): an equivalent
+  // problem whose P~ = S^-1 P S^-1 has balanced entries, which the IPM needs (see docs/controller.md).
+  S_ = cfg.state_scale;
+  const Eigen::Matrix4d S = S_.asDiagonal(), Sinv = S_.cwiseInverse().asDiagonal();
+  std::vector<MatrixXd> As, Ads, Adrs;
+  for (int v = 0; v < numVertices(); ++v) {
+    As.push_back(S * A_[v] * Sinv);
+    Ads.push_back(S * Ad_[v] * Sinv);
+    Adrs.push_back(S * Adr_[v]);
+  }
+  const MatrixXd Bs = S * B_;
+  const MatrixXd Cds = Cd_ * Sinv;
+  const int nv = numVertices();
+  LmiProblem lp;
+  if (N_ > 0) {
+    u_first_ = lp.numVariables();
+    for (int i = 0; i < N_; ++i) {
+      lp.addScalar("du" + std::to_string(i) + "_f");
+      lp.addScalar("du" + std::to_string(i) + "_c");
+    }
+    lambda1_ = lp.addScalar("lambda1");
+  }
+  lambda2_ = lp.addScalar("lambda2");
+  const int nl = vertex_lyapunov_ ? nv : 1;
+  for (int i = 0; i < nl; ++i) {
+    Qv_.push_back(lp.addSymmetricMatrix(4, "Q" + std::to_string(i)));
+    Kdv_.push_back(lp.addSymmetricMatrix(r, "Kd" + std::to_string(i)));
+  }
+  Y1_ = lp.addMatrix(2, 4, "Y1");
+  Y2_ = lp.addMatrix(2, r, "Y2");
+  has_slack_ = vertex_lyapunov_;
+  if (has_slack_) {
+    E1_ = lp.addMatrix(4, 4, "E1");
+    E2_ = lp.addMatrix(r, r, "E2");
+  }
+  m_dec_ = lp.numVariables();
+  // Known states as parameters: e(k), e(k-1), ..., e(k-d).
+  std::vector<AffineMatrix> known;
+  for (int j = 0; j <= d_; ++j) {
+    AffineMatrix v(4, 1);
+    for (int s = 0; s < 4; ++s) v(s, 0) = AffineExpr::variable(lp.addScalar("e(k-" + std::to_string(j) + ")" + std::to_string(s)));
+    known.push_back(v);
+  }
+  m_par_ = lp.numVariables() - m_dec_;
+
+  const AffineExpr l2 = lp.scalar(lambda2_);
+  const MatrixXd Qh = MatrixXd(cfg.q_weights.cwiseSqrt().asDiagonal()) * Sinv;
+  const MatrixXd Rh = cfg.r_weights.cwiseSqrt().asDiagonal();
+  auto uMove = [&](int i) {
+    AffineMatrix u(2, 1);
+    u(0, 0) = lp.scalar(u_first_ + 2 * i);
+    u(1, 0) = lp.scalar(u_first_ + 2 * i + 1);
+    return u;
+  };
+
+  // eq. 27 and eq. 28 per vertex: predictions along one vertex.
+  for (int v = 0; v < nv; ++v) {
+    std::map<int, AffineMatrix> x;  // time offset i -> e(k+i)
+    for (int j = 0; j <= d_; ++j) x[-j] = known[j];
+    for (int i = 0; i < N_; ++i)
+      x[i + 1] = As[v] * x[i] + Ads[v] * x[i - d_] + Bs * uMove(i);
+    const int lq = vertex_lyapunov_ ? v : 0;
+    if (N_ > 0) {
+      const int size = 1 + 4 * (N_ - 1) + 2 * N_;
+      LmiBlock& b = lp.addLmi(size, "eq27 stage cost, vertex " + std::to_string(v + 1));
+      b.set(0, 0, lp.scalar(lambda1_));
+      int row = 1;
+      for (int i = 1; i <= N_ - 1; ++i, row += 4) b.setSub(row, 0, Qh * x[i]);
+      for (int i = 0; i < N_; ++i, row += 2) b.setSub(row, 0, Rh * uMove(i));
+      b.setIdentity(1, size - 1);
+    }
+    if (N_ > 0 || v < nl) {  // with N = 0 the terminal bound does not depend on the vertex
+      const int size = 1 + 4 + r * d_;
+      LmiBlock& b = lp.addLmi(size, "eq28 terminal bound, vertex " + std::to_string(v + 1));
+      b.set(0, 0, 1.0);
+      b.setSub(1, 0, x[N_]);
+      b.setSub(1, 1, Qv_[lq].expr());
+      for (int j = 1; j <= d_; ++j) {
+        const int row = 5 + r * (j - 1);
+        b.setSub(row, 0, Cds * x[N_ - j]);
+        b.setSub(row, row, Kdv_[lq].expr());
+      }
+    }
+  }
+  // eq. 30 per vertex: Lyapunov-Krasovskii decrease under the terminal law (see header).
+  for (int v = 0; v < nv; ++v) {
+    const int lq = vertex_lyapunov_ ? v : 0;
+    const AffineMatrix Q = Qv_[lq].expr(), Kd = Kdv_[lq].expr();
+    const AffineMatrix E1 = has_slack_ ? E1_.expr() : Q;
+    const AffineMatrix E2 = has_slack_ ? E2_.expr() : Kd;
+    const int o1 = 0, o2 = 4, o3 = 4 + r, o4 = 8 + r, o5 = 10 + r, o6 = 14 + r, size = 14 + 2 * r;
+    LmiBlock& b = lp.addLmi(size, "eq30 decrease, vertex " + std::to_string(v + 1));
+    b.setSub(o1, o1, has_slack_ ? E1 + E1.transpose() - Q : Q);
+    b.setSub(o2, o2, has_slack_ ? E2 + E2.transpose() - Kd : Kd);
+    b.setSub(o3, o1, As[v] * E1 + Bs * Y1_.expr());
+    b.setSub(o3, o2, Adrs[v] * E2 + Bs * Y2_.expr());
+    b.setSub(o3, o3, Q);
+    b.setSub(o4, o1, Rh * Y1_.expr());
+    b.setSub(o4, o2, Rh * Y2_.expr());
+    b.setIdentity(o4, 2, l2);
+    b.setSub(o5, o1, Qh * E1);
+    b.setIdentity(o5, 4, l2);
+    b.setSub(o6, o1, Cds * E1);
+    b.setSub(o6, o6, Kd);
+  }
+  if (N_ > 0) lp.addObjective(lp.scalar(lambda1_));
+  lp.addObjective(l2);
+  tmpl_ = lp.toSdp();
+
+  // F_0 pattern: union of F_0's entries and the parameters' entries.
+  std::map<std::tuple<int, int, int>, int> pos;
+  auto position = [&](const SdpEntry& e) {
+    auto [it, fresh] = pos.emplace(std::make_tuple(e.block, e.row, e.col), static_cast<int>(f0_pattern_.size()));
+    if (fresh) f0_pattern_.push_back({e.block, e.row, e.col, 0.0});
+    return it->second;
+  };
+  for (const SdpEntry& e : tmpl_.F[0]) f0_pattern_[position(e)].value = e.value;
+  for (int s = 0; s < m_par_; ++s)
+    for (const SdpEntry& e : tmpl_.F[m_dec_ + 1 + s]) f0_coefs_.push_back({position(e), s, e.value});
+}
+
+SdpProblem LmiOnlineProblem::build(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past) const {
+  if (static_cast<int>(past.size()) < d_) throw std::invalid_argument("LmiOnlineProblem::build: need d past states");
+  VectorXd theta(m_par_);
+  theta.segment<4>(0) = S_.cwiseProduct(e0);
+  for (int j = 1; j <= d_; ++j) theta.segment<4>(4 * j) = S_.cwiseProduct(past[j - 1]);
+  std::vector<double> vals(f0_pattern_.size());
+  for (size_t k = 0; k < f0_pattern_.size(); ++k) vals[k] = f0_pattern_[k].value;
+  for (const ParamCoef& pc : f0_coefs_) vals[pc.position] -= theta[pc.param] * pc.value;
+  SdpProblem p;
+  p.block_sizes = tmpl_.block_sizes;
+  p.c = tmpl_.c.head(m_dec_);
+  p.F.assign(tmpl_.F.begin(), tmpl_.F.begin() + m_dec_ + 1);
+  p.F[0].clear();
+  for (size_t k = 0; k < f0_pattern_.size(); ++k)
+    if (vals[k] != 0.0) p.F[0].push_back({f0_pattern_[k].block, f0_pattern_[k].row, f0_pattern_[k].col, vals[k]});
+  return p;
+}
+
+LmiSolution LmiOnlineProblem::extract(const VectorXd& x) const {
+  LmiSolution s;
+  s.U = N_ > 0 ? VectorXd(x.segment(u_first_, 2 * N_)) : VectorXd();
+  s.lambda1 = N_ > 0 ? x[lambda1_] : 0.0;
+  s.lambda2 = x[lambda2_];
+  // back from scaled coordinates: Q = S^-1 Q~ S^-1, P = S P~ S, K1 = K1~ S; Kd, Pd~ are unchanged.
+  const Eigen::Matrix4d S = S_.asDiagonal(), Sinv = S_.cwiseInverse().asDiagonal();
+  for (size_t i = 0; i < Qv_.size(); ++i) {
+    const Eigen::Matrix4d Qs = Qv_[i].value(x);
+    s.Q.push_back(Sinv * Qs * Sinv);
+    s.Kd.push_back(Kdv_[i].value(x));
+    s.P.push_back(s.lambda2 * S * Qs.inverse() * S);
+    s.Pd.push_back(s.lambda2 * s.Kd.back().inverse());
+  }
+  const MatrixXd E1 = has_slack_ ? E1_.value(x) : Qv_[0].value(x);
+  const MatrixXd E2 = has_slack_ ? E2_.value(x) : s.Kd[0];
+  s.K1 = Y1_.value(x) * E1.inverse() * S;
+  s.K2 = Y2_.value(x) * E2.inverse() * Cd_;
+  return s;
+}
+
+std::vector<Eigen::Vector4d> LmiOnlineProblem::predict(int v, const VectorXd& U, const Eigen::Vector4d& e0,
+                                                       const std::vector<Eigen::Vector4d>& past) const {
+  std::map<int, Eigen::Vector4d> x;
+  x[0] = e0;
+  for (int j = 1; j <= d_; ++j) x[-j] = past[j - 1];
+  std::vector<Eigen::Vector4d> out;
+  for (int i = 0; i < N_; ++i) {
+    x[i + 1] = A_[v] * x[i] + Ad_[v] * x[i - d_] + B_ * U.segment<2>(2 * i);
+    out.push_back(x[i + 1]);
+  }
+  return out;
+}
+
+LmiOnlineProblem::Certificate LmiOnlineProblem::certify(const LmiSolution& s, const Eigen::Vector4d& e0,
+                                                        const std::vector<Eigen::Vector4d>& past) const {
+  Certificate c;
+  c.stage_cost_margin = c.terminal_margin = std::numeric_limits<double>::infinity();
+  c.decrease_max_eig = -std::numeric_limits<double>::infinity();
+  const int r = static_cast<int>(Cd_.rows());
+  // K2 = K2~ Cd: recover K2~ (Cd has full row rank).
+  const MatrixXd K2r = s.K2 * Cd_.completeOrthogonalDecomposition().pseudoInverse();
+  for (int v = 0; v < numVertices(); ++v) {
+    const int lq = vertex_lyapunov_ ? v : 0;
+    const Eigen::Matrix4d& P = s.P[lq];
+    const MatrixXd& Pd = s.Pd[lq];
+    std::map<int, Eigen::Vector4d> x;
+    x[0] = e0;
+    for (int j = 1; j <= d_; ++j) x[-j] = past[j - 1];
+    const std::vector<Eigen::Vector4d> pred = predict(v, s.U, e0, past);
+    for (int i = 1; i <= N_; ++i) x[i] = pred[i - 1];
+    if (N_ > 0) {
+      double stage = 0.0;
+      for (int i = 1; i <= N_ - 1; ++i) stage += x[i].dot(Qbar_ * x[i]);
+      for (int i = 0; i < N_; ++i) stage += s.U.segment<2>(2 * i).dot(Rbar_ * s.U.segment<2>(2 * i));
+      c.stage_cost_margin = std::min(c.stage_cost_margin, s.lambda1 - stage);
+    }
+    double V = x[N_].dot(P * x[N_]);
+    for (int j = 1; j <= d_; ++j) {
+      const VectorXd xi = Cd_ * x[N_ - j];
+      V += xi.dot(Pd * xi);
+    }
+    c.terminal_margin = std::min(c.terminal_margin, s.lambda2 - V);
+    // Delta V + |e|^2_Qbar + |du|^2_Rbar <= 0 for all (e, xi_d) under du = K1 e + K2~ xi_d:
+    // M = [Acl Adcl]' P [Acl Adcl] + [K1 K2~]' Rbar [K1 K2~] + diag(Qbar + Cd' Pd Cd - P, -Pd)
+    MatrixXd Acl(4, 4 + r);
+    Acl << A_[v] + B_ * s.K1, Adr_[v] + B_ * K2r;
+    MatrixXd K(2, 4 + r);
+    K << s.K1, K2r;
+    MatrixXd M = Acl.transpose() * P * Acl + K.transpose() * Rbar_ * K;
+    M.topLeftCorner(4, 4) += Qbar_ + Cd_.transpose() * Pd * Cd_ - P;
+    M.bottomRightCorner(r, r) -= Pd;
+    M = 0.5 * (M + M.transpose()).eval();
+    const double emax = Eigen::SelfAdjointEigenSolver<MatrixXd>(M, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
+    c.decrease_max_eig = std::max(c.decrease_max_eig, emax);
+    c.decrease_scale = std::max(c.decrease_scale, P.norm() + Pd.norm() + Qbar_.norm() + K.squaredNorm() * Rbar_.norm());
+  }
+  if (N_ == 0) c.stage_cost_margin = 0.0;
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------------
+LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiControllerConfig& cfg)
+    : kind_(kind), ctx_(ctx), cfg_(cfg) {
+  if (kind_ != Kind::kFcv) cfg_.horizon = 0;
+  problem_ = std::make_unique<LmiOnlineProblem>(ctx_.model, cfg_, ctx_.V);
+  scv::sdp::SolverOptions so;
+  so.max_iterations = cfg_.max_iterations;
+  so.gap_tolerance = cfg_.gap_tolerance;
+  so.feasibility_tolerance = cfg_.gap_tolerance;
+  // The controller uses the primal point only (its feasibility is checked to gap_tolerance); the
+  // dual residual of these problems stalls near 1e-6 (see ipm_solver.hpp).
+  so.dual_feasibility_tolerance = std::max(cfg_.gap_tolerance, 1e-5);
+  solver_ = scv::sdp::IpmSolver(so);
+  // Offline design: the N = 0 problem at a constant error history e = sfc_design_error. It gives
+  // sfc its fixed law and every controller a certified fallback law before its first online solve.
+  LmiControllerConfig off = cfg_;
+  off.horizon = 0;
+  const LmiOnlineProblem design(ctx_.model, off, ctx_.V);
+  const std::vector<Eigen::Vector4d> past(design.delay(), cfg_.sfc_design_error);
+  const scv::sdp::SdpProblem sdp = design.build(cfg_.sfc_design_error, past);
+  scv::sdp::IpmSolver offline(so);
+  offline.options().max_iterations = std::max(cfg_.max_iterations, 100);
+  const scv::sdp::SolverResult res = offline.solve(sdp);
+  if (res.status == scv::sdp::SolverStatus::kOptimal) {
+    const LmiSolution s = design.extract(res.x);
+    if (s.finite()) {
+      has_offline_ = true;
+      K1o_ = s.K1;
+      K2o_ = s.K2;
+    }
+  }
+  if (kind_ == Kind::kSfc) last_result_ = res;
+  reset();
+}
+
+std::string LmiController::name() const {
+  switch (kind_) {
+    case Kind::kFcv: return "lmi-fcv";
+    case Kind::kOrdinary: return "lmi-ordinary";
+    case Kind::kSfc: return "sfc";
+  }
+  return "lmi";
+}
+
+void LmiController::reset() {
+  hist_.clear();
+  steps_seen_ = 0;
+  last_u_ = ctx_.model.u_trim;
+  has_certified_ = has_offline_;
+  K1c_ = K1o_;
+  K2c_ = K2o_;
+  last_sdp_.reset();
+  last_solution_.reset();
+  have_warm_ = false;
+}
+
+Eigen::Vector2d LmiController::terminalLaw(const Eigen::Vector4d& e0, const Eigen::Vector4d& ed) const {
+  return K1c_ * e0 + K2c_ * ed;
+}
+
+ControlOutput LmiController::step(const ControlInput& in) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&]() { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(); };
+  ControlOutput out;
+  if (!in.x.allFinite() || !in.x_ref.allFinite()) {
+    out.u = last_u_;
+    out.status = ControllerStatus::kInvalidInput;
+    out.solve_time_ms = elapsed();
+    return out;
+  }
+  const int d = problem_->delay();
+  const Eigen::Vector4d e = in.x - in.x_ref;
+  hist_.push_front(e);
+  // Before d states have been seen the history is padded with the first one (the plant's
+  // history is held at its initial state); the step is reported kNotReady.
+  while (static_cast<int>(hist_.size()) < d + 1) hist_.push_back(hist_.back());
+  while (static_cast<int>(hist_.size()) > d + 1) hist_.pop_back();
+  const bool ready = steps_seen_ >= d;
+  ++steps_seen_;
+  const std::vector<Eigen::Vector4d> past(hist_.begin() + 1, hist_.end());
+  const Eigen::Vector4d& ed = hist_[d];
+
+  Eigen::Vector2d du = Eigen::Vector2d::Zero();
+  ControllerStatus status = ControllerStatus::kOk;
+  if (kind_ == Kind::kSfc) {
+    du = has_offline_ ? Eigen::Vector2d(K1o_ * e + K2o_ * ed) : Eigen::Vector2d::Zero();
+    if (!has_offline_) status = ControllerStatus::kFallback;
+  } else {
+    bool solved = false;
+    try {
+      last_sdp_ = problem_->build(e, past);
+      scv::sdp::SolverOptions& so = solver_.options();
+      so.time_budget_ms = cfg_.time_budget_ms > 0.0 ? std::max(1e-3, cfg_.time_budget_ms - elapsed()) : 0.0;
+      last_result_ = solver_.solve(*last_sdp_, (cfg_.warm_start && have_warm_) ? &warm_ : nullptr);
+      out.iterations = last_result_.iterations;
+      if (last_result_.status == scv::sdp::SolverStatus::kOptimal) {
+        LmiSolution s = problem_->extract(last_result_.x);
+        if (s.finite()) {
+          du = kind_ == Kind::kFcv ? Eigen::Vector2d(s.U.head<2>()) : Eigen::Vector2d(s.K1 * e + s.K2 * ed);
+          if (du.allFinite()) {
+            solved = true;
+            K1c_ = s.K1;
+            K2c_ = s.K2;
+            has_certified_ = true;
+            out.cost_bound = s.lambda1 + s.lambda2;
+            if (cfg_.warm_start) {
+              warm_.x = last_result_.x;
+              warm_.Z = last_result_.Z;
+              warm_.Y = last_result_.Y;
+              have_warm_ = true;
+            }
+          }
+        }
+        last_solution_ = std::move(s);
+      }
+    } catch (const std::exception&) {
+      solved = false;  // an exception in the solve is a failed solve: fall back below
+    }
+    if (!solved) {
+      have_warm_ = false;
+      du = has_certified_ ? terminalLaw(e, ed) : Eigen::Vector2d::Zero();
+      status = last_result_.status == scv::sdp::SolverStatus::kTimeBudgetExceeded ? ControllerStatus::kTimeout
+                                                                                 : ControllerStatus::kFallback;
+    }
+  }
+  Eigen::Vector2d u = ctx_.model.u_trim + du;
+  if (!u.allFinite()) {  // never publish NaN/Inf
+    u = last_u_.allFinite() ? last_u_ : ctx_.model.u_trim;
+    status = ControllerStatus::kFallback;
+  }
+  if (!ready && status == ControllerStatus::kOk) status = ControllerStatus::kNotReady;
+  last_u_ = u;
+  out.u = u;
+  out.status = status;
+  out.solve_time_ms = elapsed();
+  return out;
+}
+
+}  // namespace scv::control
