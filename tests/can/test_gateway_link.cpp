@@ -333,5 +333,15 @@ TEST(GatewayLinkConfig, BadKeysNameFileLineAndKey) {
   EXPECT_EQ(err("can:\n  enabled: true\n  actuator_source: servo\n"), "s.yaml:3: can.actuator_source: must be model or can, not 'servo'");
   EXPECT_EQ(err("can:\n  actuator_source: can\n"), "s.yaml:2: can.actuator_source: 'can' needs can.enabled: true");
   EXPECT_EQ(err("can:\n  max_tx_retries: 10\n  tx_retry_backoff_s: 0.001\n"),
-            "s.yaml: can.max_tx_retries * can.tx_retry_backoff_s exceeds 4 ms (half a control period)");
+            "s.yaml:2: can.max_tx_retries: times can.tx_retry_backoff_s exceeds 4 ms (half a control period)");
+  EXPECT_EQ(err("can:\n  enabled: true\n  tx_retry_backoff_s: 0.01\n"),
+            "s.yaml:3: can.max_tx_retries: times can.tx_retry_backoff_s exceeds 4 ms (half a control period)");
+  try {
+    parseCanLinkConfig(YAML::Load("can:\n  heartbeat_period_s: x\n")["can"], "s.yaml", "/repo");
+  } catch (const CanConfigError& e) {  // structured, for the services' ConfigError
+    EXPECT_EQ(e.file, "s.yaml");
+    EXPECT_EQ(e.line, 2);
+    EXPECT_EQ(e.key, "can.heartbeat_period_s");
+    EXPECT_EQ(e.reason, "expected a number");
+  }
 }

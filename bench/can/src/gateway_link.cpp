@@ -24,32 +24,31 @@ std::string describe(int e) {
   }
 }
 
-std::string lineOf(const std::string& file, const YAML::Node& n) {
-  return file + ":" + std::to_string(n.Mark().line + 1);
-}
-
 }  // namespace
 
 CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file, const std::string& source_dir) {
   CanLinkConfig c;
   c.dbc_path = (std::filesystem::path(source_dir) / "config/can/supercav.dbc").string();
   if (!can || can.IsNull()) return c;
-  if (!can.IsMap()) throw CanConfigError(lineOf(file, can) + ": can: must be a map");
+  auto fail = [&](const YAML::Node& at, const std::string& key, const std::string& reason) {
+    throw CanConfigError(file, at.Mark().line + 1, key, reason);
+  };
+  if (!can.IsMap()) fail(can, "can", "must be a map");
   for (const auto& kv : can) {
     const std::string key = kv.first.as<std::string>();
+    const std::string dotted = "can." + key;
     const YAML::Node& v = kv.second;
-    const std::string where = lineOf(file, v) + ": can." + key;
     auto number = [&](double min_allowed) {
       double d = 0;
       try {
         d = v.as<double>();
       } catch (const YAML::Exception&) {
-        throw CanConfigError(where + ": expected a number");
+        fail(v, dotted, "expected a number");
       }
       if (!std::isfinite(d) || d < min_allowed) {
         std::ostringstream os;
-        os << where << ": must be a finite number >= " << min_allowed;
-        throw CanConfigError(os.str());
+        os << "must be a finite number >= " << min_allowed;
+        fail(v, dotted, os.str());
       }
       return d;
     };
@@ -57,24 +56,25 @@ CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file,
       try {
         return v.as<bool>();
       } catch (const YAML::Exception&) {
-        throw CanConfigError(where + ": expected true or false");
+        fail(v, dotted, "expected true or false");
       }
+      return false;
     };
     auto string = [&]() {
-      if (!v.IsScalar() || v.Scalar().empty()) throw CanConfigError(where + ": expected a non-empty string");
+      if (!v.IsScalar() || v.Scalar().empty()) fail(v, dotted, "expected a non-empty string");
       return v.Scalar();
     };
     if (key == "enabled") c.enabled = boolean();
     else if (key == "iface") {
       c.iface = string();
-      if (c.iface.size() >= 16) throw CanConfigError(where + ": interface name longer than 15 characters");
+      if (c.iface.size() >= 16) fail(v, dotted, "interface name longer than 15 characters");
     } else if (key == "dbc") {
       const std::filesystem::path p(string());
       c.dbc_path = (p.is_absolute() ? p : std::filesystem::path(source_dir) / p).string();
     } else if (key == "feedback_timeout_s") c.feedback_timeout_s = number(0.0);
     else if (key == "max_tx_retries") {
       const double d = number(0.0);
-      if (d != std::floor(d) || d > 100) throw CanConfigError(where + ": must be an integer in 0..100");
+      if (d != std::floor(d) || d > 100) fail(v, dotted, "must be an integer in 0..100");
       c.max_tx_retries = static_cast<int>(d);
     } else if (key == "tx_retry_backoff_s") c.tx_retry_backoff_s = number(0.0);
     else if (key == "reopen_period_s") c.reopen_period_s = number(0.0);
@@ -83,20 +83,19 @@ CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file,
     else if (key == "actuator_source") {
       c.actuator_source = string();
       if (c.actuator_source != "model" && c.actuator_source != "can")
-        throw CanConfigError(where + ": must be model or can, not '" + c.actuator_source + "'");
-    }
-    else if (key == "servo") {
+        fail(v, dotted, "must be model or can, not '" + c.actuator_source + "'");
+    } else if (key == "servo") {
       // Read by the fin-servo emulator (parseServoConfig).
     } else {
-      throw CanConfigError(lineOf(file, kv.first) + ": can." + key +
-                           ": unknown key (valid: enabled, iface, dbc, feedback_timeout_s, max_tx_retries, "
-                           "tx_retry_backoff_s, reopen_period_s, heartbeat_period_s, log, actuator_source, servo)");
+      fail(kv.first, dotted,
+           "unknown key (valid: enabled, iface, dbc, feedback_timeout_s, max_tx_retries, tx_retry_backoff_s, "
+           "reopen_period_s, heartbeat_period_s, log, actuator_source, servo)");
     }
   }
-  if (c.actuator_source == "can" && !c.enabled)
-    throw CanConfigError(lineOf(file, can["actuator_source"]) + ": can.actuator_source: 'can' needs can.enabled: true");
+  if (c.actuator_source == "can" && !c.enabled) fail(can["actuator_source"], "can.actuator_source", "'can' needs can.enabled: true");
   if (c.max_tx_retries > 0 && c.max_tx_retries * c.tx_retry_backoff_s > 0.004)
-    throw CanConfigError(file + ": can.max_tx_retries * can.tx_retry_backoff_s exceeds 4 ms (half a control period)");
+    fail(can["max_tx_retries"] ? can["max_tx_retries"] : can["tx_retry_backoff_s"], "can.max_tx_retries",
+         "times can.tx_retry_backoff_s exceeds 4 ms (half a control period)");
   return c;
 }
 

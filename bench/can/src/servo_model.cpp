@@ -37,30 +37,30 @@ ServoOutput ServoModel::step(double dt, const Eigen::Vector2d& command) {
 ServoConfig parseServoConfig(const YAML::Node& servo, const std::string& file) {
   ServoConfig c;
   if (!servo || servo.IsNull()) return c;
-  auto where = [&](const YAML::Node& n, const std::string& key) {
-    return file + ":" + std::to_string(n.Mark().line + 1) + ": can.servo." + key;
+  auto fail = [&](const YAML::Node& at, const std::string& key, const std::string& reason) {
+    throw CanConfigError(file, at.Mark().line + 1, key, reason);
   };
-  if (!servo.IsMap()) throw CanConfigError(file + ":" + std::to_string(servo.Mark().line + 1) + ": can.servo must be a map");
+  if (!servo.IsMap()) fail(servo, "can.servo", "must be a map");
   for (const auto& kv : servo) {
     const std::string key = kv.first.as<std::string>();
+    const std::string dotted = "can.servo." + key;
     double* field = nullptr;
     if (key == "time_constant_s") field = &c.time_constant_s;
     else if (key == "rate_limit_rad_s") field = &c.rate_limit_rad_s;
     else if (key == "travel_rad") field = &c.travel_rad;
     else if (key == "command_timeout_s") field = &c.command_timeout_s;
     else if (key == "period_s") field = &c.period_s;
-    else
-      throw CanConfigError(where(kv.first, key) + ": unknown key (valid: time_constant_s, rate_limit_rad_s, travel_rad, command_timeout_s, period_s)");
+    else fail(kv.first, dotted, "unknown key (valid: time_constant_s, rate_limit_rad_s, travel_rad, command_timeout_s, period_s)");
     double v = 0;
     try {
       v = kv.second.as<double>();
     } catch (const YAML::Exception&) {
-      throw CanConfigError(where(kv.second, key) + ": expected a number");
+      fail(kv.second, dotted, "expected a number");
     }
-    if (!std::isfinite(v) || v < 0) throw CanConfigError(where(kv.second, key) + ": must be a finite number >= 0");
+    if (!std::isfinite(v) || v < 0) fail(kv.second, dotted, "must be a finite number >= 0");
+    if (key == "period_s" && v <= 0) fail(kv.second, dotted, "must be > 0");
     *field = v;
   }
-  if (c.period_s <= 0) throw CanConfigError(file + ": can.servo.period_s must be > 0");
   return c;
 }
 

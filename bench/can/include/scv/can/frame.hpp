@@ -27,7 +27,13 @@ struct CanFrame {
 // file, the key or line, and what was wrong; the CLI turns it into exit code 2.
 class CanConfigError : public std::invalid_argument {
  public:
-  using std::invalid_argument::invalid_argument;
+  using std::invalid_argument::invalid_argument;  // free-form: DBC file:line, command-line options
+  // A scenario key: what() = "FILE:LINE: KEY: REASON" ("FILE: KEY: REASON" when line is 0, unknown).
+  CanConfigError(std::string file_, int line_, std::string key_, std::string reason_)
+      : std::invalid_argument(file_ + (line_ > 0 ? ":" + std::to_string(line_) : std::string()) + ": " + key_ + ": " + reason_),
+        file(std::move(file_)), key(std::move(key_)), reason(std::move(reason_)), line(line_) {}
+  std::string file, key, reason;  // empty for free-form errors
+  int line = 0;
 };
 
 }  // namespace scv::can
