@@ -24,7 +24,8 @@ target_compile_definitions(can_guest_benchmarks PRIVATE SCV_CONFIG_DIR="${SCV_CO
 
 # The closed lockstep loop over vcan (closed_loop.sh): registered at the end of the configure step,
 # once the services and scvbench targets exist (they are defined after this directory).
-function(scv_can_add_closed_loop_test guest_dir)
+function(scv_can_add_closed_loop_test)
+  set(guest_dir ${SCV_SOURCE_DIR}/tests/can/guest)
   if(TARGET scv-actuator-gateway AND TARGET scv-plant AND TARGET scv-sensor-emulator AND TARGET scv-mpc
      AND TARGET scvbench AND TARGET scv-fin-servo)
     file(READ ${guest_dir}/closed_loop.list _list)
@@ -42,4 +43,4 @@ function(scv_can_add_closed_loop_test guest_dir)
     set_tests_properties(can_guest_closed_loop PROPERTIES LABELS "can" TIMEOUT 450)
   endif()
 endfunction()
-cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL scv_can_add_closed_loop_test "${CMAKE_CURRENT_SOURCE_DIR}")
+cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL scv_can_add_closed_loop_test)
