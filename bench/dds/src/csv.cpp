@@ -1,11 +1,21 @@
 #include "scv/dds/csv.hpp"
 
 #include <charconv>
+#include <cmath>
 #include <stdexcept>
 
 namespace scv::dds {
 
 void appendNumber(std::string& out, double v) {
+  // One spelling per non-finite value, whatever its sign bit or payload.
+  if (std::isnan(v)) {
+    out += "nan";
+    return;
+  }
+  if (std::isinf(v)) {
+    out += v > 0 ? "inf" : "-inf";
+    return;
+  }
   char buf[64];
   auto r = std::to_chars(buf, buf + sizeof buf, v);
   out.append(buf, r.ptr);

@@ -79,6 +79,9 @@ ServiceNode::ServiceNode(const std::string& name, const ServiceArgs& args, bool 
 ServiceNode::~ServiceNode() {
   hb_quit_ = true;
   if (hb_.joinable()) hb_.join();
+  // The final status (state stopping, totals) must reach the supervisor before we go.
+  publishStatus();
+  status_->waitAcknowledged(std::chrono::milliseconds(300));
   clock_.reset();
   status_.reset();
   ack_.reset();

@@ -1,0 +1,31 @@
+#pragma once
+// The scenario's `bench:` section: execution settings of the DDS bench, validated strictly
+// (unknown or ill-typed keys -> scv::common::ConfigError with file, key and line).
+//   bench:
+//     domain: 17               # DDS domain id (0..232); default: a free one (--domain overrides)
+//     startup_timeout_s: 20    # services must be up and matched within this
+//     tick_timeout_s: 5        # lockstep: a tick not answered within this fails the run
+//     shutdown_grace_s: 3      # SIGTERM -> SIGKILL delay when stopping the services
+//     test_crash: {service: mpc, at_tick: 40}   # TEST ONLY: that service SIGKILLs itself there
+#include <optional>
+#include <string>
+
+#include "scv/hil/scenario.hpp"
+
+namespace scv::dds {
+
+struct BenchSettings {
+  std::optional<int> domain;
+  double startup_timeout_s = 20.0;
+  double tick_timeout_s = 5.0;
+  double shutdown_grace_s = 3.0;
+  std::string test_crash_service;  // empty: none
+  long test_crash_at_tick = -1;
+};
+
+BenchSettings readBenchSettings(const scv::hil::Scenario& s);
+
+// The four services, in data-flow order.
+inline constexpr const char* kServiceNames[4] = {"plant", "sensor-emulator", "mpc", "actuator-gateway"};
+
+}  // namespace scv::dds

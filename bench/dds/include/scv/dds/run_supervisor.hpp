@@ -1,0 +1,44 @@
+#pragma once
+// `scvbench run`: starts the four services on a domain of their own, drives the bench clock
+// (lockstep or real time), records every topic to the run directory, watches the services
+// (waitpid + DDS liveliness), stops them, and writes summary.json.
+//
+// Run directory:
+//   scenario.resolved.yaml   the fully resolved scenario the services were started with
+//   <topic>.csv              one per topic (plant_truth, sensor_sample, control_command,
+//                            actuator_state, bench_clock, tick_ack, bench_event, fault_command,
+//                            service_status); header row with units
+//   timing.csv               wall-clock part of the control commands (solve time): kept out of
+//                            control_command.csv so that lockstep recordings are byte-identical
+//   summary.json             metrics, deadline misses, outcome, resolved configuration
+//   logs/<service>.log       each service's stdout/stderr
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace scv::dds {
+
+struct RunOptions {
+  std::string scenario;               // scenario YAML
+  std::vector<std::string> sets;      // --set key=value, in order
+  std::optional<std::string> mode;    // --mode (applied as the last --set mode=...)
+  std::optional<int> domain;          // --domain (else bench.domain, else a free id)
+  std::string out_dir;                // --out; empty: runs/<name>-<UTC time>
+  std::string bin_dir;                // where scv-plant etc. are
+  std::string qos;                    // QoS XML; empty: defaultQosFile()
+  bool progress = true;               // progress line on stderr
+};
+
+struct RunResult {
+  int exit_code = 1;        // 0 completed, 1 failed (service died, timeout, interrupted), 2 bad input
+  std::string out_dir;
+  std::string error;        // why it did not complete (empty when exit_code == 0)
+  long ticks_done = 0;
+  double wall_s = 0.0;
+};
+
+// Never throws for run-time failures: they become exit codes with `error` set (and printed to log).
+RunResult runBench(const RunOptions& opt, std::ostream& log);
+
+}  // namespace scv::dds

@@ -1,0 +1,555 @@
+#include "scv/dds/run_supervisor.hpp"
+
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <csignal>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <map>
+#include <mutex>
+#include <ostream>
+#include <sstream>
+
+#include "scv/common/config.hpp"
+#include "scv/common/json.hpp"
+#include "scv/dds/bench_settings.hpp"
+#include "scv/dds/csv.hpp"
+#include "scv/dds/domain_lease.hpp"
+#include "scv/dds/lockstep.hpp"
+#include "scv/dds/participant.hpp"
+#include "scv/dds/periodic_timer.hpp"
+#include "scv/dds/process_group.hpp"
+#include "scv/dds/service_node.hpp"
+#include "scv/hil/metrics.hpp"
+#include "scv/hil/reference.hpp"
+#include "scv/hil/scenario.hpp"
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace scv::dds {
+namespace {
+
+// Wakes the supervisor loop whenever a sample it waits for arrives.
+class Notifier {
+ public:
+  void notify() {
+    {
+      std::lock_guard lk(m_);
+      ++gen_;
+    }
+    cv_.notify_all();
+  }
+  void waitFor(std::chrono::milliseconds d) {
+    std::unique_lock lk(m_);
+    uint64_t g = gen_;
+    cv_.wait_for(lk, d, [&] { return gen_ != g; });
+  }
+
+ private:
+  std::mutex m_;
+  std::condition_variable cv_;
+  uint64_t gen_ = 0;
+};
+
+// Records every topic to <dir>/<topic>.csv and keeps what the summary needs in memory.
+class Recorder {
+ public:
+  Recorder(Participant& p, const fs::path& dir, Notifier& notify) : p_(p), dir_(dir), notify_(notify) {
+    timing_ = std::make_unique<CsvFile>((dir / "timing.csv").string(), timingCsvHeader());
+    truth_ = record<PlantTruth>([this](const PlantTruth& s) {
+      std::lock_guard lk(m_);
+      truths_.push_back(s);
+    });
+    sensor_ = record<SensorSample>({});
+    command_ = record<ControlCommand>([this](const ControlCommand& c) {
+      if (c.computed()) {
+        std::string row;
+        timingCsvRow(row, c);
+        timing_->writeLine(row);
+      }
+      std::lock_guard lk(m_);
+      commands_.push_back(c);
+    });
+    actuator_ = record<ActuatorState>({});
+    clock_ = record<BenchClock>({});
+    event_ = record<BenchEvent>({});
+    fault_ = record<FaultCommand>({});
+    // Acks are recorded and also queued: the lockstep loop consumes them.
+    ack_ = record<TickAck>({}, /*queue=*/true);
+    status_ = record<ServiceStatus>(
+        [this](const ServiceStatus& s) {
+          std::lock_guard lk(m_);
+          last_status_[s.service().to_string()] = s;
+        },
+        false, [this](int alive, int not_alive, const Reader<ServiceStatus>::Handle& h) {
+          std::lock_guard lk(m_);
+          if (not_alive > last_not_alive_) {
+            auto it = writer_service_.find(h);
+            lost_.push_back(it != writer_service_.end() ? it->second : std::string("unknown service"));
+          }
+          last_not_alive_ = not_alive;
+          (void)alive;
+        });
+  }
+
+  // The summary's inputs, copied out under the lock.
+  std::vector<PlantTruth> truths() {
+    std::lock_guard lk(m_);
+    return truths_;
+  }
+  std::vector<ControlCommand> commands() {
+    std::lock_guard lk(m_);
+    return commands_;
+  }
+  std::map<std::string, ServiceStatus> lastStatus() {
+    std::lock_guard lk(m_);
+    return last_status_;
+  }
+  // Services whose heartbeat writer lost liveliness (killed/hung) since the last call.
+  std::vector<std::string> takeLost() {
+    std::lock_guard lk(m_);
+    auto l = std::move(lost_);
+    lost_.clear();
+    return l;
+  }
+  bool allReady(std::vector<std::string>& not_ready) {
+    std::lock_guard lk(m_);
+    not_ready.clear();
+    for (const char* s : kServiceNames) {
+      auto it = last_status_.find(s);
+      if (it == last_status_.end() || it->second.state() < static_cast<int>(ServiceState::kReady))
+        not_ready.push_back(s);
+    }
+    return not_ready.empty();
+  }
+
+  uint64_t truthCount() const { return truth_->reader->received(); }
+  uint64_t sensorCount() const { return sensor_->reader->received(); }
+  uint64_t commandCount() const { return command_->reader->received(); }
+  uint64_t actuatorCount() const { return actuator_->reader->received(); }
+  Reader<TickAck>& acks() { return *ack_->reader; }
+  // Every data topic has its one writer matched.
+  bool dataMatched() const {
+    return truth_->reader->matchedWriters() >= 1 && sensor_->reader->matchedWriters() >= 1 &&
+           command_->reader->matchedWriters() >= 1 && actuator_->reader->matchedWriters() >= 1 &&
+           ack_->reader->matchedWriters() >= 4 && status_->reader->matchedWriters() >= 4;
+  }
+
+  void flush() {
+    for (auto* f : files_) f->flush();
+    timing_->flush();
+  }
+  std::vector<std::pair<std::string, uint64_t>> rowCounts() const {
+    std::vector<std::pair<std::string, uint64_t>> r;
+    for (auto* f : files_) r.emplace_back(fs::path(f->path()).filename().string(), f->lines());
+    r.emplace_back("timing.csv", timing_->lines());
+    return r;
+  }
+
+ private:
+  template <class T>
+  struct Channel {
+    std::unique_ptr<CsvFile> file;
+    std::unique_ptr<Reader<T>> reader;
+  };
+  template <class T>
+  std::unique_ptr<Channel<T>> record(std::function<void(const T&)> keep, bool queue = false,
+                                     typename Reader<T>::LivelinessCallback on_liveliness = {}) {
+    auto c = std::make_unique<Channel<T>>();
+    c->file = std::make_unique<CsvFile>((dir_ / TopicTraits<T>::kCsvFile).string(), csvHeader<T>());
+    c->reader = p_.makeReader<T>();
+    CsvFile* file = c->file.get();
+    files_.push_back(file);
+    c->reader->start(
+        [this, file, keep](const T& s, const typename Reader<T>::Handle& h) {
+          std::string row;
+          csvRow(row, s);
+          file->writeLine(row);
+          {
+            std::lock_guard lk(m_);
+            writer_service_[h] = s.header().source().to_string();
+          }
+          if (keep) keep(s);
+          notify_.notify();
+        },
+        std::move(on_liveliness), queue);
+    return c;
+  }
+
+  Participant& p_;
+  fs::path dir_;
+  Notifier& notify_;
+  std::mutex m_;
+  std::vector<CsvFile*> files_;
+  std::unique_ptr<CsvFile> timing_;
+  std::vector<PlantTruth> truths_;
+  std::vector<ControlCommand> commands_;
+  std::map<std::string, ServiceStatus> last_status_;
+  std::map<Reader<ServiceStatus>::Handle, std::string> writer_service_;
+  std::vector<std::string> lost_;
+  int last_not_alive_ = 0;
+  std::unique_ptr<Channel<PlantTruth>> truth_;
+  std::unique_ptr<Channel<SensorSample>> sensor_;
+  std::unique_ptr<Channel<ControlCommand>> command_;
+  std::unique_ptr<Channel<ActuatorState>> actuator_;
+  std::unique_ptr<Channel<BenchClock>> clock_;
+  std::unique_ptr<Channel<BenchEvent>> event_;
+  std::unique_ptr<Channel<FaultCommand>> fault_;
+  std::unique_ptr<Channel<TickAck>> ack_;
+  std::unique_ptr<Channel<ServiceStatus>> status_;
+};
+
+std::string utcStamp() {
+  std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", &tm);
+  return buf;
+}
+
+void writeResolvedScenario(const fs::path& path, const scv::hil::Scenario& s) {
+  // `file` and `vehicle_file` record where the scenario came from; they are not scenario keys, so
+  // they go in a comment (the resolved `vehicle:` section holds every vehicle parameter anyway).
+  YAML::Node copy = YAML::Clone(s.resolved);
+  copy.remove("file");
+  copy.remove("vehicle_file");
+  YAML::Emitter e;
+  e << copy;
+  std::ofstream f(path);
+  f << "# Fully resolved scenario written by scvbench run from " << s.file
+    << " (vehicle base " << (s.vehicle_file.empty() ? "built-in defaults" : s.vehicle_file)
+    << "); the services are started with it.\n"
+    << e.c_str() << "\n";
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+}
+
+// Pairs each computed command with the plant truth it was computed for and feeds the metrics
+// exactly as scv::hil::InProcessLoop does (truth(k), reference(t_k), command(k)).
+scv::hil::RunSummary computeSummary(const scv::hil::Scenario& s, Mode mode, std::vector<PlantTruth> truths,
+                                    std::vector<ControlCommand> cmds) {
+  std::sort(truths.begin(), truths.end(),
+            [](const PlantTruth& a, const PlantTruth& b) { return a.header().seq() < b.header().seq(); });
+  std::sort(cmds.begin(), cmds.end(),
+            [](const ControlCommand& a, const ControlCommand& b) { return a.header().seq() < b.header().seq(); });
+  scv::hil::RunMetrics metrics(s.reference);
+  scv::hil::ReferenceGenerator ref(s.reference);
+  size_t ti = 0;
+  for (const auto& c : cmds) {
+    if (!c.computed()) continue;
+    const PlantTruth* tr = nullptr;
+    if (mode == Mode::kLockstep) {
+      const auto k = c.header().tick();
+      if (k >= 0 && static_cast<size_t>(k) < truths.size() && truths[k].header().tick() == k) tr = &truths[k];
+    } else {  // the newest truth published at or before the command's bench time
+      while (ti + 1 < truths.size() && truths[ti + 1].header().t_s() <= c.header().t_s()) ++ti;
+      if (ti < truths.size() && truths[ti].header().t_s() <= c.header().t_s()) tr = &truths[ti];
+    }
+    if (!tr) continue;
+    scv::hil::MetricsSample m;
+    m.t = c.header().t_s();
+    m.truth = scv::hil::Vec4(tr->z_m(), tr->w_mps(), tr->theta_rad(), tr->q_radps());
+    m.reference = ref.at(m.t);
+    m.planing_force_N = tr->planing_force_N();
+    m.contact = tr->contact() != static_cast<int>(Contact::kNone);
+    m.status = static_cast<scv::control::ControllerStatus>(c.status());
+    m.solve_time_ms = c.solve_time_ms();
+    m.deadline_miss = c.deadline_missed();
+    metrics.add(m);
+  }
+  return metrics.summary();
+}
+
+struct Outcome {
+  int code = 0;
+  std::string error;
+  void fail(int c, const std::string& e) {
+    if (code == 0) {
+      code = c;
+      error = e;
+    }
+  }
+};
+
+}  // namespace
+
+RunResult runBench(const RunOptions& opt, std::ostream& log) {
+  RunResult result;
+  const auto wall0 = Clock::now();
+
+  // ---- input: scenario (+ --set, --mode) and the bench section -> exit 2 on any error
+  scv::hil::Scenario scenario;
+  BenchSettings bench;
+  Mode mode = Mode::kLockstep;
+  try {
+    std::vector<std::string> sets = opt.sets;
+    if (opt.mode) sets.push_back("mode=" + *opt.mode);
+    scenario = scv::hil::loadScenario(opt.scenario, sets);
+    bench = readBenchSettings(scenario);
+    mode = parseMode(scenario.mode);
+  } catch (const scv::common::ConfigError& e) {
+    log << "scvbench run: " << e.what() << "\n";
+    result.exit_code = 2;
+    result.error = e.what();
+    return result;
+  } catch (const std::invalid_argument& e) {
+    log << "scvbench run: " << opt.scenario << ": " << e.what() << "\n";
+    result.exit_code = 2;
+    result.error = e.what();
+    return result;
+  }
+
+  std::optional<DomainLease> lease;
+  try {
+    lease.emplace(DomainLease::acquire(opt.domain ? opt.domain : bench.domain));
+  } catch (const std::invalid_argument& e) {
+    log << "scvbench run: " << e.what() << "\n";
+    result.exit_code = 2;
+    result.error = e.what();
+    return result;
+  } catch (const std::exception& e) {
+    log << "scvbench run: " << e.what() << "\n";
+    result.exit_code = 1;
+    result.error = e.what();
+    return result;
+  }
+  const int domain = lease->id();
+
+  fs::path dir = opt.out_dir.empty() ? fs::path("runs") / (scenario.name + "-" + utcStamp()) : fs::path(opt.out_dir);
+  std::error_code ec;
+  fs::create_directories(dir / "logs", ec);
+  if (ec) {
+    log << "scvbench run: cannot create " << dir << ": " << ec.message() << "\n";
+    result.exit_code = 2;
+    result.error = "cannot create output directory";
+    return result;
+  }
+  result.out_dir = dir.string();
+  const fs::path resolved_path = dir / "scenario.resolved.yaml";
+  writeResolvedScenario(resolved_path, scenario);
+  const std::string qos = opt.qos.empty() ? defaultQosFile() : opt.qos;
+
+  installShutdownHandlers();  // Ctrl-C / SIGTERM: stop the services, keep what was recorded
+  std::signal(SIGPIPE, SIG_IGN);
+
+  const double dt = scenario.tickPeriod();
+  const int64_t n_ticks = scenario.ticks();
+  Outcome outcome;
+  Notifier notify;
+  long ticks_done = 0;
+  std::map<std::string, ServiceStatus> final_status;
+  std::vector<PlantTruth> truths;
+  std::vector<ControlCommand> commands;
+  std::vector<std::pair<std::string, uint64_t>> rows;
+  {
+    Participant participant(domain, "supervisor", qos);
+    Recorder rec(participant, dir, notify);
+    auto clock = participant.makeWriter<BenchClock>();
+    auto events = participant.makeWriter<BenchEvent>();
+    auto event = [&](int severity, const std::string& kind, const std::string& text, double t) {
+      BenchEvent e;
+      e.header().t_s(t);
+      e.header().tick(ticks_done);
+      e.severity(severity);
+      e.kind(kind.substr(0, 31));
+      e.text(text.substr(0, 255));
+      events->publish(e);
+    };
+
+    ProcessGroup services;
+    auto checkServices = [&](bool stopping) {
+      for (const auto& e : services.poll())
+        if (!stopping || !e.ok()) outcome.fail(1, "service " + e.name + " " + e.describe());
+      for (const auto& s : rec.takeLost())
+        if (!stopping) outcome.fail(1, "service " + s + " lost DDS liveliness (killed or hung)");
+      if (shutdownRequested()) outcome.fail(1, "interrupted");
+      return outcome.code == 0;
+    };
+
+    try {
+      for (const char* name : kServiceNames) {
+        services.spawn(name,
+                       {(fs::path(opt.bin_dir) / (std::string("scv-") + name)).string(), "--scenario",
+                        resolved_path.string(), "--domain", std::to_string(domain), "--mode", toString(mode),
+                        "--run-dir", dir.string(), "--qos", qos},
+                       (dir / "logs" / (std::string(name) + ".log")).string());
+      }
+    } catch (const std::exception& e) {
+      outcome.fail(1, e.what());
+    }
+    log << "scvbench run: " << scenario.name << " (" << toString(mode) << ", " << n_ticks << " ticks of " << dt * 1e3
+        << " ms, DDS domain " << domain << ") -> " << dir.string() << "\n";
+
+    // ---- start-up: every service ready and every topic matched
+    const auto startup_deadline = Clock::now() + std::chrono::duration<double>(bench.startup_timeout_s);
+    std::vector<std::string> not_ready;
+    while (outcome.code == 0 && checkServices(false)) {
+      if (rec.allReady(not_ready) && rec.dataMatched() && clock->matchedReaders() >= 5) break;
+      if (Clock::now() > startup_deadline) {
+        std::string list;
+        for (auto& s : not_ready) list += (list.empty() ? "" : ", ") + s;
+        outcome.fail(1, "services not ready within " + std::to_string(bench.startup_timeout_s) +
+                            " s (not ready: " + (list.empty() ? "topics not matched" : list) + ")");
+        break;
+      }
+      notify.waitFor(std::chrono::milliseconds(20));
+    }
+
+    auto progress = [&, last = Clock::now() - std::chrono::seconds(1)](double t, bool final_line) mutable {
+      if (!opt.progress) return;
+      if (!final_line && Clock::now() - last < std::chrono::milliseconds(250)) return;
+      last = Clock::now();
+      log << "\r  " << toString(mode) << "  t = " << std::fixed << std::setprecision(3) << t << " / "
+          << scenario.duration_s << " s" << std::defaultfloat << std::flush;
+      if (final_line) log << "\n";
+    };
+
+    // ---- the run
+    if (outcome.code == 0) {
+      event(0, "run_started", scenario.name + " " + toString(mode), 0.0);
+      if (mode == Mode::kLockstep) {
+        TickBarrier barrier(std::vector<std::string>(std::begin(kServiceNames), std::end(kServiceNames)));
+        for (int64_t k = 0; k < n_ticks && outcome.code == 0; ++k) {
+          barrier.begin(k);
+          BenchClock c;
+          c.header().t_s(tickTime(k, dt));
+          c.header().tick(k);
+          c.dt_s(dt);
+          c.phase(static_cast<int>(ClockPhase::kRun));
+          if (!clock->publish(c)) {
+            outcome.fail(1, "cannot publish the bench clock");
+            break;
+          }
+          const auto tick_deadline = Clock::now() + std::chrono::duration<double>(bench.tick_timeout_s);
+          const uint64_t need = static_cast<uint64_t>(k + 1);
+          while (true) {
+            while (auto a = rec.acks().waitNext(std::chrono::milliseconds(0))) {
+              try {
+                barrier.ack(a->service().to_string(), a->header().tick());
+              } catch (const ProtocolError& e) {
+                outcome.fail(1, std::string("lockstep protocol: ") + e.what());
+              }
+            }
+            if (barrier.complete() && rec.truthCount() >= need && rec.sensorCount() >= need &&
+                rec.commandCount() >= need && rec.actuatorCount() >= need)
+              break;
+            if (!checkServices(false)) break;
+            if (Clock::now() > tick_deadline) {
+              std::string list;
+              for (auto& s : barrier.missing()) list += (list.empty() ? "" : ", ") + s;
+              outcome.fail(1, "tick " + std::to_string(k) + " not answered within " +
+                                  std::to_string(bench.tick_timeout_s) + " s by: " +
+                                  (list.empty() ? "(recorder missing samples)" : list));
+              break;
+            }
+            notify.waitFor(std::chrono::milliseconds(10));
+          }
+          if (outcome.code == 0) ticks_done = k + 1;
+          progress(tickTime(ticks_done, dt), false);
+        }
+      } else {
+        // Real time: one start sample carrying the common epoch (CLOCK_MONOTONIC is system-wide),
+        // then every service runs on its own timer until the duration is over.
+        const int64_t epoch = monotonicNowNs() + 300'000'000;
+        BenchClock c;
+        c.header().tick(0);
+        c.dt_s(dt);
+        c.phase(static_cast<int>(ClockPhase::kRun));
+        c.epoch_monotonic_ns(epoch);
+        clock->publish(c);
+        const int64_t end = epoch + static_cast<int64_t>(n_ticks * dt * 1e9) + 100'000'000;
+        while (checkServices(false) && monotonicNowNs() < end) {
+          const double t = std::max(0.0, (monotonicNowNs() - epoch) * 1e-9);
+          progress(std::min(t, scenario.duration_s), false);
+          notify.waitFor(std::chrono::milliseconds(20));
+        }
+        if (outcome.code == 0) ticks_done = n_ticks;
+      }
+      progress(tickTime(ticks_done, dt), true);
+      if (outcome.code == 0)
+        event(0, "run_completed", scenario.name, tickTime(ticks_done, dt));
+      else
+        event(2, "run_failed", outcome.error, tickTime(ticks_done, dt));
+    }
+
+    // ---- stop: tell the services, give them the grace period, then SIGTERM/SIGKILL what is left
+    {
+      BenchClock c;
+      c.header().t_s(tickTime(ticks_done, dt));
+      c.header().tick(ticks_done);
+      c.dt_s(dt);
+      c.phase(static_cast<int>(ClockPhase::kStop));
+      clock->publish(c);
+      const auto grace = std::chrono::duration<double>(bench.shutdown_grace_s);
+      const auto deadline = Clock::now() + grace;
+      while (!services.running().empty() && Clock::now() < deadline) {
+        checkServices(true);
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+      for (const auto& e : services.stop(std::chrono::duration_cast<std::chrono::milliseconds>(grace) / 2))
+        if (!e.ok()) outcome.fail(1, "service " + e.name + " " + e.describe() + " while stopping");
+      events->waitAcknowledged(std::chrono::milliseconds(500));
+    }
+    rec.flush();
+    final_status = rec.lastStatus();
+    truths = rec.truths();
+    commands = rec.commands();
+    rows = rec.rowCounts();
+  }  // recorder, participant and CSV files closed here (everything flushed)
+
+  result.ticks_done = ticks_done;
+  result.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+  result.exit_code = outcome.code;
+  result.error = outcome.error;
+
+  // ---- summary.json (also for a failed run: what was recorded up to the failure)
+  try {
+    scv::hil::RunSummary sum = computeSummary(scenario, mode, truths, commands);
+    scv::common::Json j = scv::hil::summaryToJson(sum);
+    long misses = 0;
+    scv::common::Json by_service = scv::common::Json::object();
+    for (const char* s : kServiceNames) {
+      auto it = final_status.find(s);
+      long m = it == final_status.end() ? 0 : static_cast<long>(it->second.deadline_misses());
+      by_service.set(s, m);
+      misses += m;
+    }
+    // Every service's periods whose work ended past their deadline (real time; 0 in lockstep).
+    j.set("deadline_misses", misses);
+    j.set("deadline_misses_by_service", by_service);
+    j.set("completed", outcome.code == 0);
+    j.set("failure", outcome.error.empty() ? scv::common::Json() : scv::common::Json(outcome.error));
+    j.set("scenario", scenario.name);
+    j.set("mode", toString(mode));
+    j.set("domain", domain);
+    j.set("ticks", static_cast<long>(n_ticks));
+    j.set("ticks_done", ticks_done);
+    j.set("wall_time_s", result.wall_s);
+    j.set("simulated_s_per_wall_s", result.wall_s > 0 ? tickTime(ticks_done, dt) / result.wall_s : 0.0);
+    scv::common::Json rec_rows = scv::common::Json::object();
+    for (const auto& [file, n] : rows) rec_rows.set(file, static_cast<unsigned long long>(n));
+    j.set("recorded_rows", rec_rows);
+    j.set("config", scv::hil::yamlToJson(scenario.resolved));
+    scv::common::writeJsonFile((dir / "summary.json").string(), j);
+  } catch (const std::exception& e) {
+    log << "scvbench run: cannot write summary.json: " << e.what() << "\n";
+    if (result.exit_code == 0) result.exit_code = 1, result.error = e.what();
+  }
+
+  if (result.exit_code == 0)
+    log << "scvbench run: completed " << ticks_done << " ticks in " << std::setprecision(3) << result.wall_s
+        << " s; results in " << dir.string() << "\n";
+  else
+    log << "scvbench run: FAILED: " << result.error << " (after " << ticks_done
+        << " ticks); what was recorded is in " << dir.string() << "\n";
+  return result;
+}
+
+}  // namespace scv::dds

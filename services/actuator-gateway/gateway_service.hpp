@@ -1,0 +1,50 @@
+#pragma once
+// scv-actuator-gateway: turns control commands into applied deflections through
+// scv::hil::ActuatorModel (travel and rate limits, first-order lag) and publishes ActuatorState.
+// Lockstep: one actuator step of one bench tick per command, in tick order. Real time: every bench
+// tick, with the newest command held.
+//
+// CAN seam (issue: the CAN bus): the scenario's `can:` section configures scv::can::GatewayCanLink;
+// with can.enabled the gateway also sends each command to the fin servos over SocketCAN, and with
+// actuator.source = can the applied deflections come from the servos' feedback frames instead of
+// the model. See applyCommand() — the only place that needs to change.
+#include <memory>
+
+#include "../common/service_setup.hpp"
+#include "scv/dds/participant.hpp"
+#include "scv/dds/service_node.hpp"
+#include "scv/hil/actuator_model.hpp"
+
+namespace scv::services {
+
+class ActuatorGatewayService {
+ public:
+  ActuatorGatewayService(scv::dds::ServiceNode& node, const ServiceContext& ctx);
+  int Run();
+
+ private:
+  int runLockstep();
+  int runRealtime();
+  // One bench tick of the actuators with `commanded` held; returns what is applied.
+  scv::hil::ActuatorOutput applyCommand(double t, const scv::hil::Vec2& commanded);
+  void publish(long tick, double t, const scv::hil::ActuatorOutput& out);
+
+  scv::dds::ServiceNode& node_;
+  // publications
+  std::unique_ptr<scv::dds::Writer<scv::dds::ActuatorState>> actuator_pub_;
+  // subscriptions
+  std::unique_ptr<scv::dds::Reader<scv::dds::ControlCommand>> command_sub_;
+  // parameters
+  scv::dds::Mode mode_;
+  double tick_period_s_;
+  long ticks_;
+  bool can_enabled_ = false;  // can.enabled (the CAN link is wired by the CAN issue)
+  CrashSwitch crash_;
+  // the actuator model
+  scv::hil::ActuatorModel model_;
+  scv::hil::Vec2 held_command_;
+  // perf counters
+  uint64_t steps_ = 0;
+};
+
+}  // namespace scv::services

@@ -1,0 +1,52 @@
+#include "service_setup.hpp"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <iostream>
+
+#include "scv/common/config.hpp"
+
+namespace scv::services {
+
+scv::model::Vec2 trimInput(const scv::hil::Scenario& s) { return scv::hil::controllerContext(s).model.u_trim; }
+
+CrashSwitch::CrashSwitch(const scv::dds::BenchSettings& b, const std::string& service) {
+  if (b.test_crash_service == service) at_ = b.test_crash_at_tick;
+}
+
+void CrashSwitch::atTick(long tick) const {
+  if (at_ >= 0 && tick == at_) {
+    std::cerr << "bench.test_crash: crashing at tick " << tick << "\n" << std::flush;
+    ::kill(::getpid(), SIGKILL);
+  }
+}
+
+int serviceMain(const char* name, int argc, char** argv, const std::function<int(const ServiceContext&)>& body) {
+  scv::dds::installShutdownHandlers();
+  ServiceContext ctx;
+  try {
+    ctx.args = scv::dds::parseServiceArgs(argc, argv);
+    ctx.scenario = scv::hil::loadScenario(ctx.args.scenario);
+    ctx.bench = scv::dds::readBenchSettings(ctx.scenario);
+  } catch (const scv::common::ConfigError& e) {
+    std::cerr << "scv-" << name << ": " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "scv-" << name << ": " << e.what() << "\n"
+              << "usage: scv-" << name
+              << " --scenario FILE --domain N [--mode lockstep|realtime] [--run-dir DIR] [--qos FILE]\n";
+    return 2;
+  }
+  try {
+    return body(ctx);
+  } catch (const scv::common::ConfigError& e) {
+    std::cerr << "scv-" << name << ": " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "scv-" << name << ": " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace scv::services

@@ -1,0 +1,112 @@
+#include "mpc_service.hpp"
+
+#include <cmath>
+
+#include "scv/dds/periodic_timer.hpp"
+#include "scv/hil/sensor_emulator.hpp"
+
+namespace scv::services {
+using namespace scv::dds;
+
+MpcService::MpcService(ServiceNode& node, const ServiceContext& ctx)
+    : node_(node),
+      mode_(ctx.args.mode),
+      tick_period_s_(ctx.scenario.tickPeriod()),
+      control_period_s_(ctx.scenario.control_period_s),
+      decimation_(ctx.scenario.sensor_decimation),
+      ticks_(ctx.scenario.ticks()),
+      crash_(ctx.bench, "mpc"),
+      reference_(ctx.scenario.reference) {
+  const auto design = scv::hil::controllerContext(ctx.scenario);
+  controller_ = scv::control::makeController(ctx.scenario.controllerName(), ctx.scenario.mpc, design);
+  controller_->reset();
+  // Before the first step the actuators hold trim.
+  last_.u = design.model.u_trim;
+  last_.status = scv::control::ControllerStatus::kNotReady;
+  command_pub_ = node.participant().makeWriter<ControlCommand>();
+  sensor_sub_ = node.participant().makeReader<SensorSample>();
+  sensor_sub_->start();
+}
+
+void MpcService::control(long tick, double t, long step, const SensorSample* sample) {
+  scv::control::ControlInput in;
+  in.step = step;
+  in.t = t;
+  scv::hil::SensorReading r;
+  r.t = sample->header().t_s();
+  r.value = sample->value();
+  r.valid = sample->valid();
+  in.x = scv::hil::stateFromReading(r);
+  in.x_ref = reference_.at(t);
+  last_ = controller_->step(in);
+  last_step_ = step;
+  ++steps_;
+}
+
+void MpcService::publish(long tick, double t, bool computed, bool deadline_missed) {
+  ControlCommand c;
+  c.header().t_s(t);
+  c.header().tick(tick);
+  c.step(last_step_);
+  c.computed(computed);
+  c.delta_f_rad(last_.u[0]);
+  c.delta_c_rad(last_.u[1]);
+  c.z_ref_m(reference_.at(t)[0]);  // this tick's reference, also on held ticks
+  c.status(static_cast<int>(last_.status));
+  c.solve_time_ms(computed ? last_.solve_time_ms : 0.0);
+  c.iterations(last_.iterations);
+  c.cost_bound(last_.cost_bound);
+  c.deadline_missed(deadline_missed);
+  if (!command_pub_->publish(c)) throw DdsError("mpc: cannot publish command of tick " + std::to_string(tick));
+}
+
+int MpcService::Run() {
+  sensor_sub_->waitMatched(1, std::chrono::seconds(30));
+  command_pub_->waitMatched(2, std::chrono::seconds(30));  // gateway + recorder
+  node_.setState(ServiceState::kReady);
+  return mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
+}
+
+int MpcService::runLockstep() {
+  for (long k = 0;; ++k) {
+    auto sample = node_.waitForTick(*sensor_sub_, k);
+    if (!sample) break;
+    node_.setState(ServiceState::kRunning);
+    crash_.atTick(k);
+    const double t = tickTime(k, tick_period_s_);
+    const bool control_step = k % decimation_ == 0;
+    if (control_step) control(k, t, k / decimation_, &*sample);
+    publish(k, t, control_step, false);
+    node_.ackTick(k, t);
+    node_.setProgress(steps_, 0, 0.0, t);
+  }
+  node_.setState(ServiceState::kStopping);
+  return 0;
+}
+
+int MpcService::runRealtime() {
+  auto start = node_.waitStart();
+  if (!start || start->phase() == static_cast<int>(ClockPhase::kStop)) return 0;
+  PeriodicTimer timer(static_cast<int64_t>(std::llround(control_period_s_ * 1e9)), start->epoch_monotonic_ns());
+  node_.setState(ServiceState::kRunning);
+  const long steps = (ticks_ + decimation_ - 1) / decimation_;
+  std::optional<SensorSample> last;
+  while (!shutdownRequested() && !node_.stopReceived()) {
+    const long j = timer.waitNext();
+    if (j >= steps) break;
+    crash_.atTick(j * decimation_);
+    const double t = j * control_period_s_;
+    if (auto s = sensor_sub_->takeLatest()) last = s;
+    const bool computed = last.has_value();  // nothing to control on before the first sample
+    if (computed) control(j * decimation_, t, j, &*last);
+    const bool missed = monotonicNowNs() > timer.startOf(j + 1);
+    if (missed) ++deadline_misses_;
+    publish(j * decimation_, t, computed, missed);
+    node_.setProgress(steps_, deadline_misses_, timer.lastIntervalNs() * 1e-9, t);
+  }
+  node_.setProgress(steps_, deadline_misses_, timer.lastIntervalNs() * 1e-9, steps * control_period_s_);
+  node_.setState(ServiceState::kStopping);
+  return 0;
+}
+
+}  // namespace scv::services

@@ -1,0 +1,52 @@
+#pragma once
+// scv-mpc: runs the controller named by mpc.controller (scv::control::makeController) every control
+// period T (every sensor_decimation-th bench tick) on the newest sensor sample, and publishes the
+// command. Between control steps the held command is republished (computed = false) so that the
+// actuator gateway gets one command per bench tick. Lockstep: one command per sensor sample.
+// Real time: its own 1/T timer (125 Hz at T = 8 ms) with absolute deadlines; a step that ends after
+// its deadline is flagged (deadline_missed) and counted.
+#include <memory>
+
+#include "../common/service_setup.hpp"
+#include "scv/control/controller.hpp"
+#include "scv/dds/participant.hpp"
+#include "scv/dds/service_node.hpp"
+#include "scv/hil/reference.hpp"
+
+namespace scv::services {
+
+class MpcService {
+ public:
+  MpcService(scv::dds::ServiceNode& node, const ServiceContext& ctx);
+  int Run();
+
+ private:
+  int runLockstep();
+  int runRealtime();
+  // Runs the controller for control step `step` on `sample` (or holds when `sample` is null).
+  void control(long tick, double t, long step, const scv::dds::SensorSample* sample);
+  void publish(long tick, double t, bool computed, bool deadline_missed);
+
+  scv::dds::ServiceNode& node_;
+  // publications
+  std::unique_ptr<scv::dds::Writer<scv::dds::ControlCommand>> command_pub_;
+  // subscriptions
+  std::unique_ptr<scv::dds::Reader<scv::dds::SensorSample>> sensor_sub_;
+  // parameters
+  scv::dds::Mode mode_;
+  double tick_period_s_;
+  double control_period_s_;
+  int decimation_;
+  long ticks_;
+  CrashSwitch crash_;
+  // the controller and its reference
+  std::unique_ptr<scv::control::Controller> controller_;
+  scv::hil::ReferenceGenerator reference_;
+  scv::control::ControlOutput last_;
+  long last_step_ = -1;
+  // perf counters
+  uint64_t steps_ = 0;
+  uint64_t deadline_misses_ = 0;
+};
+
+}  // namespace scv::services

@@ -1,0 +1,106 @@
+#include "plant_service.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "scv/dds/periodic_timer.hpp"
+
+namespace scv::services {
+using namespace scv::dds;
+
+PlantService::PlantService(ServiceNode& node, const ServiceContext& ctx)
+    : node_(node),
+      mode_(ctx.args.mode),
+      tick_period_s_(ctx.scenario.tickPeriod()),
+      ticks_(ctx.scenario.ticks()),
+      crash_(ctx.bench, "plant") {
+  plant_ = std::make_unique<scv::model::VehiclePlant>(ctx.scenario.vehicle_params, ctx.scenario.initial_state);
+  const double n = tick_period_s_ / plant_->dt();
+  substeps_ = static_cast<int>(std::lround(n));
+  if (substeps_ < 1 || std::abs(n - substeps_) > 1e-9)
+    throw std::invalid_argument("the bench tick (" + std::to_string(tick_period_s_) +
+                                " s) is not a multiple of the integrator step (" + std::to_string(plant_->dt()) + " s)");
+  u_held_ = trimInput(ctx.scenario);
+  truth_pub_ = node.participant().makeWriter<PlantTruth>();
+  actuator_sub_ = node.participant().makeReader<ActuatorState>();
+  actuator_sub_->start();
+}
+
+void PlantService::publishTruth(long tick, double t) {
+  const auto& x = plant_->state();
+  const auto& pl = plant_->lastPlaning();
+  PlantTruth s;
+  s.header().t_s(t);
+  s.header().tick(tick);
+  s.z_m(x[0]);
+  s.w_mps(x[1]);
+  s.theta_rad(x[2]);
+  s.q_radps(x[3]);
+  s.planing_force_N(pl.force_N);
+  s.contact(static_cast<int>(pl.contact));
+  s.h_prime(pl.h);
+  s.pi1(pl.pi1);
+  s.pi3(pl.pi3);
+  if (!truth_pub_->publish(s)) throw DdsError("plant: cannot publish truth of tick " + std::to_string(tick));
+}
+
+void PlantService::integrateTick(const scv::model::Vec2& u) {
+  for (int i = 0; i < substeps_; ++i) plant_->step(u);
+}
+
+int PlantService::Run() {
+  // Ready once the actuator state writer (gateway) and the truth readers (sensor + recorder) matched.
+  actuator_sub_->waitMatched(1, std::chrono::seconds(30));
+  truth_pub_->waitMatched(2, std::chrono::seconds(30));
+  node_.setState(ServiceState::kReady);
+  return mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
+}
+
+int PlantService::runLockstep() {
+  while (auto clock = node_.waitClock()) {
+    if (clock->phase() == static_cast<int>(ClockPhase::kStop)) break;
+    const long k = clock->header().tick();
+    const double t = tickTime(k, tick_period_s_);
+    node_.setState(ServiceState::kRunning);
+    crash_.atTick(k);
+    publishTruth(k, t);
+    auto act = node_.waitForTick(*actuator_sub_, k);
+    if (!act) break;
+    integrateTick(scv::model::Vec2(act->delta_f_rad(), act->delta_c_rad()));
+    node_.ackTick(k, t);
+    ++ticks_done_;
+    node_.setProgress(ticks_done_, 0, 0.0, t);
+  }
+  node_.setState(ServiceState::kStopping);
+  return 0;
+}
+
+int PlantService::runRealtime() {
+  auto start = node_.waitStart();
+  if (!start || start->phase() == static_cast<int>(ClockPhase::kStop)) return 0;
+  PeriodicTimer timer(static_cast<int64_t>(std::llround(tick_period_s_ * 1e9)), start->epoch_monotonic_ns());
+  node_.setState(ServiceState::kRunning);
+  long plant_tick = 0;  // the plant's state is that of t = plant_tick * T
+  while (!shutdownRequested() && !node_.stopReceived()) {
+    const long k = timer.waitNext();
+    if (k >= ticks_) break;
+    crash_.atTick(k);
+    // Periods lost to a deadline miss still pass in the plant, with the last actuator state held.
+    while (plant_tick < k) {
+      integrateTick(u_held_);
+      ++plant_tick;
+    }
+    publishTruth(k, tickTime(k, tick_period_s_));
+    if (auto act = actuator_sub_->takeLatest()) u_held_ = scv::model::Vec2(act->delta_f_rad(), act->delta_c_rad());
+    integrateTick(u_held_);
+    ++plant_tick;
+    ++ticks_done_;
+    node_.setProgress(ticks_done_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(k, tick_period_s_));
+  }
+  deadline_misses_ = timer.deadlineMisses();
+  node_.setProgress(ticks_done_, deadline_misses_, timer.lastIntervalNs() * 1e-9, tickTime(ticks_done_, tick_period_s_));
+  node_.setState(ServiceState::kStopping);
+  return 0;
+}
+
+}  // namespace scv::services

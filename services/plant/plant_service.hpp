@@ -1,0 +1,45 @@
+#pragma once
+// scv-plant: integrates the nonlinear delay model (scv::model::VehiclePlant), publishes the truth
+// state, takes the actuator state. Lockstep: on BenchClock(k) publish truth(k), wait for
+// actuator(k), integrate [t_k, t_k + T] holding it, answer TickAck(k). Real time: every period
+// publish the truth and integrate one period with the newest actuator state held.
+#include <memory>
+
+#include "../common/service_setup.hpp"
+#include "scv/dds/participant.hpp"
+#include "scv/dds/service_node.hpp"
+#include "scv/model/plant.hpp"
+
+namespace scv::services {
+
+class PlantService {
+ public:
+  PlantService(scv::dds::ServiceNode& node, const ServiceContext& ctx);
+  int Run();
+
+ private:
+  int runLockstep();
+  int runRealtime();
+  void publishTruth(long tick, double t);
+  void integrateTick(const scv::model::Vec2& u);  // [t, t + tick period] with u held
+
+  scv::dds::ServiceNode& node_;
+  // publications
+  std::unique_ptr<scv::dds::Writer<scv::dds::PlantTruth>> truth_pub_;
+  // subscriptions
+  std::unique_ptr<scv::dds::Reader<scv::dds::ActuatorState>> actuator_sub_;
+  // parameters
+  scv::dds::Mode mode_;
+  double tick_period_s_;
+  long ticks_;
+  int substeps_;  // integrator steps per tick
+  CrashSwitch crash_;
+  // the model
+  std::unique_ptr<scv::model::VehiclePlant> plant_;
+  scv::model::Vec2 u_held_;
+  // perf counters
+  uint64_t ticks_done_ = 0;
+  uint64_t deadline_misses_ = 0;
+};
+
+}  // namespace scv::services

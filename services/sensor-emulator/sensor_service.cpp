@@ -1,0 +1,75 @@
+#include "sensor_service.hpp"
+
+#include <cmath>
+
+#include "scv/dds/periodic_timer.hpp"
+
+namespace scv::services {
+using namespace scv::dds;
+
+SensorEmulatorService::SensorEmulatorService(ServiceNode& node, const ServiceContext& ctx)
+    : node_(node),
+      mode_(ctx.args.mode),
+      tick_period_s_(ctx.scenario.tickPeriod()),
+      ticks_(ctx.scenario.ticks()),
+      crash_(ctx.bench, "sensor-emulator"),
+      emulator_(ctx.scenario.sensors, ctx.scenario.seed) {
+  sample_pub_ = node.participant().makeWriter<SensorSample>();
+  truth_sub_ = node.participant().makeReader<PlantTruth>();
+  truth_sub_->start();
+}
+
+void SensorEmulatorService::sampleAndPublish(long tick, double t, const PlantTruth& truth) {
+  const scv::hil::Vec4 x(truth.z_m(), truth.w_mps(), truth.theta_rad(), truth.q_radps());
+  const scv::hil::SensorReading r = emulator_.sample(t, x);
+  SensorSample s;
+  s.header().t_s(t);
+  s.header().tick(tick);
+  s.value(r.value);
+  s.valid(r.valid);
+  if (!sample_pub_->publish(s)) throw DdsError("sensor-emulator: cannot publish sample of tick " + std::to_string(tick));
+  ++samples_;
+}
+
+int SensorEmulatorService::Run() {
+  truth_sub_->waitMatched(1, std::chrono::seconds(30));
+  sample_pub_->waitMatched(2, std::chrono::seconds(30));  // mpc + recorder
+  node_.setState(ServiceState::kReady);
+  return mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
+}
+
+int SensorEmulatorService::runLockstep() {
+  for (long k = 0;; ++k) {
+    auto truth = node_.waitForTick(*truth_sub_, k);
+    if (!truth) break;
+    node_.setState(ServiceState::kRunning);
+    crash_.atTick(k);
+    const double t = tickTime(k, tick_period_s_);
+    sampleAndPublish(k, t, *truth);
+    node_.ackTick(k, t);
+    node_.setProgress(samples_, 0, 0.0, t);
+  }
+  node_.setState(ServiceState::kStopping);
+  return 0;
+}
+
+int SensorEmulatorService::runRealtime() {
+  auto start = node_.waitStart();
+  if (!start || start->phase() == static_cast<int>(ClockPhase::kStop)) return 0;
+  PeriodicTimer timer(static_cast<int64_t>(std::llround(tick_period_s_ * 1e9)), start->epoch_monotonic_ns());
+  node_.setState(ServiceState::kRunning);
+  std::optional<PlantTruth> last;
+  while (!shutdownRequested() && !node_.stopReceived()) {
+    const long k = timer.waitNext();
+    if (k >= ticks_) break;
+    crash_.atTick(k);
+    if (auto t = truth_sub_->takeLatest()) last = t;
+    if (last) sampleAndPublish(k, tickTime(k, tick_period_s_), *last);  // nothing to sample before the first truth
+    node_.setProgress(samples_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(k, tick_period_s_));
+  }
+  node_.setProgress(samples_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(ticks_, tick_period_s_));
+  node_.setState(ServiceState::kStopping);
+  return 0;
+}
+
+}  // namespace scv::services

@@ -1,0 +1,335 @@
+// Integration tests of the DDS bench: `scvbench run` with the four service processes.
+// Each test uses its own DDS domain (210..219) and its own run directory under the build tree.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <thread>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kBin = SCV_BIN_DIR;
+const fs::path kScenarios = fs::path(SCV_CONFIG_DIR) / "scenarios";
+const fs::path kOutRoot = fs::path(SCV_BIN_DIR).parent_path() / "test-runs" / "dds";
+
+fs::path freshDir(const std::string& name) {
+  fs::path d = kOutRoot / name;
+  fs::remove_all(d);
+  fs::create_directories(d.parent_path());
+  return d;
+}
+
+std::string readFile(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+struct Proc {
+  int code = -1;
+  std::string err;
+};
+
+// Runs scvbench with args; stderr captured to a file.
+Proc scvbench(const std::vector<std::string>& args, const fs::path& err_file) {
+  pid_t pid = fork();
+  if (pid == 0) {
+    FILE* f = std::fopen(err_file.c_str(), "w");
+    if (f) dup2(fileno(f), STDERR_FILENO);
+    std::vector<std::string> all = {(kBin / "scvbench").string()};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  Proc p;
+  p.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  p.err = readFile(err_file);
+  return p;
+}
+
+std::vector<std::vector<std::string>> readCsv(const fs::path& p) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream f(p);
+  std::string line;
+  while (std::getline(f, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+size_t column(const std::vector<std::string>& header, const std::string& name) {
+  for (size_t i = 0; i < header.size(); ++i)
+    if (header[i] == name) return i;
+  ADD_FAILURE() << "no column " << name;
+  return 0;
+}
+
+double num(const std::string& s) {
+  double v = 0;
+  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  EXPECT_EQ(r.ec, std::errc()) << s;
+  return v;
+}
+
+// A tiny scan of summary.json for a top-level "key": value (our writer puts one key per line).
+std::string jsonField(const std::string& json, const std::string& key) {
+  auto pos = json.find("\"" + key + "\":");
+  if (pos == std::string::npos) return "<missing>";
+  pos = json.find(':', pos) + 1;
+  while (json[pos] == ' ') ++pos;
+  auto end = json.find_first_of(",\n}", pos);
+  return json.substr(pos, end - pos);
+}
+
+// Bench processes still running that belong to this run (their command line names its run dir).
+std::vector<std::string> processesOf(const fs::path& run_dir) {
+  std::vector<std::string> found;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string pid = e.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmd = readFile(e.path() / "cmdline");
+    std::replace(cmd.begin(), cmd.end(), '\0', ' ');
+    std::string stat = readFile(e.path() / "stat");
+    const bool zombie = stat.find(") Z ") != std::string::npos;
+    if (!zombie && cmd.find(run_dir.string()) != std::string::npos) found.push_back(pid + ": " + cmd);
+  }
+  return found;
+}
+
+std::set<std::string> devShm() {
+  std::set<std::string> s;
+  for (const auto& e : fs::directory_iterator("/dev/shm")) s.insert(e.path().filename().string());
+  return s;
+}
+
+std::vector<std::string> newFastDdsShm(const std::set<std::string>& before) {
+  std::vector<std::string> out;
+  for (const auto& n : devShm())
+    if (!before.count(n) && (n.find("fastrtps") != std::string::npos || n.find("fast_datasharing") != std::string::npos ||
+                             n.find("sem.") == 0))
+      out.push_back(n);
+  return out;
+}
+
+const char* kDeterministicFiles[] = {"plant_truth.csv", "sensor_sample.csv", "control_command.csv",
+                                     "actuator_state.csv", "bench_clock.csv", "bench_event.csv"};
+
+}  // namespace
+
+TEST(BenchLockstep, StepSettlesWithinTwoPercentAndRepeatsByteForByte) {
+  auto shm_before = devShm();
+  fs::path a = freshDir("step-a"), b = freshDir("step-b");
+  auto ra = scvbench({"run", (kScenarios / "step.yaml").string(), "--out", a.string(), "--domain", "210", "--quiet"},
+                     kOutRoot / "step-a.err");
+  ASSERT_EQ(ra.code, 0) << ra.err;
+  auto rb = scvbench({"run", (kScenarios / "step.yaml").string(), "--out", b.string(), "--domain", "211", "--quiet"},
+                     kOutRoot / "step-b.err");
+  ASSERT_EQ(rb.code, 0) << rb.err;
+
+  // 125 ticks of 8 ms, one row per tick on each data topic
+  auto truth = readCsv(a / "plant_truth.csv");
+  ASSERT_EQ(truth.size(), 126u);
+  EXPECT_EQ(truth[0][0], "t_s");
+  EXPECT_EQ(readCsv(a / "control_command.csv").size(), 126u);
+  EXPECT_EQ(readCsv(a / "sensor_sample.csv").size(), 126u);
+  EXPECT_EQ(readCsv(a / "actuator_state.csv").size(), 126u);
+
+  // settles to 1 m: the summary says so, and the recording agrees (last 10 % of the run in the band)
+  const std::string summary = readFile(a / "summary.json");
+  const std::string settling = jsonField(summary, "settling_time_s");
+  ASSERT_NE(settling, "null") << summary;
+  const double ts = num(settling);
+  EXPECT_GT(ts, 0.0);
+  EXPECT_LT(ts, 1.0);
+  const size_t zc = column(truth[0], "z_m"), tc = column(truth[0], "t_s");
+  for (size_t i = 1; i < truth.size(); ++i)
+    if (num(truth[i][tc]) >= ts) EXPECT_NEAR(num(truth[i][zc]), 1.0, 0.02) << "t = " << truth[i][tc];
+  EXPECT_EQ(jsonField(summary, "control_steps"), "125");
+  EXPECT_EQ(jsonField(summary, "completed"), "true");
+  EXPECT_EQ(jsonField(summary, "deadline_misses"), "0");
+  for (const char* k : {"overshoot_pct", "peak_planing_force_N", "wall_contacts", "rms_depth_error_m", "solve_time_ms"})
+    EXPECT_NE(jsonField(summary, k), "<missing>") << k;
+  EXPECT_NE(summary.find("\"config\""), std::string::npos);
+  EXPECT_TRUE(fs::exists(a / "timing.csv"));
+
+  for (const char* f : kDeterministicFiles) {
+    EXPECT_FALSE(readFile(a / f).empty()) << f;
+    EXPECT_TRUE(readFile(a / f) == readFile(b / f)) << f << " differs between two lockstep runs";
+  }
+  EXPECT_TRUE(processesOf(a).empty());
+  EXPECT_TRUE(newFastDdsShm(shm_before).empty());
+}
+
+TEST(BenchRealtime, TwoSecondRunCompletesAndReportsDeadlineMisses) {
+  fs::path d = freshDir("realtime");
+  auto r = scvbench({"run", (kScenarios / "step.yaml").string(), "--out", d.string(), "--domain", "212", "--mode",
+                     "realtime", "--set", "duration_s=2", "--quiet"},
+                    kOutRoot / "realtime.err");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string summary = readFile(d / "summary.json");
+  EXPECT_EQ(jsonField(summary, "mode"), "\"realtime\"");
+  const std::string misses = jsonField(summary, "deadline_misses");
+  ASSERT_NE(misses, "<missing>");
+  EXPECT_GE(num(misses), 0.0);
+  EXPECT_NE(summary.find("\"deadline_misses_by_service\""), std::string::npos);
+  // 2 s at 125 Hz: 250 control periods; a loaded 2-core machine may lose a few to misses.
+  const double steps = num(jsonField(summary, "control_steps"));
+  EXPECT_GE(steps, 200.0);
+  EXPECT_LE(steps, 250.0);
+  auto truth = readCsv(d / "plant_truth.csv");
+  EXPECT_GE(truth.size(), 200u);
+  EXPECT_LE(truth.size(), 251u);
+  EXPECT_TRUE(processesOf(d).empty());
+}
+
+TEST(BenchInput, BadScenarioFilesExitTwoNamingFileKeyAndLine) {
+  fs::create_directories(kOutRoot);
+  const fs::path bad = kOutRoot / "bad-key.yaml";
+  {
+    std::ofstream f(bad);
+    f << "name: bad\nduration_s: 1.0\ndurration_s: 2.0\n";
+  }
+  auto r = scvbench({"run", bad.string(), "--out", (kOutRoot / "bad-key-out").string(), "--domain", "213"},
+                    kOutRoot / "bad-key.err");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find(bad.string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("durration_s"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(":3:"), std::string::npos) << r.err;
+
+  const fs::path typed = kOutRoot / "bad-type.yaml";
+  {
+    std::ofstream f(typed);
+    f << "name: bad\nreference:\n  type: step\n  amplitude_m: one\n";
+  }
+  r = scvbench({"run", typed.string(), "--domain", "213"}, kOutRoot / "bad-type.err");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("reference.amplitude_m"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(":4:"), std::string::npos) << r.err;
+
+  r = scvbench({"run", (kScenarios / "step.yaml").string(), "--set", "bench.no_such_key=1", "--domain", "213"},
+               kOutRoot / "bad-bench.err");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("bench.no_such_key"), std::string::npos) << r.err;
+
+  r = scvbench({"run", (kOutRoot / "does-not-exist.yaml").string()}, kOutRoot / "missing.err");
+  EXPECT_EQ(r.code, 2) << r.err;
+  r = scvbench({"run", (kScenarios / "step.yaml").string(), "--mode", "fast"}, kOutRoot / "bad-mode.err");
+  EXPECT_EQ(r.code, 2) << r.err;
+  r = scvbench({"run", (kScenarios / "step.yaml").string(), "--domain", "300"}, kOutRoot / "bad-domain.err");
+  EXPECT_EQ(r.code, 2) << r.err;
+}
+
+TEST(BenchFailure, CrashingServiceExitsOneCleansUpAndKeepsRecording) {
+  auto shm_before = devShm();
+  fs::path d = freshDir("crash");
+  auto r = scvbench({"run", (kScenarios / "step.yaml").string(), "--out", d.string(), "--domain", "214", "--set",
+                     "bench.test_crash.service=mpc", "--set", "bench.test_crash.at_tick=40", "--quiet"},
+                    kOutRoot / "crash.err");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("mpc"), std::string::npos) << r.err;
+  const std::string summary = readFile(d / "summary.json");
+  EXPECT_EQ(jsonField(summary, "completed"), "false");
+  EXPECT_NE(jsonField(summary, "failure").find("mpc"), std::string::npos) << summary;
+  // the ticks before the crash are on disk
+  auto truth = readCsv(d / "plant_truth.csv");
+  EXPECT_GE(truth.size(), 41u);
+  EXPECT_LE(truth.size(), 42u);
+  EXPECT_EQ(readCsv(d / "control_command.csv").size(), 41u);
+  EXPECT_TRUE(processesOf(d).empty());
+  EXPECT_TRUE(newFastDdsShm(shm_before).empty());
+}
+
+// A service killed from outside (kill -9) during a run, and Ctrl-C of the supervisor.
+namespace {
+pid_t startScvbench(const std::vector<std::string>& args, const fs::path& err_file) {
+  pid_t pid = fork();
+  if (pid == 0) {
+    FILE* f = std::fopen(err_file.c_str(), "w");
+    if (f) dup2(fileno(f), STDERR_FILENO);
+    std::vector<std::string> all = {(kBin / "scvbench").string()};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+int waitExit(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+// Waits until the run has recorded at least `rows` truth rows.
+bool waitRows(const fs::path& csv, size_t rows, std::chrono::seconds timeout) {
+  auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (readCsv(csv).size() > rows) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+pid_t pidOfService(const fs::path& run_dir, const std::string& binary) {
+  for (const auto& p : processesOf(run_dir)) {
+    auto sp = p.find(": ");
+    if (p.find("/" + binary + " ", sp) != std::string::npos) return std::stoi(p.substr(0, sp));
+  }
+  return -1;
+}
+}  // namespace
+
+TEST(BenchFailure, ServiceKilledWithSigkillIsDetectedAndEverythingStops) {
+  fs::path d = freshDir("kill9");
+  // a long real-time run, so that there is time to kill a service in the middle of it
+  pid_t sup = startScvbench({"run", (kScenarios / "step.yaml").string(), "--out", d.string(), "--domain", "215",
+                             "--mode", "realtime", "--set", "duration_s=30"},
+                            kOutRoot / "kill9.err");
+  ASSERT_TRUE(waitRows(d / "plant_truth.csv", 20, std::chrono::seconds(30)));
+  pid_t victim = pidOfService(d, "scv-sensor-emulator");
+  ASSERT_GT(victim, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  kill(victim, SIGKILL);
+  EXPECT_EQ(waitExit(sup), 1);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(10));
+  const std::string err = readFile(kOutRoot / "kill9.err");
+  EXPECT_NE(err.find("sensor-emulator"), std::string::npos) << err;
+  EXPECT_TRUE(processesOf(d).empty());
+  EXPECT_GT(readCsv(d / "plant_truth.csv").size(), 20u);
+  EXPECT_EQ(jsonField(readFile(d / "summary.json"), "completed"), "false");
+}
+
+TEST(BenchFailure, CtrlCStopsTheRunAndKeepsWhatWasRecorded) {
+  fs::path d = freshDir("sigint");
+  pid_t sup = startScvbench({"run", (kScenarios / "step.yaml").string(), "--out", d.string(), "--domain", "216",
+                             "--mode", "realtime", "--set", "duration_s=30"},
+                            kOutRoot / "sigint.err");
+  ASSERT_TRUE(waitRows(d / "plant_truth.csv", 20, std::chrono::seconds(30)));
+  kill(sup, SIGINT);
+  EXPECT_EQ(waitExit(sup), 1);
+  const std::string err = readFile(kOutRoot / "sigint.err");
+  EXPECT_NE(err.find("interrupted"), std::string::npos) << err;
+  EXPECT_TRUE(processesOf(d).empty());
+  EXPECT_GT(readCsv(d / "plant_truth.csv").size(), 20u);
+  EXPECT_TRUE(fs::exists(d / "summary.json"));
+}
