@@ -331,6 +331,10 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
         H(i, j) = H(j, i) = s;
       }
     Eigen::LLT<MatrixXd> lltH(H);
+    // Linearly dependent F_i make H singular: regularise its diagonal, increasingly, before giving up.
+    const double hdiag = H.diagonal().cwiseAbs().maxCoeff();
+    for (double reg = 1e-14; lltH.info() != Eigen::Success && reg <= 1e-6; reg *= 100.0)
+      lltH.compute(H + MatrixXd(MatrixXd::Identity(m, m) * (reg * hdiag)));
     if (lltH.info() != Eigen::Success) {
       res.status = SolverStatus::kNumericalError;
       break;

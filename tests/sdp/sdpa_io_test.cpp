@@ -1,0 +1,119 @@
+// SDPA .dat-s reader/writer: exact round trip, accepted header variants, malformed files rejected
+// with the offending line.
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "random_sdp.hpp"
+#include "scv/sdp/sdpa_io.hpp"
+
+using namespace scv::sdp;
+
+namespace {
+
+void expectSameProblem(const SdpProblem& a, const SdpProblem& b) {
+  ASSERT_EQ(a.block_sizes, b.block_sizes);
+  ASSERT_EQ(a.c.size(), b.c.size());
+  for (int i = 0; i < a.c.size(); ++i) EXPECT_EQ(a.c[i], b.c[i]) << "c" << i;
+  ASSERT_EQ(a.F.size(), b.F.size());
+  for (size_t k = 0; k < a.F.size(); ++k) {
+    ASSERT_EQ(a.F[k].size(), b.F[k].size()) << "F" << k;
+    for (size_t e = 0; e < a.F[k].size(); ++e) {
+      EXPECT_EQ(a.F[k][e].block, b.F[k][e].block);
+      EXPECT_EQ(a.F[k][e].row, b.F[k][e].row);
+      EXPECT_EQ(a.F[k][e].col, b.F[k][e].col);
+      EXPECT_EQ(a.F[k][e].value, b.F[k][e].value) << "F" << k << " entry " << e;  // bit-exact
+    }
+  }
+}
+
+// Parses text and returns the error line (-1 if it parsed).
+int errorLine(const std::string& text, std::string* what = nullptr) {
+  std::istringstream in(text);
+  try {
+    (void)readSdpa(in, "bad.dat-s");
+  } catch (const SdpaParseError& e) {
+    if (what) *what = e.what();
+    return e.line();
+  }
+  return -1;
+}
+
+const char* kGood =
+    "\"a comment\n"   // 1
+    "* another\n"     // 2
+    "2\n"             // 3  m
+    "2\n"             // 4  blocks
+    "{2, -1}\n"       // 5  sizes
+    "1.0 2.0\n"       // 6  c
+    "0 1 1 1 1.0\n"   // 7
+    "1 1 1 2 0.5\n"   // 8
+    "2 2 1 1 1.0D+00\n";  // 9
+
+}  // namespace
+
+TEST(SdpaIo, WriteReadRoundTripIsBitExact) {
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const SdpProblem p = testgen::randomFeasibleSdp(seed, 7, {3, -4, 5});
+    std::ostringstream out;
+    writeSdpa(out, p, "round trip\nseed " + std::to_string(seed));
+    std::istringstream in(out.str());
+    expectSameProblem(p, readSdpa(in, "mem"));
+  }
+}
+
+TEST(SdpaIo, AcceptsSeparatorsCommentsAndFortranExponents) {
+  std::istringstream in(kGood);
+  const SdpProblem p = readSdpa(in, "good");
+  EXPECT_EQ(p.block_sizes, (std::vector<int>{2, -1}));
+  EXPECT_DOUBLE_EQ(p.c[1], 2.0);
+  ASSERT_EQ(p.F[2].size(), 1u);
+  EXPECT_DOUBLE_EQ(p.F[2][0].value, 1.0);
+  EXPECT_EQ(p.F[1][0].row, 0);
+  EXPECT_EQ(p.F[1][0].col, 1);
+}
+
+TEST(SdpaIo, LowerTriangleEntryNamesTheSameSymmetricEntry) {
+  std::istringstream in("1\n1\n2\n1\n1 1 2 1 3.0\n");
+  const SdpProblem p = readSdpa(in, "lower");
+  ASSERT_EQ(p.F[1].size(), 1u);
+  EXPECT_EQ(p.F[1][0].row, 0);
+  EXPECT_EQ(p.F[1][0].col, 1);
+}
+
+TEST(SdpaIo, MalformedFilesNameTheLine) {
+  std::string base = kGood;
+  auto withLine = [&](int line, const std::string& replacement) {
+    std::istringstream in(base);
+    std::string l, out;
+    int n = 0;
+    while (std::getline(in, l)) out += (++n == line ? replacement : l) + "\n";
+    return out;
+  };
+  std::string what;
+  EXPECT_EQ(errorLine(withLine(8, "1 1 1 2 abc"), &what), 8);
+  EXPECT_NE(what.find("bad.dat-s:8:"), std::string::npos) << what;
+  EXPECT_NE(what.find("abc"), std::string::npos) << what;
+  EXPECT_EQ(errorLine(withLine(8, "1 1 1 2")), 8);          // 4 fields
+  EXPECT_EQ(errorLine(withLine(8, "3 1 1 2 1.0")), 8);      // matrix 3 > m
+  EXPECT_EQ(errorLine(withLine(8, "1 3 1 1 1.0")), 8);      // block 3 > 2
+  EXPECT_EQ(errorLine(withLine(8, "1 1 3 1 1.0")), 8);      // row 3 > size 2
+  EXPECT_EQ(errorLine(withLine(9, "2 2 1 2 1.0")), 9);      // size-1 diagonal block: col 2 out of range
+  EXPECT_EQ(errorLine(withLine(9, "0 1 1 1 2.0"), &what), 9);  // duplicate of line 7
+  EXPECT_NE(what.find("line 7"), std::string::npos) << what;
+  EXPECT_EQ(errorLine(withLine(5, "{2, x}")), 5);           // block size
+  EXPECT_EQ(errorLine(withLine(6, "1.0 nan")), 6);          // objective not finite
+  EXPECT_EQ(errorLine(withLine(3, "-2")), 3);               // m not positive
+  EXPECT_EQ(errorLine("2\n2\n3 3\n1.0\n"), 4);              // ends inside the header
+  EXPECT_EQ(errorLine(withLine(9, "2 2 1 1 1e999")), 9);    // overflow
+}
+
+TEST(SdpaIo, OffDiagonalEntryInDiagonalBlockIsRejected) {
+  std::string what;
+  EXPECT_EQ(errorLine("1\n1\n-3\n1.0\n1 1 1 2 1.0\n", &what), 5);
+  EXPECT_NE(what.find("diagonal block"), std::string::npos) << what;
+}
+
+TEST(SdpaIo, MissingFileIsAnError) {
+  EXPECT_THROW(readSdpaFile("/nonexistent/x.dat-s"), SdpaParseError);
+}
