@@ -5,3 +5,8 @@ add_library(scv_hil STATIC ${SCV_HIL_SOURCES})
 target_include_directories(scv_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(scv_hil PUBLIC scv_control scv_model scv_common Eigen3::Eigen yaml-cpp)
 target_compile_definitions(scv_hil PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
+
+# Per-call costs and in-process loop speed, reported in docs/hil.md.
+add_executable(scv_bench_hil bench_hil.cpp)
+target_link_libraries(scv_bench_hil PRIVATE scv_hil benchmark::benchmark)
+target_compile_definitions(scv_bench_hil PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")

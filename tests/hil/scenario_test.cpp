@@ -144,3 +144,23 @@ TEST(Scenario, MissingFileAndSyntaxErrorsAreConfigErrors) {
   }
   expectError("- 1\n- 2\n", "", 1);
 }
+
+TEST(Scenario, VehicleOverridesAreMergedOverTheVehicleConfig) {
+  const Scenario s = loadScenario(writeTemp("v.yaml", "vehicle:\n  cavity: {radius_factor: 1.2}\n"));
+  EXPECT_EQ(s.vehicle_params.radius_factor, 1.2);
+  EXPECT_EQ(s.vehicle_params.V, 75.0);  // from config/vehicle.yaml / defaults
+  EXPECT_EQ(s.resolved["vehicle"]["cavity"]["radius_factor"].as<double>(), 1.2);
+  EXPECT_EQ(s.resolved["vehicle"]["vehicle"]["L"].as<double>(), 1.8);
+}
+
+TEST(Scenario, VehicleErrorsNameTheScenarioKeyAndLine) {
+  expectError("name: v\nvehicle:\n  vehicle:\n    VV: 60\n", "vehicle.vehicle.VV", 4);
+  expectError("vehicle:\n  cavity: {radius_factor: -1}\n", "vehicle.cavity.radius_factor", 2);
+}
+
+TEST(Scenario, DelayMustBeAWholeNumberOfControlPeriods) {
+  // tau = L/V = 1.8/75 = 0.024 s: T = 0.008 (d = 3) is fine, T = 0.005 is not.
+  expectError("control_period_s: 0.005\n", "control_period_s", 1);
+  // 1.8 / 60 = 0.03 s is not a multiple of 8 ms either
+  expectError("vehicle:\n  vehicle: {V: 60}\n", "control_period_s", 0);
+}
