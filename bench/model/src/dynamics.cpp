@@ -35,7 +35,27 @@ VehicleDynamics::VehicleDynamics(const VehicleParams& p)
     pB_ = lpv.B;
     pG_ = lpv.G;
   }
+  if (p_.plant == PlantModel::kFrozenLpv) {
+    const LpvModel lpv = buildLpvModel(p_);
+    fA_ = lpv.A(p_.frozen_pi1, p_.frozen_pi3);
+    fAd_ = lpv.Ad(p_.frozen_pi1, p_.frozen_pi3);
+    fApl_ = p_.frozen_pi1 * lpv.A_pi1 + p_.frozen_pi3 * lpv.A_pi3;
+    fB_ = lpv.B;
+    fG_ = lpv.G;
+    fkp_w_ = lpv.kp(0);  // non-zero for both variants (-4.41578 corrected, -4.41 printed)
+  }
   setExternalLoad(ExternalLoad{});
+}
+
+PlaningState VehicleDynamics::planing(const Vec4& x, const Vec4& xd) const {
+  PlaningState ps = planingForce(geom_, x, xd);
+  if (p_.plant != PlantModel::kFrozenLpv) return ps;
+  ps.pi1 = p_.frozen_pi1;
+  ps.pi3 = p_.frozen_pi3;
+  ps.pi2 = p_.frozen_pi1 > 0 ? p_.frozen_pi3 / p_.frozen_pi1 : 0.0;
+  ps.force_hat = (fApl_.row(1).dot(x) + fAd_.row(1).dot(xd)) / fkp_w_;
+  ps.force_N = ps.force_hat * norm_;
+  return ps;
 }
 
 void VehicleDynamics::setExternalLoad(const ExternalLoad& load) {
@@ -47,6 +67,10 @@ void VehicleDynamics::setExternalLoad(const ExternalLoad& load) {
 }
 
 Vec4 VehicleDynamics::rhs(const Vec4& x, const Vec4& xd, const Vec2& u, PlaningState* planing) const {
+  if (p_.plant == PlantModel::kFrozenLpv) {
+    if (planing) *planing = this->planing(x, xd);
+    return fA_ * x + fAd_ * xd + fB_ * u + fG_ + ext_state_;
+  }
   const PlaningState ps = planingForce(geom_, x, xd);
   if (planing) *planing = ps;
   Vec4 dx;

@@ -12,6 +12,7 @@ namespace scv::model {
 using scv::common::ConfigReader;
 
 const char* toString(ModelVariant v) { return v == ModelVariant::kCorrected ? "corrected" : "as-printed"; }
+const char* toString(PlantModel v) { return v == PlantModel::kNonlinear ? "nonlinear" : "frozen-lpv"; }
 
 namespace {
 std::string num(double v) {
@@ -77,6 +78,10 @@ void validateVehicleParams(const VehicleParams& p) {
   if (p.cavity_model == CavityModel::kFixed) pos("cavity.Rc", p.Rc_fixed);
   for (double v : {p.pi1_min, p.pi1_max, p.pi3_min, p.pi3_max, p.Rc_dot_fixed})
     if (!std::isfinite(v)) fail("polytope", "bounds must be finite");
+  if (p.plant == PlantModel::kFrozenLpv) {
+    if (!(std::isfinite(p.frozen_pi1) && p.frozen_pi1 >= 0)) fail("model.frozen_pi1", "must be a finite number >= 0");
+    if (!(std::isfinite(p.frozen_pi3) && p.frozen_pi3 >= 0)) fail("model.frozen_pi3", "must be a finite number >= 0");
+  }
   checkCrossKeys(p, fail);
 }
 
@@ -108,6 +113,21 @@ VehicleParams vehicleParamsFromYaml(const YAML::Node& root, const std::string& f
   auto mdl = r.child("model");
   p.variant = mdl.choice("variant", "corrected", {"corrected", "as-printed"}) == "as-printed" ? ModelVariant::kAsPrinted
                                                                                               : ModelVariant::kCorrected;
+  p.plant = mdl.choice("plant", "nonlinear", {"nonlinear", "frozen-lpv"}) == "frozen-lpv" ? PlantModel::kFrozenLpv
+                                                                                         : PlantModel::kNonlinear;
+  // The frozen parameters are required by, and only meaningful for, the frozen-LPV plant: a value
+  // given for the nonlinear plant would be silently ignored, so it is an error.
+  if (p.plant == PlantModel::kFrozenLpv) {
+    for (const char* k : {"frozen_pi1", "frozen_pi3"})
+      if (!mdl.has(k))  // reported at the `plant:` line that asks for it
+        throw scv::common::ConfigError(file, std::string("model.") + k, mdl.lineOf("plant"),
+                                       "required with model.plant: frozen-lpv");
+    p.frozen_pi1 = mdl.nonNegative("frozen_pi1");
+    p.frozen_pi3 = mdl.nonNegative("frozen_pi3");
+  } else {
+    for (const char* k : {"frozen_pi1", "frozen_pi3"})
+      if (mdl.has(k)) mdl.fail(k, "only used with model.plant: frozen-lpv");
+  }
 
   auto poly = r.child("polytope");
   const auto pi1 = poly.numbers("pi1", std::vector<double>{p.pi1_min, p.pi1_max}, 2);

@@ -7,7 +7,7 @@ namespace scv::model {
 
 VehiclePlant::VehiclePlant(const VehicleParams& params, const Vec4& x0, double history_span_s)
     : dyn_(params), integ_(params.dt, params.tau(), 0.0, x0, x0, std::max(history_span_s, params.tau())) {
-  planing_ = planingForce(dyn_.geometry(), integ_.state(), integ_.delayedState());
+  planing_ = dyn_.planing(integ_.state(), integ_.delayedState());
 }
 
 const Vec4& VehiclePlant::step(const Vec2& u) {
@@ -17,7 +17,7 @@ const Vec4& VehiclePlant::step(const Vec2& u) {
   have_u_ = true;
   const auto f = [this](double, const Vec4& x, const Vec4& xd) { return dyn_.rhs(x, xd, u_); };
   integ_.step(f);
-  planing_ = planingForce(dyn_.geometry(), integ_.state(), integ_.delayedState());
+  planing_ = dyn_.planing(integ_.state(), integ_.delayedState());
   return integ_.state();
 }
 

@@ -4,7 +4,9 @@
 //   dz/dt = w - V theta,  dtheta/dt = q,
 //   M0 [dw/dt; dq/dt] = A0 [w; q] + B0 u + Fg + (F_plane + F_ext)/(pi rho m R^2 L) [1; s] + ...
 // (corrected equations, docs/model.md). The `as-printed` variant evaluates the paper's printed
-// eq. 10 instead, with pi1, pi3 taken from the state.
+// eq. 10 instead, with pi1, pi3 taken from the state. With `model.plant: frozen-lpv` the right-hand
+// side is the LPV form A(pi) x + Ad(pi) x(t - tau) + B u + G of the configured variant with pi1, pi3
+// frozen (params.frozen_pi1, frozen_pi3).
 #include <Eigen/Dense>
 
 #include "scv/model/cavity.hpp"
@@ -39,6 +41,12 @@ class VehicleDynamics {
   // the planing state of (x, xd).
   Vec4 rhs(const Vec4& x, const Vec4& xd, const Vec2& u, PlaningState* planing = nullptr) const;
 
+  // The planing state of (x, xd) as this plant sees it. Nonlinear plant: planingForce(). Frozen-LPV
+  // plant: contact, h', alpha_p from the geometry (would the transom touch the wall), but pi1, pi3
+  // the frozen values and force_N / force_hat the LPV planing term actually integrated, read from
+  // the w row: force_hat = [(A(pi) - A0) x + Ad(pi) xd]_w / kp_w.
+  PlaningState planing(const Vec4& x, const Vec4& xd) const;
+
   void setExternalLoad(const ExternalLoad& load);
   const ExternalLoad& externalLoad() const { return load_; }
 
@@ -61,6 +69,11 @@ class VehicleDynamics {
   Mat42 pB_;
   Vec4 pG_;
   Vec4 ext_state_ = Vec4::Zero();  // M0^-1 ext_hat placed in the (w, q) rows
+  // frozen-LPV plant: A(pi), Ad(pi), B, G at the frozen pi, and A(pi) - A0 (the planing part).
+  Mat4 fA_ = Mat4::Zero(), fAd_ = Mat4::Zero(), fApl_ = Mat4::Zero();
+  Mat42 fB_ = Mat42::Zero();
+  Vec4 fG_ = Vec4::Zero();
+  double fkp_w_ = 1.0;
 };
 
 }  // namespace scv::model

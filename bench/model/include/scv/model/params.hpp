@@ -14,6 +14,16 @@ enum class ModelVariant {
 };
 const char* toString(ModelVariant v);
 
+// What the plant integrates (the controllers' LPV model is unaffected).
+enum class PlantModel {
+  kNonlinear,  // the nonlinear delay dynamics with the physical planing force (default)
+  // The LPV form dx/dt = A(pi) x + Ad(pi) x(t - tau) + B u + G with pi1, pi3 frozen at
+  // frozen_pi1, frozen_pi3 for the whole run: the paper's Fig. 5 "plant frozen at the maximum and
+  // at the minimum parameters" (the planing term then acts whether or not the transom touches).
+  kFrozenLpv,
+};
+const char* toString(PlantModel v);
+
 enum class CavityModel {
   kLogvinovich,  // Rc and dRc/dt at the transom from the Logvinovich formulas (default)
   kFixed,        // Rc and dRc/dt given directly (cavity.Rc, cavity.Rc_dot)
@@ -40,6 +50,8 @@ struct VehicleParams {
   double rate_factor = 1.0;       // multiplies dRc/dt
 
   ModelVariant variant = ModelVariant::kCorrected;
+  PlantModel plant = PlantModel::kNonlinear;  // model.plant
+  double frozen_pi1 = 0.0, frozen_pi3 = 0.0;  // model.frozen_pi1 / frozen_pi3 (kFrozenLpv only), >= 0
 
   // Polytope box of the LPV parameters (default: the paper's box).
   double pi1_min = 0.0, pi1_max = 865.625;
