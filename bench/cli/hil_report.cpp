@@ -1,0 +1,85 @@
+// scvbench report DIR... [--out DIR] [--title TEXT]: paper-like figures (gnuplot PNGs) and a
+// Table-2-style table from recorded runs (scvbench run / scvbench closed-loop directories).
+#include <iostream>
+
+#include "command.hpp"
+#include "scv/hil/report.hpp"
+
+namespace {
+
+const char* kUsage =
+    "usage: scvbench report RUN_DIR... [--out DIR] [--title TEXT] [--label NAME=RUN_DIR ...]\n"
+    "  Reads each run directory written by `scvbench run` or `scvbench closed-loop`\n"
+    "  (plant_truth.csv, actuator_state.csv, control_command.csv, scenario.resolved.yaml) and writes\n"
+    "  to DIR (default: report): overview.png (depth, pitch, fin, cavitator, planing force against\n"
+    "  time, every run overlaid, legend = run name), one PNG per quantity (depth.png, pitch.png,\n"
+    "  fin.png, cavitator.png, planing_force.png), table2.md and table2.csv (settling time,\n"
+    "  overshoot, peak planing force, wall contacts, RMS depth error, recomputed from the CSVs with\n"
+    "  the bench's metrics), data/*.dat and report.gp (the gnuplot script, for restyling).\n"
+    "  A run's name is its directory's name; NAME=RUN_DIR names it explicitly.\n"
+    "  Exit: 0 ok, 1 gnuplot failed / cannot write, 2 bad input (missing dir/file, malformed row:\n"
+    "  the message names the file and line).\n";
+
+int runReport(const std::vector<std::string>& args) {
+  std::string out = "report", title;
+  std::vector<std::pair<std::string, std::string>> runs;  // (name, dir)
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--help" || a == "-h") {
+      std::cout << kUsage;
+      return scv::cli::kExitOk;
+    }
+    if (a == "--out" || a == "--title" || a == "--label") {
+      if (i + 1 >= args.size()) {
+        std::cerr << "scvbench report: missing value after " << a << "\n" << kUsage;
+        return scv::cli::kExitBadInput;
+      }
+      const std::string& v = args[++i];
+      if (a == "--out") {
+        out = v;
+      } else if (a == "--title") {
+        title = v;
+      } else {
+        const auto eq = v.find('=');
+        if (eq == std::string::npos || eq == 0 || eq + 1 == v.size()) {
+          std::cerr << "scvbench report: --label needs NAME=RUN_DIR, got '" << v << "'\n";
+          return scv::cli::kExitBadInput;
+        }
+        runs.emplace_back(v.substr(0, eq), v.substr(eq + 1));
+      }
+    } else if (!a.empty() && a[0] == '-') {
+      std::cerr << "scvbench report: unknown option '" << a << "'\n" << kUsage;
+      return scv::cli::kExitBadInput;
+    } else {
+      runs.emplace_back("", a);
+    }
+  }
+  if (runs.empty()) {
+    std::cerr << "scvbench report: no run directory given\n" << kUsage;
+    return scv::cli::kExitBadInput;
+  }
+  std::vector<scv::hil::RunRecording> recs;
+  try {
+    for (const auto& [name, dir] : runs) recs.push_back(scv::hil::loadRunRecording(dir, name));
+  } catch (const scv::hil::ReportInputError& e) {
+    std::cerr << "scvbench report: " << e.what() << "\n";
+    return scv::cli::kExitBadInput;
+  }
+  try {
+    scv::hil::ReportOptions opt;
+    opt.out_dir = out;
+    opt.title = title;
+    const scv::hil::ReportFiles f = scv::hil::writeReport(recs, opt);
+    std::cout << scv::hil::table2Markdown(recs);
+    std::cout << "report: " << f.overview_png << ", " << f.panel_pngs.size() << " panel PNGs, " << f.table_md << ", "
+              << f.table_csv << "\n";
+    return scv::cli::kExitOk;
+  } catch (const std::exception& e) {
+    std::cerr << "scvbench report: " << e.what() << "\n";
+    return scv::cli::kExitFailed;
+  }
+}
+
+}  // namespace
+
+SCV_REGISTER_COMMAND("report", "figures (gnuplot PNGs) and a Table-2-style table from recorded runs", &runReport);

@@ -1,0 +1,48 @@
+# Paper Fig. 5: 1 m depth step with lmi-fcv (N = 3) on the nominal (nonlinear) plant - the primary
+# curve of this file - and on the plant frozen at the maximum and at the minimum LPV parameters
+# (model.plant: frozen-lpv, docs/model.md): the planing force is replaced by its LPV form with
+# pi1, pi3 fixed at the polytope's corners (865.625, 1416.35) and (0, 0).
+# Variants (deploy/reproduce-paper.sh, paper-fig5.variants):
+#   nominal:    (this file as is)
+#   frozen-max: --set vehicle.model.plant=frozen-lpv --set vehicle.model.frozen_pi1=865.625
+#               --set vehicle.model.frozen_pi3=1416.35
+#   frozen-min: --set vehicle.model.plant=frozen-lpv --set vehicle.model.frozen_pi1=0
+#               --set vehicle.model.frozen_pi3=0
+name: paper-fig5
+description: paper Fig. 5, 1 m step, lmi-fcv (N = 3) on the nominal plant and on plants frozen at the max / min parameters
+duration_s: 1.0            # simulated time, s
+mode: lockstep             # lockstep: deterministic, as fast as possible
+seed: 1
+control_period_s: 0.008    # T = 8 ms (paper section IV); d = tau / T = 0.024 / 0.008 = 3
+sensor_decimation: 1
+
+initial_state: {z: 0.0, w: 0.0, theta: 0.0, q: 0.0}   # trim cruise at z = 0, inside the cavity
+
+reference:                 # r = [1 0 0 0]^T: 1 m depth step at t = 0
+  type: step
+  amplitude_m: 1.0
+  start_s: 0.0
+  offset_m: 0.0
+
+# The paper simulates full, exact state feedback: no noise, bias or quantisation ...
+sensors:
+  z:     {noise_std: 0.0, bias: 0.0, quantum: 0.0}
+  w:     {noise_std: 0.0, bias: 0.0, quantum: 0.0}
+  theta: {noise_std: 0.0, bias: 0.0, quantum: 0.0}
+  q:     {noise_std: 0.0, bias: 0.0, quantum: 0.0}
+
+# ... and states NO actuator limits: these paper scenarios run without travel or rate limits and
+# without lag, on purpose (docs/reproduction.md). Do not use them to judge a real fin servo.
+actuator:
+  fin:       {travel_limit: false, rate_limit: false, time_constant_s: 0.0}
+  cavitator: {travel_limit: false, rate_limit: false, time_constant_s: 0.0}
+
+vehicle: {}                # nominal plant: nonlinear planing force (model.plant: nonlinear)
+
+mpc:
+  controller: lmi-fcv
+  horizon: 3                 # N (paper: N = tau / T = 3 unless stated)
+  lmi:
+    # The solver's wall-clock budget is disabled so that a paper run does not depend on the load
+    # of the machine (the 8 ms budget is exercised by the step scenario and the benchmarks).
+    time_budget_ms: 0
