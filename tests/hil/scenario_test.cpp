@@ -164,3 +164,18 @@ TEST(Scenario, DelayMustBeAWholeNumberOfControlPeriods) {
   // 1.8 / 60 = 0.03 s is not a multiple of 8 ms either
   expectError("vehicle:\n  vehicle: {V: 60}\n", "control_period_s", 0);
 }
+
+TEST(Scenario, TheResolvedConfigurationLoadsBackToItself) {
+  const Scenario a = loadScenario(scenarioPath("sine-6pi.yaml"), {"sensors.z.noise_std=0.003", "vehicle.cavity.radius_factor=0.8"});
+  YAML::Node copy = YAML::Clone(a.resolved);
+  copy.remove("file");  // provenance, not scenario keys
+  copy.remove("vehicle_file");
+  const std::string path = writeTemp("resolved.yaml", YAML::Dump(copy));
+  const Scenario b = loadScenario(path);
+  YAML::Node rb = YAML::Clone(b.resolved);
+  rb.remove("file");
+  rb.remove("vehicle_file");
+  EXPECT_EQ(scv::hil::yamlToJson(copy).dump(0), scv::hil::yamlToJson(rb).dump(0));  // same content (emitter styles may differ)
+  EXPECT_EQ(b.sensors.channel[0].noise_std, 0.003);
+  EXPECT_EQ(b.vehicle_params.radius_factor, 0.8);
+}

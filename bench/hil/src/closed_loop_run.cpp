@@ -44,8 +44,15 @@ ClosedLoopResult runClosedLoop(const Scenario& scenario, const std::string& out_
   const std::filesystem::path dir(out_dir);
   std::filesystem::create_directories(dir);
   {
+    // As `scvbench run` writes it: `file` and `vehicle_file` are not scenario keys, so they go in a
+    // comment and the file can be loaded again as a scenario.
+    YAML::Node copy = YAML::Clone(scenario.resolved);
+    copy.remove("file");
+    copy.remove("vehicle_file");
     std::ofstream y(dir / "scenario.resolved.yaml");
-    y << YAML::Dump(scenario.resolved) << '\n';
+    y << "# Fully resolved scenario written by scvbench closed-loop from " << scenario.file << " (vehicle base "
+      << (scenario.vehicle_file.empty() ? "built-in defaults" : scenario.vehicle_file) << ")\n"
+      << YAML::Dump(copy) << '\n';
     if (!y) throw std::runtime_error("cannot write " + (dir / "scenario.resolved.yaml").string());
   }
   Csv truth(dir / "plant_truth.csv", "t_s,tick,seq,source,z_m,w_mps,theta_rad,q_radps,planing_force_N,contact,h_prime,pi1,pi3");
