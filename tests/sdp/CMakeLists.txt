@@ -11,14 +11,10 @@ if(TARGET scv_sdp_csdp)
 endif()
 
 # The controllers' tests need scv_model and scv_control (configured after this directory: targets
-# are resolved by name at generate time) and, for the closed loop, scv_hil.
+# are resolved by name at generate time). The closed loop uses scv_model's plant directly.
 if(TARGET scv_sdp_csdp AND "model" IN_LIST SCV_COMPONENTS AND "control" IN_LIST SCV_COMPONENTS)
-  set(lmi_sources lmi_controller_test.cpp)
-  set(lmi_libs scv_control scv_model scv_common scv_sdp_csdp)
-  if("hil" IN_LIST SCV_COMPONENTS)
-    list(APPEND lmi_sources lmi_closed_loop_test.cpp)
-    list(APPEND lmi_libs scv_hil)
-  endif()
-  scv_add_gtest(sdp_lmi_controller_tests SOURCES ${lmi_sources} LIBS ${lmi_libs})
+  scv_add_gtest(sdp_lmi_controller_tests
+    SOURCES lmi_controller_test.cpp lmi_closed_loop_test.cpp
+    LIBS scv_control scv_model scv_common scv_sdp_csdp)
   target_include_directories(sdp_lmi_controller_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()

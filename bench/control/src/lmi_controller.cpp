@@ -338,7 +338,7 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   scv::sdp::IpmSolver offline(so);
   offline.options().max_iterations = std::max(cfg_.max_iterations, 100);
   const scv::sdp::SolverResult res = offline.solve(sdp);
-  if (res.status == scv::sdp::SolverStatus::kOptimal) {
+  if (res.status == scv::sdp::SolverStatus::kOptimal || res.status == scv::sdp::SolverStatus::kNearOptimal) {
     const LmiSolution s = design.extract(res.x);
     if (s.finite()) {
       has_offline_ = true;
@@ -410,7 +410,10 @@ ControlOutput LmiController::step(const ControlInput& in) {
       so.time_budget_ms = cfg_.time_budget_ms > 0.0 ? std::max(1e-3, cfg_.time_budget_ms - elapsed()) : 0.0;
       last_result_ = solver_.solve(*last_sdp_, (cfg_.warm_start && have_warm_) ? &warm_ : nullptr);
       out.iterations = last_result_.iterations;
-      if (last_result_.status == scv::sdp::SolverStatus::kOptimal) {
+      // near_optimal points are primal feasible (the certificates hold); only their cost is
+      // approximate, so they are applied as well.
+      if (last_result_.status == scv::sdp::SolverStatus::kOptimal ||
+          last_result_.status == scv::sdp::SolverStatus::kNearOptimal) {
         LmiSolution s = problem_->extract(last_result_.x);
         if (s.finite()) {
           du = kind_ == Kind::kFcv ? Eigen::Vector2d(s.U.head<2>()) : Eigen::Vector2d(s.K1 * e + s.K2 * ed);

@@ -18,6 +18,7 @@ const char* toString(SolverStatus s) {
     case SolverStatus::kMaxIterations: return "max_iter";
     case SolverStatus::kNumericalError: return "numerical_error";
     case SolverStatus::kTimeBudgetExceeded: return "time_budget_exceeded";
+    case SolverStatus::kNearOptimal: return "near_optimal";
   }
   return "unknown";
 }
@@ -403,6 +404,10 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
     }
   }
   res.iterations = iter;
+  if ((res.status == SolverStatus::kNumericalError || res.status == SolverStatus::kMaxIterations) &&
+      res.primal_infeasibility < o.feasibility_tolerance && res.relative_gap < o.near_optimal_gap &&
+      res.dual_infeasibility < 1e-3)
+    res.status = SolverStatus::kNearOptimal;
   res.x = std::move(x);
   res.Z = std::move(Z);
   res.Y = std::move(Y);

@@ -21,6 +21,11 @@ enum class SolverStatus {
   kMaxIterations,
   kNumericalError,      // Schur complement not positive definite, or no progress
   kTimeBudgetExceeded,  // stopped at the caller's wall-time budget
+  // The iteration stalled (numerical_error or max_iter) at a point that is primal feasible to
+  // feasibility_tolerance with a relative gap below near_optimal_gap and a dual residual below
+  // 1e-3: x is usable (its constraints hold), its objective is accurate to about that gap.
+  // (CSDP's analogue is "partial success".)
+  kNearOptimal,
 };
 const char* toString(SolverStatus s);  // "optimal", "infeasible", ... (used in JSON output)
 
@@ -32,6 +37,7 @@ struct SolverOptions {
   // ill-conditioned (cond ~ 1e16) and the dual residual stalls around 1e-6 while the primal point
   // is feasible to 1e-12; callers that only use x may relax this.
   double dual_feasibility_tolerance = 1e-9;
+  double near_optimal_gap = 1e-5;       // see SolverStatus::kNearOptimal
   double time_budget_ms = 0.0;          // <= 0: no budget
   double step_fraction = 0.95;          // fraction of the distance to the boundary
   bool verbose = false;                 // one line per iteration on stderr
