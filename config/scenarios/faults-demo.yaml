@@ -45,9 +45,12 @@ faults:
   # A 5 cm depth bias for 0.5 s: inside the validator's bounds, so it goes unnoticed by it and shows
   # in the tracking error (the ledger reports detected_at_s: null unless the residual monitor fires).
   - {id: bias-z, kind: sensor.bias, target: z, start_s: 1.0, duration_s: 0.5, params: {offset: 0.05}}
-  # The fin jams where it is for 0.1 s: the gateway's tracking monitor reports it.
-  - {id: fin-stuck, kind: actuator.stuck, target: fin, start_s: 1.8, duration_s: 0.1}
-  # Control commands arrive 16 ms (two periods) late for 0.5 s.
+  # The fin jams at 0 rad (trim: 0.099 rad) for 0.1 s: the gateway's tracking monitor reports it
+  # after 0.05 s and the depth dips.
+  - {id: fin-stuck, kind: actuator.stuck, target: fin, start_s: 1.8, duration_s: 0.1, params: {angle_rad: 0.0}}
+  # Control commands arrive 16 ms (two periods) late for 0.5 s. At the onset the gateway sees a gap
+  # of three periods: the DDS deadline on the command topic reports it; the watchdog (more than two
+  # periods without a command) does not trip, since the delayed commands keep coming every period.
   - {id: cmd-delay, kind: comm.delay, target: command, start_s: 2.2, duration_s: 0.5, params: {delay_s: 0.016}}
   # SIGKILL the mpc at 3.0 s, restart it at 3.3 s: the gateway goes to its fail-safe within two
   # periods after the last command's deadline and recovers when the restarted mpc publishes again.

@@ -56,6 +56,7 @@ struct LoopRun {
 
 LoopRun runLoop(const std::vector<FaultSpec>& faults, double duration_s = 1.6, uint64_t seed_override = 0,
                 std::vector<std::string> overrides = {}) {
+  // step.yaml in lockstep order (the loop is the lockstep bench without DDS).
   overrides.push_back("duration_s=" + std::to_string(duration_s));
   if (seed_override) overrides.push_back("seed=" + std::to_string(seed_override));
   const scv::hil::Scenario s = scv::hil::loadScenario(std::string(SCV_CONFIG_DIR) + "/scenarios/step.yaml", overrides);
@@ -281,4 +282,22 @@ TEST(FaultsInTheLoop, SameScenarioAndSeedGiveByteIdenticalRecordingsWithRandomFa
   const LoopRun c = runLoop(faults, 1.2, 2);
   EXPECT_NE(a.recording, c.recording);  // another seed, other fault draws
   EXPECT_NE(a.recording, runLoop({}, 1.2).recording);
+}
+
+TEST(FaultsInTheLoop, DemoScenarioLoadsAndEachOfItsFaultsHasTheDocumentedOutcome) {
+  const std::string path = std::string(SCV_CONFIG_DIR) + "/scenarios/faults-demo.yaml";
+  const scv::hil::Scenario demo = scv::hil::loadScenario(path);  // the hil loader accepts the file
+  const auto faults = parseFaults(demo.faults, path);
+  ASSERT_EQ(faults.size(), 5u);
+  const LoopRun r = runLoop(faults, demo.duration_s);
+  ASSERT_EQ(r.ledger.entries().size(), 5u);
+  EXPECT_NEAR(*r.entry("nan-theta")->detected_at_s, 0.4, 1e-9);
+  EXPECT_FALSE(r.entry("bias-z")->detected_at_s);  // inside the validator's bounds: unnoticed
+  ASSERT_TRUE(r.entry("fin-stuck")->detected_at_s);
+  EXPECT_LE(*r.entry("fin-stuck")->detected_at_s, 1.8 + 0.05 + 0.008 + 1e-9);
+  EXPECT_FALSE(r.entry("cmd-delay")->detected_at_s);  // a 3-period gap: below the watchdog's trip
+  ASSERT_TRUE(r.entry("kill-mpc")->detected_at_s);
+  EXPECT_LE(*r.entry("kill-mpc")->detected_at_s, 3.0 + 2 * 0.008 + 1e-9);
+  EXPECT_NEAR(*r.entry("kill-mpc")->cleared_at_s, 3.304, 1e-9);  // 3.3 is between ticks: the next one
+  EXPECT_LT(r.maxAbsDepthError(3.8, 4.0), 0.1);  // back on track after the restart
 }

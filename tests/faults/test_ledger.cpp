@@ -62,11 +62,20 @@ TEST(FaultLedger, RecordsInjectionClearanceFirstDetectionAndDistinctReactions) {
   l.onDetection({3.024, DetectionSignal::kCommandTimeout, "command", "gateway: fail-safe hold"});
   l.onDetection({3.1, DetectionSignal::kLivelinessLost, "mpc", "bench: mpc liveliness lost"});
   l.onEvent(cleared(kill, 3.3));
-  // too late for the grace window of the kill: unattributed
-  EXPECT_TRUE(l.onDetection({3.9, DetectionSignal::kCommandTimeout, "command", "x"}).empty());
+  // a fault active at the time takes a detection; a recently cleared one that fits does not then
+  const auto delay = spec("cmd-delay", "comm.delay", "command", 3.5);
+  l.onEvent(injected(delay, 3.5));
+  EXPECT_EQ(l.onDetection({3.52, DetectionSignal::kCommandTimeout, "command", "gateway: fail-safe hold"}),
+            (std::vector<std::string>{"cmd-delay"}));
+  l.onEvent(cleared(delay, 3.6));
+  // too late for the grace window of the kill, after the delay's: unattributed
+  EXPECT_EQ(l.onDetection({3.9, DetectionSignal::kCommandTimeout, "command", "y"}),
+            (std::vector<std::string>{"cmd-delay"}));  // 0.3 s after the delay ended: its after-effect
+  EXPECT_TRUE(l.onDetection({4.7, DetectionSignal::kCommandTimeout, "command", "x"}).empty());
   EXPECT_EQ(l.unattributed().size(), 1u);
 
-  ASSERT_EQ(l.entries().size(), 3u);
+  ASSERT_EQ(l.entries().size(), 4u);
+  EXPECT_EQ(l.entries()[3].reacted, (std::vector<std::string>{"gateway: fail-safe hold", "y"}));
   const auto& e0 = l.entries()[0];
   EXPECT_DOUBLE_EQ(*e0.detected_at_s, 0.4);
   EXPECT_EQ(e0.reacted, (std::vector<std::string>{"mpc: sample rejected (nan on theta)"}));

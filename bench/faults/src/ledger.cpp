@@ -104,15 +104,23 @@ void FaultLedger::onEvent(const FaultEvent& e) {
 }
 
 std::vector<std::string> FaultLedger::onDetection(const Detection& d) {
-  std::vector<std::string> ids;
+  // Faults active at the detection's time that can explain it; only when there is none, faults
+  // cleared within the grace window (their after-effects).
+  std::vector<LedgerEntry*> active, recent;
   for (auto& e : entries_) {
-    if (e.injected_at_s > d.t_s) continue;
-    if (e.cleared_at_s && d.t_s > *e.cleared_at_s + grace_s_) continue;
-    if (!explains(e.spec, d)) continue;
-    if (!e.detected_at_s) e.detected_at_s = d.t_s;
-    if (!d.reaction.empty() && std::find(e.reacted.begin(), e.reacted.end(), d.reaction) == e.reacted.end())
-      e.reacted.push_back(d.reaction);
-    ids.push_back(e.spec.id);
+    if (e.injected_at_s > d.t_s || !explains(e.spec, d)) continue;
+    if (!e.cleared_at_s || d.t_s < *e.cleared_at_s) {
+      active.push_back(&e);
+    } else if (d.t_s <= *e.cleared_at_s + grace_s_) {
+      recent.push_back(&e);
+    }
+  }
+  std::vector<std::string> ids;
+  for (LedgerEntry* e : active.empty() ? recent : active) {
+    if (!e->detected_at_s) e->detected_at_s = d.t_s;
+    if (!d.reaction.empty() && std::find(e->reacted.begin(), e->reacted.end(), d.reaction) == e->reacted.end())
+      e->reacted.push_back(d.reaction);
+    ids.push_back(e->spec.id);
   }
   if (ids.empty()) unattributed_.push_back(d);
   return ids;

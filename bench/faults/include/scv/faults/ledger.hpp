@@ -41,9 +41,9 @@ struct LedgerEntry {
 
 class FaultLedger {
  public:
-  // A detection is attributed to faults active at its time or cleared at most grace_s before it
-  // (the effects of a cleared fault outlive it: delayed samples still in flight, a restarting
-  // service).
+  // A detection is attributed to the faults active at its time that can explain it; when there is
+  // none, to those cleared at most grace_s before it (the effects of a cleared fault outlive it:
+  // delayed samples still in flight, a restarting service).
   explicit FaultLedger(double grace_s = 1.0) : grace_s_(grace_s) {}
   void onEvent(const FaultEvent& e);
   // Returns the ids of the faults it was attributed to (empty: kept as unattributed).
