@@ -5,7 +5,8 @@ if(NOT TARGET scv_common)
   return()
 endif()
 add_library(scv_faults STATIC
-  src/fault_spec.cpp src/fault_schedule.cpp src/appliers.cpp src/ledger.cpp src/detectors.cpp src/fault_cli.cpp)
+  src/fault_spec.cpp src/fault_schedule.cpp src/appliers.cpp src/ledger.cpp src/detectors.cpp src/fault_cli.cpp
+  src/detector_config.cpp)
 target_include_directories(scv_faults PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(scv_faults PUBLIC scv_common yaml-cpp)
 

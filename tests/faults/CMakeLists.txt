@@ -4,7 +4,7 @@ endif()
 scv_add_gtest(test_faults
   SOURCES test_fault_spec.cpp test_fault_schedule.cpp test_sensor_faults.cpp test_comm_faults.cpp
           test_actuator_plant_process.cpp test_detectors.cpp test_ledger.cpp test_fault_cli.cpp
-          test_docs.cpp
+          test_docs.cpp test_detector_config.cpp
   LIBS scv_faults)
 # The scvbench subcommands' exit codes and messages (cli is configured after this directory, so
 # the target is referred to by generator expression only).
