@@ -73,8 +73,10 @@ for fig in "${figs[@]}"; do
     [ -f "$dir/plant_truth.csv" ] && dirs+=("$dir")
   done < "$variants"
   [ ${#dirs[@]} -gt 0 ] || { status=1; continue; }
-  title="paper $fig: $(sed -n 's/^description: *//p' "$scenario" | head -1)"
-  if "$scvbench" report "${dirs[@]}" --out "$out/$fig/report" --title "$title"; then
+  title="$(sed -n 's/^description: *//p' "$scenario" | head -1)"
+  # The step responses are over within ~0.3 s: plot 0.5 s of them (the table covers the whole run).
+  case "$fig" in fig4|fig5|fig8) tmax=(--tmax 0.5) ;; *) tmax=() ;; esac
+  if "$scvbench" report "${dirs[@]}" --out "$out/$fig/report" --title "$title" "${tmax[@]}"; then
     if [ -n "$figures" ]; then
       mkdir -p "$figures"
       cp "$out/$fig/report/overview.png" "$figures/paper-$fig.png"

@@ -1,6 +1,9 @@
 // scvbench report DIR... [--out DIR] [--title TEXT]: paper-like figures (gnuplot PNGs) and a
 // Table-2-style table from recorded runs (scvbench run / scvbench closed-loop directories).
+#include <charconv>
+#include <cmath>
 #include <iostream>
+#include <optional>
 
 #include "command.hpp"
 #include "scv/hil/report.hpp"
@@ -8,7 +11,7 @@
 namespace {
 
 const char* kUsage =
-    "usage: scvbench report RUN_DIR... [--out DIR] [--title TEXT] [--label NAME=RUN_DIR ...]\n"
+    "usage: scvbench report RUN_DIR... [--out DIR] [--title TEXT] [--tmax S] [--label NAME=RUN_DIR ...]\n"
     "  Reads each run directory written by `scvbench run` or `scvbench closed-loop`\n"
     "  (plant_truth.csv, actuator_state.csv, control_command.csv, scenario.resolved.yaml) and writes\n"
     "  to DIR (default: report): overview.png (depth, pitch, fin, cavitator, planing force against\n"
@@ -16,12 +19,14 @@ const char* kUsage =
     "  fin.png, cavitator.png, planing_force.png), table2.md and table2.csv (settling time,\n"
     "  overshoot, peak planing force, wall contacts, RMS depth error, recomputed from the CSVs with\n"
     "  the bench's metrics), data/*.dat and report.gp (the gnuplot script, for restyling).\n"
-    "  A run's name is its directory's name; NAME=RUN_DIR names it explicitly.\n"
+    "  A run's name is its directory's name; NAME=RUN_DIR names it explicitly. --tmax S plots\n"
+    "  0 <= t <= S only (the table always covers the whole run).\n"
     "  Exit: 0 ok, 1 gnuplot failed / cannot write, 2 bad input (missing dir/file, malformed row:\n"
     "  the message names the file and line).\n";
 
 int runReport(const std::vector<std::string>& args) {
   std::string out = "report", title;
+  std::optional<double> t_max;
   std::vector<std::pair<std::string, std::string>> runs;  // (name, dir)
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -29,7 +34,7 @@ int runReport(const std::vector<std::string>& args) {
       std::cout << kUsage;
       return scv::cli::kExitOk;
     }
-    if (a == "--out" || a == "--title" || a == "--label") {
+    if (a == "--out" || a == "--title" || a == "--label" || a == "--tmax") {
       if (i + 1 >= args.size()) {
         std::cerr << "scvbench report: missing value after " << a << "\n" << kUsage;
         return scv::cli::kExitBadInput;
@@ -39,6 +44,14 @@ int runReport(const std::vector<std::string>& args) {
         out = v;
       } else if (a == "--title") {
         title = v;
+      } else if (a == "--tmax") {
+        double x = 0.0;
+        const auto res = std::from_chars(v.data(), v.data() + v.size(), x);
+        if (res.ec != std::errc() || res.ptr != v.data() + v.size() || !(x > 0) || !std::isfinite(x)) {
+          std::cerr << "scvbench report: --tmax needs a number of seconds > 0, got '" << v << "'\n";
+          return scv::cli::kExitBadInput;
+        }
+        t_max = x;
       } else {
         const auto eq = v.find('=');
         if (eq == std::string::npos || eq == 0 || eq + 1 == v.size()) {
@@ -69,6 +82,7 @@ int runReport(const std::vector<std::string>& args) {
     scv::hil::ReportOptions opt;
     opt.out_dir = out;
     opt.title = title;
+    opt.t_max = t_max;
     const scv::hil::ReportFiles f = scv::hil::writeReport(recs, opt);
     std::cout << scv::hil::table2Markdown(recs);
     std::cout << "report: " << f.overview_png << ", " << f.panel_pngs.size() << " panel PNGs, " << f.table_md << ", "

@@ -75,7 +75,7 @@ Synthetic makeRun(const fs::path& dir, double a, double w, double force_scale, c
            "," + num(-0.03 + 0.01 * t) + ",0,0,0,0\n";
     const bool computed = k % s.decimation == 0;
     cmd += num(t) + "," + std::to_string(k) + "," + std::to_string(k) + ",mpc," + std::to_string(k / s.decimation) + "," +
-           (computed ? "1" : "0") + ",0.1,-0.03,1,0,7,0.5,0\n";
+           (computed ? "1" : "0") + ",0.1,-0.03,1," + (k == 20 || k == 40 ? "1" : "0") + ",7,0.5,0\n";
   }
   write(dir / "plant_truth.csv", truth);
   write(dir / "actuator_state.csv", act);
@@ -168,10 +168,10 @@ TEST(Report, TwoSyntheticRunsGiveFiguresAndATableMatchingIndependentMetrics) {
   std::getline(csv, header);
   std::getline(csv, row_fast);
   std::getline(csv, row_slow);
-  EXPECT_EQ(header, "run,scenario,controller,N,settling_time_s,overshoot_pct,peak_planing_force_N,wall_contacts,rms_depth_error_m");
+  EXPECT_EQ(header, "run,scenario,controller,N,settling_time_s,overshoot_pct,peak_planing_force_N,wall_contacts,rms_depth_error_m,fallback_steps");
   const auto f = splitLine(row_fast), s = splitLine(row_slow);
-  ASSERT_EQ(f.size(), 9u) << row_fast;
-  ASSERT_EQ(s.size(), 9u) << row_slow;
+  ASSERT_EQ(f.size(), 10u) << row_fast;
+  ASSERT_EQ(s.size(), 10u) << row_slow;
   EXPECT_EQ(f[0], "fast");
   EXPECT_EQ(f[2], "lmi-fcv");
   EXPECT_EQ(f[3], "3");
@@ -180,11 +180,13 @@ TEST(Report, TwoSyntheticRunsGiveFiguresAndATableMatchingIndependentMetrics) {
   EXPECT_NEAR(std::stod(f[5]), ef.overshoot, 1e-9);
   EXPECT_NEAR(std::stod(f[6]), ef.peak, 1e-9);
   EXPECT_EQ(std::stol(f[7]), ef.contacts);
+  EXPECT_EQ(f[9], "2");  // the two synthetic fallback steps
   EXPECT_EQ(s[0], "slow run");
   EXPECT_EQ(s[4], "");  // not settled: empty cell
   EXPECT_NEAR(std::stod(s[5]), es.overshoot, 1e-9);
   EXPECT_NEAR(std::stod(s[6]), es.peak, 1e-9);
   EXPECT_EQ(std::stol(s[7]), es.contacts);
+  EXPECT_EQ(s[9], "2");
 
   // table2.md: the same numbers, rounded for reading.
   std::ifstream md(files.table_md);

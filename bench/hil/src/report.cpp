@@ -309,6 +309,7 @@ struct TableRow {
   std::optional<double> settling, overshoot, rms;
   double peak = 0.0;
   long contacts = 0;
+  long fallbacks = 0;  // steps that did not apply this step's optimum (fallback, infeasible, timeout)
 };
 TableRow tableRow(const RunRecording& r) {
   TableRow t;
@@ -322,6 +323,10 @@ TableRow tableRow(const RunRecording& r) {
   t.rms = r.summary.rms_depth_error_m;
   t.peak = r.summary.peak_planing_force_N;
   t.contacts = r.summary.wall_contacts;
+  for (const char* k : {"fallback", "infeasible", "timeout"}) {
+    const auto it = r.summary.status_counts.find(k);
+    if (it != r.summary.status_counts.end()) t.fallbacks += it->second;
+  }
   return t;
 }
 std::string fmtOptional(const std::optional<double>& v, int digits, const char* none) {
@@ -338,26 +343,26 @@ std::string csvCell(const std::string& s) {
 std::string table2Markdown(const std::vector<RunRecording>& runs) {
   std::ostringstream o;
   o << "| run | scenario | controller | N | settling time (s) | overshoot (%) | peak planing force (N) | "
-       "wall contacts | RMS depth error (m) |\n";
-  o << "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n";
+       "wall contacts | RMS depth error (m) | fallback steps |\n";
+  o << "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
   for (const auto& r : runs) {
     const TableRow t = tableRow(r);
     o << "| " << t.run << " | " << t.scenario << " | " << t.controller << " | " << t.horizon << " | "
       << fmtOptional(t.settling, 3, "n/a") << " | " << fmtOptional(t.overshoot, 2, "n/a") << " | " << fixed(t.peak, 1) << " | "
-      << t.contacts << " | " << fmtOptional(t.rms, 4, "n/a") << " |\n";
+      << t.contacts << " | " << fmtOptional(t.rms, 4, "n/a") << " | " << t.fallbacks << " |\n";
   }
   return o.str();
 }
 
 std::string table2Csv(const std::vector<RunRecording>& runs) {
   std::ostringstream o;
-  o << "run,scenario,controller,N,settling_time_s,overshoot_pct,peak_planing_force_N,wall_contacts,rms_depth_error_m\n";
+  o << "run,scenario,controller,N,settling_time_s,overshoot_pct,peak_planing_force_N,wall_contacts,rms_depth_error_m,fallback_steps\n";
   for (const auto& r : runs) {
     const TableRow t = tableRow(r);
     // Full precision (shortest round trip) in the CSV: it is for tools, the Markdown for people.
     o << csvCell(t.run) << ',' << csvCell(t.scenario) << ',' << csvCell(t.controller) << ',' << t.horizon << ','
       << (t.settling ? shortest(*t.settling) : "") << ',' << (t.overshoot ? shortest(*t.overshoot) : "") << ','
-      << shortest(t.peak) << ',' << t.contacts << ',' << (t.rms ? shortest(*t.rms) : "") << '\n';
+      << shortest(t.peak) << ',' << t.contacts << ',' << (t.rms ? shortest(*t.rms) : "") << ',' << t.fallbacks << '\n';
   }
   return o.str();
 }
@@ -371,6 +376,8 @@ std::string gnuplotPngTerminal(const std::string& gnuplot) {
 
 ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptions& opt) {
   if (runs.empty()) throw std::invalid_argument("writeReport: no runs");
+  if (opt.t_max && !(std::isfinite(*opt.t_max) && *opt.t_max > 0))
+    throw std::invalid_argument("writeReport: t_max must be a finite number > 0");
   const fs::path out(opt.out_dir);
   std::error_code ec;
   fs::create_directories(out / "data", ec);
@@ -433,8 +440,11 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
     gp << "set style line " << k + 1 << " lc rgb '" << colours[k % colours.size()] << "' lw " << (cairo ? 1.6 : 2)
        << " dt " << dashes[k % dashes.size()] << "\n";
   gp << "set style line 100 lc rgb 'black' lw 1.2 dt 2\n"
-        "set grid lc rgb '#dddddd'\nset key top right box opaque font ',9'\nset xlabel 'time t (s)'\n"
+        "set grid lc rgb '#dddddd'\nset xlabel 'time t (s)'\n"
+        // The legend sits in head room above the data (25 % of the y range), so it hides no curve.
+        "set key top center horizontal box opaque font ',9' samplen 3\nset offsets 0, 0, graph 0.25, 0\n"
         "set datafile missing 'NaN'\n";
+  if (opt.t_max) gp << "set xrange [0:" << shortest(*opt.t_max) << "]\n";
   auto plotCommand = [&](const Panel& p) {
     std::ostringstream c;
     c << "plot ";
@@ -449,7 +459,7 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
   ReportFiles files;
   // The overview: the paper's quantities in one picture (3 x 2 panels, the last one the table).
   const std::string font = cairo ? "font 'DejaVu Sans,10'" : "font 'DejaVuSans,9'";
-  gp << "set terminal " << term << " size 1400,1300 " << font << (cairo ? " enhanced" : "") << "\n";
+  gp << "set terminal " << term << " size 1200,1100 " << font << (cairo ? " enhanced" : "") << "\n";
   gp << "set output 'overview.png'\n";
   std::string plain_title = title;  // the multiplot title is always enhanced text: no '_' subscripts
   std::replace(plain_title.begin(), plain_title.end(), '_', ' ');
@@ -459,17 +469,18 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
     gp << plotCommand(p) << "\n";
   }
   // Sixth panel: the Table-2 numbers as text.
-  gp << "unset xlabel\nunset ylabel\nunset border\nunset tics\nunset grid\nunset key\nset xrange [0:1]\nset yrange [0:1]\n";
+  gp << "unset xlabel\nunset ylabel\nunset border\nunset tics\nunset grid\nunset key\nset offsets 0, 0, 0, 0\n"
+        "set xrange [0:1]\nset yrange [0:1]\n";
   {
     double y = 0.92;
-    gp << "set label 1 'settling (s) / overshoot (%) / peak planing force (N) / wall contacts' at 0.02," << y
+    gp << "set label 1 'settling (s) / overshoot (%) / peak planing force (N) / wall contacts / RMS depth error (m)' at 0.02," << y
        << " font ',10' noenhanced\n";
     int label = 2;
     for (std::size_t k = 0; k < runs.size() && label < 40; ++k) {
       y -= 0.08;
       const TableRow t = tableRow(runs[k]);
       std::string text = runs[k].name + ":  " + fmtOptional(t.settling, 3, "n/a") + " / " + fmtOptional(t.overshoot, 2, "n/a") + " / " +
-                         fixed(t.peak, 1) + " / " + std::to_string(t.contacts);
+                         fixed(t.peak, 1) + " / " + std::to_string(t.contacts) + " / " + fmtOptional(t.rms, 4, "n/a");
       std::string esc;
       for (char c : text) esc += c == '\'' ? std::string("''") : std::string(1, c);
       gp << "set label " << label++ << " '" << esc << "' at 0.02," << y << " tc rgb '"
@@ -479,7 +490,9 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
     gp << "unset label\n";
   }
   gp << "unset multiplot\nset output\n";
-  gp << "set border\nset tics\nset grid\nset key\nset autoscale x\nset autoscale y\nset xlabel 'time t (s)'\n";
+  gp << "set border\nset tics\nset grid\nset key\nset offsets 0, 0, graph 0.25, 0\nset autoscale x\nset autoscale y\n"
+        "set xlabel 'time t (s)'\n";
+  if (opt.t_max) gp << "set xrange [0:" << shortest(*opt.t_max) << "]\n";
   gp << "set terminal " << term << " size 900,480 " << font << (cairo ? " enhanced" : "") << "\n";
   for (const Panel& p : panels) {
     gp << "set output '" << p.file << ".png'\n";

@@ -50,7 +50,8 @@ struct RunRecording {
 RunRecording loadRunRecording(const std::string& dir, const std::string& name = "");
 
 // The Table-2 rows: run, scenario, controller, N, settling time (s), overshoot (%), peak planing
-// force (N), wall contacts, RMS depth error (m). Absent values ("null" in summary.json): "n/a" in
+// force (N), wall contacts, RMS depth error (m), fallback steps (controller steps with status
+// fallback / infeasible / timeout: the last certified law was applied). Absent values ("null" in summary.json): "n/a" in
 // Markdown, an empty cell in CSV.
 std::string table2Markdown(const std::vector<RunRecording>& runs);
 std::string table2Csv(const std::vector<RunRecording>& runs);
@@ -59,6 +60,7 @@ struct ReportOptions {
   std::string out_dir = "report";
   std::string title;                // figure title; empty -> the runs' scenario names
   std::string gnuplot = "gnuplot";  // the plotting program (Debian gnuplot-nox)
+  std::optional<double> t_max;      // plot t in [0, t_max] only (the table always uses the whole run)
 };
 
 struct ReportFiles {
