@@ -225,3 +225,20 @@ TEST(ResidualMonitor, NeedsConsecutiveExceedancesAndReportsOncePerEpisode) {
   ASSERT_TRUE(d);
   EXPECT_EQ(d->subject, "q");
 }
+
+TEST(SampleValidator, ARejectionHiddenByTheStaleTransitionIsReportedNext) {
+  SampleValidatorConfig cfg;
+  cfg.hold_max_s = 0.016;
+  SampleValidator v(cfg);
+  v.onSample(0.0, 0.0, kGood, kAllValid);
+  auto bad = kGood;
+  bad[1] = std::nan("");
+  auto r = v.onSample(0.1, 0.1, bad, kAllValid);  // first rejection, already past the hold time
+  ASSERT_TRUE(r.detection);
+  EXPECT_EQ(r.detection->signal, DetectionSignal::kSampleStale);
+  r = v.onSample(0.108, 0.108, bad, kAllValid);
+  ASSERT_TRUE(r.detection);
+  EXPECT_EQ(r.detection->signal, DetectionSignal::kSampleRejected);
+  EXPECT_EQ(r.detection->subject, "w");
+  EXPECT_FALSE(v.onSample(0.116, 0.116, bad, kAllValid).detection);
+}

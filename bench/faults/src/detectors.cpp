@@ -57,8 +57,9 @@ SampleVerdict SampleValidator::reject(double t_now, const std::string& reason, D
   if (state_ == EstimateState::kStale && before != EstimateState::kStale) {
     const std::string why = "mpc: estimate stale (no good sample for " + fmt(t_now - last_good_t_) + " s" +
                             (reason.empty() ? "" : "; " + reason) + ")";
-    // A stale transition outranks the rejection detection of the same call (the ledger gets the
-    // rejection next time, or has it already).
+    // A stale transition outranks the rejection detection of the same call; the rejection is then
+    // reported with the next rejected sample.
+    if (v.detection) reported_.erase(key);
     v.detection = Detection{t_now, DetectionSignal::kSampleStale, subject, why};
   }
   return v;
