@@ -30,10 +30,18 @@ class CanConfigError : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;  // free-form: DBC file:line, command-line options
   // A scenario key: what() = "FILE:LINE: KEY: REASON" ("FILE: KEY: REASON" when line is 0, unknown).
   CanConfigError(std::string file_, int line_, std::string key_, std::string reason_)
-      : std::invalid_argument(file_ + (line_ > 0 ? ":" + std::to_string(line_) : std::string()) + ": " + key_ + ": " + reason_),
+      : std::invalid_argument(format(file_, line_, key_, reason_)),
         file(std::move(file_)), key(std::move(key_)), reason(std::move(reason_)), line(line_) {}
   std::string file, key, reason;  // empty for free-form errors
   int line = 0;
+
+ private:
+  static std::string format(const std::string& file, int line, const std::string& key, const std::string& reason) {
+    std::string s = file;
+    if (line > 0) s.append(":").append(std::to_string(line));
+    s.append(": ").append(key).append(": ").append(reason);
+    return s;
+  }
 };
 
 }  // namespace scv::can
