@@ -92,6 +92,11 @@ TEST(Scenario, OverridesAreAppliedBeforeValidation) {
   expectError("duration_s: 1\n", "sensors.zz", 0, {"sensors.zz.noise_std=1"});
 }
 
+TEST(Scenario, ControllerSectionsArePassedThrough) {
+  const Scenario s = loadScenario(writeTemp("m.yaml", "mpc:\n  controller: baseline\n  lmi: {anything: 1}\n"));
+  EXPECT_EQ(s.mpc["lmi"]["anything"].as<int>(), 1);  // validated by the LMI controllers, not here
+}
+
 TEST(Scenario, DecimationSetsTheTick) {
   const Scenario s = loadScenario(writeTemp("d.yaml", "control_period_s: 0.008\nsensor_decimation: 4\nduration_s: 0.1\n"));
   EXPECT_DOUBLE_EQ(s.tickPeriod(), 0.002);
@@ -104,6 +109,7 @@ TEST(Scenario, UnknownKeysAreReportedWithFileKeyAndLine) {
   expectError("sensors:\n  z: {noise_std: 0.1}\n  depth: {noise_std: 0.1}\n", "sensors.depth", 3);
   expectError("actuator:\n  fin:\n    rate_limt: true\n", "actuator.fin.rate_limt", 3);
   expectError("mpc:\n  controller: baseline\n  baseline:\n    q_weight: [1, 1, 1, 1]\n", "mpc.baseline.q_weight", 4);
+  expectError("mpc:\n  contoller: lmi-fcv\n", "mpc.contoller", 2);  // not silently the default controller
 }
 
 TEST(Scenario, IllTypedValuesAreReported) {

@@ -1,5 +1,6 @@
 #include "scv/hil/scenario.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -16,6 +17,9 @@ using scv::common::ConfigReader;
 using scv::common::Json;
 
 namespace {
+
+// mpc: sections read by the controllers (baseline: mpc.baseline; lmi-fcv, lmi-ordinary, sfc: mpc.lmi).
+constexpr const char* kMpcSections[] = {"baseline", "lmi"};
 
 ReferenceSpec readReference(ConfigReader r) {
   ReferenceSpec s;
@@ -270,8 +274,14 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& s
     if (horizon < 1) m.fail("horizon", "must be >= 1");
     if (m.has("baseline") || controller == "baseline") (void)scv::control::parseBaselineConfig(mpc, path);
     YAML::Node out = (mpc.IsDefined() && !mpc.IsNull()) ? YAML::Clone(mpc) : YAML::Node(YAML::NodeType::Map);
+    // The controllers' own sections are validated by the factory; any other key is a typo (e.g.
+    // `contoller:` would otherwise silently run the default controller). A new controller section
+    // is added to kMpcSections.
     if (mpc.IsDefined() && mpc.IsMap())
-      for (auto it = mpc.begin(); it != mpc.end(); ++it) m.skip(it->first.as<std::string>());
+      for (auto it = mpc.begin(); it != mpc.end(); ++it) {
+        const std::string key = it->first.as<std::string>();
+        if (std::find(std::begin(kMpcSections), std::end(kMpcSections), key) != std::end(kMpcSections)) m.skip(key);
+      }
     out["controller"] = controller;
     out["horizon"] = std::to_string(horizon);
     s.mpc = out;
