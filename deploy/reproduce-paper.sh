@@ -41,6 +41,15 @@ scvbench="$build/bin/scvbench"
 [ -x "$scvbench" ] || { echo "reproduce-paper.sh: $scvbench not found (build first: deploy/build.sh)" >&2; exit 2; }
 
 status=0
+mkdir -p "$out"
+# Which code produced these numbers (the controllers are still being tuned: record the commit and
+# any uncommitted change in the code that determines the closed loop).
+{
+  echo "generated: $(date -u +%Y-%m-%dT%H:%M:%SZ) by deploy/reproduce-paper.sh --runner $runner"
+  echo "commit: $(git -C "$here" rev-parse HEAD 2>/dev/null || echo unknown)"
+  echo "uncommitted changes in bench/{model,sdp,control,hil} and config/:"
+  git -C "$here" status --short -- bench/model bench/sdp bench/control bench/hil config 2>/dev/null | sed 's/^/  /'
+} > "$out/provenance.txt"
 for fig in "${figs[@]}"; do
   scenario="$here/config/scenarios/paper-$fig.yaml"
   variants="$here/config/scenarios/paper-$fig.variants"

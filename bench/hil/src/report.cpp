@@ -453,7 +453,7 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
       c << "'" << data_files[k] << "' using 1:" << p.column << " with lines ls " << k + 1 << " title "
         << gnuplotQuote(runs[k].name) << " noenhanced";
     }
-    if (p.reference) c << ", '" << data_files[0] << "' using 1:7 with lines ls 100 title 'reference z_r'";
+    if (p.reference) c << ", '" << data_files[0] << "' using 1:7 with lines ls 100 title 'reference' noenhanced";
     return c.str();
   };
   ReportFiles files;
@@ -473,8 +473,10 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
         "set xrange [0:1]\nset yrange [0:1]\n";
   {
     double y = 0.92;
-    gp << "set label 1 'settling (s) / overshoot (%) / peak planing force (N) / wall contacts / RMS depth error (m)' at 0.02," << y
+    gp << "set label 1 'per run: settling time (s) / overshoot (%) / peak planing force (N) /' at 0.02," << y
        << " font ',10' noenhanced\n";
+    y -= 0.06;
+    gp << "set label 50 '             wall contacts / RMS depth error (m)' at 0.02," << y << " font ',10' noenhanced\n";
     int label = 2;
     for (std::size_t k = 0; k < runs.size() && label < 40; ++k) {
       y -= 0.08;
