@@ -31,7 +31,7 @@ LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::s
       c.horizon = top.integer("horizon");
       if (c.horizon < 1) top.fail("horizon", "must be >= 1");
     }
-    section = mpc["lmi"];
+    if (mpc["lmi"]) section = mpc["lmi"];  // a missing section means all defaults
   }
   scv::common::ConfigReader r(section, file, "mpc.lmi");
   const std::vector<double> q = r.numbers("q_weights", std::vector<double>{1.0, 0.01, 1.0, 0.001}, 4);
