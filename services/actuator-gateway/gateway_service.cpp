@@ -73,8 +73,10 @@ int ActuatorGatewayService::runRealtime() {
   PeriodicTimer timer(static_cast<int64_t>(std::llround(tick_period_s_ * 1e9)), start->epoch_monotonic_ns());
   node_.setState(ServiceState::kRunning);
   while (!shutdownRequested() && !node_.stopReceived()) {
+    const uint64_t misses_before = timer.deadlineMisses();
     const long k = timer.waitNext();
     if (k >= ticks_) break;
+    node_.logPeriod(k, timer.wakeLatencyNs(), timer.lastIntervalNs(), timer.deadlineMisses() > misses_before);
     crash_.atTick(k);
     if (auto c = command_sub_->takeLatest()) held_command_ = scv::hil::Vec2(c->delta_f_rad(), c->delta_c_rad());
     const double t = tickTime(k, tick_period_s_);
@@ -83,6 +85,7 @@ int ActuatorGatewayService::runRealtime() {
   }
   node_.setProgress(steps_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(ticks_, tick_period_s_));
   node_.setState(ServiceState::kStopping);
+  node_.waitStop();
   return 0;
 }
 

@@ -102,10 +102,12 @@ int MpcService::runRealtime() {
     const bool missed = monotonicNowNs() > timer.startOf(j + 1);
     if (missed) ++deadline_misses_;
     publish(j * decimation_, t, computed, missed);
+    node_.logPeriod(j, timer.wakeLatencyNs(), timer.lastIntervalNs(), missed);
     node_.setProgress(steps_, deadline_misses_, timer.lastIntervalNs() * 1e-9, t);
   }
   node_.setProgress(steps_, deadline_misses_, timer.lastIntervalNs() * 1e-9, steps * control_period_s_);
   node_.setState(ServiceState::kStopping);
+  node_.waitStop();
   return 0;
 }
 

@@ -82,8 +82,10 @@ int PlantService::runRealtime() {
   node_.setState(ServiceState::kRunning);
   long plant_tick = 0;  // the plant's state is that of t = plant_tick * T
   while (!shutdownRequested() && !node_.stopReceived()) {
+    const uint64_t misses_before = timer.deadlineMisses();
     const long k = timer.waitNext();
     if (k >= ticks_) break;
+    node_.logPeriod(k, timer.wakeLatencyNs(), timer.lastIntervalNs(), timer.deadlineMisses() > misses_before);
     crash_.atTick(k);
     // Periods lost to a deadline miss still pass in the plant, with the last actuator state held.
     while (plant_tick < k) {
@@ -100,6 +102,7 @@ int PlantService::runRealtime() {
   deadline_misses_ = timer.deadlineMisses();
   node_.setProgress(ticks_done_, deadline_misses_, timer.lastIntervalNs() * 1e-9, tickTime(ticks_done_, tick_period_s_));
   node_.setState(ServiceState::kStopping);
+  node_.waitStop();
   return 0;
 }
 

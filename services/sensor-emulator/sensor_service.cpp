@@ -60,8 +60,10 @@ int SensorEmulatorService::runRealtime() {
   node_.setState(ServiceState::kRunning);
   std::optional<PlantTruth> last;
   while (!shutdownRequested() && !node_.stopReceived()) {
+    const uint64_t misses_before = timer.deadlineMisses();
     const long k = timer.waitNext();
     if (k >= ticks_) break;
+    node_.logPeriod(k, timer.wakeLatencyNs(), timer.lastIntervalNs(), timer.deadlineMisses() > misses_before);
     crash_.atTick(k);
     if (auto t = truth_sub_->takeLatest()) last = t;
     if (last) sampleAndPublish(k, tickTime(k, tick_period_s_), *last);  // nothing to sample before the first truth
@@ -69,6 +71,7 @@ int SensorEmulatorService::runRealtime() {
   }
   node_.setProgress(samples_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(ticks_, tick_period_s_));
   node_.setState(ServiceState::kStopping);
+  node_.waitStop();
   return 0;
 }
 

@@ -1,8 +1,18 @@
 # Tests of the DDS bench: the helper library (unit) and `scvbench run` with the four service
 # processes (integration; each test its own DDS domain 210..219 and run dir under build/test-runs).
 scv_add_gtest(test_dds_lib SOURCES test_dds_lib.cpp LIBS scv_dds)
-if(TARGET scv-plant AND TARGET scvbench)
-  scv_add_gtest(test_bench_integration SOURCES test_bench_integration.cpp LIBS Threads::Threads
+
+if(TARGET scv_hil)
+  scv_add_gtest(test_bench_integration SOURCES test_bench_integration.cpp LIBS scv_hil Threads::Threads
                 LABELS integration)
-  add_dependencies(test_bench_integration scvbench scv-plant scv-sensor-emulator scv-mpc scv-actuator-gateway)
+  # scvbench and the services are defined after this directory (components services, cli come
+  # later), so the build order is added once the whole tree is configured.
+  function(scv_dds_integration_deps)
+    foreach(t scvbench scv-plant scv-sensor-emulator scv-mpc scv-actuator-gateway)
+      if(TARGET ${t})
+        add_dependencies(test_bench_integration ${t})
+      endif()
+    endforeach()
+  endfunction()
+  cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL scv_dds_integration_deps)
 endif()

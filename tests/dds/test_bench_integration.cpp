@@ -333,3 +333,98 @@ TEST(BenchFailure, CtrlCStopsTheRunAndKeepsWhatWasRecorded) {
   EXPECT_GT(readCsv(d / "plant_truth.csv").size(), 20u);
   EXPECT_TRUE(fs::exists(d / "summary.json"));
 }
+
+// ---- golden check: a lockstep DDS run reproduces scv::hil::InProcessLoop exactly ----
+#include "scv/hil/inprocess_loop.hpp"
+#include "scv/hil/scenario.hpp"
+
+namespace {
+void expectSameNumber(const std::string& cell, double ref, const std::string& what) {
+  if (std::isnan(ref)) {
+    EXPECT_EQ(cell, "nan") << what;
+    return;
+  }
+  EXPECT_EQ(num(cell), ref) << what << " (exact: the same operations in the same order)";
+}
+
+void goldenCompare(const std::vector<std::string>& sets, const std::string& name, int domain) {
+  const fs::path scenario = kScenarios / "step.yaml";
+  fs::path d = freshDir(name);
+  std::vector<std::string> args = {"run", scenario.string(), "--out", d.string(), "--domain", std::to_string(domain),
+                                   "--quiet"};
+  for (const auto& s : sets) {
+    args.push_back("--set");
+    args.push_back(s);
+  }
+  auto r = scvbench(args, kOutRoot / (name + ".err"));
+  ASSERT_EQ(r.code, 0) << r.err;
+
+  scv::hil::InProcessLoop loop(scv::hil::loadScenario(scenario.string(), sets));
+  std::vector<scv::hil::TickRecord> ref;
+  loop.run([&](const scv::hil::TickRecord& t) { ref.push_back(t); });
+  ASSERT_GT(ref.size(), 10u);
+
+  auto truth = readCsv(d / "plant_truth.csv");
+  auto sensor = readCsv(d / "sensor_sample.csv");
+  auto command = readCsv(d / "control_command.csv");
+  auto act = readCsv(d / "actuator_state.csv");
+  ASSERT_EQ(truth.size(), ref.size() + 1);
+  ASSERT_EQ(sensor.size(), ref.size() + 1);
+  ASSERT_EQ(command.size(), ref.size() + 1);
+  ASSERT_EQ(act.size(), ref.size() + 1);
+  const auto& th = truth[0];
+  const auto& sh = sensor[0];
+  const auto& ch = command[0];
+  const auto& ah = act[0];
+  const char* xs[4] = {"z_m", "w_mps", "theta_rad", "q_radps"};
+  for (size_t k = 0; k < ref.size(); ++k) {
+    const auto& rk = ref[k];
+    const std::string at = " at tick " + std::to_string(k);
+    const auto& tr = truth[k + 1];
+    ASSERT_EQ(tr[column(th, "tick")], std::to_string(rk.tick)) << "lost or reordered truth sample" << at;
+    ASSERT_EQ(tr[column(th, "seq")], std::to_string(k)) << at;
+    expectSameNumber(tr[column(th, "t_s")], rk.t, "t" + at);
+    for (int i = 0; i < 4; ++i) expectSameNumber(tr[column(th, xs[i])], rk.truth[i], std::string("truth ") + xs[i] + at);
+    expectSameNumber(tr[column(th, "planing_force_N")], rk.planing_force_N, "planing force" + at);
+    const auto& sr = sensor[k + 1];
+    ASSERT_EQ(sr[column(sh, "tick")], std::to_string(rk.tick)) << "lost or reordered sensor sample" << at;
+    for (int i = 0; i < 4; ++i) {
+      expectSameNumber(sr[column(sh, xs[i])], rk.sensor.value[i], std::string("sensor ") + xs[i] + at);
+      EXPECT_EQ(sr[column(sh, std::string(xs[i]).substr(0, std::string(xs[i]).find('_')) + "_valid")],
+                rk.sensor.valid[i] ? "1" : "0")
+          << at;
+    }
+    const auto& cr = command[k + 1];
+    ASSERT_EQ(cr[column(ch, "tick")], std::to_string(rk.tick)) << "lost or reordered command" << at;
+    EXPECT_EQ(cr[column(ch, "step")], std::to_string(rk.control_index)) << at;
+    EXPECT_EQ(cr[column(ch, "computed")], rk.control_step ? "1" : "0") << at;
+    expectSameNumber(cr[column(ch, "delta_f_rad")], rk.command.u[0], "command delta_f" + at);
+    expectSameNumber(cr[column(ch, "delta_c_rad")], rk.command.u[1], "command delta_c" + at);
+    expectSameNumber(cr[column(ch, "z_ref_m")], rk.reference[0], "z_ref" + at);
+    EXPECT_EQ(cr[column(ch, "status")], std::to_string(static_cast<int>(rk.command.status))) << at;
+    const auto& ar = act[k + 1];
+    ASSERT_EQ(ar[column(ah, "tick")], std::to_string(rk.tick)) << "lost or reordered actuator state" << at;
+    expectSameNumber(ar[column(ah, "delta_f_rad")], rk.actuator.applied[0], "applied delta_f" + at);
+    expectSameNumber(ar[column(ah, "delta_c_rad")], rk.actuator.applied[1], "applied delta_c" + at);
+    if (::testing::Test::HasFatalFailure() || ::testing::Test::HasNonfatalFailure()) break;  // first difference only
+  }
+  // and the same metrics
+  const auto sum = loop.summary();
+  const std::string summary = readFile(d / "summary.json");
+  EXPECT_EQ(num(jsonField(summary, "control_steps")), static_cast<double>(sum.control_steps));
+  if (sum.rms_depth_error_m) EXPECT_EQ(num(jsonField(summary, "rms_depth_error_m")), *sum.rms_depth_error_m);
+  EXPECT_EQ(num(jsonField(summary, "peak_planing_force_N")), sum.peak_planing_force_N);
+}
+}  // namespace
+
+TEST(BenchGolden, LockstepStepEqualsInProcessLoop) { goldenCompare({}, "golden-step", 217); }
+
+// Noise, quantisation, dropout, actuator limits and lag, and two bench ticks per control step:
+// every library path of the services, compared number for number.
+TEST(BenchGolden, LockstepWithNoiseLimitsAndDecimationEqualsInProcessLoop) {
+  goldenCompare({"sensors.z.noise_std=0.002", "sensors.w.bias=0.01", "sensors.theta.quantum=0.0005",
+                 "sensors.q.dropout_probability=0.05", "actuator.fin.rate_limit=true",
+                 "actuator.fin.rate_max_rad_s=2.0", "actuator.cavitator.time_constant_s=0.01",
+                 "sensor_decimation=2", "seed=7"},
+                "golden-noisy", 218);
+}

@@ -32,7 +32,7 @@ pid_t ProcessGroup::spawn(const std::string& name, const std::vector<std::string
   cargv.push_back(nullptr);
   int log_fd = -1;
   if (!log_path.empty()) {
-    log_fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    log_fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (log_fd < 0) throw std::runtime_error("cannot open " + log_path + ": " + std::strerror(errno));
   }
   const pid_t parent = ::getpid();

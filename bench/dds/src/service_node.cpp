@@ -105,6 +105,10 @@ std::optional<BenchClock> ServiceNode::waitStart() {
 
 bool ServiceNode::stopReceived() { return stop_seen_.load(); }
 
+void ServiceNode::waitStop() {
+  while (!stop_seen_ && !shutdownRequested()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+}
+
 void ServiceNode::ackTick(int64_t tick, double t) {
   TickAck a;
   a.header().t_s(t);
@@ -114,6 +118,12 @@ void ServiceNode::ackTick(int64_t tick, double t) {
 }
 
 void ServiceNode::setState(ServiceState s, const std::string& message) {
+  // Ready means every sample this service sends will reach the supervisor: the ack and status
+  // writers must have matched its readers (matching is not symmetric in time).
+  if (s == ServiceState::kReady) {
+    ack_->waitMatched(1, std::chrono::seconds(30));
+    status_->waitMatched(1, std::chrono::seconds(30));
+  }
   {
     std::lock_guard lk(status_m_);
     status_sample_.state(static_cast<int>(s));
@@ -135,6 +145,20 @@ void ServiceNode::publishStatus() {
   std::lock_guard lk(status_m_);
   ServiceStatus s = status_sample_;
   status_->publish(s);
+}
+
+void ServiceNode::logPeriod(int64_t period, int64_t wake_latency_ns, int64_t interval_ns, bool missed) {
+  if (!period_log_)
+    period_log_ = std::make_unique<CsvFile>(args_.run_dir + "/rt_" + name_ + ".csv",
+                                            "period,wake_latency_us,interval_us,deadline_missed");
+  std::string row;
+  appendNumber(row, static_cast<long long>(period));
+  row += ',';
+  appendNumber(row, wake_latency_ns * 1e-3);
+  row += ',';
+  appendNumber(row, interval_ns * 1e-3);
+  row += missed ? ",1" : ",0";
+  period_log_->writeLine(row);
 }
 
 void ServiceNode::heartbeatLoop() {

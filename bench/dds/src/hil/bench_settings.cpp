@@ -18,6 +18,7 @@ BenchSettings readBenchSettings(const scv::hil::Scenario& s) {
   b.startup_timeout_s = r.positive("startup_timeout_s", b.startup_timeout_s);
   b.tick_timeout_s = r.positive("tick_timeout_s", b.tick_timeout_s);
   b.shutdown_grace_s = r.positive("shutdown_grace_s", b.shutdown_grace_s);
+  b.liveliness_timeout_s = r.positive("liveliness_timeout_s", b.liveliness_timeout_s);
   if (r.has("test_crash")) {
     auto c = r.child("test_crash");
     b.test_crash_service = c.choice("service", std::nullopt,

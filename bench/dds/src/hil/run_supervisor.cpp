@@ -67,17 +67,18 @@ class Recorder {
       std::lock_guard lk(m_);
       truths_.push_back(s);
     });
-    sensor_ = record<SensorSample>({});
+    sensor_ = record<SensorSample>([this](const SensorSample& s) { arrival(rx_sensor_, s.header().tick()); });
     command_ = record<ControlCommand>([this](const ControlCommand& c) {
       if (c.computed()) {
         std::string row;
         timingCsvRow(row, c);
         timing_->writeLine(row);
       }
+      arrival(rx_command_, c.header().tick());
       std::lock_guard lk(m_);
       commands_.push_back(c);
     });
-    actuator_ = record<ActuatorState>({});
+    actuator_ = record<ActuatorState>([this](const ActuatorState& a) { arrival(rx_actuator_, a.header().tick()); });
     clock_ = record<BenchClock>({});
     event_ = record<BenchEvent>({});
     fault_ = record<FaultCommand>({});
@@ -88,14 +89,12 @@ class Recorder {
           std::lock_guard lk(m_);
           last_status_[s.service().to_string()] = s;
         },
-        false, [this](int alive, int not_alive, const Reader<ServiceStatus>::Handle& h) {
+        false, [this](int alive_change, int not_alive_change, const Reader<ServiceStatus>::Handle& h) {
           std::lock_guard lk(m_);
-          if (not_alive > last_not_alive_) {
-            auto it = writer_service_.find(h);
-            lost_.push_back(it != writer_service_.end() ? it->second : std::string("unknown service"));
-          }
-          last_not_alive_ = not_alive;
-          (void)alive;
+          auto it = writer_service_.find(h);
+          const std::string service = it != writer_service_.end() ? it->second : std::string("unknown service");
+          if (not_alive_change > 0) lost_since_.emplace(service, Clock::now());
+          if (alive_change > 0) lost_since_.erase(service);
         });
   }
 
@@ -112,11 +111,14 @@ class Recorder {
     std::lock_guard lk(m_);
     return last_status_;
   }
-  // Services whose heartbeat writer lost liveliness (killed/hung) since the last call.
-  std::vector<std::string> takeLost() {
+  // Services whose heartbeat has not been alive for longer than `grace`. A killed service is
+  // normally reported first by waitpid; this catches a hung one (and a short lapse of a loaded
+  // machine that misses the 200 ms lease once is forgiven).
+  std::vector<std::string> lostFor(Clock::duration grace) {
     std::lock_guard lk(m_);
-    auto l = std::move(lost_);
-    lost_.clear();
+    std::vector<std::string> l;
+    for (const auto& [service, since] : lost_since_)
+      if (Clock::now() - since > grace) l.push_back(service);
     return l;
   }
   bool allReady(std::vector<std::string>& not_ready) {
@@ -142,6 +144,25 @@ class Recorder {
            ack_->reader->matchedWriters() >= 4 && status_->reader->matchedWriters() >= 4;
   }
 
+  // Lockstep hop latencies seen at the recorder (CLOCK_MONOTONIC arrival times of the samples of
+  // one tick): sensor(k) -> command(k) includes the controller's step, command(k) -> actuator(k)
+  // the gateway's. Wall clock, so written apart (hop_latency.csv).
+  void writeHopLatency(const fs::path& path) {
+    std::lock_guard lk(m_);
+    CsvFile f(path.string(), "tick,sensor_to_command_us,command_to_actuator_us");
+    const size_t n = std::min({rx_sensor_.size(), rx_command_.size(), rx_actuator_.size()});
+    for (size_t k = 0; k < n; ++k) {
+      if (!rx_sensor_[k] || !rx_command_[k] || !rx_actuator_[k]) continue;
+      std::string row;
+      appendNumber(row, static_cast<long long>(k));
+      row += ',';
+      appendNumber(row, (rx_command_[k] - rx_sensor_[k]) * 1e-3);
+      row += ',';
+      appendNumber(row, (rx_actuator_[k] - rx_command_[k]) * 1e-3);
+      f.writeLine(row);
+    }
+  }
+
   void flush() {
     for (auto* f : files_) f->flush();
     timing_->flush();
@@ -154,6 +175,13 @@ class Recorder {
   }
 
  private:
+  void arrival(std::vector<int64_t>& v, int64_t tick) {
+    const int64_t now = monotonicNowNs();
+    std::lock_guard lk(m_);
+    if (tick < 0 || tick > 10'000'000) return;
+    if (v.size() <= static_cast<size_t>(tick)) v.resize(tick + 1, 0);
+    v[tick] = now;
+  }
   template <class T>
   struct Channel {
     std::unique_ptr<CsvFile> file;
@@ -193,8 +221,8 @@ class Recorder {
   std::vector<ControlCommand> commands_;
   std::map<std::string, ServiceStatus> last_status_;
   std::map<Reader<ServiceStatus>::Handle, std::string> writer_service_;
-  std::vector<std::string> lost_;
-  int last_not_alive_ = 0;
+  std::map<std::string, Clock::time_point> lost_since_;
+  std::vector<int64_t> rx_sensor_, rx_command_, rx_actuator_;
   std::unique_ptr<Channel<PlantTruth>> truth_;
   std::unique_ptr<Channel<SensorSample>> sensor_;
   std::unique_ptr<Channel<ControlCommand>> command_;
@@ -367,8 +395,9 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
     auto checkServices = [&](bool stopping) {
       for (const auto& e : services.poll())
         if (!stopping || !e.ok()) outcome.fail(1, "service " + e.name + " " + e.describe());
-      for (const auto& s : rec.takeLost())
-        if (!stopping) outcome.fail(1, "service " + s + " lost DDS liveliness (killed or hung)");
+      for (const auto& s : rec.lostFor(std::chrono::duration_cast<Clock::duration>(
+               std::chrono::duration<double>(bench.liveliness_timeout_s))))
+        if (!stopping) outcome.fail(1, "service " + s + " lost DDS liveliness (hung or killed)");
       if (shutdownRequested()) outcome.fail(1, "interrupted");
       return outcome.code == 0;
     };
@@ -412,6 +441,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
     };
 
     // ---- the run
+    const auto loop0 = Clock::now();
     if (outcome.code == 0) {
       event(0, "run_started", scenario.name + " " + toString(mode), 0.0);
       if (mode == Mode::kLockstep) {
@@ -472,6 +502,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
         }
         if (outcome.code == 0) ticks_done = n_ticks;
       }
+      result.loop_wall_s = std::chrono::duration<double>(Clock::now() - loop0).count();
       progress(tickTime(ticks_done, dt), true);
       if (outcome.code == 0)
         event(0, "run_completed", scenario.name, tickTime(ticks_done, dt));
@@ -498,6 +529,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
       events->waitAcknowledged(std::chrono::milliseconds(500));
     }
     rec.flush();
+    if (mode == Mode::kLockstep) rec.writeHopLatency(dir / "hop_latency.csv");
     final_status = rec.lastStatus();
     truths = rec.truths();
     commands = rec.commands();
@@ -532,7 +564,9 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
     j.set("ticks", static_cast<long>(n_ticks));
     j.set("ticks_done", ticks_done);
     j.set("wall_time_s", result.wall_s);
-    j.set("simulated_s_per_wall_s", result.wall_s > 0 ? tickTime(ticks_done, dt) / result.wall_s : 0.0);
+    j.set("loop_wall_time_s", result.loop_wall_s);
+    // speed of the clocked part of the run (start-up and shutdown excluded)
+    j.set("simulated_s_per_wall_s", result.loop_wall_s > 0 ? tickTime(ticks_done, dt) / result.loop_wall_s : 0.0);
     scv::common::Json rec_rows = scv::common::Json::object();
     for (const auto& [file, n] : rows) rec_rows.set(file, static_cast<unsigned long long>(n));
     j.set("recorded_rows", rec_rows);

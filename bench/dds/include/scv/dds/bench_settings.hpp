@@ -6,6 +6,7 @@
 //     startup_timeout_s: 20    # services must be up and matched within this
 //     tick_timeout_s: 5        # lockstep: a tick not answered within this fails the run
 //     shutdown_grace_s: 3      # SIGTERM -> SIGKILL delay when stopping the services
+//     liveliness_timeout_s: 2  # a heartbeat not alive this long fails the run (hung service)
 //     test_crash: {service: mpc, at_tick: 40}   # TEST ONLY: that service SIGKILLs itself there
 #include <optional>
 #include <string>
@@ -19,6 +20,7 @@ struct BenchSettings {
   double startup_timeout_s = 20.0;
   double tick_timeout_s = 5.0;
   double shutdown_grace_s = 3.0;
+  double liveliness_timeout_s = 2.0;
   std::string test_crash_service;  // empty: none
   long test_crash_at_tick = -1;
 };

@@ -142,7 +142,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
  public:
   using Handle = eprosima::fastdds::dds::InstanceHandle_t;
   using SampleCallback = std::function<void(const T&, const Handle& writer)>;
-  // alive_count changed: (alive_count, not_alive_count, handle of the writer that changed)
+  // liveliness changed: (alive_count_change, not_alive_count_change, handle of the writer)
   using LivelinessCallback = std::function<void(int, int, const Handle&)>;
 
   explicit Reader(Participant& p) : participant_(p) {}
@@ -217,7 +217,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   }
   void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
                              const eprosima::fastdds::dds::LivelinessChangedStatus& s) override {
-    if (on_liveliness_) on_liveliness_(s.alive_count, s.not_alive_count, s.last_publication_handle);
+    if (on_liveliness_) on_liveliness_(s.alive_count_change, s.not_alive_count_change, s.last_publication_handle);
   }
 
  private:

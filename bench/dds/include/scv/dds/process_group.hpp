@@ -28,7 +28,7 @@ class ProcessGroup {
   ProcessGroup(const ProcessGroup&) = delete;
   ProcessGroup& operator=(const ProcessGroup&) = delete;
 
-  // Starts argv[0] (a path) with its stdout/stderr appended to log_path (if not empty).
+  // Starts argv[0] (a path) with its stdout/stderr written to log_path (truncated; if not empty).
   // Throws std::runtime_error if it cannot be started (e.g. the binary does not exist).
   pid_t spawn(const std::string& name, const std::vector<std::string>& argv, const std::string& log_path = "");
 

@@ -10,6 +10,9 @@
 //                            service_status); header row with units
 //   timing.csv               wall-clock part of the control commands (solve time): kept out of
 //                            control_command.csv so that lockstep recordings are byte-identical
+//   hop_latency.csv          lockstep: per tick, sensor->command and command->actuator latency
+//                            seen at the recorder, us (wall clock)
+//   rt_<service>.csv         real time: per period, wake-up latency and interval, us (wall clock)
 //   summary.json             metrics, deadline misses, outcome, resolved configuration
 //   logs/<service>.log       each service's stdout/stderr
 #include <iosfwd>
@@ -35,7 +38,8 @@ struct RunResult {
   std::string out_dir;
   std::string error;        // why it did not complete (empty when exit_code == 0)
   long ticks_done = 0;
-  double wall_s = 0.0;
+  double wall_s = 0.0;       // whole run, start-up and shutdown included
+  double loop_wall_s = 0.0;  // the clocked part only (first tick to last)
 };
 
 // Never throws for run-time failures: they become exit codes with `error` set (and printed to log).

@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "scv/dds/csv.hpp"
 #include "scv/dds/lockstep.hpp"
 #include "scv/dds/participant.hpp"
 
@@ -56,6 +57,9 @@ class ServiceNode {
   std::optional<BenchClock> waitStart();
   // True once the supervisor sent phase stop (non-blocking; real-time loops poll it).
   bool stopReceived();
+  // Real time: a service done with its periods stays up until the supervisor's stop (or a
+  // signal): ending earlier would look like a crash.
+  void waitStop();
   void ackTick(int64_t tick, double t);
 
   // Waits for `reader` to deliver a sample whose header tick is `tick`, polling the shutdown flag.
@@ -68,6 +72,9 @@ class ServiceNode {
   void setProgress(uint64_t ticks_done, uint64_t deadline_misses, double last_period_s, double t);
   // Publishes one status sample now (also done by the heartbeat thread every 100 ms).
   void publishStatus();
+  // Real time: one row of RUN_DIR/rt_<service>.csv per period (wall-clock timing, for the jitter
+  // figures of `scvbench perf`).
+  void logPeriod(int64_t period, int64_t wake_latency_ns, int64_t interval_ns, bool missed);
 
  private:
   void heartbeatLoop();
@@ -77,6 +84,7 @@ class ServiceNode {
   std::unique_ptr<Reader<BenchClock>> clock_;
   std::unique_ptr<Writer<TickAck>> ack_;
   std::unique_ptr<Writer<ServiceStatus>> status_;
+  std::unique_ptr<CsvFile> period_log_;
   std::mutex status_m_;
   ServiceStatus status_sample_;
   bool follows_clock_;

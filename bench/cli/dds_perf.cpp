@@ -1,0 +1,148 @@
+// scvbench perf [SCENARIO.yaml] [--duration S] [--rt-duration S] [--out DIR] [--domain N]
+// The DDS bench's performance figures (docs/performance.md, "Bench (DDS)"):
+//   lockstep speed     simulated s per wall s of the clocked loop, all four processes
+//   per-hop latency    p50/p99 of sensor(k) -> command(k) and command(k) -> actuator(k), lockstep,
+//                      seen at the recorder (includes the controller's / actuator model's step)
+//   real-time jitter   p50/p99 of |period interval - T| and of the wake-up latency, per service
+#include <unistd.h>
+
+#include <algorithm>
+#include <charconv>
+#include <climits>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "command.hpp"
+#include "scv/dds/bench_settings.hpp"
+#include "scv/dds/run_supervisor.hpp"
+#include "scv/hil/scenario.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string binDir() {
+  char buf[PATH_MAX];
+  ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return SCV_BIN_DIR;
+  buf[n] = 0;
+  return fs::path(buf).parent_path().string();
+}
+
+// Column `col` of a CSV with a header row, as numbers.
+std::vector<double> column(const fs::path& p, const std::string& col) {
+  std::ifstream f(p);
+  std::string line;
+  std::vector<double> out;
+  if (!std::getline(f, line)) return out;
+  std::vector<std::string> head;
+  {
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) head.push_back(c);
+  }
+  auto it = std::find(head.begin(), head.end(), col);
+  if (it == head.end()) return out;
+  const size_t idx = it - head.begin();
+  while (std::getline(f, line)) {
+    std::stringstream ss(line);
+    std::string c;
+    for (size_t i = 0; std::getline(ss, c, ','); ++i)
+      if (i == idx) {
+        double v = 0;
+        if (std::from_chars(c.data(), c.data() + c.size(), v).ec == std::errc()) out.push_back(v);
+      }
+  }
+  return out;
+}
+
+double pct(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  size_t rank = static_cast<size_t>(std::ceil(p / 100.0 * v.size()));
+  return v[std::clamp<size_t>(rank, 1, v.size()) - 1];
+}
+
+int perfCommand(const std::vector<std::string>& args) {
+  std::string scenario = std::string(SCV_SOURCE_DIR) + "/config/scenarios/step.yaml";
+  double duration = 5.0, rt_duration = 2.0;
+  std::string out = "runs/perf";
+  std::optional<int> domain;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto next = [&]() -> std::string { return i + 1 < args.size() ? args[++i] : std::string(); };
+    try {
+      if (a == "--duration")
+        duration = std::stod(next());
+      else if (a == "--rt-duration")
+        rt_duration = std::stod(next());
+      else if (a == "--out")
+        out = next();
+      else if (a == "--domain")
+        domain = std::stoi(next());
+      else if (a == "--help" || a == "-h") {
+        std::cout << "usage: scvbench perf [SCENARIO.yaml] [--duration S] [--rt-duration S] [--out DIR] [--domain N]\n";
+        return scv::cli::kExitOk;
+      } else if (!a.empty() && a[0] != '-')
+        scenario = a;
+      else
+        throw std::invalid_argument(a);
+    } catch (const std::exception&) {
+      std::cerr << "scvbench perf: bad argument '" << a << "'\n";
+      return scv::cli::kExitBadInput;
+    }
+  }
+
+  scv::dds::RunOptions lock;
+  lock.scenario = scenario;
+  lock.bin_dir = binDir();
+  lock.mode = "lockstep";
+  lock.sets = {"duration_s=" + std::to_string(duration)};
+  lock.out_dir = out + "/lockstep";
+  lock.domain = domain;
+  lock.progress = false;
+  auto r1 = scv::dds::runBench(lock, std::cerr);
+  if (r1.exit_code != 0) return r1.exit_code;
+
+  scv::dds::RunOptions rt = lock;
+  rt.mode = "realtime";
+  rt.sets = {"duration_s=" + std::to_string(rt_duration)};
+  rt.out_dir = out + "/realtime";
+  auto r2 = scv::dds::runBench(rt, std::cerr);
+  if (r2.exit_code != 0) return r2.exit_code;
+
+  std::cout << std::fixed << std::setprecision(1);
+  std::cout << "lockstep: " << duration << " s simulated in " << std::setprecision(3) << r1.loop_wall_s
+            << " s wall -> " << std::setprecision(1) << duration / r1.loop_wall_s
+            << " simulated s per wall s (4 service processes + supervisor)\n";
+  const fs::path hop = fs::path(lock.out_dir) / "hop_latency.csv";
+  for (const char* c : {"sensor_to_command_us", "command_to_actuator_us"}) {
+    auto v = column(hop, c);
+    std::cout << "hop " << c << ": p50 " << pct(v, 50) << " us, p99 " << pct(v, 99) << " us (n = " << v.size()
+              << ")\n";
+  }
+  const auto sc = scv::hil::loadScenario(scenario);
+  for (const char* s : scv::dds::kServiceNames) {
+    // the mpc runs every control period, the others every bench tick
+    const double T_us = 1e6 * (std::string(s) == "mpc" ? sc.control_period_s : sc.tickPeriod());
+    const fs::path p = fs::path(rt.out_dir) / (std::string("rt_") + s + ".csv");
+    auto interval = column(p, "interval_us");
+    std::vector<double> jitter;
+    for (double x : interval)
+      if (x > 0) jitter.push_back(std::abs(x - T_us));
+    auto wake = column(p, "wake_latency_us");
+    std::cout << "realtime " << s << ": period jitter |dt - T| p50 " << pct(jitter, 50) << " us, p99 "
+              << pct(jitter, 99) << " us; wake-up latency p50 " << pct(wake, 50) << " us, p99 " << pct(wake, 99)
+              << " us (n = " << wake.size() << ")\n";
+  }
+  std::cout << "deadline misses (realtime run): see " << rt.out_dir << "/summary.json\n";
+  return scv::cli::kExitOk;
+}
+
+}  // namespace
+
+SCV_REGISTER_COMMAND("perf", "measures the DDS bench: lockstep speed, per-hop latency, real-time jitter", &perfCommand);
