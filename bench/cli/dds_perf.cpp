@@ -4,68 +4,28 @@
 //   per-hop latency    p50/p99 of sensor(k) -> command(k) and command(k) -> actuator(k), lockstep,
 //                      seen at the recorder (includes the controller's / actuator model's step)
 //   real-time jitter   p50/p99 of |period interval - T| and of the wake-up latency, per service
-#include <unistd.h>
-
-#include <algorithm>
-#include <charconv>
-#include <climits>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
-#include <sstream>
 
 #include "command.hpp"
+#include "scv/common/csv.hpp"
 #include "scv/dds/bench_settings.hpp"
 #include "scv/dds/run_supervisor.hpp"
+#include "scv/hil/metrics.hpp"
 #include "scv/hil/scenario.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string binDir() {
-  char buf[PATH_MAX];
-  ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return SCV_BIN_DIR;
-  buf[n] = 0;
-  return fs::path(buf).parent_path().string();
-}
-
-// Column `col` of a CSV with a header row, as numbers.
+// Column `col` of one of the run's all-numeric timing files.
 std::vector<double> column(const fs::path& p, const std::string& col) {
-  std::ifstream f(p);
-  std::string line;
-  std::vector<double> out;
-  if (!std::getline(f, line)) return out;
-  std::vector<std::string> head;
-  {
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) head.push_back(c);
-  }
-  auto it = std::find(head.begin(), head.end(), col);
-  if (it == head.end()) return out;
-  const size_t idx = it - head.begin();
-  while (std::getline(f, line)) {
-    std::stringstream ss(line);
-    std::string c;
-    for (size_t i = 0; std::getline(ss, c, ','); ++i)
-      if (i == idx) {
-        double v = 0;
-        if (std::from_chars(c.data(), c.data() + c.size(), v).ec == std::errc()) out.push_back(v);
-      }
-  }
-  return out;
+  return scv::common::readCsv(p.string(), {col}).columnValues(col);
 }
 
-double pct(std::vector<double> v, double p) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  size_t rank = static_cast<size_t>(std::ceil(p / 100.0 * v.size()));
-  return v[std::clamp<size_t>(rank, 1, v.size()) - 1];
-}
+double pct(const std::vector<double>& v, double p) { return scv::hil::percentile(v, p).value_or(NAN); }
 
 int perfCommand(const std::vector<std::string>& args) {
   std::string scenario = std::string(SCV_SOURCE_DIR) + "/config/scenarios/step.yaml";
@@ -99,7 +59,7 @@ int perfCommand(const std::vector<std::string>& args) {
 
   scv::dds::RunOptions lock;
   lock.scenario = scenario;
-  lock.bin_dir = binDir();
+  lock.bin_dir = scv::dds::serviceBinDir();
   lock.mode = "lockstep";
   lock.sets = {"duration_s=" + std::to_string(duration)};
   lock.out_dir = out + "/lockstep";

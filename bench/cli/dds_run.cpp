@@ -3,23 +3,12 @@
 // Runs the scenario end to end through the four DDS services (see docs/architecture.md).
 #include <unistd.h>
 
-#include <climits>
-#include <filesystem>
 #include <iostream>
 
 #include "command.hpp"
 #include "scv/dds/run_supervisor.hpp"
 
 namespace {
-
-// The services sit next to scvbench in build/bin.
-std::string binDir() {
-  char buf[PATH_MAX];
-  ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return SCV_BIN_DIR;
-  buf[n] = 0;
-  return std::filesystem::path(buf).parent_path().string();
-}
 
 const char* kUsage =
     "usage: scvbench run SCENARIO.yaml [--out DIR] [--mode lockstep|realtime] [--set key=value ...]\n"
@@ -35,7 +24,7 @@ const char* kUsage =
 
 int runCommand(const std::vector<std::string>& args) {
   scv::dds::RunOptions opt;
-  opt.bin_dir = binDir();
+  opt.bin_dir = scv::dds::serviceBinDir();
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> const std::string* {

@@ -308,6 +308,12 @@ struct Outcome {
 
 }  // namespace
 
+std::string serviceBinDir() {
+  std::error_code ec;
+  fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string(".") : self.parent_path().string();
+}
+
 RunResult runBench(const RunOptions& opt, std::ostream& log) {
   RunResult result;
   const auto wall0 = Clock::now();

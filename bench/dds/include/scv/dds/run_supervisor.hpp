@@ -42,6 +42,10 @@ struct RunResult {
   double loop_wall_s = 0.0;  // the clocked part only (first tick to last)
 };
 
+// Where the service binaries are: the directory of the running executable (scvbench and the
+// services all land in build/bin).
+std::string serviceBinDir();
+
 // Never throws for run-time failures: they become exit codes with `error` set (and printed to log).
 RunResult runBench(const RunOptions& opt, std::ostream& log);
 
