@@ -4,6 +4,11 @@
 #include <iostream>
 
 #include "scv/dds/periodic_timer.hpp"
+#ifdef SCV_WITH_CAN
+#include <fstream>
+
+#include "scv/common/config.hpp"
+#endif
 
 namespace scv::services {
 using namespace scv::dds;
@@ -16,22 +21,85 @@ ActuatorGatewayService::ActuatorGatewayService(ServiceNode& node, const ServiceC
       crash_(ctx.bench, "actuator-gateway"),
       model_(ctx.scenario.actuator, trimInput(ctx.scenario)),
       held_command_(model_.applied()) {
-  if (ctx.scenario.can.IsMap() && ctx.scenario.can["enabled"]) can_enabled_ = ctx.scenario.can["enabled"].as<bool>();
-  if (can_enabled_) {
-    // CAN SEAM: construct scv::can::GatewayCanLink from ctx.scenario.can here (and open DIR/can.log).
-    throw std::invalid_argument("can.enabled: the CAN link is not wired into the gateway yet");
+#ifdef SCV_WITH_CAN
+  // CAN (wired by the CAN issue): validate can: (bad keys -> ConfigError, exit 2), open the link and
+  // DIR/can.log. A missing interface is not an error here: the link reports it and keeps retrying.
+  try {
+    const scv::can::CanLinkConfig can_cfg = scv::can::parseCanLinkConfig(ctx.scenario.can, ctx.scenario.file, SCV_CAN_SOURCE_DIR);
+    can_enabled_ = can_cfg.enabled;
+    if (can_enabled_) {
+      can_link_ = std::make_unique<scv::can::GatewayCanLink>(can_cfg, can_cfg.log ? ctx.args.run_dir + "/can.log" : "");
+      actuator_from_can_ = can_cfg.actuator_source == "can";
+    }
+  } catch (const scv::can::CanConfigError& e) {  // a bad can: key or DBC file: bad input (exit 2)
+    if (!e.key.empty()) throw scv::common::ConfigError(e.file, e.key, e.line, e.reason);
+    throw scv::common::ConfigError(ctx.scenario.file, "can.dbc", 0, e.what());
   }
+  if (can_enabled_) {
+    can_applied_.applied = model_.applied();
+    can_run_dir_ = ctx.args.run_dir;
+    if (!can_link_->ifaceUp()) std::cerr << "actuator-gateway: " << can_link_->lastError() << "\n";
+  }
+#else
+  if (ctx.scenario.can.IsMap() && ctx.scenario.can["enabled"]) can_enabled_ = ctx.scenario.can["enabled"].as<bool>();
+  if (can_enabled_) throw std::invalid_argument("can.enabled: this build has no CAN library (scv_can)");
+#endif
   actuator_pub_ = node.participant().makeWriter<ActuatorState>();
   command_sub_ = node.participant().makeReader<ControlCommand>();
   command_sub_->start();
 }
 
 scv::hil::ActuatorOutput ActuatorGatewayService::applyCommand(double t, const scv::hil::Vec2& commanded) {
-  // CAN SEAM: with can_enabled_, send `commanded` to the fin servos (link.sendFinCommand(t, commanded)),
-  // and with actuator.source == can take the applied deflections from link.poll() instead of the model.
+#ifdef SCV_WITH_CAN
+  if (can_link_) return applyOverCan(t, commanded);  // CAN (wired by the CAN issue)
+#endif
   (void)t;
   return model_.step(tick_period_s_, commanded);
 }
+
+#ifdef SCV_WITH_CAN
+// CAN (wired by the CAN issue): every command goes to the fin servos. With actuator_source = can the
+// applied state is the servo's answer: in lockstep the answer to this very command (matched by its
+// counter, waited for at most can.feedback_timeout_s), in real time the newest usable feedback that
+// is not older than that timeout; without one the previous state is held. Link errors never stop
+// the loop: they are reported once per change and counted in DIR/can_stats.json.
+scv::hil::ActuatorOutput ActuatorGatewayService::applyOverCan(double t, const scv::hil::Vec2& commanded) {
+  can_link_->sendFinCommand(t, commanded);
+  scv::hil::ActuatorOutput out;
+  if (!actuator_from_can_) {
+    out = model_.step(tick_period_s_, commanded);
+    can_link_->poll();  // drain (and log) whatever the servos sent
+  } else {
+    std::optional<scv::can::ActuatorFeedback> fb;
+    if (mode_ == Mode::kLockstep) {
+      fb = can_link_->awaitCommandAnswer(can_link_->config().feedback_timeout_s);
+    } else {
+      can_link_->poll();
+      const auto& latest = can_link_->latestFeedback();
+      if (latest && scv::can::systemClock().now() - latest->rx_time <= can_link_->config().feedback_timeout_s) fb = latest;
+    }
+    if (fb) {
+      const scv::can::ServoStatus& st = fb->values.status;
+      can_applied_.applied = fb->values.measured;
+      can_applied_.travel_saturated = {st.fin_travel_limit, st.cav_travel_limit};
+      can_applied_.rate_saturated = {st.fin_rate_limit, st.cav_rate_limit};
+    }
+    out = can_applied_;
+  }
+  if (can_link_->lastError() != can_reported_error_) {
+    can_reported_error_ = can_link_->lastError();
+    std::cerr << "actuator-gateway: " << (can_reported_error_.empty() ? "CAN interface " + can_link_->config().iface + " is back" : can_reported_error_) << "\n";
+  }
+  return out;
+}
+
+void ActuatorGatewayService::finishCan() {
+  if (!can_link_) return;
+  const std::string json = scv::can::statsJson(can_link_->stats());
+  std::ofstream(can_run_dir_ + "/can_stats.json") << json << "\n";
+  std::cerr << "actuator-gateway: CAN " << json << "\n";
+}
+#endif
 
 void ActuatorGatewayService::publish(long tick, double t, const scv::hil::ActuatorOutput& out) {
   ActuatorState s;
@@ -49,7 +117,11 @@ int ActuatorGatewayService::Run() {
   command_sub_->waitMatched(1, std::chrono::seconds(30));
   actuator_pub_->waitMatched(2, std::chrono::seconds(30));  // plant + recorder
   node_.setState(ServiceState::kReady);
-  return mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
+  const int rc = mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
+#ifdef SCV_WITH_CAN
+  finishCan();  // CAN (wired by the CAN issue): DIR/can_stats.json
+#endif
+  return rc;
 }
 
 int ActuatorGatewayService::runLockstep() {

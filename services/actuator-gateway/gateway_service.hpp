@@ -14,6 +14,9 @@
 #include "scv/dds/participant.hpp"
 #include "scv/dds/service_node.hpp"
 #include "scv/hil/actuator_model.hpp"
+#ifdef SCV_WITH_CAN  // CAN (wired by the CAN issue): defined when scv_can is built, see services/fin-servo/CMakeLists.txt
+#include "scv/can/gateway_link.hpp"
+#endif
 
 namespace scv::services {
 
@@ -39,6 +42,17 @@ class ActuatorGatewayService {
   double tick_period_s_;
   long ticks_;
   bool can_enabled_ = false;  // can.enabled (the CAN link is wired by the CAN issue)
+#ifdef SCV_WITH_CAN
+  // CAN (wired by the CAN issue): the link to the fin servos, and whether the applied deflections
+  // come from their feedback (can.actuator_source = can) instead of model_.
+  std::unique_ptr<scv::can::GatewayCanLink> can_link_;
+  bool actuator_from_can_ = false;
+  scv::hil::ActuatorOutput can_applied_;  // last state from feedback, held when an answer is missing
+  std::string can_run_dir_;
+  std::string can_reported_error_;
+  scv::hil::ActuatorOutput applyOverCan(double t, const scv::hil::Vec2& commanded);
+  void finishCan();
+#endif
   CrashSwitch crash_;
   // the actuator model
   scv::hil::ActuatorModel model_;
