@@ -95,7 +95,9 @@ cat > "$root/init" <<INIT
 /bin/busybox --install -s /bin
 export PATH=/scv/bin:/usr/sbin:/usr/bin:/sbin:/bin HOME=/tmp
 mount -t proc proc /proc; mount -t sysfs sysfs /sys; mount -t devtmpfs devtmpfs /dev 2>/dev/null
-mkdir -p /dev/shm /dev/pts; mount -t tmpfs tmpfs /tmp; mount -t tmpfs tmpfs /dev/shm
+# No tmpfs over /tmp: the initramfs root is already in RAM, and files copied in under /tmp (a build
+# tree cloned below /tmp, as CI may do) must stay visible.
+mkdir -p /dev/shm /dev/pts /tmp; chmod 1777 /tmp; mount -t tmpfs tmpfs /dev/shm
 echo "@@SCV-GUEST-BOOTED \$(uname -r)"
 for m in can can-raw can-dev vcan sch_tbf; do
   insmod /modules/\$m.ko || echo "@@SCV-GUEST-SETUP-FAILED insmod \$m"
