@@ -126,9 +126,11 @@ TEST(FaultValidation, ShortKindNamesResolveByTarget) {
   EXPECT_EQ(normalizeFault(spec("stuck", "theta")).kind, "sensor.stuck");
   EXPECT_EQ(normalizeFault(spec("bias", "z")).kind, "sensor.bias");
   EXPECT_EQ(normalizeFault(spec("kill", "mpc")).kind, "process.kill");
-  const std::string msg = errorOf(spec("stuck", "command"));
-  EXPECT_NE(msg.find("ambiguous"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("sensor.stuck, actuator.stuck"), std::string::npos) << msg;
+  std::string field;
+  const std::string msg = errorOf(spec("stuck", "command"), &field);
+  EXPECT_EQ(field, "target");
+  EXPECT_NE(msg.find("invalid target 'command' for fault kind 'stuck'; valid targets: sensor.stuck: z, w, theta, q; "
+                     "actuator.stuck: fin, cavitator"), std::string::npos) << msg;
 }
 
 TEST(FaultOwners, EachFaultIsAppliedByExactlyTheRightService) {

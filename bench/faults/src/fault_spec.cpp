@@ -284,7 +284,13 @@ FaultSpec normalizeFault(FaultSpec spec) {
         names.push_back(k->name);
         if (contains(k->targets, spec.target)) fitting.push_back(k);
       }
-      if (fitting.size() != 1)
+      if (fitting.empty()) {
+        std::string valid;
+        for (const auto* k : by_short) valid += (valid.empty() ? "" : "; ") + k->name + ": " + joinNames(k->targets);
+        throw FaultError("target", "invalid target '" + spec.target + "' for fault kind '" + spec.kind +
+                                       "'; valid targets: " + valid);
+      }
+      if (fitting.size() > 1)
         throw FaultError("kind", "fault kind '" + spec.kind + "' is ambiguous for target '" + spec.target +
                                      "'; use one of: " + joinNames(names));
       kind = fitting[0];
