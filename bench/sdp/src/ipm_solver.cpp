@@ -38,6 +38,7 @@ struct VarBlock {
   int var;
   std::vector<Ent> ents;  // upper triangle
   std::vector<int> rows;  // distinct row indices of the full symmetric pattern
+  std::vector<int> pos_r, pos_c;  // positions of each entry's row and column in `rows`
 };
 struct Block {
   int n;
@@ -81,6 +82,10 @@ Prepared prepare(const SdpProblem& p) {
       }
       std::sort(vb.rows.begin(), vb.rows.end());
       vb.rows.erase(std::unique(vb.rows.begin(), vb.rows.end()), vb.rows.end());
+      for (const Ent& e : vb.ents) {
+        vb.pos_r.push_back(static_cast<int>(std::lower_bound(vb.rows.begin(), vb.rows.end(), e.r) - vb.rows.begin()));
+        vb.pos_c.push_back(static_cast<int>(std::lower_bound(vb.rows.begin(), vb.rows.end(), e.c) - vb.rows.begin()));
+      }
       P.blocks[b].vars.push_back(std::move(vb));
     }
   }
@@ -232,8 +237,10 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
   MatrixXd H(m, m);
   VectorXd rd(m), rhs(m), dx(m), fy(m);
   std::vector<Eigen::LLT<MatrixXd>> lltZ(nb), lltY(nb);
-  MatrixXd T, G;
+  MatrixXd T, G, Zr;
   int stalled = 0;
+  SolverResult best;
+  double best_gap = std::numeric_limits<double>::infinity();
   res.status = SolverStatus::kMaxIterations;
   int iter = 0;
   for (;; ++iter) {
@@ -270,6 +277,16 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
     if (o.verbose)
       std::fprintf(stderr, "ipm %2d pobj %+.10e dobj %+.10e gap %.2e pinf %.2e dinf %.2e mu %.2e\n", iter, pobj,
                    dobj, res.relative_gap, res.primal_infeasibility, res.dual_infeasibility, mu);
+    // Remember the best primal-feasible iterate: near the optimum of ill-conditioned problems
+    // the dual residual can grow again, and a stall then returns this point (near_optimal).
+    if (res.primal_infeasibility < o.feasibility_tolerance && res.dual_infeasibility < 1e-3 &&
+        res.relative_gap < best_gap) {
+      best_gap = res.relative_gap;
+      best = res;
+      best.x = x;
+      best.Z = Z;
+      best.Y = Y;
+    }
     if (res.primal_infeasibility < o.feasibility_tolerance && res.dual_infeasibility < o.dual_feasibility_tolerance &&
         res.relative_gap < o.gap_tolerance) {
       res.status = SolverStatus::kOptimal;
@@ -308,17 +325,14 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
         const VarBlock& va = B.vars[a];
         const int nr = static_cast<int>(va.rows.size());
         T.setZero(nr, n);
-        for (const Ent& e : va.ents) {
-          const int pr = static_cast<int>(std::lower_bound(va.rows.begin(), va.rows.end(), e.r) - va.rows.begin());
-          T.row(pr) += e.v * Y[b].row(e.c);
-          if (e.r != e.c) {
-            const int pc =
-                static_cast<int>(std::lower_bound(va.rows.begin(), va.rows.end(), e.c) - va.rows.begin());
-            T.row(pc) += e.v * Y[b].row(e.r);
-          }
+        for (size_t q = 0; q < va.ents.size(); ++q) {
+          const Ent& e = va.ents[q];
+          T.row(va.pos_r[q]) += e.v * Y[b].row(e.c);
+          if (e.r != e.c) T.row(va.pos_c[q]) += e.v * Y[b].row(e.r);
         }
-        G.setZero(n, n);
-        for (int k = 0; k < nr; ++k) G.noalias() += Zinv[b].col(va.rows[k]) * T.row(k);
+        Zr.resize(n, nr);
+        for (int k = 0; k < nr; ++k) Zr.col(k) = Zinv[b].col(va.rows[k]);
+        G.noalias() = Zr * T;  // one small GEMM instead of nr outer products
         for (size_t c2 = a; c2 < B.vars.size(); ++c2) {
           const VarBlock& vc = B.vars[c2];
           H(va.var, vc.var) += dotEnts(vc.ents, G);
@@ -404,13 +418,16 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
     }
   }
   res.iterations = iter;
-  if ((res.status == SolverStatus::kNumericalError || res.status == SolverStatus::kMaxIterations) &&
-      res.primal_infeasibility < o.feasibility_tolerance && res.relative_gap < o.near_optimal_gap &&
-      res.dual_infeasibility < 1e-3)
-    res.status = SolverStatus::kNearOptimal;
   res.x = std::move(x);
   res.Z = std::move(Z);
   res.Y = std::move(Y);
+  if ((res.status == SolverStatus::kNumericalError || res.status == SolverStatus::kMaxIterations) &&
+      best_gap < o.near_optimal_gap) {
+    const int its = res.iterations;
+    res = std::move(best);
+    res.iterations = its;
+    res.status = SolverStatus::kNearOptimal;
+  }
   res.solve_time_ms = elapsedMs();
   return res;
 }

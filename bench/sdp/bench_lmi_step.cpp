@@ -1,0 +1,125 @@
+// Per-step solve time of the online LMI problem over the 1 m depth step (lmi-fcv on scv_model's
+// nonlinear VehiclePlant, in-process, no DDS), for N = 3, 4, 6, 8, and CSDP on the same instances
+// in the same run. Prints one table (figures for docs/performance.md).
+//   build/bin/bench_sdp_lmi_step [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm]
+#include <time.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "scv/control/lmi_controller.hpp"
+#include "scv/model/lpv.hpp"
+#include "scv/model/params.hpp"
+#include "scv/model/plant.hpp"
+#include "scv/sdp/csdp_reference.hpp"
+
+namespace {
+
+// CPU time of this thread, ms: on a machine shared with other jobs the wall time of a solve includes
+// time slices given to other processes; the thread CPU time does not.
+double threadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+double percentile(std::vector<double> v, double p) {  // nearest rank
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const size_t k = static_cast<size_t>(std::ceil(p / 100.0 * v.size()));
+  return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int csdp_every = 5, steps = 125;
+  bool warm = false;
+  std::vector<int> horizons = {3, 4, 6, 8};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--csdp-every" && i + 1 < argc) csdp_every = std::atoi(argv[++i]);
+    else if (a == "--steps" && i + 1 < argc) steps = std::atoi(argv[++i]);
+    else if (a == "--warm") warm = true;
+    else if (a == "--horizons" && i + 1 < argc) {
+      horizons.clear();
+      std::stringstream ss(argv[++i]);
+      std::string t;
+      while (std::getline(ss, t, ',')) horizons.push_back(std::atoi(t.c_str()));
+    } else {
+      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm]\n", argv[0]);
+      return 2;
+    }
+  }
+  const scv::model::VehicleParams params = scv::model::loadVehicleParams(std::string(SCV_CONFIG_DIR) + "/vehicle.yaml");
+  scv::control::ControllerContext ctx;
+  ctx.model = scv::model::discretize(scv::model::buildLpvModel(params), 0.008);
+  ctx.V = params.V;
+  std::printf("# 1 m depth step, lmi-fcv, %d control steps, CSDP on every %d-th step's SDP, warm start %s\n", steps,
+              csdp_every, warm ? "on" : "off");
+  std::printf("%-3s %6s %5s | %8s %8s %8s %6s | %8s %8s %8s | %6s %6s | %s\n", "N", "blocks", "vars", "p50 ms",
+              "p99 ms", "max ms", "iters", "csdp p50", "csdp p99", "csdp max", "ratio", "agree", "statuses (ours / csdp)");
+  for (int N : horizons) {
+    scv::control::LmiControllerConfig cfg;
+    cfg.horizon = N;
+    cfg.time_budget_ms = 0.0;
+    cfg.warm_start = warm;
+    scv::control::LmiController c(scv::control::LmiController::Kind::kFcv, ctx, cfg);
+    scv::model::VehiclePlant plant(params);
+    const int sub = static_cast<int>(std::lround(0.008 / plant.dt()));
+    std::vector<double> ours, ours_sub, csdp, iters, ours_cpu, csdp_cpu;
+    std::map<std::string, int> st_ours, st_csdp;
+    double worst_rel = 0.0;
+    for (int k = 0; k < steps; ++k) {
+      scv::control::ControlInput in;
+      in.step = k;
+      in.x = plant.state();
+      in.x_ref << 1.0, 0.0, 0.0, 0.0;
+      const scv::control::ControlOutput out = c.step(in);
+      for (int s = 0; s < sub; ++s) plant.step(out.u);
+      const auto& r = c.lastResult();
+      ours.push_back(r.solve_time_ms);
+      iters.push_back(r.iterations);
+      ++st_ours[scv::sdp::toString(r.status)];
+      if (c.lastSdp()) {  // the same solve again, timed in thread CPU time
+        scv::sdp::SolverOptions so;
+        so.max_iterations = cfg.max_iterations;
+        so.gap_tolerance = so.feasibility_tolerance = cfg.gap_tolerance;
+        so.dual_feasibility_tolerance = std::max(cfg.gap_tolerance, 1e-5);
+        const double t0 = threadCpuMs();
+        (void)scv::sdp::IpmSolver(so).solve(*c.lastSdp());
+        ours_cpu.push_back(threadCpuMs() - t0);
+      }
+      if (csdp_every > 0 && k % csdp_every == 0 && c.lastSdp()) {
+        const double t0 = threadCpuMs();
+        const scv::sdp::CsdpResult ref = scv::sdp::solveWithCsdp(*c.lastSdp());
+        csdp_cpu.push_back(threadCpuMs() - t0);  // includes CSDP's file read (small)
+        csdp.push_back(ref.solve_time_ms);
+        ours_sub.push_back(r.solve_time_ms);
+        ++st_csdp[ref.return_code == 0 ? "success" : ref.return_code == 3 ? "partial" : "other"];
+        if (ref.return_code == 0)
+          worst_rel = std::max(worst_rel, std::fabs(ref.primal_objective - r.primal_objective) /
+                                              std::max(1.0, std::fabs(ref.primal_objective)));
+      }
+    }
+    std::string sts;
+    for (const auto& [k, v] : st_ours) sts += k + "=" + std::to_string(v) + " ";
+    sts += "/ ";
+    for (const auto& [k, v] : st_csdp) sts += k + "=" + std::to_string(v) + " ";
+    std::printf("%-3d %6d %5d | %8.3f %8.3f %8.3f %6.0f | %8.3f %8.3f %8.3f | %6.1f %6.0e | %s\n", N, c.problem().numLmis(),
+                c.problem().numDecisionVariables(), percentile(ours, 50), percentile(ours, 99), percentile(ours, 100),
+                percentile(iters, 50), percentile(csdp, 50), percentile(csdp, 99), percentile(csdp, 100),
+                percentile(csdp, 50) / percentile(ours_sub, 50), worst_rel, sts.c_str());
+    std::printf("    thread CPU time: ours p50 %.3f p99 %.3f max %.3f ms | csdp (incl. its file read) p50 %.3f max %.3f ms | ratio %.1f\n",
+                percentile(ours_cpu, 50), percentile(ours_cpu, 99), percentile(ours_cpu, 100), percentile(csdp_cpu, 50),
+                percentile(csdp_cpu, 100), percentile(csdp_cpu, 50) / percentile(ours_cpu, 50));
+    std::fflush(stdout);
+  }
+  return 0;
+}
