@@ -94,4 +94,12 @@ for fig in "${figs[@]}"; do
     status=1
   fi
 done
+# All tables in one file (pasted into docs/reproduction.md).
+{
+  for fig in "${figs[@]}"; do
+    [ -f "$out/$fig/report/table2.md" ] || continue
+    echo "### $fig"; echo; cat "$out/$fig/report/table2.md"; echo
+  done
+} > "$out/tables.md"
+echo "reproduce-paper.sh: tables in $out/tables.md, provenance in $out/provenance.txt"
 exit $status
