@@ -1,6 +1,7 @@
 // scvbench report's library part (scv/hil/report.hpp): reading recorded run directories, the
 // Table-2 numbers, the gnuplot figures and the bad-input errors.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
@@ -19,7 +20,9 @@ namespace {
 
 fs::path scratch() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path d = fs::temp_directory_path() / "scv_report_tests" / (std::string(info->test_suite_name()) + "." + info->name());
+  // Per process too: several build trees may run this suite at the same time on one machine.
+  const fs::path d = fs::temp_directory_path() / "scv_report_tests" / std::to_string(::getpid()) /
+                     (std::string(info->test_suite_name()) + "." + info->name());
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
