@@ -18,3 +18,10 @@ if(TARGET scv_sdp_csdp AND "model" IN_LIST SCV_COMPONENTS AND "control" IN_LIST 
     LIBS scv_control scv_model scv_common scv_sdp_csdp)
   target_include_directories(sdp_lmi_controller_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
+
+# scvbench sdp solve/export end to end (the binary is built by bench/cli, configured last).
+if("cli" IN_LIST SCV_COMPONENTS AND "hil" IN_LIST SCV_COMPONENTS AND "control" IN_LIST SCV_COMPONENTS)
+  scv_add_gtest(sdp_cli_tests SOURCES sdp_cli_test.cpp LIBS scv_sdp)
+  target_include_directories(sdp_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(sdp_cli_tests scvbench)
+endif()
