@@ -11,7 +11,8 @@
 #   --runner run          the DDS bench (`scvbench run --mode lockstep`), all services built.
 #                         Caveat (docs/reproduction.md): until scv_hil's scenario.resolved.yaml
 #                         carries vehicle model.plant / frozen_pi*, the services would run Fig. 5's
-#                         frozen variants on the nonlinear plant.
+#                         frozen variants on the nonlinear plant; such runs are detected and left
+#                         out of the report (exit 1).
 #   --build DIR           build tree with bin/scvbench (default: build)
 #   --out DIR             default: runs/paper
 #   --figures DIR         default: docs/figures (pass an empty string to skip copying)
@@ -78,6 +79,15 @@ for fig in "${figs[@]}"; do
     if [ $rc -ne 0 ]; then
       echo "reproduce-paper.sh: $fig/$name failed (exit $rc); its partial recording is in $dir" >&2
       status=1
+    fi
+    # A frozen-parameter variant is only valid if the run really used that plant: the DDS
+    # services get the plant from scenario.resolved.yaml, which must then carry model.plant.
+    if [ $rc -eq 0 ] && [ "$runner" = run ] && [[ "$args" == *frozen-lpv* ]] &&
+       ! grep -q "plant: frozen-lpv" "$dir/scenario.resolved.yaml"; then
+      echo "reproduce-paper.sh: $fig/$name: scenario.resolved.yaml lacks model.plant, so the services ran" \
+           "the nonlinear plant; left out of the report (use --runner closed-loop)" >&2
+      status=1
+      continue
     fi
     [ -f "$dir/plant_truth.csv" ] && dirs+=("$dir")
   done < "$variants"
