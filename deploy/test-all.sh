@@ -4,6 +4,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 deploy/build.sh
-# A killed Fast DDS participant leaves shared-memory segments behind; start clean.
-fastdds shm clean >/dev/null 2>&1 || true
 ctest --test-dir build --output-on-failure -j2 "$@"
