@@ -22,16 +22,17 @@ add_custom_command(
 set(SCV_DDS_DIR ${CMAKE_SOURCE_DIR}/bench/dds)
 file(GLOB SCV_DDS_SOURCES CONFIGURE_DEPENDS ${SCV_DDS_DIR}/src/*.cpp)
 # The run supervisor and the bench settings use the plain HIL libraries (scenario, metrics); they
-# are left out of a configuration without scv_hil so that the DDS layer builds alone.
-if(TARGET scv_hil)
+# are left out of a configuration without scv_hil so that the DDS layer builds alone. The supervisor
+# also validates the scenario's faults and keeps the fault ledger (scv_faults).
+if(TARGET scv_hil AND TARGET scv_faults)
   file(GLOB SCV_DDS_HIL_SOURCES CONFIGURE_DEPENDS ${SCV_DDS_DIR}/src/hil/*.cpp)
   list(APPEND SCV_DDS_SOURCES ${SCV_DDS_HIL_SOURCES})
 endif()
 add_library(scv_dds STATIC ${SCV_IDL_GENERATED} ${SCV_DDS_SOURCES})
 target_include_directories(scv_dds PUBLIC ${SCV_IDL_OUT} ${SCV_DDS_DIR}/include)
 target_link_libraries(scv_dds PUBLIC fastrtps fastcdr Threads::Threads)
-if(TARGET scv_hil)
-  target_link_libraries(scv_dds PUBLIC scv_hil scv_common)
+if(TARGET scv_hil AND TARGET scv_faults)
+  target_link_libraries(scv_dds PUBLIC scv_hil scv_faults scv_common)
 endif()
 target_compile_definitions(scv_dds PRIVATE
   SCV_DEFAULT_QOS_FILE="${CMAKE_SOURCE_DIR}/config/qos/scv_bench_qos.xml")

@@ -1,8 +1,12 @@
-// scvbench clear: validates a clear request and builds its FaultCommand (see faults_inject.cpp).
+// scvbench clear: validates a clear request and publishes its FaultCommand (see faults_inject.cpp).
 #include <iostream>
 
 #include "command.hpp"
 #include "scv/faults/fault_cli.hpp"
+#if __has_include("scv/dds/live_bench.hpp")  // the DDS transport exists when scv_dds is configured
+#include "scv/dds/live_bench.hpp"
+#define SCV_LIVE_BENCH 1
+#endif
 
 namespace {
 
@@ -18,9 +22,22 @@ int runClear(const std::vector<std::string>& args) {
     std::cerr << "scvbench clear: " << e.what() << "\n" << scv::faults::clearUsage();
     return scv::cli::kExitBadInput;
   }
+#ifdef SCV_LIVE_BENCH
+  try {
+    const scv::dds::LiveBenchState bench = scv::dds::readLiveState();
+    if (!scv::dds::publishFaultCommand(cmd, bench, std::cerr)) return scv::cli::kExitFailed;
+  } catch (const std::exception& e) {
+    std::cerr << "scvbench clear: cannot clear " << (cmd.spec.id.empty() ? "all faults" : "fault " + cmd.spec.id)
+              << ": the bench is not reachable: " << e.what() << "\n";
+    return scv::cli::kExitFailed;
+  }
+  std::cout << (cmd.spec.id.empty() ? "all" : cmd.spec.id) << "\n";
+  return scv::cli::kExitOk;
+#else
   std::cerr << "scvbench clear: cannot clear " << (cmd.spec.id.empty() ? "all faults" : "fault " + cmd.spec.id)
-            << ": the bench is not reachable: the fault command topic is not wired into scvbench yet\n";
+            << ": this scvbench has no DDS (scv_dds not configured): no bench is reachable\n";
   return scv::cli::kExitFailed;
+#endif
 }
 
 }  // namespace

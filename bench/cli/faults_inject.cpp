@@ -1,10 +1,14 @@
-// scvbench inject: validates a live fault and builds its FaultCommand. Publishing it on the fault
-// command topic is the DDS side's job; until that is wired the command fails after validation.
+// scvbench inject: validates a live fault, builds its FaultCommand and publishes it on the
+// fault-command topic of the bench started by `scvbench up` (found through its state file).
 #include <chrono>
 #include <iostream>
 
 #include "command.hpp"
 #include "scv/faults/fault_cli.hpp"
+#if __has_include("scv/dds/live_bench.hpp")  // the DDS transport exists when scv_dds is configured
+#include "scv/dds/live_bench.hpp"
+#define SCV_LIVE_BENCH 1
+#endif
 
 namespace {
 
@@ -27,9 +31,22 @@ int runInject(const std::vector<std::string>& args) {
     std::cerr << "scvbench inject: " << e.what() << "\n('scvbench inject --help' lists every kind)\n";
     return scv::cli::kExitBadInput;
   }
+#ifdef SCV_LIVE_BENCH
+  try {
+    const scv::dds::LiveBenchState bench = scv::dds::readLiveState();
+    if (!scv::dds::publishFaultCommand(cmd, bench, std::cerr)) return scv::cli::kExitFailed;
+  } catch (const std::exception& e) {
+    std::cerr << "scvbench inject: valid fault " << scv::faults::describe(cmd.spec)
+              << ", but the bench is not reachable: " << e.what() << "\n";
+    return scv::cli::kExitFailed;
+  }
+  std::cout << cmd.spec.id << "\n";  // the fault id, for `scvbench clear ID`
+  return scv::cli::kExitOk;
+#else
   std::cerr << "scvbench inject: valid fault " << scv::faults::describe(cmd.spec)
-            << ", but the bench is not reachable: the fault command topic is not wired into scvbench yet\n";
+            << ", but this scvbench has no DDS (scv_dds not configured): no bench is reachable\n";
   return scv::cli::kExitFailed;
+#endif
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "scv/dds/periodic_timer.hpp"
+#include "scv/faults/hil_adapters.hpp"
 #ifdef SCV_WITH_CAN
 #include <fstream>
 
@@ -20,7 +21,18 @@ ActuatorGatewayService::ActuatorGatewayService(ServiceNode& node, const ServiceC
       ticks_(ctx.scenario.ticks()),
       crash_(ctx.bench, "actuator-gateway"),
       model_(ctx.scenario.actuator, trimInput(ctx.scenario)),
-      held_command_(model_.applied()) {
+      held_command_(model_.applied()),
+      nominal_actuator_(ctx.scenario.actuator),
+      faults_(node.participant(), "actuator-gateway", ctx.scenario),
+      actuator_faults_(faults_.scheduled(), ctx.scenario.seed),
+      watchdog_([&] {
+        scv::faults::CommandWatchdogConfig w;
+        w.period_s = ctx.scenario.control_period_s;
+        w.mode = scv::faults::FailSafeMode::kHold;
+        const auto trim = trimInput(ctx.scenario);
+        w.trim_rad = {trim[0], trim[1]};
+        return w;
+      }()) {
 #ifdef SCV_WITH_CAN
   // CAN (wired by the CAN issue): validate can: (bad keys -> ConfigError, exit 2), open the link and
   // DIR/can.log. A missing interface is not an error here: the link reports it and keeps retrying.
@@ -53,8 +65,19 @@ scv::hil::ActuatorOutput ActuatorGatewayService::applyCommand(double t, const sc
 #ifdef SCV_WITH_CAN
   if (can_link_) return applyOverCan(t, commanded);  // CAN (wired by the CAN issue)
 #endif
-  (void)t;
-  return model_.step(tick_period_s_, commanded);
+  return scv::faults::stepWithFaults(actuator_faults_, model_, nominal_actuator_, t, tick_period_s_, commanded);
+}
+
+void ActuatorGatewayService::tick(long k, double t, const ControlCommand* cmd) {
+  faults_.dispatch(t, k, {&actuator_faults_});
+  faults_.advance(t, k, {&actuator_faults_});
+  if (cmd) watchdog_.onCommand(t, cmd->header().t_s(), {cmd->delta_f_rad(), cmd->delta_c_rad()});
+  const scv::faults::WatchdogOutput w = watchdog_.update(t);
+  if (w.detection) faults_.publish(*w.detection, k);
+  held_command_ = scv::hil::Vec2(w.u[0], w.u[1]);
+  const scv::hil::ActuatorOutput out = applyCommand(t, held_command_);
+  for (const auto& d : tracking_.update(t, w.u, {out.applied[0], out.applied[1]})) faults_.publish(d, k);
+  publish(k, t, out);
 }
 
 #ifdef SCV_WITH_CAN
@@ -116,6 +139,7 @@ void ActuatorGatewayService::publish(long tick, double t, const scv::hil::Actuat
 int ActuatorGatewayService::Run() {
   command_sub_->waitMatched(1, std::chrono::seconds(30));
   actuator_pub_->waitMatched(2, std::chrono::seconds(30));  // plant + recorder
+  faults_.waitMatched();
   node_.setState(ServiceState::kReady);
   const int rc = mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
 #ifdef SCV_WITH_CAN
@@ -131,7 +155,7 @@ int ActuatorGatewayService::runLockstep() {
     node_.setState(ServiceState::kRunning);
     crash_.atTick(k);
     const double t = tickTime(k, tick_period_s_);
-    publish(k, t, applyCommand(t, scv::hil::Vec2(cmd->delta_f_rad(), cmd->delta_c_rad())));
+    tick(k, t, &*cmd);
     node_.ackTick(k, t);
     node_.setProgress(steps_, 0, 0.0, t);
   }
@@ -150,9 +174,9 @@ int ActuatorGatewayService::runRealtime() {
     if (k >= ticks_) break;
     node_.logPeriod(k, timer.wakeLatencyNs(), timer.lastIntervalNs(), timer.deadlineMisses() > misses_before);
     crash_.atTick(k);
-    if (auto c = command_sub_->takeLatest()) held_command_ = scv::hil::Vec2(c->delta_f_rad(), c->delta_c_rad());
+    const auto c = command_sub_->takeLatest();
     const double t = tickTime(k, tick_period_s_);
-    publish(k, t, applyCommand(t, held_command_));
+    tick(k, t, c ? &*c : nullptr);
     node_.setProgress(steps_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, t);
   }
   node_.setProgress(steps_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(ticks_, tick_period_s_));

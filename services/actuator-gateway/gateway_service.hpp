@@ -10,7 +10,9 @@
 // the model. See applyCommand() — the only place that needs to change.
 #include <memory>
 
+#include "../common/service_faults.hpp"
 #include "../common/service_setup.hpp"
+#include "scv/faults/detectors.hpp"
 #include "scv/dds/participant.hpp"
 #include "scv/dds/service_node.hpp"
 #include "scv/hil/actuator_model.hpp"
@@ -57,6 +59,15 @@ class ActuatorGatewayService {
   // the actuator model
   scv::hil::ActuatorModel model_;
   scv::hil::Vec2 held_command_;
+  scv::hil::ActuatorConfig nominal_actuator_;
+  // faults (docs/faults.md): actuator faults on the model, the command watchdog (fail-safe hold or
+  // trim when commands stop for two control periods) and the tracking monitor
+  ServiceFaults faults_;
+  scv::faults::ActuatorFaultApplier actuator_faults_;
+  scv::faults::CommandWatchdog watchdog_;
+  scv::faults::ActuatorTrackingMonitor tracking_;
+  // One gateway tick: the commands received (none: nullptr), watchdog, faults, model, publish.
+  void tick(long k, double t, const scv::dds::ControlCommand* cmd);
   // perf counters
   uint64_t steps_ = 0;
 };

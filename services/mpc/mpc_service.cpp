@@ -1,6 +1,7 @@
 #include "mpc_service.hpp"
 
 #include <cmath>
+#include <thread>
 
 #include "scv/dds/periodic_timer.hpp"
 #include "scv/hil/sensor_emulator.hpp"
@@ -16,7 +17,9 @@ MpcService::MpcService(ServiceNode& node, const ServiceContext& ctx)
       decimation_(ctx.scenario.sensor_decimation),
       ticks_(ctx.scenario.ticks()),
       crash_(ctx.bench, "mpc"),
-      reference_(ctx.scenario.reference) {
+      reference_(ctx.scenario.reference),
+      faults_(node.participant(), "mpc", ctx.scenario),
+      compute_faults_(faults_.scheduled()) {
   const auto design = scv::hil::controllerContext(ctx.scenario);
   controller_ = scv::control::makeController(ctx.scenario.controllerName(), ctx.scenario.mpc, design);
   controller_->reset();
@@ -29,17 +32,26 @@ MpcService::MpcService(ServiceNode& node, const ServiceContext& ctx)
 }
 
 void MpcService::control(long tick, double t, long step, const SensorSample* sample) {
+  faults_.dispatch(t, tick, {&compute_faults_});
+  faults_.advance(t, tick, {&compute_faults_});
+  const scv::faults::SampleVerdict v =
+      sample ? validator_.onSample(t, sample->header().t_s(), sample->value(), sample->valid()) : validator_.onNoSample(t);
+  if (v.detection) faults_.publish(*v.detection, tick);
+  last_step_ = step;
+  if (!v.usable()) {  // no estimate to compute with: the last command is held
+    last_.status = scv::control::ControllerStatus::kInvalidInput;
+    last_.solve_time_ms = 0.0;
+    return;
+  }
   scv::control::ControlInput in;
   in.step = step;
   in.t = t;
-  scv::hil::SensorReading r;
-  r.t = sample->header().t_s();
-  r.value = sample->value();
-  r.valid = sample->valid();
-  in.x = scv::hil::stateFromReading(r);
+  in.x = scv::hil::Vec4(v.x[0], v.x[1], v.x[2], v.x[3]);
   in.x_ref = reference_.at(t);
   last_ = controller_->step(in);
-  last_step_ = step;
+  // compute.delay: the step takes that much longer (wall clock; in real time it can miss its deadline)
+  if (const double extra = compute_faults_.extraDelay_s(t); extra > 0.0)
+    std::this_thread::sleep_for(std::chrono::duration<double>(extra));
   ++steps_;
 }
 
@@ -63,6 +75,7 @@ void MpcService::publish(long tick, double t, bool computed, bool deadline_misse
 int MpcService::Run() {
   sensor_sub_->waitMatched(1, std::chrono::seconds(30));
   command_pub_->waitMatched(2, std::chrono::seconds(30));  // gateway + recorder
+  faults_.waitMatched();
   node_.setState(ServiceState::kReady);
   return mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
 }
@@ -96,9 +109,11 @@ int MpcService::runRealtime() {
     if (j >= steps) break;
     crash_.atTick(j * decimation_);
     const double t = j * control_period_s_;
-    if (auto s = sensor_sub_->takeLatest()) last = s;
+    auto fresh = sensor_sub_->takeLatest();
+    if (fresh) last = fresh;
     const bool computed = last.has_value();  // nothing to control on before the first sample
-    if (computed) control(j * decimation_, t, j, &*last);
+    // a period without a new sample counts towards the validator's hold time
+    if (computed) control(j * decimation_, t, j, fresh ? &*fresh : nullptr);
     const bool missed = monotonicNowNs() > timer.startOf(j + 1);
     if (missed) ++deadline_misses_;
     publish(j * decimation_, t, computed, missed);

@@ -7,7 +7,9 @@
 // its deadline is flagged (deadline_missed) and counted.
 #include <memory>
 
+#include "../common/service_faults.hpp"
 #include "../common/service_setup.hpp"
+#include "scv/faults/detectors.hpp"
 #include "scv/control/controller.hpp"
 #include "scv/dds/participant.hpp"
 #include "scv/dds/service_node.hpp"
@@ -43,6 +45,11 @@ class MpcService {
   std::unique_ptr<scv::control::Controller> controller_;
   scv::hil::ReferenceGenerator reference_;
   scv::control::ControlOutput last_;
+  // faults (docs/faults.md): compute delay; every sample through the validator (NaN/out of range
+  // rejected, the last good estimate held for at most hold_max_s, then the command is held)
+  ServiceFaults faults_;
+  scv::faults::ComputeFaultApplier compute_faults_;
+  scv::faults::SampleValidator validator_;
   long last_step_ = -1;
   // perf counters
   uint64_t steps_ = 0;

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "scv/dds/periodic_timer.hpp"
+#include "scv/faults/hil_adapters.hpp"
 
 namespace scv::services {
 using namespace scv::dds;
@@ -21,6 +22,10 @@ PlantService::PlantService(ServiceNode& node, const ServiceContext& ctx)
     throw std::invalid_argument("the bench tick (" + std::to_string(tick_period_s_) +
                                 " s) is not a multiple of the integrator step (" + std::to_string(plant_->dt()) + " s)");
   u_held_ = trimInput(ctx.scenario);
+  faults_ = std::make_unique<ServiceFaults>(node.participant(), "plant", ctx.scenario);
+  plant_faults_ = std::make_unique<scv::faults::PlantFaultApplier>(faults_->scheduled(),
+                                                                    scv::hil::controllerContext(ctx.scenario).V,
+                                                                    ctx.scenario.seed);
   truth_pub_ = node.participant().makeWriter<PlantTruth>();
   actuator_sub_ = node.participant().makeReader<ActuatorState>();
   actuator_sub_->start();
@@ -44,7 +49,10 @@ void PlantService::publishTruth(long tick, double t) {
   if (!truth_pub_->publish(s)) throw DdsError("plant: cannot publish truth of tick " + std::to_string(tick));
 }
 
-void PlantService::integrateTick(const scv::model::Vec2& u) {
+void PlantService::integrateTick(long tick, double t, const scv::model::Vec2& u) {
+  faults_->dispatch(t, tick, {plant_faults_.get()});
+  faults_->advance(t, tick, {plant_faults_.get()});
+  scv::faults::applyPlantFaults(*plant_faults_, *plant_, t, &plant_applied_);
   for (int i = 0; i < substeps_; ++i) plant_->step(u);
 }
 
@@ -52,6 +60,7 @@ int PlantService::Run() {
   // Ready once the actuator state writer (gateway) and the truth readers (sensor + recorder) matched.
   actuator_sub_->waitMatched(1, std::chrono::seconds(30));
   truth_pub_->waitMatched(2, std::chrono::seconds(30));
+  faults_->waitMatched();
   node_.setState(ServiceState::kReady);
   return mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
 }
@@ -66,7 +75,7 @@ int PlantService::runLockstep() {
     publishTruth(k, t);
     auto act = node_.waitForTick(*actuator_sub_, k);
     if (!act) break;
-    integrateTick(scv::model::Vec2(act->delta_f_rad(), act->delta_c_rad()));
+    integrateTick(k, t, scv::model::Vec2(act->delta_f_rad(), act->delta_c_rad()));
     node_.ackTick(k, t);
     ++ticks_done_;
     node_.setProgress(ticks_done_, 0, 0.0, t);
@@ -89,12 +98,12 @@ int PlantService::runRealtime() {
     crash_.atTick(k);
     // Periods lost to a deadline miss still pass in the plant, with the last actuator state held.
     while (plant_tick < k) {
-      integrateTick(u_held_);
+      integrateTick(plant_tick, tickTime(plant_tick, tick_period_s_), u_held_);
       ++plant_tick;
     }
     publishTruth(k, tickTime(k, tick_period_s_));
     if (auto act = actuator_sub_->takeLatest()) u_held_ = scv::model::Vec2(act->delta_f_rad(), act->delta_c_rad());
-    integrateTick(u_held_);
+    integrateTick(k, tickTime(k, tick_period_s_), u_held_);
     ++plant_tick;
     ++ticks_done_;
     node_.setProgress(ticks_done_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(k, tick_period_s_));

@@ -5,6 +5,7 @@
 // publish the truth and integrate one period with the newest actuator state held.
 #include <memory>
 
+#include "../common/service_faults.hpp"
 #include "../common/service_setup.hpp"
 #include "scv/dds/participant.hpp"
 #include "scv/dds/service_node.hpp"
@@ -21,7 +22,8 @@ class PlantService {
   int runLockstep();
   int runRealtime();
   void publishTruth(long tick, double t);
-  void integrateTick(const scv::model::Vec2& u);  // [t, t + tick period] with u held
+  // [t, t + tick period] with u held, the plant faults active at t applied first
+  void integrateTick(long tick, double t, const scv::model::Vec2& u);
 
   scv::dds::ServiceNode& node_;
   // publications
@@ -37,6 +39,10 @@ class PlantService {
   // the model
   std::unique_ptr<scv::model::VehiclePlant> plant_;
   scv::model::Vec2 u_held_;
+  // plant faults (docs/faults.md): cavity radius, speed, external force/moment
+  std::unique_ptr<ServiceFaults> faults_;
+  std::unique_ptr<scv::faults::PlantFaultApplier> plant_faults_;
+  scv::faults::PlantPerturbation plant_applied_;
   // perf counters
   uint64_t ticks_done_ = 0;
   uint64_t deadline_misses_ = 0;

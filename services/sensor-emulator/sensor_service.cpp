@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "scv/dds/periodic_timer.hpp"
+#include "scv/faults/hil_adapters.hpp"
 
 namespace scv::services {
 using namespace scv::dds;
@@ -13,7 +14,10 @@ SensorEmulatorService::SensorEmulatorService(ServiceNode& node, const ServiceCon
       tick_period_s_(ctx.scenario.tickPeriod()),
       ticks_(ctx.scenario.ticks()),
       crash_(ctx.bench, "sensor-emulator"),
-      emulator_(ctx.scenario.sensors, ctx.scenario.seed) {
+      emulator_(ctx.scenario.sensors, ctx.scenario.seed),
+      nominal_sensors_(ctx.scenario.sensors),
+      faults_(node.participant(), "sensor-emulator", ctx.scenario),
+      sensor_faults_(faults_.scheduled(), ctx.scenario.seed) {
   sample_pub_ = node.participant().makeWriter<SensorSample>();
   truth_sub_ = node.participant().makeReader<PlantTruth>();
   truth_sub_->start();
@@ -21,7 +25,9 @@ SensorEmulatorService::SensorEmulatorService(ServiceNode& node, const ServiceCon
 
 void SensorEmulatorService::sampleAndPublish(long tick, double t, const PlantTruth& truth) {
   const scv::hil::Vec4 x(truth.z_m(), truth.w_mps(), truth.theta_rad(), truth.q_radps());
-  const scv::hil::SensorReading r = emulator_.sample(t, x);
+  faults_.dispatch(t, tick, {&sensor_faults_});
+  faults_.advance(t, tick, {&sensor_faults_});
+  const scv::hil::SensorReading r = scv::faults::sampleWithFaults(sensor_faults_, emulator_, nominal_sensors_, t, x);
   SensorSample s;
   s.header().t_s(t);
   s.header().tick(tick);
@@ -34,6 +40,7 @@ void SensorEmulatorService::sampleAndPublish(long tick, double t, const PlantTru
 int SensorEmulatorService::Run() {
   truth_sub_->waitMatched(1, std::chrono::seconds(30));
   sample_pub_->waitMatched(2, std::chrono::seconds(30));  // mpc + recorder
+  faults_.waitMatched();
   node_.setState(ServiceState::kReady);
   return mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
 }

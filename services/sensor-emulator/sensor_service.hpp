@@ -4,6 +4,7 @@
 // sample, in tick order. Real time: every bench tick, the newest truth.
 #include <memory>
 
+#include "../common/service_faults.hpp"
 #include "../common/service_setup.hpp"
 #include "scv/dds/participant.hpp"
 #include "scv/dds/service_node.hpp"
@@ -33,6 +34,10 @@ class SensorEmulatorService {
   CrashSwitch crash_;
   // the emulator
   scv::hil::SensorEmulator emulator_;
+  scv::hil::SensorConfig nominal_sensors_;
+  // sensor faults (docs/faults.md): scheduled from faults:, live from the fault-command topic
+  ServiceFaults faults_;
+  scv::faults::SensorFaultApplier sensor_faults_;
   // perf counters
   uint64_t samples_ = 0;
 };

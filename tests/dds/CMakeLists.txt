@@ -7,10 +7,15 @@ if(TARGET scv_hil)
                 LABELS integration)
   # scvbench and the services are defined after this directory (components services, cli come
   # later), so the build order is added once the whole tree is configured.
+  # Faults wired into the services and the supervisor (tests/dds/test_fault_integration.cpp:
+  # domains 221..229, run dirs under build/test-runs/faults).
+  scv_add_gtest(test_fault_integration SOURCES test_fault_integration.cpp LIBS Threads::Threads
+                LABELS integration)
   function(scv_dds_integration_deps)
     foreach(t scvbench scv-plant scv-sensor-emulator scv-mpc scv-actuator-gateway)
       if(TARGET ${t})
         add_dependencies(test_bench_integration ${t})
+        add_dependencies(test_fault_integration ${t})
       endif()
     endforeach()
   endfunction()

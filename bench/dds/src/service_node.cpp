@@ -35,6 +35,13 @@ ServiceArgs parseServiceArgs(int argc, char** argv) {
       a.run_dir = value();
     else if (opt == "--qos")
       a.qos = value();
+    else if (opt == "--epoch") {
+      std::string v = value();
+      char* end = nullptr;
+      long long e = std::strtoll(v.c_str(), &end, 10);
+      if (v.empty() || *end || e <= 0) throw std::invalid_argument("--epoch must be a positive integer (ns), got '" + v + "'");
+      a.epoch_ns = e;
+    }
     else
       throw std::invalid_argument("unknown option '" + opt + "'");
   }
@@ -96,6 +103,13 @@ std::optional<BenchClock> ServiceNode::waitClock() {
 }
 
 std::optional<BenchClock> ServiceNode::waitStart() {
+  if (args_.epoch_ns > 0) {  // restarted into a running bench: its start sample is long gone
+    BenchClock c;
+    c.header().tick(0);
+    c.phase(static_cast<int>(ClockPhase::kRun));
+    c.epoch_monotonic_ns(args_.epoch_ns);
+    return c;
+  }
   while (auto c = waitClock()) {
     if (c->phase() == static_cast<int>(ClockPhase::kStop)) return c;
     if (c->epoch_monotonic_ns() > 0) return c;

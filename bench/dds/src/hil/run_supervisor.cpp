@@ -8,6 +8,7 @@
 #include <condition_variable>
 #include <csignal>
 #include <ctime>
+#include <set>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -21,11 +22,15 @@
 #include "scv/dds/bench_settings.hpp"
 #include "scv/dds/csv.hpp"
 #include "scv/dds/domain_lease.hpp"
+#include "scv/dds/live_bench.hpp"
 #include "scv/dds/lockstep.hpp"
 #include "scv/dds/participant.hpp"
 #include "scv/dds/periodic_timer.hpp"
 #include "scv/dds/process_group.hpp"
 #include "scv/dds/service_node.hpp"
+#include "scv/faults/appliers.hpp"
+#include "scv/faults/fault_schedule.hpp"
+#include "scv/faults/ledger.hpp"
 #include "scv/hil/metrics.hpp"
 #include "scv/hil/reference.hpp"
 #include "scv/hil/scenario.hpp"
@@ -80,14 +85,24 @@ class Recorder {
     });
     actuator_ = record<ActuatorState>([this](const ActuatorState& a) { arrival(rx_actuator_, a.header().tick()); });
     clock_ = record<BenchClock>({});
-    event_ = record<BenchEvent>({});
-    fault_ = record<FaultCommand>({});
+    // Fault and detection events are kept for the fault ledger (summary.json "faults").
+    event_ = record<BenchEvent>([this](const BenchEvent& e) {
+      std::lock_guard lk(m_);
+      events_.push_back(e);
+    });
+    fault_ = record<FaultCommand>([this](const FaultCommand& c) {
+      std::lock_guard lk(m_);
+      fault_commands_.push_back(c);
+    });
     // Acks are recorded and also queued: the lockstep loop consumes them.
     ack_ = record<TickAck>({}, /*queue=*/true);
     status_ = record<ServiceStatus>(
         [this](const ServiceStatus& s) {
           std::lock_guard lk(m_);
           last_status_[s.service().to_string()] = s;
+          // a heartbeat is proof of life (also of a restarted service, whose new writer is not
+          // the one whose liveliness was lost)
+          lost_since_.erase(s.service().to_string());
         },
         false, [this](int alive_change, int not_alive_change, const Reader<ServiceStatus>::Handle& h) {
           std::lock_guard lk(m_);
@@ -106,6 +121,17 @@ class Recorder {
   std::vector<ControlCommand> commands() {
     std::lock_guard lk(m_);
     return commands_;
+  }
+  // Live fault commands received since the last call (the supervisor applies the process faults).
+  std::vector<FaultCommand> takeFaultCommands() {
+    std::lock_guard lk(m_);
+    std::vector<FaultCommand> r;
+    r.swap(fault_commands_);
+    return r;
+  }
+  std::vector<BenchEvent> events() {
+    std::lock_guard lk(m_);
+    return events_;
   }
   std::map<std::string, ServiceStatus> lastStatus() {
     std::lock_guard lk(m_);
@@ -219,6 +245,8 @@ class Recorder {
   std::unique_ptr<CsvFile> timing_;
   std::vector<PlantTruth> truths_;
   std::vector<ControlCommand> commands_;
+  std::vector<BenchEvent> events_;
+  std::vector<FaultCommand> fault_commands_;
   std::map<std::string, ServiceStatus> last_status_;
   std::map<Reader<ServiceStatus>::Handle, std::string> writer_service_;
   std::map<std::string, Clock::time_point> lost_since_;
@@ -295,6 +323,30 @@ scv::hil::RunSummary computeSummary(const scv::hil::Scenario& s, Mode mode, std:
   return metrics.summary();
 }
 
+// summary.json "faults": every fault and detection bench event into one FaultLedger. Events from
+// different services arrive in any order; they are replayed in bench-time order, and at equal
+// times injections before detections before removals (a fault detected at the tick it was injected
+// or cleared is attributed to it).
+scv::common::Json faultLedgerJson(std::vector<BenchEvent> events) {
+  auto rank = [](const BenchEvent& e) {
+    const std::string k = e.kind().to_string();
+    return k == "fault_injected" ? 0 : k == "fault_detected" ? 1 : 2;
+  };
+  std::stable_sort(events.begin(), events.end(), [&](const BenchEvent& a, const BenchEvent& b) {
+    if (a.header().t_s() != b.header().t_s()) return a.header().t_s() < b.header().t_s();
+    return rank(a) < rank(b);
+  });
+  scv::faults::FaultLedger ledger;
+  for (const auto& e : events) {
+    try {
+      ledger.onBenchEvent(e.kind().to_string(), e.text().to_string(), e.header().t_s());
+    } catch (const std::exception&) {
+      // a malformed fault event text (not written by scv_faults) is left out of the ledger
+    }
+  }
+  return ledger.toJson();
+}
+
 struct Outcome {
   int code = 0;
   std::string error;
@@ -322,11 +374,21 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
   scv::hil::Scenario scenario;
   BenchSettings bench;
   Mode mode = Mode::kLockstep;
+  std::vector<scv::faults::FaultSpec> fault_specs;
   try {
     std::vector<std::string> sets = opt.sets;
     if (opt.mode) sets.push_back("mode=" + *opt.mode);
     scenario = scv::hil::loadScenario(opt.scenario, sets);
     bench = readBenchSettings(scenario);
+    // Validated before anything starts: an unknown kind, target or parameter is bad input (exit 2)
+    // naming file, key and line and listing the valid names.
+    fault_specs = scv::faults::parseFaults(scenario.faults, scenario.file);
+    if (parseMode(scenario.mode) == Mode::kLockstep)
+      for (size_t i = 0; i < fault_specs.size(); ++i)
+        if (scv::faults::classOf(fault_specs[i]) == scv::faults::FaultClass::kProcess)
+          throw scv::common::ConfigError(scenario.file, "faults[" + std::to_string(i) + "].kind", 0,
+                                         fault_specs[i].kind + " needs mode: realtime (in lockstep every tick waits "
+                                         "for every service: a killed or paused one would stop the bench)");
     mode = parseMode(scenario.mode);
   } catch (const scv::common::ConfigError& e) {
     log << "scvbench run: " << e.what() << "\n";
@@ -381,6 +443,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
   std::map<std::string, ServiceStatus> final_status;
   std::vector<PlantTruth> truths;
   std::vector<ControlCommand> commands;
+  std::vector<BenchEvent> bench_events;
   std::vector<std::pair<std::string, uint64_t>> rows;
   {
     Participant participant(domain, "supervisor", qos);
@@ -398,24 +461,28 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
     };
 
     ProcessGroup services;
+    bool stop_is_normal = false;  // `up` ended by SIGINT/SIGTERM
+    // Process faults (real time only): services killed or paused on purpose are not failures.
+    std::set<std::string> killed_by_fault, down_by_fault;
     auto checkServices = [&](bool stopping) {
-      for (const auto& e : services.poll())
+      for (const auto& e : services.poll()) {
+        if (killed_by_fault.erase(e.name) && !e.exited) continue;  // the process fault's own SIGKILL/SIGTERM
         if (!stopping || !e.ok()) outcome.fail(1, "service " + e.name + " " + e.describe());
+      }
       for (const auto& s : rec.lostFor(std::chrono::duration_cast<Clock::duration>(
                std::chrono::duration<double>(bench.liveliness_timeout_s))))
-        if (!stopping) outcome.fail(1, "service " + s + " lost DDS liveliness (hung or killed)");
-      if (shutdownRequested()) outcome.fail(1, "interrupted");
+        if (!stopping && !down_by_fault.count(s)) outcome.fail(1, "service " + s + " lost DDS liveliness (hung or killed)");
+      if (shutdownRequested() && !stop_is_normal) outcome.fail(1, "interrupted");
       return outcome.code == 0;
     };
 
+    auto serviceArgv = [&](const std::string& name) -> std::vector<std::string> {
+      return {(fs::path(opt.bin_dir) / ("scv-" + name)).string(), "--scenario", resolved_path.string(), "--domain",
+              std::to_string(domain), "--mode", toString(mode), "--run-dir", dir.string(), "--qos", qos};
+    };
     try {
-      for (const char* name : kServiceNames) {
-        services.spawn(name,
-                       {(fs::path(opt.bin_dir) / (std::string("scv-") + name)).string(), "--scenario",
-                        resolved_path.string(), "--domain", std::to_string(domain), "--mode", toString(mode),
-                        "--run-dir", dir.string(), "--qos", qos},
-                       (dir / "logs" / (std::string(name) + ".log")).string());
-      }
+      for (const char* name : kServiceNames)
+        services.spawn(name, serviceArgv(name), (dir / "logs" / (std::string(name) + ".log")).string());
     } catch (const std::exception& e) {
       outcome.fail(1, e.what());
     }
@@ -501,12 +568,82 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
         c.epoch_monotonic_ns(epoch);
         clock->publish(c);
         const int64_t end = epoch + static_cast<int64_t>(n_ticks * dt * 1e9) + 100'000'000;
+        if (opt.until_stopped) {
+          LiveBenchState st;
+          st.pid = ::getpid();
+          st.domain = domain;
+          st.run_dir = dir.string();
+          st.scenario = opt.scenario;
+          st.qos = qos;
+          try {
+            writeLiveState(st);
+            log << "scvbench up: bench running (DDS domain " << domain << "); state in " << liveStatePath()
+                << "; stop with Ctrl-C or 'scvbench down'\n";
+          } catch (const std::exception& e) {
+            outcome.fail(1, e.what());
+          }
+        }
+        scv::faults::ProcessFaultApplier process_faults(fault_specs);
+        int restarts = 0;
         while (checkServices(false) && monotonicNowNs() < end) {
+          if (opt.until_stopped && shutdownRequested()) {
+            stop_is_normal = true;
+            break;
+          }
+          // process faults: scheduled ones and live ones from the fault-command topic
+          const double t_bench = std::max(0.0, (monotonicNowNs() - epoch) * 1e-9);
+          for (const auto& c : rec.takeFaultCommands()) {
+            scv::faults::FaultCommand cmd;
+            cmd.action = c.action() == 1 ? scv::faults::FaultCommand::Action::kClear
+                                         : scv::faults::FaultCommand::Action::kInject;
+            cmd.spec.id = c.id().to_string();
+            cmd.spec.kind = c.kind().to_string();
+            cmd.spec.target = c.target().to_string();
+            cmd.spec.start_s = c.start_s();
+            cmd.spec.duration_s = scv::faults::durationFromIdl(c.duration_s());
+            try {
+              std::vector<std::pair<std::string, std::string>> kv;
+              for (const auto& p : c.params()) kv.emplace_back(p.key().to_string(), p.value().to_string());
+              cmd.spec.params = scv::faults::paramsFromKeyValues(kv);
+              process_faults.handle(cmd, t_bench);
+            } catch (const std::exception&) {
+              // not a process fault the supervisor could apply; the services report their own
+            }
+          }
+          std::vector<scv::faults::FaultEvent> pev;
+          for (const auto& a : process_faults.step(t_bench, &pev)) {
+            using scv::faults::ProcessAction;
+            if (a.action == ProcessAction::kKill) {
+              killed_by_fault.insert(a.service);
+              down_by_fault.insert(a.service);
+              services.signal(a.service, a.signal ? a.signal : SIGKILL);
+            } else if (a.action == ProcessAction::kPause) {
+              down_by_fault.insert(a.service);
+              services.signal(a.service, SIGSTOP);
+            } else if (a.action == ProcessAction::kResume) {
+              services.signal(a.service, SIGCONT);
+              down_by_fault.erase(a.service);
+            } else if (a.action == ProcessAction::kRestart) {
+              // a new process joins the running bench on the common epoch (it missed the start sample)
+              std::vector<std::string> argv = serviceArgv(a.service);
+              argv.insert(argv.end(), {"--epoch", std::to_string(epoch)});
+              try {
+                services.spawn(a.service, argv,
+                               (dir / "logs" / (a.service + ".restart" + std::to_string(++restarts) + ".log")).string());
+              } catch (const std::exception& e) {
+                outcome.fail(1, "cannot restart " + a.service + ": " + e.what());
+              }
+              down_by_fault.erase(a.service);
+            }
+          }
+          for (const auto& e : pev) event(0, e.benchKind(), e.benchText(), e.t_s);
           const double t = std::max(0.0, (monotonicNowNs() - epoch) * 1e-9);
           progress(std::min(t, scenario.duration_s), false);
           notify.waitFor(std::chrono::milliseconds(20));
         }
-        if (outcome.code == 0) ticks_done = n_ticks;
+        if (opt.until_stopped) removeLiveState(::getpid());
+        if (outcome.code == 0)
+          ticks_done = std::clamp<int64_t>(static_cast<int64_t>((monotonicNowNs() - epoch) * 1e-9 / dt), 0, n_ticks);
       }
       result.loop_wall_s = std::chrono::duration<double>(Clock::now() - loop0).count();
       progress(tickTime(ticks_done, dt), true);
@@ -517,6 +654,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
     }
 
     // ---- stop: tell the services, give them the grace period, then SIGTERM/SIGKILL what is left
+    for (const auto& s : down_by_fault) services.signal(s, SIGCONT);  // a paused one must hear the stop
     {
       BenchClock c;
       c.header().t_s(tickTime(ticks_done, dt));
@@ -539,6 +677,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
     final_status = rec.lastStatus();
     truths = rec.truths();
     commands = rec.commands();
+    bench_events = rec.events();
     rows = rec.rowCounts();
   }  // recorder, participant and CSV files closed here (everything flushed)
 
@@ -576,6 +715,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
     scv::common::Json rec_rows = scv::common::Json::object();
     for (const auto& [file, n] : rows) rec_rows.set(file, static_cast<unsigned long long>(n));
     j.set("recorded_rows", rec_rows);
+    j.set("faults", faultLedgerJson(bench_events));
     j.set("config", scv::hil::yamlToJson(scenario.resolved));
     scv::common::writeJsonFile((dir / "summary.json").string(), j);
   } catch (const std::exception& e) {

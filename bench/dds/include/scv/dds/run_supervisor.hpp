@@ -31,6 +31,9 @@ struct RunOptions {
   std::string bin_dir;                // where scv-plant etc. are
   std::string qos;                    // QoS XML; empty: defaultQosFile()
   bool progress = true;               // progress line on stderr
+  // `scvbench up`: real time until SIGINT/SIGTERM (or the scenario's duration), which then is a
+  // normal end (exit 0); the live state file (scv/dds/live_bench.hpp) names the bench meanwhile.
+  bool until_stopped = false;
 };
 
 struct RunResult {

@@ -28,6 +28,9 @@ struct ServiceArgs {
   Mode mode = Mode::kLockstep;
   std::string run_dir = ".";
   std::string qos = defaultQosFile();
+  // --epoch NS (real time, a service restarted by a process fault): the run's common epoch
+  // (CLOCK_MONOTONIC ns), so it joins the running bench without the start sample it missed.
+  int64_t epoch_ns = 0;
 };
 // Throws std::invalid_argument naming the bad or missing option.
 ServiceArgs parseServiceArgs(int argc, char** argv);

@@ -1,0 +1,51 @@
+// scvbench down: stops the bench started by `scvbench up` (SIGTERM to it; it stops its services,
+// writes summary.json and removes the state file) and waits for it to end.
+#include <signal.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+#include <iostream>
+#include <thread>
+
+#include "command.hpp"
+#include "scv/dds/live_bench.hpp"
+
+namespace {
+
+// Alive and not a zombie (a zombie has ended; its parent has not reaped it yet).
+bool running(pid_t pid) {
+  if (::kill(pid, 0) != 0) return false;
+  std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str().find(") Z ") == std::string::npos;
+}
+
+int downCommand(const std::vector<std::string>& args) {
+  if (!args.empty()) {
+    std::cerr << "usage: scvbench down   (stops the bench started by 'scvbench up')\n";
+    return (args[0] == "--help" || args[0] == "-h") ? scv::cli::kExitOk : scv::cli::kExitBadInput;
+  }
+  scv::dds::LiveBenchState s;
+  try {
+    s = scv::dds::readLiveState();
+  } catch (const std::runtime_error& e) {
+    std::cerr << "scvbench down: " << e.what() << "\n";
+    return scv::cli::kExitFailed;
+  }
+  ::kill(s.pid, SIGTERM);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (running(s.pid) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  if (running(s.pid)) {
+    std::cerr << "scvbench down: process " << s.pid << " did not stop within 20 s\n";
+    return scv::cli::kExitFailed;
+  }
+  std::cout << s.run_dir << "\n";
+  return scv::cli::kExitOk;
+}
+
+}  // namespace
+
+SCV_REGISTER_COMMAND("down", "stops the bench started by scvbench up", &downCommand);

@@ -1,0 +1,410 @@
+// Integration tests of the fault wiring: `scvbench run` with the four service processes and faults
+// from the scenario's faults: list (docs/faults.md). Each test has its own DDS domain (221..229) and
+// run directory under the build tree; runs are short lockstep runs of step.yaml.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <thread>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kBin = SCV_BIN_DIR;
+const fs::path kScenarios = fs::path(SCV_CONFIG_DIR) / "scenarios";
+const fs::path kOutRoot = fs::path(SCV_BIN_DIR).parent_path() / "test-runs" / "faults";
+
+std::string readFile(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+fs::path freshDir(const std::string& name) {
+  fs::path d = kOutRoot / name;
+  fs::remove_all(d);
+  fs::create_directories(d.parent_path());
+  return d;
+}
+
+// step.yaml with a faults: list appended (step.yaml has none).
+fs::path scenarioWithFaults(const std::string& name, const std::string& faults_yaml) {
+  fs::create_directories(kOutRoot);
+  const fs::path p = kOutRoot / (name + ".yaml");
+  std::ofstream(p) << readFile(kScenarios / "step.yaml") << "\nfaults:\n" << faults_yaml;
+  return p;
+}
+
+struct Proc {
+  int code = -1;
+  std::string err;
+};
+
+pid_t startScvbench(const std::vector<std::string>& args, const fs::path& err_file, const fs::path& out_file = {}) {
+  pid_t pid = fork();
+  if (pid == 0) {
+    FILE* f = std::fopen(err_file.c_str(), "w");
+    if (f) dup2(fileno(f), STDERR_FILENO);
+    if (!out_file.empty())
+      if (FILE* o = std::fopen(out_file.c_str(), "w")) dup2(fileno(o), STDOUT_FILENO);
+    std::vector<std::string> all = {(kBin / "scvbench").string()};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int waitExit(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+Proc scvbench(const std::vector<std::string>& args, const fs::path& err_file, std::string* out = nullptr) {
+  const fs::path out_file = err_file.string() + ".out";
+  Proc p;
+  p.code = waitExit(startScvbench(args, err_file, out_file));
+  p.err = readFile(err_file);
+  if (out) *out = readFile(out_file);
+  return p;
+}
+
+Proc run(const fs::path& scenario, const fs::path& out, int domain, std::vector<std::string> extra = {}) {
+  std::vector<std::string> args = {"run", scenario.string(), "--out", out.string(), "--domain", std::to_string(domain),
+                                   "--quiet"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return scvbench(args, out.string() + ".err");
+}
+
+std::vector<std::vector<std::string>> readCsv(const fs::path& p) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream f(p);
+  std::string line;
+  while (std::getline(f, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+size_t column(const std::vector<std::string>& header, const std::string& name) {
+  for (size_t i = 0; i < header.size(); ++i)
+    if (header[i] == name) return i;
+  ADD_FAILURE() << "no column " << name;
+  return 0;
+}
+
+double num(const std::string& s) {
+  double v = 0;
+  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  EXPECT_EQ(r.ec, std::errc()) << s;
+  return v;
+}
+
+// The summary's entry of fault `id` in "faults" (text from its "id" to the next entry), and a field
+// of it ("null", a number, or the start of an array).
+std::string faultEntry(const std::string& summary, const std::string& id) {
+  const auto faults = summary.find("\"faults\":");
+  if (faults == std::string::npos) return "";
+  const auto pos = summary.find("\"id\": \"" + id + "\"", faults);
+  if (pos == std::string::npos) return "";
+  const auto next = summary.find("\"id\": \"", pos + 1);
+  return summary.substr(pos, next == std::string::npos ? std::string::npos : next - pos);
+}
+std::string field(const std::string& entry, const std::string& key) {
+  auto pos = entry.find("\"" + key + "\":");
+  if (pos == std::string::npos) return "<missing>";
+  pos = entry.find(':', pos) + 1;
+  while (entry[pos] == ' ' || entry[pos] == '\n') ++pos;
+  if (entry[pos] == '[') return entry.substr(pos, entry.find(']', pos) - pos + 1);
+  return entry.substr(pos, entry.find_first_of(",\n}", pos) - pos);
+}
+
+// Rows of a recorded topic whose t_s is in [from, to).
+std::vector<std::vector<std::string>> rowsIn(const std::vector<std::vector<std::string>>& csv, double from, double to) {
+  std::vector<std::vector<std::string>> r;
+  const size_t tc = column(csv[0], "t_s");
+  for (size_t i = 1; i < csv.size(); ++i) {
+    const double t = num(csv[i][tc]);
+    if (t >= from - 1e-9 && t < to - 1e-9) r.push_back(csv[i]);
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST(FaultRunInput, UnknownKindTargetOrParameterExitsTwoListingTheValidNames) {
+  auto p = scenarioWithFaults("bad-kind", "  - {kind: sensor.wobble, target: z}\n");
+  auto r = run(p, kOutRoot / "bad-kind-out", 221);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find(p.string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("faults[0].kind"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("sensor.bias"), std::string::npos) << r.err;  // the valid kinds are listed
+  EXPECT_FALSE(fs::exists(kOutRoot / "bad-kind-out" / "plant_truth.csv")) << "rejected before anything started";
+
+  p = scenarioWithFaults("bad-target", "  - {kind: sensor.bias, target: depth}\n");
+  r = run(p, kOutRoot / "bad-target-out", 221);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("faults[0].target"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("theta"), std::string::npos) << r.err;
+
+  p = scenarioWithFaults("bad-param", "  - {kind: comm.drop, target: command, params: {prob: 0.5}}\n");
+  r = run(p, kOutRoot / "bad-param-out", 221);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("faults[0].params.prob"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("probability"), std::string::npos) << r.err;
+}
+
+// Sensor class: three NaN samples of theta. The mpc rejects them (detected at the first), holds its
+// last good estimate, keeps computing finite commands, and the step still settles.
+TEST(FaultLoop, SensorNanIsRejectedHeldAndReportedInTheSummary) {
+  auto p = scenarioWithFaults("sensor-nan", "  - {id: nan-theta, kind: sensor.nan, target: theta, start_s: 0.4, "
+                                            "duration_s: 0.024}\n");
+  const fs::path d = freshDir("sensor-nan");
+  auto r = run(p, d, 222);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string summary = readFile(d / "summary.json");
+  const std::string e = faultEntry(summary, "nan-theta");
+  ASSERT_FALSE(e.empty()) << summary;
+  EXPECT_EQ(field(e, "kind"), "\"sensor.nan\"");
+  EXPECT_EQ(field(e, "target"), "\"theta\"");
+  EXPECT_NEAR(num(field(e, "injected_at_s")), 0.4, 1e-9);
+  EXPECT_NEAR(num(field(e, "cleared_at_s")), 0.424, 1e-9);
+  EXPECT_NEAR(num(field(e, "detected_at_s")), 0.4, 1e-9);
+  EXPECT_NE(field(e, "reacted").find("mpc: sample rejected (nan on theta)"), std::string::npos) << e;
+
+  // effect: the emulator published NaN theta for exactly the three ticks, the mpc's commands
+  // stayed finite, and the depth still settles at 1 m
+  auto sensor = readCsv(d / "sensor_sample.csv");
+  const size_t thc = column(sensor[0], "theta_rad");
+  auto during = rowsIn(sensor, 0.4, 0.424);
+  ASSERT_EQ(during.size(), 3u);
+  for (auto& row : during) EXPECT_TRUE(std::isnan(num(row[thc]))) << row[thc];
+  for (auto& row : rowsIn(sensor, 0.424, 1.0)) EXPECT_FALSE(std::isnan(num(row[thc])));
+  auto cmd = readCsv(d / "control_command.csv");
+  const size_t fc = column(cmd[0], "delta_f_rad");
+  for (size_t i = 1; i < cmd.size(); ++i) EXPECT_TRUE(std::isfinite(num(cmd[i][fc]))) << "row " << i;
+  auto truth = readCsv(d / "plant_truth.csv");
+  const size_t zc = column(truth[0], "z_m");
+  EXPECT_NEAR(num(truth.back()[zc]), 1.0, 0.02);
+
+  // every injection, removal and detection is a bench event
+  const std::string events = readFile(d / "bench_event.csv");
+  EXPECT_NE(events.find("fault_injected"), std::string::npos);
+  EXPECT_NE(events.find("fault_cleared"), std::string::npos);
+  EXPECT_NE(events.find("fault_detected"), std::string::npos);
+}
+
+// Determinism: the same scenario and seed, with random sensor faults (spikes on z, noise on theta),
+// give byte-identical recordings, fault events included.
+TEST(FaultLoop, LockstepRecordingsWithRandomFaultsAreByteIdentical) {
+  auto p = scenarioWithFaults("random-faults",
+                              "  - {id: spikes-z, kind: sensor.spikes, target: z, start_s: 0.1, duration_s: 0.4, "
+                              "params: {probability: 0.3, amplitude: 200}}\n"
+                              "  - {id: noise-q, kind: sensor.noise_scale, target: q, start_s: 0.2, duration_s: 0.3}\n");
+  const fs::path a = freshDir("random-a"), b = freshDir("random-b");
+  auto ra = run(p, a, 223, {"--set", "duration_s=0.6", "--set", "sensors.q.noise_std=0.01"});
+  ASSERT_EQ(ra.code, 0) << ra.err;
+  auto rb = run(p, b, 224, {"--set", "duration_s=0.6", "--set", "sensors.q.noise_std=0.01"});
+  ASSERT_EQ(rb.code, 0) << rb.err;
+  for (const char* f : {"plant_truth.csv", "sensor_sample.csv", "control_command.csv", "actuator_state.csv",
+                        "bench_event.csv"}) {
+    EXPECT_FALSE(readFile(a / f).empty()) << f;
+    EXPECT_TRUE(readFile(a / f) == readFile(b / f)) << f << " differs between two lockstep runs";
+  }
+  // the spikes (200 m, outside the validator's bounds) were rejected, so the spike fault is detected
+  const std::string e = faultEntry(readFile(a / "summary.json"), "spikes-z");
+  ASSERT_FALSE(e.empty());
+  EXPECT_NE(field(e, "detected_at_s"), "null") << e;
+}
+
+// Actuator class: the fin jams at 0 rad (trim 0.099 rad) for 0.2 s. The applied fin angle is 0
+// during the fault and follows the command again afterwards; the gateway's tracking monitor
+// reports it (|commanded - applied| > 0.01 rad for 0.05 s).
+TEST(FaultLoop, StuckFinHoldsItsAngleAndTheTrackingMonitorReportsIt) {
+  auto p = scenarioWithFaults("fin-stuck", "  - {id: fin-stuck, kind: actuator.stuck, target: fin, start_s: 0.3, "
+                                           "duration_s: 0.2, params: {angle_rad: 0.0}}\n");
+  const fs::path d = freshDir("fin-stuck");
+  auto r = run(p, d, 225, {"--set", "duration_s=0.8"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto act = readCsv(d / "actuator_state.csv");
+  auto cmd = readCsv(d / "control_command.csv");
+  const size_t af = column(act[0], "delta_f_rad"), cf = column(cmd[0], "delta_f_rad");
+  const auto during = rowsIn(act, 0.3, 0.5);
+  ASSERT_EQ(during.size(), 25u);
+  for (auto& row : during) EXPECT_EQ(num(row[af]), 0.0);
+  // after the fault the ideal actuator applies the command of the same tick again
+  const auto act_after = rowsIn(act, 0.5, 0.8), cmd_after = rowsIn(cmd, 0.5, 0.8);
+  ASSERT_EQ(act_after.size(), cmd_after.size());
+  for (size_t i = 0; i < act_after.size(); ++i) EXPECT_EQ(num(act_after[i][af]), num(cmd_after[i][cf]));
+  const std::string e = faultEntry(readFile(d / "summary.json"), "fin-stuck");
+  ASSERT_FALSE(e.empty());
+  ASSERT_NE(field(e, "detected_at_s"), "null") << e;
+  const double det = num(field(e, "detected_at_s"));
+  EXPECT_GE(det, 0.3 + 0.05 - 1e-9);
+  EXPECT_LE(det, 0.3 + 0.05 + 0.016 + 1e-9);  // persist time plus at most two ticks
+  EXPECT_NE(field(e, "reacted").find("gateway"), std::string::npos) << e;
+}
+
+// Plant class: a 500 N force pulse for 0.05 s. The truth leaves the nominal trajectory from the
+// pulse on (and not before); no detector covers plant faults yet (the residual monitor is not
+// wired), so only the effect and the ledger's times are asserted.
+TEST(FaultLoop, PlantForcePulseMovesTheTruthAndIsLedgered) {
+  const fs::path nominal = freshDir("plant-nominal"), d = freshDir("plant-pulse");
+  ASSERT_EQ(run(kScenarios / "step.yaml", nominal, 226, {"--set", "duration_s=0.6"}).code, 0);
+  auto p = scenarioWithFaults("plant-pulse", "  - {id: pulse, kind: plant.force_pulse, target: plant, start_s: 0.2, "
+                                             "duration_s: 0.05, params: {force_n: 500, moment_nm: 0}}\n");
+  auto r = run(p, d, 227, {"--set", "duration_s=0.6"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto a = readCsv(nominal / "plant_truth.csv"), b = readCsv(d / "plant_truth.csv");
+  ASSERT_EQ(a.size(), b.size());
+  const size_t tc = column(a[0], "t_s"), wc = column(a[0], "w_mps");
+  double max_diff_after = 0.0;
+  for (size_t i = 1; i < a.size(); ++i) {
+    const double t = num(a[i][tc]);
+    const double diff = std::abs(num(a[i][wc]) - num(b[i][wc]));
+    if (t <= 0.2 + 1e-9) EXPECT_EQ(diff, 0.0) << "t = " << t;  // truth(0.2) is before the pulse acts
+    else max_diff_after = std::max(max_diff_after, diff);
+  }
+  EXPECT_GT(max_diff_after, 1e-4);
+  const std::string e = faultEntry(readFile(d / "summary.json"), "pulse");
+  ASSERT_FALSE(e.empty());
+  EXPECT_NEAR(num(field(e, "injected_at_s")), 0.2, 1e-9);
+  EXPECT_NEAR(num(field(e, "cleared_at_s")), 0.25, 1e-9);
+}
+
+// Live injection: `scvbench up` in the background, `inject` a 0.5 m depth bias, `clear` it,
+// `down`. The bias shows in the published samples exactly between the injection and the removal
+// events, both stamped with bench time, and the summary lists the live fault.
+TEST(LiveFaults, InjectAndClearOnABenchStartedWithUp) {
+  const fs::path state = kOutRoot / "up-state.json";
+  fs::create_directories(kOutRoot);
+  fs::remove(state);
+  ::setenv("SCVBENCH_UP_STATE", state.c_str(), 1);  // inherited by every scvbench below
+  const fs::path d = freshDir("live-up");
+  const pid_t up = startScvbench({"up", (kScenarios / "step.yaml").string(), "--out", d.string(), "--domain", "228"},
+                                 kOutRoot / "live-up.err");
+  for (int i = 0; i < 600 && !fs::exists(state); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(fs::exists(state)) << readFile(kOutRoot / "live-up.err");
+
+  std::string out;
+  auto r = scvbench({"inject", "sensor.bias", "--target", "z", "--id", "live-bias", "offset=0.5"},
+                    kOutRoot / "live-inject.err", &out);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(out, "live-bias\n");
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  r = scvbench({"clear", "live-bias"}, kOutRoot / "live-clear.err");
+  EXPECT_EQ(r.code, 0) << r.err;
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  r = scvbench({"down"}, kOutRoot / "live-down.err");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(waitExit(up), 0) << readFile(kOutRoot / "live-up.err");
+  EXPECT_FALSE(fs::exists(state)) << "up removes its state file";
+  ::unsetenv("SCVBENCH_UP_STATE");
+
+  const std::string summary = readFile(d / "summary.json");
+  const std::string e = faultEntry(summary, "live-bias");
+  ASSERT_FALSE(e.empty()) << summary;
+  EXPECT_EQ(field(e, "origin"), "\"live\"");
+  ASSERT_NE(field(e, "cleared_at_s"), "null") << e;
+  const double t_in = num(field(e, "injected_at_s")), t_out = num(field(e, "cleared_at_s"));
+  EXPECT_GT(t_in, 0.0);
+  EXPECT_NEAR(t_out - t_in, 0.6, 0.3);  // the pause between inject and clear, give or take the DDS hops
+
+  // each sample carries the bias exactly while the fault is active: sample z - newest truth z
+  auto truth = readCsv(d / "plant_truth.csv"), sensor = readCsv(d / "sensor_sample.csv");
+  const size_t tt = column(truth[0], "t_s"), tz = column(truth[0], "z_m");
+  const size_t st = column(sensor[0], "t_s"), sz = column(sensor[0], "z_m");
+  size_t ti = 1, biased = 0;
+  for (size_t i = 1; i < sensor.size(); ++i) {
+    const double t = num(sensor[i][st]);
+    while (ti + 1 < truth.size() && num(truth[ti + 1][tt]) <= t + 1e-9) ++ti;
+    const double diff = num(sensor[i][sz]) - num(truth[ti][tz]);
+    const bool active = t >= t_in - 1e-9 && t < t_out - 1e-9;
+    if (active) ++biased;
+    EXPECT_NEAR(diff, active ? 0.5 : 0.0, 0.1) << "t = " << t;  // truth moves < 10 cm per tick
+  }
+  EXPECT_GT(biased, 30u);
+  const std::string events = readFile(d / "bench_event.csv");
+  EXPECT_NE(events.find("id=live-bias kind=sensor.bias target=z origin=live"), std::string::npos) << events;
+  EXPECT_NE(readFile(d / "fault_command.csv").find("live-bias"), std::string::npos);
+}
+
+// Process class: SIGKILL of the mpc in a real-time run, restarted 0.3 s later. The gateway goes to
+// its fail-safe (hold) within two periods after the deadline of the last command it got, the bench
+// reports it (summary faults, detection by the gateway), plant, emulator and gateway keep running
+// through the gap, and the restarted mpc takes control back.
+TEST(FaultLoop, KilledMpcSendsTheGatewayToFailSafeAndARestartedMpcTakesBack) {
+  auto p = scenarioWithFaults("kill-mpc", "  - {id: kill-mpc, kind: process.kill, target: mpc, start_s: 0.6, "
+                                          "duration_s: 0.3, params: {signal: 9}}\n");
+  const fs::path d = freshDir("kill-mpc");
+  auto r = run(p, d, 229, {"--mode", "realtime", "--set", "duration_s=2.5"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const double T = 0.008;
+  auto cmd = readCsv(d / "control_command.csv");
+  const size_t ct = column(cmd[0], "t_s"), cc = column(cmd[0], "computed");
+  // the gap in the commands: the last one before it (t_L) and the first one after (t_R)
+  double t_L = -1, t_R = -1;
+  for (size_t i = 2; i < cmd.size(); ++i) {
+    const double a = num(cmd[i - 1][ct]), b = num(cmd[i][ct]);
+    if (b - a > 0.1) {
+      t_L = a;
+      t_R = b;
+    }
+  }
+  ASSERT_GT(t_L, 0.55) << "no gap in the commands";
+  EXPECT_LT(t_L, 0.62);
+  EXPECT_GT(t_R, 0.9);   // nothing from the mpc while it is down ...
+  EXPECT_LT(t_R, 2.3);   // ... and the restarted one publishes again
+  size_t computed_after = 0;
+  for (size_t i = 1; i < cmd.size(); ++i)
+    if (num(cmd[i][ct]) >= t_R && cmd[i][cc] == "1") ++computed_after;
+  EXPECT_GT(computed_after, 10u);
+
+  const std::string e = faultEntry(readFile(d / "summary.json"), "kill-mpc");
+  ASSERT_FALSE(e.empty());
+  ASSERT_NE(field(e, "detected_at_s"), "null") << e;
+  const double det = num(field(e, "detected_at_s"));
+  // fail-safe at the first gateway tick more than two periods after the last command arrived; it
+  // arrives at most one gateway tick after it was stamped (transport), its deadline is t_L + T
+  EXPECT_GT(det, t_L + 2 * T - 1e-9);
+  EXPECT_LE(det, t_L + T + 2 * T + T + 1e-9) << e;
+  EXPECT_NE(field(e, "reacted").find("gateway: fail-safe"), std::string::npos) << e;
+
+  // the other services kept running through the gap: truth and actuator state every tick
+  for (const char* f : {"plant_truth.csv", "actuator_state.csv", "sensor_sample.csv"}) {
+    auto rows = readCsv(d / f);
+    const size_t tc = column(rows[0], "t_s");
+    size_t in_gap = 0;
+    for (size_t i = 1; i < rows.size(); ++i)
+      if (num(rows[i][tc]) > t_L && num(rows[i][tc]) < t_R) ++in_gap;
+    EXPECT_GT(in_gap, static_cast<size_t>(0.8 * (t_R - t_L) / T)) << f;
+  }
+  // hold: the fin stays at the last command during the gap; after the restart it moves again
+  auto act = readCsv(d / "actuator_state.csv");
+  const size_t at = column(act[0], "t_s"), af = column(act[0], "delta_f_rad");
+  std::set<std::string> during, after;
+  for (size_t i = 1; i < act.size(); ++i) {
+    const double t = num(act[i][at]);
+    if (t > det + 1e-9 && t < t_R - 1e-9) during.insert(act[i][af]);
+    if (t > t_R + 0.1) after.insert(act[i][af]);
+  }
+  EXPECT_EQ(during.size(), 1u);
+  EXPECT_GT(after.size(), 1u);
+}
