@@ -14,17 +14,19 @@ PACKAGES=(
   qemu-system-x86 busybox-static cpio kmod  # CAN tests run in a real kernel under qemu
 )
 
-"$(dirname "$0")/fetch-test-kernel.sh"  # kernel with CAN for the qemu CAN tests (unpacked, not installed)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#PACKAGES[@]} packages present"
-  exit 0
+else
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  echo "install-deps: installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-SUDO=""
-[ "$(id -u)" -eq 0 ] || SUDO="sudo"
-echo "install-deps: installing ${missing[*]}"
-$SUDO apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# After the packages (it needs apt lists): the kernel with CAN that the qemu CAN tests boot
+# (downloaded and unpacked into a cache, not installed on the host).
+"$(dirname "$0")/fetch-test-kernel.sh"
