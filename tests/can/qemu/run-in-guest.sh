@@ -9,15 +9,16 @@
 #
 # usage: run-in-guest.sh --tests LIST [--bin FILE]... [--copy SRC=GUESTPATH]... [--timeout S]
 #                        [--memory MB] [--kernel-dir DIR] [--work DIR] [--only NAME]... [--keep]
+#                        [--test-timeout S]
 #   LIST: one test per line, "NAME COMMAND..." (COMMAND runs under busybox sh in the guest with
 #   PATH=/scv/bin:...; busybox sh prefers its own applets, so call iproute2 as /usr/sbin/ip and
 #   /usr/sbin/tc; a fresh vcan0 is up before each test; "#" lines are comments). Per-test
-#   wall limit inside the guest: $SCV_GUEST_TEST_TIMEOUT (default 120 s).
+#   wall limit inside the guest: --test-timeout (default $SCV_GUEST_TEST_TIMEOUT, else 120 s).
 set -euo pipefail
 
 die() { echo "run-in-guest: $*" >&2; exit 2; }
 
-tests=""; timeout_s=300; memory=768; work=""; keep=0
+tests=""; timeout_s=300; memory=768; work=""; keep=0; test_timeout=${SCV_GUEST_TEST_TIMEOUT:-120}
 kernel_dir=${SCV_TEST_KERNEL_DIR:-/var/cache/scvbench/test-kernel}
 bins=(); copies=(); only=()
 while [ $# -gt 0 ]; do
@@ -31,6 +32,7 @@ while [ $# -gt 0 ]; do
     --work) work=$2; shift 2 ;;
     --only) only+=("$2"); shift 2 ;;
     --keep) keep=1; shift ;;
+    --test-timeout) test_timeout=$2; shift 2 ;;
     *) die "unknown argument '$1'" ;;
   esac
 done
@@ -108,7 +110,7 @@ while read -r name cmd; do
   /usr/sbin/ip link add dev vcan0 type vcan && /usr/sbin/ip link set up vcan0 || echo "@@SCV-GUEST-SETUP-FAILED vcan0"
   mkdir -p /tmp/\$name; cd /tmp/\$name
   echo "@@SCV-GUEST-BEGIN \$name"
-  timeout ${SCV_GUEST_TEST_TIMEOUT:-120} sh -c "\$cmd" </dev/null 2>&1
+  timeout $test_timeout sh -c "\$cmd" </dev/null 2>&1
   rc=\$?
   echo
   echo "@@SCV-GUEST-END \$name rc=\$rc"
