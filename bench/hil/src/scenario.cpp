@@ -126,6 +126,13 @@ YAML::Node vehicleParamsToYaml(const scv::model::VehicleParams& p) {
   y["cavity"] = c;
   YAML::Node m(YAML::NodeType::Map);
   m["variant"] = scv::model::toString(p.variant);
+  // The plant model travels with the resolved scenario: the services re-load it from there, so a
+  // frozen-parameter run (paper Fig. 5) must not silently become a nonlinear one through DDS.
+  m["plant"] = scv::model::toString(p.plant);
+  if (p.plant == scv::model::PlantModel::kFrozenLpv) {
+    m["frozen_pi1"] = fmt(p.frozen_pi1);
+    m["frozen_pi3"] = fmt(p.frozen_pi3);
+  }
   y["model"] = m;
   YAML::Node poly(YAML::NodeType::Map);
   YAML::Node pi1(YAML::NodeType::Sequence), pi3(YAML::NodeType::Sequence);
