@@ -74,6 +74,7 @@ void ActuatorGatewayService::tick(long k, double t, const ControlCommand* cmd) {
   if (cmd) watchdog_.onCommand(t, cmd->header().t_s(), {cmd->delta_f_rad(), cmd->delta_c_rad()});
   const scv::faults::WatchdogOutput w = watchdog_.update(t);
   if (w.detection) faults_.publish(*w.detection, k);
+  if (w.recovered) faults_.event(0, "failsafe_recovered", "gateway: commands are back, fail-safe left", t, k);
   held_command_ = scv::hil::Vec2(w.u[0], w.u[1]);
   const scv::hil::ActuatorOutput out = applyCommand(t, held_command_);
   for (const auto& d : tracking_.update(t, w.u, {out.applied[0], out.applied[1]})) faults_.publish(d, k);

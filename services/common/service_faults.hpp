@@ -34,9 +34,10 @@ class ServiceFaults {
   void advance(double t, long tick, const std::vector<scv::faults::ScheduledApplier*>& appliers);
   void publish(const std::vector<scv::faults::FaultEvent>& events, long tick);
   void publish(const scv::faults::Detection& d, long tick);
+  // Any other bench event (e.g. the gateway's "failsafe_recovered").
+  void event(int severity, const std::string& kind, const std::string& text, double t, long tick);
 
  private:
-  void event(int severity, const std::string& kind, const std::string& text, double t, long tick);
   std::string service_;
   std::vector<scv::faults::FaultSpec> scheduled_;
   std::unique_ptr<scv::dds::Writer<scv::dds::BenchEvent>> events_pub_;

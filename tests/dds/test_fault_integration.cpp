@@ -262,14 +262,14 @@ TEST(FaultLoop, StuckFinHoldsItsAngleAndTheTrackingMonitorReportsIt) {
   EXPECT_NE(field(e, "reacted").find("gateway"), std::string::npos) << e;
 }
 
-// Plant class: a 500 N force pulse for 0.05 s. The truth leaves the nominal trajectory from the
+// Plant class: a 500 N force pulse for 0.048 s. The truth leaves the nominal trajectory from the
 // pulse on (and not before); no detector covers plant faults yet (the residual monitor is not
 // wired), so only the effect and the ledger's times are asserted.
 TEST(FaultLoop, PlantForcePulseMovesTheTruthAndIsLedgered) {
   const fs::path nominal = freshDir("plant-nominal"), d = freshDir("plant-pulse");
   ASSERT_EQ(run(kScenarios / "step.yaml", nominal, 226, {"--set", "duration_s=0.6"}).code, 0);
   auto p = scenarioWithFaults("plant-pulse", "  - {id: pulse, kind: plant.force_pulse, target: plant, start_s: 0.2, "
-                                             "duration_s: 0.05, params: {force_n: 500, moment_nm: 0}}\n");
+                                             "duration_s: 0.048, params: {force_n: 500, moment_nm: 0}}\n");
   auto r = run(p, d, 227, {"--set", "duration_s=0.6"});
   ASSERT_EQ(r.code, 0) << r.err;
   auto a = readCsv(nominal / "plant_truth.csv"), b = readCsv(d / "plant_truth.csv");
@@ -286,30 +286,32 @@ TEST(FaultLoop, PlantForcePulseMovesTheTruthAndIsLedgered) {
   const std::string e = faultEntry(readFile(d / "summary.json"), "pulse");
   ASSERT_FALSE(e.empty());
   EXPECT_NEAR(num(field(e, "injected_at_s")), 0.2, 1e-9);
-  EXPECT_NEAR(num(field(e, "cleared_at_s")), 0.25, 1e-9);
+  EXPECT_NEAR(num(field(e, "cleared_at_s")), 0.248, 1e-9);  // six 8 ms ticks
 }
 
-// Live injection: `scvbench up` in the background, `inject` a 0.5 m depth bias, `clear` it,
-// `down`. The bias shows in the published samples exactly between the injection and the removal
-// events, both stamped with bench time, and the summary lists the live fault.
+// Live injection: `scvbench up` in the background, `inject` NaN theta, `clear` it, `down`. The NaN
+// shows in the published samples exactly between the injection and the removal events, both
+// stamped with bench time; the mpc detects it; the summary lists the live fault.
 TEST(LiveFaults, InjectAndClearOnABenchStartedWithUp) {
   const fs::path state = kOutRoot / "up-state.json";
   fs::create_directories(kOutRoot);
   fs::remove(state);
   ::setenv("SCVBENCH_UP_STATE", state.c_str(), 1);  // inherited by every scvbench below
   const fs::path d = freshDir("live-up");
-  const pid_t up = startScvbench({"up", (kScenarios / "step.yaml").string(), "--out", d.string(), "--domain", "228"},
+  // at rest at trim (reference 0), so the recording shows the fault and nothing else
+  const pid_t up = startScvbench({"up", (kScenarios / "step.yaml").string(), "--out", d.string(), "--domain", "228",
+                                  "--set", "reference.amplitude_m=0"},
                                  kOutRoot / "live-up.err");
   for (int i = 0; i < 600 && !fs::exists(state); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   ASSERT_TRUE(fs::exists(state)) << readFile(kOutRoot / "live-up.err");
 
   std::string out;
-  auto r = scvbench({"inject", "sensor.bias", "--target", "z", "--id", "live-bias", "offset=0.5"},
+  auto r = scvbench({"inject", "sensor.nan", "--target", "theta", "--id", "live-nan"},
                     kOutRoot / "live-inject.err", &out);
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(out, "live-bias\n");
+  EXPECT_EQ(out, "live-nan\n");
   std::this_thread::sleep_for(std::chrono::milliseconds(600));
-  r = scvbench({"clear", "live-bias"}, kOutRoot / "live-clear.err");
+  r = scvbench({"clear", "live-nan"}, kOutRoot / "live-clear.err");
   EXPECT_EQ(r.code, 0) << r.err;
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   r = scvbench({"down"}, kOutRoot / "live-down.err");
@@ -319,7 +321,7 @@ TEST(LiveFaults, InjectAndClearOnABenchStartedWithUp) {
   ::unsetenv("SCVBENCH_UP_STATE");
 
   const std::string summary = readFile(d / "summary.json");
-  const std::string e = faultEntry(summary, "live-bias");
+  const std::string e = faultEntry(summary, "live-nan");
   ASSERT_FALSE(e.empty()) << summary;
   EXPECT_EQ(field(e, "origin"), "\"live\"");
   ASSERT_NE(field(e, "cleared_at_s"), "null") << e;
@@ -327,23 +329,25 @@ TEST(LiveFaults, InjectAndClearOnABenchStartedWithUp) {
   EXPECT_GT(t_in, 0.0);
   EXPECT_NEAR(t_out - t_in, 0.6, 0.3);  // the pause between inject and clear, give or take the DDS hops
 
-  // each sample carries the bias exactly while the fault is active: sample z - newest truth z
-  auto truth = readCsv(d / "plant_truth.csv"), sensor = readCsv(d / "sensor_sample.csv");
-  const size_t tt = column(truth[0], "t_s"), tz = column(truth[0], "z_m");
-  const size_t st = column(sensor[0], "t_s"), sz = column(sensor[0], "z_m");
-  size_t ti = 1, biased = 0;
+  // the samples carry NaN theta exactly while the fault is active (between the two events)
+  auto sensor = readCsv(d / "sensor_sample.csv");
+  const size_t st = column(sensor[0], "t_s"), sth = column(sensor[0], "theta_rad");
+  size_t nan = 0;
   for (size_t i = 1; i < sensor.size(); ++i) {
     const double t = num(sensor[i][st]);
-    while (ti + 1 < truth.size() && num(truth[ti + 1][tt]) <= t + 1e-9) ++ti;
-    const double diff = num(sensor[i][sz]) - num(truth[ti][tz]);
     const bool active = t >= t_in - 1e-9 && t < t_out - 1e-9;
-    if (active) ++biased;
-    EXPECT_NEAR(diff, active ? 0.5 : 0.0, 0.1) << "t = " << t;  // truth moves < 10 cm per tick
+    if (active) ++nan;
+    EXPECT_EQ(std::isnan(num(sensor[i][sth])), active) << "t = " << t;
   }
-  EXPECT_GT(biased, 30u);
+  EXPECT_GT(nan, 30u);
+  // detected by the mpc's validator as soon as the first NaN sample reaches it
+  ASSERT_NE(field(e, "detected_at_s"), "null") << e;
+  EXPECT_GE(num(field(e, "detected_at_s")), t_in - 1e-9);
+  EXPECT_LE(num(field(e, "detected_at_s")), t_in + 3 * 0.008 + 1e-9);
+  EXPECT_NE(field(e, "reacted").find("mpc: sample rejected (nan on theta)"), std::string::npos) << e;
   const std::string events = readFile(d / "bench_event.csv");
-  EXPECT_NE(events.find("id=live-bias kind=sensor.bias target=z origin=live"), std::string::npos) << events;
-  EXPECT_NE(readFile(d / "fault_command.csv").find("live-bias"), std::string::npos);
+  EXPECT_NE(events.find("id=live-nan kind=sensor.nan target=theta origin=live"), std::string::npos) << events;
+  EXPECT_NE(readFile(d / "fault_command.csv").find("live-nan"), std::string::npos);
 }
 
 // Process class: SIGKILL of the mpc in a real-time run, restarted 0.3 s later. The gateway goes to
@@ -354,7 +358,8 @@ TEST(FaultLoop, KilledMpcSendsTheGatewayToFailSafeAndARestartedMpcTakesBack) {
   auto p = scenarioWithFaults("kill-mpc", "  - {id: kill-mpc, kind: process.kill, target: mpc, start_s: 0.6, "
                                           "duration_s: 0.3, params: {signal: 9}}\n");
   const fs::path d = freshDir("kill-mpc");
-  auto r = run(p, d, 229, {"--mode", "realtime", "--set", "duration_s=2.5"});
+  // at rest at trim (reference 0): the real-time loop is not excited, so what changes is the fault's doing
+  auto r = run(p, d, 229, {"--mode", "realtime", "--set", "duration_s=2.5", "--set", "reference.amplitude_m=0"});
   ASSERT_EQ(r.code, 0) << r.err;
   const double T = 0.008;
   auto cmd = readCsv(d / "control_command.csv");
@@ -396,15 +401,25 @@ TEST(FaultLoop, KilledMpcSendsTheGatewayToFailSafeAndARestartedMpcTakesBack) {
       if (num(rows[i][tc]) > t_L && num(rows[i][tc]) < t_R) ++in_gap;
     EXPECT_GT(in_gap, static_cast<size_t>(0.8 * (t_R - t_L) / T)) << f;
   }
-  // hold: the fin stays at the last command during the gap; after the restart it moves again
+  // hold: the fin stays at the last command during the gap
   auto act = readCsv(d / "actuator_state.csv");
   const size_t at = column(act[0], "t_s"), af = column(act[0], "delta_f_rad");
-  std::set<std::string> during, after;
+  std::set<std::string> during;
   for (size_t i = 1; i < act.size(); ++i) {
     const double t = num(act[i][at]);
     if (t > det + 1e-9 && t < t_R - 1e-9) during.insert(act[i][af]);
-    if (t > t_R + 0.1) after.insert(act[i][af]);
   }
   EXPECT_EQ(during.size(), 1u);
-  EXPECT_GT(after.size(), 1u);
+  // the restarted mpc's commands end the fail-safe: the gateway reports it within a tick or two
+  double recovered = -1;
+  for (const auto& row : readCsv(d / "bench_event.csv"))
+    if (row.size() > 5 && row[5] == "failsafe_recovered") recovered = num(row[0]);
+  EXPECT_GE(recovered, t_R - 1e-9);
+  EXPECT_LE(recovered, t_R + 3 * T + 1e-9);
+  // and the mpc computes on valid samples again (status 0 = ok, not 4 = invalid input)
+  const size_t cs = column(cmd[0], "status");
+  size_t ok_after = 0;
+  for (size_t i = 1; i < cmd.size(); ++i)
+    if (num(cmd[i][ct]) > t_R + 0.1 && cmd[i][cs] == "0") ++ok_after;
+  EXPECT_GT(ok_after, 10u);
 }
