@@ -146,6 +146,12 @@
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
+      <times>
+        <!-- a short heartbeat: `scvbench inject` waits for the acknowledgement of its fault
+             command (the default 3 s period would make every injection take up to 3 s) -->
+        <heartbeatPeriod><nanosec>50000000</nanosec></heartbeatPeriod>
+        <nackResponseDelay><nanosec>0</nanosec></nackResponseDelay>
+      </times>
     </data_writer>
     <data_reader profile_name="scv_latched_reader">
       <topic>

@@ -327,7 +327,10 @@ TEST(LiveFaults, InjectAndClearOnABenchStartedWithUp) {
   ASSERT_NE(field(e, "cleared_at_s"), "null") << e;
   const double t_in = num(field(e, "injected_at_s")), t_out = num(field(e, "cleared_at_s"));
   EXPECT_GT(t_in, 0.0);
-  EXPECT_NEAR(t_out - t_in, 0.6, 0.3);  // the pause between inject and clear, give or take the DDS hops
+  // at least the test's pause between inject and clear; at most that plus the start-up and DDS
+  // discovery of the `clear` process
+  EXPECT_GT(t_out - t_in, 0.6 - 0.016);
+  EXPECT_LT(t_out - t_in, 5.0);
 
   // the samples carry NaN theta exactly while the fault is active (between the two events)
   auto sensor = readCsv(d / "sensor_sample.csv");

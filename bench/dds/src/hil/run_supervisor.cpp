@@ -472,7 +472,12 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
       for (const auto& s : rec.lostFor(std::chrono::duration_cast<Clock::duration>(
                std::chrono::duration<double>(bench.liveliness_timeout_s))))
         if (!stopping && !down_by_fault.count(s)) outcome.fail(1, "service " + s + " lost DDS liveliness (hung or killed)");
-      if (shutdownRequested() && !stop_is_normal) outcome.fail(1, "interrupted");
+      if (shutdownRequested()) {
+        if (opt.until_stopped)
+          stop_is_normal = true;  // `up`: Ctrl-C, SIGTERM or `scvbench down` is how it ends
+        else
+          outcome.fail(1, "interrupted");
+      }
       return outcome.code == 0;
     };
 
@@ -586,10 +591,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
         scv::faults::ProcessFaultApplier process_faults(fault_specs);
         int restarts = 0;
         while (checkServices(false) && monotonicNowNs() < end) {
-          if (opt.until_stopped && shutdownRequested()) {
-            stop_is_normal = true;
-            break;
-          }
+          if (stop_is_normal) break;
           // process faults: scheduled ones and live ones from the fault-command topic
           const double t_bench = std::max(0.0, (monotonicNowNs() - epoch) * 1e-9);
           for (const auto& c : rec.takeFaultCommands()) {
