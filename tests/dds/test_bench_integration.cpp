@@ -419,11 +419,13 @@ void goldenCompare(const std::vector<std::string>& sets, const std::string& name
 
 TEST(BenchGolden, LockstepStepEqualsInProcessLoop) { goldenCompare({}, "golden-step", 217); }
 
-// Noise, quantisation, dropout, actuator limits and lag, and two bench ticks per control step:
-// every library path of the services, compared number for number.
+// Noise, quantisation, actuator limits and lag, and two bench ticks per control step: every
+// library path of the services, compared number for number. No sensor dropout: the mpc's sample
+// validator (docs/faults.md) holds the last good estimate on a dropped channel, where
+// InProcessLoop hands the controller NaN (status kInvalidInput), so the two differ by design there.
 TEST(BenchGolden, LockstepWithNoiseLimitsAndDecimationEqualsInProcessLoop) {
   goldenCompare({"sensors.z.noise_std=0.002", "sensors.w.bias=0.01", "sensors.theta.quantum=0.0005",
-                 "sensors.q.dropout_probability=0.05", "actuator.fin.rate_limit=true",
+                 "actuator.fin.rate_limit=true",
                  "actuator.fin.rate_max_rad_s=2.0", "actuator.cavitator.time_constant_s=0.01",
                  "sensor_decimation=2", "seed=7"},
                 "golden-noisy", 218);
