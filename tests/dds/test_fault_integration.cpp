@@ -169,6 +169,13 @@ TEST(FaultRunInput, UnknownKindTargetOrParameterExitsTwoListingTheValidNames) {
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("faults[0].params.prob"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("probability"), std::string::npos) << r.err;
+
+  // a process fault in lockstep would stop the tick barrier: rejected, real time is required
+  p = scenarioWithFaults("kill-lockstep", "  - {kind: process.kill, target: mpc, start_s: 0.2}\n");
+  r = run(p, kOutRoot / "kill-lockstep-out", 221);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("faults[0].kind"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("needs mode: realtime"), std::string::npos) << r.err;
 }
 
 // Sensor class: three NaN samples of theta. The mpc rejects them (detected at the first), holds its
