@@ -116,6 +116,16 @@ int MpcService::runRealtime() {
     if (computed) control(j * decimation_, t, j, fresh ? &*fresh : nullptr);
     const bool missed = monotonicNowNs() > timer.startOf(j + 1);
     if (missed) ++deadline_misses_;
+    // period overrun detector: reported when a run of overrunning steps begins
+    if (missed && !overran_) {
+      scv::faults::Detection d;
+      d.t_s = t;
+      d.signal = scv::faults::DetectionSignal::kComputeOverrun;
+      d.subject = "mpc";
+      d.reaction = "mpc: control step overran its period (command late, next period skipped)";
+      faults_.publish(d, j * decimation_);
+    }
+    overran_ = missed;
     publish(j * decimation_, t, computed, missed);
     node_.logPeriod(j, timer.wakeLatencyNs(), timer.lastIntervalNs(), missed);
     node_.setProgress(steps_, deadline_misses_, timer.lastIntervalNs() * 1e-9, t);

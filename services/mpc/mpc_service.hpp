@@ -50,6 +50,7 @@ class MpcService {
   ServiceFaults faults_;
   scv::faults::ComputeFaultApplier compute_faults_;
   scv::faults::SampleValidator validator_;
+  bool overran_ = false;  // the previous real-time step missed its deadline
   long last_step_ = -1;
   // perf counters
   uint64_t steps_ = 0;

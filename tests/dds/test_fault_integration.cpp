@@ -1,5 +1,5 @@
 // Integration tests of the fault wiring: `scvbench run` with the four service processes and faults
-// from the scenario's faults: list (docs/faults.md). Each test has its own DDS domain (221..229) and
+// from the scenario's faults: list (docs/faults.md). Each test has its own DDS domain (220..229) and
 // run directory under the build tree; runs are short lockstep runs of step.yaml.
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -432,4 +432,27 @@ TEST(FaultLoop, KilledMpcSendsTheGatewayToFailSafeAndARestartedMpcTakesBack) {
   for (size_t i = 1; i < cmd.size(); ++i)
     if (num(cmd[i][ct]) > t_R + 0.1 && cmd[i][cs] == "0") ++ok_after;
   EXPECT_GT(ok_after, 10u);
+}
+
+// Compute class: 12 ms of extra computation per 8 ms control period for 0.2 s (real time, at rest).
+// The mpc's steps overrun their deadlines while the fault lasts (flagged in the commands) and its
+// period-overrun detector reports it.
+TEST(FaultLoop, MpcComputeDelayOverrunsTheControlPeriodAndIsDetected) {
+  auto p = scenarioWithFaults("compute-delay", "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, start_s: 0.5, "
+                                               "duration_s: 0.2, params: {delay_s: 0.012}}\n");
+  const fs::path d = freshDir("compute-delay");
+  auto r = run(p, d, 220, {"--mode", "realtime", "--set", "duration_s=1.2", "--set", "reference.amplitude_m=0"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto cmd = readCsv(d / "control_command.csv");
+  const size_t ct = column(cmd[0], "t_s"), cm = column(cmd[0], "deadline_missed");
+  size_t missed_during = 0;
+  for (size_t i = 1; i < cmd.size(); ++i)
+    if (num(cmd[i][ct]) >= 0.5 - 1e-9 && num(cmd[i][ct]) < 0.7 - 1e-9 && cmd[i][cm] == "1") ++missed_during;
+  EXPECT_GE(missed_during, 8u);  // every computed step in the window overruns (12 ms > 8 ms), one in two periods runs
+  const std::string e = faultEntry(readFile(d / "summary.json"), "slow-mpc");
+  ASSERT_FALSE(e.empty());
+  ASSERT_NE(field(e, "detected_at_s"), "null") << e;
+  EXPECT_GE(num(field(e, "detected_at_s")), 0.5 - 1e-9);
+  EXPECT_LE(num(field(e, "detected_at_s")), 0.5 + 0.024 + 1e-9);
+  EXPECT_NE(field(e, "reacted").find("mpc: control step overran its period"), std::string::npos) << e;
 }
