@@ -8,7 +8,7 @@ if(TARGET scv_hil)
   # scvbench and the services are defined after this directory (components services, cli come
   # later), so the build order is added once the whole tree is configured.
   # Faults wired into the services and the supervisor (tests/dds/test_fault_integration.cpp:
-  # domains 220..229, run dirs under build/test-runs/faults).
+  # domains 220..230, run dirs under build/test-runs/faults).
   scv_add_gtest(test_fault_integration SOURCES test_fault_integration.cpp LIBS Threads::Threads
                 LABELS integration)
   function(scv_dds_integration_deps)

@@ -1,5 +1,5 @@
 // Integration tests of the fault wiring: `scvbench run` with the four service processes and faults
-// from the scenario's faults: list (docs/faults.md). Each test has its own DDS domain (220..229) and
+// from the scenario's faults: list (docs/faults.md). Each test has its own DDS domain (220..230) and
 // run directory under the build tree; runs are short lockstep runs of step.yaml.
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -455,4 +455,32 @@ TEST(FaultLoop, MpcComputeDelayOverrunsTheControlPeriodAndIsDetected) {
   EXPECT_GE(num(field(e, "detected_at_s")), 0.5 - 1e-9);
   EXPECT_LE(num(field(e, "detected_at_s")), 0.5 + 0.024 + 1e-9);
   EXPECT_NE(field(e, "reacted").find("mpc: control step overran its period"), std::string::npos) << e;
+}
+
+// Process class, pause: SIGSTOP of the sensor emulator for 0.3 s (real time, at rest). No samples
+// while it is stopped, the mpc's estimate goes stale after its hold time (the detection), the bench
+// is not failed for it, and after SIGCONT the samples come back.
+TEST(FaultLoop, PausedSensorEmulatorStalesTheEstimateAndResumes) {
+  auto p = scenarioWithFaults("pause-sensor", "  - {id: pause-sensor, kind: process.pause, target: sensor-emulator, "
+                                              "start_s: 0.4, duration_s: 0.3}\n");
+  const fs::path d = freshDir("pause-sensor");
+  auto r = run(p, d, 230, {"--mode", "realtime", "--set", "duration_s=1.2", "--set", "reference.amplitude_m=0"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string e = faultEntry(readFile(d / "summary.json"), "pause-sensor");
+  ASSERT_FALSE(e.empty());
+  ASSERT_NE(field(e, "detected_at_s"), "null") << e;
+  const double t_in = num(field(e, "injected_at_s")), det = num(field(e, "detected_at_s"));
+  EXPECT_GT(det, t_in);
+  EXPECT_LE(det, t_in + 0.04 + 3 * 0.008 + 1e-9);  // hold_max_s plus a few periods
+  EXPECT_NE(field(e, "reacted").find("mpc: estimate stale"), std::string::npos) << e;
+  auto sensor = readCsv(d / "sensor_sample.csv");
+  const size_t st = column(sensor[0], "t_s");
+  size_t during = 0, after = 0;
+  for (size_t i = 1; i < sensor.size(); ++i) {
+    const double t = num(sensor[i][st]);
+    if (t > t_in + 0.02 && t < 0.68) ++during;
+    if (t > 0.8) ++after;
+  }
+  EXPECT_EQ(during, 0u);
+  EXPECT_GT(after, 30u);
 }
