@@ -96,15 +96,15 @@ int PlantService::runRealtime() {
     if (k >= ticks_) break;
     node_.logPeriod(k, timer.wakeLatencyNs(), timer.lastIntervalNs(), timer.deadlineMisses() > misses_before);
     crash_.atTick(k);
-    // Periods lost to a deadline miss still pass in the plant, with the last actuator state held.
+    // The tick that just elapsed is integrated with the newest actuator state, the one the gateway
+    // computed during that tick from the truth published at its start (RealtimePhase); periods lost
+    // to a deadline miss still pass in the plant, with that actuator state held.
+    if (auto act = actuator_sub_->takeLatest()) u_held_ = scv::model::Vec2(act->delta_f_rad(), act->delta_c_rad());
     while (plant_tick < k) {
       integrateTick(plant_tick, tickTime(plant_tick, tick_period_s_), u_held_);
       ++plant_tick;
     }
     publishTruth(k, tickTime(k, tick_period_s_));
-    if (auto act = actuator_sub_->takeLatest()) u_held_ = scv::model::Vec2(act->delta_f_rad(), act->delta_c_rad());
-    integrateTick(k, tickTime(k, tick_period_s_), u_held_);
-    ++plant_tick;
     ++ticks_done_;
     node_.setProgress(ticks_done_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(k, tick_period_s_));
   }

@@ -13,6 +13,24 @@ namespace scv::dds {
 int64_t monotonicNowNs();
 void sleepUntilNs(int64_t t_ns);  // CLOCK_MONOTONIC, TIMER_ABSTIME, restarted on EINTR
 
+// Real-time phase plan within one bench tick, as fractions of the tick. Each stage wakes after the
+// stage that feeds it, so a truth sample crosses sensor -> mpc -> gateway within the tick it was
+// taken in, and the plant integrates the elapsed tick with the actuator state computed from the
+// truth it published at the tick's start: the same data dependency as lockstep, plus only the
+// real transport and compute latency. (With every service waking at the same instant, each hop
+// would read the previous tick's sample: three ticks of extra loop delay, which the controllers,
+// designed for the ZOH model, do not tolerate.) The mpc has kGateway - kMpc of the tick to compute
+// and deliver its command; a later command is applied one tick later and is a deadline miss.
+struct RealtimePhase {
+  static constexpr double kPlant = 0.0;
+  static constexpr double kSensor = 0.1;
+  static constexpr double kMpc = 0.2;
+  static constexpr double kGateway = 0.7;
+};
+inline int64_t phasedEpochNs(int64_t epoch_ns, double tick_period_s, double fraction) {
+  return epoch_ns + static_cast<int64_t>(fraction * tick_period_s * 1e9 + 0.5);
+}
+
 class PeriodicTimer {
  public:
   PeriodicTimer(int64_t period_ns, int64_t epoch_ns);
