@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "scv/dds/periodic_timer.hpp"
+#include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/sensor_emulator.hpp"
 
 namespace scv::services {
@@ -21,7 +22,10 @@ MpcService::MpcService(ServiceNode& node, const ServiceContext& ctx)
       faults_(node.participant(), "mpc", ctx.scenario),
       compute_faults_(faults_.scheduled()) {
   const auto design = scv::hil::controllerContext(ctx.scenario);
-  controller_ = scv::control::makeController(ctx.scenario.controllerName(), ctx.scenario.mpc, design);
+  // Lockstep is virtual time: the LMI time budget applies in real time only (as in InProcessLoop).
+  const YAML::Node mpc =
+      mode_ == Mode::kLockstep ? scv::hil::virtualTimeControllerConfig(ctx.scenario) : ctx.scenario.mpc;
+  controller_ = scv::control::makeController(ctx.scenario.controllerName(), mpc, design);
   controller_->reset();
   // Before the first step the actuators hold trim.
   last_.u = design.model.u_trim;
@@ -100,7 +104,8 @@ int MpcService::runLockstep() {
 int MpcService::runRealtime() {
   auto start = node_.waitStart();
   if (!start || start->phase() == static_cast<int>(ClockPhase::kStop)) return 0;
-  PeriodicTimer timer(static_cast<int64_t>(std::llround(control_period_s_ * 1e9)), start->epoch_monotonic_ns());
+  PeriodicTimer timer(static_cast<int64_t>(std::llround(control_period_s_ * 1e9)),
+                      phasedEpochNs(start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kMpc));
   node_.setState(ServiceState::kRunning);
   const long steps = (ticks_ + decimation_ - 1) / decimation_;
   std::optional<SensorSample> last;

@@ -45,6 +45,12 @@ struct TickRecord {
 // What the mpc service must build its controller from (the same in both benches).
 scv::control::ControllerContext controllerContext(const Scenario& s);
 
+// The scenario's mpc: section as a controller runs it when bench time is virtual (lockstep and
+// in-process): the LMI controllers' wall-clock time budget is switched off (time_budget_ms = 0),
+// because bench time does not wait on the wall clock there, and a budget would make results depend
+// on machine load and break byte-identical reruns. In real time the budget applies as configured.
+YAML::Node virtualTimeControllerConfig(const Scenario& s);
+
 class InProcessLoop {
  public:
   // Builds the plant from scenario.vehicle_params, the discrete model at control_period_s (ZOH),
