@@ -16,6 +16,7 @@
 #include <mutex>
 #include <ostream>
 #include <sstream>
+#include <thread>
 
 #include "scv/common/config.hpp"
 #include "scv/common/json.hpp"
@@ -574,6 +575,10 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
         clock->publish(c);
         const int64_t end = epoch + static_cast<int64_t>(n_ticks * dt * 1e9) + 100'000'000;
         if (opt.until_stopped) {
+          // The state file says "running": publish it once bench time has started, so that a live
+          // injection made as soon as it appears is stamped with a bench time > 0 (not queued in
+          // the start-up lead and applied at t = 0).
+          while (monotonicNowNs() < epoch) std::this_thread::sleep_for(std::chrono::milliseconds(5));
           LiveBenchState st;
           st.pid = ::getpid();
           st.domain = domain;
