@@ -18,9 +18,13 @@ namespace scv::faults {
 
 // ------------------------------------------------------------------ mpc: sample validation
 struct SampleValidatorConfig {
-  // Accepted range per channel z, w, theta, q (m, m/s, rad, rad/s), inclusive.
-  std::array<double, 4> min{-100.0, -50.0, -1.0, -50.0};
-  std::array<double, 4> max{100.0, 50.0, 1.0, 50.0};
+  // Accepted range per channel z, w, theta, q (m, m/s, rad, rad/s), inclusive. These are sanity
+  // bounds that catch garbage, not flight limits: the paper's controllers run without actuator
+  // limits and a 1 m step with lmi-fcv reaches w = 51.5 m/s and q = -35 rad/s in its first ticks,
+  // which must not be mistaken for a sensor fault. |theta| beyond pi/2 has no meaning in the
+  // pitch-plane model.
+  std::array<double, 4> min{-100.0, -200.0, -1.5707963267948966, -200.0};
+  std::array<double, 4> max{100.0, 200.0, 1.5707963267948966, 200.0};
   double hold_max_s = 0.04;  // the last good estimate is used at most this long after it arrived
   double max_age_s = 0.0;    // > 0: a sample whose time stamp is older than this on arrival is rejected
   int frozen_samples = 0;    // > 0: a channel repeating exactly the same value this many samples in a row is rejected
