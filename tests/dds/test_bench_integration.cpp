@@ -419,6 +419,17 @@ void goldenCompare(const std::vector<std::string>& sets, const std::string& name
 
 TEST(BenchGolden, LockstepStepEqualsInProcessLoop) { goldenCompare({}, "golden-step", 217); }
 
+// The paper's controller through the four processes (issue 4's closed-loop check): lmi-fcv, N = 3,
+// on the 1 m step, number for number equal to the in-process loop (so no sample was lost or
+// reordered, and the wall-clock solve budget does not act in lockstep), and settled within 2 %.
+TEST(BenchGolden, LmiFcvStepEqualsInProcessLoopAndSettles) {
+  goldenCompare({"mpc.controller=lmi-fcv", "mpc.horizon=3"}, "golden-lmi", 219);
+  const std::string summary = readFile(kOutRoot / "golden-lmi" / "summary.json");
+  const std::string settling = jsonField(summary, "settling_time_s");
+  ASSERT_NE(settling, "null") << summary;
+  EXPECT_LT(num(settling), 1.0);
+}
+
 // Noise, quantisation, actuator limits and lag, and two bench ticks per control step: every
 // library path of the services, compared number for number. No sensor dropout: the mpc's sample
 // validator (docs/faults.md) holds the last good estimate on a dropped channel, where
