@@ -54,7 +54,7 @@ enum class ClockPhase : int { kRun = 0, kStop = 1 };
 // ServiceStatus.state
 enum class ServiceState : int { kStarting = 0, kReady = 1, kRunning = 2, kStopping = 3, kFailed = 4 };
 // PlantTruth.contact
-enum class Contact : int { kNone = 0, kBottom = 1, kTop = 2 };
+enum class Contact : int { kNone = 0, kBottom = 1, kTop = -1 };  // = scv::model::Contact
 // FaultCommand.action
 enum class FaultAction : int { kInject = 0, kClear = 1 };
 
