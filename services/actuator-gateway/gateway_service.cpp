@@ -167,8 +167,8 @@ int ActuatorGatewayService::runLockstep() {
 int ActuatorGatewayService::runRealtime() {
   auto start = node_.waitStart();
   if (!start || start->phase() == static_cast<int>(ClockPhase::kStop)) return 0;
-  PeriodicTimer timer(static_cast<int64_t>(std::llround(tick_period_s_ * 1e9)),
-                      phasedEpochNs(start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kGateway));
+  PeriodicTimer timer =
+      realtimeTimer(tick_period_s_, start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kGateway);
   node_.setState(ServiceState::kRunning);
   while (!shutdownRequested() && !node_.stopReceived()) {
     const uint64_t misses_before = timer.deadlineMisses();

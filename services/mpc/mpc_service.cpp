@@ -104,8 +104,8 @@ int MpcService::runLockstep() {
 int MpcService::runRealtime() {
   auto start = node_.waitStart();
   if (!start || start->phase() == static_cast<int>(ClockPhase::kStop)) return 0;
-  PeriodicTimer timer(static_cast<int64_t>(std::llround(control_period_s_ * 1e9)),
-                      phasedEpochNs(start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kMpc));
+  PeriodicTimer timer =
+      realtimeTimer(control_period_s_, start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kMpc);
   node_.setState(ServiceState::kRunning);
   const long steps = (ticks_ + decimation_ - 1) / decimation_;
   std::optional<SensorSample> last;

@@ -87,7 +87,8 @@ int PlantService::runLockstep() {
 int PlantService::runRealtime() {
   auto start = node_.waitStart();
   if (!start || start->phase() == static_cast<int>(ClockPhase::kStop)) return 0;
-  PeriodicTimer timer(static_cast<int64_t>(std::llround(tick_period_s_ * 1e9)), start->epoch_monotonic_ns());
+  PeriodicTimer timer =
+      realtimeTimer(tick_period_s_, start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kPlant);
   node_.setState(ServiceState::kRunning);
   long plant_tick = 0;  // the plant's state is that of t = plant_tick * T
   while (!shutdownRequested() && !node_.stopReceived()) {

@@ -63,8 +63,8 @@ int SensorEmulatorService::runLockstep() {
 int SensorEmulatorService::runRealtime() {
   auto start = node_.waitStart();
   if (!start || start->phase() == static_cast<int>(ClockPhase::kStop)) return 0;
-  PeriodicTimer timer(static_cast<int64_t>(std::llround(tick_period_s_ * 1e9)),
-                      phasedEpochNs(start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kSensor));
+  PeriodicTimer timer =
+      realtimeTimer(tick_period_s_, start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kSensor);
   node_.setState(ServiceState::kRunning);
   std::optional<PlantTruth> last;
   while (!shutdownRequested() && !node_.stopReceived()) {

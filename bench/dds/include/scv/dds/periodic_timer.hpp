@@ -4,6 +4,7 @@
 // epoch + k*T; its work must end before epoch + (k+1)*T, else it is a deadline miss. After a miss the
 // loop skips to the next period still ahead (no burst of catch-up periods) and says how many
 // periods elapsed, so that the plant can integrate the wall time that really passed.
+#include <cmath>
 #include <cstdint>
 #include <ctime>
 #include <vector>
@@ -58,5 +59,11 @@ class PeriodicTimer {
   int64_t last_interval_ns_ = 0;
   int64_t last_wake_ns_ = 0;
 };
+
+// The timer of a service's real-time loop: period `period_s` from the run's common epoch, shifted
+// by the service's phase (a RealtimePhase fraction of the bench tick).
+inline PeriodicTimer realtimeTimer(double period_s, int64_t epoch_ns, double tick_period_s, double phase) {
+  return PeriodicTimer(static_cast<int64_t>(std::llround(period_s * 1e9)), phasedEpochNs(epoch_ns, tick_period_s, phase));
+}
 
 }  // namespace scv::dds
