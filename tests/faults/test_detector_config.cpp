@@ -65,3 +65,28 @@ TEST(DetectorConfig, BadValuesNameTheKeyAndLine) {
   e = err("s: {trim_rad: [0.1]}\n", failsafe);
   EXPECT_EQ(e.key, "s.trim_rad");
 }
+
+TEST(DetectorConfig, ResidualThresholdsAndPersistence) {
+  ConfigReader root(YAML::Load("residual: {threshold: {w: 0.5, q: 2}, persist_samples: 4}\n"), "b.yaml");
+  ConfigReader r = root.child("residual");
+  const ResidualMonitorConfig c = readResidualMonitorConfig(r);
+  EXPECT_EQ(c.threshold[1], 0.5);
+  EXPECT_EQ(c.threshold[3], 2.0);
+  EXPECT_EQ(c.threshold[0], ResidualMonitorConfig{}.threshold[0]);  // z not given: default
+  EXPECT_EQ(c.persist_samples, 4);
+  EXPECT_NO_THROW(root.rejectUnknown());
+  auto key = [](const std::string& yaml) {
+    try {
+      ConfigReader root(YAML::Load(yaml), "b.yaml");
+      ConfigReader r = root.child("residual");
+      readResidualMonitorConfig(r);
+      root.rejectUnknown();
+    } catch (const ConfigError& e) {
+      return e.key + ":" + std::to_string(e.line);
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(key("residual:\n  threshold: {w: 0}\n"), "residual.threshold.w:2");
+  EXPECT_EQ(key("residual: {persist_samples: 0}\n"), "residual.persist_samples:1");
+  EXPECT_EQ(key("residual:\n  threshold: {depth: 1}\n"), "residual.threshold.depth:2");
+}

@@ -242,3 +242,43 @@ TEST(SampleValidator, ARejectionHiddenByTheStaleTransitionIsReportedNext) {
   EXPECT_EQ(r.detection->subject, "w");
   EXPECT_FALSE(v.onSample(0.116, 0.116, bad, kAllValid).detection);
 }
+
+TEST(DeadlineMonitor, OneDetectionPerRunOfMissesAndRecoveryWhenSamplesReturn) {
+  DeadlineMonitor m("command", "actuator-gateway");
+  EXPECT_FALSE(m.update(0.008, 0, 1).detection);  // samples, no miss
+  auto r = m.update(0.016, 0, 2);
+  EXPECT_FALSE(r.detection);
+  EXPECT_FALSE(r.recovered);
+  r = m.update(0.024, 1, 2);  // the listener counted a miss
+  ASSERT_TRUE(r.detection);
+  EXPECT_EQ(r.detection->signal, DetectionSignal::kDeadlineMissed);
+  EXPECT_EQ(r.detection->subject, "command");
+  EXPECT_EQ(r.detection->t_s, 0.024);
+  EXPECT_NE(r.detection->reaction.find("actuator-gateway"), std::string::npos);
+  EXPECT_TRUE(m.missing());
+  EXPECT_FALSE(m.update(0.032, 3, 2).detection);  // the same run: not reported again
+  r = m.update(0.040, 4, 3);  // a sample but also a new miss: still missing
+  EXPECT_FALSE(r.detection);
+  EXPECT_FALSE(r.recovered);
+  r = m.update(0.048, 4, 4);
+  EXPECT_TRUE(r.recovered);
+  EXPECT_FALSE(m.missing());
+  EXPECT_FALSE(m.update(0.056, 4, 4).recovered);  // reported once
+  r = m.update(0.064, 5, 4);  // a new run
+  ASSERT_TRUE(r.detection);
+  EXPECT_EQ(r.detection->t_s, 0.064);
+}
+
+TEST(CanTransmitMonitor, OneDetectionPerRunOfFailedFrames) {
+  CanTransmitMonitor m;
+  EXPECT_FALSE(m.update(0.0, false, "x"));
+  auto d = m.update(0.008, true, "gateway: CAN frame not sent");
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->signal, DetectionSignal::kCanTxError);
+  EXPECT_EQ(d->subject, "can");
+  EXPECT_EQ(d->reaction, "gateway: CAN frame not sent");
+  EXPECT_FALSE(m.update(0.016, true, "x"));
+  EXPECT_FALSE(m.update(0.024, false, "x"));
+  EXPECT_TRUE(m.update(0.032, true, "x"));
+  EXPECT_EQ(m.failed(), 3u);
+}

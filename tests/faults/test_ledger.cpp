@@ -124,3 +124,21 @@ TEST(FaultLedger, BuildsFromBenchEventTextsAsTheSupervisorReceivesThem) {
   EXPECT_DOUBLE_EQ(*l.entries()[0].detected_at_s, 0.024);
   EXPECT_THROW(Detection::fromBenchEvent(Detection::kBenchKind, "signal=nope subject=z | x", 0), FaultError);
 }
+
+// The signals of the detection wiring (docs/faults.md "Detection and fail-safe"): a DDS deadline
+// miss names the topic, a CAN transmit error "can", a residual any channel.
+TEST(FaultExplains, DeadlineCanTransmitAndResidualSignalsOfTheWiredDetectors) {
+  const Detection deadline_command{0, DetectionSignal::kDeadlineMissed, "command", ""};
+  EXPECT_TRUE(explains(spec("p", "process.pause", "mpc", 0), deadline_command));
+  EXPECT_TRUE(explains(spec("c", "compute.mpc_delay", "mpc", 0), deadline_command));
+  EXPECT_TRUE(explains(spec("d", "comm.drop", "command", 0), deadline_command));
+  EXPECT_FALSE(explains(spec("d", "comm.drop", "actuator", 0), deadline_command));
+  EXPECT_FALSE(explains(spec("g", "process.pause", "actuator-gateway", 0), deadline_command));
+  EXPECT_TRUE(explains(spec("pp", "process.pause", "plant", 0), {0, DetectionSignal::kDeadlineMissed, "truth", ""}));
+  const auto can = spec("t", "actuator.can_tx_failure", "can", 0);
+  EXPECT_TRUE(explains(can, {0, DetectionSignal::kCanTxError, "can", ""}));
+  EXPECT_FALSE(explains(spec("s", "actuator.stuck", "fin", 0), {0, DetectionSignal::kCanTxError, "can", ""}));
+  for (const char* k : {"plant.radius_ramp", "plant.speed", "plant.force_pulse"})
+    EXPECT_TRUE(explains(spec("pl", k, "plant", 0), {0, DetectionSignal::kModelResidual, "w", ""})) << k;
+  EXPECT_FALSE(explains(spec("pl", "plant.force_pulse", "plant", 0), deadline_command));
+}

@@ -46,4 +46,13 @@ ActuatorTrackingConfig readActuatorTrackingConfig(scv::common::ConfigReader& r) 
   return c;
 }
 
+ResidualMonitorConfig readResidualMonitorConfig(scv::common::ConfigReader& r) {
+  ResidualMonitorConfig c;
+  scv::common::ConfigReader th = r.child("threshold");
+  for (int ch = 0; ch < 4; ++ch) c.threshold[ch] = th.positive(sensorChannels()[ch], c.threshold[ch]);
+  c.persist_samples = r.integer("persist_samples", c.persist_samples);
+  if (c.persist_samples < 1) r.fail("persist_samples", "must be >= 1");
+  return c;
+}
+
 }  // namespace scv::faults

@@ -244,6 +244,39 @@ std::vector<Detection> ActuatorTrackingMonitor::update(double t, const std::arra
   return d;
 }
 
+// ------------------------------------------------------------------ DeadlineMonitor
+DeadlineMonitor::DeadlineMonitor(std::string topic, std::string reader)
+    : topic_(std::move(topic)), reader_(std::move(reader)) {}
+
+DeadlineMonitor::Result DeadlineMonitor::update(double t, uint64_t missed_total, uint64_t received_total) {
+  Result r;
+  const bool new_miss = missed_total > missed_;
+  const bool new_sample = received_total > received_;
+  missed_ = missed_total;
+  received_ = received_total;
+  if (new_miss && !missing_) {
+    missing_ = true;
+    r.detection = Detection{t, DetectionSignal::kDeadlineMissed, topic_,
+                            reader_ + ": no sample on " + topic_ + " within its DDS deadline"};
+  } else if (missing_ && !new_miss && new_sample) {
+    missing_ = false;
+    r.recovered = true;
+  }
+  return r;
+}
+
+// ------------------------------------------------------------------ CanTransmitMonitor
+std::optional<Detection> CanTransmitMonitor::update(double t, bool frame_failed, const std::string& reaction) {
+  if (!frame_failed) {
+    failing_ = false;
+    return std::nullopt;
+  }
+  ++failed_;
+  if (failing_) return std::nullopt;
+  failing_ = true;
+  return Detection{t, DetectionSignal::kCanTxError, "can", reaction};
+}
+
 // ------------------------------------------------------------------ ResidualMonitor
 ResidualMonitor::ResidualMonitor(ResidualMonitorConfig config) : cfg_(config) {}
 

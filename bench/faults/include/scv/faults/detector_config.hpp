@@ -23,4 +23,8 @@ CommandWatchdogConfig readCommandWatchdogConfig(scv::common::ConfigReader& r, do
 // tracking: {tolerance_rad: 0.01, persist_s: 0.05}
 ActuatorTrackingConfig readActuatorTrackingConfig(scv::common::ConfigReader& r);
 
+// residual: {threshold: {z: 0.002, w: 0.04, theta: 0.002, q: 0.1}, persist_samples: 3}
+// (defaults: ResidualMonitorConfig; thresholds > 0, persist_samples >= 1)
+ResidualMonitorConfig readResidualMonitorConfig(scv::common::ConfigReader& r);
+
 }  // namespace scv::faults

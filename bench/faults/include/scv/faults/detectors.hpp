@@ -162,10 +162,48 @@ class ActuatorTrackingMonitor {
   std::array<bool, 2> reported_{};
 };
 
+// ------------------------------------------------------------------ DDS deadline of an input
+// The reader's DDS DEADLINE listener counts missed deadlines (a period of the XML profile without
+// a sample); the service polls the totals once per period. One detection when a run of misses
+// begins; `recovered` when samples arrive again in a period without a new miss.
+class DeadlineMonitor {
+ public:
+  DeadlineMonitor(std::string topic, std::string reader);
+  struct Result {
+    std::optional<Detection> detection;
+    bool recovered = false;
+  };
+  Result update(double t, uint64_t missed_total, uint64_t received_total);
+  bool missing() const { return missing_; }
+  const std::string& topic() const { return topic_; }
+
+ private:
+  std::string topic_, reader_;
+  bool missing_ = false;
+  uint64_t missed_ = 0, received_ = 0;
+};
+
+// ------------------------------------------------------------------ CAN transmit errors
+// One detection when a run of failed CAN transmissions begins (subject "can"); the run ends with
+// the next frame sent.
+class CanTransmitMonitor {
+ public:
+  std::optional<Detection> update(double t, bool frame_failed, const std::string& reaction);
+  uint64_t failed() const { return failed_; }
+
+ private:
+  bool failing_ = false;
+  uint64_t failed_ = 0;
+};
+
 // ------------------------------------------------------------------ model residual
 struct ResidualMonitorConfig {
-  std::array<double, 4> threshold{0.02, 0.5, 0.02, 0.5};  // |measured - predicted| per channel
-  int persist_samples = 3;                                 // consecutive samples over threshold
+  // |measured - predicted| per channel z, w, theta, q (m, m/s, rad, rad/s). Chosen between the
+  // fault-free envelope of step.yaml (baseline: 1e-4 m, 0.021 m/s, 1.1e-4 rad, 0.032 rad/s, from
+  // its wall contacts; noise-free sensors) and the smallest default fault, plant.force_pulse
+  // (200 N: 3e-4 m, 0.074 m/s per 8 ms step); tests/faults/test_residual_prediction.cpp measures both.
+  std::array<double, 4> threshold{0.002, 0.04, 0.002, 0.1};
+  int persist_samples = 3;  // consecutive samples over threshold
 };
 // measured vs the model's one-step prediction (computed by the mpc from its discrete model).
 // One detection per episode (ends after persist_samples consecutive samples within threshold).
