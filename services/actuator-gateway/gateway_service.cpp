@@ -22,17 +22,19 @@ ActuatorGatewayService::ActuatorGatewayService(ServiceNode& node, const ServiceC
       crash_(ctx.bench, "actuator-gateway"),
       model_(ctx.scenario.actuator, trimInput(ctx.scenario)),
       held_command_(model_.applied()),
+      delivered_command_(model_.applied()),
       nominal_actuator_(ctx.scenario.actuator),
       faults_(node.participant(), "actuator-gateway", ctx.scenario),
       actuator_faults_(faults_.scheduled(), ctx.scenario.seed),
       watchdog_([&] {
-        scv::faults::CommandWatchdogConfig w;
-        w.period_s = ctx.scenario.control_period_s;
-        w.mode = scv::faults::FailSafeMode::kHold;
-        const auto trim = trimInput(ctx.scenario);
-        w.trim_rad = {trim[0], trim[1]};
+        scv::faults::CommandWatchdogConfig w = ctx.bench.failsafe;  // bench.failsafe
+        if (!ctx.bench.failsafe_trim_given) {  // trim: the model's u*
+          const auto trim = trimInput(ctx.scenario);
+          w.trim_rad = {trim[0], trim[1]};
+        }
         return w;
-      }()) {
+      }()),
+      tracking_(ctx.bench.tracking) {
 #ifdef SCV_WITH_CAN
   // CAN (wired by the CAN issue): validate can: (bad keys -> ConfigError, exit 2), open the link and
   // DIR/can.log. A missing interface is not an error here: the link reports it and keeps retrying.
@@ -56,26 +58,36 @@ ActuatorGatewayService::ActuatorGatewayService(ServiceNode& node, const ServiceC
   if (ctx.scenario.can.IsMap() && ctx.scenario.can["enabled"]) can_enabled_ = ctx.scenario.can["enabled"].as<bool>();
   if (can_enabled_) throw std::invalid_argument("can.enabled: this build has no CAN library (scv_can)");
 #endif
-  actuator_pub_ = node.participant().makeWriter<ActuatorState>();
-  command_sub_ = node.participant().makeReader<ControlCommand>();
+  actuator_pub_ = std::make_unique<TopicOutput<ActuatorState>>(node.participant(), "actuator", faults_.scheduled(),
+                                                              ctx.scenario.seed, mode_ == Mode::kLockstep);
+  command_sub_ = std::make_unique<TickInput<ControlCommand>>(node.participant(), "command");
   command_sub_->start();
+  command_seq_ = std::make_unique<SequenceCheck>("command", "actuator-gateway");
 }
 
 scv::hil::ActuatorOutput ActuatorGatewayService::applyCommand(double t, const scv::hil::Vec2& commanded) {
 #ifdef SCV_WITH_CAN
   if (can_link_) return applyOverCan(t, commanded);  // CAN (wired by the CAN issue)
 #endif
-  return scv::faults::stepWithFaults(actuator_faults_, model_, nominal_actuator_, t, tick_period_s_, commanded);
+  return scv::faults::stepWithFaults(actuator_faults_, model_, nominal_actuator_, t, tick_period_s_, delivered_command_);
 }
 
-void ActuatorGatewayService::tick(long k, double t, const ControlCommand* cmd) {
-  faults_.dispatch(t, k, {&actuator_faults_});
-  faults_.advance(t, k, {&actuator_faults_});
-  if (cmd) watchdog_.onCommand(t, cmd->header().t_s(), {cmd->delta_f_rad(), cmd->delta_c_rad()});
+void ActuatorGatewayService::tick(long k, double t, std::vector<Received<ControlCommand>> received) {
+  faults_.dispatch(t, k, {&actuator_faults_, &actuator_pub_->faults()});
+  faults_.advance(t, k, {&actuator_faults_, &actuator_pub_->faults()});
+  // in arrival order; the watchdog also ignores a command stamped older than the newest it has
+  for (const ControlCommand& cmd : command_seq_->screen(std::move(received), t, k, faults_))
+    watchdog_.onCommand(t, cmd.header().t_s(), {cmd.delta_f_rad(), cmd.delta_c_rad()});
   const scv::faults::WatchdogOutput w = watchdog_.update(t);
   if (w.detection) faults_.publish(*w.detection, k);
   if (w.recovered) faults_.event(0, "failsafe_recovered", "gateway: commands are back, fail-safe left", t, k);
   held_command_ = scv::hil::Vec2(w.u[0], w.u[1]);
+  // actuator.can_tx_failure: this tick's command frame fails (on the CAN path the link's
+  // transmit-failure switch keeps it off the bus); the actuator keeps the last command it got
+  tx_failed_ = actuator_faults_.canTransmitFails(t);
+  if (!tx_failed_) delivered_command_ = held_command_;
+  if (auto d = can_tx_.update(t, tx_failed_, "gateway: CAN transmit failed, the actuator keeps its last command"))
+    faults_.publish(*d, k);
   const scv::hil::ActuatorOutput out = applyCommand(t, held_command_);
   for (const auto& d : tracking_.update(t, w.u, {out.applied[0], out.applied[1]})) faults_.publish(d, k);
   publish(k, t, out);
@@ -88,10 +100,11 @@ void ActuatorGatewayService::tick(long k, double t, const ControlCommand* cmd) {
 // is not older than that timeout; without one the previous state is held. Link errors never stop
 // the loop: they are reported once per change and counted in DIR/can_stats.json.
 scv::hil::ActuatorOutput ActuatorGatewayService::applyOverCan(double t, const scv::hil::Vec2& commanded) {
+  can_link_->setTransmitFailure(tx_failed_);  // actuator.can_tx_failure: the frame is counted, not sent
   can_link_->sendFinCommand(t, commanded);
   scv::hil::ActuatorOutput out;
   if (!actuator_from_can_) {
-    out = model_.step(tick_period_s_, commanded);
+    out = model_.step(tick_period_s_, delivered_command_);
     can_link_->poll();  // drain (and log) whatever the servos sent
   } else {
     std::optional<scv::can::ActuatorFeedback> fb;
@@ -133,13 +146,13 @@ void ActuatorGatewayService::publish(long tick, double t, const scv::hil::Actuat
   s.delta_c_rad(out.applied[1]);
   s.travel_saturated(out.travel_saturated);
   s.rate_saturated(out.rate_saturated);
-  if (!actuator_pub_->publish(s)) throw DdsError("actuator-gateway: cannot publish state of tick " + std::to_string(tick));
+  actuator_pub_->send(s, t, tick);
   ++steps_;
 }
 
 int ActuatorGatewayService::Run() {
-  command_sub_->waitMatched(1, std::chrono::seconds(30));
-  actuator_pub_->waitMatched(2, std::chrono::seconds(30));  // plant + recorder
+  command_sub_->reader().waitMatched(1, std::chrono::seconds(30));
+  actuator_pub_->waitMatched(2);  // plant + recorder
   faults_.waitMatched();
   node_.setState(ServiceState::kReady);
   const int rc = mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
@@ -151,12 +164,12 @@ int ActuatorGatewayService::Run() {
 
 int ActuatorGatewayService::runLockstep() {
   for (long k = 0;; ++k) {
-    auto cmd = node_.waitForTick(*command_sub_, k);
-    if (!cmd) break;
+    auto cmds = waitTickSamples(node_, *command_sub_, k);
+    if (!cmds) break;
     node_.setState(ServiceState::kRunning);
     crash_.atTick(k);
     const double t = tickTime(k, tick_period_s_);
-    tick(k, t, &*cmd);
+    tick(k, t, std::move(*cmds));
     node_.ackTick(k, t);
     node_.setProgress(steps_, 0, 0.0, t);
   }
@@ -176,9 +189,8 @@ int ActuatorGatewayService::runRealtime() {
     if (k >= ticks_) break;
     node_.logPeriod(k, timer.wakeLatencyNs(), timer.lastIntervalNs(), timer.deadlineMisses() > misses_before);
     crash_.atTick(k);
-    const auto c = command_sub_->takeLatest();
     const double t = tickTime(k, tick_period_s_);
-    tick(k, t, c ? &*c : nullptr);
+    tick(k, t, command_sub_->takeAll());
     node_.setProgress(steps_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, t);
   }
   node_.setProgress(steps_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(ticks_, tick_period_s_));

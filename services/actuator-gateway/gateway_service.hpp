@@ -12,9 +12,11 @@
 
 #include "../common/service_faults.hpp"
 #include "../common/service_setup.hpp"
+#include "../common/topic_output.hpp"
 #include "scv/faults/detectors.hpp"
 #include "scv/dds/participant.hpp"
 #include "scv/dds/service_node.hpp"
+#include "scv/dds/tick_input.hpp"
 #include "scv/hil/actuator_model.hpp"
 #ifdef SCV_WITH_CAN  // CAN (wired by the CAN issue): defined when scv_can is built, see services/fin-servo/CMakeLists.txt
 #include "scv/can/gateway_link.hpp"
@@ -36,9 +38,10 @@ class ActuatorGatewayService {
 
   scv::dds::ServiceNode& node_;
   // publications
-  std::unique_ptr<scv::dds::Writer<scv::dds::ActuatorState>> actuator_pub_;
-  // subscriptions
-  std::unique_ptr<scv::dds::Reader<scv::dds::ControlCommand>> command_sub_;
+  std::unique_ptr<TopicOutput<scv::dds::ActuatorState>> actuator_pub_;  // comm faults on "actuator"
+  // subscriptions: commands, sequence-checked (duplicates and older ones left out)
+  std::unique_ptr<scv::dds::TickInput<scv::dds::ControlCommand>> command_sub_;
+  std::unique_ptr<SequenceCheck> command_seq_;
   // parameters
   scv::dds::Mode mode_;
   double tick_period_s_;
@@ -59,15 +62,21 @@ class ActuatorGatewayService {
   // the actuator model
   scv::hil::ActuatorModel model_;
   scv::hil::Vec2 held_command_;
+  // the last command that reached the actuator: held_command_ unless actuator.can_tx_failure
+  // failed its frame (then the actuator keeps what it had)
+  scv::hil::Vec2 delivered_command_;
+  bool tx_failed_ = false;  // this tick's frame fails
   scv::hil::ActuatorConfig nominal_actuator_;
   // faults (docs/faults.md): actuator faults on the model, the command watchdog (fail-safe hold or
-  // trim when commands stop for two control periods) and the tracking monitor
+  // trim when commands stop for timeout_periods control periods), the tracking monitor (settings:
+  // the scenario's bench.failsafe and bench.tracking) and the CAN transmit-error report
   ServiceFaults faults_;
   scv::faults::ActuatorFaultApplier actuator_faults_;
   scv::faults::CommandWatchdog watchdog_;
   scv::faults::ActuatorTrackingMonitor tracking_;
-  // One gateway tick: the commands received (none: nullptr), watchdog, faults, model, publish.
-  void tick(long k, double t, const scv::dds::ControlCommand* cmd);
+  scv::faults::CanTransmitMonitor can_tx_;
+  // One gateway tick: the commands received this tick (0, 1 or several), watchdog, faults, model, publish.
+  void tick(long k, double t, std::vector<scv::dds::Received<scv::dds::ControlCommand>> received);
   // perf counters
   uint64_t steps_ = 0;
 };

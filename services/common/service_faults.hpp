@@ -8,7 +8,9 @@
 #include <vector>
 
 #include "scv/dds/participant.hpp"
+#include "scv/dds/tick_input.hpp"
 #include "scv/faults/appliers.hpp"
+#include "scv/faults/detectors.hpp"
 #include "scv/faults/ledger.hpp"
 #include "scv/hil/scenario.hpp"
 
@@ -30,8 +32,13 @@ class ServiceFaults {
   // Passes every fault command received since the last call to each applier (handle(cmd, t)); a
   // command every applier rejects is reported as a warning event.
   void dispatch(double t, long tick, const std::vector<scv::faults::ScheduledApplier*>& appliers);
-  // advance(t) of each applier, its events published.
+  // advance(t) of each applier, its events published; then the DDS deadlines of the service's data
+  // inputs (real time: pollInputDeadlines).
   void advance(double t, long tick, const std::vector<scv::faults::ScheduledApplier*>& appliers);
+  // The DDS DEADLINE counters of the participant's data inputs (scv/dds/input_deadline.hpp): a run
+  // of misses is published as a deadline_missed detection (subject: the topic), the samples'
+  // return as a "deadline_recovered" event. Nothing to do in lockstep (no input has a deadline).
+  void pollInputDeadlines(double t, long tick);
   void publish(const std::vector<scv::faults::FaultEvent>& events, long tick);
   void publish(const scv::faults::Detection& d, long tick);
   // Any other bench event (e.g. the gateway's "failsafe_recovered").
@@ -39,9 +46,39 @@ class ServiceFaults {
 
  private:
   std::string service_;
+  scv::dds::Participant& participant_;
+  std::vector<std::pair<std::shared_ptr<scv::dds::InputDeadlineStatus>, scv::faults::DeadlineMonitor>> deadlines_;
   std::vector<scv::faults::FaultSpec> scheduled_;
   std::unique_ptr<scv::dds::Writer<scv::dds::BenchEvent>> events_pub_;
   std::unique_ptr<scv::dds::Reader<scv::dds::FaultCommand>> command_sub_;
+};
+
+// The sequence check of a data reader (docs/faults.md, SequenceMonitor): each received sample's
+// header.seq goes through a SequenceMonitor; gaps (lost samples), duplicates and out-of-order
+// samples are published as detections (subject: the topic's fault-target name). screen() returns
+// the samples to use, in arrival order: duplicates and samples older than the newest one seen are
+// left out, so a reader never goes back to an older sample. A sample from a new writer (a
+// restarted service, numbering from 0 again) starts a new check.
+class SequenceCheck {
+ public:
+  SequenceCheck(std::string topic, std::string reader)
+      : topic_(std::move(topic)), reader_(std::move(reader)), monitor_(topic_, reader_) {}
+  template <class T>
+  std::vector<T> screen(std::vector<scv::dds::Received<T>> arrived, double t, long tick, ServiceFaults& faults) {
+    std::vector<T> out;
+    for (auto& r : arrived) {
+      if (r.from_new_writer) monitor_ = scv::faults::SequenceMonitor(topic_, reader_);
+      const auto res = monitor_.onSample(t, r.sample.header().seq());
+      if (res.detection) faults.publish(*res.detection, tick);
+      if (res.deliver) out.push_back(std::move(r.sample));
+    }
+    return out;
+  }
+  const scv::faults::SequenceMonitor& monitor() const { return monitor_; }
+
+ private:
+  std::string topic_, reader_;
+  scv::faults::SequenceMonitor monitor_;
 };
 
 }  // namespace scv::services

@@ -20,7 +20,11 @@ MpcService::MpcService(ServiceNode& node, const ServiceContext& ctx)
       crash_(ctx.bench, "mpc"),
       reference_(ctx.scenario.reference),
       faults_(node.participant(), "mpc", ctx.scenario),
-      compute_faults_(faults_.scheduled()) {
+      compute_faults_(faults_.scheduled()),
+      validator_(ctx.bench.validation),
+      prediction_(ctx.scenario.vehicle_params, ctx.scenario.control_period_s,
+                  scv::hil::controllerContext(ctx.scenario).model.d),
+      residual_(ctx.bench.residual) {
   const auto design = scv::hil::controllerContext(ctx.scenario);
   // Lockstep is virtual time: the LMI time budget applies in real time only (as in InProcessLoop).
   const YAML::Node mpc =
@@ -30,13 +34,20 @@ MpcService::MpcService(ServiceNode& node, const ServiceContext& ctx)
   // Before the first step the actuators hold trim.
   last_.u = design.model.u_trim;
   last_.status = scv::control::ControllerStatus::kNotReady;
-  command_pub_ = node.participant().makeWriter<ControlCommand>();
-  sensor_sub_ = node.participant().makeReader<SensorSample>();
+  command_pub_ = std::make_unique<TopicOutput<ControlCommand>>(node.participant(), "command", faults_.scheduled(),
+                                                              ctx.scenario.seed, mode_ == Mode::kLockstep);
+  sensor_sub_ = std::make_unique<TickInput<SensorSample>>(node.participant(), "sensor");
   sensor_sub_->start();
+  sensor_seq_ = std::make_unique<SequenceCheck>("sensor", "mpc");
+}
+
+void MpcService::takeSamples(std::vector<Received<SensorSample>> arrived, long tick, double t) {
+  auto fresh = sensor_seq_->screen(std::move(arrived), t, tick, faults_);
+  if (!fresh.empty()) pending_sample_ = std::move(fresh.back());
 }
 
 void MpcService::control(long tick, double t, long step, const SensorSample* sample) {
-  faults_.dispatch(t, tick, {&compute_faults_});
+  faults_.dispatch(t, tick, {&compute_faults_, &command_pub_->faults()});
   faults_.advance(t, tick, {&compute_faults_});
   const scv::faults::SampleVerdict v =
       sample ? validator_.onSample(t, sample->header().t_s(), sample->value(), sample->valid()) : validator_.onNoSample(t);
@@ -52,7 +63,13 @@ void MpcService::control(long tick, double t, long step, const SensorSample* sam
   in.t = t;
   in.x = scv::hil::Vec4(v.x[0], v.x[1], v.x[2], v.x[3]);
   in.x_ref = reference_.at(t);
+  // model residual: this accepted estimate against the prediction made at the previous step
+  if (v.accepted)
+    if (auto predicted = prediction_.predictionFor(step))
+      if (auto d = residual_.update(t, v.x, toArray(*predicted))) faults_.publish(*d, tick);
   last_ = controller_->step(in);
+  // only accepted estimates feed the prediction (a held one is not a measurement of this step)
+  if (v.accepted) prediction_.record(step, in.x, last_.u);
   // compute.delay: the step takes that much longer (wall clock; in real time it can miss its deadline)
   if (const double extra = compute_faults_.extraDelay_s(t); extra > 0.0)
     std::this_thread::sleep_for(std::chrono::duration<double>(extra));
@@ -73,12 +90,14 @@ void MpcService::publish(long tick, double t, bool computed, bool deadline_misse
   c.iterations(last_.iterations);
   c.cost_bound(last_.cost_bound);
   c.deadline_missed(deadline_missed);
-  if (!command_pub_->publish(c)) throw DdsError("mpc: cannot publish command of tick " + std::to_string(tick));
+  faults_.dispatch(t, tick, {&compute_faults_, &command_pub_->faults()});
+  faults_.advance(t, tick, {&command_pub_->faults()});
+  command_pub_->send(c, t, tick);
 }
 
 int MpcService::Run() {
-  sensor_sub_->waitMatched(1, std::chrono::seconds(30));
-  command_pub_->waitMatched(2, std::chrono::seconds(30));  // gateway + recorder
+  sensor_sub_->reader().waitMatched(1, std::chrono::seconds(30));
+  command_pub_->waitMatched(2);  // gateway + recorder
   faults_.waitMatched();
   node_.setState(ServiceState::kReady);
   return mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
@@ -86,13 +105,17 @@ int MpcService::Run() {
 
 int MpcService::runLockstep() {
   for (long k = 0;; ++k) {
-    auto sample = node_.waitForTick(*sensor_sub_, k);
-    if (!sample) break;
+    auto samples = waitTickSamples(node_, *sensor_sub_, k);
+    if (!samples) break;
     node_.setState(ServiceState::kRunning);
     crash_.atTick(k);
     const double t = tickTime(k, tick_period_s_);
+    takeSamples(std::move(*samples), k, t);
     const bool control_step = k % decimation_ == 0;
-    if (control_step) control(k, t, k / decimation_, &*sample);
+    if (control_step) {
+      control(k, t, k / decimation_, pending_sample_ ? &*pending_sample_ : nullptr);
+      pending_sample_.reset();
+    }
     publish(k, t, control_step, false);
     node_.ackTick(k, t);
     node_.setProgress(steps_, 0, 0.0, t);
@@ -114,7 +137,9 @@ int MpcService::runRealtime() {
     if (j >= steps) break;
     crash_.atTick(j * decimation_);
     const double t = j * control_period_s_;
-    auto fresh = sensor_sub_->takeLatest();
+    takeSamples(sensor_sub_->takeAll(), j * decimation_, t);
+    std::optional<SensorSample> fresh = std::move(pending_sample_);
+    pending_sample_.reset();
     if (fresh) last = fresh;
     const bool computed = last.has_value();  // nothing to control on before the first sample
     // a period without a new sample counts towards the validator's hold time

@@ -9,10 +9,13 @@
 
 #include "../common/service_faults.hpp"
 #include "../common/service_setup.hpp"
+#include "one_step_prediction.hpp"
+#include "../common/topic_output.hpp"
 #include "scv/faults/detectors.hpp"
 #include "scv/control/controller.hpp"
 #include "scv/dds/participant.hpp"
 #include "scv/dds/service_node.hpp"
+#include "scv/dds/tick_input.hpp"
 #include "scv/hil/reference.hpp"
 
 namespace scv::services {
@@ -31,9 +34,13 @@ class MpcService {
 
   scv::dds::ServiceNode& node_;
   // publications
-  std::unique_ptr<scv::dds::Writer<scv::dds::ControlCommand>> command_pub_;
-  // subscriptions
-  std::unique_ptr<scv::dds::Reader<scv::dds::SensorSample>> sensor_sub_;
+  std::unique_ptr<TopicOutput<scv::dds::ControlCommand>> command_pub_;  // comm faults on "command"
+  // subscriptions: sensor samples, sequence-checked; the newest since the last control step is the
+  // one the next step uses (none: validator_.onNoSample)
+  std::unique_ptr<scv::dds::TickInput<scv::dds::SensorSample>> sensor_sub_;
+  std::unique_ptr<SequenceCheck> sensor_seq_;
+  std::optional<scv::dds::SensorSample> pending_sample_;
+  void takeSamples(std::vector<scv::dds::Received<scv::dds::SensorSample>> arrived, long tick, double t);
   // parameters
   scv::dds::Mode mode_;
   double tick_period_s_;
@@ -46,10 +53,14 @@ class MpcService {
   scv::hil::ReferenceGenerator reference_;
   scv::control::ControlOutput last_;
   // faults (docs/faults.md): compute delay; every sample through the validator (NaN/out of range
-  // rejected, the last good estimate held for at most hold_max_s, then the command is held)
+  // rejected, the last good estimate held for at most hold_max_s, then the command is held); the
+  // model residual of every accepted estimate against the one-step prediction of the previous
+  // step (settings: the scenario's bench.validation and bench.residual)
   ServiceFaults faults_;
   scv::faults::ComputeFaultApplier compute_faults_;
   scv::faults::SampleValidator validator_;
+  OneStepPrediction prediction_;
+  scv::faults::ResidualMonitor residual_;
   bool overran_ = false;  // the previous real-time step missed its deadline
   long last_step_ = -1;
   // perf counters

@@ -26,9 +26,11 @@ PlantService::PlantService(ServiceNode& node, const ServiceContext& ctx)
   plant_faults_ = std::make_unique<scv::faults::PlantFaultApplier>(faults_->scheduled(),
                                                                     scv::hil::controllerContext(ctx.scenario).V,
                                                                     ctx.scenario.seed);
-  truth_pub_ = node.participant().makeWriter<PlantTruth>();
-  actuator_sub_ = node.participant().makeReader<ActuatorState>();
+  truth_pub_ = std::make_unique<TopicOutput<PlantTruth>>(node.participant(), "truth", faults_->scheduled(),
+                                                         ctx.scenario.seed, mode_ == Mode::kLockstep);
+  actuator_sub_ = std::make_unique<TickInput<ActuatorState>>(node.participant(), "actuator");
   actuator_sub_->start();
+  actuator_seq_ = std::make_unique<SequenceCheck>("actuator", "plant");
 }
 
 void PlantService::publishTruth(long tick, double t) {
@@ -46,11 +48,19 @@ void PlantService::publishTruth(long tick, double t) {
   s.h_prime(pl.h);
   s.pi1(pl.pi1);
   s.pi3(pl.pi3);
-  if (!truth_pub_->publish(s)) throw DdsError("plant: cannot publish truth of tick " + std::to_string(tick));
+  faults_->dispatch(t, tick, {plant_faults_.get(), &truth_pub_->faults()});
+  faults_->advance(t, tick, {&truth_pub_->faults()});
+  truth_pub_->send(s, t, tick);
+}
+
+void PlantService::takeActuator(std::vector<Received<ActuatorState>> arrived, long tick, double t) {
+  const auto fresh = actuator_seq_->screen(std::move(arrived), t, tick, *faults_);
+  // none (dropped or delayed by a comm fault): the last actuator state is held
+  if (!fresh.empty()) u_held_ = scv::model::Vec2(fresh.back().delta_f_rad(), fresh.back().delta_c_rad());
 }
 
 void PlantService::integrateTick(long tick, double t, const scv::model::Vec2& u) {
-  faults_->dispatch(t, tick, {plant_faults_.get()});
+  faults_->dispatch(t, tick, {plant_faults_.get(), &truth_pub_->faults()});
   faults_->advance(t, tick, {plant_faults_.get()});
   scv::faults::applyPlantFaults(*plant_faults_, *plant_, t, &plant_applied_);
   for (int i = 0; i < substeps_; ++i) plant_->step(u);
@@ -58,8 +68,8 @@ void PlantService::integrateTick(long tick, double t, const scv::model::Vec2& u)
 
 int PlantService::Run() {
   // Ready once the actuator state writer (gateway) and the truth readers (sensor + recorder) matched.
-  actuator_sub_->waitMatched(1, std::chrono::seconds(30));
-  truth_pub_->waitMatched(2, std::chrono::seconds(30));
+  actuator_sub_->reader().waitMatched(1, std::chrono::seconds(30));
+  truth_pub_->waitMatched(2);
   faults_->waitMatched();
   node_.setState(ServiceState::kReady);
   return mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
@@ -73,9 +83,10 @@ int PlantService::runLockstep() {
     node_.setState(ServiceState::kRunning);
     crash_.atTick(k);
     publishTruth(k, t);
-    auto act = node_.waitForTick(*actuator_sub_, k);
+    auto act = waitTickSamples(node_, *actuator_sub_, k);
     if (!act) break;
-    integrateTick(k, t, scv::model::Vec2(act->delta_f_rad(), act->delta_c_rad()));
+    takeActuator(std::move(*act), k, t);
+    integrateTick(k, t, u_held_);
     node_.ackTick(k, t);
     ++ticks_done_;
     node_.setProgress(ticks_done_, 0, 0.0, t);
@@ -100,7 +111,7 @@ int PlantService::runRealtime() {
     // The tick that just elapsed is integrated with the newest actuator state, the one the gateway
     // computed during that tick from the truth published at its start (RealtimePhase); periods lost
     // to a deadline miss still pass in the plant, with that actuator state held.
-    if (auto act = actuator_sub_->takeLatest()) u_held_ = scv::model::Vec2(act->delta_f_rad(), act->delta_c_rad());
+    takeActuator(actuator_sub_->takeAll(), k, tickTime(k, tick_period_s_));
     while (plant_tick < k) {
       integrateTick(plant_tick, tickTime(plant_tick, tick_period_s_), u_held_);
       ++plant_tick;

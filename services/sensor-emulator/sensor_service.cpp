@@ -18,28 +18,36 @@ SensorEmulatorService::SensorEmulatorService(ServiceNode& node, const ServiceCon
       nominal_sensors_(ctx.scenario.sensors),
       faults_(node.participant(), "sensor-emulator", ctx.scenario),
       sensor_faults_(faults_.scheduled(), ctx.scenario.seed) {
-  sample_pub_ = node.participant().makeWriter<SensorSample>();
-  truth_sub_ = node.participant().makeReader<PlantTruth>();
+  sample_pub_ = std::make_unique<TopicOutput<SensorSample>>(node.participant(), "sensor", faults_.scheduled(),
+                                                            ctx.scenario.seed, mode_ == Mode::kLockstep);
+  truth_sub_ = std::make_unique<TickInput<PlantTruth>>(node.participant(), "truth");
   truth_sub_->start();
 }
 
-void SensorEmulatorService::sampleAndPublish(long tick, double t, const PlantTruth& truth) {
+void SensorEmulatorService::onTick(long tick, double t, std::vector<Received<PlantTruth>> arrived) {
+  faults_.dispatch(t, tick, {&sensor_faults_, &sample_pub_->faults()});
+  faults_.advance(t, tick, {&sensor_faults_, &sample_pub_->faults()});
+  auto fresh = truth_seq_.screen(std::move(arrived), t, tick, faults_);
+  if (!fresh.empty()) last_truth_ = std::move(fresh.back());
+  if (!last_truth_) {  // nothing to sample before the first truth: only what the fault queue releases
+    sample_pub_->release(t, tick);
+    return;
+  }
+  const PlantTruth& truth = *last_truth_;
   const scv::hil::Vec4 x(truth.z_m(), truth.w_mps(), truth.theta_rad(), truth.q_radps());
-  faults_.dispatch(t, tick, {&sensor_faults_});
-  faults_.advance(t, tick, {&sensor_faults_});
   const scv::hil::SensorReading r = scv::faults::sampleWithFaults(sensor_faults_, emulator_, nominal_sensors_, t, x);
   SensorSample s;
   s.header().t_s(t);
   s.header().tick(tick);
   s.value(r.value);
   s.valid(r.valid);
-  if (!sample_pub_->publish(s)) throw DdsError("sensor-emulator: cannot publish sample of tick " + std::to_string(tick));
+  sample_pub_->send(s, t, tick);
   ++samples_;
 }
 
 int SensorEmulatorService::Run() {
-  truth_sub_->waitMatched(1, std::chrono::seconds(30));
-  sample_pub_->waitMatched(2, std::chrono::seconds(30));  // mpc + recorder
+  truth_sub_->reader().waitMatched(1, std::chrono::seconds(30));
+  sample_pub_->waitMatched(2);  // mpc + recorder
   faults_.waitMatched();
   node_.setState(ServiceState::kReady);
   return mode_ == Mode::kLockstep ? runLockstep() : runRealtime();
@@ -47,12 +55,12 @@ int SensorEmulatorService::Run() {
 
 int SensorEmulatorService::runLockstep() {
   for (long k = 0;; ++k) {
-    auto truth = node_.waitForTick(*truth_sub_, k);
-    if (!truth) break;
+    auto truths = waitTickSamples(node_, *truth_sub_, k);
+    if (!truths) break;
     node_.setState(ServiceState::kRunning);
     crash_.atTick(k);
     const double t = tickTime(k, tick_period_s_);
-    sampleAndPublish(k, t, *truth);
+    onTick(k, t, std::move(*truths));
     node_.ackTick(k, t);
     node_.setProgress(samples_, 0, 0.0, t);
   }
@@ -66,15 +74,13 @@ int SensorEmulatorService::runRealtime() {
   PeriodicTimer timer =
       realtimeTimer(tick_period_s_, start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kSensor);
   node_.setState(ServiceState::kRunning);
-  std::optional<PlantTruth> last;
   while (!shutdownRequested() && !node_.stopReceived()) {
     const uint64_t misses_before = timer.deadlineMisses();
     const long k = timer.waitNext();
     if (k >= ticks_) break;
     node_.logPeriod(k, timer.wakeLatencyNs(), timer.lastIntervalNs(), timer.deadlineMisses() > misses_before);
     crash_.atTick(k);
-    if (auto t = truth_sub_->takeLatest()) last = t;
-    if (last) sampleAndPublish(k, tickTime(k, tick_period_s_), *last);  // nothing to sample before the first truth
+    onTick(k, tickTime(k, tick_period_s_), truth_sub_->takeAll());
     node_.setProgress(samples_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(k, tick_period_s_));
   }
   node_.setProgress(samples_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(ticks_, tick_period_s_));

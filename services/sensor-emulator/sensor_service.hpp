@@ -1,13 +1,17 @@
 #pragma once
 // scv-sensor-emulator: samples the plant truth through scv::hil::SensorEmulator (per-channel noise,
-// bias, quantisation, dropout; seeded) and publishes SensorSample. Lockstep: one sample per truth
-// sample, in tick order. Real time: every bench tick, the newest truth.
+// bias, quantisation, dropout; seeded) and publishes SensorSample (through the sensor topic's fault
+// queue). Lockstep: one sample per tick, of the newest truth received up to that tick's truth mark
+// (the last truth again if a comm fault left none). Real time: every bench tick, the newest truth.
+// sensor.latency is the SensorFaultApplier's: the value of delay_s ago from its reading history.
 #include <memory>
 
 #include "../common/service_faults.hpp"
 #include "../common/service_setup.hpp"
+#include "../common/topic_output.hpp"
 #include "scv/dds/participant.hpp"
 #include "scv/dds/service_node.hpp"
+#include "scv/dds/tick_input.hpp"
 #include "scv/hil/sensor_emulator.hpp"
 
 namespace scv::services {
@@ -20,13 +24,16 @@ class SensorEmulatorService {
  private:
   int runLockstep();
   int runRealtime();
-  void sampleAndPublish(long tick, double t, const scv::dds::PlantTruth& truth);
+  // One tick: the truths received (sequence-checked, the newest kept), then a sample of the newest
+  // truth so far (none before the first truth arrived), through the fault queue.
+  void onTick(long tick, double t, std::vector<scv::dds::Received<scv::dds::PlantTruth>> arrived);
 
   scv::dds::ServiceNode& node_;
   // publications
-  std::unique_ptr<scv::dds::Writer<scv::dds::SensorSample>> sample_pub_;
+  std::unique_ptr<TopicOutput<scv::dds::SensorSample>> sample_pub_;  // comm faults on "sensor"
   // subscriptions
-  std::unique_ptr<scv::dds::Reader<scv::dds::PlantTruth>> truth_sub_;
+  std::unique_ptr<scv::dds::TickInput<scv::dds::PlantTruth>> truth_sub_;
+  std::optional<scv::dds::PlantTruth> last_truth_;
   // parameters
   scv::dds::Mode mode_;
   double tick_period_s_;
@@ -38,6 +45,7 @@ class SensorEmulatorService {
   // sensor faults (docs/faults.md): scheduled from faults:, live from the fault-command topic
   ServiceFaults faults_;
   scv::faults::SensorFaultApplier sensor_faults_;
+  SequenceCheck truth_seq_{"truth", "sensor-emulator"};
   // perf counters
   uint64_t samples_ = 0;
 };

@@ -20,6 +20,7 @@
 #include "scv/dds/periodic_timer.hpp"
 #include "scv/dds/process_group.hpp"
 #include "scv/dds/service_node.hpp"
+#include "scv/dds/tick_input.hpp"
 
 namespace fs = std::filesystem;
 using namespace scv::dds;
@@ -77,6 +78,40 @@ TEST(TickBarrier, RejectsLostReorderedDuplicateAndUnknownAcks) {
   EXPECT_THROW(b.begin(2), ProtocolError);  // ticks must follow each other
   b.begin(1);
   EXPECT_THROW(b.ack("a", 0), ProtocolError);  // an ack of a finished tick
+}
+
+// Lockstep delivery of a data topic that carries 0, 1 or several samples per tick (comm faults):
+// a tick is complete for a reader once the writer's mark of it arrived and every sample it counts.
+TEST(TopicTickGate, TickIsCompleteWithItsMarkAndEverySampleItCounts) {
+  TopicTickGate g("command");
+  EXPECT_FALSE(g.complete(0));
+  EXPECT_FALSE(g.missing(0).has_value());
+  g.onSample();                // the sample may arrive before its mark (another topic)
+  EXPECT_FALSE(g.complete(0));  // no mark yet
+  g.onMark(0, 1);
+  EXPECT_TRUE(g.complete(0));
+  g.onMark(1, 1);  // tick 1 brought nothing (dropped or delayed): complete at once
+  EXPECT_TRUE(g.complete(1));
+  g.onMark(2, 4);  // three at once (delayed ones released, or a duplicate)
+  EXPECT_EQ(g.missing(2), std::optional<uint64_t>(3));
+  g.onSample();
+  g.onSample();
+  EXPECT_FALSE(g.complete(2));
+  g.onSample();
+  EXPECT_TRUE(g.complete(2));
+  EXPECT_EQ(g.taken(), 4u);
+  EXPECT_EQ(g.lastMarkedTick(), 2);
+}
+
+TEST(TopicTickGate, MarksGoingBackInTickOrCountAreAProtocolError) {
+  TopicTickGate g("truth");
+  g.onMark(0, 1);
+  g.onMark(1, 2);
+  EXPECT_THROW(g.onMark(1, 2), ProtocolError);  // the same tick twice
+  EXPECT_THROW(g.onMark(0, 2), ProtocolError);  // an older tick
+  EXPECT_THROW(g.onMark(2, 1), ProtocolError);  // fewer samples published than before
+  g.onMark(3, 2);                               // the same count again: tick 3 brought nothing
+  EXPECT_FALSE(g.complete(3));                  // two counted, none taken
 }
 
 TEST(Lockstep, TickTimeIsComputedNotAccumulated) {
@@ -352,4 +387,53 @@ TEST(DdsRoundTrip, ReliableSampleArrivesStampedAndNothingInDevShm) {
     auto after_open = std::distance(fs::directory_iterator("/dev/shm"), fs::directory_iterator{});
     EXPECT_EQ(after_open, before) << "the QoS profile must keep Fast DDS out of /dev/shm";
   }
+}
+
+// TickInput over DDS: the writer publishes tick 0 with one sample, tick 1 with none, tick 2 with
+// three; the reader gets exactly those per tick, whatever the order marks and samples arrive in.
+TEST(TickInputRoundTrip, ReaderGetsTheSamplesEachMarkCounts) {
+  Participant pub(180, "test-pub");
+  Participant sub(180, "test-sub");
+  TickInput<ControlCommand> in(sub, "command");
+  in.start();
+  auto data = pub.makeWriter<ControlCommand>();
+  auto marks = pub.makeWriter<TopicMark>();
+  ASSERT_TRUE(data->waitMatched(1, std::chrono::seconds(5)));
+  ASSERT_TRUE(marks->waitMatched(1, std::chrono::seconds(5)));
+  uint64_t written = 0;
+  auto tick = [&](int64_t k, int n) {
+    for (int i = 0; i < n; ++i) {
+      ControlCommand c;
+      c.header().tick(k);
+      c.step(10 * k + i);
+      ASSERT_TRUE(data->publish(c));
+      ++written;
+    }
+    TopicMark m;
+    m.header().tick(k);
+    m.topic("command");
+    m.published(written);
+    ASSERT_TRUE(marks->publish(m));
+    TopicMark other = m;  // a mark of another topic is not this reader's
+    other.topic("sensor");
+    other.published(written + 7);
+    ASSERT_TRUE(marks->publish(other));
+  };
+  tick(0, 1);
+  auto t0 = in.waitTick(0, std::chrono::seconds(5));
+  ASSERT_TRUE(t0.has_value());
+  ASSERT_EQ(t0->size(), 1u);
+  EXPECT_EQ((*t0)[0].sample.step(), 0);
+  EXPECT_FALSE((*t0)[0].from_new_writer);
+  tick(1, 0);
+  auto t1 = in.waitTick(1, std::chrono::seconds(5));
+  ASSERT_TRUE(t1.has_value());
+  EXPECT_TRUE(t1->empty());
+  tick(2, 3);
+  auto t2 = in.waitTick(2, std::chrono::seconds(5));
+  ASSERT_TRUE(t2.has_value());
+  ASSERT_EQ(t2->size(), 3u);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ((*t2)[i].sample.step(), 20 + i);
+  // no mark of tick 3: the wait times out
+  EXPECT_FALSE(in.waitTick(3, std::chrono::milliseconds(100)).has_value());
 }

@@ -90,6 +90,7 @@ SCV_HDR(ActuatorState,
         "t_s,tick,seq,source,delta_f_rad,delta_c_rad,fin_travel_sat,cav_travel_sat,fin_rate_sat,cav_rate_sat")
 SCV_HDR(BenchClock, "t_s,tick,seq,source,dt_s,phase")
 SCV_HDR(TickAck, "t_s,tick,seq,source,service")
+SCV_HDR(TopicMark, "t_s,tick,seq,source,topic,published")
 SCV_HDR(ServiceStatus, "t_s,tick,seq,source,service,state,ticks_done,deadline_misses,last_period_s,message")
 SCV_HDR(BenchEvent, "t_s,tick,seq,source,severity,kind,text")
 SCV_HDR(FaultCommand, "t_s,tick,seq,source,id,action,kind,target,start_s,duration_s,params")
@@ -145,6 +146,12 @@ template <>
 void csvRow(std::string& o, const TickAck& s) {
   header(o, s.header());
   text(o, s.service());
+}
+template <>
+void csvRow(std::string& o, const TopicMark& s) {
+  header(o, s.header());
+  text(o, s.topic());
+  inum(o, static_cast<long long>(s.published()));
 }
 template <>
 void csvRow(std::string& o, const ServiceStatus& s) {

@@ -42,6 +42,32 @@ std::vector<std::string> TickBarrier::missing() const {
   return m;
 }
 
+void TopicTickGate::onMark(int64_t tick, uint64_t published) {
+  if (tick <= last_tick_ || published < last_count_)
+    throw ProtocolError("topic " + topic_ + ": mark of tick " + std::to_string(tick) + " (" + std::to_string(published) +
+                        " published) after the mark of tick " + std::to_string(last_tick_) + " (" +
+                        std::to_string(last_count_) + ")");
+  last_tick_ = tick;
+  last_count_ = published;
+  marks_[tick] = published;
+  // a reader is never more than a tick or two behind its writer: keep the newest few marks
+  while (marks_.size() > 16) marks_.erase(marks_.begin());
+}
+
+std::optional<uint64_t> TopicTickGate::missing(int64_t tick) const {
+  auto it = marks_.find(tick);
+  if (it == marks_.end()) {
+    if (tick < last_tick_ && !marks_.empty() && tick < marks_.begin()->first && taken_ >= last_count_) return 0;
+    return std::nullopt;
+  }
+  return it->second > taken_ ? it->second - taken_ : 0;
+}
+
+bool TopicTickGate::complete(int64_t tick) const {
+  const auto m = missing(tick);
+  return m && *m == 0;
+}
+
 int64_t tickCount(double duration, double dt) {
   if (!(dt > 0) || !(duration >= 0)) throw ProtocolError("tickCount: need duration >= 0 and dt > 0");
   return static_cast<int64_t>(std::llround(duration / dt));

@@ -67,13 +67,20 @@ class Notifier {
 // Records every topic to <dir>/<topic>.csv and keeps what the summary needs in memory.
 class Recorder {
  public:
-  Recorder(Participant& p, const fs::path& dir, Notifier& notify) : p_(p), dir_(dir), notify_(notify) {
+  Recorder(Participant& p, const fs::path& dir, Notifier& notify, bool lockstep)
+      : p_(p), dir_(dir), notify_(notify), lockstep_(lockstep) {
+    for (const char* topic : {"truth", "sensor", "command", "actuator"}) gates_.emplace(topic, TopicTickGate(topic));
     timing_ = std::make_unique<CsvFile>((dir / "timing.csv").string(), timingCsvHeader());
     truth_ = record<PlantTruth>([this](const PlantTruth& s) {
       std::lock_guard lk(m_);
       truths_.push_back(s);
+      gate("truth").onSample();
     });
-    sensor_ = record<SensorSample>([this](const SensorSample& s) { arrival(rx_sensor_, s.header().tick()); });
+    sensor_ = record<SensorSample>([this](const SensorSample& s) {
+      arrival(rx_sensor_, s.header().tick());
+      std::lock_guard lk(m_);
+      gate("sensor").onSample();
+    });
     command_ = record<ControlCommand>([this](const ControlCommand& c) {
       if (c.computed()) {
         std::string row;
@@ -83,8 +90,27 @@ class Recorder {
       arrival(rx_command_, c.header().tick());
       std::lock_guard lk(m_);
       commands_.push_back(c);
+      gate("command").onSample();
     });
-    actuator_ = record<ActuatorState>([this](const ActuatorState& a) { arrival(rx_actuator_, a.header().tick()); });
+    actuator_ = record<ActuatorState>([this](const ActuatorState& a) {
+      arrival(rx_actuator_, a.header().tick());
+      std::lock_guard lk(m_);
+      gate("actuator").onSample();
+    });
+    // Lockstep: the writers' marks tell how many samples of each data topic a tick brought.
+    mark_ = record<TopicMark>([this](const TopicMark& m) {
+      std::lock_guard lk(m_);
+      const std::string topic = m.topic().to_string();
+      if (!gates_.count(topic)) {
+        if (mark_error_.empty()) mark_error_ = "mark of unknown topic '" + topic + "'";
+        return;
+      }
+      try {
+        gate(topic).onMark(m.header().tick(), m.published());
+      } catch (const ProtocolError& e) {
+        if (mark_error_.empty()) mark_error_ = e.what();
+      }
+    });
     clock_ = record<BenchClock>({});
     // Fault and detection events are kept for the fault ledger (summary.json "faults").
     event_ = record<BenchEvent>([this](const BenchEvent& e) {
@@ -159,16 +185,25 @@ class Recorder {
     return not_ready.empty();
   }
 
-  uint64_t truthCount() const { return truth_->reader->received(); }
-  uint64_t sensorCount() const { return sensor_->reader->received(); }
-  uint64_t commandCount() const { return command_->reader->received(); }
-  uint64_t actuatorCount() const { return actuator_->reader->received(); }
+  // Lockstep: the recorder holds every sample of tick k on each data topic (its mark arrived and
+  // the samples it counts). A protocol error (marks going backwards) is returned in *error.
+  bool tickRecorded(int64_t k, std::string* error) {
+    std::lock_guard lk(m_);
+    if (!mark_error_.empty()) {
+      *error = mark_error_;
+      return false;
+    }
+    for (const auto& [topic, g] : gates_)
+      if (!g.complete(k)) return false;
+    return true;
+  }
   Reader<TickAck>& acks() { return *ack_->reader; }
   // Every data topic has its one writer matched.
   bool dataMatched() const {
     return truth_->reader->matchedWriters() >= 1 && sensor_->reader->matchedWriters() >= 1 &&
            command_->reader->matchedWriters() >= 1 && actuator_->reader->matchedWriters() >= 1 &&
-           ack_->reader->matchedWriters() >= 4 && status_->reader->matchedWriters() >= 4;
+           ack_->reader->matchedWriters() >= 4 && status_->reader->matchedWriters() >= 4 &&
+           (!lockstep_ || mark_->reader->matchedWriters() >= 4);
   }
 
   // Lockstep hop latencies seen at the recorder (CLOCK_MONOTONIC arrival times of the samples of
@@ -209,6 +244,7 @@ class Recorder {
     if (v.size() <= static_cast<size_t>(tick)) v.resize(tick + 1, 0);
     v[tick] = now;
   }
+  TopicTickGate& gate(const std::string& topic) { return gates_.at(topic); }  // under m_
   template <class T>
   struct Channel {
     std::unique_ptr<CsvFile> file;
@@ -241,7 +277,10 @@ class Recorder {
   Participant& p_;
   fs::path dir_;
   Notifier& notify_;
+  bool lockstep_;
   std::mutex m_;
+  std::map<std::string, TopicTickGate> gates_;  // per data topic (lockstep)
+  std::string mark_error_;
   std::vector<CsvFile*> files_;
   std::unique_ptr<CsvFile> timing_;
   std::vector<PlantTruth> truths_;
@@ -256,6 +295,7 @@ class Recorder {
   std::unique_ptr<Channel<SensorSample>> sensor_;
   std::unique_ptr<Channel<ControlCommand>> command_;
   std::unique_ptr<Channel<ActuatorState>> actuator_;
+  std::unique_ptr<Channel<TopicMark>> mark_;
   std::unique_ptr<Channel<BenchClock>> clock_;
   std::unique_ptr<Channel<BenchEvent>> event_;
   std::unique_ptr<Channel<FaultCommand>> fault_;
@@ -296,6 +336,12 @@ scv::hil::RunSummary computeSummary(const scv::hil::Scenario& s, Mode mode, std:
             [](const PlantTruth& a, const PlantTruth& b) { return a.header().seq() < b.header().seq(); });
   std::sort(cmds.begin(), cmds.end(),
             [](const ControlCommand& a, const ControlCommand& b) { return a.header().seq() < b.header().seq(); });
+  // a communication fault may have duplicated samples (same seq) or dropped some: each once
+  auto sameSeq = [](const auto& a, const auto& b) { return a.header().seq() == b.header().seq(); };
+  truths.erase(std::unique(truths.begin(), truths.end(), sameSeq), truths.end());
+  cmds.erase(std::unique(cmds.begin(), cmds.end(), sameSeq), cmds.end());
+  std::map<int64_t, const PlantTruth*> truth_of_tick;
+  for (const auto& t : truths) truth_of_tick.emplace(t.header().tick(), &t);
   scv::hil::RunMetrics metrics(s.reference);
   scv::hil::ReferenceGenerator ref(s.reference);
   size_t ti = 0;
@@ -303,8 +349,7 @@ scv::hil::RunSummary computeSummary(const scv::hil::Scenario& s, Mode mode, std:
     if (!c.computed()) continue;
     const PlantTruth* tr = nullptr;
     if (mode == Mode::kLockstep) {
-      const auto k = c.header().tick();
-      if (k >= 0 && static_cast<size_t>(k) < truths.size() && truths[k].header().tick() == k) tr = &truths[k];
+      if (auto it = truth_of_tick.find(c.header().tick()); it != truth_of_tick.end()) tr = it->second;
     } else {  // the newest truth published at or before the command's bench time
       while (ti + 1 < truths.size() && truths[ti + 1].header().t_s() <= c.header().t_s()) ++ti;
       if (ti < truths.size() && truths[ti].header().t_s() <= c.header().t_s()) tr = &truths[ti];
@@ -448,7 +493,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
   std::vector<std::pair<std::string, uint64_t>> rows;
   {
     Participant participant(domain, "supervisor", qos);
-    Recorder rec(participant, dir, notify);
+    Recorder rec(participant, dir, notify, mode == Mode::kLockstep);
     auto clock = participant.makeWriter<BenchClock>();
     auto events = participant.makeWriter<BenchEvent>();
     auto event = [&](int severity, const std::string& kind, const std::string& text, double t) {
@@ -537,7 +582,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
             break;
           }
           const auto tick_deadline = Clock::now() + std::chrono::duration<double>(bench.tick_timeout_s);
-          const uint64_t need = static_cast<uint64_t>(k + 1);
+          std::string mark_error;
           while (true) {
             while (auto a = rec.acks().waitNext(std::chrono::milliseconds(0))) {
               try {
@@ -546,9 +591,12 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
                 outcome.fail(1, std::string("lockstep protocol: ") + e.what());
               }
             }
-            if (barrier.complete() && rec.truthCount() >= need && rec.sensorCount() >= need &&
-                rec.commandCount() >= need && rec.actuatorCount() >= need)
+            const bool recorded = rec.tickRecorded(k, &mark_error);
+            if (!mark_error.empty()) {
+              outcome.fail(1, "lockstep protocol: " + mark_error);
               break;
+            }
+            if (barrier.complete() && recorded) break;
             if (!checkServices(false)) break;
             if (Clock::now() > tick_deadline) {
               std::string list;

@@ -6,8 +6,15 @@
 // state(k) -> plant integrates [t_k, t_k+T]) and then answers TickAck(k). Only when every expected
 // service has answered for k (and the recorder holds every sample of k) is BenchClock(k+1) sent.
 // After the last tick the supervisor sends BenchClock(phase stop).
+//
+// A data topic may carry 0, 1 or several samples in one tick (communication faults drop, delay,
+// duplicate and reorder them at the writer). So each writer, after its samples of tick k, publishes
+// a TopicMark(k) with the number of samples it has published on the topic so far; a reader (a
+// service, the recorder) is done with tick k of the topic once it holds that mark and that many
+// samples (TopicTickGate).
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -38,6 +45,31 @@ class TickBarrier {
   int64_t tick_ = -1;
   std::set<std::string> answered_;
   std::set<std::string> early_;  // answered tick_+1 already
+};
+
+// One reader's view of one lockstep data topic: the writer's marks (tick, published so far) and the
+// samples taken. Marks come in tick order (one writer, reliable); samples and marks travel on
+// different topics, so either may arrive first.
+class TopicTickGate {
+ public:
+  explicit TopicTickGate(std::string topic) : topic_(std::move(topic)) {}
+  // The writer's mark of `tick`. Throws ProtocolError if the marks go back in tick or in count.
+  void onMark(int64_t tick, uint64_t published);
+  void onSample() { ++taken_; }
+  // The mark of tick arrived and every sample it counts has been taken.
+  bool complete(int64_t tick) const;
+  // Samples tick's mark counts beyond those taken (nullopt: no mark of tick yet).
+  std::optional<uint64_t> missing(int64_t tick) const;
+  uint64_t taken() const { return taken_; }
+  int64_t lastMarkedTick() const { return last_tick_; }
+  const std::string& topic() const { return topic_; }
+
+ private:
+  std::string topic_;
+  std::map<int64_t, uint64_t> marks_;  // tick -> published count (the few newest ticks)
+  int64_t last_tick_ = -1;
+  uint64_t last_count_ = 0;
+  uint64_t taken_ = 0;
 };
 
 // Bench time of tick k: k * dt, computed (not accumulated) so that every process gets the

@@ -24,7 +24,9 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
+#include "scv/dds/input_deadline.hpp"
 #include "scv/dds/topics.hpp"
 
 namespace scv::dds {
@@ -63,6 +65,21 @@ class Participant {
   const std::string& source() const { return source_; }
   int domain() const { return domain_; }
 
+  // DDS DEADLINE on every data input read through this participant (scv/dds/input_deadline.hpp):
+  // call before the readers are started (a real-time service's ServiceNode does).
+  void requestInputDeadlines() { input_deadlines_requested_ = true; }
+  bool inputDeadlinesRequested() const { return input_deadlines_requested_; }
+  // The deadline counters of the readers started so far (one per data input).
+  std::vector<std::shared_ptr<InputDeadlineStatus>> inputDeadlines() {
+    std::lock_guard lk(topics_mutex_);
+    return input_deadlines_;
+  }
+  std::shared_ptr<InputDeadlineStatus> addInputDeadline(const std::string& topic) {
+    std::lock_guard lk(topics_mutex_);
+    input_deadlines_.push_back(std::make_shared<InputDeadlineStatus>(topic));
+    return input_deadlines_.back();
+  }
+
   // internal, used by Writer/Reader
   template <class T>
   eprosima::fastdds::dds::Topic* topic() {
@@ -81,6 +98,8 @@ class Participant {
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::mutex topics_mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  bool input_deadlines_requested_ = false;
+  std::vector<std::shared_ptr<InputDeadlineStatus>> input_deadlines_;
 };
 
 // Publishes samples of T; stamps header.seq (0, 1, 2, ...) and header.source.
@@ -88,7 +107,9 @@ template <class T>
 class Writer : public eprosima::fastdds::dds::DataWriterListener {
  public:
   explicit Writer(Participant& p) : participant_(p) {
-    writer_ = p.publisher()->create_datawriter_with_profile(p.topic<T>(), TopicTraits<T>::kWriterProfile, this,
+    // data topics offer the DDS deadline that real-time inputs request (scv/dds/input_deadline.hpp)
+    const char* profile = DeadlineInput<T>::kWatched ? profiles::kDataWriter : TopicTraits<T>::kWriterProfile;
+    writer_ = p.publisher()->create_datawriter_with_profile(p.topic<T>(), profile, this,
                                                             eprosima::fastdds::dds::StatusMask::publication_matched());
     if (!writer_) throw DdsError(std::string("cannot create writer for ") + TopicTraits<T>::kName);
   }
@@ -103,6 +124,14 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     ++next_seq_;
     return true;
   }
+  // For a sample that passes a communication-fault queue before it is written: stamps header.seq
+  // and source now (a dropped sample then leaves a gap in seq, a duplicate repeats its seq) ...
+  void stamp(T& sample) {
+    sample.header().seq(next_seq_++);
+    sample.header().source(participant_.source());
+  }
+  // ... and writes it as stamped. false if the middleware refused.
+  bool publishStamped(T& sample) { return static_cast<bool>(writer_->write(&sample)); }
   uint64_t published() const { return next_seq_; }
   int matchedReaders() const { return matched_.load(); }
   // Blocks until at least n readers matched or the timeout passed.
@@ -154,8 +183,14 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     on_sample_ = std::move(on_sample);
     on_liveliness_ = std::move(on_liveliness);
     queue_samples_ = queue;
-    reader_ = participant_.subscriber()->create_datareader_with_profile(participant_.topic<T>(),
-                                                                        TopicTraits<T>::kReaderProfile, this);
+    const char* profile = TopicTraits<T>::kReaderProfile;
+    if constexpr (DeadlineInput<T>::kWatched) {
+      if (participant_.inputDeadlinesRequested()) {
+        deadline_ = participant_.addInputDeadline(DeadlineInput<T>::kTopic);
+        profile = profiles::kDeadlineReader;
+      }
+    }
+    reader_ = participant_.subscriber()->create_datareader_with_profile(participant_.topic<T>(), profile, this);
     if (!reader_) throw DdsError(std::string("cannot create reader for ") + TopicTraits<T>::kName);
   }
 
@@ -198,6 +233,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
       if (!info.valid_data) continue;
       if (on_sample_) on_sample_(sample, info.publication_handle);
       ++received_;
+      if (deadline_) ++deadline_->received;
       if (queue_samples_) {
         {
           std::lock_guard lk(m_);
@@ -219,12 +255,17 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
                              const eprosima::fastdds::dds::LivelinessChangedStatus& s) override {
     if (on_liveliness_) on_liveliness_(s.alive_count_change, s.not_alive_count_change, s.last_publication_handle);
   }
+  void on_requested_deadline_missed(eprosima::fastdds::dds::DataReader*,
+                                    const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& s) override {
+    if (deadline_) deadline_->missed = static_cast<uint64_t>(s.total_count);
+  }
 
  private:
   Participant& participant_;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   SampleCallback on_sample_;
   LivelinessCallback on_liveliness_;
+  std::shared_ptr<InputDeadlineStatus> deadline_;  // set when this input requests the DDS deadline
   bool queue_samples_ = true;
   std::mutex m_;
   std::condition_variable cv_;

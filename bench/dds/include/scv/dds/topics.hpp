@@ -40,6 +40,8 @@ SCV_DDS_TOPIC(ControlCommand, "scv_control_command", "control_command.csv", prof
 SCV_DDS_TOPIC(ActuatorState, "scv_actuator_state", "actuator_state.csv", profiles::kReliableWriter,
               profiles::kReliableReader);
 SCV_DDS_TOPIC(BenchClock, "scv_bench_clock", "bench_clock.csv", profiles::kReliableWriter, profiles::kReliableReader);
+// Lockstep watermarks of the four data topics: reliable KEEP_ALL like the data they count.
+SCV_DDS_TOPIC(TopicMark, "scv_topic_mark", "topic_mark.csv", profiles::kReliableWriter, profiles::kReliableReader);
 SCV_DDS_TOPIC(TickAck, "scv_tick_ack", "tick_ack.csv", profiles::kReliableWriter, profiles::kReliableReader);
 SCV_DDS_TOPIC(ServiceStatus, "scv_service_status", "service_status.csv", profiles::kHeartbeatWriter,
               profiles::kHeartbeatReader);
