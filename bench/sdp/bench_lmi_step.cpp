@@ -1,7 +1,12 @@
 // Per-step solve time of the online LMI problem over the 1 m depth step (lmi-fcv on scv_model's
 // nonlinear VehiclePlant, in-process, no DDS), for N = 3, 4, 6, 8, and CSDP on the same instances
 // in the same run. Prints one table (figures for docs/performance.md).
-//   build/bin/bench_sdp_lmi_step [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm]
+//   build/bin/bench_sdp_lmi_step [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold]
+//                                [--gap TOL] [--log]
+// --warm / --cold: mpc.lmi.warm_start on / off (default: the controller's default); --gap: the
+// controller's gap_tolerance; --log: one line per step (status, iterations, times, du, cost).
+// "ours" is the controller's step (LmiController::step: build, solve(s), recovery): its wall time
+// and, on the second line, its thread CPU time.
 #include <time.h>
 
 #include <algorithm>
@@ -40,20 +45,24 @@ double percentile(std::vector<double> v, double p) {  // nearest rank
 
 int main(int argc, char** argv) {
   int csdp_every = 5, steps = 125;
-  bool warm = false;
+  bool warm = scv::control::LmiControllerConfig{}.warm_start, log = false;
+  double gap = scv::control::LmiControllerConfig{}.gap_tolerance;
   std::vector<int> horizons = {3, 4, 6, 8};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--csdp-every" && i + 1 < argc) csdp_every = std::atoi(argv[++i]);
     else if (a == "--steps" && i + 1 < argc) steps = std::atoi(argv[++i]);
     else if (a == "--warm") warm = true;
+    else if (a == "--cold") warm = false;
+    else if (a == "--log") log = true;
+    else if (a == "--gap" && i + 1 < argc) gap = std::atof(argv[++i]);
     else if (a == "--horizons" && i + 1 < argc) {
       horizons.clear();
       std::stringstream ss(argv[++i]);
       std::string t;
       while (std::getline(ss, t, ',')) horizons.push_back(std::atoi(t.c_str()));
     } else {
-      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log]\n", argv[0]);
       return 2;
     }
   }
@@ -70,6 +79,7 @@ int main(int argc, char** argv) {
     cfg.horizon = N;
     cfg.time_budget_ms = 0.0;
     cfg.warm_start = warm;
+    cfg.gap_tolerance = gap;
     scv::control::LmiController c(scv::control::LmiController::Kind::kFcv, ctx, cfg);
     scv::model::VehiclePlant plant(params);
     const int sub = static_cast<int>(std::lround(0.008 / plant.dt()));
@@ -81,27 +91,25 @@ int main(int argc, char** argv) {
       in.step = k;
       in.x = plant.state();
       in.x_ref << 1.0, 0.0, 0.0, 0.0;
+      const double cpu0 = threadCpuMs();
       const scv::control::ControlOutput out = c.step(in);
+      // the controller's whole step (build, normalisation, solve(s), recovery) in thread CPU time
+      ours_cpu.push_back(threadCpuMs() - cpu0);
       for (int s = 0; s < sub; ++s) plant.step(out.u);
       const auto& r = c.lastResult();
-      ours.push_back(r.solve_time_ms);
+      ours.push_back(out.solve_time_ms);
       iters.push_back(r.iterations);
       ++st_ours[scv::sdp::toString(r.status)];
-      if (c.lastSdp()) {  // the same solve again, timed in thread CPU time
-        scv::sdp::SolverOptions so;
-        so.max_iterations = cfg.max_iterations;
-        so.gap_tolerance = so.feasibility_tolerance = cfg.gap_tolerance;
-        so.dual_feasibility_tolerance = std::max(cfg.gap_tolerance, 1e-5);
-        const double t0 = threadCpuMs();
-        (void)scv::sdp::IpmSolver(so).solve(*c.lastSdp());
-        ours_cpu.push_back(threadCpuMs() - t0);
-      }
+      if (log)
+        std::printf("  step %3d %-13s iters %2d wall %.3f cpu %.3f ms du %+.9e %+.9e cost %.9e\n", k,
+                    scv::sdp::toString(r.status), r.iterations, out.solve_time_ms, ours_cpu.back(),
+                    out.u[0] - ctx.model.u_trim[0], out.u[1] - ctx.model.u_trim[1], r.primal_objective);
       if (csdp_every > 0 && k % csdp_every == 0 && c.lastSdp()) {
         const double t0 = threadCpuMs();
         const scv::sdp::CsdpResult ref = scv::sdp::solveWithCsdp(*c.lastSdp());
         csdp_cpu.push_back(threadCpuMs() - t0);  // includes CSDP's file read (small)
         csdp.push_back(ref.solve_time_ms);
-        ours_sub.push_back(r.solve_time_ms);
+        ours_sub.push_back(ours.back());
         ++st_csdp[ref.return_code == 0 ? "success" : ref.return_code == 3 ? "partial" : "other"];
         if (ref.return_code == 0)
           worst_rel = std::max(worst_rel, std::fabs(ref.primal_objective - r.primal_objective) /
@@ -116,9 +124,10 @@ int main(int argc, char** argv) {
                 c.problem().numDecisionVariables(), percentile(ours, 50), percentile(ours, 99), percentile(ours, 100),
                 percentile(iters, 50), percentile(csdp, 50), percentile(csdp, 99), percentile(csdp, 100),
                 percentile(csdp, 50) / percentile(ours_sub, 50), worst_rel, sts.c_str());
-    std::printf("    thread CPU time: ours p50 %.3f p99 %.3f max %.3f ms | csdp (incl. its file read) p50 %.3f max %.3f ms | ratio %.1f\n",
+    std::printf("    thread CPU time: ours p50 %.3f p99 %.3f max %.3f ms | csdp (incl. its file read) p50 %.3f max %.3f ms | ratio %.1f | iters p99 %.0f max %.0f\n",
                 percentile(ours_cpu, 50), percentile(ours_cpu, 99), percentile(ours_cpu, 100), percentile(csdp_cpu, 50),
-                percentile(csdp_cpu, 100), percentile(csdp_cpu, 50) / percentile(ours_cpu, 50));
+                percentile(csdp_cpu, 100), percentile(csdp_cpu, 50) / percentile(ours_cpu, 50), percentile(iters, 99),
+                percentile(iters, 100));
     std::fflush(stdout);
   }
   return 0;

@@ -255,6 +255,19 @@ LmiSolution LmiOnlineProblem::extract(const VectorXd& x) const {
   return s;
 }
 
+double LmiOnlineProblem::normalization(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past) const {
+  double s = S_.cwiseProduct(e0).norm();
+  for (int j = 0; j < d_ && j < static_cast<int>(past.size()); ++j) s = std::max(s, S_.cwiseProduct(past[j]).norm());
+  // A zero history has the trivial optimum 0; tiny or non-finite scales are not divided by.
+  return std::isfinite(s) && s > 1e-150 ? s : 1.0;
+}
+
+VectorXd LmiOnlineProblem::scaleSolution(const VectorXd& x, double s) const {
+  VectorXd y = (s * s) * x;
+  if (N_ > 0) y.segment(u_first_, 2 * N_) = s * x.segment(u_first_, 2 * N_);
+  return y;
+}
+
 std::vector<Eigen::Vector4d> LmiOnlineProblem::predict(int v, const VectorXd& U, const Eigen::Vector4d& e0,
                                                        const std::vector<Eigen::Vector4d>& past) const {
   std::map<int, Eigen::Vector4d> x;
@@ -327,6 +340,11 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   // The controller uses the primal point only (its feasibility is checked to gap_tolerance); the
   // dual residual of these problems stalls near 1e-6 (see ipm_solver.hpp).
   so.dual_feasibility_tolerance = std::max(cfg_.gap_tolerance, 1e-5);
+  // Warm start: the first iterate within kWarmCheckpointGap of the optimum (relative gap and primal
+  // residual) is kept as the next step's starting point; later iterates are too close to the
+  // boundary of the old problem to move well in the new one (measured: performance.md).
+  so.checkpoint_gap = cfg_.warm_start ? kWarmCheckpointGap : 0.0;
+  so.max_step_fraction = 0.99;
   solver_ = scv::sdp::IpmSolver(so);
   // Offline design: the N = 0 problem at a constant error history e = sfc_design_error. It gives
   // sfc its fixed law and every controller a certified fallback law before its first online solve.
@@ -347,6 +365,19 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
     }
   }
   if (kind_ == Kind::kSfc) last_result_ = res;
+  // The first online step starts from the online problem solved here for the design error history
+  // (normalised like every step): the 1 m step's initial state by default.
+  if (kind_ != Kind::kSfc && cfg_.warm_start) {
+    const double sigma = problem_->normalization(cfg_.sfc_design_error, past);
+    const std::vector<Eigen::Vector4d> past_n(problem_->delay(), cfg_.sfc_design_error / sigma);
+    scv::sdp::IpmSolver first(so);
+    first.options().max_iterations = std::max(cfg_.max_iterations, 100);
+    const scv::sdp::SolverResult r0 = first.solve(problem_->build(cfg_.sfc_design_error / sigma, past_n));
+    if (r0.checkpoint.x.size() > 0) {
+      initial_warm_ = r0.checkpoint;
+      have_initial_warm_ = true;
+    }
+  }
   reset();
 }
 
@@ -368,7 +399,8 @@ void LmiController::reset() {
   K2c_ = K2o_;
   last_sdp_.reset();
   last_solution_.reset();
-  have_warm_ = false;
+  have_warm_ = have_initial_warm_;
+  warm_ = initial_warm_;
 }
 
 Eigen::Vector2d LmiController::terminalLaw(const Eigen::Vector4d& e0, const Eigen::Vector4d& ed) const {
@@ -405,10 +437,40 @@ ControlOutput LmiController::step(const ControlInput& in) {
   } else {
     bool solved = false;
     try {
-      last_sdp_ = problem_->build(e, past);
+      last_sdp_ = problem_->build(e, past);  // the paper's problem (exported, compared with CSDP)
+      // What is solved is the same problem for the normalised history (choice 15): its solution
+      // maps back exactly (scaleSolution), and the previous step's checkpoint starts it well.
+      const double sigma = problem_->normalization(e, past);
+      std::vector<Eigen::Vector4d> past_n = past;
+      for (auto& p : past_n) p /= sigma;
+      const scv::sdp::SdpProblem normalised = problem_->build(e / sigma, past_n);
       scv::sdp::SolverOptions& so = solver_.options();
-      so.time_budget_ms = cfg_.time_budget_ms > 0.0 ? std::max(1e-3, cfg_.time_budget_ms - elapsed()) : 0.0;
-      last_result_ = solver_.solve(*last_sdp_, (cfg_.warm_start && have_warm_) ? &warm_ : nullptr);
+      auto budgetLeft = [&]() {
+        return cfg_.time_budget_ms > 0.0 ? std::max(1e-3, cfg_.time_budget_ms - elapsed()) : 0.0;
+      };
+      auto usable = [](const scv::sdp::SolverResult& r) {
+        return r.status == scv::sdp::SolverStatus::kOptimal || r.status == scv::sdp::SolverStatus::kNearOptimal;
+      };
+      so.time_budget_ms = budgetLeft();
+      so.gap_offset = 1.0 / (sigma * sigma);  // the gap criterion of the paper's scaling (choice 15)
+      const bool warm = cfg_.warm_start && have_warm_;
+      last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
+      int iterations = last_result_.iterations;
+      // A warm start that fails (the state jumped) is retried from the cold start, time permitting.
+      if (warm && !usable(last_result_) && last_result_.status != scv::sdp::SolverStatus::kTimeBudgetExceeded) {
+        so.time_budget_ms = budgetLeft();
+        last_result_ = solver_.solve(normalised);
+        iterations += last_result_.iterations;
+      }
+      last_result_.iterations = iterations;
+      if (cfg_.warm_start) {
+        have_warm_ = last_result_.checkpoint.x.size() > 0;
+        if (have_warm_) warm_ = last_result_.checkpoint;
+      }
+      // back to the paper's scaling (x and objectives; Z, Y stay those of the normalised problem)
+      last_result_.x = problem_->scaleSolution(last_result_.x, sigma);
+      last_result_.primal_objective *= sigma * sigma;
+      last_result_.dual_objective *= sigma * sigma;
       out.iterations = last_result_.iterations;
       // near_optimal points are primal feasible (the certificates hold); only their cost is
       // approximate, so they are applied as well.
@@ -423,12 +485,6 @@ ControlOutput LmiController::step(const ControlInput& in) {
             K2c_ = s.K2;
             has_certified_ = true;
             out.cost_bound = s.lambda1 + s.lambda2;
-            if (cfg_.warm_start) {
-              warm_.x = last_result_.x;
-              warm_.Z = last_result_.Z;
-              warm_.Y = last_result_.Y;
-              have_warm_ = true;
-            }
           }
         }
         last_solution_ = std::move(s);

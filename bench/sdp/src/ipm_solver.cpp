@@ -163,8 +163,14 @@ double tridiagonalMinEigenvalue(const Eigen::VectorXd& a, const Eigen::VectorXd&
 // Largest alpha with X + alpha dX >= 0, given the Cholesky factor of X (inf if unbounded):
 // alpha = -1 / lambda_min(L^-1 dX L^-T).
 // Steps >= max_needed are not distinguished (the caller caps them).
-double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& dX, double max_needed) {
+double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& X, const MatrixXd& dX, double max_needed,
+               Eigen::LLT<MatrixXd>& probe) {
   const int n = static_cast<int>(dX.rows());
+  // The cone is convex and X > 0: if X + max_needed dX is positive definite, so is every point
+  // before it, and the step is capped anyway. One Cholesky factorisation instead of an eigenvalue.
+  probe.compute(X + max_needed * dX);
+  if (probe.info() == Eigen::Success && (probe.matrixLLT().diagonal().array() > 0.0).all())
+    return std::numeric_limits<double>::infinity();
   MatrixXd M = llt.matrixL().solve(dX);
   M = llt.matrixL().solve(M.transpose().eval());
   M = 0.5 * (M + M.transpose()).eval();
@@ -237,7 +243,7 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
   MatrixXd H(m, m);
   VectorXd rd(m), rhs(m), dx(m), fy(m);
   std::vector<Eigen::LLT<MatrixXd>> lltZ(nb), lltY(nb);
-  MatrixXd T, G, Zr;
+  MatrixXd T, G, Zr, Tb;
   int stalled = 0;
   SolverResult best;
   double best_gap = std::numeric_limits<double>::infinity();
@@ -272,7 +278,7 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
     res.dual_objective = dobj;
     res.primal_infeasibility = std::sqrt(rp2) / (1.0 + P.normF0);
     res.dual_infeasibility = rd.norm() / (1.0 + P.normC);
-    res.relative_gap = std::max(std::fabs(pobj - dobj), zy) / (1.0 + std::fabs(pobj) + std::fabs(dobj));
+    res.relative_gap = std::max(std::fabs(pobj - dobj), zy) / (o.gap_offset + std::fabs(pobj) + std::fabs(dobj));
     res.iterations = iter;
     if (o.verbose)
       std::fprintf(stderr, "ipm %2d pobj %+.10e dobj %+.10e gap %.2e pinf %.2e dinf %.2e mu %.2e\n", iter, pobj,
@@ -286,6 +292,13 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
       best.x = x;
       best.Z = Z;
       best.Y = Y;
+    }
+    if (o.checkpoint_gap > 0.0 && res.checkpoint.x.size() == 0 && res.relative_gap < o.checkpoint_gap &&
+        res.primal_infeasibility < o.checkpoint_gap) {
+      res.checkpoint.x = x;
+      res.checkpoint.Z = Z;
+      res.checkpoint.Y = Y;
+      res.checkpoint.recentre = 0.0;
     }
     if (res.primal_infeasibility < o.feasibility_tolerance && res.dual_infeasibility < o.dual_feasibility_tolerance &&
         res.relative_gap < o.gap_tolerance) {
@@ -332,7 +345,7 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
         }
         Zr.resize(n, nr);
         for (int k = 0; k < nr; ++k) Zr.col(k) = Zinv[b].col(va.rows[k]);
-        G.noalias() = Zr * T;  // one small GEMM instead of nr outer products
+        G.noalias() = Zr.lazyProduct(T);  // one small product instead of nr outer products
         for (size_t c2 = a; c2 < B.vars.size(); ++c2) {
           const VarBlock& vc = B.vars[c2];
           H(va.var, vc.var) += dotEnts(vc.ents, G);
@@ -370,11 +383,12 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
       }
     };
     const double max_needed = 1.0 / o.step_fraction;
+    Eigen::LLT<MatrixXd> probe;
     auto stepLengths = [&](double& ap, double& ad) {
       ap = ad = std::numeric_limits<double>::infinity();
       for (int b = 0; b < nb; ++b) {
-        ap = std::min(ap, maxStep(lltZ[b], dZ[b], max_needed));
-        ad = std::min(ad, maxStep(lltY[b], dY[b], max_needed));
+        ap = std::min(ap, maxStep(lltZ[b], Z[b], dZ[b], max_needed, probe));
+        ad = std::min(ad, maxStep(lltY[b], Y[b], dY[b], max_needed, probe));
       }
     };
     // Predictor (affine scaling, sigma = 0).
@@ -399,8 +413,14 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
     }
     solveDirection(S);
     stepLengths(ap, ad);
-    ap = std::min(1.0, o.step_fraction * ap);
-    ad = std::min(1.0, o.step_fraction * ad);
+    {
+      // Long steps mean the iterate is well centred: go closer to the boundary (as SDPT3 does).
+      const double frac = o.max_step_fraction > o.step_fraction
+                              ? std::clamp(0.9 + 0.09 * std::min(ap, ad), o.step_fraction, o.max_step_fraction)
+                              : o.step_fraction;
+      ap = std::min(1.0, frac * ap);
+      ad = std::min(1.0, frac * ad);
+    }
     if (!dx.allFinite()) {
       res.status = SolverStatus::kNumericalError;
       break;
@@ -424,7 +444,9 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
   if ((res.status == SolverStatus::kNumericalError || res.status == SolverStatus::kMaxIterations) &&
       best_gap < o.near_optimal_gap) {
     const int its = res.iterations;
+    WarmStart cp = std::move(res.checkpoint);
     res = std::move(best);
+    res.checkpoint = std::move(cp);
     res.iterations = its;
     res.status = SolverStatus::kNearOptimal;
   }

@@ -37,7 +37,9 @@ struct LmiControllerConfig {
   // for a parameter frozen at any point of the polytope).
   std::string lyapunov = "common";
   double time_budget_ms = 6.0;   // per solve; <= 0 disables (deterministic lockstep runs)
-  bool warm_start = false;       // start the IPM from the previous step's solution
+  // Start the IPM from the previous step's checkpoint (and the first step from the online problem
+  // solved at construction for sfc_design_error); a failed warm solve is retried cold.
+  bool warm_start = true;
   double gap_tolerance = 1e-7;   // IPM relative gap and feasibility tolerances
   int max_iterations = 50;
   // Coordinates of the LMIs: e~ = diag(state_scale) e (an equivalent problem; balances P for the IPM).
@@ -79,6 +81,17 @@ class LmiOnlineProblem {
   // e0 = e(k); past[j-1] = e(k-j), j = 1..d.
   scv::sdp::SdpProblem build(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past) const;
   LmiSolution extract(const Eigen::VectorXd& x) const;
+
+  // The problem is homogeneous in the error history: for (e(k), ..., e(k-d)) -> s (e(k), ...) the
+  // feasible set maps by U -> s U and (lambda1, lambda2, Q, Kd~, Y1, Y2, E1, E2) -> s^2 (...)
+  // (each LMI by a congruence), so P, Pd~, K1, K2 are unchanged and the optimum scales by s^2.
+  // The controller solves the problem for the history divided by normalization() (the largest
+  // |diag(state_scale) e(k-j)|, j = 0..d; 1 for a zero history): every step's SDP then has data
+  // of the same size, so the previous step's iterate is a good starting point; the stopping
+  // criterion stays that of the unnormalised problem (docs/controller.md, choice 15).
+  double normalization(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past) const;
+  // A solution x for the history e -> the corresponding solution for s e: U * s, all others * s^2.
+  Eigen::VectorXd scaleSolution(const Eigen::VectorXd& x, double s) const;
 
   // Independent a posteriori checks by direct matrix computation (not from the solver's slack):
   struct Certificate {
@@ -159,6 +172,10 @@ class LmiController : public Controller {
   std::optional<LmiSolution> last_solution_;
   bool have_warm_ = false;
   scv::sdp::WarmStart warm_;
+  // the warm start of the first online step (the online problem at the design error history)
+  bool have_initial_warm_ = false;
+  scv::sdp::WarmStart initial_warm_;
+  static constexpr double kWarmCheckpointGap = 1e-1;
 };
 
 }  // namespace scv::control

@@ -31,7 +31,10 @@ const char* toString(SolverStatus s);  // "optimal", "infeasible", ... (used in 
 
 struct SolverOptions {
   int max_iterations = 60;
-  double gap_tolerance = 1e-9;          // (c'x - F0.Y) / (1 + |c'x| + |F0.Y|)
+  double gap_tolerance = 1e-9;          // (c'x - F0.Y) / (gap_offset + |c'x| + |F0.Y|)
+  // The constant of the relative gap's denominator. A caller that solves a scaled copy of its
+  // problem (objective multiplied by s) keeps the original problem's criterion with 1 / s.
+  double gap_offset = 1.0;
   double feasibility_tolerance = 1e-9;       // relative primal residual
   // Relative dual residual. Near the optimum of badly scaled problems the Schur complement is
   // ill-conditioned (cond ~ 1e16) and the dual residual stalls around 1e-6 while the primal point
@@ -40,7 +43,14 @@ struct SolverOptions {
   double near_optimal_gap = 1e-5;       // see SolverStatus::kNearOptimal
   double time_budget_ms = 0.0;          // <= 0: no budget
   double step_fraction = 0.95;          // fraction of the distance to the boundary
+  // > step_fraction: the fraction grows with the step, clamp(0.9 + 0.09 min(ap, ad), step_fraction,
+  // max_step_fraction) (SDPT3's rule): fewer iterations near the optimum, same end point.
+  double max_step_fraction = 0.0;
   bool verbose = false;                 // one line per iteration on stderr
+  // > 0: SolverResult::checkpoint keeps the first iterate whose relative gap is below this and
+  // whose primal residual is below checkpoint_gap too: a well-centred interior point near the
+  // optimum, the starting point for the next, nearby problem (see WarmStart).
+  double checkpoint_gap = 0.0;
 };
 
 // Optional starting point. x alone: Z is the slack Z(x) shifted to be positive definite, Y as for a
@@ -64,6 +74,8 @@ struct SolverResult {
   double relative_gap = 0.0;
   Eigen::VectorXd x;
   std::vector<Eigen::MatrixXd> Z, Y;  // primal slack and dual matrix, one dense matrix per block
+  // The iterate kept by SolverOptions::checkpoint_gap (empty x if none was reached).
+  WarmStart checkpoint;
 };
 
 class IpmSolver {
