@@ -2,134 +2,23 @@
 // Each test uses its own DDS domain (210..219) and its own run directory under the build tree.
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <set>
-#include <sstream>
-#include <thread>
+
+#include "bench_test_support.hpp"
 
 namespace fs = std::filesystem;
+using namespace scv::test;
 
 namespace {
 
-const fs::path kBin = SCV_BIN_DIR;
-const fs::path kScenarios = fs::path(SCV_CONFIG_DIR) / "scenarios";
-const fs::path kOutRoot = fs::path(SCV_BIN_DIR).parent_path() / "test-runs" / "dds";
+const fs::path kScenarios = kScenarioDir;
+const fs::path kOutRoot = testRunsRoot("dds");
 
-fs::path freshDir(const std::string& name) {
-  fs::path d = kOutRoot / name;
-  fs::remove_all(d);
-  fs::create_directories(d.parent_path());
-  return d;
-}
-
-std::string readFile(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-struct Proc {
-  int code = -1;
-  std::string err;
-};
-
-// Runs scvbench with args; stderr captured to a file.
-Proc scvbench(const std::vector<std::string>& args, const fs::path& err_file) {
-  pid_t pid = fork();
-  if (pid == 0) {
-    FILE* f = std::fopen(err_file.c_str(), "w");
-    if (f) dup2(fileno(f), STDERR_FILENO);
-    std::vector<std::string> all = {(kBin / "scvbench").string()};
-    all.insert(all.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (auto& a : all) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  Proc p;
-  p.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  p.err = readFile(err_file);
-  return p;
-}
-
-std::vector<std::vector<std::string>> readCsv(const fs::path& p) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream f(p);
-  std::string line;
-  while (std::getline(f, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
-    rows.push_back(cells);
-  }
-  return rows;
-}
-
-size_t column(const std::vector<std::string>& header, const std::string& name) {
-  for (size_t i = 0; i < header.size(); ++i)
-    if (header[i] == name) return i;
-  ADD_FAILURE() << "no column " << name;
-  return 0;
-}
-
-double num(const std::string& s) {
-  double v = 0;
-  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  EXPECT_EQ(r.ec, std::errc()) << s;
-  return v;
-}
-
-// A tiny scan of summary.json for a top-level "key": value (our writer puts one key per line).
-std::string jsonField(const std::string& json, const std::string& key) {
-  auto pos = json.find("\"" + key + "\":");
-  if (pos == std::string::npos) return "<missing>";
-  pos = json.find(':', pos) + 1;
-  while (json[pos] == ' ') ++pos;
-  auto end = json.find_first_of(",\n}", pos);
-  return json.substr(pos, end - pos);
-}
-
-// Bench processes still running that belong to this run (their command line names its run dir).
-std::vector<std::string> processesOf(const fs::path& run_dir) {
-  std::vector<std::string> found;
-  for (const auto& e : fs::directory_iterator("/proc")) {
-    const std::string pid = e.path().filename().string();
-    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmd = readFile(e.path() / "cmdline");
-    std::replace(cmd.begin(), cmd.end(), '\0', ' ');
-    std::string stat = readFile(e.path() / "stat");
-    const bool zombie = stat.find(") Z ") != std::string::npos;
-    if (!zombie && cmd.find(run_dir.string()) != std::string::npos) found.push_back(pid + ": " + cmd);
-  }
-  return found;
-}
-
-std::set<std::string> devShm() {
-  std::set<std::string> s;
-  for (const auto& e : fs::directory_iterator("/dev/shm")) s.insert(e.path().filename().string());
-  return s;
-}
-
-std::vector<std::string> newFastDdsShm(const std::set<std::string>& before) {
-  std::vector<std::string> out;
-  for (const auto& n : devShm())
-    if (!before.count(n) && (n.find("fastrtps") != std::string::npos || n.find("fast_datasharing") != std::string::npos ||
-                             n.find("sem.") == 0))
-      out.push_back(n);
-  return out;
-}
+fs::path freshDir(const std::string& name) { return scv::test::freshDir(kOutRoot, name); }
 
 const char* kDeterministicFiles[] = {"plant_truth.csv", "sensor_sample.csv", "control_command.csv",
                                      "actuator_state.csv", "bench_clock.csv", "bench_event.csv"};
@@ -163,7 +52,9 @@ TEST(BenchLockstep, StepSettlesWithinTwoPercentAndRepeatsByteForByte) {
   EXPECT_LT(ts, 1.0);
   const size_t zc = column(truth[0], "z_m"), tc = column(truth[0], "t_s");
   for (size_t i = 1; i < truth.size(); ++i)
-    if (num(truth[i][tc]) >= ts) EXPECT_NEAR(num(truth[i][zc]), 1.0, 0.02) << "t = " << truth[i][tc];
+    if (num(truth[i][tc]) >= ts) {
+      EXPECT_NEAR(num(truth[i][zc]), 1.0, 0.02) << "t = " << truth[i][tc];
+    }
   EXPECT_EQ(jsonField(summary, "control_steps"), "125");
   EXPECT_EQ(jsonField(summary, "completed"), "true");
   EXPECT_EQ(jsonField(summary, "deadline_misses"), "0");
@@ -260,44 +151,6 @@ TEST(BenchFailure, CrashingServiceExitsOneCleansUpAndKeepsRecording) {
 }
 
 // A service killed from outside (kill -9) during a run, and Ctrl-C of the supervisor.
-namespace {
-pid_t startScvbench(const std::vector<std::string>& args, const fs::path& err_file) {
-  pid_t pid = fork();
-  if (pid == 0) {
-    FILE* f = std::fopen(err_file.c_str(), "w");
-    if (f) dup2(fileno(f), STDERR_FILENO);
-    std::vector<std::string> all = {(kBin / "scvbench").string()};
-    all.insert(all.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (auto& a : all) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-int waitExit(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-// Waits until the run has recorded at least `rows` truth rows.
-bool waitRows(const fs::path& csv, size_t rows, std::chrono::seconds timeout) {
-  auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (readCsv(csv).size() > rows) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return false;
-}
-pid_t pidOfService(const fs::path& run_dir, const std::string& binary) {
-  for (const auto& p : processesOf(run_dir)) {
-    auto sp = p.find(": ");
-    if (p.find("/" + binary + " ", sp) != std::string::npos) return std::stoi(p.substr(0, sp));
-  }
-  return -1;
-}
-}  // namespace
 
 TEST(BenchFailure, ServiceKilledWithSigkillIsDetectedAndEverythingStops) {
   fs::path d = freshDir("kill9");
@@ -350,13 +203,7 @@ void expectSameNumber(const std::string& cell, double ref, const std::string& wh
 void goldenCompare(const std::vector<std::string>& sets, const std::string& name, int domain) {
   const fs::path scenario = kScenarios / "step.yaml";
   fs::path d = freshDir(name);
-  std::vector<std::string> args = {"run", scenario.string(), "--out", d.string(), "--domain", std::to_string(domain),
-                                   "--quiet"};
-  for (const auto& s : sets) {
-    args.push_back("--set");
-    args.push_back(s);
-  }
-  auto r = scvbench(args, kOutRoot / (name + ".err"));
+  auto r = runScenario(scenario, d, domain, setArgs(sets));
   ASSERT_EQ(r.code, 0) << r.err;
 
   scv::hil::InProcessLoop loop(scv::hil::loadScenario(scenario.string(), sets));
@@ -412,7 +259,9 @@ void goldenCompare(const std::vector<std::string>& sets, const std::string& name
   const auto sum = loop.summary();
   const std::string summary = readFile(d / "summary.json");
   EXPECT_EQ(num(jsonField(summary, "control_steps")), static_cast<double>(sum.control_steps));
-  if (sum.rms_depth_error_m) EXPECT_EQ(num(jsonField(summary, "rms_depth_error_m")), *sum.rms_depth_error_m);
+  if (sum.rms_depth_error_m) {
+    EXPECT_EQ(num(jsonField(summary, "rms_depth_error_m")), *sum.rms_depth_error_m);
+  }
   EXPECT_EQ(num(jsonField(summary, "peak_planing_force_N")), sum.peak_planing_force_N);
 }
 }  // namespace

@@ -3,155 +3,35 @@
 // run directory under the build tree; runs are short lockstep runs of step.yaml.
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
+#include <stdlib.h>
 
-#include <charconv>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <set>
-#include <sstream>
 #include <thread>
 
+#include "bench_test_support.hpp"
+
 namespace fs = std::filesystem;
+using namespace scv::test;
 
 namespace {
 
-const fs::path kBin = SCV_BIN_DIR;
-const fs::path kScenarios = fs::path(SCV_CONFIG_DIR) / "scenarios";
-const fs::path kOutRoot = fs::path(SCV_BIN_DIR).parent_path() / "test-runs" / "faults";
+const fs::path kScenarios = kScenarioDir;
+const fs::path kOutRoot = testRunsRoot("faults");
 
-std::string readFile(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+fs::path freshDir(const std::string& name) { return scv::test::freshDir(kOutRoot, name); }
 
-fs::path freshDir(const std::string& name) {
-  fs::path d = kOutRoot / name;
-  fs::remove_all(d);
-  fs::create_directories(d.parent_path());
-  return d;
-}
-
-// step.yaml with a faults: list appended (step.yaml has none).
 fs::path scenarioWithFaults(const std::string& name, const std::string& faults_yaml) {
-  fs::create_directories(kOutRoot);
-  const fs::path p = kOutRoot / (name + ".yaml");
-  std::ofstream(p) << readFile(kScenarios / "step.yaml") << "\nfaults:\n" << faults_yaml;
-  return p;
-}
-
-struct Proc {
-  int code = -1;
-  std::string err;
-};
-
-pid_t startScvbench(const std::vector<std::string>& args, const fs::path& err_file, const fs::path& out_file = {}) {
-  pid_t pid = fork();
-  if (pid == 0) {
-    FILE* f = std::fopen(err_file.c_str(), "w");
-    if (f) dup2(fileno(f), STDERR_FILENO);
-    if (!out_file.empty())
-      if (FILE* o = std::fopen(out_file.c_str(), "w")) dup2(fileno(o), STDOUT_FILENO);
-    std::vector<std::string> all = {(kBin / "scvbench").string()};
-    all.insert(all.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (auto& a : all) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-int waitExit(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-Proc scvbench(const std::vector<std::string>& args, const fs::path& err_file, std::string* out = nullptr) {
-  const fs::path out_file = err_file.string() + ".out";
-  Proc p;
-  p.code = waitExit(startScvbench(args, err_file, out_file));
-  p.err = readFile(err_file);
-  if (out) *out = readFile(out_file);
-  return p;
-}
-
-Proc run(const fs::path& scenario, const fs::path& out, int domain, std::vector<std::string> extra = {}) {
-  std::vector<std::string> args = {"run", scenario.string(), "--out", out.string(), "--domain", std::to_string(domain),
-                                   "--quiet"};
-  args.insert(args.end(), extra.begin(), extra.end());
-  return scvbench(args, out.string() + ".err");
-}
-
-std::vector<std::vector<std::string>> readCsv(const fs::path& p) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream f(p);
-  std::string line;
-  while (std::getline(f, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
-    rows.push_back(cells);
-  }
-  return rows;
-}
-
-size_t column(const std::vector<std::string>& header, const std::string& name) {
-  for (size_t i = 0; i < header.size(); ++i)
-    if (header[i] == name) return i;
-  ADD_FAILURE() << "no column " << name;
-  return 0;
-}
-
-double num(const std::string& s) {
-  double v = 0;
-  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  EXPECT_EQ(r.ec, std::errc()) << s;
-  return v;
-}
-
-// The summary's entry of fault `id` in "faults" (text from its "id" to the next entry), and a field
-// of it ("null", a number, or the start of an array).
-std::string faultEntry(const std::string& summary, const std::string& id) {
-  const auto faults = summary.find("\"faults\":");
-  if (faults == std::string::npos) return "";
-  const auto pos = summary.find("\"id\": \"" + id + "\"", faults);
-  if (pos == std::string::npos) return "";
-  const auto next = summary.find("\"id\": \"", pos + 1);
-  return summary.substr(pos, next == std::string::npos ? std::string::npos : next - pos);
-}
-std::string field(const std::string& entry, const std::string& key) {
-  auto pos = entry.find("\"" + key + "\":");
-  if (pos == std::string::npos) return "<missing>";
-  pos = entry.find(':', pos) + 1;
-  while (entry[pos] == ' ' || entry[pos] == '\n') ++pos;
-  if (entry[pos] == '[') return entry.substr(pos, entry.find(']', pos) - pos + 1);
-  return entry.substr(pos, entry.find_first_of(",\n}", pos) - pos);
-}
-
-// Rows of a recorded topic whose t_s is in [from, to).
-std::vector<std::vector<std::string>> rowsIn(const std::vector<std::vector<std::string>>& csv, double from, double to) {
-  std::vector<std::vector<std::string>> r;
-  const size_t tc = column(csv[0], "t_s");
-  for (size_t i = 1; i < csv.size(); ++i) {
-    const double t = num(csv[i][tc]);
-    if (t >= from - 1e-9 && t < to - 1e-9) r.push_back(csv[i]);
-  }
-  return r;
+  return scv::test::scenarioWithFaults(kOutRoot, name, faults_yaml);
 }
 
 }  // namespace
 
 TEST(FaultRunInput, UnknownKindTargetOrParameterExitsTwoListingTheValidNames) {
   auto p = scenarioWithFaults("bad-kind", "  - {kind: sensor.wobble, target: z}\n");
-  auto r = run(p, kOutRoot / "bad-kind-out", 221);
+  auto r = runScenario(p, kOutRoot / "bad-kind-out", 221);
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find(p.string()), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("faults[0].kind"), std::string::npos) << r.err;
@@ -159,20 +39,20 @@ TEST(FaultRunInput, UnknownKindTargetOrParameterExitsTwoListingTheValidNames) {
   EXPECT_FALSE(fs::exists(kOutRoot / "bad-kind-out" / "plant_truth.csv")) << "rejected before anything started";
 
   p = scenarioWithFaults("bad-target", "  - {kind: sensor.bias, target: depth}\n");
-  r = run(p, kOutRoot / "bad-target-out", 221);
+  r = runScenario(p, kOutRoot / "bad-target-out", 221);
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("faults[0].target"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("theta"), std::string::npos) << r.err;
 
   p = scenarioWithFaults("bad-param", "  - {kind: comm.drop, target: command, params: {prob: 0.5}}\n");
-  r = run(p, kOutRoot / "bad-param-out", 221);
+  r = runScenario(p, kOutRoot / "bad-param-out", 221);
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("faults[0].params.prob"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("probability"), std::string::npos) << r.err;
 
   // a process fault in lockstep would stop the tick barrier: rejected, real time is required
   p = scenarioWithFaults("kill-lockstep", "  - {kind: process.kill, target: mpc, start_s: 0.2}\n");
-  r = run(p, kOutRoot / "kill-lockstep-out", 221);
+  r = runScenario(p, kOutRoot / "kill-lockstep-out", 221);
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("faults[0].kind"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("needs mode: realtime"), std::string::npos) << r.err;
@@ -184,17 +64,17 @@ TEST(FaultLoop, SensorNanIsRejectedHeldAndReportedInTheSummary) {
   auto p = scenarioWithFaults("sensor-nan", "  - {id: nan-theta, kind: sensor.nan, target: theta, start_s: 0.4, "
                                             "duration_s: 0.024}\n");
   const fs::path d = freshDir("sensor-nan");
-  auto r = run(p, d, 222);
+  auto r = runScenario(p, d, 222);
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string summary = readFile(d / "summary.json");
   const std::string e = faultEntry(summary, "nan-theta");
   ASSERT_FALSE(e.empty()) << summary;
-  EXPECT_EQ(field(e, "kind"), "\"sensor.nan\"");
-  EXPECT_EQ(field(e, "target"), "\"theta\"");
-  EXPECT_NEAR(num(field(e, "injected_at_s")), 0.4, 1e-9);
-  EXPECT_NEAR(num(field(e, "cleared_at_s")), 0.424, 1e-9);
-  EXPECT_NEAR(num(field(e, "detected_at_s")), 0.4, 1e-9);
-  EXPECT_NE(field(e, "reacted").find("mpc: sample rejected (nan on theta)"), std::string::npos) << e;
+  EXPECT_EQ(jsonField(e, "kind"), "\"sensor.nan\"");
+  EXPECT_EQ(jsonField(e, "target"), "\"theta\"");
+  EXPECT_NEAR(num(jsonField(e, "injected_at_s")), 0.4, 1e-9);
+  EXPECT_NEAR(num(jsonField(e, "cleared_at_s")), 0.424, 1e-9);
+  EXPECT_NEAR(num(jsonField(e, "detected_at_s")), 0.4, 1e-9);
+  EXPECT_NE(jsonField(e, "reacted").find("mpc: sample rejected (nan on theta)"), std::string::npos) << e;
 
   // effect: the emulator published NaN theta for exactly the three ticks, the mpc's commands
   // stayed finite, and the depth still settles at 1 m
@@ -226,9 +106,9 @@ TEST(FaultLoop, LockstepRecordingsWithRandomFaultsAreByteIdentical) {
                               "params: {probability: 0.3, amplitude: 200}}\n"
                               "  - {id: noise-q, kind: sensor.noise_scale, target: q, start_s: 0.2, duration_s: 0.3}\n");
   const fs::path a = freshDir("random-a"), b = freshDir("random-b");
-  auto ra = run(p, a, 223, {"--set", "duration_s=0.6", "--set", "sensors.q.noise_std=0.01"});
+  auto ra = runScenario(p, a, 223, {"--set", "duration_s=0.6", "--set", "sensors.q.noise_std=0.01"});
   ASSERT_EQ(ra.code, 0) << ra.err;
-  auto rb = run(p, b, 224, {"--set", "duration_s=0.6", "--set", "sensors.q.noise_std=0.01"});
+  auto rb = runScenario(p, b, 224, {"--set", "duration_s=0.6", "--set", "sensors.q.noise_std=0.01"});
   ASSERT_EQ(rb.code, 0) << rb.err;
   for (const char* f : {"plant_truth.csv", "sensor_sample.csv", "control_command.csv", "actuator_state.csv",
                         "bench_event.csv"}) {
@@ -238,7 +118,7 @@ TEST(FaultLoop, LockstepRecordingsWithRandomFaultsAreByteIdentical) {
   // the spikes (200 m, outside the validator's bounds) were rejected, so the spike fault is detected
   const std::string e = faultEntry(readFile(a / "summary.json"), "spikes-z");
   ASSERT_FALSE(e.empty());
-  EXPECT_NE(field(e, "detected_at_s"), "null") << e;
+  EXPECT_NE(jsonField(e, "detected_at_s"), "null") << e;
 }
 
 // Actuator class: the fin jams at 0 rad (trim 0.099 rad) for 0.2 s. The applied fin angle is 0
@@ -248,7 +128,7 @@ TEST(FaultLoop, StuckFinHoldsItsAngleAndTheTrackingMonitorReportsIt) {
   auto p = scenarioWithFaults("fin-stuck", "  - {id: fin-stuck, kind: actuator.stuck, target: fin, start_s: 0.3, "
                                            "duration_s: 0.2, params: {angle_rad: 0.0}}\n");
   const fs::path d = freshDir("fin-stuck");
-  auto r = run(p, d, 225, {"--set", "duration_s=0.8"});
+  auto r = runScenario(p, d, 225, {"--set", "duration_s=0.8"});
   ASSERT_EQ(r.code, 0) << r.err;
   auto act = readCsv(d / "actuator_state.csv");
   auto cmd = readCsv(d / "control_command.csv");
@@ -262,11 +142,11 @@ TEST(FaultLoop, StuckFinHoldsItsAngleAndTheTrackingMonitorReportsIt) {
   for (size_t i = 0; i < act_after.size(); ++i) EXPECT_EQ(num(act_after[i][af]), num(cmd_after[i][cf]));
   const std::string e = faultEntry(readFile(d / "summary.json"), "fin-stuck");
   ASSERT_FALSE(e.empty());
-  ASSERT_NE(field(e, "detected_at_s"), "null") << e;
-  const double det = num(field(e, "detected_at_s"));
+  ASSERT_NE(jsonField(e, "detected_at_s"), "null") << e;
+  const double det = num(jsonField(e, "detected_at_s"));
   EXPECT_GE(det, 0.3 + 0.05 - 1e-9);
   EXPECT_LE(det, 0.3 + 0.05 + 0.016 + 1e-9);  // persist time plus at most two ticks
-  EXPECT_NE(field(e, "reacted").find("gateway"), std::string::npos) << e;
+  EXPECT_NE(jsonField(e, "reacted").find("gateway"), std::string::npos) << e;
 }
 
 // Plant class: a 500 N force pulse for 0.048 s. The truth leaves the nominal trajectory from the
@@ -274,10 +154,10 @@ TEST(FaultLoop, StuckFinHoldsItsAngleAndTheTrackingMonitorReportsIt) {
 // wired), so only the effect and the ledger's times are asserted.
 TEST(FaultLoop, PlantForcePulseMovesTheTruthAndIsLedgered) {
   const fs::path nominal = freshDir("plant-nominal"), d = freshDir("plant-pulse");
-  ASSERT_EQ(run(kScenarios / "step.yaml", nominal, 226, {"--set", "duration_s=0.6"}).code, 0);
+  ASSERT_EQ(runScenario(kScenarios / "step.yaml", nominal, 226, {"--set", "duration_s=0.6"}).code, 0);
   auto p = scenarioWithFaults("plant-pulse", "  - {id: pulse, kind: plant.force_pulse, target: plant, start_s: 0.2, "
                                              "duration_s: 0.048, params: {force_n: 500, moment_nm: 0}}\n");
-  auto r = run(p, d, 227, {"--set", "duration_s=0.6"});
+  auto r = runScenario(p, d, 227, {"--set", "duration_s=0.6"});
   ASSERT_EQ(r.code, 0) << r.err;
   auto a = readCsv(nominal / "plant_truth.csv"), b = readCsv(d / "plant_truth.csv");
   ASSERT_EQ(a.size(), b.size());
@@ -292,8 +172,8 @@ TEST(FaultLoop, PlantForcePulseMovesTheTruthAndIsLedgered) {
   EXPECT_GT(max_diff_after, 1e-4);
   const std::string e = faultEntry(readFile(d / "summary.json"), "pulse");
   ASSERT_FALSE(e.empty());
-  EXPECT_NEAR(num(field(e, "injected_at_s")), 0.2, 1e-9);
-  EXPECT_NEAR(num(field(e, "cleared_at_s")), 0.248, 1e-9);  // six 8 ms ticks
+  EXPECT_NEAR(num(jsonField(e, "injected_at_s")), 0.2, 1e-9);
+  EXPECT_NEAR(num(jsonField(e, "cleared_at_s")), 0.248, 1e-9);  // six 8 ms ticks
 }
 
 // Live injection: `scvbench up` in the background, `inject` NaN theta, `clear` it, `down`. The NaN
@@ -312,11 +192,9 @@ TEST(LiveFaults, InjectAndClearOnABenchStartedWithUp) {
   for (int i = 0; i < 600 && !fs::exists(state); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   ASSERT_TRUE(fs::exists(state)) << readFile(kOutRoot / "live-up.err");
 
-  std::string out;
-  auto r = scvbench({"inject", "sensor.nan", "--target", "theta", "--id", "live-nan"},
-                    kOutRoot / "live-inject.err", &out);
+  auto r = scvbench({"inject", "sensor.nan", "--target", "theta", "--id", "live-nan"}, kOutRoot / "live-inject.err");
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(out, "live-nan\n");
+  EXPECT_EQ(r.out, "live-nan\n");
   std::this_thread::sleep_for(std::chrono::milliseconds(600));
   r = scvbench({"clear", "live-nan"}, kOutRoot / "live-clear.err");
   EXPECT_EQ(r.code, 0) << r.err;
@@ -330,9 +208,9 @@ TEST(LiveFaults, InjectAndClearOnABenchStartedWithUp) {
   const std::string summary = readFile(d / "summary.json");
   const std::string e = faultEntry(summary, "live-nan");
   ASSERT_FALSE(e.empty()) << summary;
-  EXPECT_EQ(field(e, "origin"), "\"live\"");
-  ASSERT_NE(field(e, "cleared_at_s"), "null") << e;
-  const double t_in = num(field(e, "injected_at_s")), t_out = num(field(e, "cleared_at_s"));
+  EXPECT_EQ(jsonField(e, "origin"), "\"live\"");
+  ASSERT_NE(jsonField(e, "cleared_at_s"), "null") << e;
+  const double t_in = num(jsonField(e, "injected_at_s")), t_out = num(jsonField(e, "cleared_at_s"));
   EXPECT_GT(t_in, 0.0);
   // at least the test's pause between inject and clear; at most that plus the start-up and DDS
   // discovery of the `clear` process
@@ -351,10 +229,10 @@ TEST(LiveFaults, InjectAndClearOnABenchStartedWithUp) {
   }
   EXPECT_GT(nan, 30u);
   // detected by the mpc's validator as soon as the first NaN sample reaches it
-  ASSERT_NE(field(e, "detected_at_s"), "null") << e;
-  EXPECT_GE(num(field(e, "detected_at_s")), t_in - 1e-9);
-  EXPECT_LE(num(field(e, "detected_at_s")), t_in + 3 * 0.008 + 1e-9);
-  EXPECT_NE(field(e, "reacted").find("mpc: sample rejected (nan on theta)"), std::string::npos) << e;
+  ASSERT_NE(jsonField(e, "detected_at_s"), "null") << e;
+  EXPECT_GE(num(jsonField(e, "detected_at_s")), t_in - 1e-9);
+  EXPECT_LE(num(jsonField(e, "detected_at_s")), t_in + 3 * 0.008 + 1e-9);
+  EXPECT_NE(jsonField(e, "reacted").find("mpc: sample rejected (nan on theta)"), std::string::npos) << e;
   const std::string events = readFile(d / "bench_event.csv");
   EXPECT_NE(events.find("id=live-nan kind=sensor.nan target=theta origin=live"), std::string::npos) << events;
   EXPECT_NE(readFile(d / "fault_command.csv").find("live-nan"), std::string::npos);
@@ -369,7 +247,7 @@ TEST(FaultLoop, KilledMpcSendsTheGatewayToFailSafeAndARestartedMpcTakesBack) {
                                           "duration_s: 0.3, params: {signal: 9}}\n");
   const fs::path d = freshDir("kill-mpc");
   // at rest at trim (reference 0): the real-time loop is not excited, so what changes is the fault's doing
-  auto r = run(p, d, 229, {"--mode", "realtime", "--set", "duration_s=2.5", "--set", "reference.amplitude_m=0"});
+  auto r = runScenario(p, d, 229, {"--mode", "realtime", "--set", "duration_s=2.5", "--set", "reference.amplitude_m=0"});
   ASSERT_EQ(r.code, 0) << r.err;
   const double T = 0.008;
   auto cmd = readCsv(d / "control_command.csv");
@@ -394,13 +272,13 @@ TEST(FaultLoop, KilledMpcSendsTheGatewayToFailSafeAndARestartedMpcTakesBack) {
 
   const std::string e = faultEntry(readFile(d / "summary.json"), "kill-mpc");
   ASSERT_FALSE(e.empty());
-  ASSERT_NE(field(e, "detected_at_s"), "null") << e;
-  const double det = num(field(e, "detected_at_s"));
+  ASSERT_NE(jsonField(e, "detected_at_s"), "null") << e;
+  const double det = num(jsonField(e, "detected_at_s"));
   // fail-safe at the first gateway tick more than two periods after the last command arrived; it
   // arrives at most one gateway tick after it was stamped (transport), its deadline is t_L + T
   EXPECT_GT(det, t_L + 2 * T - 1e-9);
   EXPECT_LE(det, t_L + T + 2 * T + T + 1e-9) << e;
-  EXPECT_NE(field(e, "reacted").find("gateway: fail-safe"), std::string::npos) << e;
+  EXPECT_NE(jsonField(e, "reacted").find("gateway: fail-safe"), std::string::npos) << e;
 
   // the other services kept running through the gap: truth and actuator state every tick
   for (const char* f : {"plant_truth.csv", "actuator_state.csv", "sensor_sample.csv"}) {
@@ -441,7 +319,7 @@ TEST(FaultLoop, MpcComputeDelayOverrunsTheControlPeriodAndIsDetected) {
   auto p = scenarioWithFaults("compute-delay", "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, start_s: 0.5, "
                                                "duration_s: 0.2, params: {delay_s: 0.012}}\n");
   const fs::path d = freshDir("compute-delay");
-  auto r = run(p, d, 220, {"--mode", "realtime", "--set", "duration_s=1.2", "--set", "reference.amplitude_m=0"});
+  auto r = runScenario(p, d, 220, {"--mode", "realtime", "--set", "duration_s=1.2", "--set", "reference.amplitude_m=0"});
   ASSERT_EQ(r.code, 0) << r.err;
   auto cmd = readCsv(d / "control_command.csv");
   const size_t ct = column(cmd[0], "t_s"), cm = column(cmd[0], "deadline_missed");
@@ -451,10 +329,10 @@ TEST(FaultLoop, MpcComputeDelayOverrunsTheControlPeriodAndIsDetected) {
   EXPECT_GE(missed_during, 8u);  // every computed step in the window overruns (12 ms > 8 ms), one in two periods runs
   const std::string e = faultEntry(readFile(d / "summary.json"), "slow-mpc");
   ASSERT_FALSE(e.empty());
-  ASSERT_NE(field(e, "detected_at_s"), "null") << e;
-  EXPECT_GE(num(field(e, "detected_at_s")), 0.5 - 1e-9);
-  EXPECT_LE(num(field(e, "detected_at_s")), 0.5 + 0.024 + 1e-9);
-  EXPECT_NE(field(e, "reacted").find("mpc: control step overran its period"), std::string::npos) << e;
+  ASSERT_NE(jsonField(e, "detected_at_s"), "null") << e;
+  EXPECT_GE(num(jsonField(e, "detected_at_s")), 0.5 - 1e-9);
+  EXPECT_LE(num(jsonField(e, "detected_at_s")), 0.5 + 0.024 + 1e-9);
+  EXPECT_NE(jsonField(e, "reacted").find("mpc: control step overran its period"), std::string::npos) << e;
 }
 
 // Process class, pause: SIGSTOP of the sensor emulator for 0.3 s (real time, at rest). No samples
@@ -464,15 +342,15 @@ TEST(FaultLoop, PausedSensorEmulatorStalesTheEstimateAndResumes) {
   auto p = scenarioWithFaults("pause-sensor", "  - {id: pause-sensor, kind: process.pause, target: sensor-emulator, "
                                               "start_s: 0.4, duration_s: 0.3}\n");
   const fs::path d = freshDir("pause-sensor");
-  auto r = run(p, d, 230, {"--mode", "realtime", "--set", "duration_s=1.2", "--set", "reference.amplitude_m=0"});
+  auto r = runScenario(p, d, 230, {"--mode", "realtime", "--set", "duration_s=1.2", "--set", "reference.amplitude_m=0"});
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string e = faultEntry(readFile(d / "summary.json"), "pause-sensor");
   ASSERT_FALSE(e.empty());
-  ASSERT_NE(field(e, "detected_at_s"), "null") << e;
-  const double t_in = num(field(e, "injected_at_s")), det = num(field(e, "detected_at_s"));
+  ASSERT_NE(jsonField(e, "detected_at_s"), "null") << e;
+  const double t_in = num(jsonField(e, "injected_at_s")), det = num(jsonField(e, "detected_at_s"));
   EXPECT_GT(det, t_in);
   EXPECT_LE(det, t_in + 0.04 + 3 * 0.008 + 1e-9);  // hold_max_s plus a few periods
-  EXPECT_NE(field(e, "reacted").find("mpc: estimate stale"), std::string::npos) << e;
+  EXPECT_NE(jsonField(e, "reacted").find("mpc: estimate stale"), std::string::npos) << e;
   auto sensor = readCsv(d / "sensor_sample.csv");
   const size_t st = column(sensor[0], "t_s");
   size_t during = 0, after = 0;
