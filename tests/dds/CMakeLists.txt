@@ -11,11 +11,16 @@ if(TARGET scv_hil)
   # domains 220..230, run dirs under build/test-runs/faults).
   scv_add_gtest(test_fault_integration SOURCES test_fault_integration.cpp LIBS Threads::Threads
                 LABELS integration)
+  # Communication faults and sensor.latency in the running bench (tests/dds/test_comm_fault_integration.cpp:
+  # domains 181..187, run dirs under build/test-runs/comm-faults).
+  scv_add_gtest(test_comm_fault_integration SOURCES test_comm_fault_integration.cpp LIBS Threads::Threads
+                LABELS integration)
   function(scv_dds_integration_deps)
     foreach(t scvbench scv-plant scv-sensor-emulator scv-mpc scv-actuator-gateway)
       if(TARGET ${t})
         add_dependencies(test_bench_integration ${t})
         add_dependencies(test_fault_integration ${t})
+        add_dependencies(test_comm_fault_integration ${t})
       endif()
     endforeach()
   endfunction()
