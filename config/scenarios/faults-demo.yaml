@@ -48,9 +48,13 @@ faults:
   # The fin jams at 0 rad (trim: 0.099 rad) for 0.1 s: the gateway's tracking monitor reports it
   # after 0.05 s and the depth dips.
   - {id: fin-stuck, kind: actuator.stuck, target: fin, start_s: 1.8, duration_s: 0.1, params: {angle_rad: 0.0}}
-  # Control commands arrive 16 ms (two periods) late for 0.5 s. At the onset the gateway sees a gap
-  # of three periods: the DDS deadline on the command topic reports it; the watchdog (more than two
-  # periods without a command) does not trip, since the delayed commands keep coming every period.
+  # Control commands arrive 16 ms (two periods) late for 0.5 s (comm.delay, applied by the mpc's
+  # command writer). At the onset the gateway gets no command for a while: in real time it sees a
+  # gap of three of its periods (the mpc and the gateway run at different phases of a tick), so the
+  # DDS deadline on the command topic and the watchdog (more than two periods without a command,
+  # fail-safe hold for one period) report it; then the delayed commands keep coming every period.
+  # Measured 2026-12-13: detected at 2.208 s. In lockstep the gap is exactly two periods and only
+  # the actuator's lag shows it (tests/dds/test_comm_fault_integration.cpp).
   - {id: cmd-delay, kind: comm.delay, target: command, start_s: 2.2, duration_s: 0.5, params: {delay_s: 0.016}}
   # SIGKILL the mpc at 3.0 s, restart it at 3.3 s: the gateway goes to its fail-safe within two
   # periods after the last command's deadline and recovers when the restarted mpc publishes again.
