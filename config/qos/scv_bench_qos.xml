@@ -98,6 +98,60 @@
       </times>
     </data_reader>
 
+    <!-- The four data topics (truth, sensor, command, actuator): as scv_reliable_writer, and they
+         offer the DEADLINE that real-time service inputs request (scv_deadline_reader; a writer
+         must offer a period no longer than its readers request, or they do not match). Offering
+         it costs nothing where nobody requests it (lockstep readers, the recorder). -->
+    <data_writer profile_name="scv_data_writer">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4096</max_samples>
+          <allocated_samples>256</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><sec>2</sec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><nanosec>20000000</nanosec></period></deadline>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <times>
+        <initialHeartbeatDelay><nanosec>1000000</nanosec></initialHeartbeatDelay>
+        <heartbeatPeriod><nanosec>20000000</nanosec></heartbeatPeriod>
+        <nackResponseDelay><nanosec>0</nanosec></nackResponseDelay>
+        <nackSupressionDuration><nanosec>0</nanosec></nackSupressionDuration>
+      </times>
+    </data_writer>
+    <!-- Real-time service inputs (truth -> sensor-emulator, sensor -> mpc, command -> gateway,
+         actuator -> plant): as scv_reliable_reader plus DEADLINE 20 ms = 2.5 bench ticks of 8 ms.
+         Every input is published once per tick (T = 8 ms in every scenario here), so one late or
+         lost period (jitter up to 1.5 T on a loaded machine) is tolerated and two missing periods
+         are reported, like the gateway's 2-period command watchdog. A scenario with another tick
+         needs another period here. Not used in lockstep: virtual time pauses between ticks. -->
+    <data_reader profile_name="scv_deadline_reader">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>8192</max_samples>
+          <allocated_samples>256</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><nanosec>20000000</nanosec></period></deadline>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <times>
+        <heartbeatResponseDelay><nanosec>0</nanosec></heartbeatResponseDelay>
+      </times>
+    </data_reader>
+
     <!-- Heartbeats (ServiceStatus): AUTOMATIC liveliness with a 200 ms lease, so the supervisor
          learns of a killed service within ~0.2 s even if it misses the waitpid. -->
     <data_writer profile_name="scv_heartbeat_writer">

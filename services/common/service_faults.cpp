@@ -22,7 +22,7 @@ scv::faults::FaultCommand fromIdl(const scv::dds::FaultCommand& c) {
 }
 
 ServiceFaults::ServiceFaults(Participant& p, const std::string& service, const scv::hil::Scenario& s)
-    : service_(service), scheduled_(scv::faults::parseFaults(s.faults, s.file)) {
+    : service_(service), participant_(p), scheduled_(scv::faults::parseFaults(s.faults, s.file)) {
   events_pub_ = p.makeWriter<BenchEvent>();
   command_sub_ = p.makeReader<scv::dds::FaultCommand>();
   command_sub_->start();
@@ -59,6 +59,18 @@ void ServiceFaults::dispatch(double t, long tick, const std::vector<scv::faults:
 
 void ServiceFaults::advance(double t, long tick, const std::vector<scv::faults::ScheduledApplier*>& appliers) {
   for (auto* a : appliers) publish(a->advance(t), tick);
+  pollInputDeadlines(t, tick);
+}
+
+void ServiceFaults::pollInputDeadlines(double t, long tick) {
+  const auto inputs = participant_.inputDeadlines();
+  for (size_t i = deadlines_.size(); i < inputs.size(); ++i)  // readers started since the last poll
+    deadlines_.emplace_back(inputs[i], scv::faults::DeadlineMonitor(inputs[i]->topic, service_));
+  for (auto& [status, monitor] : deadlines_) {
+    const auto r = monitor.update(t, status->missed.load(), status->received.load());
+    if (r.detection) publish(*r.detection, tick);
+    if (r.recovered) event(0, "deadline_recovered", service_ + ": samples on " + status->topic + " are back", t, tick);
+  }
 }
 
 void ServiceFaults::publish(const std::vector<scv::faults::FaultEvent>& events, long tick) {

@@ -15,11 +15,16 @@ if(TARGET scv_hil)
   # domains 181..187, run dirs under build/test-runs/comm-faults).
   scv_add_gtest(test_comm_fault_integration SOURCES test_comm_fault_integration.cpp LIBS Threads::Threads
                 LABELS integration)
+  # Detection and fail-safe wiring (tests/dds/test_detection_integration.cpp: domains 190..199,
+  # run dirs under build/test-runs/detection).
+  scv_add_gtest(test_detection_integration SOURCES test_detection_integration.cpp LIBS Threads::Threads
+                LABELS integration)
   function(scv_dds_integration_deps)
     foreach(t scvbench scv-plant scv-sensor-emulator scv-mpc scv-actuator-gateway)
       if(TARGET ${t})
         add_dependencies(test_bench_integration ${t})
         add_dependencies(test_fault_integration ${t})
+        add_dependencies(test_detection_integration ${t})
         add_dependencies(test_comm_fault_integration ${t})
       endif()
     endforeach()

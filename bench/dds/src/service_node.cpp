@@ -68,6 +68,8 @@ void requestShutdown() { g_shutdown = 1; }
 ServiceNode::ServiceNode(const std::string& name, const ServiceArgs& args, bool follows_clock)
     : name_(name), args_(args), follows_clock_(follows_clock) {
   participant_ = std::make_unique<Participant>(args.domain, name, args.qos);
+  // real time: every data input watched by its DDS deadline (lockstep: virtual time pauses)
+  if (args.mode == Mode::kRealtime) participant_->requestInputDeadlines();
   ack_ = participant_->makeWriter<TickAck>();
   status_ = participant_->makeWriter<ServiceStatus>();
   clock_ = participant_->makeReader<BenchClock>();

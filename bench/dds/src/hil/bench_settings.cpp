@@ -3,12 +3,42 @@
 #include <algorithm>
 #include <iterator>
 
+#include <yaml-cpp/yaml.h>
+
 #include "scv/common/config.hpp"
+#include "scv/faults/detector_config.hpp"
 
 namespace scv::dds {
 
+namespace {
+BenchSettings read(const YAML::Node& bench, const scv::hil::Scenario& s);
+}  // namespace
+
 BenchSettings readBenchSettings(const scv::hil::Scenario& s) {
-  scv::common::ConfigReader r(s.bench, s.file, "bench");
+  try {
+    return read(s.bench, s);
+  } catch (const scv::common::ConfigError& e) {
+    // The scenario keeps its bench: section as a copy without the source marks (every key would
+    // be at line 1): an error in the file itself is located by reading the file's own section
+    // again. An error that comes from a --set override has no line in the file and stays as is.
+    YAML::Node original;
+    try {
+      original = YAML::LoadFile(s.file)["bench"];
+    } catch (const std::exception&) {
+      throw e;
+    }
+    try {
+      read(original, s);
+    } catch (const scv::common::ConfigError& located) {
+      if (located.key == e.key) throw located;
+    }
+    throw;
+  }
+}
+
+namespace {
+BenchSettings read(const YAML::Node& bench, const scv::hil::Scenario& s) {
+  scv::common::ConfigReader r(bench, s.file, "bench");
   BenchSettings b;
   if (r.has("domain")) {
     int d = r.integer("domain");
@@ -26,8 +56,20 @@ BenchSettings readBenchSettings(const scv::hil::Scenario& s) {
     b.test_crash_at_tick = c.integer("at_tick", 0);
     if (b.test_crash_at_tick < 0) c.fail("at_tick", "must be >= 0");
   }
+  {
+    scv::common::ConfigReader v = r.child("validation");
+    b.validation = scv::faults::readSampleValidatorConfig(v);
+    scv::common::ConfigReader f = r.child("failsafe");
+    b.failsafe_trim_given = f.has("trim_rad");
+    b.failsafe = scv::faults::readCommandWatchdogConfig(f, s.control_period_s, b.failsafe.trim_rad);
+    scv::common::ConfigReader t = r.child("tracking");
+    b.tracking = scv::faults::readActuatorTrackingConfig(t);
+    scv::common::ConfigReader res = r.child("residual");
+    b.residual = scv::faults::readResidualMonitorConfig(res);
+  }
   r.rejectUnknown();
   return b;
 }
+}  // namespace
 
 }  // namespace scv::dds

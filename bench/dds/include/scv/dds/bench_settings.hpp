@@ -8,9 +8,16 @@
 //     shutdown_grace_s: 3      # SIGTERM -> SIGKILL delay when stopping the services
 //     liveliness_timeout_s: 2  # a heartbeat not alive this long fails the run (hung service)
 //     test_crash: {service: mpc, at_tick: 40}   # TEST ONLY: that service SIGKILLs itself there
+//   and the detectors' settings (scv/faults/detector_config.hpp, docs/faults.md), applied by the mpc
+//   (validation, residual) and the actuator gateway (failsafe, tracking):
+//     validation: {bounds: {z: [lo, hi], ...}, hold_max_s: 0.04, max_age_s: 0, frozen_samples: 0}
+//     failsafe: {mode: hold | trim, timeout_periods: 2, trim_rad: [delta_f, delta_c]}
+//     tracking: {tolerance_rad: 0.01, persist_s: 0.05}
+//     residual: {threshold: {z: 0.002, w: 0.04, theta: 0.002, q: 0.1}, persist_samples: 3}
 #include <optional>
 #include <string>
 
+#include "scv/faults/detectors.hpp"
 #include "scv/hil/scenario.hpp"
 
 namespace scv::dds {
@@ -23,6 +30,12 @@ struct BenchSettings {
   double liveliness_timeout_s = 2.0;
   std::string test_crash_service;  // empty: none
   long test_crash_at_tick = -1;
+  // detectors (defaults: their config structs)
+  scv::faults::SampleValidatorConfig validation;
+  scv::faults::CommandWatchdogConfig failsafe;  // period_s = the scenario's control_period_s
+  bool failsafe_trim_given = false;             // false: trim_rad is the model's u*, filled in by the gateway
+  scv::faults::ActuatorTrackingConfig tracking;
+  scv::faults::ResidualMonitorConfig residual;
 };
 
 BenchSettings readBenchSettings(const scv::hil::Scenario& s);
