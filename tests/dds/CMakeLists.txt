@@ -12,7 +12,7 @@ if(TARGET scv_hil)
   scv_add_gtest(test_fault_integration SOURCES test_fault_integration.cpp LIBS Threads::Threads
                 LABELS integration)
   # Communication faults and sensor.latency in the running bench (tests/dds/test_comm_fault_integration.cpp:
-  # domains 181..187, run dirs under build/test-runs/comm-faults).
+  # domains 181..188, run dirs under build/test-runs/comm-faults).
   scv_add_gtest(test_comm_fault_integration SOURCES test_comm_fault_integration.cpp LIBS Threads::Threads
                 LABELS integration)
   # Detection and fail-safe wiring (tests/dds/test_detection_integration.cpp: domains 190..199,

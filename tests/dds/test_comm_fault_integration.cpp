@@ -3,7 +3,7 @@
 // processes, lockstep unless said otherwise (docs/faults.md, "Who applies what"; the tick protocol
 // with topic marks in docs/architecture.md). step.yaml has ideal sensors and actuators, so the
 // recorded numbers can be checked exactly: the applied deflection of tick k is the command the
-// gateway holds at tick k. Each test has its own DDS domain (181..187) and run directory.
+// gateway holds at tick k. Each test has its own DDS domain (181..188) and run directory.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -140,6 +140,25 @@ TEST(CommFaults, CommandDelayMakesTheActuatorLagByTheDelay) {
   EXPECT_NEAR(num(jsonField(e, "cleared_at_s")), 0.6, 1e-9);
   // a two-period delay trips no watchdog and no max_age check (off in step.yaml): unnoticed
   EXPECT_EQ(readFile(d / "bench_event.csv").find("command_timeout"), std::string::npos);
+}
+
+// comm.delay of two ticks on the sensor topic with the mpc's age check on (bench.validation
+// max_age_s one tick): the first delayed sample arrives two ticks after the onset, 0.016 s old, and
+// is rejected as late; the ledger attributes the detection to the delay.
+TEST(CommFaults, SensorDelayIsDetectedByTheMpcAgeCheck) {
+  auto p = scenarioWithFaults("sensor-delay", "  - {id: delay-sensor, kind: comm.delay, target: sensor, start_s: 0.4, "
+                                              "duration_s: 0.2, params: {delay_s: 0.016}}\n"
+                                              "bench:\n  validation: {max_age_s: 0.008}\n");
+  const fs::path d = freshDir("sensor-delay");
+  auto r = runScenario(p, d, 188, setArgs({"duration_s=0.8"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string e = faultEntry(readFile(d / "summary.json"), "delay-sensor");
+  ASSERT_FALSE(e.empty());
+  ASSERT_NE(jsonField(e, "detected_at_s"), "null") << e;
+  EXPECT_NEAR(num(jsonField(e, "detected_at_s")), 0.416, 1e-9) << e;
+  EXPECT_NE(jsonField(e, "reacted").find("late by 0.016"), std::string::npos) << e;
+  // no sample is lost: every one is recorded, those of the window two ticks late (in order)
+  EXPECT_EQ(readCsv(d / "sensor_sample.csv").size(), 101u);
 }
 
 // comm.duplicate (every command twice for 5 ticks) and comm.reorder (probability 1: every other
