@@ -53,8 +53,11 @@
       </rtps>
     </participant>
 
-    <!-- Bench data (truth, sensor, command, actuator), clock and tick acks: nothing may be lost
-         or reordered (lockstep runs must be byte-identical), so RELIABLE + KEEP_ALL. -->
+    <!-- Bench data (truth, sensor, command, actuator), clock, tick acks and the lockstep topic
+         marks (TopicMark: how many samples a writer has published on a data topic after tick k;
+         a reader counts samples against it): nothing may be lost or reordered (lockstep runs
+         must be byte-identical), so RELIABLE + KEEP_ALL. Samples a communication fault drops or
+         delays are dropped or delayed by the writer before DDS sees them. -->
     <data_writer profile_name="scv_reliable_writer">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
