@@ -92,3 +92,98 @@ TEST(IpmSolver, RejectsAnInvalidProblem) {
   p.F = {{}, {{0, 1, 0, 1.0}}};  // below the diagonal
   EXPECT_THROW(IpmSolver().solve(p), std::invalid_argument);
 }
+
+// The checkpoint is an iterate of this solve at the requested accuracy: its gap and primal
+// residual, recomputed here from the data, are below checkpoint_gap, and Z, Y are positive definite.
+TEST(IpmSolver, CheckpointIsAStrictlyInteriorIterateAtTheRequestedGap) {
+  const SdpProblem p = testgen::randomFeasibleSdp(21, 15, {6, 5, -3});
+  SolverOptions o;
+  o.checkpoint_gap = 1e-2;
+  const SolverResult r = IpmSolver(o).solve(p);
+  ASSERT_EQ(r.status, SolverStatus::kOptimal);
+  const WarmStart& cp = r.checkpoint;
+  ASSERT_EQ(cp.x.size(), p.numVariables());
+  ASSERT_EQ(cp.Z.size(), p.block_sizes.size());
+  EXPECT_GT(minEigenvalue(cp.Z), 0.0);
+  EXPECT_GT(minEigenvalue(cp.Y), 0.0);
+  const double pobj = p.c.dot(cp.x), dobj = innerProduct(p.matrix(0), cp.Y);
+  const double gap = std::max(std::fabs(pobj - dobj), innerProduct(cp.Z, cp.Y)) / (1.0 + std::fabs(pobj) + std::fabs(dobj));
+  EXPECT_LT(gap, 1e-2);
+  EXPECT_GT(gap, o.gap_tolerance);  // an intermediate iterate, not the end point
+  const auto slack = p.slack(cp.x);
+  double res = 0.0, f0 = 0.0;
+  for (size_t b = 0; b < slack.size(); ++b) {
+    res += (slack[b] - cp.Z[b]).squaredNorm();
+    f0 += p.matrix(0)[b].squaredNorm();
+  }
+  EXPECT_LT(std::sqrt(res) / (1.0 + std::sqrt(f0)), 1e-2);
+  // Without checkpoint_gap nothing is kept.
+  EXPECT_EQ(IpmSolver().solve(p).checkpoint.x.size(), 0);
+}
+
+// Warm start from the checkpoint of a nearby problem: the same optimum as a cold solve, in fewer
+// iterations (this is what the controller does from step to step).
+TEST(IpmSolver, WarmStartFromTheCheckpointOfANearbyProblem) {
+  int warm_total = 0, cold_total = 0;
+  for (unsigned seed = 30; seed < 36; ++seed) {
+    SdpProblem p = testgen::randomFeasibleSdp(seed, 12, {7, 5});
+    SolverOptions o;
+    o.checkpoint_gap = 1e-1;
+    const SolverResult first = IpmSolver(o).solve(p);
+    ASSERT_EQ(first.status, SolverStatus::kOptimal);
+    ASSERT_GT(first.checkpoint.x.size(), 0);
+    for (auto& e : p.F[0]) e.value *= 1.02;  // the next step's constant term
+    const SolverResult cold = IpmSolver(o).solve(p);
+    const SolverResult warm = IpmSolver(o).solve(p, &first.checkpoint);
+    ASSERT_EQ(cold.status, SolverStatus::kOptimal) << seed;
+    ASSERT_EQ(warm.status, SolverStatus::kOptimal) << seed;
+    EXPECT_NEAR(warm.primal_objective, cold.primal_objective, 1e-7 * (1 + std::fabs(cold.primal_objective))) << seed;
+    EXPECT_GE(minEigenvalue(p.slack(warm.x)), -1e-9) << seed;
+    warm_total += warm.iterations;
+    cold_total += cold.iterations;
+  }
+  EXPECT_LT(warm_total, cold_total);
+}
+
+// gap_offset: solving a copy whose objective is multiplied by s with gap_offset = s stops by
+// the criterion of the original problem: same relative gap, objective exactly s times.
+TEST(IpmSolver, GapOffsetKeepsTheCriterionOfAScaledProblem) {
+  const SdpProblem p = testgen::randomFeasibleSdp(41, 10, {6, 4});
+  SolverOptions o;
+  o.gap_tolerance = 1e-6;
+  const SolverResult a = IpmSolver(o).solve(p);
+  SdpProblem q = p;
+  const double s = 1e-4;
+  q.c *= s;
+  o.gap_offset = s;
+  const SolverResult b = IpmSolver(o).solve(q);
+  ASSERT_EQ(a.status, SolverStatus::kOptimal);
+  ASSERT_EQ(b.status, SolverStatus::kOptimal);
+  // b's reported gap is the recomputed one with the offset
+  const double pobj = q.c.dot(b.x), dobj = innerProduct(q.matrix(0), b.Y);
+  const double gap = std::max(std::fabs(pobj - dobj), innerProduct(b.Z, b.Y)) / (s + std::fabs(pobj) + std::fabs(dobj));
+  EXPECT_NEAR(b.relative_gap, gap, 1e-12 + 1e-9 * gap);
+  EXPECT_LT(b.relative_gap, 1e-6);
+  // which is the original problem's: the objectives agree to its tolerance
+  EXPECT_NEAR(b.primal_objective / s, a.primal_objective, 1e-5 * (1.0 + std::fabs(a.primal_objective)));
+}
+
+// The adaptive step fraction (the controller's 0.99) reaches the same optimum as the fixed 0.95
+// on random SDPs, verified feasible, in no more iterations in total.
+TEST(IpmSolver, AdaptiveStepFractionSameOptimumFewerIterations) {
+  int fixed_total = 0, adaptive_total = 0;
+  for (unsigned seed = 50; seed < 60; ++seed) {
+    const SdpProblem p = testgen::randomFeasibleSdp(seed, 4 + seed % 9, {5, 3, -2});
+    SolverOptions o;
+    const SolverResult a = IpmSolver(o).solve(p);
+    o.max_step_fraction = 0.99;
+    const SolverResult b = IpmSolver(o).solve(p);
+    ASSERT_EQ(a.status, SolverStatus::kOptimal) << seed;
+    ASSERT_EQ(b.status, SolverStatus::kOptimal) << seed;
+    EXPECT_NEAR(b.primal_objective, a.primal_objective, 1e-7 * (1 + std::fabs(a.primal_objective))) << seed;
+    EXPECT_GE(minEigenvalue(p.slack(b.x)), -1e-9) << seed;
+    fixed_total += a.iterations;
+    adaptive_total += b.iterations;
+  }
+  EXPECT_LE(adaptive_total, fixed_total);
+}

@@ -33,7 +33,7 @@ struct SolverOptions {
   int max_iterations = 60;
   double gap_tolerance = 1e-9;          // (c'x - F0.Y) / (gap_offset + |c'x| + |F0.Y|)
   // The constant of the relative gap's denominator. A caller that solves a scaled copy of its
-  // problem (objective multiplied by s) keeps the original problem's criterion with 1 / s.
+  // problem (objective multiplied by s) keeps the original problem's criterion with gap_offset = s.
   double gap_offset = 1.0;
   double feasibility_tolerance = 1e-9;       // relative primal residual
   // Relative dual residual. Near the optimum of badly scaled problems the Schur complement is

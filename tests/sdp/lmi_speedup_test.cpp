@@ -1,0 +1,162 @@
+// The controller's exact speed-ups (docs/controller.md, choice 15): the normalised online problem
+// maps back to the paper's problem's optimum, and the warm-started controller applies the same
+// moves as the cold one on the same error histories, in fewer IPM iterations.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "lmi_test_model.hpp"
+#include "scv/control/lmi_controller.hpp"
+#include "scv/model/plant.hpp"
+#include "scv/sdp/csdp_reference.hpp"
+#include "scv/sdp/ipm_solver.hpp"
+
+using namespace scv::control;
+using namespace scv::sdp;
+
+namespace {
+
+SolverOptions tightOptions() {
+  SolverOptions o;
+  o.gap_tolerance = 1e-8;
+  o.feasibility_tolerance = 1e-8;
+  o.dual_feasibility_tolerance = 1e-5;  // see ipm_solver.hpp
+  o.max_iterations = 100;
+  return o;
+}
+
+bool usable(const SolverResult& r) { return r.status == SolverStatus::kOptimal || r.status == SolverStatus::kNearOptimal; }
+
+}  // namespace
+
+// For histories of very different size (a 1 m step, 1 cm, 30 m, a mid-transient one) the problem
+// for the normalised history, solved and mapped back by scaleSolution, gives the optimum of the
+// paper's problem: the objectives agree with a direct solve and with CSDP, the mapped point is
+// feasible for the unnormalised LMIs (eigenvalues of the assembled blocks) and its certificates hold.
+TEST(LmiOnlineProblem, NormalisedProblemMapsBackToThePapersOptimum) {
+  const ControllerContext ctx = testgen::designContext();
+  struct Case {
+    int N;
+    std::string lyapunov;
+    double scale;
+    bool mid;
+  };
+  const Case cases[] = {{3, "common", 1.0, false},  {3, "common", 0.01, false}, {3, "common", 30.0, false},
+                        {3, "common", 1.0, true},   {2, "common", 0.2, true},   {3, "vertex", 0.05, false},
+                        {0, "common", 3.0, true}};
+  for (const Case& cs : cases) {
+    LmiControllerConfig cfg;
+    cfg.horizon = cs.N;
+    cfg.lyapunov = cs.lyapunov;
+    const LmiOnlineProblem prob(ctx.model, cfg, ctx.V);
+    Eigen::Vector4d e0(-1.0, 0.0, 0.0, 0.0);
+    std::vector<Eigen::Vector4d> past(3, e0);
+    if (cs.mid) {
+      e0 << -0.6, 1.2, 0.015, -0.4;
+      past = {Eigen::Vector4d(-0.62, 1.1, 0.014, -0.3), Eigen::Vector4d(-0.66, 0.9, 0.012, -0.2),
+              Eigen::Vector4d(-0.7, 0.6, 0.01, 0.0)};
+    }
+    e0 *= cs.scale;
+    for (auto& p : past) p *= cs.scale;
+    const std::string what = "N " + std::to_string(cs.N) + " " + cs.lyapunov + " scale " + std::to_string(cs.scale);
+    const double sigma = prob.normalization(e0, past);
+    double expect_sigma = e0.norm();
+    for (const auto& p : past) expect_sigma = std::max(expect_sigma, p.norm());
+    EXPECT_NEAR(sigma, expect_sigma, 1e-15 * expect_sigma) << what;
+    std::vector<Eigen::Vector4d> past_n = past;
+    for (auto& p : past_n) p /= sigma;
+    const SdpProblem original = prob.build(e0, past);
+    const SolverResult direct = IpmSolver(tightOptions()).solve(original);
+    const SolverResult normalised = IpmSolver(tightOptions()).solve(prob.build(e0 / sigma, past_n));
+    ASSERT_TRUE(usable(direct)) << what << ": " << toString(direct.status);
+    ASSERT_TRUE(usable(normalised)) << what << ": " << toString(normalised.status);
+    const Eigen::VectorXd x = prob.scaleSolution(normalised.x, sigma);
+    const double obj = original.c.dot(x);
+    EXPECT_NEAR(obj, sigma * sigma * normalised.primal_objective, 1e-12 * std::fabs(obj)) << what;
+    // near_optimal points are accurate to ~1e-5 relative; optimal ones to the tolerance
+    EXPECT_LE(std::fabs(obj - direct.primal_objective), 2e-5 * std::fabs(direct.primal_objective)) << what;
+    double scale = 0.0;
+    for (const auto& b : original.matrix(0)) scale = std::max(scale, b.norm());
+    EXPECT_GE(minEigenvalue(original.slack(x)), -1e-8 * (1.0 + scale)) << what;
+    const LmiSolution s = prob.extract(x);
+    ASSERT_TRUE(s.finite()) << what;
+    const auto c = prob.certify(s, e0, past);
+    EXPECT_GE(c.stage_cost_margin, -1e-6 * (1.0 + s.lambda1)) << what;
+    EXPECT_GE(c.terminal_margin, -1e-6 * (1.0 + s.lambda2)) << what;
+    EXPECT_LE(c.decrease_max_eig, 1e-6 * c.decrease_scale) << what;
+    const CsdpResult ref = solveWithCsdp(original);
+    if (ref.return_code == 0)  // CSDP's "partial success" is no reference (see lmi_controller_test)
+      EXPECT_LE(std::fabs(obj - ref.primal_objective), 2e-5 * std::fabs(ref.primal_objective)) << what;
+  }
+}
+
+// scaleSolution is the congruence of choice 15: at a random (infeasible) point x, the slack of the
+// problem for s e at scaleSolution(x, s) has, block by block, the inertia of the slack for e at x.
+TEST(LmiOnlineProblem, ScaleSolutionMapsSlackByACongruence) {
+  const ControllerContext ctx = testgen::designContext();
+  LmiControllerConfig cfg;
+  const LmiOnlineProblem prob(ctx.model, cfg, ctx.V);
+  const Eigen::Vector4d e0(-0.6, 1.2, 0.015, -0.4);
+  const std::vector<Eigen::Vector4d> past(3, Eigen::Vector4d(-0.7, 0.6, 0.01, 0.0));
+  const double s = 7.0;
+  std::vector<Eigen::Vector4d> past_s = past;
+  for (auto& p : past_s) p *= s;
+  const SdpProblem a = prob.build(e0, past), b = prob.build(s * e0, past_s);
+  Eigen::VectorXd x = Eigen::VectorXd::Random(a.numVariables());
+  const auto za = a.slack(x), zb = b.slack(prob.scaleSolution(x, s));
+  ASSERT_EQ(za.size(), zb.size());
+  for (size_t k = 0; k < za.size(); ++k) {
+    // zb = D za D with D = diag(s, I) (eq. 27), diag(1, s I) (eq. 28), sqrt(s^2) I (eq. 30):
+    // by Sylvester's law of inertia the numbers of negative eigenvalues are equal
+    const Eigen::VectorXd ea = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(za[k]).eigenvalues();
+    const Eigen::VectorXd eb = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(zb[k]).eigenvalues();
+    int neg_a = 0, neg_b = 0;
+    for (int i = 0; i < ea.size(); ++i) {
+      neg_a += ea[i] < 0.0;
+      neg_b += eb[i] < 0.0;
+    }
+    EXPECT_EQ(neg_a, neg_b) << "block " << k;
+  }
+}
+
+// Replay: the cold controller runs the 1 m step in closed loop (40 steps, the transient), the
+// warm-started one sees the same inputs. Both solve every step (no fallback); the moves agree to
+// the accuracy of the solves and the warm one needs far fewer iterations.
+TEST(LmiController, WarmStartAppliesTheColdMovesInFewerIterations) {
+  const scv::model::VehicleParams params = scv::model::loadVehicleParams(std::string(SCV_CONFIG_DIR) + "/vehicle.yaml");
+  const ControllerContext ctx = testgen::designContext();
+  LmiControllerConfig cfg;
+  cfg.horizon = 3;
+  cfg.time_budget_ms = 0.0;
+  cfg.warm_start = false;
+  LmiController cold(LmiController::Kind::kFcv, ctx, cfg);
+  cfg.warm_start = true;
+  LmiController warm(LmiController::Kind::kFcv, ctx, cfg);
+  scv::model::VehiclePlant plant(params);
+  const int substeps = static_cast<int>(std::lround(0.008 / plant.dt()));
+  int it_cold = 0, it_warm = 0;
+  double worst_du = 0.0, worst_cost = 0.0;
+  for (int k = 0; k < 40; ++k) {
+    ControlInput in;
+    in.step = k;
+    in.x = plant.state();
+    in.x_ref << 1.0, 0.0, 0.0, 0.0;
+    const ControlOutput a = cold.step(in), b = warm.step(in);
+    ASSERT_NE(a.status, ControllerStatus::kFallback) << "step " << k;
+    ASSERT_NE(b.status, ControllerStatus::kFallback) << "step " << k << ": " << toString(warm.lastResult().status);
+    it_cold += a.iterations;
+    it_warm += b.iterations;
+    worst_du = std::max(worst_du, (a.u - b.u).norm() / (1.0 + (a.u - ctx.model.u_trim).norm()));
+    worst_cost = std::max(worst_cost, std::fabs(a.cost_bound - b.cost_bound) / (1.0 + std::fabs(a.cost_bound)));
+    for (int s = 0; s < substeps; ++s) plant.step(a.u);
+  }
+  // Both stop at relative gap 1e-7 (near_optimal: 1e-5) of the same problems; the moves are the
+  // minimisers of a flat objective in some directions, so they agree less tightly than the cost.
+  EXPECT_LE(worst_cost, 1e-5);
+  EXPECT_LE(worst_du, 5e-4);  // measured 5e-5
+  EXPECT_LT(it_warm, it_cold / 2) << "warm " << it_warm << " cold " << it_cold;
+  RecordProperty("iterations_cold", it_cold);
+  RecordProperty("iterations_warm", it_warm);
+  std::printf("40 steps: iterations cold %d warm %d, worst relative du difference %.2e, cost %.2e\n", it_cold,
+              it_warm, worst_du, worst_cost);
+}
