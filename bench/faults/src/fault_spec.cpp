@@ -109,31 +109,34 @@ std::vector<KindSpec> buildKinds() {
   k.push_back({"actuator.can_tx_failure", FaultClass::kActuator, {"can"},
                {{"probability", "-", 1.0, 0.0, 1.0, {}, "per CAN frame"}},
                "the gateway's CAN transmissions fail",
-               "gateway CAN transmit error; actuator tracking",
+               "gateway CAN transmit error, once per run of failed frames (the actuator keeps its last "
+               "command); actuator tracking when the commands move meanwhile",
                {DS::kCanTxError, DS::kActuatorTracking}, std::nullopt});
   // --- plant ---
   k.push_back({"plant.radius_step", FaultClass::kPlant, plant,
                {{"factor", "-", 0.8, 0.1, 3.0, {}, "cavity radius factor (1 = nominal Rc)"}},
                "the cavity radius steps to factor * Rc",
-               "mpc model residual",
+               "mpc model residual, while the transom touches the changed cavity where the nominal one "
+               "has no contact (a smaller cavity during a manoeuvre; at rest, or a larger cavity, nothing changes)",
                {DS::kModelResidual}, std::nullopt});
   k.push_back({"plant.radius_ramp", FaultClass::kPlant, plant,
                {{"factor", "-", 0.8, 0.1, 3.0, {}, "cavity radius factor reached at the end of the ramp"},
                 {"ramp_s", "s", 1.0, 0.0, 1000.0, {}, "ramp duration (0: step)"}},
                "the cavity radius ramps linearly from Rc to factor * Rc, then holds",
-               "mpc model residual",
+               "mpc model residual, as for plant.radius_step once the ramp has gone far enough",
                {DS::kModelResidual}, std::nullopt});
   k.push_back({"plant.speed", FaultClass::kPlant, plant,
                {{"speed_m_s", "m/s", 60.0, 1.0, 300.0, {}, "forward speed V (tau = L / V changes with it)"},
                 {"ramp_s", "s", 0.0, 0.0, 1000.0, {}, "ramp duration from the nominal speed (0: step)"}},
                "the forward speed changes, and with it the cavity delay tau = L/V",
-               "mpc model residual",
+               "mpc model residual, for a large change only (measured at rest: 75 -> 60 m/s detected after "
+               "0.072 s, 75 -> 70 m/s not)",
                {DS::kModelResidual}, std::nullopt});
   k.push_back({"plant.force_pulse", FaultClass::kPlant, plant,
                {{"force_n", "N", 200.0, -1e5, 1e5, {}, "external normal force at the centre of mass, positive down"},
                 {"moment_nm", "N m", 0.0, -1e5, 1e5, {}, "external pitch moment about the nose, positive nose-up (scv_model ExternalLoad)"}},
                "an external force/moment acts for the fault's duration (default 0.05 s)",
-               "mpc model residual",
+               "mpc model residual (the default 200 N gives 1.9x the w threshold, 3 steps after its start)",
                {DS::kModelResidual}, 0.05});
   // --- process (applied by the run supervisor) ---
   k.push_back({"process.kill", FaultClass::kProcess, services,
