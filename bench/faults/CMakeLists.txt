@@ -13,3 +13,10 @@ target_link_libraries(scv_faults PUBLIC scv_common yaml-cpp)
 # Per-call cost of appliers and detectors (docs/faults.md, "Performance").
 add_executable(scv_bench_faults bench_faults.cpp)
 target_link_libraries(scv_bench_faults PRIVATE scv_faults benchmark::benchmark)
+
+# Per-step cost of the mpc's residual check (one-step prediction of services/mpc, header-only).
+if(TARGET scv_model)
+  add_executable(scv_bench_residual bench_residual.cpp)
+  target_include_directories(scv_bench_residual PRIVATE ${CMAKE_SOURCE_DIR}/services/mpc)
+  target_link_libraries(scv_bench_residual PRIVATE scv_faults scv_model benchmark::benchmark)
+endif()
