@@ -160,17 +160,16 @@ double tridiagonalMinEigenvalue(const Eigen::VectorXd& a, const Eigen::VectorXd&
   return lo;  // a lower bound within tol: the step stays inside the cone
 }
 
-// Largest alpha with X + alpha dX >= 0, given the Cholesky factor of X (inf if unbounded):
-// alpha = -1 / lambda_min(L^-1 dX L^-T).
-// Steps >= max_needed are not distinguished (the caller caps them).
-double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& X, const MatrixXd& dX, double max_needed,
+// Largest alpha <= limit with X + alpha dX >= 0, given the Cholesky factor of X:
+// alpha = -1 / lambda_min(L^-1 dX L^-T), or `limit` if X + limit dX is positive definite (the cone
+// is convex and X > 0, so every point before it is too). Called with the smallest step found so
+// far in the other blocks as `limit`, most blocks cost one Cholesky factorisation (`probe`) and
+// only the binding ones an eigenvalue computation.
+double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& X, const MatrixXd& dX, double limit,
                Eigen::LLT<MatrixXd>& probe) {
   const int n = static_cast<int>(dX.rows());
-  // The cone is convex and X > 0: if X + max_needed dX is positive definite, so is every point
-  // before it, and the step is capped anyway. One Cholesky factorisation instead of an eigenvalue.
-  probe.compute(X + max_needed * dX);
-  if (probe.info() == Eigen::Success && (probe.matrixLLT().diagonal().array() > 0.0).all())
-    return std::numeric_limits<double>::infinity();
+  probe.compute(X + limit * dX);
+  if (probe.info() == Eigen::Success && (probe.matrixLLT().diagonal().array() > 0.0).all()) return limit;
   MatrixXd M = llt.matrixL().solve(dX);
   M = llt.matrixL().solve(M.transpose().eval());
   M = 0.5 * (M + M.transpose()).eval();
@@ -179,9 +178,9 @@ double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& X, const MatrixX
     lmin = M(0, 0);
   } else {
     Eigen::Tridiagonalization<MatrixXd> tri(M);
-    lmin = tridiagonalMinEigenvalue(tri.diagonal(), tri.subDiagonal(), -1.0 / max_needed);
+    lmin = tridiagonalMinEigenvalue(tri.diagonal(), tri.subDiagonal(), -1.0 / limit);
   }
-  return lmin >= 0.0 ? std::numeric_limits<double>::infinity() : -1.0 / lmin;
+  return lmin >= 0.0 ? limit : std::min(limit, -1.0 / lmin);
 }
 
 inline void symmetrize(MatrixXd& M) { M = 0.5 * (M + M.transpose()).eval(); }
@@ -384,11 +383,12 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
     };
     const double max_needed = 1.0 / o.step_fraction;
     Eigen::LLT<MatrixXd> probe;
+    // Step lengths >= max_needed are all capped alike: they are reported as max_needed.
     auto stepLengths = [&](double& ap, double& ad) {
-      ap = ad = std::numeric_limits<double>::infinity();
+      ap = ad = max_needed;
       for (int b = 0; b < nb; ++b) {
-        ap = std::min(ap, maxStep(lltZ[b], Z[b], dZ[b], max_needed, probe));
-        ad = std::min(ad, maxStep(lltY[b], Y[b], dY[b], max_needed, probe));
+        ap = maxStep(lltZ[b], Z[b], dZ[b], ap, probe);
+        ad = maxStep(lltY[b], Y[b], dY[b], ad, probe);
       }
     };
     // Predictor (affine scaling, sigma = 0).
