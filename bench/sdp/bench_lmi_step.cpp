@@ -86,6 +86,7 @@ int main(int argc, char** argv) {
     std::vector<double> ours, ours_sub, csdp, iters, ours_cpu, csdp_cpu;
     std::map<std::string, int> st_ours, st_csdp;
     double worst_rel = 0.0;
+    double last_outside = 0.0;  // closed-loop effect of the solver settings: 2 % settling time
     for (int k = 0; k < steps; ++k) {
       scv::control::ControlInput in;
       in.step = k;
@@ -96,6 +97,7 @@ int main(int argc, char** argv) {
       // the controller's whole step (build, normalisation, solve(s), recovery) in thread CPU time
       ours_cpu.push_back(threadCpuMs() - cpu0);
       for (int s = 0; s < sub; ++s) plant.step(out.u);
+      if (std::fabs(plant.state()[0] - 1.0) > 0.02) last_outside = (k + 1) * 0.008;
       const auto& r = c.lastResult();
       ours.push_back(out.solve_time_ms);
       iters.push_back(r.iterations);
@@ -128,6 +130,7 @@ int main(int argc, char** argv) {
                 percentile(ours_cpu, 50), percentile(ours_cpu, 99), percentile(ours_cpu, 100), percentile(csdp_cpu, 50),
                 percentile(csdp_cpu, 100), percentile(csdp_cpu, 50) / percentile(ours_cpu, 50), percentile(iters, 99),
                 percentile(iters, 100));
+    std::printf("    closed loop: 2 %% settling time %.3f s, final depth %.9f m\n", last_outside, plant.state()[0]);
     std::fflush(stdout);
   }
   return 0;
