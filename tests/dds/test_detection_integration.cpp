@@ -249,3 +249,35 @@ TEST(DetectionRealtime, PausedMpcMissesTheCommandDeadline) {
     if (ev.kind == "deadline_recovered" && ev.text.find("command") != std::string::npos && ev.t_s > m.t_s) recovered = true;
   EXPECT_TRUE(recovered) << describe(events(d));
 }
+
+// bench.validation and bench.tracking read from the scenario are the settings the mpc and the
+// gateway apply: a z bound of 0.5 m rejects the 1 m step's samples from the first one above it
+// (and, hold_max_s after the last good one, the estimate is stale); a tracking persistence of
+// 0.2 s lets a stuck fin of 0.1 s go unreported (with the default 0.05 s the same run reports it at
+// 0.08 s, error 0.84 rad).
+TEST(DetectionLockstep, ValidationAndTrackingSettingsFromTheScenarioAreApplied) {
+  auto p = scenario("settings-applied", "  - {id: stuck, kind: actuator.stuck, target: fin, start_s: 0.024, duration_s: 0.1}\n",
+                    "  validation: {bounds: {z: [-10, 0.5]}, hold_max_s: 0.016}\n"
+                    "  tracking: {tolerance_rad: 0.01, persist_s: 0.2}\n");
+  const fs::path d = freshDir(kOutRoot, "settings-applied");
+  auto r = runScenario(p, d, 197, {"--set", "duration_s=0.6"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto sensor = readCsv(d / "sensor_sample.csv");
+  const size_t tc = column(sensor[0], "t_s"), zc = column(sensor[0], "z_m");
+  double first_above = -1.0;
+  for (size_t i = 1; i < sensor.size() && first_above < 0; ++i)
+    if (num(sensor[i][zc]) > 0.5) first_above = num(sensor[i][tc]);
+  ASSERT_GT(first_above, 0.0) << "the step passes z = 0.5 m";
+  const auto rejected = detections(d, "sample_rejected");
+  ASSERT_FALSE(rejected.empty()) << describe(detections(d));
+  EXPECT_NEAR(rejected.front().t_s, first_above, 1e-9);
+  EXPECT_NE(rejected.front().text.find("outside [-10, 0.5]"), std::string::npos) << rejected.front().text;
+  const auto stale = detections(d, "sample_stale");
+  ASSERT_FALSE(stale.empty()) << describe(detections(d));
+  // the last good sample arrived one tick before; stale at the first tick more than hold_max_s after it
+  EXPECT_NEAR(stale.front().t_s, (first_above - 0.008) + 0.016 + 0.008, 1e-9);
+  EXPECT_TRUE(detections(d, "actuator_tracking").empty()) << describe(detections(d));
+  const std::string e = faultEntry(readFile(d / "summary.json"), "stuck");
+  ASSERT_FALSE(e.empty());
+  EXPECT_EQ(jsonField(e, "detected_at_s"), "null") << e;
+}
