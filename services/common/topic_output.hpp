@@ -2,8 +2,9 @@
 // The output side of one data topic for a service (docs/faults.md, "Who applies what"): every
 // sample gets its sequence number first, then goes through the topic's CommFaultQueue (drop,
 // delay, duplicate, reorder in bench time), and what the queue releases at the tick's bench time
-// is written. In lockstep the tick ends with the topic's TopicMark (how many samples were written
-// so far), which is how the readers know that a tick brought 0, 1 or several samples.
+// is written. In lockstep the tick ends with the topic's mark (how many samples were written so
+// far): on the tick's last sample, or as a TopicMark when the tick has none. That is how the
+// readers know that a tick brought 0, 1 or several samples.
 #include <chrono>
 #include <memory>
 #include <string>
@@ -22,18 +23,18 @@ class TopicOutput {
               uint64_t seed, bool lockstep)
       : topic_(std::move(topic)), lockstep_(lockstep), queue_(topic_, faults, seed) {
     data_ = p.makeWriter<T>();
-    if (lockstep_) marks_ = p.makeWriter<scv::dds::TopicMark>();
+    if (lockstep_) marks_ = p.makeWriter<scv::dds::TopicMark>(scv::dds::topicMarkName(topic_));
   }
 
   // The topic's fault applier: the service dispatches fault commands to it and advances it with
   // its other appliers, before send()/release() of the tick.
   scv::faults::CommFaultQueue<T>& faults() { return queue_; }
 
-  // Waits (bounded) for `data_readers` readers of the samples and, in lockstep, for the mark
-  // readers (every service and the recorder read the one mark topic).
+  // Waits (bounded) for `data_readers` readers of the samples and, in lockstep, as many of the
+  // marks (the topic's reader and the recorder).
   void waitMatched(int data_readers) {
     data_->waitMatched(data_readers, std::chrono::seconds(30));
-    if (marks_) marks_->waitMatched(kMarkReaders, std::chrono::seconds(30));
+    if (marks_) marks_->waitMatched(data_readers, std::chrono::seconds(30));
   }
 
   // The sample of bench time t: stamped, through the fault queue, then release(t, tick).
@@ -45,13 +46,19 @@ class TopicOutput {
   // Writes what the fault queue releases at t (earlier, delayed samples) and, in lockstep, the
   // mark of `tick`. Alone, for a tick in which the service had no sample of its own.
   void release(double t, long tick) {
-    for (T& s : queue_.popReady(t)) {
+    std::vector<T> due = queue_.popReady(t);
+    for (size_t i = 0; i < due.size(); ++i) {
+      T& s = due[i];
+      const bool last = i + 1 == due.size();
+      // lockstep: the tick's mark rides on its last sample (no extra message in a fault-free tick)
+      s.header().mark_tick(marks_ && last ? tick : -1);
+      s.header().mark_published(marks_ && last ? written_ + 1 : 0);
       if (!data_->publishStamped(s))
         throw scv::dds::DdsError("cannot publish on " + std::string(scv::dds::TopicTraits<T>::kName) + " at tick " +
                                  std::to_string(tick));
       ++written_;
     }
-    if (!marks_) return;
+    if (!marks_ || !due.empty()) return;
     scv::dds::TopicMark m;
     m.header().t_s(t);
     m.header().tick(tick);
@@ -62,7 +69,6 @@ class TopicOutput {
   uint64_t written() const { return written_; }
 
  private:
-  static constexpr int kMarkReaders = 5;  // the four services and the recorder
   std::string topic_;
   bool lockstep_;
   scv::faults::CommFaultQueue<T> queue_;

@@ -390,14 +390,16 @@ TEST(DdsRoundTrip, ReliableSampleArrivesStampedAndNothingInDevShm) {
 }
 
 // TickInput over DDS: the writer publishes tick 0 with one sample, tick 1 with none, tick 2 with
-// three; the reader gets exactly those per tick, whatever the order marks and samples arrive in.
+// three; the reader gets exactly those per tick. The mark rides on a tick's last sample; a tick
+// without one ends with a TopicMark (another DDS topic, so it may overtake earlier samples: the
+// count keeps the reader waiting for them).
 TEST(TickInputRoundTrip, ReaderGetsTheSamplesEachMarkCounts) {
   Participant pub(180, "test-pub");
   Participant sub(180, "test-sub");
   TickInput<ControlCommand> in(sub, "command");
   in.start();
   auto data = pub.makeWriter<ControlCommand>();
-  auto marks = pub.makeWriter<TopicMark>();
+  auto marks = pub.makeWriter<TopicMark>(topicMarkName("command"));
   ASSERT_TRUE(data->waitMatched(1, std::chrono::seconds(5)));
   ASSERT_TRUE(marks->waitMatched(1, std::chrono::seconds(5)));
   uint64_t written = 0;
@@ -405,10 +407,13 @@ TEST(TickInputRoundTrip, ReaderGetsTheSamplesEachMarkCounts) {
     for (int i = 0; i < n; ++i) {
       ControlCommand c;
       c.header().tick(k);
+      c.header().mark_tick(i + 1 == n ? k : -1);
+      c.header().mark_published(i + 1 == n ? written + 1 : 0);
       c.step(10 * k + i);
       ASSERT_TRUE(data->publish(c));
       ++written;
     }
+    if (n > 0) return;
     TopicMark m;
     m.header().tick(k);
     m.topic("command");

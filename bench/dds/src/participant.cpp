@@ -56,7 +56,9 @@ Topic* Participant::topicFor(const char* name, const std::function<TopicDataType
   std::lock_guard lk(topics_mutex_);
   if (auto it = topics_.find(name); it != topics_.end()) return it->second;
   TypeSupport type(make());
-  if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK)
+  if (TypeSupport known = participant_->find_type(type.get_type_name()); known)
+    type = known;  // a second topic of a type (TopicMark)
+  else if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK)
     throw DdsError(std::string("cannot register DDS type for ") + name);
   Topic* t = participant_->create_topic(name, type.get_type_name(), TOPIC_QOS_DEFAULT);
   if (!t) throw DdsError(std::string("cannot create DDS topic ") + name);

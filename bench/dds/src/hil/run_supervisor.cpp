@@ -75,11 +75,13 @@ class Recorder {
       std::lock_guard lk(m_);
       truths_.push_back(s);
       gate("truth").onSample();
+      if (s.header().mark_tick() >= 0) onMark("truth", s.header().mark_tick(), s.header().mark_published());
     });
     sensor_ = record<SensorSample>([this](const SensorSample& s) {
       arrival(rx_sensor_, s.header().tick());
       std::lock_guard lk(m_);
       gate("sensor").onSample();
+      if (s.header().mark_tick() >= 0) onMark("sensor", s.header().mark_tick(), s.header().mark_published());
     });
     command_ = record<ControlCommand>([this](const ControlCommand& c) {
       if (c.computed()) {
@@ -91,26 +93,24 @@ class Recorder {
       std::lock_guard lk(m_);
       commands_.push_back(c);
       gate("command").onSample();
+      if (c.header().mark_tick() >= 0) onMark("command", c.header().mark_tick(), c.header().mark_published());
     });
     actuator_ = record<ActuatorState>([this](const ActuatorState& a) {
       arrival(rx_actuator_, a.header().tick());
       std::lock_guard lk(m_);
       gate("actuator").onSample();
+      if (a.header().mark_tick() >= 0) onMark("actuator", a.header().mark_tick(), a.header().mark_published());
     });
-    // Lockstep: the writers' marks tell how many samples of each data topic a tick brought.
-    mark_ = record<TopicMark>([this](const TopicMark& m) {
+    // Lockstep: the writers' marks tell how many samples of each data topic a tick brought (one
+    // DDS topic per data topic, all recorded to topic_mark.csv).
+    mark_file_ = std::make_unique<CsvFile>((dir / TopicTraits<TopicMark>::kCsvFile).string(), csvHeader<TopicMark>());
+    files_.push_back(mark_file_.get());
+    auto on_mark = [this](const TopicMark& m) {
       std::lock_guard lk(m_);
-      const std::string topic = m.topic().to_string();
-      if (!gates_.count(topic)) {
-        if (mark_error_.empty()) mark_error_ = "mark of unknown topic '" + topic + "'";
-        return;
-      }
-      try {
-        gate(topic).onMark(m.header().tick(), m.published());
-      } catch (const ProtocolError& e) {
-        if (mark_error_.empty()) mark_error_ = e.what();
-      }
-    });
+      onMark(m.topic().to_string(), m.header().tick(), m.published());
+    };
+    for (const char* topic : {"truth", "sensor", "command", "actuator"})
+      marks_.push_back(record<TopicMark>(on_mark, false, {}, topicMarkName(topic), mark_file_.get()));
     clock_ = record<BenchClock>({});
     // Fault and detection events are kept for the fault ledger (summary.json "faults").
     event_ = record<BenchEvent>([this](const BenchEvent& e) {
@@ -203,7 +203,8 @@ class Recorder {
     return truth_->reader->matchedWriters() >= 1 && sensor_->reader->matchedWriters() >= 1 &&
            command_->reader->matchedWriters() >= 1 && actuator_->reader->matchedWriters() >= 1 &&
            ack_->reader->matchedWriters() >= 4 && status_->reader->matchedWriters() >= 4 &&
-           (!lockstep_ || mark_->reader->matchedWriters() >= 4);
+           (!lockstep_ || std::all_of(marks_.begin(), marks_.end(),
+                                      [](const auto& m) { return m->reader->matchedWriters() >= 1; }));
   }
 
   // Lockstep hop latencies seen at the recorder (CLOCK_MONOTONIC arrival times of the samples of
@@ -245,6 +246,18 @@ class Recorder {
     v[tick] = now;
   }
   TopicTickGate& gate(const std::string& topic) { return gates_.at(topic); }  // under m_
+  // A writer's mark of tick (on its last sample of the tick, or a TopicMark); under m_.
+  void onMark(const std::string& topic, int64_t tick, uint64_t published) {
+    if (!gates_.count(topic)) {
+      if (mark_error_.empty()) mark_error_ = "mark of unknown topic '" + topic + "'";
+      return;
+    }
+    try {
+      gate(topic).onMark(tick, published);
+    } catch (const ProtocolError& e) {
+      if (mark_error_.empty()) mark_error_ = e.what();
+    }
+  }
   template <class T>
   struct Channel {
     std::unique_ptr<CsvFile> file;
@@ -252,12 +265,17 @@ class Recorder {
   };
   template <class T>
   std::unique_ptr<Channel<T>> record(std::function<void(const T&)> keep, bool queue = false,
-                                     typename Reader<T>::LivelinessCallback on_liveliness = {}) {
+                                     typename Reader<T>::LivelinessCallback on_liveliness = {},
+                                     const std::string& topic_name = TopicTraits<T>::kName,
+                                     CsvFile* shared_file = nullptr) {
     auto c = std::make_unique<Channel<T>>();
-    c->file = std::make_unique<CsvFile>((dir_ / TopicTraits<T>::kCsvFile).string(), csvHeader<T>());
-    c->reader = p_.makeReader<T>();
-    CsvFile* file = c->file.get();
-    files_.push_back(file);
+    CsvFile* file = shared_file;
+    if (!file) {
+      c->file = std::make_unique<CsvFile>((dir_ / TopicTraits<T>::kCsvFile).string(), csvHeader<T>());
+      file = c->file.get();
+      files_.push_back(file);
+    }
+    c->reader = p_.makeReader<T>(topic_name);
     c->reader->start(
         [this, file, keep](const T& s, const typename Reader<T>::Handle& h) {
           std::string row;
@@ -295,7 +313,8 @@ class Recorder {
   std::unique_ptr<Channel<SensorSample>> sensor_;
   std::unique_ptr<Channel<ControlCommand>> command_;
   std::unique_ptr<Channel<ActuatorState>> actuator_;
-  std::unique_ptr<Channel<TopicMark>> mark_;
+  std::unique_ptr<CsvFile> mark_file_;
+  std::vector<std::unique_ptr<Channel<TopicMark>>> marks_;
   std::unique_ptr<Channel<BenchClock>> clock_;
   std::unique_ptr<Channel<BenchEvent>> event_;
   std::unique_ptr<Channel<FaultCommand>> fault_;

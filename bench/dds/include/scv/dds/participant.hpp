@@ -54,12 +54,12 @@ class Participant {
   Participant& operator=(const Participant&) = delete;
 
   template <class T>
-  std::unique_ptr<Writer<T>> makeWriter() {
-    return std::make_unique<Writer<T>>(*this);
+  std::unique_ptr<Writer<T>> makeWriter(const std::string& topic_name = TopicTraits<T>::kName) {
+    return std::make_unique<Writer<T>>(*this, topic_name);
   }
   template <class T>
-  std::unique_ptr<Reader<T>> makeReader() {
-    return std::make_unique<Reader<T>>(*this);
+  std::unique_ptr<Reader<T>> makeReader(const std::string& topic_name = TopicTraits<T>::kName) {
+    return std::make_unique<Reader<T>>(*this, topic_name);
   }
 
   const std::string& source() const { return source_; }
@@ -81,9 +81,11 @@ class Participant {
   }
 
   // internal, used by Writer/Reader
+  // A type has one topic (TopicTraits<T>::kName) except TopicMark, which has one per data topic
+  // (topicMarkName): another name gives another topic of the same type.
   template <class T>
-  eprosima::fastdds::dds::Topic* topic() {
-    return topicFor(TopicTraits<T>::kName, [] { return new typename TopicTraits<T>::PubSubType(); });
+  eprosima::fastdds::dds::Topic* topic(const std::string& name = TopicTraits<T>::kName) {
+    return topicFor(name.c_str(), [] { return new typename TopicTraits<T>::PubSubType(); });
   }
   eprosima::fastdds::dds::Publisher* publisher() { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() { return subscriber_; }
@@ -106,10 +108,10 @@ class Participant {
 template <class T>
 class Writer : public eprosima::fastdds::dds::DataWriterListener {
  public:
-  explicit Writer(Participant& p) : participant_(p) {
+  explicit Writer(Participant& p, const std::string& topic_name = TopicTraits<T>::kName) : participant_(p) {
     // data topics offer the DDS deadline that real-time inputs request (scv/dds/input_deadline.hpp)
     const char* profile = DeadlineInput<T>::kWatched ? profiles::kDataWriter : TopicTraits<T>::kWriterProfile;
-    writer_ = p.publisher()->create_datawriter_with_profile(p.topic<T>(), profile, this,
+    writer_ = p.publisher()->create_datawriter_with_profile(p.template topic<T>(topic_name), profile, this,
                                                             eprosima::fastdds::dds::StatusMask::publication_matched());
     if (!writer_) throw DdsError(std::string("cannot create writer for ") + TopicTraits<T>::kName);
   }
@@ -174,7 +176,8 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   // liveliness changed: (alive_count_change, not_alive_count_change, handle of the writer)
   using LivelinessCallback = std::function<void(int, int, const Handle&)>;
 
-  explicit Reader(Participant& p) : participant_(p) {}
+  explicit Reader(Participant& p, const std::string& topic_name = TopicTraits<T>::kName)
+      : participant_(p), topic_name_(topic_name) {}
   ~Reader() override {
     if (reader_) participant_.subscriber()->delete_datareader(reader_);
   }
@@ -190,7 +193,8 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
         profile = profiles::kDeadlineReader;
       }
     }
-    reader_ = participant_.subscriber()->create_datareader_with_profile(participant_.topic<T>(), profile, this);
+    reader_ = participant_.subscriber()->create_datareader_with_profile(participant_.template topic<T>(topic_name_),
+                                                                        profile, this);
     if (!reader_) throw DdsError(std::string("cannot create reader for ") + TopicTraits<T>::kName);
   }
 
@@ -262,6 +266,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
 
  private:
   Participant& participant_;
+  std::string topic_name_;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   SampleCallback on_sample_;
   LivelinessCallback on_liveliness_;

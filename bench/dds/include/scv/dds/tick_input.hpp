@@ -1,6 +1,7 @@
 #pragma once
 // The input side of one data topic for a service: its samples and, in lockstep, the writer's
-// TopicMarks (scv/dds/lockstep.hpp, TopicTickGate). Communication faults can deliver 0, 1 or
+// marks (on a tick's last sample, or a TopicMark for a tick without one; scv/dds/lockstep.hpp,
+// TopicTickGate). Communication faults can deliver 0, 1 or
 // several samples of a topic in one tick, so a lockstep reader does not wait for "the sample of
 // tick k" but for the mark of tick k and the samples it counts; real-time readers take whatever
 // arrived since their last period.
@@ -33,7 +34,7 @@ class TickInput {
   // topic: the data topic's fault-target name (truth, sensor, command, actuator), as in TopicMark.
   TickInput(Participant& p, std::string topic) : topic_(std::move(topic)), gate_(topic_) {
     data_ = p.makeReader<T>();
-    marks_ = p.makeReader<TopicMark>();
+    marks_ = p.makeReader<TopicMark>(topicMarkName(topic_));
   }
   ~TickInput() {
     // the readers' listener threads call into this object: stop them first
@@ -51,6 +52,7 @@ class TickInput {
             arrived_.push_back(Received<T>{s, have_writer_ && !(writer == writer_)});
             writer_ = writer;
             have_writer_ = true;
+            if (s.header().mark_tick() >= 0) onMark(s.header().mark_tick(), s.header().mark_published());
           }
           cv_.notify_all();
         },
@@ -60,11 +62,7 @@ class TickInput {
           if (mk.topic().to_string() != topic_) return;
           {
             std::lock_guard lk(m_);
-            try {
-              gate_.onMark(mk.header().tick(), mk.published());
-            } catch (const ProtocolError& e) {
-              if (error_.empty()) error_ = e.what();
-            }
+            onMark(mk.header().tick(), mk.published());
           }
           cv_.notify_all();
         },
@@ -108,6 +106,13 @@ class TickInput {
   }
 
  private:
+  void onMark(int64_t tick, uint64_t published) {  // under m_
+    try {
+      gate_.onMark(tick, published);
+    } catch (const ProtocolError& e) {
+      if (error_.empty()) error_ = e.what();
+    }
+  }
   std::string topic_;
   std::mutex m_;
   std::condition_variable cv_;

@@ -1,6 +1,7 @@
 #pragma once
 // The bench's topics: one place that ties each IDL type to its topic name, its QoS profiles (in
 // config/qos/scv_bench_qos.xml) and the CSV file it is recorded to.
+#include <string>
 #include <string_view>
 
 #include "scv_bench.h"
@@ -40,7 +41,9 @@ SCV_DDS_TOPIC(ControlCommand, "scv_control_command", "control_command.csv", prof
 SCV_DDS_TOPIC(ActuatorState, "scv_actuator_state", "actuator_state.csv", profiles::kReliableWriter,
               profiles::kReliableReader);
 SCV_DDS_TOPIC(BenchClock, "scv_bench_clock", "bench_clock.csv", profiles::kReliableWriter, profiles::kReliableReader);
-// Lockstep watermarks of the four data topics: reliable KEEP_ALL like the data they count.
+// Lockstep watermarks of the four data topics: reliable KEEP_ALL like the data they count. One DDS
+// topic per data topic (topicMarkName), so that a mark reaches only that topic's reader and the
+// recorder.
 SCV_DDS_TOPIC(TopicMark, "scv_topic_mark", "topic_mark.csv", profiles::kReliableWriter, profiles::kReliableReader);
 SCV_DDS_TOPIC(TickAck, "scv_tick_ack", "tick_ack.csv", profiles::kReliableWriter, profiles::kReliableReader);
 SCV_DDS_TOPIC(ServiceStatus, "scv_service_status", "service_status.csv", profiles::kHeartbeatWriter,
@@ -50,6 +53,10 @@ SCV_DDS_TOPIC(FaultCommand, "scv_fault_command", "fault_command.csv", profiles::
               profiles::kLatchedReader);
 
 #undef SCV_DDS_TOPIC
+
+// The DDS topic of the marks of data topic `topic` (fault-target name: truth, sensor, command,
+// actuator), e.g. scv_topic_mark_command.
+inline std::string topicMarkName(const std::string& topic) { return std::string(TopicTraits<TopicMark>::kName) + "_" + topic; }
 
 // BenchClock.phase
 enum class ClockPhase : int { kRun = 0, kStop = 1 };
