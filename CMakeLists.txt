@@ -27,16 +27,42 @@ enable_testing()
 include(GoogleTest)
 
 # The project is split in components so that one can be configured alone while others are
-# being worked on: cmake -DSCV_COMPONENTS="common;model" ...  Order matters (dependencies first).
-set(SCV_ALL_COMPONENTS common model sdp control hil can faults dds services cli)
-# cli must stay last: it links whichever component libraries exist.
+# being worked on: cmake -DSCV_COMPONENTS="common;model" ...  They are configured in this order
+# (dependencies first), whatever the order given in SCV_COMPONENTS; see docs/architecture.md.
+set(SCV_ALL_COMPONENTS common model sdp control faults hil can dds services cli)
 set(SCV_COMPONENTS "${SCV_ALL_COMPONENTS}" CACHE STRING "components to build")
+# What each component needs (a configuration without them stops here, naming what is missing).
+# dds alone is the transport library; its run supervisor (and scvbench run/up/down/perf/inject/
+# clear) comes with hil and faults. services need dds, hil, faults; cli links whatever exists.
+set(SCV_NEEDS_model common)
+set(SCV_NEEDS_sdp "")
+set(SCV_NEEDS_control common model sdp)
+set(SCV_NEEDS_faults common)
+set(SCV_NEEDS_hil common model sdp control faults)
+set(SCV_NEEDS_can "")
+set(SCV_NEEDS_dds "")
+set(SCV_NEEDS_services common model sdp control faults hil dds)
+set(SCV_NEEDS_cli common)
+foreach(comp ${SCV_COMPONENTS})
+  if(NOT comp IN_LIST SCV_ALL_COMPONENTS)
+    message(FATAL_ERROR "SCV_COMPONENTS: unknown component '${comp}' (components: ${SCV_ALL_COMPONENTS})")
+  endif()
+  foreach(need ${SCV_NEEDS_${comp}})
+    if(NOT need IN_LIST SCV_COMPONENTS)
+      message(FATAL_ERROR "SCV_COMPONENTS: component '${comp}' needs component '${need}', which is not in "
+                          "SCV_COMPONENTS=\"${SCV_COMPONENTS}\" (add it, or leave '${comp}' out)")
+    endif()
+  endforeach()
+endforeach()
 
 # Source and config locations known to tests and binaries at build time.
 set(SCV_SOURCE_DIR ${CMAKE_SOURCE_DIR})
 set(SCV_CONFIG_DIR ${CMAKE_SOURCE_DIR}/config)
 
-# scv_add_gtest(name SOURCES ... LIBS ... [LABELS ...]): one gtest executable, its tests in ctest.
+# scv_add_gtest(name SOURCES ... LIBS ... [LABELS a b ...]): one gtest executable, its tests in
+# ctest with the given labels (default: unit). The labels are set after discovery, from the test
+# list gtest_discover_tests leaves in the ctest scripts: passed through its PROPERTIES, a list of
+# two labels would be split into two property arguments.
 function(scv_add_gtest name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
@@ -48,10 +74,21 @@ function(scv_add_gtest name)
   if(T_LABELS)
     set(labels ${T_LABELS})
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_LIST ${name}_TESTS)
+  # read by ctest after the discovery script (TEST_INCLUDE_FILES are included in order)
+  set(label_script ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  file(WRITE ${label_script}
+       "foreach(t IN LISTS ${name}_TESTS)\n  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${labels}\")\nendforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${label_script})
 endfunction()
 
-foreach(comp ${SCV_COMPONENTS})
+# Every component's libraries first, then the tests (so that a test directory sees every library
+# target of the configuration, e.g. tests/faults the HIL library configured after faults).
+set(SCV_TEST_DIRS)
+foreach(comp ${SCV_ALL_COMPONENTS})
+  if(NOT comp IN_LIST SCV_COMPONENTS)
+    continue()
+  endif()
   if(comp STREQUAL "dds")
     set(dir idl)
   elseif(comp STREQUAL "services")
@@ -63,6 +100,9 @@ foreach(comp ${SCV_COMPONENTS})
     add_subdirectory(${dir})
   endif()
   if(EXISTS ${CMAKE_SOURCE_DIR}/tests/${comp}/CMakeLists.txt)
-    add_subdirectory(tests/${comp})
+    list(APPEND SCV_TEST_DIRS tests/${comp})
   endif()
+endforeach()
+foreach(dir ${SCV_TEST_DIRS})
+  add_subdirectory(${dir})
 endforeach()

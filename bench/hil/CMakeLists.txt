@@ -1,9 +1,10 @@
 # scv_hil: the plain HIL libraries (scenario, reference, sensor emulator, actuator model, metrics,
-# in-process closed loop). No DDS: the services are thin adapters around these.
+# in-process closed loop). No DDS: the services are thin adapters around these. The in-process loop
+# screens its samples with the mpc's validator (scv_faults), so both benches apply one rule.
 file(GLOB SCV_HIL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(scv_hil STATIC ${SCV_HIL_SOURCES})
 target_include_directories(scv_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(scv_hil PUBLIC scv_control scv_model scv_common Eigen3::Eigen yaml-cpp)
+target_link_libraries(scv_hil PUBLIC scv_control scv_model scv_faults scv_common Eigen3::Eigen yaml-cpp)
 target_compile_definitions(scv_hil PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
 
 # Per-call costs and in-process loop speed, reported in docs/hil.md.

@@ -200,25 +200,33 @@ void expectSameNumber(const std::string& cell, double ref, const std::string& wh
   EXPECT_EQ(num(cell), ref) << what << " (exact: the same operations in the same order)";
 }
 
-void goldenCompare(const std::vector<std::string>& sets, const std::string& name, int domain) {
+// Runs the scenario through the DDS lockstep bench and InProcessLoop, compares every recorded number;
+// returns the in-process ticks (for checks of what the scenario exercised).
+std::vector<scv::hil::TickRecord> goldenCompare(const std::vector<std::string>& sets, const std::string& name,
+                                                int domain) {
   const fs::path scenario = kScenarios / "step.yaml";
   fs::path d = freshDir(name);
   auto r = runScenario(scenario, d, domain, setArgs(sets));
-  ASSERT_EQ(r.code, 0) << r.err;
-
   scv::hil::InProcessLoop loop(scv::hil::loadScenario(scenario.string(), sets));
   std::vector<scv::hil::TickRecord> ref;
   loop.run([&](const scv::hil::TickRecord& t) { ref.push_back(t); });
-  ASSERT_GT(ref.size(), 10u);
+  EXPECT_EQ(r.code, 0) << r.err;
+  if (r.code != 0 || ref.size() <= 10u) {
+    ADD_FAILURE() << "no run to compare (" << ref.size() << " in-process ticks)";
+    return ref;
+  }
 
   auto truth = readCsv(d / "plant_truth.csv");
   auto sensor = readCsv(d / "sensor_sample.csv");
   auto command = readCsv(d / "control_command.csv");
   auto act = readCsv(d / "actuator_state.csv");
-  ASSERT_EQ(truth.size(), ref.size() + 1);
-  ASSERT_EQ(sensor.size(), ref.size() + 1);
-  ASSERT_EQ(command.size(), ref.size() + 1);
-  ASSERT_EQ(act.size(), ref.size() + 1);
+  EXPECT_EQ(truth.size(), ref.size() + 1);
+  EXPECT_EQ(sensor.size(), ref.size() + 1);
+  EXPECT_EQ(command.size(), ref.size() + 1);
+  EXPECT_EQ(act.size(), ref.size() + 1);
+  if (truth.size() != ref.size() + 1 || sensor.size() != ref.size() + 1 || command.size() != ref.size() + 1 ||
+      act.size() != ref.size() + 1)
+    return ref;
   const auto& th = truth[0];
   const auto& sh = sensor[0];
   const auto& ch = command[0];
@@ -228,13 +236,13 @@ void goldenCompare(const std::vector<std::string>& sets, const std::string& name
     const auto& rk = ref[k];
     const std::string at = " at tick " + std::to_string(k);
     const auto& tr = truth[k + 1];
-    ASSERT_EQ(tr[column(th, "tick")], std::to_string(rk.tick)) << "lost or reordered truth sample" << at;
-    ASSERT_EQ(tr[column(th, "seq")], std::to_string(k)) << at;
+    EXPECT_EQ(tr[column(th, "tick")], std::to_string(rk.tick)) << "lost or reordered truth sample" << at;
+    EXPECT_EQ(tr[column(th, "seq")], std::to_string(k)) << at;
     expectSameNumber(tr[column(th, "t_s")], rk.t, "t" + at);
     for (int i = 0; i < 4; ++i) expectSameNumber(tr[column(th, xs[i])], rk.truth[i], std::string("truth ") + xs[i] + at);
     expectSameNumber(tr[column(th, "planing_force_N")], rk.planing_force_N, "planing force" + at);
     const auto& sr = sensor[k + 1];
-    ASSERT_EQ(sr[column(sh, "tick")], std::to_string(rk.tick)) << "lost or reordered sensor sample" << at;
+    EXPECT_EQ(sr[column(sh, "tick")], std::to_string(rk.tick)) << "lost or reordered sensor sample" << at;
     for (int i = 0; i < 4; ++i) {
       expectSameNumber(sr[column(sh, xs[i])], rk.sensor.value[i], std::string("sensor ") + xs[i] + at);
       EXPECT_EQ(sr[column(sh, std::string(xs[i]).substr(0, std::string(xs[i]).find('_')) + "_valid")],
@@ -242,7 +250,7 @@ void goldenCompare(const std::vector<std::string>& sets, const std::string& name
           << at;
     }
     const auto& cr = command[k + 1];
-    ASSERT_EQ(cr[column(ch, "tick")], std::to_string(rk.tick)) << "lost or reordered command" << at;
+    EXPECT_EQ(cr[column(ch, "tick")], std::to_string(rk.tick)) << "lost or reordered command" << at;
     EXPECT_EQ(cr[column(ch, "step")], std::to_string(rk.control_index)) << at;
     EXPECT_EQ(cr[column(ch, "computed")], rk.control_step ? "1" : "0") << at;
     expectSameNumber(cr[column(ch, "delta_f_rad")], rk.command.u[0], "command delta_f" + at);
@@ -250,7 +258,7 @@ void goldenCompare(const std::vector<std::string>& sets, const std::string& name
     expectSameNumber(cr[column(ch, "z_ref_m")], rk.reference[0], "z_ref" + at);
     EXPECT_EQ(cr[column(ch, "status")], std::to_string(static_cast<int>(rk.command.status))) << at;
     const auto& ar = act[k + 1];
-    ASSERT_EQ(ar[column(ah, "tick")], std::to_string(rk.tick)) << "lost or reordered actuator state" << at;
+    EXPECT_EQ(ar[column(ah, "tick")], std::to_string(rk.tick)) << "lost or reordered actuator state" << at;
     expectSameNumber(ar[column(ah, "delta_f_rad")], rk.actuator.applied[0], "applied delta_f" + at);
     expectSameNumber(ar[column(ah, "delta_c_rad")], rk.actuator.applied[1], "applied delta_c" + at);
     if (::testing::Test::HasFatalFailure() || ::testing::Test::HasNonfatalFailure()) break;  // first difference only
@@ -262,6 +270,7 @@ void goldenCompare(const std::vector<std::string>& sets, const std::string& name
   if (sum.rms_depth_error_m) {
     EXPECT_EQ(num(jsonField(summary, "rms_depth_error_m")), *sum.rms_depth_error_m);
   }
+  return ref;
   EXPECT_EQ(num(jsonField(summary, "peak_planing_force_N")), sum.peak_planing_force_N);
 }
 }  // namespace
@@ -279,14 +288,23 @@ TEST(BenchGolden, LmiFcvStepEqualsInProcessLoopAndSettles) {
   EXPECT_LT(num(settling), 1.0);
 }
 
-// Noise, quantisation, actuator limits and lag, and two bench ticks per control step: every
-// library path of the services, compared number for number. No sensor dropout: the mpc's sample
-// validator (docs/faults.md) holds the last good estimate on a dropped channel, where
-// InProcessLoop hands the controller NaN (status kInvalidInput), so the two differ by design there.
-TEST(BenchGolden, LockstepWithNoiseLimitsAndDecimationEqualsInProcessLoop) {
-  goldenCompare({"sensors.z.noise_std=0.002", "sensors.w.bias=0.01", "sensors.theta.quantum=0.0005",
-                 "actuator.fin.rate_limit=true",
-                 "actuator.fin.rate_max_rad_s=2.0", "actuator.cavitator.time_constant_s=0.01",
-                 "sensor_decimation=2", "seed=7"},
-                "golden-noisy", 218);
+// Noise, quantisation, sensor dropout, actuator limits and lag, and two bench ticks per control
+// step: every library path of the services, compared number for number. On a dropped channel both
+// benches apply the mpc's sample validator (docs/hil.md): the last good estimate is held for at most
+// bench.validation.hold_max_s, then the estimate is stale and the last command is held.
+TEST(BenchGolden, LockstepWithNoiseDropoutLimitsAndDecimationEqualsInProcessLoop) {
+  const auto ref = goldenCompare({"sensors.z.noise_std=0.002", "sensors.w.bias=0.01", "sensors.theta.quantum=0.0005",
+                                  "sensors.theta.dropout_probability=0.7", "actuator.fin.rate_limit=true",
+                                  "actuator.fin.rate_max_rad_s=2.0", "actuator.cavitator.time_constant_s=0.01",
+                                  "sensor_decimation=2", "seed=7"},
+                                 "golden-noisy", 218);
+  // the comparison covered held and stale estimates (the seed gives both)
+  int held = 0, stale = 0;
+  for (const auto& t : ref) {
+    if (!t.control_step) continue;
+    if (t.estimate.state == scv::faults::EstimateState::kHolding) ++held;
+    if (t.estimate.state == scv::faults::EstimateState::kStale) ++stale;
+  }
+  EXPECT_GT(held, 5);
+  EXPECT_GT(stale, 0);
 }

@@ -1,10 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/scenario.hpp"
+#include "scv/common/config.hpp"
+#include "scv/faults/detectors.hpp"
 
 using scv::hil::InProcessLoop;
 using scv::hil::loadScenario;
@@ -115,4 +119,102 @@ TEST(InProcessLoop, DeadDepthSensorHoldsTheCommand) {
     EXPECT_TRUE(r.command.u.allFinite());
   });
   EXPECT_EQ(loop.summary().status_counts.at("invalid_input"), 5);
+}
+
+// ---- the mpc's sample validator in the loop (the rule of services/mpc) ----
+
+// A dropped channel: the controller gets the last accepted sample while it is at most hold_max_s
+// (0.04 s by default) old; after that the estimate is stale, the controller does not step and the
+// last command is held with status kInvalidInput; the next complete sample recovers. The rule is
+// re-derived here from the recorded readings and checked against the loop, and the commands are
+// checked against a second controller fed the estimates this test computes.
+TEST(InProcessLoop, DroppedChannelIsHeldThenStaleAsInTheMpcService) {
+  const auto s = loadScenario(scenarioPath("step.yaml"),
+                              {"sensors.theta.dropout_probability=0.6", "seed=5", "duration_s=0.6"});
+  const double hold_max_s = scv::faults::SampleValidatorConfig{}.hold_max_s;
+  ASSERT_EQ(scv::hil::sampleValidatorConfig(s).hold_max_s, hold_max_s);
+  InProcessLoop loop(s);
+  auto reference = scv::control::makeController(s.controllerName(), scv::hil::virtualTimeControllerConfig(s),
+                                                scv::hil::controllerContext(s));
+  reference->reset();
+  scv::control::ControlOutput expected;
+  expected.u = scv::hil::controllerContext(s).model.u_trim;
+  bool have_good = false;
+  std::array<double, 4> last_good{};
+  double last_good_t = 0.0;
+  int held = 0, stale = 0, accepted = 0;
+  loop.run([&](const TickRecord& r) {
+    const auto& rd = r.sensor;
+    const bool complete = rd.valid[0] && rd.valid[1] && rd.valid[2] && rd.valid[3];
+    bool usable = true;
+    if (complete) {
+      ++accepted;
+      have_good = true;
+      last_good = rd.value;
+      last_good_t = r.t;
+      EXPECT_EQ(r.estimate.state, scv::faults::EstimateState::kValid) << "t = " << r.t;
+      EXPECT_TRUE(r.estimate.accepted);
+    } else if (have_good && r.t - last_good_t <= hold_max_s + 1e-9) {
+      ++held;
+      EXPECT_EQ(r.estimate.state, scv::faults::EstimateState::kHolding) << "t = " << r.t;
+      EXPECT_EQ(r.estimate.reason, "invalid theta");
+    } else {
+      ++stale;
+      usable = false;
+      EXPECT_EQ(r.estimate.state, have_good ? scv::faults::EstimateState::kStale : scv::faults::EstimateState::kNoData)
+          << "t = " << r.t;
+    }
+    if (usable) {
+      for (int i = 0; i < 4; ++i) EXPECT_EQ(r.estimate.x[i], last_good[i]) << "channel " << i << ", t = " << r.t;
+      scv::control::ControlInput in;
+      in.step = r.control_index;
+      in.t = r.t;
+      in.x = scv::hil::Vec4(last_good[0], last_good[1], last_good[2], last_good[3]);
+      in.x_ref = r.reference;
+      expected = reference->step(in);
+      EXPECT_NE(r.command.status, scv::control::ControllerStatus::kInvalidInput) << "t = " << r.t;
+    } else {
+      expected.status = scv::control::ControllerStatus::kInvalidInput;
+      EXPECT_EQ(r.command.status, scv::control::ControllerStatus::kInvalidInput) << "t = " << r.t;
+    }
+    EXPECT_EQ(r.command.u[0], expected.u[0]) << "t = " << r.t;
+    EXPECT_EQ(r.command.u[1], expected.u[1]) << "t = " << r.t;
+    EXPECT_TRUE(r.command.u.allFinite());
+  });
+  // the seed gives all three cases (so each branch above was exercised)
+  EXPECT_GT(accepted, 10);
+  EXPECT_GT(held, 10);
+  EXPECT_GT(stale, 0);
+  EXPECT_EQ(loop.summary().status_counts.at("invalid_input"), stale);
+}
+
+// The validator's bounds come from the scenario's bench.validation, as for the mpc service: a
+// depth bound below the step's 1 m rejects every sample beyond it (held, then stale).
+TEST(InProcessLoop, BenchValidationBoundsApply) {
+  const auto s = loadScenario(scenarioPath("step.yaml"), {"bench.validation.bounds.z=[-0.5, 0.5]", "duration_s=1.0"});
+  EXPECT_EQ(scv::hil::sampleValidatorConfig(s).max[0], 0.5);
+  InProcessLoop loop(s);
+  int rejected = 0;
+  loop.run([&](const TickRecord& r) {
+    if (r.sensor.value[0] > 0.5) {
+      ++rejected;
+      EXPECT_FALSE(r.estimate.accepted) << "t = " << r.t;
+      EXPECT_NE(r.estimate.reason.find("outside [-0.5, 0.5]"), std::string::npos) << r.estimate.reason;
+    }
+  });
+  EXPECT_GT(rejected, 0);
+}
+
+TEST(InProcessLoop, BadBenchValidationIsAConfigErrorNamingTheKey) {
+  for (const std::string& set : {std::string("bench.validation.hold_max_s=-1"), std::string("bench.validation.holdmax=1")}) {
+    const auto s = loadScenario(scenarioPath("step.yaml"), {set});
+    try {
+      InProcessLoop loop(s);
+      ADD_FAILURE() << set << " accepted";
+    } catch (const scv::common::ConfigError& e) {
+      const std::string key = set.substr(0, set.find('='));
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("step.yaml"), std::string::npos) << e.what();
+    }
+  }
 }

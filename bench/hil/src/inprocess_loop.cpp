@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "scv/common/config.hpp"
+#include "scv/faults/detector_config.hpp"
 #include "scv/model/lpv.hpp"
 #include "scv/model/plant.hpp"
 
@@ -22,6 +24,37 @@ scv::control::ControllerContext controllerContext(const Scenario& s) {
   return ctx;
 }
 
+namespace {
+scv::faults::SampleValidatorConfig readValidation(const YAML::Node& bench, const std::string& file) {
+  scv::common::ConfigReader r(bench, file, "bench");
+  scv::common::ConfigReader v = r.child("validation");
+  auto c = scv::faults::readSampleValidatorConfig(v);
+  v.rejectUnknown();
+  return c;
+}
+}  // namespace
+
+scv::faults::SampleValidatorConfig sampleValidatorConfig(const Scenario& s) {
+  try {
+    return readValidation(s.bench, s.file);
+  } catch (const scv::common::ConfigError& e) {
+    // s.bench is a resolved copy without source marks; an error in the file itself is located by
+    // reading the file's own section again (one from a --set override has no line and stays).
+    YAML::Node original;
+    try {
+      original = YAML::LoadFile(s.file)["bench"];
+    } catch (const std::exception&) {
+      throw e;
+    }
+    try {
+      readValidation(original, s.file);
+    } catch (const scv::common::ConfigError& located) {
+      if (located.key == e.key) throw located;
+    }
+    throw;
+  }
+}
+
 struct InProcessLoop::Impl {
   Scenario scenario;
   scv::control::ControllerContext ctx;
@@ -29,6 +62,7 @@ struct InProcessLoop::Impl {
   SensorEmulator sensor;
   ReferenceGenerator reference;
   std::unique_ptr<scv::control::Controller> controller;
+  scv::faults::SampleValidator validator;
   ActuatorModel actuator;
   RunMetrics metrics;
   long k = 0;
@@ -45,6 +79,7 @@ struct InProcessLoop::Impl {
         sensor(s.sensors, s.seed),
         reference(s.reference),
         controller(scv::control::makeController(s.controllerName(), virtualTimeControllerConfig(s), ctx)),
+        validator(sampleValidatorConfig(s)),
         actuator(s.actuator, ctx.model.u_trim),
         metrics(s.reference) {
     n_ticks = s.ticks();
@@ -74,14 +109,23 @@ bool InProcessLoop::tick(TickRecord* out) {
   const Vec4 ref = m.reference.at(t);
   // 3. command(k) on control ticks; held otherwise
   const bool control_step = m.k % m.scenario.sensor_decimation == 0;
+  scv::faults::SampleVerdict estimate;
   if (control_step) {
     m.control_index = m.k / m.scenario.sensor_decimation;
-    scv::control::ControlInput in;
-    in.step = m.control_index;
-    in.t = t;
-    in.x = stateFromReading(reading);
-    in.x_ref = ref;
-    m.command = m.controller->step(in);
+    // the mpc service's rule (services/mpc): a rejected sample is replaced by the held last good
+    // estimate; without a usable one the controller does not step and the last command is held
+    estimate = m.validator.onSample(t, reading.t, reading.value, reading.valid);
+    if (estimate.usable()) {
+      scv::control::ControlInput in;
+      in.step = m.control_index;
+      in.t = t;
+      in.x = Vec4(estimate.x[0], estimate.x[1], estimate.x[2], estimate.x[3]);
+      in.x_ref = ref;
+      m.command = m.controller->step(in);
+    } else {
+      m.command.status = scv::control::ControllerStatus::kInvalidInput;
+      m.command.solve_time_ms = 0.0;
+    }
     MetricsSample ms;
     ms.t = t;
     ms.truth = truth;
@@ -106,6 +150,7 @@ bool InProcessLoop::tick(TickRecord* out) {
     out->control_step = control_step;
     out->control_index = m.control_index;
     out->command = m.command;
+    out->estimate = estimate;
     out->actuator = act;
   }
   // 5. plant over [t_k, t_k + tick] with actuator(k) held -> truth(k+1)

@@ -6,8 +6,13 @@
 // One bench tick k, t_k = k * tickPeriod():
 //   1. truth(k) = plant state at t_k (with planing force and contact of that state)
 //   2. sensor(k) = SensorEmulator::sample(t_k, truth(k))
-//   3. if k % sensor_decimation == 0: command(k) = controller.step({step = k / decimation, t_k,
-//      stateFromReading(sensor(k)), reference(t_k)}); otherwise the last command is held
+//   3. if k % sensor_decimation == 0: the sample goes through the mpc's sample validator
+//      (scv::faults::SampleValidator, configured by the scenario's bench.validation, as in the mpc
+//      service). If it yields a usable estimate (the sample, or the last good one held for at most
+//      hold_max_s), command(k) = controller.step({step = k / decimation, t_k, estimate,
+//      reference(t_k)}); if not (stale, no data yet), the last command is held with status
+//      kInvalidInput and the controller does not step. Otherwise (not a control tick) the last
+//      command is held
 //   4. actuator(k) = ActuatorModel::step(tickPeriod(), command(k))
 //   5. the plant integrates [t_k, t_k + tickPeriod()] holding actuator(k).applied -> truth(k+1)
 // Metrics are fed at every control step with truth(k), reference(t_k) and command(k).
@@ -18,6 +23,7 @@
 #include <string>
 
 #include "scv/control/controller.hpp"
+#include "scv/faults/detectors.hpp"
 #include "scv/hil/actuator_model.hpp"
 #include "scv/hil/metrics.hpp"
 #include "scv/hil/reference.hpp"
@@ -39,11 +45,19 @@ struct TickRecord {
   bool control_step = false;         // the controller ran in this tick
   long control_index = -1;           // its step index (the last one when !control_step)
   scv::control::ControlOutput command;  // this tick's (or the held) command
+  // The sample validator's verdict on this control tick's sample: what the controller was given
+  // (estimate.x) and why (estimate.state, estimate.reason). Default (kNoData) on other ticks.
+  scv::faults::SampleVerdict estimate;
   ActuatorOutput actuator;
 };
 
 // What the mpc service must build its controller from (the same in both benches).
 scv::control::ControllerContext controllerContext(const Scenario& s);
+
+// The scenario's bench.validation section as the mpc's sample validator runs it (defaults:
+// scv::faults::SampleValidatorConfig). Throws scv::common::ConfigError naming the file, the key
+// (bench.validation....) and its line on a bad value or an unknown key.
+scv::faults::SampleValidatorConfig sampleValidatorConfig(const Scenario& s);
 
 // The scenario's mpc: section as a controller runs it when bench time is virtual (lockstep and
 // in-process): the LMI controllers' wall-clock time budget is switched off (time_budget_ms = 0),
