@@ -3,7 +3,7 @@
 scv_add_gtest(can_unit_tests
   SOURCES test_dbc.cpp test_codec.cpp test_protocol.cpp test_candump_log.cpp test_replay.cpp
           test_gateway_link.cpp test_servo_model.cpp
-  LIBS scv_can)  # label unit (scv_add_gtest cannot pass two labels through gtest_discover_tests)
+  LIBS scv_can LABELS unit can)  # as the can_cli_* tests: `ctest -L can` runs every CAN test
 target_include_directories(can_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_subdirectory(guest)
