@@ -1,13 +1,23 @@
 # scvbench: main.cpp plus one file per subcommand, named <component>_<command>.cpp and compiled in
 # only when that component's library target exists (so partial configurations still build).
+# The dds commands (run, up, down, perf) and the live transport of inject/clear need scv_dds's run
+# supervisor, which scv_dds has only with scv_hil and scv_faults: without them scv_dds is not
+# linked, and inject/clear then only validate (their __has_include of the live bench is false).
 set(SCV_CLI_SOURCES main.cpp)
 set(SCV_CLI_LIBS)
 foreach(pair "common:scv_common" "model:scv_model" "sdp:scv_sdp" "control:scv_control" "hil:scv_hil"
-             "can:scv_can" "faults:scv_faults" "dds:scv_dds")
+             "can:scv_can" "faults:scv_faults" "dds:scv_dds:scv_hil:scv_faults")
   string(REPLACE ":" ";" pl ${pair})
   list(GET pl 0 comp)
   list(GET pl 1 lib)
-  if(TARGET ${lib})
+  list(SUBLIST pl 1 -1 needed)
+  set(available TRUE)
+  foreach(t ${needed})
+    if(NOT TARGET ${t})
+      set(available FALSE)
+    endif()
+  endforeach()
+  if(available)
     file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${comp}_*.cpp)
     list(APPEND SCV_CLI_SOURCES ${srcs})
     list(APPEND SCV_CLI_LIBS ${lib})
