@@ -153,10 +153,30 @@ TEST(LmiController, WarmStartAppliesTheColdMovesInFewerIterations) {
   // Both stop at relative gap 1e-7 (near_optimal: 1e-5) of the same problems; the moves are the
   // minimisers of a flat objective in some directions, so they agree less tightly than the cost.
   EXPECT_LE(worst_cost, 1e-5);
-  EXPECT_LE(worst_du, 5e-4);  // measured 5e-5
+  EXPECT_LE(worst_du, 5e-4);  // measured 5e-5 .. 1.2e-4
   EXPECT_LT(it_warm, it_cold / 2) << "warm " << it_warm << " cold " << it_cold;
-  RecordProperty("iterations_cold", it_cold);
-  RecordProperty("iterations_warm", it_warm);
   std::printf("40 steps: iterations cold %d warm %d, worst relative du difference %.2e, cost %.2e\n", it_cold,
               it_warm, worst_du, worst_cost);
+}
+
+// lmi-ordinary ignores warm_start (its K1, K2 are not unique at the optimum: a warm-started solve
+// would end elsewhere on the optimal face): with and without it, the same commands bit for bit.
+TEST(LmiController, OrdinaryIgnoresWarmStart) {
+  const ControllerContext ctx = testgen::designContext();
+  LmiControllerConfig cfg;
+  cfg.time_budget_ms = 0.0;
+  cfg.warm_start = false;
+  LmiController a(LmiController::Kind::kOrdinary, ctx, cfg);
+  cfg.warm_start = true;
+  LmiController b(LmiController::Kind::kOrdinary, ctx, cfg);
+  for (int k = 0; k < 6; ++k) {
+    ControlInput in;
+    in.step = k;
+    in.x << 0.1 * k, 0.3 * k, 0.002 * k, 0.01;
+    in.x_ref << 1.0, 0.0, 0.0, 0.0;
+    const ControlOutput oa = a.step(in), ob = b.step(in);
+    EXPECT_EQ(oa.u, ob.u) << "step " << k;
+    EXPECT_EQ(oa.iterations, ob.iterations) << "step " << k;
+    EXPECT_NE(oa.status, ControllerStatus::kFallback) << "step " << k;
+  }
 }

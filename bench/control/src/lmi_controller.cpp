@@ -343,7 +343,11 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   // Warm start: the first iterate within kWarmCheckpointGap of the optimum (relative gap and primal
   // residual) is kept as the next step's starting point; later iterates are too close to the
   // boundary of the old problem to move well in the new one (measured: performance.md).
-  so.checkpoint_gap = cfg_.warm_start ? kWarmCheckpointGap : 0.0;
+  // Only lmi-fcv warm-starts: lmi-ordinary applies the recovered K1, K2, which are not unique at
+  // its optimum, and a warm-started solve ends elsewhere on the optimal face (same cost to 1e-8,
+  // moves 30 % apart), so it would change that controller's behaviour (docs/controller.md, 15).
+  warm_enabled_ = cfg_.warm_start && kind_ == Kind::kFcv;
+  so.checkpoint_gap = warm_enabled_ ? kWarmCheckpointGap : 0.0;
   so.max_step_fraction = 0.99;
   solver_ = scv::sdp::IpmSolver(so);
   // Offline design: the N = 0 problem at a constant error history e = sfc_design_error. It gives
@@ -367,7 +371,7 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   if (kind_ == Kind::kSfc) last_result_ = res;
   // The first online step starts from the online problem solved here for the design error history
   // (normalised like every step): the 1 m step's initial state by default.
-  if (kind_ != Kind::kSfc && cfg_.warm_start) {
+  if (warm_enabled_) {
     const double sigma = problem_->normalization(cfg_.sfc_design_error, past);
     const std::vector<Eigen::Vector4d> past_n(problem_->delay(), cfg_.sfc_design_error / sigma);
     scv::sdp::IpmSolver first(so);
@@ -453,7 +457,7 @@ ControlOutput LmiController::step(const ControlInput& in) {
       };
       so.time_budget_ms = budgetLeft();
       so.gap_offset = 1.0 / (sigma * sigma);  // the gap criterion of the paper's scaling (choice 15)
-      const bool warm = cfg_.warm_start && have_warm_;
+      const bool warm = warm_enabled_ && have_warm_;
       last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
       int iterations = last_result_.iterations;
       // A warm start that fails (the state jumped) is retried from the cold start, time permitting.
@@ -463,7 +467,7 @@ ControlOutput LmiController::step(const ControlInput& in) {
         iterations += last_result_.iterations;
       }
       last_result_.iterations = iterations;
-      if (cfg_.warm_start) {
+      if (warm_enabled_) {
         have_warm_ = last_result_.checkpoint.x.size() > 0;
         if (have_warm_) warm_ = last_result_.checkpoint;
       }

@@ -37,8 +37,9 @@ struct LmiControllerConfig {
   // for a parameter frozen at any point of the polytope).
   std::string lyapunov = "common";
   double time_budget_ms = 6.0;   // per solve; <= 0 disables (deterministic lockstep runs)
-  // Start the IPM from the previous step's checkpoint (and the first step from the online problem
-  // solved at construction for sfc_design_error); a failed warm solve is retried cold.
+  // lmi-fcv: start the IPM from the previous step's checkpoint (and the first step from the online
+  // problem solved at construction for sfc_design_error); a failed warm solve is retried cold.
+  // Ignored by lmi-ordinary (its recovered law is not unique at the optimum) and sfc.
   bool warm_start = true;
   double gap_tolerance = 1e-7;   // IPM relative gap and feasibility tolerances
   int max_iterations = 50;
@@ -170,6 +171,7 @@ class LmiController : public Controller {
   std::optional<scv::sdp::SdpProblem> last_sdp_;
   scv::sdp::SolverResult last_result_;
   std::optional<LmiSolution> last_solution_;
+  bool warm_enabled_ = false;  // cfg_.warm_start, for lmi-fcv only
   bool have_warm_ = false;
   scv::sdp::WarmStart warm_;
   // the warm start of the first online step (the online problem at the design error history)
