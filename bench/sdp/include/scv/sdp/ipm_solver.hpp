@@ -56,7 +56,8 @@ struct SolverOptions {
 // Optional starting point. x alone: Z is the slack Z(x) shifted to be positive definite, Y as for a
 // cold start. x, Z and Y (e.g. the previous step's solution): Z and Y are pulled towards the
 // centre by `recentre` (a fraction of their mean eigenvalue added to the diagonal) so that the
-// iteration does not start on the boundary.
+// iteration does not start on the boundary. SolverResult::checkpoint is a WarmStart with
+// recentre = 0: an interior iterate that is used as it is (what the LMI controller does).
 struct WarmStart {
   Eigen::VectorXd x;
   std::vector<Eigen::MatrixXd> Z, Y;
