@@ -26,10 +26,9 @@ MpcService::MpcService(ServiceNode& node, const ServiceContext& ctx)
                   scv::hil::controllerContext(ctx.scenario).model.d),
       residual_(ctx.bench.residual) {
   const auto design = scv::hil::controllerContext(ctx.scenario);
-  // Lockstep is virtual time: the LMI time budget applies in real time only (as in InProcessLoop).
-  const YAML::Node mpc =
-      mode_ == Mode::kLockstep ? scv::hil::virtualTimeControllerConfig(ctx.scenario) : ctx.scenario.mpc;
-  controller_ = scv::control::makeController(ctx.scenario.controllerName(), mpc, design);
+  // Lockstep is virtual time: a wall-clock solve budget applies in real time only (as in InProcessLoop).
+  controller_ = scv::control::makeController(ctx.scenario.controllerName(), ctx.scenario.mpc, design,
+                                             {.virtual_time = mode_ == Mode::kLockstep});
   controller_->reset();
   // Before the first step the actuators hold trim.
   last_.u = design.model.u_trim;

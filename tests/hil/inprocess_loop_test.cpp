@@ -134,8 +134,8 @@ TEST(InProcessLoop, DroppedChannelIsHeldThenStaleAsInTheMpcService) {
   const double hold_max_s = scv::faults::SampleValidatorConfig{}.hold_max_s;
   ASSERT_EQ(scv::hil::sampleValidatorConfig(s).hold_max_s, hold_max_s);
   InProcessLoop loop(s);
-  auto reference = scv::control::makeController(s.controllerName(), scv::hil::virtualTimeControllerConfig(s),
-                                                scv::hil::controllerContext(s));
+  auto reference = scv::control::makeController(s.controllerName(), s.mpc, scv::hil::controllerContext(s),
+                                                scv::hil::kVirtualTimeController);
   reference->reset();
   scv::control::ControlOutput expected;
   expected.u = scv::hil::controllerContext(s).model.u_trim;
@@ -217,4 +217,22 @@ TEST(InProcessLoop, BadBenchValidationIsAConfigErrorNamingTheKey) {
       EXPECT_NE(std::string(e.what()).find("step.yaml"), std::string::npos) << e.what();
     }
   }
+}
+
+// The wall-clock solve budget is the controller's to report, and virtual time switches it off: the
+// in-process loop (and the lockstep mpc) build their controller with kVirtualTimeController; in
+// real time the configured budget stays.
+TEST(InProcessLoop, ControllersRunWithoutTheirWallClockBudgetInVirtualTime) {
+  for (const std::string controller : {"lmi-fcv", "sfc"}) {
+    const auto s = loadScenario(scenarioPath("step.yaml"),
+                                {"mpc.controller=" + controller, "mpc.lmi.time_budget_ms=3.5", "duration_s=0.016"});
+    InProcessLoop loop(s);
+    EXPECT_EQ(loop.controller().wallClockBudgetMs(), 0.0) << controller;
+    const auto real_time = scv::control::makeController(s.controllerName(), s.mpc, scv::hil::controllerContext(s),
+                                                        {.virtual_time = false});
+    EXPECT_EQ(real_time->wallClockBudgetMs(), 3.5) << controller;
+  }
+  const auto s = loadScenario(scenarioPath("step.yaml"), {"duration_s=0.016"});  // baseline: no budget at all
+  EXPECT_EQ(scv::control::makeController(s.controllerName(), s.mpc, scv::hil::controllerContext(s))->wallClockBudgetMs(),
+            0.0);
 }

@@ -11,7 +11,8 @@
 namespace scv::control {
 namespace {
 
-using Builder = std::function<std::unique_ptr<Controller>(const YAML::Node& mpc, const ControllerContext& ctx)>;
+using Builder = std::function<std::unique_ptr<Controller>(const YAML::Node& mpc, const ControllerContext& ctx,
+                                                         const ControllerOptions& options)>;
 
 // The mpc: section was validated with its file name by loadScenario; a node handed in directly
 // (tests, tools) is reported under this pseudo-file.
@@ -19,14 +20,19 @@ constexpr const char* kMpcSource = "<mpc section>";
 
 const std::vector<std::pair<std::string, Builder>>& builders() {
   // The paper's LMI controllers (lmi_controller.hpp): mpc.horizon and mpc.lmi.* (docs/controller.md).
+  // Their solve budget mpc.lmi.time_budget_ms is wall clock: off in virtual time.
   auto lmi = [](LmiController::Kind kind) {
-    return [kind](const YAML::Node& mpc, const ControllerContext& ctx) -> std::unique_ptr<Controller> {
-      return std::make_unique<LmiController>(kind, ctx, parseLmiControllerConfig(mpc, kMpcSource));
+    return [kind](const YAML::Node& mpc, const ControllerContext& ctx,
+                  const ControllerOptions& options) -> std::unique_ptr<Controller> {
+      LmiControllerConfig cfg = parseLmiControllerConfig(mpc, kMpcSource);
+      if (options.virtual_time) cfg.time_budget_ms = 0.0;
+      return std::make_unique<LmiController>(kind, ctx, cfg);
     };
   };
   static const std::vector<std::pair<std::string, Builder>> table = {
       {"baseline",
-       [](const YAML::Node& mpc, const ControllerContext& ctx) -> std::unique_ptr<Controller> {
+       // no budget: the same fixed computation in real and virtual time
+       [](const YAML::Node& mpc, const ControllerContext& ctx, const ControllerOptions&) -> std::unique_ptr<Controller> {
          return std::make_unique<BaselineController>(ctx, parseBaselineConfig(mpc, kMpcSource));
        }},
       {"lmi-fcv", lmi(LmiController::Kind::kFcv)},
@@ -45,9 +51,9 @@ std::vector<std::string> controllerNames() {
 }
 
 std::unique_ptr<Controller> makeController(const std::string& name, const YAML::Node& mpc,
-                                           const ControllerContext& ctx) {
+                                           const ControllerContext& ctx, const ControllerOptions& options) {
   for (const auto& [n, builder] : builders())
-    if (n == name) return builder(mpc, ctx);
+    if (n == name) return builder(mpc, ctx, options);
   std::string valid;
   for (const auto& n : controllerNames()) valid += (valid.empty() ? "" : ", ") + n;
   throw std::invalid_argument("unknown controller '" + name + "' (valid: " + valid + ")");

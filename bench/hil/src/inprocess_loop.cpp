@@ -10,13 +10,6 @@
 
 namespace scv::hil {
 
-YAML::Node virtualTimeControllerConfig(const Scenario& s) {
-  YAML::Node mpc = YAML::Clone(s.mpc);
-  const std::string name = s.controllerName();
-  if (name.rfind("lmi-", 0) == 0 || name == "sfc") mpc["lmi"]["time_budget_ms"] = 0.0;
-  return mpc;
-}
-
 scv::control::ControllerContext controllerContext(const Scenario& s) {
   scv::control::ControllerContext ctx;
   ctx.model = scv::model::discretize(scv::model::buildLpvModel(s.vehicle_params), s.control_period_s, "zoh");
@@ -78,7 +71,7 @@ struct InProcessLoop::Impl {
         plant(s.vehicle_params, s.initial_state),
         sensor(s.sensors, s.seed),
         reference(s.reference),
-        controller(scv::control::makeController(s.controllerName(), virtualTimeControllerConfig(s), ctx)),
+        controller(scv::control::makeController(s.controllerName(), s.mpc, ctx, kVirtualTimeController)),
         validator(sampleValidatorConfig(s)),
         actuator(s.actuator, ctx.model.u_trim),
         metrics(s.reference) {

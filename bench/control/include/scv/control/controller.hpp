@@ -46,6 +46,18 @@ class Controller {
   // One control period. Must never return NaN/Inf in u.
   virtual ControlOutput step(const ControlInput& in) = 0;
   virtual void reset() = 0;
+  // The wall-clock time one step may spend before it gives up and falls back (ms; 0: none, the step
+  // runs to its own end, and its result does not depend on the machine's speed or load).
+  virtual double wallClockBudgetMs() const { return 0.0; }
+};
+
+// How the caller runs the controller (passed by makeController to the controller it builds).
+struct ControllerOptions {
+  // Bench time is virtual (lockstep DDS bench, in-process loop): it does not wait on the wall
+  // clock, so a wall-clock budget would only make the results depend on machine load and break
+  // byte-identical reruns. Controllers with a budget switch it off (wallClockBudgetMs() == 0).
+  // false (real time): the budget applies as configured.
+  bool virtual_time = false;
 };
 
 // Everything a controller may be designed from.
@@ -58,7 +70,7 @@ struct ControllerContext {
 // `mpc` is the scenario's mpc: section (already validated). Throws std::invalid_argument with the
 // list of valid names for an unknown one.
 std::unique_ptr<Controller> makeController(const std::string& name, const YAML::Node& mpc,
-                                           const ControllerContext& ctx);
+                                           const ControllerContext& ctx, const ControllerOptions& options = {});
 std::vector<std::string> controllerNames();
 
 }  // namespace scv::control

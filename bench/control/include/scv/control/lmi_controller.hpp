@@ -140,6 +140,7 @@ class LmiController : public Controller {
   std::string name() const override;
   ControlOutput step(const ControlInput& in) override;
   void reset() override;
+  double wallClockBudgetMs() const override { return cfg_.time_budget_ms > 0.0 ? cfg_.time_budget_ms : 0.0; }
 
   // Diagnostics (for scvbench sdp export, tests and benchmarks).
   const LmiOnlineProblem& problem() const { return *problem_; }

@@ -59,11 +59,11 @@ scv::control::ControllerContext controllerContext(const Scenario& s);
 // (bench.validation....) and its line on a bad value or an unknown key.
 scv::faults::SampleValidatorConfig sampleValidatorConfig(const Scenario& s);
 
-// The scenario's mpc: section as a controller runs it when bench time is virtual (lockstep and
-// in-process): the LMI controllers' wall-clock time budget is switched off (time_budget_ms = 0),
-// because bench time does not wait on the wall clock there, and a budget would make results depend
+// How a controller runs when bench time is virtual (lockstep and in-process): virtual_time, so
+// controllers with a wall-clock budget (the LMI controllers' mpc.lmi.time_budget_ms) switch it off,
+// because bench time does not wait on the wall clock there and a budget would make results depend
 // on machine load and break byte-identical reruns. In real time the budget applies as configured.
-YAML::Node virtualTimeControllerConfig(const Scenario& s);
+inline constexpr scv::control::ControllerOptions kVirtualTimeController{.virtual_time = true};
 
 class InProcessLoop {
  public:
