@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "scv/can/protocol.hpp"
 
 using namespace scv::can;
@@ -154,4 +157,70 @@ TEST(Protocol, MissingMessageOrBadCrcSignalIsAConfigError) {
   for (auto& s : d2.messages[0].signals)
     if (s.name == "Crc8") s.start_bit = 57;
   EXPECT_THROW(CanProtocol{d2}, CanConfigError);
+}
+
+// Every payload byte of the feedback and heartbeat frames against the DBC layout worked out by hand
+// (supercav.dbc: little-endian signals, deflections 16 bit signed at 1e-4 rad, status bits 32..38,
+// CmdCounterEcho 40|4, AliveCounter 48|4; heartbeat GatewayState 0|4, AliveCounter 8|4, TxDropped
+// 16|16, RxErrors 32|16), the CRC over bytes 0..6; and back.
+TEST(Protocol, FeedbackAndHeartbeatBytesFollowTheDbcLayout) {
+  const CanProtocol p(projectDbc());
+  ActuatorFeedbackValues v;
+  v.measured = Vec2(0.05, -0.01);  // raw 500 = 0x01F4, -100 = 0xFF9C
+  v.status.fin_travel_limit = true;
+  v.status.cav_rate_limit = true;
+  v.status.servo_fault = true;  // bits 32, 35, 38: 0x49
+  v.cmd_counter_echo = 0x1A;    // 4 bits: 0xA
+  v.counter = 0x15;             // 4 bits: 0x5
+  const CanFrame fb = p.encodeFeedback(v);
+  const uint8_t fb_payload[7] = {0xF4, 0x01, 0x9C, 0xFF, 0x49, 0x0A, 0x05};
+  EXPECT_EQ(fb.id, 0x210u);
+  EXPECT_EQ(fb.dlc, 8);
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(fb.data[i], fb_payload[i]) << "feedback byte " << i;
+  EXPECT_EQ(fb.data[7], crc8SaeJ1850(fb_payload, 7));
+  FrameCheck chk;
+  const ActuatorFeedbackValues d = p.decodeFeedback(fb, &chk);
+  EXPECT_TRUE(chk.ok());
+  EXPECT_DOUBLE_EQ(d.measured[0], 0.05);
+  EXPECT_DOUBLE_EQ(d.measured[1], -0.01);
+  EXPECT_TRUE(d.status.fin_travel_limit && d.status.cav_rate_limit && d.status.servo_fault);
+  EXPECT_FALSE(d.status.cav_travel_limit || d.status.fin_rate_limit || d.status.cmd_timeout || d.status.cmd_rejected);
+  EXPECT_EQ(d.cmd_counter_echo, 0xA);
+  EXPECT_EQ(d.counter, 0x5);
+
+  Heartbeat hb;
+  hb.state = 2;
+  hb.counter = 9;
+  hb.tx_dropped = 70000;  // saturates: 0xFFFF
+  hb.rx_errors = 0x1234;
+  const CanFrame hf = p.encodeHeartbeat(hb);
+  const uint8_t hb_payload[7] = {0x02, 0x09, 0xFF, 0xFF, 0x34, 0x12, 0x00};
+  EXPECT_EQ(hf.id, 0x710u);
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(hf.data[i], hb_payload[i]) << "heartbeat byte " << i;
+  EXPECT_EQ(hf.data[7], crc8SaeJ1850(hb_payload, 7));
+}
+
+// A non-finite deflection is flagged invalid (the caller must not send the frame), on either channel
+// and in the feedback too; the other channel is still encoded.
+TEST(Protocol, NonFiniteDeflectionIsFlaggedInvalid) {
+  const CanProtocol p(projectDbc());
+  EncodeFlags flags;
+  CanFrame f = p.encodeFinCommand(Vec2(0.1, std::nan("")), 1, &flags);
+  EXPECT_TRUE(flags.invalid);
+  EXPECT_FALSE(flags.saturated_f);
+  FrameCheck chk;
+  EXPECT_NEAR(p.decodeFinCommand(f, &chk).deflection[0], 0.1, kHalfLsb);
+  p.encodeFinCommand(Vec2(std::numeric_limits<double>::infinity(), 0.0), 1, &flags);
+  EXPECT_TRUE(flags.invalid);
+  p.encodeFinCommand(Vec2(0.0, 0.0), 1, &flags);
+  EXPECT_FALSE(flags.invalid);
+  ActuatorFeedbackValues v;
+  v.measured = Vec2(std::nan(""), 0.0);
+  p.encodeFeedback(v, &flags);
+  EXPECT_TRUE(flags.invalid);
+  v.measured = Vec2(0.0, 1.5);
+  p.encodeFeedback(v, &flags);
+  EXPECT_FALSE(flags.invalid);
+  EXPECT_TRUE(flags.saturated_c);
+  EXPECT_FALSE(flags.saturated_f);
 }

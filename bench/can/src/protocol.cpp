@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace scv::can {
 
@@ -13,7 +14,7 @@ const MessageDef& requireMessage(const Dbc& dbc, const char* name) {
   return *m;
 }
 
-void requireSignals(const Dbc& dbc, const MessageDef& m, std::initializer_list<const char*> names) {
+void requireSignals(const Dbc& dbc, const MessageDef& m, const std::vector<const char*>& names) {
   for (const char* n : names)
     if (!m.findSignal(n))
       throw CanConfigError(dbc.file + ":" + std::to_string(m.line) + ": message " + m.name + " needs signal " + n);
@@ -37,7 +38,136 @@ uint8_t crcOf(const MessageDef& m, const CanFrame& f) {
 }
 
 double get(const MessageDef& m, const CanFrame& f, const char* name) { return decodeSignal(f.data.data(), *m.findSignal(name)); }
-bool getBit(const MessageDef& m, const CanFrame& f, const char* name) { return get(m, f, name) != 0.0; }
+
+// ---- the three messages as tables: each signal and the member of the values struct it carries.
+// One encoder and one decoder walk a table; the protocol's checks (length, CRC, range) and the
+// Crc8/AliveCounter conventions are shared by all three messages.
+
+// What encoding the deflection channels found so far (CmdSaturated is derived from it).
+struct EncodeState {
+  EncodedSignal deflection[2];
+};
+
+template <class Values>
+struct SignalField {
+  const char* signal;
+  // the physical value to encode (state: the deflection channels already encoded, table order)
+  double (*encoded)(const Values&, const EncodeState&);
+  // stores a decoded physical value (sig: its definition, e.g. for the range)
+  void (*decoded)(Values&, double, const SignalDef&);
+  int deflection = -1;  // 0 / 1: a deflection channel, whose saturation and invalidity are reported
+};
+
+double bit(bool b) { return b ? 1.0 : 0.0; }
+double counter4(uint8_t c) { return c & 0x0F; }
+
+// FIN_CMD: FinCommand (the deflections are the encoder's input, the rest of the struct is decoded)
+const std::vector<SignalField<FinCommand>>& finCommandFields() {
+  static const std::vector<SignalField<FinCommand>> t = {
+      {"FinDeflectionCmd", [](const FinCommand& v, const EncodeState&) { return v.deflection[0]; },
+       [](FinCommand& v, double x, const SignalDef&) { v.deflection[0] = x; }, 0},
+      {"CavitatorDeflectionCmd", [](const FinCommand& v, const EncodeState&) { return v.deflection[1]; },
+       [](FinCommand& v, double x, const SignalDef&) { v.deflection[1] = x; }, 1},
+      // set when either deflection was saturated on encoding
+      {"CmdSaturated",
+       [](const FinCommand&, const EncodeState& s) { return bit(s.deflection[0].saturated || s.deflection[1].saturated); },
+       [](FinCommand& v, double x, const SignalDef&) { v.saturated_flag = x != 0.0; }},
+      {"AliveCounter", [](const FinCommand& v, const EncodeState&) { return counter4(v.counter); },
+       [](FinCommand& v, double x, const SignalDef&) { v.counter = static_cast<uint8_t>(x); }},
+  };
+  return t;
+}
+
+// ACT_FB: ActuatorFeedbackValues. Out-of-range positions (a faulty sender) are saturated to the
+// DBC range on decoding, and flagged in the frame check.
+#define SCV_STATUS_BIT(SIGNAL, MEMBER)                                                          \
+  {SIGNAL, [](const ActuatorFeedbackValues& v, const EncodeState&) { return bit(v.status.MEMBER); }, \
+   [](ActuatorFeedbackValues& v, double x, const SignalDef&) { v.status.MEMBER = x != 0.0; }}
+const std::vector<SignalField<ActuatorFeedbackValues>>& feedbackFields() {
+  static const std::vector<SignalField<ActuatorFeedbackValues>> t = {
+      {"FinPositionMeas", [](const ActuatorFeedbackValues& v, const EncodeState&) { return v.measured[0]; },
+       [](ActuatorFeedbackValues& v, double x, const SignalDef& s) {
+         auto [lo, hi] = physicalRange(s);
+         v.measured[0] = std::clamp(x, lo, hi);
+       },
+       0},
+      {"CavitatorPositionMeas", [](const ActuatorFeedbackValues& v, const EncodeState&) { return v.measured[1]; },
+       [](ActuatorFeedbackValues& v, double x, const SignalDef& s) {
+         auto [lo, hi] = physicalRange(s);
+         v.measured[1] = std::clamp(x, lo, hi);
+       },
+       1},
+      SCV_STATUS_BIT("FinTravelLimit", fin_travel_limit),
+      SCV_STATUS_BIT("CavTravelLimit", cav_travel_limit),
+      SCV_STATUS_BIT("FinRateLimit", fin_rate_limit),
+      SCV_STATUS_BIT("CavRateLimit", cav_rate_limit),
+      SCV_STATUS_BIT("CmdTimeout", cmd_timeout),
+      SCV_STATUS_BIT("CmdRejected", cmd_rejected),
+      SCV_STATUS_BIT("ServoFault", servo_fault),
+      {"CmdCounterEcho", [](const ActuatorFeedbackValues& v, const EncodeState&) { return counter4(v.cmd_counter_echo); },
+       [](ActuatorFeedbackValues& v, double x, const SignalDef&) { v.cmd_counter_echo = static_cast<uint8_t>(x); }},
+      {"AliveCounter", [](const ActuatorFeedbackValues& v, const EncodeState&) { return counter4(v.counter); },
+       [](ActuatorFeedbackValues& v, double x, const SignalDef&) { v.counter = static_cast<uint8_t>(x); }},
+  };
+  return t;
+}
+#undef SCV_STATUS_BIT
+
+// GW_HEARTBEAT: Heartbeat (the error counters saturate at the signal maximum on encoding)
+const std::vector<SignalField<Heartbeat>>& heartbeatFields() {
+  static const std::vector<SignalField<Heartbeat>> t = {
+      {"GatewayState", [](const Heartbeat& v, const EncodeState&) { return static_cast<double>(v.state); },
+       [](Heartbeat& v, double x, const SignalDef&) { v.state = static_cast<int>(x); }},
+      {"AliveCounter", [](const Heartbeat& v, const EncodeState&) { return counter4(v.counter); },
+       [](Heartbeat& v, double x, const SignalDef&) { v.counter = static_cast<uint8_t>(x); }},
+      {"TxDropped", [](const Heartbeat& v, const EncodeState&) { return static_cast<double>(v.tx_dropped); },
+       [](Heartbeat& v, double x, const SignalDef&) { v.tx_dropped = static_cast<uint32_t>(x); }},
+      {"RxErrors", [](const Heartbeat& v, const EncodeState&) { return static_cast<double>(v.rx_errors); },
+       [](Heartbeat& v, double x, const SignalDef&) { v.rx_errors = static_cast<uint32_t>(x); }},
+  };
+  return t;
+}
+
+// The signals a message needs: its table's, and the Crc8 byte.
+template <class Values>
+std::vector<const char*> signalsOf(const std::vector<SignalField<Values>>& fields) {
+  std::vector<const char*> names;
+  for (const auto& f : fields) names.push_back(f.signal);
+  names.push_back("Crc8");
+  return names;
+}
+
+// The frame of message m carrying `values` (Crc8 not yet sealed); `state` reports the deflections.
+template <class Values>
+CanFrame encodeFields(const MessageDef& m, const std::vector<SignalField<Values>>& fields, const Values& values,
+                      EncodeState& state) {
+  CanFrame f;
+  f.id = m.id;
+  f.extended = m.extended;
+  f.dlc = static_cast<uint8_t>(m.dlc);
+  for (const auto& field : fields) {
+    const EncodedSignal e = encodeSignal(f.data.data(), *m.findSignal(field.signal), field.encoded(values, state));
+    if (field.deflection >= 0) state.deflection[field.deflection] = e;
+  }
+  return f;
+}
+
+void report(const EncodeState& state, EncodeFlags* flags) {
+  if (!flags) return;
+  flags->saturated_f = state.deflection[0].saturated;
+  flags->saturated_c = state.deflection[1].saturated;
+  flags->invalid = state.deflection[0].invalid || state.deflection[1].invalid;
+}
+
+template <class Values>
+Values decodeFields(const MessageDef& m, const std::vector<SignalField<Values>>& fields, const CanFrame& frame) {
+  Values out;
+  for (const auto& field : fields) {
+    const SignalDef& s = *m.findSignal(field.signal);
+    field.decoded(out, decodeSignal(frame.data.data(), s), s);
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -46,11 +176,9 @@ CanProtocol::CanProtocol(const Dbc& dbc)
       cmd_(requireMessage(dbc, kFinCommandMessage)),
       fb_(requireMessage(dbc, kFeedbackMessage)),
       hb_(requireMessage(dbc, kHeartbeatMessage)) {
-  requireSignals(dbc, cmd_.def(), {"FinDeflectionCmd", "CavitatorDeflectionCmd", "CmdSaturated", "AliveCounter", "Crc8"});
-  requireSignals(dbc, fb_.def(),
-                 {"FinPositionMeas", "CavitatorPositionMeas", "FinTravelLimit", "CavTravelLimit", "FinRateLimit",
-                  "CavRateLimit", "CmdTimeout", "CmdRejected", "ServoFault", "CmdCounterEcho", "AliveCounter", "Crc8"});
-  requireSignals(dbc, hb_.def(), {"GatewayState", "AliveCounter", "TxDropped", "RxErrors", "Crc8"});
+  requireSignals(dbc, cmd_.def(), signalsOf(finCommandFields()));
+  requireSignals(dbc, fb_.def(), signalsOf(feedbackFields()));
+  requireSignals(dbc, hb_.def(), signalsOf(heartbeatFields()));
 }
 
 const MessageCodec& CanProtocol::codecFor(const CanFrame& f) const {
@@ -83,114 +211,47 @@ FrameCheck CanProtocol::check(const MessageCodec& codec, const CanFrame& frame) 
 }
 
 CanFrame CanProtocol::encodeFinCommand(const Vec2& deflection, uint8_t counter, EncodeFlags* flags) const {
-  const MessageDef& m = cmd_.def();
-  CanFrame f;
-  f.id = m.id;
-  f.extended = m.extended;
-  f.dlc = static_cast<uint8_t>(m.dlc);
-  const EncodedSignal ef = encodeSignal(f.data.data(), *m.findSignal("FinDeflectionCmd"), deflection[0]);
-  const EncodedSignal ec = encodeSignal(f.data.data(), *m.findSignal("CavitatorDeflectionCmd"), deflection[1]);
-  encodeSignal(f.data.data(), *m.findSignal("CmdSaturated"), (ef.saturated || ec.saturated) ? 1.0 : 0.0);
-  encodeSignal(f.data.data(), *m.findSignal("AliveCounter"), counter & 0x0F);
+  FinCommand v;
+  v.deflection = deflection;
+  v.counter = counter;
+  EncodeState state;
+  CanFrame f = encodeFields(cmd_.def(), finCommandFields(), v, state);
   sealCrc(f);
-  if (flags) {
-    flags->saturated_f = ef.saturated;
-    flags->saturated_c = ec.saturated;
-    flags->invalid = ef.invalid || ec.invalid;
-  }
+  report(state, flags);
   return f;
 }
 
 FinCommand CanProtocol::decodeFinCommand(const CanFrame& frame, FrameCheck* chk) const {
-  const MessageDef& m = cmd_.def();
-  FrameCheck c = check(cmd_, frame);
+  const FrameCheck c = check(cmd_, frame);
   if (chk) *chk = c;
-  FinCommand out;
-  if (!c.length_ok) return out;
-  out.deflection = Vec2(get(m, frame, "FinDeflectionCmd"), get(m, frame, "CavitatorDeflectionCmd"));
-  out.saturated_flag = getBit(m, frame, "CmdSaturated");
-  out.counter = static_cast<uint8_t>(get(m, frame, "AliveCounter"));
-  return out;
+  return c.length_ok ? decodeFields(cmd_.def(), finCommandFields(), frame) : FinCommand{};
 }
 
 CanFrame CanProtocol::encodeFeedback(const ActuatorFeedbackValues& fb, EncodeFlags* flags) const {
-  const MessageDef& m = fb_.def();
-  CanFrame f;
-  f.id = m.id;
-  f.extended = m.extended;
-  f.dlc = static_cast<uint8_t>(m.dlc);
-  uint8_t* d = f.data.data();
-  const EncodedSignal ef = encodeSignal(d, *m.findSignal("FinPositionMeas"), fb.measured[0]);
-  const EncodedSignal ec = encodeSignal(d, *m.findSignal("CavitatorPositionMeas"), fb.measured[1]);
-  const ServoStatus& s = fb.status;
-  encodeSignal(d, *m.findSignal("FinTravelLimit"), s.fin_travel_limit);
-  encodeSignal(d, *m.findSignal("CavTravelLimit"), s.cav_travel_limit);
-  encodeSignal(d, *m.findSignal("FinRateLimit"), s.fin_rate_limit);
-  encodeSignal(d, *m.findSignal("CavRateLimit"), s.cav_rate_limit);
-  encodeSignal(d, *m.findSignal("CmdTimeout"), s.cmd_timeout);
-  encodeSignal(d, *m.findSignal("CmdRejected"), s.cmd_rejected);
-  encodeSignal(d, *m.findSignal("ServoFault"), s.servo_fault);
-  encodeSignal(d, *m.findSignal("CmdCounterEcho"), fb.cmd_counter_echo & 0x0F);
-  encodeSignal(d, *m.findSignal("AliveCounter"), fb.counter & 0x0F);
+  EncodeState state;
+  CanFrame f = encodeFields(fb_.def(), feedbackFields(), fb, state);
   sealCrc(f);
-  if (flags) {
-    flags->saturated_f = ef.saturated;
-    flags->saturated_c = ec.saturated;
-    flags->invalid = ef.invalid || ec.invalid;
-  }
+  report(state, flags);
   return f;
 }
 
 ActuatorFeedbackValues CanProtocol::decodeFeedback(const CanFrame& frame, FrameCheck* chk) const {
-  const MessageDef& m = fb_.def();
-  FrameCheck c = check(fb_, frame);
+  const FrameCheck c = check(fb_, frame);
   if (chk) *chk = c;
-  ActuatorFeedbackValues out;
-  if (!c.length_ok) return out;
-  auto [fmin, fmax] = physicalRange(*m.findSignal("FinPositionMeas"));
-  auto [cmin, cmax] = physicalRange(*m.findSignal("CavitatorPositionMeas"));
-  // Out-of-range values (a faulty sender) are saturated to the DBC range, and flagged in the check.
-  out.measured = Vec2(std::clamp(get(m, frame, "FinPositionMeas"), fmin, fmax),
-                      std::clamp(get(m, frame, "CavitatorPositionMeas"), cmin, cmax));
-  ServoStatus& s = out.status;
-  s.fin_travel_limit = getBit(m, frame, "FinTravelLimit");
-  s.cav_travel_limit = getBit(m, frame, "CavTravelLimit");
-  s.fin_rate_limit = getBit(m, frame, "FinRateLimit");
-  s.cav_rate_limit = getBit(m, frame, "CavRateLimit");
-  s.cmd_timeout = getBit(m, frame, "CmdTimeout");
-  s.cmd_rejected = getBit(m, frame, "CmdRejected");
-  s.servo_fault = getBit(m, frame, "ServoFault");
-  out.cmd_counter_echo = static_cast<uint8_t>(get(m, frame, "CmdCounterEcho"));
-  out.counter = static_cast<uint8_t>(get(m, frame, "AliveCounter"));
-  return out;
+  return c.length_ok ? decodeFields(fb_.def(), feedbackFields(), frame) : ActuatorFeedbackValues{};
 }
 
 CanFrame CanProtocol::encodeHeartbeat(const Heartbeat& hb) const {
-  const MessageDef& m = hb_.def();
-  CanFrame f;
-  f.id = m.id;
-  f.extended = m.extended;
-  f.dlc = static_cast<uint8_t>(m.dlc);
-  uint8_t* d = f.data.data();
-  encodeSignal(d, *m.findSignal("GatewayState"), hb.state);
-  encodeSignal(d, *m.findSignal("AliveCounter"), hb.counter & 0x0F);
-  encodeSignal(d, *m.findSignal("TxDropped"), static_cast<double>(hb.tx_dropped));
-  encodeSignal(d, *m.findSignal("RxErrors"), static_cast<double>(hb.rx_errors));
+  EncodeState state;
+  CanFrame f = encodeFields(hb_.def(), heartbeatFields(), hb, state);
   sealCrc(f);
   return f;
 }
 
 Heartbeat CanProtocol::decodeHeartbeat(const CanFrame& frame, FrameCheck* chk) const {
-  const MessageDef& m = hb_.def();
-  FrameCheck c = check(hb_, frame);
+  const FrameCheck c = check(hb_, frame);
   if (chk) *chk = c;
-  Heartbeat hb;
-  if (!c.length_ok) return hb;
-  hb.state = static_cast<int>(get(m, frame, "GatewayState"));
-  hb.counter = static_cast<uint8_t>(get(m, frame, "AliveCounter"));
-  hb.tx_dropped = static_cast<uint32_t>(get(m, frame, "TxDropped"));
-  hb.rx_errors = static_cast<uint32_t>(get(m, frame, "RxErrors"));
-  return hb;
+  return c.length_ok ? decodeFields(hb_.def(), heartbeatFields(), frame) : Heartbeat{};
 }
 
 }  // namespace scv::can
