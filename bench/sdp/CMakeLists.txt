@@ -4,7 +4,8 @@ add_library(scv_sdp STATIC
   src/sdp_problem.cpp
   src/sdpa_io.cpp
   src/lmi_problem.cpp
-  src/ipm_solver.cpp)
+  src/ipm_solver.cpp
+  src/arrow_compression.cpp)
 target_include_directories(scv_sdp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(scv_sdp PUBLIC Eigen3::Eigen)
 

@@ -2,7 +2,10 @@
 // nonlinear VehiclePlant, in-process, no DDS), for N = 3, 4, 6, 8, and CSDP on the same instances
 // in the same run. Prints one table (figures for docs/performance.md).
 //   build/bin/bench_sdp_lmi_step [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold]
-//                                [--gap TOL] [--log]
+//                                [--gap TOL] [--log] [--presolve-every K]
+// --presolve-every K: every K-th step's SDP (lastSdp(), the paper's 12 LMIs) is also solved cold by
+// our IPM with the arrow presolve off and on (SolverOptions::compress_arrows): iterations, thread
+// CPU per iteration and the objectives' agreement, on the same instances.
 // --warm / --cold: mpc.lmi.warm_start on / off (default: the controller's default); --gap: the
 // controller's gap_tolerance; --log: one line per step (status, iterations, times, du, cost).
 // "ours" is the controller's step (LmiController::step: build, solve(s), recovery): its wall time
@@ -23,6 +26,7 @@
 #include "scv/model/params.hpp"
 #include "scv/model/plant.hpp"
 #include "scv/sdp/csdp_reference.hpp"
+#include "scv/sdp/ipm_solver.hpp"
 
 namespace {
 
@@ -44,7 +48,7 @@ double percentile(std::vector<double> v, double p) {  // nearest rank
 }  // namespace
 
 int main(int argc, char** argv) {
-  int csdp_every = 5, steps = 125;
+  int csdp_every = 5, steps = 125, presolve_every = 0;
   bool warm = scv::control::LmiControllerConfig{}.warm_start, log = false;
   double gap = scv::control::LmiControllerConfig{}.gap_tolerance;
   std::vector<int> horizons = {3, 4, 6, 8};
@@ -56,13 +60,14 @@ int main(int argc, char** argv) {
     else if (a == "--cold") warm = false;
     else if (a == "--log") log = true;
     else if (a == "--gap" && i + 1 < argc) gap = std::atof(argv[++i]);
+    else if (a == "--presolve-every" && i + 1 < argc) presolve_every = std::atoi(argv[++i]);
     else if (a == "--horizons" && i + 1 < argc) {
       horizons.clear();
       std::stringstream ss(argv[++i]);
       std::string t;
       while (std::getline(ss, t, ',')) horizons.push_back(std::atoi(t.c_str()));
     } else {
-      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log] [--presolve-every K]\n", argv[0]);
       return 2;
     }
   }
@@ -87,6 +92,10 @@ int main(int argc, char** argv) {
     std::map<std::string, int> st_ours, st_csdp;
     double worst_rel = 0.0;
     double last_outside = 0.0;  // closed-loop effect of the solver settings: 2 % settling time
+    // --presolve-every: [0] presolve off, [1] on
+    double pre_iters[2] = {0, 0}, pre_cpu[2] = {0, 0}, pre_agree = 0.0;
+    int pre_n = 0;
+    std::map<std::string, int> pre_st[2];
     for (int k = 0; k < steps; ++k) {
       scv::control::ControlInput in;
       in.step = k;
@@ -106,6 +115,25 @@ int main(int argc, char** argv) {
         std::printf("  step %3d %-13s iters %2d wall %.3f cpu %.3f ms du %+.9e %+.9e cost %.9e\n", k,
                     scv::sdp::toString(r.status), r.iterations, out.solve_time_ms, ours_cpu.back(),
                     out.u[0] - ctx.model.u_trim[0], out.u[1] - ctx.model.u_trim[1], r.primal_objective);
+      if (presolve_every > 0 && k % presolve_every == 0 && c.lastSdp()) {
+        scv::sdp::SolverOptions so;  // the controller's settings (lmi_controller.cpp), cold
+        so.max_iterations = std::max(cfg.max_iterations, 100);
+        so.gap_tolerance = so.feasibility_tolerance = gap;
+        so.dual_feasibility_tolerance = std::max(gap, 1e-5);
+        so.max_step_fraction = 0.99;
+        double obj[2] = {0, 0};
+        for (int on = 0; on < 2; ++on) {
+          so.compress_arrows = on == 1;
+          const double t0 = threadCpuMs();
+          const scv::sdp::SolverResult pr = scv::sdp::IpmSolver(so).solve(*c.lastSdp());
+          pre_cpu[on] += threadCpuMs() - t0;
+          pre_iters[on] += pr.iterations;
+          ++pre_st[on][scv::sdp::toString(pr.status)];
+          obj[on] = pr.primal_objective;
+        }
+        pre_agree = std::max(pre_agree, std::fabs(obj[1] - obj[0]) / std::max(1.0, std::fabs(obj[0])));
+        ++pre_n;
+      }
       if (csdp_every > 0 && k % csdp_every == 0 && c.lastSdp()) {
         const double t0 = threadCpuMs();
         const scv::sdp::CsdpResult ref = scv::sdp::solveWithCsdp(*c.lastSdp());
@@ -130,6 +158,15 @@ int main(int argc, char** argv) {
                 percentile(ours_cpu, 50), percentile(ours_cpu, 99), percentile(ours_cpu, 100), percentile(csdp_cpu, 50),
                 percentile(csdp_cpu, 100), percentile(csdp_cpu, 50) / percentile(ours_cpu, 50), percentile(iters, 99),
                 percentile(iters, 100));
+    if (pre_n > 0) {
+      std::string st[2];
+      for (int on = 0; on < 2; ++on)
+        for (const auto& [k, v] : pre_st[on]) st[on] += k + "=" + std::to_string(v) + " ";
+      std::printf("    arrow presolve, %d cold solves of the paper's SDP: off %.1f iters, %.3f ms CPU/iter (%s) | on %.1f iters, "
+                  "%.3f ms CPU/iter (%s) | objectives agree %.0e\n",
+                  pre_n, pre_iters[0] / pre_n, pre_cpu[0] / pre_iters[0], st[0].c_str(), pre_iters[1] / pre_n,
+                  pre_cpu[1] / pre_iters[1], st[1].c_str(), pre_agree);
+    }
     std::printf("    closed loop: 2 %% settling time %.3f s, final depth %.9f m\n", last_outside, plant.state()[0]);
     std::fflush(stdout);
   }

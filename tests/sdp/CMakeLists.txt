@@ -13,6 +13,10 @@ endif()
 # The controllers' tests need scv_model and scv_control (configured after this directory: targets
 # are resolved by name at generate time). The closed loop uses scv_model's plant directly.
 if(TARGET scv_sdp_csdp AND "model" IN_LIST SCV_COMPONENTS AND "control" IN_LIST SCV_COMPONENTS)
+  scv_add_gtest(sdp_arrow_tests SOURCES arrow_compression_test.cpp
+    LIBS scv_control scv_model scv_common scv_sdp_csdp)
+  target_include_directories(sdp_arrow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(sdp_arrow_tests PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
   scv_add_gtest(sdp_lmi_controller_tests
     SOURCES lmi_controller_test.cpp lmi_closed_loop_test.cpp lmi_speedup_test.cpp
     LIBS scv_control scv_model scv_common scv_sdp_csdp)

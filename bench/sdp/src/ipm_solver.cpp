@@ -1,5 +1,7 @@
 #include "scv/sdp/ipm_solver.hpp"
 
+#include "scv/sdp/arrow_compression.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -185,15 +187,12 @@ double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& X, const MatrixX
 
 inline void symmetrize(MatrixXd& M) { M = 0.5 * (M + M.transpose()).eval(); }
 
-}  // namespace
-
-SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) const {
-  const auto t0 = Clock::now();
+SolverResult solveDirect(const SdpProblem& problem, const WarmStart* warm, const SolverOptions& o,
+                         Clock::time_point t0) {
   auto elapsedMs = [&]() { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
   const Prepared P = prepare(problem);
   const int m = P.m;
   const int nb = static_cast<int>(P.blocks.size());
-  const SolverOptions& o = options_;
 
   SolverResult res;
   VectorXd x = VectorXd::Zero(m);
@@ -451,6 +450,32 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
     res.status = SolverStatus::kNearOptimal;
   }
   res.solve_time_ms = elapsedMs();
+  return res;
+}
+
+}  // namespace
+
+SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) const {
+  const auto t0 = Clock::now();
+  if (!options_.compress_arrows) return solveDirect(problem, warm, options_, t0);
+  problem.validate();
+  const ArrowCompression ac = ArrowCompression::build(problem);
+  if (ac.blocks.empty()) return solveDirect(problem, warm, options_, t0);
+  WarmStart reduced_warm;
+  if (warm) {
+    reduced_warm = *warm;
+    ac.reduce(reduced_warm.Z, reduced_warm.Y);
+  }
+  SolverResult res = solveDirect(ac.reduced, warm ? &reduced_warm : nullptr, options_, t0);
+  // Back to the original blocks: the final Y exactly (T Y' T', same objective); the checkpoint
+  // centred on the complement (Z = Y = mu there), so that it is an interior point of the original
+  // problem too and reduce() maps it back to the reduced iterate exactly.
+  ac.expand(res.Z, res.Y, 0.0);
+  if (res.checkpoint.x.size() > 0) {
+    const double mu = innerProduct(res.checkpoint.Z, res.checkpoint.Y) / ac.reduced.totalDim();
+    ac.expand(res.checkpoint.Z, res.checkpoint.Y, std::max(mu, 0.0));
+  }
+  res.solve_time_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   return res;
 }
 

@@ -51,6 +51,12 @@ struct SolverOptions {
   // whose primal residual is below checkpoint_gap too: a well-centred interior point near the
   // optimum, the starting point for the next, nearby problem (see WarmStart).
   double checkpoint_gap = 0.0;
+  // Exact presolve (arrow_compression.hpp): identity-tail arrow blocks [a, w'; w, I] whose w spans
+  // fewer dimensions than the tail are solved as the smaller congruent block; x, Z, Y and the
+  // checkpoint are returned in the original blocks. Off by default: on the controller's problems
+  // it saves ~13 % per iteration but its warm-started solves stall more often near the optimum
+  // (measured, docs/performance.md "LMI controller / SDP solver").
+  bool compress_arrows = false;
 };
 
 // Optional starting point. x alone: Z is the slack Z(x) shifted to be positive definite, Y as for a

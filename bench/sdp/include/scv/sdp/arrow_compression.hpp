@@ -1,0 +1,43 @@
+#pragma once
+// Exact presolve for "identity-tail arrow" blocks (used inside IpmSolver, see SolverOptions::
+// compress_arrows). A dense block of the form
+//   B(x) = [ a(x), w(x)' ; w(x), I_{n-1} ]        (a, w affine in x; only row/column 0 varies)
+// is >= 0 iff a(x) >= |w(x)|^2 (the paper's eq. 27 is such a block: a second-order cone written as
+// an LMI). If w(x) = W [x_S; 1] lives in a subspace of dimension k < n - 1 (W has one column per
+// variable touching the block plus the constant), let Q (n-1 x k, orthonormal) span range(W) and
+// T = blkdiag(1, Q). Then |w|^2 = |Q'w|^2 and
+//   B(x) >= 0   <=>   T' B(x) T = [ a(x), (Q'w(x))' ; Q'w(x), I_k ] >= 0,
+// a (k+1)-block with the same variables: same feasible set, same optimum, no tolerance involved
+// (Q is a thin QR basis of W, not a rank truncation). The dual maps back by congruence: with
+// F_i' = T' F_i T, Y = T Y' T' gives F_i . Y = F_i' . Y' for every i (including F_0), Y >= 0, and
+// Z . Y = Z' . Y' for Z = T Z' T' + (I - T T') (the slack's constant tail on the complement).
+#include <Eigen/Dense>
+#include <vector>
+
+#include "scv/sdp/sdp_problem.hpp"
+
+namespace scv::sdp {
+
+struct ArrowCompression {
+  struct Compressed {
+    int block = 0;       // block index (the same in both problems: blocks are only made smaller)
+    int original_n = 0;  // n
+    Eigen::MatrixXd T;   // n x (k + 1), orthonormal columns, T(0, 0) = 1
+  };
+  SdpProblem reduced;               // the problem with the compressed blocks
+  std::vector<Compressed> blocks;   // empty: nothing to compress (reduced == the input)
+
+  // Detects the blocks and builds the reduced problem. Blocks are compressed only when k + 1 < n.
+  static ArrowCompression build(const SdpProblem& p);
+
+  // Original-space Z and Y from the reduced problem's (other blocks copied). complement_y: the
+  // value put on Y's complement I - T T' (0: Y = T Y' T', an exact dual of the same objective;
+  // > 0: a strictly positive definite Y whose F_i . Y, i >= 1, are unchanged and whose F_0 . Y
+  // is lower by complement_y * (n - 1 - k): used for interior points such as checkpoints).
+  void expand(std::vector<Eigen::MatrixXd>& Z, std::vector<Eigen::MatrixXd>& Y, double complement_y) const;
+  // Reduced-space Z' = T' Z T, Y' = T' Y T (the inverse of expand) for warm starts given in the
+  // original space; blocks that do not have the original size are left as they are.
+  void reduce(std::vector<Eigen::MatrixXd>& Z, std::vector<Eigen::MatrixXd>& Y) const;
+};
+
+}  // namespace scv::sdp
