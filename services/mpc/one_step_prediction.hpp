@@ -59,10 +59,26 @@ class OneStepPrediction {
         ps.contact == scv::model::Contact::kInside
             ? inside_
             : scv::model::sampleZoh(lpv_.A(ps.pi1, ps.pi3), lpv_.Ad(ps.pi1, ps.pi3), lpv_.B, lpv_.G, T_);
-    prediction_ = Prediction{step + 1, m.A * x + m.Ad * xd + m.B * u + m.G};
+    const Vec4 predicted = m.A * x + m.Ad * xd + m.B * u + m.G;
+    // Trusted only where the nominal model is exact: inside the cavity at step k AND at the
+    // predicted step k+1 (planing state of x^(k+1) with the known x(k+1-d)). In a wall contact
+    // the LPV model frozen over T is far off (the paper's own controllers ride the wall: a
+    // fault-free sfc step reaches a w residual of 1.4 m/s, lmi-fcv 8.7 m/s), so such steps are
+    // not compared; a fault that pushes the vehicle into a contact the nominal model does not
+    // expect (a smaller cavity, a force pulse at rest) is still seen, from inside.
+    const Vec4& xd_next = history_[1].x;
+    const bool inside_next =
+        scv::model::planingForce(geometry_, predicted, xd_next).contact == scv::model::Contact::kInside;
+    prediction_ = Prediction{step + 1, predicted, ps.contact == scv::model::Contact::kInside && inside_next};
   }
-  // The prediction of x(step), if the previous step was recorded with a full history.
+  // The prediction of x(step), if the previous step was recorded with a full history and the
+  // prediction is trusted (see record); nullopt otherwise (no residual check at that step).
   std::optional<Vec4> predictionFor(long step) const {
+    if (prediction_ && prediction_->step == step && prediction_->trusted) return prediction_->x;
+    return std::nullopt;
+  }
+  // Any prediction of x(step), trusted or not (tests, diagnostics).
+  std::optional<Vec4> anyPredictionFor(long step) const {
     if (prediction_ && prediction_->step == step) return prediction_->x;
     return std::nullopt;
   }
@@ -79,6 +95,7 @@ class OneStepPrediction {
   struct Prediction {
     long step;
     Vec4 x;
+    bool trusted;
   };
   int d_;
   double T_;

@@ -34,7 +34,10 @@ struct Envelope {
 // Runs a scenario through the in-process loop and feeds the mpc's residual monitor exactly as the
 // service does: the estimate of each control step (the sensor reading) and the command computed
 // at it.
-Envelope residualEnvelope(const std::string& scenario, const std::vector<std::string>& sets = {}) {
+// trusted_only: compare only where the prediction is trusted (inside the cavity at both ends), as
+// the service does; false: every prediction, to measure the model's mismatch in wall contacts.
+Envelope residualEnvelope(const std::string& scenario, const std::vector<std::string>& sets = {},
+                          bool trusted_only = true) {
   const scv::hil::Scenario s = scv::hil::loadScenario(scenario, sets);
   scv::hil::InProcessLoop loop(s);
   OneStepPrediction prediction(s.vehicle_params, s.control_period_s, scv::hil::controllerContext(s).model.d);
@@ -43,7 +46,7 @@ Envelope residualEnvelope(const std::string& scenario, const std::vector<std::st
   loop.run([&](const scv::hil::TickRecord& r) {
     if (!r.control_step) return;
     const scv::model::Vec4 x = scv::hil::stateFromReading(r.sensor);
-    if (auto p = prediction.predictionFor(r.control_index)) {
+    if (auto p = trusted_only ? prediction.predictionFor(r.control_index) : prediction.anyPredictionFor(r.control_index)) {
       ++e.predicted;
       for (int c = 0; c < 4; ++c) e.max_abs[c] = std::max(e.max_abs[c], std::abs(x[c] - (*p)[c]));
       if (auto d = monitor.update(r.t, toArray(x), toArray(*p))) e.detections.push_back(*d);
@@ -114,15 +117,25 @@ TEST(ResidualEnvelope, FaultFreeSineRaisesNoResidualAlarm) {
   EXPECT_LT(sine.max_abs[1], 1e-6);  // no wall contact: the model is exact up to RK4 error
 }
 
-// The sfc controller rides the cavity wall (and lmi-fcv's limit-free 1 m step hits it hard: w
-// residual 8.7 m/s, measured once with this helper; not run here, its SDPs take seconds): contacts are far outside the LPV model's one-step
-// accuracy (pi and x(t - tau) frozen over T), so with the default thresholds it would alarm; a
-// scenario running it sets bench.residual (docs/faults.md). Measured here so the doc's number
-// stays true.
-TEST(ResidualEnvelope, SfcStepRidesTheWallBeyondTheDefaultThresholds) {
+// The sfc controller rides the cavity wall and lmi-fcv's limit-free 1 m step hits it hard: in
+// contact the LPV model frozen over T is far outside its one-step accuracy (measured here, so the
+// doc's numbers stay true), which is why the service compares only trusted (in-cavity) predictions.
+// With that rule the paper's controllers raise no alarm on a fault-free step.
+TEST(ResidualEnvelope, WallContactsAreOutsideTheModelAndAreNotCompared) {
+  const scv::faults::ResidualMonitorConfig defaults;
+  const Envelope sfc_all = residualEnvelope(kStep, {"mpc.controller=sfc"}, false);
+  EXPECT_FALSE(sfc_all.detections.empty());
+  EXPECT_GT(sfc_all.max_abs[1], 0.5);
   const Envelope sfc = residualEnvelope(kStep, {"mpc.controller=sfc"});
-  EXPECT_FALSE(sfc.detections.empty());
-  EXPECT_GT(sfc.max_abs[1], 0.5);
+  EXPECT_GT(sfc.predicted, 50);  // most steps are still compared
+  EXPECT_TRUE(sfc.detections.empty()) << sfc.detections.front().reaction;
+  const Envelope fcv = residualEnvelope(kStep, {"mpc.controller=lmi-fcv", "mpc.horizon=3"});
+  EXPECT_GT(fcv.predicted, 50);
+  EXPECT_TRUE(fcv.detections.empty()) << fcv.detections.front().reaction;
+  for (int c = 0; c < 4; ++c) {
+    EXPECT_LT(sfc.max_abs[c], defaults.threshold[c]) << "sfc channel " << c;
+    EXPECT_LT(fcv.max_abs[c], defaults.threshold[c]) << "lmi-fcv channel " << c;
+  }
 }
 
 // plant.force_pulse with its defaults (200 N at the centre of mass for 0.05 s) on the vehicle at
