@@ -198,7 +198,11 @@ TEST(ArrowCompression, OnlineProblemsSameOptimumAsTheOriginalAndCsdp) {
     const std::string what = "e0 " + std::to_string(e0[0]) + " " + std::to_string(e0[1]);
     const ArrowCompression ac = ArrowCompression::build(p);
     EXPECT_EQ(ac.blocks.size(), 4u) << what;
-    for (const auto& c : ac.blocks) EXPECT_LT(ac.reduced.block_sizes[c.block], c.original_n) << what;
+    // w_i depends on U's 2N = 6 variables and a constant: 8x8 instead of 15x15
+    for (const auto& c : ac.blocks) {
+      EXPECT_EQ(c.original_n, 15) << what;
+      EXPECT_EQ(ac.reduced.block_sizes[c.block], 8) << what;
+    }
     const SolverResult off = IpmSolver(options(false)).solve(p);
     const SolverResult on = IpmSolver(options(true)).solve(p);
     const CsdpResult ref = solveWithCsdp(p);
