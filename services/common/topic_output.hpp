@@ -38,9 +38,12 @@ class TopicOutput {
   }
 
   // The sample of bench time t: stamped, through the fault queue, then release(t, tick).
-  void send(T& sample, double t, long tick) {
+  // extra_delay_s: the sample becomes available that much later in bench time (lockstep
+  // compute.mpc_delay; a multiple of the tick period, so it is released at a tick), queued like a
+  // comm.delay: samples behind it wait, and the reader holds what it had meanwhile.
+  void send(T& sample, double t, long tick, double extra_delay_s = 0.0) {
     data_->stamp(sample);
-    queue_.push(sample, t);
+    queue_.push(sample, t, extra_delay_s);
     release(t, tick);
   }
   // Writes what the fault queue releases at t (earlier, delayed samples) and, in lockstep, the

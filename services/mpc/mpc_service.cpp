@@ -69,9 +69,27 @@ void MpcService::control(long tick, double t, long step, const SensorSample* sam
   last_ = controller_->step(in);
   // only accepted estimates feed the prediction (a held one is not a measurement of this step)
   if (v.accepted) prediction_.record(step, in.x, last_.u);
-  // compute.delay: the step takes that much longer (wall clock; in real time it can miss its deadline)
-  if (const double extra = compute_faults_.extraDelay_s(t); extra > 0.0)
-    std::this_thread::sleep_for(std::chrono::duration<double>(extra));
+  // compute.mpc_delay: the step takes that much longer. Real time: on the wall clock (it can miss
+  // its deadline). Lockstep: in bench time, where the solve itself takes none, so the command misses
+  // its tick: it is released `extra` later, rounded up to the tick grid (publish), and the gateway
+  // holds the previous command meanwhile; reported as a compute overrun when a run of late steps begins.
+  const double extra = compute_faults_.extraDelay_s(t);
+  if (mode_ == Mode::kRealtime) {
+    if (extra > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(extra));
+  } else {
+    const double late_ticks = extra > 0.0 ? std::ceil(extra / tick_period_s_ - 1e-9) : 0.0;  // 1e-9: k * T sums
+    command_delay_s_ = late_ticks * tick_period_s_;
+    if (command_delay_s_ > 0.0 && !overran_) {
+      scv::faults::Detection d;
+      d.t_s = t;
+      d.signal = scv::faults::DetectionSignal::kComputeOverrun;
+      d.subject = "mpc";
+      d.reaction = "mpc: control step took " + std::to_string(extra) + " s longer (virtual time): command released " +
+                   std::to_string(static_cast<long>(late_ticks)) + " tick(s) late, the gateway holds the previous one";
+      faults_.publish(d, tick);
+    }
+    overran_ = command_delay_s_ > 0.0;
+  }
   ++steps_;
 }
 
@@ -91,7 +109,8 @@ void MpcService::publish(long tick, double t, bool computed, bool deadline_misse
   c.deadline_missed(deadline_missed);
   faults_.dispatch(t, tick, {&compute_faults_, &command_pub_->faults()});
   faults_.advance(t, tick, {&command_pub_->faults()});
-  command_pub_->send(c, t, tick);
+  command_pub_->send(c, t, tick, command_delay_s_);  // 0 but in lockstep compute.mpc_delay
+  command_delay_s_ = 0.0;
 }
 
 int MpcService::Run() {

@@ -61,7 +61,8 @@ class MpcService {
   scv::faults::SampleValidator validator_;
   OneStepPrediction prediction_;
   scv::faults::ResidualMonitor residual_;
-  bool overran_ = false;  // the previous real-time step missed its deadline
+  bool overran_ = false;  // the previous step missed its deadline (real time) or its tick (lockstep compute delay)
+  double command_delay_s_ = 0.0;  // lockstep compute.mpc_delay of this tick's command (bench time, tick grid)
   long last_step_ = -1;
   // perf counters
   uint64_t steps_ = 0;

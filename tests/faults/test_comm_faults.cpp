@@ -56,6 +56,28 @@ TEST(CommFaults, DelayDeliversLaterInBenchTimeAndKeepsOrderWhenItEnds) {
   }
 }
 
+// The writer's own delay (push's extra_delay_s: compute.mpc_delay in lockstep) delays like
+// comm.delay and keeps order when it ends; the comm faults of the topic still decide by push time.
+TEST(CommFaults, WritersOwnDelayDeliversLaterAndKeepsOrder) {
+  CommFaultQueue<int> q("command", {}, 1);
+  std::vector<std::pair<int, int>> log;
+  for (int k = 0; k < 25; ++k) {
+    if (k < 20) q.push(k, k * kT, k >= 5 && k < 10 ? 2 * kT : 0.0);
+    for (int s : q.popReady(k * kT)) log.emplace_back(k, s);
+  }
+  ASSERT_EQ(log.size(), 20u);
+  for (std::size_t i = 0; i < log.size(); ++i) EXPECT_EQ(log[i].second, static_cast<int>(i));
+  for (auto [tick, s] : log) {
+    const int expected = s < 5 ? s : s < 10 ? s + 2 : s < 11 ? 11 : s;  // 9 is due at 11, so is 10
+    EXPECT_EQ(tick, expected) << s;
+  }
+  // added to a comm.delay of the same sample
+  CommFaultQueue<int> d("command", {spec("d", "comm.delay", "command", 0.0, std::nullopt, {{"delay_s", kT}})}, 1);
+  d.push(7, 0.0, 2 * kT);
+  EXPECT_TRUE(d.popReady(2 * kT).empty());
+  EXPECT_EQ(d.popReady(3 * kT), std::vector<int>{7});
+}
+
 TEST(CommFaults, DuplicateDeliversTheSameSampleTwiceBackToBack) {
   CommFaultQueue<int> q("actuator", {spec("d", "comm.duplicate", "actuator", 0.0, std::nullopt, {{"probability", 1.0}})}, 1);
   const auto log = run(q, 10);

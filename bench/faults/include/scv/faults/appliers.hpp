@@ -95,7 +95,9 @@ class CommFaultQueue : public ScheduledApplier {
   }
   const std::string& topic() const { return topic_; }
 
-  void push(const T& sample, double t) {
+  // extra_delay_s: a delay of the writer's own (compute.mpc_delay in lockstep: the command becomes
+  // available that much later in bench time); added to comm.delay, and the same order rule holds.
+  void push(const T& sample, double t, double extra_delay_s = 0.0) {
     const uint64_t n = pushed_++;
     double delay = 0.0, p_drop = 0.0, p_dup = 0.0, p_reorder = 0.0;
     const FaultSpec *drop = nullptr, *dup = nullptr, *reo = nullptr;
@@ -110,7 +112,7 @@ class CommFaultQueue : public ScheduledApplier {
       ++dropped_;
       return;
     }
-    const double ready = std::max(t + delay, last_ready_);
+    const double ready = std::max(t + delay + extra_delay_s, last_ready_);
     last_ready_ = ready;
     const bool duplicate = dup && draw(*dup, 2, n) < p_dup;
     const bool reorder = reo && draw(*reo, 3, n) < p_reorder;
