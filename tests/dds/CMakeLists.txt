@@ -15,6 +15,10 @@ if(TARGET scv_hil)
   # domains 181..188, run dirs under build/test-runs/comm-faults).
   scv_add_gtest(test_comm_fault_integration SOURCES test_comm_fault_integration.cpp LIBS Threads::Threads
                 LABELS integration)
+  # Compute and process faults in lockstep (tests/dds/test_lockstep_process_faults.cpp: domains 161..169,
+  # run dirs under build/test-runs/lockstep-process-faults).
+  scv_add_gtest(test_lockstep_process_faults SOURCES test_lockstep_process_faults.cpp LIBS Threads::Threads
+                LABELS integration)
   # Detection and fail-safe wiring (tests/dds/test_detection_integration.cpp: domains 190..199,
   # run dirs under build/test-runs/detection).
   scv_add_gtest(test_detection_integration SOURCES test_detection_integration.cpp LIBS Threads::Threads
@@ -26,6 +30,7 @@ if(TARGET scv_hil)
         add_dependencies(test_fault_integration ${t})
         add_dependencies(test_detection_integration ${t})
         add_dependencies(test_comm_fault_integration ${t})
+        add_dependencies(test_lockstep_process_faults ${t})
       endif()
     endforeach()
   endfunction()

@@ -35,6 +35,14 @@ void TickBarrier::ack(const std::string& service, int64_t tick) {
 
 bool TickBarrier::complete() const { return answered_.size() == services_.size(); }
 
+void TickBarrier::remove(const std::string& service) {
+  auto it = std::find(services_.begin(), services_.end(), service);
+  if (it == services_.end()) throw ProtocolError("TickBarrier: cannot remove unknown service '" + service + "'");
+  services_.erase(it);
+  answered_.erase(service);
+  early_.erase(service);
+}
+
 std::vector<std::string> TickBarrier::missing() const {
   std::vector<std::string> m;
   for (const auto& s : services_)

@@ -197,6 +197,12 @@ class Recorder {
       if (!g.complete(k)) return false;
     return true;
   }
+  // Lockstep: the published count of the newest mark on a data topic (what a stopped writer has
+  // published, for the marks the supervisor sends on its behalf).
+  uint64_t markedCount(const std::string& topic) {
+    std::lock_guard lk(m_);
+    return gate(topic).lastMarkedCount();
+  }
   Reader<TickAck>& acks() { return *ack_->reader; }
   // Every data topic has its one writer matched.
   bool dataMatched() const {
@@ -448,12 +454,29 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
     // Validated before anything starts: an unknown kind, target or parameter is bad input (exit 2)
     // naming file, key and line and listing the valid names.
     fault_specs = scv::faults::parseFaults(scenario.faults, scenario.file);
+    // Lockstep takes process.kill of the sensor-emulator, mpc or gateway for the rest of the run
+    // (the supervisor drops it from the tick barrier and marks its topic on its behalf); what it
+    // cannot do yet is rejected up front, naming the rule.
     if (parseMode(scenario.mode) == Mode::kLockstep)
-      for (size_t i = 0; i < fault_specs.size(); ++i)
-        if (scv::faults::classOf(fault_specs[i]) == scv::faults::FaultClass::kProcess)
-          throw scv::common::ConfigError(scenario.file, "faults[" + std::to_string(i) + "].kind", 0,
-                                         fault_specs[i].kind + " needs mode: realtime (in lockstep every tick waits "
-                                         "for every service: a killed or paused one would stop the bench)");
+      for (size_t i = 0; i < fault_specs.size(); ++i) {
+        const auto& f = fault_specs[i];
+        if (scv::faults::classOf(f) != scv::faults::FaultClass::kProcess) continue;
+        const std::string key = "faults[" + std::to_string(i) + "]";
+        if (f.kind != "process.kill")
+          throw scv::common::ConfigError(scenario.file, key + ".kind", 0,
+                                         f.kind + " needs mode: realtime (lockstep: a resumed service would have to "
+                                         "skip the ticks it missed, not supported; use process.kill without "
+                                         "duration_s, or mode: realtime)");
+        if (f.target == "plant")
+          throw scv::common::ConfigError(scenario.file, key + ".target", 0,
+                                         "process.kill of the plant needs mode: realtime (in lockstep the plant "
+                                         "paces the bench clock: every tick starts with its truth)");
+        if (f.duration_s)
+          throw scv::common::ConfigError(scenario.file, key + ".duration_s", 0,
+                                         "process.kill with duration_s needs mode: realtime (lockstep does not "
+                                         "restart a killed service: leave out duration_s to kill it for the rest "
+                                         "of the run)");
+      }
     mode = parseMode(scenario.mode);
   } catch (const scv::common::ConfigError& e) {
     log << "scvbench run: " << e.what() << "\n";
@@ -589,7 +612,36 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
       event(0, "run_started", scenario.name + " " + toString(mode), 0.0);
       if (mode == Mode::kLockstep) {
         TickBarrier barrier(std::vector<std::string>(std::begin(kServiceNames), std::end(kServiceNames)));
+        // Process faults (process.kill, no duration; validated above) act between ticks: after the
+        // barrier of k-1, before BenchClock(k). The killed service's topic then gets, every tick,
+        // a mark from the supervisor with its count unchanged ("no sample this tick"), so its
+        // readers and the recorder proceed and react as they do to a lost writer in real time.
+        scv::faults::ProcessFaultApplier process_faults(fault_specs);
+        const std::map<std::string, std::string> topic_of = {
+            {"plant", "truth"}, {"sensor-emulator", "sensor"}, {"mpc", "command"}, {"actuator-gateway", "actuator"}};
+        std::map<std::string, std::unique_ptr<Writer<TopicMark>>> marks_for_stopped;  // topic -> writer
         for (int64_t k = 0; k < n_ticks && outcome.code == 0; ++k) {
+          const double t_k = tickTime(k, dt);
+          std::vector<scv::faults::FaultEvent> pev;
+          for (const auto& a : process_faults.step(t_k, &pev)) {
+            if (a.action != scv::faults::ProcessAction::kKill) continue;  // the only one validated for lockstep
+            killed_by_fault.insert(a.service);
+            down_by_fault.insert(a.service);
+            services.signal(a.service, a.signal ? a.signal : SIGKILL);
+            // gone before BenchClock(k): it does nothing of tick k (checkServices reaps it)
+            for (const auto until = Clock::now() + std::chrono::seconds(5); checkServices(false) && Clock::now() < until;) {
+              const auto up = services.running();
+              if (std::find(up.begin(), up.end(), a.service) == up.end()) break;
+              std::this_thread::sleep_for(std::chrono::milliseconds(2));
+            }
+            barrier.remove(a.service);
+            const std::string& topic = topic_of.at(a.service);
+            auto w = participant.makeWriter<TopicMark>(topicMarkName(topic));
+            // its readers (the topic's reader service and the recorder) before the first mark
+            w->waitMatched(2, std::chrono::seconds(10));
+            marks_for_stopped[topic] = std::move(w);
+          }
+          for (const auto& e : pev) event(0, e.benchKind(), e.benchText(), e.t_s);
           barrier.begin(k);
           BenchClock c;
           c.header().t_s(tickTime(k, dt));
@@ -599,6 +651,14 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
           if (!clock->publish(c)) {
             outcome.fail(1, "cannot publish the bench clock");
             break;
+          }
+          for (const auto& [topic, w] : marks_for_stopped) {
+            TopicMark m;
+            m.header().t_s(t_k);
+            m.header().tick(k);
+            m.topic(topic);
+            m.published(rec.markedCount(topic));  // all of tick k-1 is recorded: the count is final
+            if (!w->publish(m)) outcome.fail(1, "cannot publish the " + topic + " mark of tick " + std::to_string(k));
           }
           const auto tick_deadline = Clock::now() + std::chrono::duration<double>(bench.tick_timeout_s);
           std::string mark_error;

@@ -39,6 +39,9 @@ class TickBarrier {
   bool complete() const;
   int64_t tick() const { return tick_; }
   std::vector<std::string> missing() const;  // services not yet answered for the current tick
+  // No longer waits for `service` (killed by a process fault; called between ticks). Throws
+  // ProtocolError for an unknown service.
+  void remove(const std::string& service);
 
  private:
   std::vector<std::string> services_;
@@ -62,6 +65,7 @@ class TopicTickGate {
   std::optional<uint64_t> missing(int64_t tick) const;
   uint64_t taken() const { return taken_; }
   int64_t lastMarkedTick() const { return last_tick_; }
+  uint64_t lastMarkedCount() const { return last_count_; }  // published count of the newest mark
   const std::string& topic() const { return topic_; }
 
  private:

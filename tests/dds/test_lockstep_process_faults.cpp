@@ -1,0 +1,207 @@
+// Integration tests of the compute and process faults in lockstep (virtual time) in the running
+// bench: `scvbench run` with the four service processes (docs/faults.md, "Process faults in
+// lockstep", compute.mpc_delay). step.yaml has ideal sensors and actuators, so the applied
+// deflection of tick k is exactly the command the gateway holds at tick k. Each test has its own
+// DDS domain (161..169) and run directory.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include "bench_test_support.hpp"
+
+namespace fs = std::filesystem;
+using namespace scv::test;
+
+namespace {
+
+const fs::path kOutRoot = testRunsRoot("lockstep-process-faults");
+constexpr double kT = 0.008;  // step.yaml: tick = control period
+
+fs::path freshDir(const std::string& name) { return scv::test::freshDir(kOutRoot, name); }
+fs::path scenarioWithFaults(const std::string& name, const std::string& faults_yaml) {
+  return scv::test::scenarioWithFaults(kOutRoot, name, faults_yaml);
+}
+
+// tick -> the first recorded row stamped with that tick.
+std::map<long, std::vector<std::string>> byTick(const CsvRows& csv) {
+  std::map<long, std::vector<std::string>> m;
+  const size_t tick = column(csv[0], "tick");
+  for (size_t i = 1; i < csv.size(); ++i) m.emplace(std::lround(num(csv[i][tick])), csv[i]);
+  return m;
+}
+
+long tickOf(double t) { return std::lround(t / kT); }
+
+}  // namespace
+
+// compute.mpc_delay of two ticks (0.016 s) for 0.2 s in lockstep: the command computed at tick k
+// is released at tick k + 2 (virtual time: the run is not slowed), so the applied deflection at
+// tick k is the command of tick k - 2 during the fault; at the onset the gateway holds the last
+// command for two ticks (exactly two periods: no fail-safe). The mpc reports the overrun at the
+// first late step, which the ledger attributes to the fault.
+TEST(LockstepComputeFaults, MpcDelayReleasesTheCommandTwoTicksLate) {
+  auto p = scenarioWithFaults("mpc-delay", "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, start_s: 0.4, "
+                                           "duration_s: 0.2, params: {delay_s: 0.016}}\n");
+  const fs::path d = freshDir("mpc-delay");
+  auto r = runScenario(p, d, 161);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string summary = readFile(d / "summary.json");
+  EXPECT_EQ(jsonField(summary, "ticks_done"), "125");
+  const auto cmd = readCsv(d / "control_command.csv"), act = readCsv(d / "actuator_state.csv");
+  ASSERT_EQ(cmd.size(), 126u) << "every command is recorded, late ones included";
+  ASSERT_EQ(act.size(), 126u);
+  const auto c = byTick(cmd), a = byTick(act);
+  const size_t cf = column(cmd[0], "delta_f_rad"), cc = column(cmd[0], "delta_c_rad");
+  const size_t af = column(act[0], "delta_f_rad"), ac = column(act[0], "delta_c_rad");
+  const size_t computed = column(cmd[0], "computed");
+  const long on = tickOf(0.4), off = tickOf(0.6);  // the steps of ticks 50..74 are late
+  for (long k = 0; k < on; ++k) EXPECT_EQ(num(a.at(k)[af]), num(c.at(k)[cf])) << k;
+  for (long k = on; k < on + 2; ++k) EXPECT_EQ(num(a.at(k)[af]), num(c.at(on - 1)[cf])) << k << ": held at the onset";
+  int lagging = 0;
+  for (long k = on + 2; k <= off; ++k) {
+    EXPECT_EQ(num(a.at(k)[af]), num(c.at(k - 2)[cf])) << "tick " << k;
+    EXPECT_EQ(num(a.at(k)[ac]), num(c.at(k - 2)[cc])) << "tick " << k;
+    EXPECT_EQ(num(c.at(k - 2)[computed]), 1) << "tick " << k - 2 << ": a computed command, only late";
+    if (num(c.at(k - 2)[cf]) != num(c.at(k)[cf])) ++lagging;
+  }
+  EXPECT_GT(lagging, 10) << "the commands change during the window, so the lag is visible";
+  // the last late command (74) is due at tick 76, and 75, 76 wait behind it: the gateway applies
+  // the newest, then the same-tick command again
+  for (long k = off + 1; k < 125; ++k) EXPECT_EQ(num(a.at(k)[af]), num(c.at(k)[cf])) << k;
+
+  const std::string e = faultEntry(summary, "slow-mpc");
+  ASSERT_FALSE(e.empty()) << summary;
+  EXPECT_EQ(jsonField(e, "kind"), "\"compute.mpc_delay\"");
+  EXPECT_NEAR(num(jsonField(e, "injected_at_s")), 0.4, 1e-9);
+  EXPECT_NEAR(num(jsonField(e, "cleared_at_s")), 0.6, 1e-9);
+  ASSERT_NE(jsonField(e, "detected_at_s"), "null") << e;
+  EXPECT_NEAR(num(jsonField(e, "detected_at_s")), 0.4, 1e-9) << "the mpc's overrun at the first late step";
+  EXPECT_NE(jsonField(e, "reacted").find("2 tick(s) late"), std::string::npos) << e;
+  // one overrun report for the run of late steps; two periods without a command trip no watchdog
+  const std::string events = readFile(d / "bench_event.csv");
+  EXPECT_EQ(events.find("compute_overrun"), events.rfind("compute_overrun")) << "reported once";
+  EXPECT_EQ(events.find("command_timeout"), std::string::npos);
+}
+
+// A compute delay of more than two periods (0.03 s -> 4 ticks) leaves the gateway without a
+// command for four ticks at the onset: its watchdog goes to fail-safe after two periods, and
+// recovers when the late commands arrive.
+TEST(LockstepComputeFaults, MpcDelayBeyondTwoPeriodsTripsTheGatewayWatchdog) {
+  auto p = scenarioWithFaults("mpc-delay-long", "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, "
+                                                "start_s: 0.4, duration_s: 0.2, params: {delay_s: 0.03}}\n");
+  const fs::path d = freshDir("mpc-delay-long");
+  auto r = runScenario(p, d, 162, setArgs({"duration_s=0.8"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string events = readFile(d / "bench_event.csv");
+  EXPECT_NE(events.find("command_timeout"), std::string::npos) << events;
+  EXPECT_NE(events.find("failsafe_recovered"), std::string::npos) << events;
+  const auto cmd = readCsv(d / "control_command.csv"), act = readCsv(d / "actuator_state.csv");
+  const auto c = byTick(cmd), a = byTick(act);
+  const size_t cf = column(cmd[0], "delta_f_rad"), af = column(act[0], "delta_f_rad");
+  const long on = tickOf(0.4);
+  // 0.03 s rounds up to 4 ticks: from on + 4 the command of k - 4 is applied
+  for (long k = on + 4; k <= tickOf(0.6); ++k) EXPECT_EQ(num(a.at(k)[af]), num(c.at(k - 4)[cf])) << "tick " << k;
+  const std::string e = faultEntry(readFile(d / "summary.json"), "slow-mpc");
+  ASSERT_FALSE(e.empty());
+  ASSERT_NE(jsonField(e, "detected_at_s"), "null") << e;
+  EXPECT_NEAR(num(jsonField(e, "detected_at_s")), 0.4, 1e-9) << e;
+  EXPECT_NE(jsonField(e, "reacted").find("fail"), std::string::npos) << "the gateway's fail-safe is a reaction: " << e;
+}
+
+namespace {
+// step.yaml, killed mpc at 0.4 s for the rest of the run, gateway fail-safe: trim to a set value.
+fs::path killMpcScenario(const std::string& name) {
+  return scenarioWithFaults(name, "  - {id: kill-mpc, kind: process.kill, target: mpc, start_s: 0.4}\n"
+                                  "bench:\n  failsafe: {mode: trim, timeout_periods: 2, trim_rad: [0.0875, -0.0275]}\n");
+}
+}  // namespace
+
+// process.kill of the mpc in lockstep (no duration: dead for the rest of the run). The supervisor
+// kills it between ticks 49 and 50, stops waiting for its acks and marks the command topic on its
+// behalf, so the plant, sensor-emulator and gateway run every tick to the end; the gateway's
+// watchdog goes to its fail-safe more than two periods after the last command (tick 49, 0.392 s):
+// at tick 52, 0.416 s, and applies the trim from then on. The ledger attributes it to the kill.
+TEST(LockstepProcessFaults, KilledMpcTripsTheGatewayFailSafeAndTheRestRunsOn) {
+  const fs::path d = freshDir("kill-mpc");
+  auto r = runScenario(killMpcScenario("kill-mpc"), d, 163, setArgs({"duration_s=0.6"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string summary = readFile(d / "summary.json");
+  EXPECT_EQ(jsonField(summary, "ticks_done"), "75");
+  EXPECT_EQ(readCsv(d / "plant_truth.csv").size(), 76u);
+  EXPECT_EQ(readCsv(d / "sensor_sample.csv").size(), 76u);
+  const auto cmd = readCsv(d / "control_command.csv"), act = readCsv(d / "actuator_state.csv");
+  ASSERT_EQ(cmd.size(), 1 + 50u) << "commands of ticks 0..49 only";
+  ASSERT_EQ(act.size(), 76u) << "the gateway answers every tick";
+  const auto c = byTick(cmd), a = byTick(act);
+  EXPECT_EQ(c.rbegin()->first, 49);
+  const size_t cf = column(cmd[0], "delta_f_rad"), af = column(act[0], "delta_f_rad"), ac = column(act[0], "delta_c_rad");
+  for (long k = 0; k < 50; ++k) EXPECT_EQ(num(a.at(k)[af]), num(c.at(k)[cf])) << k;
+  for (long k = 50; k < 52; ++k) EXPECT_EQ(num(a.at(k)[af]), num(c.at(49)[cf])) << k << ": last command held";
+  for (long k = 52; k < 75; ++k) {
+    EXPECT_EQ(num(a.at(k)[af]), 0.0875) << k << ": fail-safe trim";
+    EXPECT_EQ(num(a.at(k)[ac]), -0.0275) << k;
+  }
+  const std::string events = readFile(d / "bench_event.csv");
+  EXPECT_NE(events.find("signal=command_timeout subject=command"), std::string::npos) << events;
+  // the supervisor's marks on the mpc's behalf: ticks 50..74, the count staying at 50
+  const auto marks = readCsv(d / "topic_mark.csv");
+  const size_t mt = column(marks[0], "topic"), mtick = column(marks[0], "tick"), mp = column(marks[0], "published");
+  int command_marks = 0;
+  for (size_t i = 1; i < marks.size(); ++i)
+    if (marks[i][mt] == "command") {
+      ++command_marks;
+      EXPECT_GE(num(marks[i][mtick]), 50);
+      EXPECT_EQ(num(marks[i][mp]), 50);
+    }
+  EXPECT_EQ(command_marks, 25);
+
+  const std::string e = faultEntry(summary, "kill-mpc");
+  ASSERT_FALSE(e.empty()) << summary;
+  EXPECT_EQ(jsonField(e, "kind"), "\"process.kill\"");
+  EXPECT_NEAR(num(jsonField(e, "injected_at_s")), 0.4, 1e-9);
+  ASSERT_NE(jsonField(e, "detected_at_s"), "null") << e;
+  EXPECT_NEAR(num(jsonField(e, "detected_at_s")), 0.416, 1e-9) << e;
+  EXPECT_NE(jsonField(e, "reacted").find("fail-safe trim"), std::string::npos) << e;
+}
+
+// The same kill twice: byte-identical data recordings.
+TEST(LockstepProcessFaults, KilledMpcRunsAreByteIdentical) {
+  const fs::path p = killMpcScenario("kill-mpc-twice");
+  const fs::path a = freshDir("kill-a"), b = freshDir("kill-b");
+  auto ra = runScenario(p, a, 164, setArgs({"duration_s=0.6"}));
+  ASSERT_EQ(ra.code, 0) << ra.err;
+  auto rb = runScenario(p, b, 165, setArgs({"duration_s=0.6"}));
+  ASSERT_EQ(rb.code, 0) << rb.err;
+  for (const char* f : {"plant_truth.csv", "sensor_sample.csv", "control_command.csv", "actuator_state.csv"}) {
+    EXPECT_FALSE(readFile(a / f).empty()) << f;
+    EXPECT_TRUE(readFile(a / f) == readFile(b / f)) << f << " differs between two lockstep runs";
+  }
+}
+
+// What lockstep cannot do yet is bad input (exit 2) naming file, key and the rule: killing the
+// plant (it paces the clock), a kill with a duration (no restart in lockstep), a pause.
+TEST(LockstepProcessFaults, UnsupportedProcessFaultsAreRejectedNamingTheRule) {
+  struct Case {
+    std::string name, fault, key, rule;
+  };
+  const std::vector<Case> cases = {
+      {"kill-plant", "{id: k, kind: process.kill, target: plant, start_s: 0.4}", "faults[0].target",
+       "the plant paces the bench clock"},
+      {"kill-restart", "{id: k, kind: process.kill, target: mpc, start_s: 0.4, duration_s: 0.1}", "faults[0].duration_s",
+       "does not restart a killed service"},
+      {"pause-mpc", "{id: k, kind: process.pause, target: mpc, start_s: 0.4, duration_s: 0.1}", "faults[0].kind",
+       "skip the ticks it missed"},
+  };
+  for (const auto& c : cases) {
+    const fs::path p = scenarioWithFaults(c.name, "  - " + c.fault + "\n");
+    const fs::path d = freshDir(c.name);
+    auto r = runScenario(p, d, 166);
+    EXPECT_EQ(r.code, 2) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(p.filename().string()), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.key), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.rule), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find("mode: realtime"), std::string::npos) << c.name << ": " << r.err;
+  }
+}
