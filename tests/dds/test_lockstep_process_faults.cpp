@@ -205,3 +205,38 @@ TEST(LockstepProcessFaults, UnsupportedProcessFaultsAreRejectedNamingTheRule) {
     EXPECT_NE(r.err.find("mode: realtime"), std::string::npos) << c.name << ": " << r.err;
   }
 }
+
+// process.kill of the sensor-emulator and, in another run, of the gateway in lockstep: the
+// readers of their topics take "no sample this tick" from the supervisor's marks. The mpc holds
+// its last estimate for hold_max_s (0.04 s) and then holds its command as stale (status 4,
+// invalid input); the plant holds the last actuator state. Both runs reach the end.
+TEST(LockstepProcessFaults, KilledSensorEmulatorOrGatewayLeavesItsReadersHolding) {
+  {
+    const fs::path p = scenarioWithFaults("kill-sensor", "  - {id: kill-sensor, kind: process.kill, "
+                                                         "target: sensor-emulator, start_s: 0.4}\n");
+    const fs::path d = freshDir("kill-sensor");
+    auto r = runScenario(p, d, 167, setArgs({"duration_s=0.6"}));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(readCsv(d / "sensor_sample.csv").size(), 1 + 50u);
+    const auto cmd = readCsv(d / "control_command.csv");
+    ASSERT_EQ(cmd.size(), 76u) << "the mpc answers every tick";
+    const auto c = byTick(cmd);
+    const size_t status = column(cmd[0], "status"), df = column(cmd[0], "delta_f_rad");
+    EXPECT_EQ(num(c.at(50)[status]), 0) << "the held estimate within hold_max_s";
+    EXPECT_EQ(num(c.at(74)[status]), 4) << "stale: the command is held";
+    EXPECT_EQ(num(c.at(74)[df]), num(c.at(73)[df]));
+    const std::string e = faultEntry(readFile(d / "summary.json"), "kill-sensor");
+    ASSERT_FALSE(e.empty());
+    EXPECT_NE(jsonField(e, "detected_at_s"), "null") << e;
+  }
+  {
+    const fs::path p = scenarioWithFaults("kill-gateway", "  - {id: kill-gw, kind: process.kill, "
+                                                          "target: actuator-gateway, start_s: 0.4}\n");
+    const fs::path d = freshDir("kill-gateway");
+    auto r = runScenario(p, d, 168, setArgs({"duration_s=0.6"}));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(readCsv(d / "actuator_state.csv").size(), 1 + 50u);
+    EXPECT_EQ(readCsv(d / "plant_truth.csv").size(), 76u) << "the plant runs on with the last actuator state";
+    EXPECT_EQ(readCsv(d / "control_command.csv").size(), 76u);
+  }
+}
