@@ -17,7 +17,7 @@ if(TARGET scv_hil)
                 LABELS integration)
   # Compute and process faults in lockstep (tests/dds/test_lockstep_process_faults.cpp: domains 161..169,
   # run dirs under build/test-runs/lockstep-process-faults).
-  scv_add_gtest(test_lockstep_process_faults SOURCES test_lockstep_process_faults.cpp LIBS Threads::Threads
+  scv_add_gtest(test_lockstep_process_faults SOURCES test_lockstep_process_faults.cpp LIBS scv_dds Threads::Threads
                 LABELS integration)
   # Detection and fail-safe wiring (tests/dds/test_detection_integration.cpp: domains 190..199,
   # run dirs under build/test-runs/detection).

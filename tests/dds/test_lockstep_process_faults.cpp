@@ -10,6 +10,7 @@
 #include <map>
 
 #include "bench_test_support.hpp"
+#include "scv/dds/lockstep.hpp"
 
 namespace fs = std::filesystem;
 using namespace scv::test;
@@ -239,4 +240,26 @@ TEST(LockstepProcessFaults, KilledSensorEmulatorOrGatewayLeavesItsReadersHolding
     EXPECT_EQ(readCsv(d / "plant_truth.csv").size(), 76u) << "the plant runs on with the last actuator state";
     EXPECT_EQ(readCsv(d / "control_command.csv").size(), 76u);
   }
+}
+
+// The barrier without a killed service: the tick completes on the others' acks; an early ack of
+// the removed service is forgotten, a later one is a protocol error; an unknown name is rejected.
+TEST(LockstepBarrier, RemovedServiceIsNoLongerAwaited) {
+  scv::dds::TickBarrier b({"plant", "mpc", "gateway"});
+  b.begin(0);
+  b.ack("plant", 0);
+  b.ack("mpc", 1);  // early ack of the next tick
+  b.ack("gateway", 0);
+  EXPECT_FALSE(b.complete());
+  b.remove("mpc");
+  EXPECT_TRUE(b.complete());
+  b.begin(1);
+  EXPECT_FALSE(b.complete()) << "mpc's early ack of tick 1 does not count any more";
+  EXPECT_EQ(b.missing(), (std::vector<std::string>{"plant", "gateway"}));
+  b.ack("plant", 1);
+  b.ack("gateway", 1);
+  EXPECT_TRUE(b.complete());
+  b.begin(2);
+  EXPECT_THROW(b.ack("mpc", 2), scv::dds::ProtocolError);
+  EXPECT_THROW(b.remove("mpc"), scv::dds::ProtocolError);
 }
