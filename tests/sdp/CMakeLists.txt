@@ -21,6 +21,10 @@ if(TARGET scv_sdp_csdp AND "model" IN_LIST SCV_COMPONENTS AND "control" IN_LIST 
     SOURCES lmi_controller_test.cpp lmi_closed_loop_test.cpp lmi_speedup_test.cpp
     LIBS scv_control scv_model scv_common scv_sdp_csdp)
   target_include_directories(sdp_lmi_controller_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # lmi-ordinary's / sfc's tie-break (docs/controller.md, choice 16)
+  scv_add_gtest(sdp_lmi_tiebreak_tests SOURCES lmi_tiebreak_test.cpp
+    LIBS scv_control scv_model scv_common scv_sdp_csdp)
+  target_include_directories(sdp_lmi_tiebreak_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 
 # scvbench sdp solve/export end to end (the binary is built by bench/cli, configured last).

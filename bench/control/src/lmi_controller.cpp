@@ -52,6 +52,9 @@ LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::s
   const std::vector<double> e = r.numbers("sfc_design_error", std::vector<double>{-1.0, 0.0, 0.0, 0.0}, 4);
   c.sfc_design_error = Eigen::Vector4d(e[0], e[1], e[2], e[3]);
   if (c.sfc_design_error.norm() == 0.0) r.fail("sfc_design_error", "must not be zero (the design would be unbounded)");
+  c.tie_break = r.choice("tie_break", c.tie_break, {"min-norm", "none"});
+  c.tie_break_weight = r.positive("tie_break_weight", c.tie_break_weight);
+  if (c.tie_break_weight > 1e-1) r.fail("tie_break_weight", "must be <= 1e-1 (the cost it adds grows with it)");
   r.rejectUnknown();
   return c;
 }
@@ -268,6 +271,46 @@ VectorXd LmiOnlineProblem::scaleSolution(const VectorXd& x, double s) const {
   return y;
 }
 
+SdpProblem LmiOnlineProblem::buildTieBreak(const SdpProblem& online, double weight) const {
+  if (!(weight > 0.0) || !std::isfinite(weight))
+    throw std::invalid_argument("LmiOnlineProblem::buildTieBreak: weight must be finite and > 0");
+  SdpProblem p = online;
+  const int m = m_dec_, t = m;  // t: the new last variable
+  p.c = VectorXd::Zero(m + 1);
+  p.c.head(m) = online.c;
+  p.c[t] = weight;
+  p.F.resize(m + 2);
+  // v: the unknowns the law is made of (K1 = Y1 E1^-1, K2 = Y2 E2^-1 Cd); off-diagonal entries of
+  // symmetric unknowns weighted sqrt(2) so that |v| is the Frobenius norm.
+  std::vector<std::pair<int, double>> v;
+  auto addSym = [&](const scv::sdp::SymMatrixVar& S) {
+    for (int r = 0; r < S.n; ++r)
+      for (int c = r; c < S.n; ++c) v.push_back({S.index(r, c), r == c ? 1.0 : std::sqrt(2.0)});
+  };
+  auto addMat = [&](const scv::sdp::MatrixVar& M) {
+    for (int r = 0; r < M.rows; ++r)
+      for (int c = 0; c < M.cols; ++c) v.push_back({M.index(r, c), 1.0});
+  };
+  for (const auto& q : Qv_) addSym(q);
+  for (const auto& k : Kdv_) addSym(k);
+  addMat(Y1_);
+  addMat(Y2_);
+  if (has_slack_) {
+    addMat(E1_);
+    addMat(E2_);
+  }
+  // [t, v'; v, lambda2 I] >= 0  <=>  t >= |v|^2 / lambda2 (lambda2 > 0 at every feasible point)
+  const int schur = p.numBlocks();
+  p.block_sizes.push_back(1 + static_cast<int>(v.size()));
+  p.F[t + 1].push_back({schur, 0, 0, 1.0});
+  for (size_t k = 0; k < v.size(); ++k) {
+    const int row = static_cast<int>(k) + 1;
+    p.F[v[k].first + 1].push_back({schur, 0, row, v[k].second});
+    p.F[lambda2_ + 1].push_back({schur, row, row, 1.0});
+  }
+  return p;
+}
+
 std::vector<Eigen::Vector4d> LmiOnlineProblem::predict(int v, const VectorXd& U, const Eigen::Vector4d& e0,
                                                        const std::vector<Eigen::Vector4d>& past) const {
   std::map<int, Eigen::Vector4d> x;
@@ -329,6 +372,14 @@ LmiOnlineProblem::Certificate LmiOnlineProblem::certify(const LmiSolution& s, co
 }
 
 // ---------------------------------------------------------------------------------------------
+namespace {
+
+bool tieBroken(LmiController::Kind kind, const LmiControllerConfig& cfg) {
+  return kind != LmiController::Kind::kFcv && cfg.tie_break == "min-norm";
+}
+
+}  // namespace
+
 LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiControllerConfig& cfg)
     : kind_(kind), ctx_(ctx), cfg_(cfg) {
   if (kind_ != Kind::kFcv) cfg_.horizon = 0;
@@ -361,7 +412,11 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   off.horizon = 0;
   const LmiOnlineProblem design(ctx_.model, off, ctx_.V);
   const std::vector<Eigen::Vector4d> past(design.delay(), cfg_.sfc_design_error);
-  const scv::sdp::SdpProblem sdp = design.build(cfg_.sfc_design_error, past);
+  // With the tie-break (choice 16) the design is the tie-broken problem: one law, not the IPM's pick.
+  const scv::sdp::SdpProblem sdp = cfg_.tie_break == "min-norm"
+                                        ? design.buildTieBreak(design.build(cfg_.sfc_design_error, past),
+                                                               cfg_.tie_break_weight)
+                                        : design.build(cfg_.sfc_design_error, past);
   scv::sdp::IpmSolver offline(so);
   offline.options().max_iterations = std::max(cfg_.max_iterations, 100);
   const scv::sdp::SolverResult res = offline.solve(sdp);
@@ -446,13 +501,18 @@ ControlOutput LmiController::step(const ControlInput& in) {
   } else {
     bool solved = false;
     try {
-      last_sdp_ = problem_->build(e, past);  // the paper's problem (exported, compared with CSDP)
+      // the paper's problem (exported, compared with CSDP); lmi-ordinary's tie-broken (choice 16)
+      const bool tie_break = tieBroken(kind_, cfg_);
+      last_sdp_ = problem_->build(e, past);
+      if (tie_break) last_sdp_ = problem_->buildTieBreak(*last_sdp_, cfg_.tie_break_weight);
       // What is solved is the same problem for the normalised history (choice 15): its solution
       // maps back exactly (scaleSolution), and the previous step's checkpoint starts it well.
       const double sigma = problem_->normalization(e, past);
       std::vector<Eigen::Vector4d> past_n = past;
       for (auto& p : past_n) p /= sigma;
-      const scv::sdp::SdpProblem normalised = problem_->build(e / sigma, past_n);
+      const scv::sdp::SdpProblem normalised =
+          tie_break ? problem_->buildTieBreak(problem_->build(e / sigma, past_n), cfg_.tie_break_weight)
+                    : problem_->build(e / sigma, past_n);
       scv::sdp::SolverOptions& so = solver_.options();
       auto budgetLeft = [&]() {
         return cfg_.time_budget_ms > 0.0 ? std::max(1e-3, cfg_.time_budget_ms - elapsed()) : 0.0;

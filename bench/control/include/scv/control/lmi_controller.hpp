@@ -46,6 +46,12 @@ struct LmiControllerConfig {
   // Coordinates of the LMIs: e~ = diag(state_scale) e (an equivalent problem; balances P for the IPM).
   Eigen::Vector4d state_scale{1.0, 1.0, 1.0, 1.0};
   Eigen::Vector4d sfc_design_error{-1.0, 0.0, 0.0, 0.0};  // sfc: e = x - x_ref the gains are designed at
+  // lmi-ordinary / sfc (and the offline design): the N = 0 optimum does not fix K1, K2 (a face of
+  // optima). "min-norm": the objective gets + tie_break_weight * |v|^2 / lambda2 with v = (Q, Kd~,
+  // Y1, Y2[, E1, E2]), strictly convex in v, so one minimiser (docs/controller.md, choice 16).
+  // "none": the paper's objective alone (the law is then the IPM's final iterate on the face).
+  std::string tie_break = "min-norm";
+  double tie_break_weight = 1e-4;  // adds ~2e-4 relative to lambda2 on the 1 m step (measured)
 };
 
 // Reads mpc.horizon and the mpc.lmi section (all keys optional; documented in docs/controller.md)
@@ -93,6 +99,14 @@ class LmiOnlineProblem {
   double normalization(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past) const;
   // A solution x for the history e -> the corresponding solution for s e: U * s, all others * s^2.
   Eigen::VectorXd scaleSolution(const Eigen::VectorXd& x, double s) const;
+
+  // The tie-broken problem of `online` (a problem built by build()): the same LMIs and objective
+  // plus weight * t with [t, v'; v, lambda2 I] >= 0 (t >= |v|^2 / lambda2), v = (Q, Kd~, Y1, Y2[,
+  // E1, E2]) in the LMIs' coordinates (Frobenius norm). One extra variable t (the last); the first
+  // numDecisionVariables() entries of its solution are a point of `online`. Homogeneous in the
+  // history like build() (t scales by s^2), so the normalised problem maps back exactly.
+  scv::sdp::SdpProblem buildTieBreak(const scv::sdp::SdpProblem& online, double weight) const;
+  int lambda2Index() const { return lambda2_; }
 
   // Independent a posteriori checks by direct matrix computation (not from the solver's slack):
   struct Certificate {
