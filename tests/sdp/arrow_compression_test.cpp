@@ -218,9 +218,9 @@ TEST(ArrowCompression, OnlineProblemsSameOptimumAsTheOriginalAndCsdp) {
   }
 }
 
-// A checkpoint of the presolved solve is an interior point of the original blocks and warm-starts
-// the next solve (presolve on or off) to the same optimum.
-TEST(ArrowCompression, CheckpointIsInteriorInTheOriginalBlocks) {
+// A checkpoint of the presolved solve (kept in the reduced blocks) is an interior point and
+// warm-starts the next solve to the same optimum: presolved (Z, Y used as they are) or not (x only).
+TEST(ArrowCompression, CheckpointWarmStartsTheNextSolve) {
   const SdpProblem p = randomArrowSdp(21, 2, 10, 3);
   SolverOptions o = options(true);
   o.checkpoint_gap = 1e-1;

@@ -400,11 +400,9 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   warm_enabled_ = cfg_.warm_start && kind_ == Kind::kFcv;
   so.checkpoint_gap = warm_enabled_ ? kWarmCheckpointGap : 0.0;
   so.max_step_fraction = 0.99;
-  // The exact arrow presolve (eq. 27's blocks 15x15 -> 8x8 at N = 3, larger ones at larger N) pays
-  // in the warm-started loop for N >= 6 only (measured on the 1 m step: N = 8 CPU p50 / p99 5.5 /
-  // 13.3 ms against 14.9 / 41.1); at N = 3, 4 its warm solves stall more often and p99 grows
-  // (docs/performance.md "LMI controller / SDP solver", docs/controller.md choice 17).
-  so.compress_arrows = cfg_.horizon >= 6;
+  // The exact arrow presolve: eq. 27's blocks 15x15 -> 8x8 at N = 3, larger ones at larger N
+  // (docs/controller.md choice 17; measured in docs/performance.md "LMI controller / SDP solver").
+  so.compress_arrows = true;
   solver_ = scv::sdp::IpmSolver(so);
   // Offline design: the N = 0 problem at a constant error history e = sfc_design_error. It gives
   // sfc its fixed law and every controller a certified fallback law before its first online solve.

@@ -467,14 +467,14 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
     ac.reduce(reduced_warm.Z, reduced_warm.Y);
   }
   SolverResult res = solveDirect(ac.reduced, warm ? &reduced_warm : nullptr, options_, t0);
-  // Back to the original blocks: the final Y exactly (T Y' T', same objective); the checkpoint
-  // centred on the complement (Z = Y = mu there), so that it is an interior point of the original
-  // problem too and reduce() maps it back to the reduced iterate exactly.
+  // Back to the original blocks: the final Y exactly (T Y' T', same objective). The checkpoint
+  // stays in the reduced blocks: the next, nearby problem (the controller's next step) has the
+  // same reduced block sizes, its basis has the same leading columns (the variables'
+  // coefficients) and its last column follows the constant's direction, so the reduced iterate
+  // is the right correspondence; expanding it with this T and reducing with the next one mixed
+  // that direction into the complement and made the warm solves stall (measured: N = 3 p99
+  // iterations 37 instead of 21). A warm start whose Z/Y do not match the reduced sizes uses x only.
   ac.expand(res.Z, res.Y, 0.0);
-  if (res.checkpoint.x.size() > 0) {
-    const double mu = innerProduct(res.checkpoint.Z, res.checkpoint.Y) / ac.reduced.totalDim();
-    ac.expand(res.checkpoint.Z, res.checkpoint.Y, std::max(mu, 0.0));
-  }
   res.solve_time_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   return res;
 }

@@ -53,9 +53,9 @@ struct SolverOptions {
   double checkpoint_gap = 0.0;
   // Exact presolve (arrow_compression.hpp): identity-tail arrow blocks [a, w'; w, I] whose w spans
   // fewer dimensions than the tail are solved as the smaller congruent block; x, Z, Y and the
-  // checkpoint are returned in the original blocks. Off by default: on the controller's problems
-  // it saves ~13 % per iteration but its warm-started solves stall more often near the optimum
-  // (measured, docs/performance.md "LMI controller / SDP solver").
+  // final Z, Y are returned in the original blocks; the checkpoint keeps the reduced blocks (the
+  // warm start of the next presolved solve; see ipm_solver.cpp). Off by default (the generic
+  // solver keeps its results' shapes); the LMI controller switches it on.
   bool compress_arrows = false;
 };
 
