@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "scv/common/config.hpp"
+#include "scv/faults/fault_schedule.hpp"
 #include "scv/hil/scenario.hpp"
 
 using scv::common::ConfigError;
@@ -184,4 +185,26 @@ TEST(Scenario, TheResolvedConfigurationLoadsBackToItself) {
   EXPECT_EQ(scv::hil::yamlToJson(copy).dump(0), scv::hil::yamlToJson(rb).dump(0));  // same content (emitter styles may differ)
   EXPECT_EQ(b.sensors.channel[0].noise_std, 0.003);
   EXPECT_EQ(b.vehicle_params.radius_factor, 0.8);
+}
+
+// The sections other libraries validate later (faults:, bench:) keep their source lines, so a bad
+// fault or bench key in a scenario is reported at its line in the file (it used to be line 1: the
+// sections were YAML::Clone'd, which drops the marks).
+TEST(Scenario, PassedThroughSectionsKeepTheirLinesForLaterErrors) {
+  const std::string path = writeTemp("lines.yaml",
+                                     "name: lines\n"
+                                     "bench:\n"
+                                     "  validation: {hold_max_s: 0.04}\n"
+                                     "faults:\n"
+                                     "  - {kind: sensor.bias, target: z, params: {offset: 0.1}}\n"
+                                     "  - {kind: sensor.bogus, target: z}\n");
+  const Scenario s = loadScenario(path);
+  EXPECT_EQ(scv::common::lineOf(s.bench["validation"]), 3);
+  try {
+    (void)scv::faults::parseFaults(s.faults, s.file);
+    FAIL() << "sensor.bogus accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key, "faults[1].kind") << e.what();
+    EXPECT_EQ(e.line, 6) << e.what();
+  }
 }

@@ -27,26 +27,8 @@ scv::faults::SampleValidatorConfig readValidation(const YAML::Node& bench, const
 }
 }  // namespace
 
-scv::faults::SampleValidatorConfig sampleValidatorConfig(const Scenario& s) {
-  try {
-    return readValidation(s.bench, s.file);
-  } catch (const scv::common::ConfigError& e) {
-    // s.bench is a resolved copy without source marks; an error in the file itself is located by
-    // reading the file's own section again (one from a --set override has no line and stays).
-    YAML::Node original;
-    try {
-      original = YAML::LoadFile(s.file)["bench"];
-    } catch (const std::exception&) {
-      throw e;
-    }
-    try {
-      readValidation(original, s.file);
-    } catch (const scv::common::ConfigError& located) {
-      if (located.key == e.key) throw located;
-    }
-    throw;
-  }
-}
+// s.bench is the scenario file's own node (its source marks kept), so errors name the line.
+scv::faults::SampleValidatorConfig sampleValidatorConfig(const Scenario& s) { return readValidation(s.bench, s.file); }
 
 struct InProcessLoop::Impl {
   Scenario scenario;

@@ -81,7 +81,9 @@ YAML::Node rawSection(ConfigReader& r, const std::string& key, YAML::NodeType::v
   if (!n.IsDefined() || n.IsNull()) return expected == YAML::NodeType::Sequence ? YAML::Node(YAML::NodeType::Sequence)
                                                                                  : YAML::Node(YAML::NodeType::Map);
   if (n.Type() != expected) r.fail(key, std::string("must be ") + what);
-  return YAML::Clone(n);
+  // The node itself, not YAML::Clone (which drops the source marks): the libraries that validate
+  // it later name the line of the scenario file. `root` is this load's own document.
+  return n;
 }
 
 std::string fmt(double v) {

@@ -14,27 +14,8 @@ namespace {
 BenchSettings read(const YAML::Node& bench, const scv::hil::Scenario& s);
 }  // namespace
 
-BenchSettings readBenchSettings(const scv::hil::Scenario& s) {
-  try {
-    return read(s.bench, s);
-  } catch (const scv::common::ConfigError& e) {
-    // The scenario keeps its bench: section as a copy without the source marks (every key would
-    // be at line 1): an error in the file itself is located by reading the file's own section
-    // again. An error that comes from a --set override has no line in the file and stays as is.
-    YAML::Node original;
-    try {
-      original = YAML::LoadFile(s.file)["bench"];
-    } catch (const std::exception&) {
-      throw e;
-    }
-    try {
-      read(original, s);
-    } catch (const scv::common::ConfigError& located) {
-      if (located.key == e.key) throw located;
-    }
-    throw;
-  }
-}
+// s.bench is the scenario file's own node (scv_hil keeps its source marks), so errors name the line.
+BenchSettings readBenchSettings(const scv::hil::Scenario& s) { return read(s.bench, s); }
 
 namespace {
 BenchSettings read(const YAML::Node& bench, const scv::hil::Scenario& s) {
