@@ -1,5 +1,6 @@
 #include "gateway_service.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 
@@ -96,7 +97,7 @@ void ActuatorGatewayService::tick(long k, double t, std::vector<Received<Control
 #ifdef SCV_WITH_CAN
 // CAN (wired by the CAN issue): every command goes to the fin servos. With actuator_source = can the
 // applied state is the servo's answer: in lockstep the answer to this very command (matched by its
-// counter, waited for at most can.feedback_timeout_s), in real time the newest usable feedback that
+// counter, waited for up to 1 s while the servo answers, can.feedback_timeout_s after a miss), in real time the newest usable feedback that
 // is not older than that timeout; without one the previous state is held. Link errors never stop
 // the loop: they are reported once per change and counted in DIR/can_stats.json.
 scv::hil::ActuatorOutput ActuatorGatewayService::applyOverCan(double t, const scv::hil::Vec2& commanded) {
@@ -109,7 +110,9 @@ scv::hil::ActuatorOutput ActuatorGatewayService::applyOverCan(double t, const sc
   } else {
     std::optional<scv::can::ActuatorFeedback> fb;
     if (mode_ == Mode::kLockstep) {
-      fb = can_link_->awaitCommandAnswer(can_link_->config().feedback_timeout_s);
+      const double timeout = can_link_->config().feedback_timeout_s;
+      fb = can_link_->awaitCommandAnswer(servo_answered_ ? std::max(timeout, kLockstepFeedbackWait_s) : timeout);
+      servo_answered_ = fb.has_value();
     } else {
       can_link_->poll();
       const auto& latest = can_link_->latestFeedback();

@@ -53,6 +53,12 @@ class ActuatorGatewayService {
   std::unique_ptr<scv::can::GatewayCanLink> can_link_;
   bool actuator_from_can_ = false;
   scv::hil::ActuatorOutput can_applied_;  // last state from feedback, held when an answer is missing
+  // lockstep: the servo answered the previous command (then its answer to this one is waited for
+  // up to kLockstepFeedbackWait_s: virtual time has no deadline, and a slow machine (the qemu TCG
+  // guest under load) answers later than can.feedback_timeout_s); after a miss, the short timeout
+  // again, so that a dead servo does not cost a second per tick
+  bool servo_answered_ = true;
+  static constexpr double kLockstepFeedbackWait_s = 1.0;
   std::string can_run_dir_;
   std::string can_reported_error_;
   scv::hil::ActuatorOutput applyOverCan(double t, const scv::hil::Vec2& commanded);

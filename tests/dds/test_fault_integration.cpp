@@ -50,11 +50,11 @@ TEST(FaultRunInput, UnknownKindTargetOrParameterExitsTwoListingTheValidNames) {
   EXPECT_NE(r.err.find("faults[0].params.prob"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("probability"), std::string::npos) << r.err;
 
-  // a process fault in lockstep would stop the tick barrier: rejected, real time is required
-  p = scenarioWithFaults("kill-lockstep", "  - {kind: process.kill, target: mpc, start_s: 0.2}\n");
+  // a kill with a restart in lockstep is not supported (docs/faults.md): rejected, real time is required
+  p = scenarioWithFaults("kill-lockstep", "  - {kind: process.kill, target: mpc, start_s: 0.2, duration_s: 0.1}\n");
   r = runScenario(p, kOutRoot / "kill-lockstep-out", 221);
   EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_NE(r.err.find("faults[0].kind"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("faults[0].duration_s"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("needs mode: realtime"), std::string::npos) << r.err;
 }
 
@@ -304,6 +304,21 @@ TEST(FaultLoop, KilledMpcSendsTheGatewayToFailSafeAndARestartedMpcTakesBack) {
     if (row.size() > 5 && row[5] == "failsafe_recovered") recovered = num(row[0]);
   EXPECT_GE(recovered, t_R - 1e-9);
   EXPECT_LE(recovered, t_R + 3 * T + 1e-9);
+  // DDS LIVELINESS on the gateway's command input: the killed mpc's writer is reported lost within
+  // its lease (200 ms, config/qos/scv_bench_qos.xml) plus a gateway period and scheduling slack,
+  // and alive again once the restarted mpc's writer matches.
+  double lost = -1, alive_again = -1;
+  for (const auto& row : readCsv(d / "bench_event.csv")) {
+    if (row.size() < 7) continue;
+    if (row[5] == "fault_detected" && row[6].find("signal=liveliness_lost subject=mpc ") != std::string::npos &&
+        lost < 0)
+      lost = num(row[0]);
+    if (row[5] == "liveliness_recovered" && row[6].find("(mpc)") != std::string::npos) alive_again = num(row[0]);
+  }
+  EXPECT_GT(lost, t_L);
+  EXPECT_LE(lost, t_L + 0.2 + 0.15);
+  EXPECT_GT(alive_again, lost);
+  EXPECT_NE(jsonField(e, "reacted").find("lost its DDS liveliness"), std::string::npos) << e;
   // and the mpc computes on valid samples again (status 0 = ok, not 4 = invalid input)
   const size_t cs = column(cmd[0], "status");
   size_t ok_after = 0;
