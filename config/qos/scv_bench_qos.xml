@@ -120,6 +120,16 @@
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><nanosec>20000000</nanosec></period></deadline>
+        <!-- LIVELINESS per data writer: MANUAL_BY_TOPIC, asserted by every write and, while the
+             writer is silent, by its service's heartbeat thread every 50 ms
+             (Participant::assertDataWriterLiveliness), so a killed or stopped (SIGSTOP) writing
+             process is reported by its readers within the lease. Not AUTOMATIC: Fast DDS 2.9.1
+             never reports a killed AUTOMATIC writer lost (eProsima/Fast-DDS#4373). 200 ms as the
+             heartbeats'. -->
+        <liveliness>
+          <kind>MANUAL_BY_TOPIC</kind>
+          <lease_duration><nanosec>200000000</nanosec></lease_duration>
+        </liveliness>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
@@ -148,6 +158,11 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><nanosec>20000000</nanosec></period></deadline>
+        <!-- requests the writers' liveliness (requested lease >= offered, kind <= offered) -->
+        <liveliness>
+          <kind>MANUAL_BY_TOPIC</kind>
+          <lease_duration><nanosec>200000000</nanosec></lease_duration>
+        </liveliness>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <times>

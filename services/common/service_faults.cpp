@@ -65,11 +65,17 @@ void ServiceFaults::advance(double t, long tick, const std::vector<scv::faults::
 void ServiceFaults::pollInputDeadlines(double t, long tick) {
   const auto inputs = participant_.inputDeadlines();
   for (size_t i = deadlines_.size(); i < inputs.size(); ++i)  // readers started since the last poll
-    deadlines_.emplace_back(inputs[i], scv::faults::DeadlineMonitor(inputs[i]->topic, service_));
-  for (auto& [status, monitor] : deadlines_) {
-    const auto r = monitor.update(t, status->missed.load(), status->received.load());
+    deadlines_.push_back({inputs[i], scv::faults::DeadlineMonitor(inputs[i]->topic, service_),
+                          scv::faults::WriterLivelinessMonitor(inputs[i]->topic, inputs[i]->writer, service_)});
+  for (auto& in : deadlines_) {
+    const auto r = in.deadline.update(t, in.status->missed.load(), in.status->received.load());
     if (r.detection) publish(*r.detection, tick);
-    if (r.recovered) event(0, "deadline_recovered", service_ + ": samples on " + status->topic + " are back", t, tick);
+    if (r.recovered) event(0, "deadline_recovered", service_ + ": samples on " + in.status->topic + " are back", t, tick);
+    const auto l = in.liveliness.update(t, in.status->writers_lost.load(), in.status->writers_alive.load());
+    if (l.detection) publish(*l.detection, tick);
+    if (l.recovered)
+      event(0, "liveliness_recovered", service_ + ": the writer of " + in.status->topic + " (" + in.status->writer +
+                                           ") is alive again", t, tick);
   }
 }
 

@@ -37,7 +37,8 @@ class ServiceFaults {
   void advance(double t, long tick, const std::vector<scv::faults::ScheduledApplier*>& appliers);
   // The DDS DEADLINE counters of the participant's data inputs (scv/dds/input_deadline.hpp): a run
   // of misses is published as a deadline_missed detection (subject: the topic), the samples'
-  // return as a "deadline_recovered" event. Nothing to do in lockstep (no input has a deadline).
+  // return as a "deadline_recovered" event; a writer's lost DDS liveliness as a liveliness_lost
+  // detection (subject: the writing service), its return as "liveliness_recovered". Nothing to do in lockstep (no input has a deadline).
   void pollInputDeadlines(double t, long tick);
   void publish(const std::vector<scv::faults::FaultEvent>& events, long tick);
   void publish(const scv::faults::Detection& d, long tick);
@@ -47,7 +48,12 @@ class ServiceFaults {
  private:
   std::string service_;
   scv::dds::Participant& participant_;
-  std::vector<std::pair<std::shared_ptr<scv::dds::InputDeadlineStatus>, scv::faults::DeadlineMonitor>> deadlines_;
+  struct WatchedInput {
+    std::shared_ptr<scv::dds::InputDeadlineStatus> status;
+    scv::faults::DeadlineMonitor deadline;
+    scv::faults::WriterLivelinessMonitor liveliness;
+  };
+  std::vector<WatchedInput> deadlines_;
   std::vector<scv::faults::FaultSpec> scheduled_;
   std::unique_ptr<scv::dds::Writer<scv::dds::BenchEvent>> events_pub_;
   std::unique_ptr<scv::dds::Reader<scv::dds::FaultCommand>> command_sub_;

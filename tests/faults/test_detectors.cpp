@@ -269,6 +269,28 @@ TEST(DeadlineMonitor, OneDetectionPerRunOfMissesAndRecoveryWhenSamplesReturn) {
   EXPECT_EQ(r.detection->t_s, 0.064);
 }
 
+TEST(WriterLivelinessMonitor, EveryLossIsReportedAndRecoveryWhenAWriterIsAliveAgain) {
+  WriterLivelinessMonitor m("command", "mpc", "actuator-gateway");
+  auto r = m.update(0.0, 0, 1);  // the first match: alive, nothing to report
+  EXPECT_FALSE(r.detection);
+  EXPECT_FALSE(r.recovered);
+  r = m.update(0.2, 1, 1);  // lease expired
+  ASSERT_TRUE(r.detection);
+  EXPECT_EQ(r.detection->signal, DetectionSignal::kLivelinessLost);
+  EXPECT_EQ(r.detection->subject, "mpc");
+  EXPECT_EQ(r.detection->t_s, 0.2);
+  EXPECT_NE(r.detection->reaction.find("actuator-gateway: the writer of command (mpc)"), std::string::npos);
+  EXPECT_TRUE(m.lost());
+  EXPECT_FALSE(m.update(0.208, 1, 1).detection);  // the same loss: once
+  r = m.update(0.5, 1, 2);                        // a restarted writer matched
+  EXPECT_TRUE(r.recovered);
+  EXPECT_FALSE(m.lost());
+  EXPECT_FALSE(m.update(0.508, 1, 2).recovered);  // reported once
+  r = m.update(0.9, 2, 2);                        // lost again
+  ASSERT_TRUE(r.detection);
+  EXPECT_EQ(r.detection->t_s, 0.9);
+}
+
 TEST(CanTransmitMonitor, OneDetectionPerRunOfFailedFrames) {
   CanTransmitMonitor m;
   EXPECT_FALSE(m.update(0.0, false, "x"));

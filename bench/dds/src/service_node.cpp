@@ -180,7 +180,10 @@ void ServiceNode::logPeriod(int64_t period, int64_t wake_latency_ns, int64_t int
 void ServiceNode::heartbeatLoop() {
   while (!hb_quit_) {
     publishStatus();
-    for (int i = 0; i < 10 && !hb_quit_; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    for (int i = 0; i < 10 && !hb_quit_; ++i) {
+      if (i % 5 == 0) participant_->assertDataWriterLiveliness();  // every 50 ms (lease 200 ms)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
   }
 }
 

@@ -265,6 +265,27 @@ DeadlineMonitor::Result DeadlineMonitor::update(double t, uint64_t missed_total,
   return r;
 }
 
+// ------------------------------------------------------------------ WriterLivelinessMonitor
+WriterLivelinessMonitor::WriterLivelinessMonitor(std::string topic, std::string writer_service, std::string reader)
+    : topic_(std::move(topic)), writer_(std::move(writer_service)), reader_(std::move(reader)) {}
+
+WriterLivelinessMonitor::Result WriterLivelinessMonitor::update(double t, uint64_t lost_total, uint64_t alive_total) {
+  Result r;
+  const bool new_loss = lost_total > lost_total_;
+  const bool new_alive = alive_total > alive_total_;
+  lost_total_ = lost_total;
+  alive_total_ = alive_total;
+  if (new_loss) {  // every loss is reported (a restarted writer can be lost again)
+    lost_ = true;
+    r.detection = Detection{t, DetectionSignal::kLivelinessLost, writer_,
+                            reader_ + ": the writer of " + topic_ + " (" + writer_ + ") lost its DDS liveliness"};
+  } else if (lost_ && new_alive) {
+    lost_ = false;
+    r.recovered = true;
+  }
+  return r;
+}
+
 // ------------------------------------------------------------------ CanTransmitMonitor
 std::optional<Detection> CanTransmitMonitor::update(double t, bool frame_failed, const std::string& reaction) {
   if (!frame_failed) {

@@ -30,24 +30,30 @@ template <class T>
 struct DeadlineInput {
   static constexpr bool kWatched = false;
 };
-#define SCV_DEADLINE_INPUT(Type, fault_topic)          \
+#define SCV_DEADLINE_INPUT(Type, fault_topic, writer)    \
   template <>                                          \
   struct DeadlineInput<Type> {                         \
     static constexpr bool kWatched = true;             \
     static constexpr const char* kTopic = fault_topic; \
+    static constexpr const char* kWriter = writer;     \
   }
-SCV_DEADLINE_INPUT(PlantTruth, "truth");
-SCV_DEADLINE_INPUT(SensorSample, "sensor");
-SCV_DEADLINE_INPUT(ControlCommand, "command");
-SCV_DEADLINE_INPUT(ActuatorState, "actuator");
+SCV_DEADLINE_INPUT(PlantTruth, "truth", "plant");
+SCV_DEADLINE_INPUT(SensorSample, "sensor", "sensor-emulator");
+SCV_DEADLINE_INPUT(ControlCommand, "command", "mpc");
+SCV_DEADLINE_INPUT(ActuatorState, "actuator", "actuator-gateway");
 #undef SCV_DEADLINE_INPUT
 
 // Counted by one reader's listener thread, read by the service thread.
+// The same reader also requests the writers' LIVELINESS (AUTOMATIC, lease in the profiles): a
+// killed or stopped writer process stops asserting it and is reported after the lease.
 struct InputDeadlineStatus {
-  explicit InputDeadlineStatus(std::string t) : topic(std::move(t)) {}
+  InputDeadlineStatus(std::string t, std::string w) : topic(std::move(t)), writer(std::move(w)) {}
   const std::string topic;                // truth, sensor, command, actuator
+  const std::string writer;               // the service that writes it
   std::atomic<uint64_t> missed{0};        // total requested deadlines missed (DDS total_count)
   std::atomic<uint64_t> received{0};      // samples received
+  std::atomic<uint64_t> writers_lost{0};  // sum of positive not_alive_count changes
+  std::atomic<uint64_t> writers_alive{0}; // sum of positive alive_count changes
 };
 
 }  // namespace scv::dds

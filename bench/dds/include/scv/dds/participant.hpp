@@ -12,6 +12,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -74,10 +75,27 @@ class Participant {
     std::lock_guard lk(topics_mutex_);
     return input_deadlines_;
   }
-  std::shared_ptr<InputDeadlineStatus> addInputDeadline(const std::string& topic) {
+  std::shared_ptr<InputDeadlineStatus> addInputDeadline(const std::string& topic, const std::string& writer) {
     std::lock_guard lk(topics_mutex_);
-    input_deadlines_.push_back(std::make_shared<InputDeadlineStatus>(topic));
+    input_deadlines_.push_back(std::make_shared<InputDeadlineStatus>(topic, writer));
     return input_deadlines_.back();
+  }
+
+  // DDS LIVELINESS of the data writers (MANUAL_BY_TOPIC, scv_data_writer; each write asserts it):
+  // the heartbeat thread also asserts it for every data writer of this participant, so the lease
+  // means "the writing process runs" even while a writer is silent (start-up, a held output).
+  // Not AUTOMATIC: Fast DDS 2.9.1 never reports a killed AUTOMATIC writer lost (bug #4373).
+  void assertDataWriterLiveliness() {
+    std::lock_guard lk(data_writers_mutex_);
+    for (auto* w : data_writers_) w->assert_liveliness();
+  }
+  void addDataWriter(eprosima::fastdds::dds::DataWriter* w) {
+    std::lock_guard lk(data_writers_mutex_);
+    data_writers_.push_back(w);
+  }
+  void removeDataWriter(eprosima::fastdds::dds::DataWriter* w) {
+    std::lock_guard lk(data_writers_mutex_);
+    data_writers_.erase(std::remove(data_writers_.begin(), data_writers_.end(), w), data_writers_.end());
   }
 
   // internal, used by Writer/Reader
@@ -102,6 +120,8 @@ class Participant {
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   bool input_deadlines_requested_ = false;
   std::vector<std::shared_ptr<InputDeadlineStatus>> input_deadlines_;
+  std::mutex data_writers_mutex_;
+  std::vector<eprosima::fastdds::dds::DataWriter*> data_writers_;
 };
 
 // Publishes samples of T; stamps header.seq (0, 1, 2, ...) and header.source.
@@ -114,8 +134,12 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     writer_ = p.publisher()->create_datawriter_with_profile(p.template topic<T>(topic_name), profile, this,
                                                             eprosima::fastdds::dds::StatusMask::publication_matched());
     if (!writer_) throw DdsError(std::string("cannot create writer for ") + TopicTraits<T>::kName);
+    if constexpr (DeadlineInput<T>::kWatched) p.addDataWriter(writer_);
   }
-  ~Writer() override { participant_.publisher()->delete_datawriter(writer_); }
+  ~Writer() override {
+    if constexpr (DeadlineInput<T>::kWatched) participant_.removeDataWriter(writer_);
+    participant_.publisher()->delete_datawriter(writer_);
+  }
 
   // Stamps and publishes; returns false if the middleware refused (e.g. history full past the
   // QoS max_blocking_time).
@@ -189,7 +213,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     const char* profile = TopicTraits<T>::kReaderProfile;
     if constexpr (DeadlineInput<T>::kWatched) {
       if (participant_.inputDeadlinesRequested()) {
-        deadline_ = participant_.addInputDeadline(DeadlineInput<T>::kTopic);
+        deadline_ = participant_.addInputDeadline(DeadlineInput<T>::kTopic, DeadlineInput<T>::kWriter);
         profile = profiles::kDeadlineReader;
       }
     }
@@ -257,6 +281,10 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   }
   void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
                              const eprosima::fastdds::dds::LivelinessChangedStatus& s) override {
+    if (deadline_) {
+      if (s.not_alive_count_change > 0) deadline_->writers_lost += static_cast<uint64_t>(s.not_alive_count_change);
+      if (s.alive_count_change > 0) deadline_->writers_alive += static_cast<uint64_t>(s.alive_count_change);
+    }
     if (on_liveliness_) on_liveliness_(s.alive_count_change, s.not_alive_count_change, s.last_publication_handle);
   }
   void on_requested_deadline_missed(eprosima::fastdds::dds::DataReader*,

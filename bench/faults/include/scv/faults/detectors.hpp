@@ -183,6 +183,28 @@ class DeadlineMonitor {
   uint64_t missed_ = 0, received_ = 0;
 };
 
+// ------------------------------------------------------------------ writer liveliness
+// DDS LIVELINESS of the writer of one data input (real time): the reader's listener counts the
+// writers that lost their liveliness (lease expired: the process was killed or stopped) and those
+// that became alive (the first match, a restarted writer). One liveliness_lost detection per loss,
+// subject the writing service (the ledger relates it to process faults of that service and
+// downstream); `recovered` when a writer is alive again after a loss.
+class WriterLivelinessMonitor {
+ public:
+  WriterLivelinessMonitor(std::string topic, std::string writer_service, std::string reader);
+  struct Result {
+    std::optional<Detection> detection;
+    bool recovered = false;
+  };
+  Result update(double t, uint64_t lost_total, uint64_t alive_total);
+  bool lost() const { return lost_; }
+
+ private:
+  std::string topic_, writer_, reader_;
+  bool lost_ = false;
+  uint64_t lost_total_ = 0, alive_total_ = 0;
+};
+
 // ------------------------------------------------------------------ CAN transmit errors
 // One detection when a run of failed CAN transmissions begins (subject "can"); the run ends with
 // the next frame sent.
