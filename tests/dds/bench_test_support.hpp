@@ -14,9 +14,11 @@
 #include <algorithm>
 #include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
@@ -153,6 +155,15 @@ inline double num(const std::string& s) {
   auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   EXPECT_EQ(r.ec, std::errc()) << s;
   return v;
+}
+
+// Data rows by their `tick` column: tick -> the first row stamped with it (a duplicated sample
+// repeats its tick; a dropped one leaves its tick out).
+inline std::map<long, std::vector<std::string>> rowsByTick(const CsvRows& csv) {
+  std::map<long, std::vector<std::string>> m;
+  const size_t tick = column(csv[0], "tick");
+  for (size_t i = 1; i < csv.size(); ++i) m.emplace(std::lround(num(csv[i][tick])), csv[i]);
+  return m;
 }
 
 // Rows of a recorded topic (header first) whose t_s is in [from, to).

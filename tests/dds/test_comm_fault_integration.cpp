@@ -27,14 +27,6 @@ fs::path scenarioWithFaults(const std::string& name, const std::string& faults_y
   return scv::test::scenarioWithFaults(kOutRoot, name, faults_yaml);
 }
 
-// tick -> the first recorded row stamped with that tick (a duplicate repeats it).
-std::map<long, std::vector<std::string>> byTick(const CsvRows& csv) {
-  std::map<long, std::vector<std::string>> m;
-  const size_t tick = column(csv[0], "tick");
-  for (size_t i = 1; i < csv.size(); ++i) m.emplace(std::lround(num(csv[i][tick])), csv[i]);
-  return m;
-}
-
 long tickOf(double t) { return std::lround(t / kT); }
 
 // Lines of a file, sorted (files written by several writers: same rows, arrival order may differ).
@@ -63,7 +55,7 @@ TEST(CommFaults, SensorDropLeavesASeqGapTheMpcHoldsAndTheLedgerHasIt) {
   const auto sensor = readCsv(d / "sensor_sample.csv");
   const long first = tickOf(0.4), last = tickOf(0.496);  // 50..62 dropped
   ASSERT_EQ(sensor.size(), 1 + 125 - (last - first + 1));
-  const auto s = byTick(sensor);
+  const auto s = rowsByTick(sensor);
   for (long k = first; k <= last; ++k) EXPECT_FALSE(s.count(k)) << "sample of tick " << k << " was not dropped";
   // the seq numbers were given before the fault queue: the gap is visible in the recording
   const size_t seq = column(sensor[0], "seq");
@@ -74,7 +66,7 @@ TEST(CommFaults, SensorDropLeavesASeqGapTheMpcHoldsAndTheLedgerHasIt) {
   // (status 4 invalid input, the last command held), then back to normal with the samples
   const auto cmd = readCsv(d / "control_command.csv");
   ASSERT_EQ(cmd.size(), 126u);
-  const auto c = byTick(cmd);
+  const auto c = rowsByTick(cmd);
   const size_t status = column(cmd[0], "status"), df = column(cmd[0], "delta_f_rad");
   EXPECT_EQ(num(c.at(first)[status]), 0) << "the held estimate is used within hold_max_s";
   long stale = -1;
@@ -118,7 +110,7 @@ TEST(CommFaults, CommandDelayMakesTheActuatorLagByTheDelay) {
   const auto cmd = readCsv(d / "control_command.csv"), act = readCsv(d / "actuator_state.csv");
   ASSERT_EQ(cmd.size(), 126u);
   ASSERT_EQ(act.size(), 126u);
-  const auto c = byTick(cmd), a = byTick(act);
+  const auto c = rowsByTick(cmd), a = rowsByTick(act);
   const size_t cf = column(cmd[0], "delta_f_rad"), cc = column(cmd[0], "delta_c_rad");
   const size_t af = column(act[0], "delta_f_rad"), ac = column(act[0], "delta_c_rad");
   const long on = tickOf(0.4), off = tickOf(0.6);  // commands of ticks 50..74 are delayed
@@ -185,7 +177,7 @@ TEST(CommFaults, DuplicateAndReorderAreDetectedAndStaleCommandsIgnored) {
   EXPECT_EQ(repeated, 5);
   EXPECT_EQ(decreasing, 2) << "ticks 25, 27 held behind 26, 28; 29 released in order when the fault ends";
 
-  const auto c = byTick(cmd), a = byTick(act);
+  const auto c = rowsByTick(cmd), a = rowsByTick(act);
   const size_t cf = column(cmd[0], "delta_f_rad"), af = column(act[0], "delta_f_rad");
   // duplicates: the copy is ignored, the actuator follows the same-tick command throughout
   for (long k = tickOf(0.096); k < tickOf(0.136); ++k) EXPECT_EQ(num(a.at(k)[af]), num(c.at(k)[cf])) << k;
@@ -220,7 +212,7 @@ TEST(CommFaults, SensorLatencyReportsTheTruthOfDelayEarlier) {
   auto r = runScenario(p, d, 184, setArgs({"duration_s=0.6"}));
   ASSERT_EQ(r.code, 0) << r.err;
   const auto truth = readCsv(d / "plant_truth.csv"), sensor = readCsv(d / "sensor_sample.csv");
-  const auto tr = byTick(truth), s = byTick(sensor);
+  const auto tr = rowsByTick(truth), s = rowsByTick(sensor);
   const size_t tz = column(truth[0], "z_m"), sz = column(sensor[0], "z_m");
   const size_t tth = column(truth[0], "theta_rad"), sth = column(sensor[0], "theta_rad");
   int differs = 0;

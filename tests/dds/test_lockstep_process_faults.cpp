@@ -25,14 +25,6 @@ fs::path scenarioWithFaults(const std::string& name, const std::string& faults_y
   return scv::test::scenarioWithFaults(kOutRoot, name, faults_yaml);
 }
 
-// tick -> the first recorded row stamped with that tick.
-std::map<long, std::vector<std::string>> byTick(const CsvRows& csv) {
-  std::map<long, std::vector<std::string>> m;
-  const size_t tick = column(csv[0], "tick");
-  for (size_t i = 1; i < csv.size(); ++i) m.emplace(std::lround(num(csv[i][tick])), csv[i]);
-  return m;
-}
-
 long tickOf(double t) { return std::lround(t / kT); }
 
 }  // namespace
@@ -53,7 +45,7 @@ TEST(LockstepComputeFaults, MpcDelayReleasesTheCommandTwoTicksLate) {
   const auto cmd = readCsv(d / "control_command.csv"), act = readCsv(d / "actuator_state.csv");
   ASSERT_EQ(cmd.size(), 126u) << "every command is recorded, late ones included";
   ASSERT_EQ(act.size(), 126u);
-  const auto c = byTick(cmd), a = byTick(act);
+  const auto c = rowsByTick(cmd), a = rowsByTick(act);
   const size_t cf = column(cmd[0], "delta_f_rad"), cc = column(cmd[0], "delta_c_rad");
   const size_t af = column(act[0], "delta_f_rad"), ac = column(act[0], "delta_c_rad");
   const size_t computed = column(cmd[0], "computed");
@@ -99,7 +91,7 @@ TEST(LockstepComputeFaults, MpcDelayBeyondTwoPeriodsTripsTheGatewayWatchdog) {
   EXPECT_NE(events.find("command_timeout"), std::string::npos) << events;
   EXPECT_NE(events.find("failsafe_recovered"), std::string::npos) << events;
   const auto cmd = readCsv(d / "control_command.csv"), act = readCsv(d / "actuator_state.csv");
-  const auto c = byTick(cmd), a = byTick(act);
+  const auto c = rowsByTick(cmd), a = rowsByTick(act);
   const size_t cf = column(cmd[0], "delta_f_rad"), af = column(act[0], "delta_f_rad");
   const long on = tickOf(0.4);
   // 0.03 s rounds up to 4 ticks: from on + 4 the command of k - 4 is applied
@@ -135,7 +127,7 @@ TEST(LockstepProcessFaults, KilledMpcTripsTheGatewayFailSafeAndTheRestRunsOn) {
   const auto cmd = readCsv(d / "control_command.csv"), act = readCsv(d / "actuator_state.csv");
   ASSERT_EQ(cmd.size(), 1 + 50u) << "commands of ticks 0..49 only";
   ASSERT_EQ(act.size(), 76u) << "the gateway answers every tick";
-  const auto c = byTick(cmd), a = byTick(act);
+  const auto c = rowsByTick(cmd), a = rowsByTick(act);
   EXPECT_EQ(c.rbegin()->first, 49);
   const size_t cf = column(cmd[0], "delta_f_rad"), af = column(act[0], "delta_f_rad"), ac = column(act[0], "delta_c_rad");
   for (long k = 0; k < 50; ++k) EXPECT_EQ(num(a.at(k)[af]), num(c.at(k)[cf])) << k;
@@ -221,7 +213,7 @@ TEST(LockstepProcessFaults, KilledSensorEmulatorOrGatewayLeavesItsReadersHolding
     EXPECT_EQ(readCsv(d / "sensor_sample.csv").size(), 1 + 50u);
     const auto cmd = readCsv(d / "control_command.csv");
     ASSERT_EQ(cmd.size(), 76u) << "the mpc answers every tick";
-    const auto c = byTick(cmd);
+    const auto c = rowsByTick(cmd);
     const size_t status = column(cmd[0], "status"), df = column(cmd[0], "delta_f_rad");
     EXPECT_EQ(num(c.at(50)[status]), 0) << "the held estimate within hold_max_s";
     EXPECT_EQ(num(c.at(74)[status]), 4) << "stale: the command is held";
