@@ -31,12 +31,7 @@ ServiceFaults::ServiceFaults(Participant& p, const std::string& service, const s
 void ServiceFaults::waitMatched() { events_pub_->waitMatched(1, std::chrono::seconds(10)); }
 
 void ServiceFaults::event(int severity, const std::string& kind, const std::string& text, double t, long tick) {
-  BenchEvent e;
-  e.header().t_s(t);
-  e.header().tick(tick);
-  e.severity(severity);
-  e.kind(kind.substr(0, 31));
-  e.text(text.substr(0, 255));
+  BenchEvent e = makeBenchEvent(severity, kind, text, t, tick);
   events_pub_->publish(e);
 }
 

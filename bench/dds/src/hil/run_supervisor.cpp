@@ -539,12 +539,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
     auto clock = participant.makeWriter<BenchClock>();
     auto events = participant.makeWriter<BenchEvent>();
     auto event = [&](int severity, const std::string& kind, const std::string& text, double t) {
-      BenchEvent e;
-      e.header().t_s(t);
-      e.header().tick(ticks_done);
-      e.severity(severity);
-      e.kind(kind.substr(0, 31));
-      e.text(text.substr(0, 255));
+      BenchEvent e = makeBenchEvent(severity, kind, text, t, ticks_done);
       events->publish(e);
     };
 

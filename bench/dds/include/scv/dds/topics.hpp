@@ -58,6 +58,18 @@ SCV_DDS_TOPIC(FaultCommand, "scv_fault_command", "fault_command.csv", profiles::
 // actuator), e.g. scv_topic_mark_command.
 inline std::string topicMarkName(const std::string& topic) { return std::string(TopicTraits<TopicMark>::kName) + "_" + topic; }
 
+// One bench event (BenchEvent), kind and text cut to the IDL bounds (string<32>, string<256>):
+// services and the supervisor publish them alike.
+inline BenchEvent makeBenchEvent(int severity, const std::string& kind, const std::string& text, double t, long tick) {
+  BenchEvent e;
+  e.header().t_s(t);
+  e.header().tick(tick);
+  e.severity(severity);
+  e.kind(kind.substr(0, 31));
+  e.text(text.substr(0, 255));
+  return e;
+}
+
 // BenchClock.phase
 enum class ClockPhase : int { kRun = 0, kStop = 1 };
 // ServiceStatus.state
