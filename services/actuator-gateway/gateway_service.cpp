@@ -110,9 +110,14 @@ scv::hil::ActuatorOutput ActuatorGatewayService::applyOverCan(double t, const sc
   } else {
     std::optional<scv::can::ActuatorFeedback> fb;
     if (mode_ == Mode::kLockstep) {
-      const double timeout = can_link_->config().feedback_timeout_s;
-      fb = can_link_->awaitCommandAnswer(servo_answered_ ? std::max(timeout, kLockstepFeedbackWait_s) : timeout);
-      servo_answered_ = fb.has_value();
+      // A frame kept off the bus (actuator.can_tx_failure) has no answer to wait for: the servo keeps
+      // its last command and the previous state is held. That is neither a feedback timeout nor a
+      // sign that the servo stopped answering (the 1 s wait stays on for the next frame).
+      if (!tx_failed_) {
+        const double timeout = can_link_->config().feedback_timeout_s;
+        fb = can_link_->awaitCommandAnswer(servo_answered_ ? std::max(timeout, kLockstepFeedbackWait_s) : timeout);
+        servo_answered_ = fb.has_value();
+      }
     } else {
       can_link_->poll();
       const auto& latest = can_link_->latestFeedback();

@@ -39,9 +39,10 @@ function(scv_can_add_closed_loop_test)
               --bin $<TARGET_FILE:scv-mpc> --bin $<TARGET_FILE:scv-actuator-gateway>
               --copy ${SCV_CONFIG_DIR}=${SCV_CONFIG_DIR}
               --copy ${guest_dir}/closed_loop.sh=/scv/tests/closed_loop.sh
-              --memory 1024 --timeout 500 --test-timeout 420)
-    # Two lockstep runs of four DDS processes under TCG: ~85 s measured here, far more when the host is loaded.
-    set_tests_properties(can_guest_closed_loop PROPERTIES LABELS "can" TIMEOUT 560)
+              --memory 1024 --timeout 700 --test-timeout 600)
+    # Three lockstep runs of four DDS processes under TCG (model path, CAN path, CAN path with
+    # actuator.can_tx_failure): 274 s measured on a host at load 3 (two runs took ~85 s idle).
+    set_tests_properties(can_guest_closed_loop PROPERTIES LABELS "can" TIMEOUT 760)
   endif()
 endfunction()
 cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL scv_can_add_closed_loop_test)

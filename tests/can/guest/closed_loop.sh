@@ -57,4 +57,47 @@ awk -F, 'NR == FNR { if (FNR > 1) f[FNR] = $5; next }
          FNR > 1 { d = $5 - f[FNR]; if (d < 0) d = -d; if (d > m) m = d }
          END { printf "closed-loop: max |delta_f(can) - delta_f(model)| = %.2e rad\n", m; exit !(m < 2e-3) }' \
   model/actuator_state.csv can/actuator_state.csv || fail "applied deflections over CAN differ from the model path"
+
+# actuator.can_tx_failure over CAN: for 12 control steps (0.104 .. 0.192 s) the gateway's frames are
+# kept off the bus; the servo keeps its last command, so the applied deflection (the servo's answer)
+# is frozen while the commands move, and the gateway neither waits for nor counts an answer to a
+# frame it did not send. Detected at the fault's first tick.
+cp "$scenario" tx.yaml
+printf 'faults:\n  - {id: can-tx, kind: actuator.can_tx_failure, target: can, start_s: 0.104, duration_s: 0.096}\n' >> tx.yaml
+scv-fin-servo --iface vcan0 --tau 0 --rate 0 --travel 0 --log servo_tx.log 2> servo_tx.err &
+servo=$!
+sleep 1
+scvbench run tx.yaml --out tx --set can.enabled=true --set can.actuator_source=can > tx.out 2>&1
+rc=$?
+kill -TERM $servo; wait $servo
+[ $rc -eq 0 ] || { cat tx.out; fail "CAN run with can_tx_failure exit $rc"; }
+cat tx/can_stats.json
+steps=$(field tx/summary.json control_steps)
+# kept off the bus: the 12 FIN_CMD frames and the heartbeat due at 0.1 s (sent with the 0.104 s frame)
+[ "$(field tx/can_stats.json tx_commands)" = "$((steps - 12))" ] || fail "can_stats.json: tx_commands is not $((steps - 12))"
+[ "$(field tx/can_stats.json tx_failed_injected)" = "13" ] || fail "can_stats.json: tx_failed_injected is not 13"
+for k in feedback_timeouts rx_crc_errors rx_counter_errors tx_dropped_enobufs tx_failed_down; do
+  [ "$(field tx/can_stats.json $k)" = "0" ] || fail "can_stats.json (can_tx_failure run): $k is not 0"
+done
+n_cmd=$(grep -c ' 110#' tx/can.log)
+n_fb=$(grep -c ' 210#' tx/can.log)
+echo "closed-loop: can_tx_failure run: $steps control steps, $n_cmd FIN_CMD and $n_fb ACT_FB frames on the bus"
+[ "$n_cmd" -eq $((steps - 12)) ] || fail "$n_cmd FIN_CMD frames on the bus, expected $((steps - 12))"
+[ "$n_fb" -eq $((steps - 12)) ] || fail "$n_fb ACT_FB frames on the bus, expected $((steps - 12))"
+detected=$(grep -o '"detected_at_s": *[^,}]*' tx/summary.json | head -n1 | sed 's/.*: *//')
+echo "closed-loop: can_tx_failure detected at $detected s"
+awk -v d="$detected" 'BEGIN { x = d - 0.104; if (x < 0) x = -x; exit !(d != "null" && x < 1e-9) }' ||
+  fail "can_tx_failure detected at '$detected', expected 0.104 s"
+# applied deflection: frozen over the 12 failed steps at its value of t = 0.096 s, while the
+# commands move; afterwards it follows the commands again (to the bus quantisation, 1e-4 rad)
+awk -F, 'function col(name,   i) { for (i = 1; i <= NF; ++i) if ($i == name) return i; return 0 }
+         FNR == 1 { tc = col("t_s"); fc = col("delta_f_rad"); if (NR == FNR) next; else next }
+         NR == FNR { cmd[FNR] = $fc; next }
+         { t = $tc + 0 }
+         t > 0.095 && t < 0.097 { before = $fc }
+         t > 0.1 && t < 0.2 - 1e-9 { ++n; if ($fc != before) bad = 1; if (cmd[FNR] != before) ++moved }
+         t > 0.2 - 1e-9 { d = $fc - cmd[FNR]; if (d < 0) d = -d; if (d > m) m = d }
+         END { printf "closed-loop: held %d steps (%d commands moved meanwhile), then max |applied - command| = %.2e rad\n", n, moved, m;
+               exit !(n == 12 && !bad && moved > 10 && m <= 1e-4) }' \
+  tx/control_command.csv tx/actuator_state.csv || fail "the applied deflection was not held over the failed frames, or did not follow the commands afterwards"
 echo "closed-loop: PASS"
