@@ -2,12 +2,16 @@
 // nonlinear VehiclePlant, in-process, no DDS), for N = 3, 4, 6, 8, and CSDP on the same instances
 // in the same run. Prints one table (figures for docs/performance.md).
 //   build/bin/bench_sdp_lmi_step [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold]
-//                                [--gap TOL] [--log] [--presolve-every K]
+//                                [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K]
 // --presolve-every K: every K-th step's SDP (lastSdp(), the paper's 12 LMIs) is also solved cold by
 // our IPM with the arrow presolve off and on (SolverOptions::compress_arrows): iterations, thread
 // CPU per iteration and the objectives' agreement, on the same instances.
 // --warm / --cold: mpc.lmi.warm_start on / off (default: the controller's default); --gap: the
 // controller's gap_tolerance; --log: one line per step (status, iterations, times, du, cost).
+// --no-split: mpc.lmi.eq30_split off (the online solve on the paper's eq. 30 blocks, choice 18).
+// --split-every K: every K-th step's normalised online problem (the controller's history) is also
+// solved cold in both eq. 30 forms (paper's, split) with the controller's settings: iterations,
+// thread CPU per iteration and the objectives' agreement, on the same instances.
 // "ours" is the controller's step (LmiController::step: build, solve(s), recovery): its wall time
 // and, on the second line, its thread CPU time.
 #include <time.h>
@@ -48,8 +52,9 @@ double percentile(std::vector<double> v, double p) {  // nearest rank
 }  // namespace
 
 int main(int argc, char** argv) {
-  int csdp_every = 5, steps = 125, presolve_every = 0;
+  int csdp_every = 5, steps = 125, presolve_every = 0, split_every = 0;
   bool warm = scv::control::LmiControllerConfig{}.warm_start, log = false;
+  bool split = scv::control::LmiControllerConfig{}.eq30_split;
   double gap = scv::control::LmiControllerConfig{}.gap_tolerance;
   std::vector<int> horizons = {3, 4, 6, 8};
   for (int i = 1; i < argc; ++i) {
@@ -59,6 +64,8 @@ int main(int argc, char** argv) {
     else if (a == "--warm") warm = true;
     else if (a == "--cold") warm = false;
     else if (a == "--log") log = true;
+    else if (a == "--no-split") split = false;
+    else if (a == "--split-every" && i + 1 < argc) split_every = std::atoi(argv[++i]);
     else if (a == "--gap" && i + 1 < argc) gap = std::atof(argv[++i]);
     else if (a == "--presolve-every" && i + 1 < argc) presolve_every = std::atoi(argv[++i]);
     else if (a == "--horizons" && i + 1 < argc) {
@@ -67,7 +74,7 @@ int main(int argc, char** argv) {
       std::string t;
       while (std::getline(ss, t, ',')) horizons.push_back(std::atoi(t.c_str()));
     } else {
-      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log] [--presolve-every K]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K]\n", argv[0]);
       return 2;
     }
   }
@@ -75,8 +82,8 @@ int main(int argc, char** argv) {
   scv::control::ControllerContext ctx;
   ctx.model = scv::model::discretize(scv::model::buildLpvModel(params), 0.008);
   ctx.V = params.V;
-  std::printf("# 1 m depth step, lmi-fcv, %d control steps, CSDP on every %d-th step's SDP, warm start %s\n", steps,
-              csdp_every, warm ? "on" : "off");
+  std::printf("# 1 m depth step, lmi-fcv, %d control steps, CSDP on every %d-th step's SDP, warm start %s, eq30 split %s\n",
+              steps, csdp_every, warm ? "on" : "off", split ? "on" : "off");
   std::printf("%-3s %6s %5s | %8s %8s %8s %6s | %8s %8s %8s | %6s %6s | %s\n", "N", "blocks", "vars", "p50 ms",
               "p99 ms", "max ms", "iters", "csdp p50", "csdp p99", "csdp max", "ratio", "agree", "statuses (ours / csdp)");
   for (int N : horizons) {
@@ -85,6 +92,7 @@ int main(int argc, char** argv) {
     cfg.time_budget_ms = 0.0;
     cfg.warm_start = warm;
     cfg.gap_tolerance = gap;
+    cfg.eq30_split = split;
     scv::control::LmiController c(scv::control::LmiController::Kind::kFcv, ctx, cfg);
     scv::model::VehiclePlant plant(params);
     const int sub = static_cast<int>(std::lround(0.008 / plant.dt()));
@@ -96,6 +104,13 @@ int main(int argc, char** argv) {
     double pre_iters[2] = {0, 0}, pre_cpu[2] = {0, 0}, pre_agree = 0.0;
     int pre_n = 0;
     std::map<std::string, int> pre_st[2];
+    // --split-every: [0] the paper's eq. 30, [1] the split
+    const scv::control::LmiOnlineProblem forms[2] = {
+        scv::control::LmiOnlineProblem(ctx.model, cfg, ctx.V),
+        scv::control::LmiOnlineProblem(ctx.model, cfg, ctx.V, scv::control::LmiOnlineProblem::Eq30Form::kSplit)};
+    double split_iters[2] = {0, 0}, split_cpu[2] = {0, 0}, split_agree = 0.0;
+    int split_n = 0;
+    std::map<std::string, int> split_st[2];
     for (int k = 0; k < steps; ++k) {
       scv::control::ControlInput in;
       in.step = k;
@@ -134,6 +149,32 @@ int main(int argc, char** argv) {
         pre_agree = std::max(pre_agree, std::fabs(obj[1] - obj[0]) / std::max(1.0, std::fabs(obj[0])));
         ++pre_n;
       }
+      if (split_every > 0 && k % split_every == 0) {
+        const std::vector<Eigen::Vector4d> h = c.lastHistory();
+        const double sigma = forms[0].normalization(h[0], {h.begin() + 1, h.end()});
+        std::vector<Eigen::Vector4d> past_n(h.begin() + 1, h.end());
+        for (auto& p : past_n) p /= sigma;
+        scv::sdp::SolverOptions so;  // the controller's settings (lmi_controller.cpp), cold
+        so.max_iterations = std::max(cfg.max_iterations, 100);
+        so.gap_tolerance = so.feasibility_tolerance = gap;
+        so.dual_feasibility_tolerance = std::max(gap, 1e-5);
+        so.max_step_fraction = 0.99;
+        so.compress_arrows = true;
+        so.gap_offset = 1.0 / (sigma * sigma);
+        double obj[2] = {0, 0};
+        for (int f = 0; f < 2; ++f) {
+          const scv::sdp::SdpProblem sp = forms[f].build(h[0] / sigma, past_n);
+          const double t0 = threadCpuMs();
+          const scv::sdp::SolverResult sr = scv::sdp::IpmSolver(so).solve(sp);
+          split_cpu[f] += threadCpuMs() - t0;
+          split_iters[f] += sr.iterations;
+          ++split_st[f][scv::sdp::toString(sr.status)];
+          obj[f] = sr.primal_objective;
+        }
+        // relative in the paper's scaling (the stopping rule's: |diff| / (1 + |cost|), cost = sigma^2 obj)
+        split_agree = std::max(split_agree, sigma * sigma * std::fabs(obj[1] - obj[0]) / (1.0 + sigma * sigma * std::fabs(obj[0])));
+        ++split_n;
+      }
       if (csdp_every > 0 && k % csdp_every == 0 && c.lastSdp()) {
         const double t0 = threadCpuMs();
         const scv::sdp::CsdpResult ref = scv::sdp::solveWithCsdp(*c.lastSdp());
@@ -150,8 +191,8 @@ int main(int argc, char** argv) {
     for (const auto& [k, v] : st_ours) sts += k + "=" + std::to_string(v) + " ";
     sts += "/ ";
     for (const auto& [k, v] : st_csdp) sts += k + "=" + std::to_string(v) + " ";
-    std::printf("%-3d %6d %5d | %8.3f %8.3f %8.3f %6.0f | %8.3f %8.3f %8.3f | %6.1f %6.0e | %s\n", N, c.problem().numLmis(),
-                c.problem().numDecisionVariables(), percentile(ours, 50), percentile(ours, 99), percentile(ours, 100),
+    std::printf("%-3d %6d %5d | %8.3f %8.3f %8.3f %6.0f | %8.3f %8.3f %8.3f | %6.1f %6.0e | %s\n", N, c.solvedProblem().numLmis(),
+                c.solvedProblem().numDecisionVariables(), percentile(ours, 50), percentile(ours, 99), percentile(ours, 100),
                 percentile(iters, 50), percentile(csdp, 50), percentile(csdp, 99), percentile(csdp, 100),
                 percentile(csdp, 50) / percentile(ours_sub, 50), worst_rel, sts.c_str());
     std::printf("    thread CPU time: ours p50 %.3f p99 %.3f max %.3f ms | csdp (incl. its file read) p50 %.3f max %.3f ms | ratio %.1f | iters p99 %.0f max %.0f\n",
@@ -166,6 +207,15 @@ int main(int argc, char** argv) {
                   "%.3f ms CPU/iter (%s) | objectives agree %.0e\n",
                   pre_n, pre_iters[0] / pre_n, pre_cpu[0] / pre_iters[0], st[0].c_str(), pre_iters[1] / pre_n,
                   pre_cpu[1] / pre_iters[1], st[1].c_str(), pre_agree);
+    }
+    if (split_n > 0) {
+      std::string st[2];
+      for (int f = 0; f < 2; ++f)
+        for (const auto& [k, v] : split_st[f]) st[f] += k + "=" + std::to_string(v) + " ";
+      std::printf("    eq30 split, %d cold solves of the normalised problem: paper's %.1f iters, %.3f ms CPU/iter (%s) | "
+                  "split %.1f iters, %.3f ms CPU/iter (%s) | objectives agree %.0e (relative, paper's scaling)\n",
+                  split_n, split_iters[0] / split_n, split_cpu[0] / split_iters[0], st[0].c_str(), split_iters[1] / split_n,
+                  split_cpu[1] / split_iters[1], st[1].c_str(), split_agree);
     }
     std::printf("    closed loop: 2 %% settling time %.3f s, final depth %.9f m\n", last_outside, plant.state()[0]);
     std::fflush(stdout);

@@ -25,6 +25,10 @@ if(TARGET scv_sdp_csdp AND "model" IN_LIST SCV_COMPONENTS AND "control" IN_LIST 
   scv_add_gtest(sdp_lmi_tiebreak_tests SOURCES lmi_tiebreak_test.cpp
     LIBS scv_control scv_model scv_common scv_sdp_csdp)
   target_include_directories(sdp_lmi_tiebreak_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # lmi-fcv's exact eq. 30 split (docs/controller.md, choice 18)
+  scv_add_gtest(sdp_lmi_eq30_split_tests SOURCES lmi_eq30_split_test.cpp
+    LIBS scv_control scv_model scv_common scv_sdp_csdp)
+  target_include_directories(sdp_lmi_eq30_split_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 
 # scvbench sdp solve/export end to end (the binary is built by bench/cli, configured last).

@@ -54,6 +54,7 @@ LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::s
   if (c.sfc_design_error.norm() == 0.0) r.fail("sfc_design_error", "must not be zero (the design would be unbounded)");
   c.tie_break = r.choice("tie_break", c.tie_break, {"min-norm", "none"});
   c.tie_break_weight = r.positive("tie_break_weight", c.tie_break_weight);
+  c.eq30_split = r.boolean("eq30_split", c.eq30_split);
   if (c.tie_break_weight > 1e-1) r.fail("tie_break_weight", "must be <= 1e-1 (the cost it adds grows with it)");
   r.rejectUnknown();
   return c;
@@ -71,8 +72,10 @@ bool LmiSolution::finite() const {
 
 // ---------------------------------------------------------------------------------------------
 LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, const LmiControllerConfig& cfg,
-                                   double V)
-    : N_(cfg.horizon), d_(model.d), vertex_lyapunov_(cfg.lyapunov == "vertex") {
+                                   double V, Eq30Form eq30)
+    : N_(cfg.horizon), d_(model.d), vertex_lyapunov_(cfg.lyapunov == "vertex"), split_(eq30 == Eq30Form::kSplit) {
+  if (split_ && vertex_lyapunov_)
+    throw std::invalid_argument("LMI controller: the eq. 30 split needs lyapunov \"common\" (per-vertex S, W, D differ)");
   if (N_ < 0) throw std::invalid_argument("LMI controller: horizon must be >= 0");
   if (d_ < 1) throw std::invalid_argument("LMI controller: delay d must be >= 1 (d = " + std::to_string(d_) + ")");
   if (model.A.empty() || model.A.size() != model.Ad.size())
@@ -133,6 +136,8 @@ LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, 
     E1_ = lp.addMatrix(4, 4, "E1");
     E2_ = lp.addMatrix(r, r, "E2");
   }
+  m_paper_ = lp.numVariables();
+  if (split_) Mv_ = lp.addSymmetricMatrix(4 + r, "M");  // after the paper's variables: extract() is unchanged
   m_dec_ = lp.numVariables();
   // Known states as parameters: e(k), e(k-1), ..., e(k-d).
   std::vector<AffineMatrix> known;
@@ -182,8 +187,42 @@ LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, 
       }
     }
   }
+  // eq. 30 split (choice 18): with E1 = Q, E2 = Kd~ only G_i depends on the vertex, so the four
+  // blocks [S, G_i', W'; G_i, Q, 0; W, 0, D] >= 0 are, by Schur complements on blkdiag(Q, D),
+  // S - G_i' Q^+ G_i - W' D^+ W >= 0 (with range conditions); M separates the two terms:
+  // [S - M, W'; W, D] >= 0 (once) and [M, G_i'; G_i, Q] >= 0 (per vertex). Their sum, padded with
+  // zeros, is the paper's block, so every point of the split is feasible for the paper's LMIs; and
+  // M = S - W' D^+ W makes every paper-feasible point feasible for the split.
+  if (split_) {
+    const AffineMatrix Q = Qv_[0].expr(), Kd = Kdv_[0].expr(), M = Mv_.expr();
+    const int nS = 4 + r;
+    AffineMatrix S(nS, nS);
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) S(i, j) = Q(i, j);
+    for (int i = 0; i < r; ++i)
+      for (int j = 0; j < r; ++j) S(4 + i, 4 + j) = Kd(i, j);
+    {
+      const int o4 = nS, o5 = nS + 2, o6 = nS + 6, size = nS + 6 + r;
+      LmiBlock& b = lp.addLmi(size, "eq30 split: S - M, W, D (all vertices)");
+      b.setSub(0, 0, S - M);
+      b.setSub(o4, 0, Rh * Y1_.expr());
+      b.setSub(o4, 4, Rh * Y2_.expr());
+      b.setIdentity(o4, 2, l2);
+      b.setSub(o5, 0, Qh * Q);
+      b.setIdentity(o5, 4, l2);
+      b.setSub(o6, 0, Cds * Q);
+      b.setSub(o6, o6, Kd);
+    }
+    for (int v = 0; v < nv; ++v) {
+      LmiBlock& b = lp.addLmi(nS + 4, "eq30 split: M, G, Q, vertex " + std::to_string(v + 1));
+      b.setSub(0, 0, M);
+      b.setSub(nS, 0, As[v] * Q + Bs * Y1_.expr());
+      b.setSub(nS, 4, Adrs[v] * Kd + Bs * Y2_.expr());
+      b.setSub(nS, nS, Q);
+    }
+  }
   // eq. 30 per vertex: Lyapunov-Krasovskii decrease under the terminal law (see header).
-  for (int v = 0; v < nv; ++v) {
+  for (int v = 0; v < nv && !split_; ++v) {
     const int lq = vertex_lyapunov_ ? v : 0;
     const AffineMatrix Q = Qv_[lq].expr(), Kd = Kdv_[lq].expr();
     const AffineMatrix E1 = has_slack_ ? E1_.expr() : Q;
@@ -384,6 +423,10 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
     : kind_(kind), ctx_(ctx), cfg_(cfg) {
   if (kind_ != Kind::kFcv) cfg_.horizon = 0;
   problem_ = std::make_unique<LmiOnlineProblem>(ctx_.model, cfg_, ctx_.V);
+  // The online solve of lmi-fcv may use the exact eq. 30 split (choice 18); lastSdp() stays the paper's.
+  if (kind_ == Kind::kFcv && cfg_.eq30_split && cfg_.lyapunov == "common")
+    split_problem_ = std::make_unique<LmiOnlineProblem>(ctx_.model, cfg_, ctx_.V, LmiOnlineProblem::Eq30Form::kSplit);
+  const LmiOnlineProblem& solved = solvedProblem();
   scv::sdp::SolverOptions so;
   so.max_iterations = cfg_.max_iterations;
   so.gap_tolerance = cfg_.gap_tolerance;
@@ -430,11 +473,11 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   // The first online step starts from the online problem solved here for the design error history
   // (normalised like every step): the 1 m step's initial state by default.
   if (warm_enabled_) {
-    const double sigma = problem_->normalization(cfg_.sfc_design_error, past);
-    const std::vector<Eigen::Vector4d> past_n(problem_->delay(), cfg_.sfc_design_error / sigma);
+    const double sigma = solved.normalization(cfg_.sfc_design_error, past);
+    const std::vector<Eigen::Vector4d> past_n(solved.delay(), cfg_.sfc_design_error / sigma);
     scv::sdp::IpmSolver first(so);
     first.options().max_iterations = std::max(cfg_.max_iterations, 100);
-    const scv::sdp::SolverResult r0 = first.solve(problem_->build(cfg_.sfc_design_error / sigma, past_n));
+    const scv::sdp::SolverResult r0 = first.solve(solved.build(cfg_.sfc_design_error / sigma, past_n));
     if (r0.checkpoint.x.size() > 0) {
       initial_warm_ = r0.checkpoint;
       have_initial_warm_ = true;
@@ -505,12 +548,14 @@ ControlOutput LmiController::step(const ControlInput& in) {
       if (tie_break) last_sdp_ = problem_->buildTieBreak(*last_sdp_, cfg_.tie_break_weight);
       // What is solved is the same problem for the normalised history (choice 15): its solution
       // maps back exactly (scaleSolution), and the previous step's checkpoint starts it well.
-      const double sigma = problem_->normalization(e, past);
+      // With the eq. 30 split (choice 18) that is the split form: same optimum, M dropped afterwards.
+      const LmiOnlineProblem& online = solvedProblem();
+      const double sigma = online.normalization(e, past);
       std::vector<Eigen::Vector4d> past_n = past;
       for (auto& p : past_n) p /= sigma;
       const scv::sdp::SdpProblem normalised =
-          tie_break ? problem_->buildTieBreak(problem_->build(e / sigma, past_n), cfg_.tie_break_weight)
-                    : problem_->build(e / sigma, past_n);
+          tie_break ? online.buildTieBreak(online.build(e / sigma, past_n), cfg_.tie_break_weight)
+                    : online.build(e / sigma, past_n);
       scv::sdp::SolverOptions& so = solver_.options();
       auto budgetLeft = [&]() {
         return cfg_.time_budget_ms > 0.0 ? std::max(1e-3, cfg_.time_budget_ms - elapsed()) : 0.0;
@@ -535,7 +580,9 @@ ControlOutput LmiController::step(const ControlInput& in) {
         if (have_warm_) warm_ = last_result_.checkpoint;
       }
       // back to the paper's scaling (x and objectives; Z, Y stay those of the normalised problem)
-      last_result_.x = problem_->scaleSolution(last_result_.x, sigma);
+      last_result_.x = online.scaleSolution(last_result_.x, sigma);
+      // a point of lastSdp(): the paper's variables come first in the split form
+      if (last_result_.x.size() > online.numPaperVariables()) last_result_.x.conservativeResize(online.numPaperVariables());
       last_result_.primal_objective *= sigma * sigma;
       last_result_.dual_objective *= sigma * sigma;
       out.iterations = last_result_.iterations;

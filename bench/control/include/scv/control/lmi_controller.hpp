@@ -52,6 +52,12 @@ struct LmiControllerConfig {
   // "none": the paper's objective alone (the law is then the IPM's final iterate on the face).
   std::string tie_break = "min-norm";
   double tie_break_weight = 1e-4;  // adds ~2e-4 relative to lambda2 on the 1 m step (measured)
+  // lmi-fcv with lyapunov "common": the online solve uses eq. 30 split by Schur complements into
+  // one (10 + 2r) block [S - M, W'; W, D] and one (8 + r) block [M, G_i'; G_i, Q] per vertex with
+  // a new symmetric (4 + r) unknown M (LmiOnlineProblem::Eq30Form::kSplit, an exact
+  // reformulation, docs/controller.md choice 18); lastSdp() and sdp export keep the paper's LMIs.
+  // Ignored by lmi-ordinary, sfc and "vertex".
+  bool eq30_split = true;
 };
 
 // Reads mpc.horizon and the mpc.lmi section (all keys optional; documented in docs/controller.md)
@@ -75,13 +81,26 @@ struct LmiSolution {
 // is built once, only F_0 changes with the state).
 class LmiOnlineProblem {
  public:
-  LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, const LmiControllerConfig& cfg, double V);
+  // kPaper: the paper's LMIs (12 for N = 3). kSplit (lyapunov "common" only, std::invalid_argument
+  // otherwise): eq. 30's four blocks replaced by the exact Schur split (choice 18): per vertex i
+  //   [S - M, W'; W, D] >= 0 (one block)  and  [M, G_i'; G_i, Q] >= 0,
+  //   S = blkdiag(Q, Kd~), G_i = [A_i Q + B Y1, Adr_i Kd~ + B Y2], D = blkdiag(lambda2 I6, Kd~),
+  //   W = [Rbar^1/2 Y1, Rbar^1/2 Y2; Qbar^1/2 Q, 0; Cd Q, 0],
+  // with the paper's variables first (same indices) and M last. Its projection on the paper's
+  // variables is the paper's feasible set, so the optimum and extract() are the same.
+  enum class Eq30Form { kPaper, kSplit };
+  LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, const LmiControllerConfig& cfg, double V,
+                   Eq30Form eq30 = Eq30Form::kPaper);
 
   int horizon() const { return N_; }
   int delay() const { return d_; }
   int numVertices() const { return static_cast<int>(A_.size()); }
   int numLmis() const { return static_cast<int>(tmpl_.block_sizes.size()); }
   int numDecisionVariables() const { return m_dec_; }
+  // Eq30Form::kSplit: the variables are the paper's (numPaperVariables(), same indices) followed
+  // by the symmetric (4 + r) x (4 + r) M; kPaper: numPaperVariables() == numDecisionVariables().
+  bool eq30Split() const { return split_; }
+  int numPaperVariables() const { return m_paper_; }
   // Cd actually used (the model's, or I4 when some Ad_i does not factor through it).
   const Eigen::MatrixXd& delayMap() const { return Cd_; }
 
@@ -132,7 +151,9 @@ class LmiOnlineProblem {
   Eigen::MatrixXd Cd_;
   Eigen::Vector4d S_ = Eigen::Vector4d::Ones();
   // variable layout
-  int m_dec_ = 0, m_par_ = 0;
+  int m_dec_ = 0, m_par_ = 0, m_paper_ = 0;
+  bool split_ = false;
+  scv::sdp::SymMatrixVar Mv_;  // the eq. 30 split's unknown (split_ only)
   int u_first_ = -1, lambda1_ = -1, lambda2_ = -1;
   std::vector<scv::sdp::SymMatrixVar> Qv_, Kdv_;
   scv::sdp::MatrixVar Y1_, Y2_, E1_, E2_;
@@ -157,8 +178,13 @@ class LmiController : public Controller {
   double wallClockBudgetMs() const override { return cfg_.time_budget_ms > 0.0 ? cfg_.time_budget_ms : 0.0; }
 
   // Diagnostics (for scvbench sdp export, tests and benchmarks).
-  const LmiOnlineProblem& problem() const { return *problem_; }
+  const LmiOnlineProblem& problem() const { return *problem_; }  // the paper's LMIs (lastSdp(), export)
+  // The problem the online solve uses: problem() or, with the eq. 30 split, its split form (the
+  // same optimum; its extra variables M come after problem()'s).
+  const LmiOnlineProblem& solvedProblem() const { return split_problem_ ? *split_problem_ : *problem_; }
   const std::optional<scv::sdp::SdpProblem>& lastSdp() const { return last_sdp_; }
+  // x: a point of lastSdp() (the paper's variables, mapped back from the normalised problem; the
+  // split's M is dropped); Z, Y: those of the problem solved (normalised, solvedProblem()).
   const scv::sdp::SolverResult& lastResult() const { return last_result_; }
   const std::optional<LmiSolution>& lastSolution() const { return last_solution_; }
   bool hasCertifiedLaw() const { return has_certified_; }
@@ -174,6 +200,7 @@ class LmiController : public Controller {
   ControllerContext ctx_;
   LmiControllerConfig cfg_;
   std::unique_ptr<LmiOnlineProblem> problem_;
+  std::unique_ptr<LmiOnlineProblem> split_problem_;  // Eq30Form::kSplit (lmi-fcv, common, eq30_split)
   scv::sdp::IpmSolver solver_;
   std::deque<Eigen::Vector4d> hist_;  // front = e(k)
   long steps_seen_ = 0;
