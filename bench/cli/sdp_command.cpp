@@ -157,7 +157,12 @@ int runExport(const std::vector<std::string>& args) {
   comment << "supercav-bench online SDP: scenario " << s.name << " (" << s.file << "), control step " << *step
           << ", t = " << rec.t << " s\n"
           << "controller " << lmi->name() << ", horizon " << lmi->problem().horizon() << ", delay "
-          << lmi->problem().delay() << ", " << lmi->problem().numLmis() << " LMIs\n"
+          << lmi->problem().delay() << ", " << lmi->lastSdp()->numBlocks() << " LMIs"
+          << (lmi->lastSdp()->numBlocks() > lmi->problem().numLmis()
+                  ? " (the paper's " + std::to_string(lmi->problem().numLmis()) +
+                        " and the min-norm tie-break block, docs/controller.md choice 16)"
+                  : std::string())
+          << "\n"
           << "bench solver at this step: " << scv::sdp::toString(lmi->lastResult().status) << ", objective "
           << jsonNumber(lmi->lastResult().primal_objective) << "\n"
           << "convention: min c'x s.t. sum_i F_i x_i - F_0 >= 0";

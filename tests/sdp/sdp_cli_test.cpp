@@ -70,6 +70,23 @@ TEST(SdpCli, ExportWritesTheOnlineSdpOfAStep) {
   EXPECT_EQ(p.numVariables(), 33);
   const CliRun s = run("sdp solve " + f + " --tolerance 1e-7");
   EXPECT_EQ(s.code, 0) << s.out;
+  // the header's LMI count is the file's block count: 12 for lmi-fcv, the paper's 5 plus the
+  // tie-break block for lmi-ordinary (docs/controller.md choice 16)
+  auto header = [](const std::string& path) {
+    std::ifstream in(path);
+    std::string all, line;
+    while (std::getline(in, line) && !line.empty() && line[0] == '"') all += line + "\n";
+    return all;
+  };
+  EXPECT_NE(header(f).find(", 12 LMIs\n"), std::string::npos) << header(f);
+  const std::string g = tmpPath("cli_step2_ordinary.dat-s");
+  ASSERT_EQ(run("sdp export " + std::string(SCV_CONFIG_DIR) + "/scenarios/step.yaml --step 2 --out " + g +
+                " --set mpc.controller=lmi-ordinary --set mpc.lmi.time_budget_ms=0")
+                .code,
+            0);
+  EXPECT_EQ(scv::sdp::readSdpaFile(g).numBlocks(), 6);
+  EXPECT_NE(header(g).find(", 6 LMIs (the paper's 5 and the min-norm tie-break block"), std::string::npos)
+      << header(g);
   // baseline solves no SDP; a step beyond the run is bad input
   EXPECT_EQ(run("sdp export " + std::string(SCV_CONFIG_DIR) + "/scenarios/step.yaml --step 2 --out " + f).code, 2);
   EXPECT_EQ(run("sdp export " + std::string(SCV_CONFIG_DIR) + "/scenarios/step.yaml --step 100000 --out " + f +
