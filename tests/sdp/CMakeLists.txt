@@ -37,3 +37,11 @@ if("cli" IN_LIST SCV_COMPONENTS AND "hil" IN_LIST SCV_COMPONENTS AND "control" I
   target_include_directories(sdp_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(sdp_cli_tests scvbench)
 endif()
+
+# IpmSolver's prepared-structure cache: bitwise the fresh solve (random SDPs, the online problem).
+if("model" IN_LIST SCV_COMPONENTS AND "control" IN_LIST SCV_COMPONENTS)
+  scv_add_gtest(sdp_ipm_cache_tests SOURCES ipm_cache_test.cpp
+    LIBS scv_control scv_model scv_common scv_sdp)
+  target_include_directories(sdp_ipm_cache_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(sdp_ipm_cache_tests PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
+endif()

@@ -1,12 +1,14 @@
 #include "scv/sdp/ipm_solver.hpp"
 
 #include "scv/sdp/arrow_compression.hpp"
+#include "scv/sdp/ipm_validation.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -51,15 +53,16 @@ struct Prepared {
   int m = 0;
   int ntot = 0;
   std::vector<Block> blocks;
+  std::vector<double> normFi;  // Frobenius norms of the F_i (the cold start's scaling)
+  // The constant data, loaded per solve (setConstant).
   VectorXd c;
   double normF0 = 0.0, normC = 0.0;
 };
 
-Prepared prepare(const SdpProblem& p) {
-  p.validate();
+// The structure that depends on the F_i (i >= 1) and the block sizes only. p is validated.
+Prepared preparePattern(const SdpProblem& p) {
   Prepared P;
   P.m = p.numVariables();
-  P.c = p.c;
   P.ntot = p.totalDim();
   const int nb = p.numBlocks();
   P.blocks.resize(nb);
@@ -67,17 +70,13 @@ Prepared prepare(const SdpProblem& p) {
     P.blocks[b].n = p.blockDim(b);
     P.blocks[b].F0 = MatrixXd::Zero(P.blocks[b].n, P.blocks[b].n);
   }
-  for (const SdpEntry& e : p.F[0]) {
-    P.blocks[e.block].F0(e.row, e.col) = e.value;
-    P.blocks[e.block].F0(e.col, e.row) = e.value;
-  }
   std::vector<std::vector<Ent>> per_block(nb);
   for (int i = 1; i <= P.m; ++i) {
     for (auto& v : per_block) v.clear();
     for (const SdpEntry& e : p.F[i]) per_block[e.block].push_back({e.row, e.col, e.value});
     for (int b = 0; b < nb; ++b) {
       if (per_block[b].empty()) continue;
-      VarBlock vb{i - 1, per_block[b], {}};
+      VarBlock vb{i - 1, per_block[b], {}, {}, {}};
       for (const Ent& e : vb.ents) {
         vb.rows.push_back(e.r);
         vb.rows.push_back(e.c);
@@ -91,11 +90,26 @@ Prepared prepare(const SdpProblem& p) {
       P.blocks[b].vars.push_back(std::move(vb));
     }
   }
+  P.normFi.assign(P.m, 0.0);
+  for (const Block& B : P.blocks)
+    for (const VarBlock& vb : B.vars)
+      for (const Ent& e : vb.ents) P.normFi[vb.var] += (e.r == e.c ? 1.0 : 2.0) * e.v * e.v;
+  for (double& v : P.normFi) v = std::sqrt(v);
+  return P;
+}
+
+// F_0 and c of p (validated, with P's pattern) into P.
+void setConstant(Prepared& P, const SdpProblem& p) {
+  for (Block& B : P.blocks) B.F0.setZero();
+  for (const SdpEntry& e : p.F[0]) {
+    P.blocks[e.block].F0(e.row, e.col) = e.value;
+    P.blocks[e.block].F0(e.col, e.row) = e.value;
+  }
+  P.c = p.c;
   double f0 = 0.0;
   for (const Block& b : P.blocks) f0 += b.F0.squaredNorm();
   P.normF0 = std::sqrt(f0);
   P.normC = P.c.norm();
-  return P;
 }
 
 // F . S for the upper-triangle entries of F and a (not necessarily symmetric) S.
@@ -187,10 +201,8 @@ double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& X, const MatrixX
 
 inline void symmetrize(MatrixXd& M) { M = 0.5 * (M + M.transpose()).eval(); }
 
-SolverResult solveDirect(const SdpProblem& problem, const WarmStart* warm, const SolverOptions& o,
-                         Clock::time_point t0) {
+SolverResult solveDirect(const Prepared& P, const WarmStart* warm, const SolverOptions& o, Clock::time_point t0) {
   auto elapsedMs = [&]() { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
-  const Prepared P = prepare(problem);
   const int m = P.m;
   const int nb = static_cast<int>(P.blocks.size());
 
@@ -200,16 +212,9 @@ SolverResult solveDirect(const SdpProblem& problem, const WarmStart* warm, const
 
   // Cold start as CSDP (initsoln): Y = 10 alpha I, Z = 10 beta I, x = 0, scaled by the data norms.
   double alpha = 0.0, maxFi = 0.0;
-  {
-    std::vector<double> normFi(m, 0.0);
-    for (const Block& B : P.blocks)
-      for (const VarBlock& vb : B.vars)
-        for (const Ent& e : vb.ents) normFi[vb.var] += (e.r == e.c ? 1.0 : 2.0) * e.v * e.v;
-    for (int i = 0; i < m; ++i) {
-      normFi[i] = std::sqrt(normFi[i]);
-      maxFi = std::max(maxFi, normFi[i]);
-      alpha = std::max(alpha, (1.0 + std::fabs(P.c[i])) / (1.0 + normFi[i]));
-    }
+  for (int i = 0; i < m; ++i) {
+    maxFi = std::max(maxFi, P.normFi[i]);
+    alpha = std::max(alpha, (1.0 + std::fabs(P.c[i])) / (1.0 + P.normFi[i]));
   }
   const double n_total = static_cast<double>(P.ntot);
   alpha *= n_total;
@@ -455,18 +460,79 @@ SolverResult solveDirect(const SdpProblem& problem, const WarmStart* warm, const
 
 }  // namespace
 
+struct IpmSolver::Cache {
+  bool valid = false;
+  bool compress = false;                    // options().compress_arrows when it was prepared
+  std::vector<int> block_sizes;             // the input's pattern: block sizes and F_1..F_m
+  std::vector<std::vector<SdpEntry>> F;     // (F[0] is not kept)
+  ArrowCompression arrow;                   // compress: the presolve of the input
+  Prepared prepared;                        // of the problem solveDirect sees
+  int preparations = 0;
+
+  // Same block sizes and F_i (i >= 1), entry by entry, values bitwise.
+  bool samePattern(const SdpProblem& p) const {
+    if (p.block_sizes != block_sizes || p.F.size() != F.size()) return false;
+    for (size_t i = 1; i < F.size(); ++i) {
+      const std::vector<SdpEntry>& a = p.F[i];
+      const std::vector<SdpEntry>& b = F[i];
+      if (a.size() != b.size()) return false;
+      for (size_t k = 0; k < a.size(); ++k)
+        if (a[k].block != b[k].block || a[k].row != b[k].row || a[k].col != b[k].col ||
+            std::memcmp(&a[k].value, &b[k].value, sizeof(double)) != 0)
+          return false;
+    }
+    return true;
+  }
+};
+
+IpmSolver::IpmSolver(SolverOptions options) : options_(options) {}
+IpmSolver::~IpmSolver() = default;
+IpmSolver::IpmSolver(const IpmSolver& other) : options_(other.options_) {}
+IpmSolver& IpmSolver::operator=(const IpmSolver& other) {
+  options_ = other.options_;
+  cache_.reset();
+  return *this;
+}
+IpmSolver::IpmSolver(IpmSolver&&) noexcept = default;
+IpmSolver& IpmSolver::operator=(IpmSolver&&) noexcept = default;
+int IpmSolver::preparations() const { return cache_ ? cache_->preparations : 0; }
+
 SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) const {
   const auto t0 = Clock::now();
-  if (!options_.compress_arrows) return solveDirect(problem, warm, options_, t0);
-  problem.validate();
-  const ArrowCompression ac = ArrowCompression::build(problem);
-  if (ac.blocks.empty()) return solveDirect(problem, warm, options_, t0);
+  if (!cache_) cache_ = std::make_unique<Cache>();
+  Cache& C = *cache_;
+  const bool compress = options_.compress_arrows;
+  bool same = C.valid && C.compress == compress && C.samePattern(problem);
+  if (same) {
+    // The F_i were validated with the cached pattern: what validate() would check is F_0 and c.
+    detail::validateShape(problem);
+    detail::validateMatrix(problem, 0);
+  } else {
+    problem.validate();
+  }
+  // F_0 can change which arrow blocks are compressed (or whether their w has a constant).
+  if (same && compress && !C.arrow.updateConstant(problem)) same = false;
+  if (!same) {
+    C.valid = false;
+    if (compress) C.arrow = ArrowCompression::build(problem);
+    C.prepared = preparePattern(compress ? C.arrow.reduced : problem);
+    C.block_sizes = problem.block_sizes;
+    C.F.assign(problem.F.size(), {});
+    for (size_t i = 1; i < problem.F.size(); ++i) C.F[i] = problem.F[i];
+    C.compress = compress;
+    C.valid = true;
+    ++C.preparations;
+  }
+  const bool reduced = compress && !C.arrow.blocks.empty();
+  setConstant(C.prepared, reduced ? C.arrow.reduced : problem);
+  if (!reduced) return solveDirect(C.prepared, warm, options_, t0);
+  const ArrowCompression& ac = C.arrow;
   WarmStart reduced_warm;
   if (warm) {
     reduced_warm = *warm;
     ac.reduce(reduced_warm.Z, reduced_warm.Y);
   }
-  SolverResult res = solveDirect(ac.reduced, warm ? &reduced_warm : nullptr, options_, t0);
+  SolverResult res = solveDirect(C.prepared, warm ? &reduced_warm : nullptr, options_, t0);
   // Back to the original blocks: the final Y exactly (T Y' T', same objective). The checkpoint
   // stays in the reduced blocks: the next, nearby problem (the controller's next step) has the
   // same reduced block sizes, its basis has the same leading columns (the variables'

@@ -1,5 +1,7 @@
 #include "scv/sdp/sdp_problem.hpp"
 
+#include "scv/sdp/ipm_validation.hpp"
+
 #include <cmath>
 #include <set>
 #include <stdexcept>
@@ -13,31 +15,44 @@ int SdpProblem::totalDim() const {
   return n;
 }
 
-void SdpProblem::validate() const {
-  const int m = numVariables();
-  if (static_cast<int>(F.size()) != m + 1)
-    throw std::invalid_argument("SDP: " + std::to_string(F.size()) + " matrices for " +
+namespace detail {
+
+void validateShape(const SdpProblem& p) {
+  const int m = p.numVariables();
+  if (static_cast<int>(p.F.size()) != m + 1)
+    throw std::invalid_argument("SDP: " + std::to_string(p.F.size()) + " matrices for " +
                                 std::to_string(m) + " variables (need m + 1)");
-  for (int b = 0; b < numBlocks(); ++b)
-    if (block_sizes[b] == 0) throw std::invalid_argument("SDP: block " + std::to_string(b + 1) + " has size 0");
+  for (int b = 0; b < p.numBlocks(); ++b)
+    if (p.block_sizes[b] == 0) throw std::invalid_argument("SDP: block " + std::to_string(b + 1) + " has size 0");
   for (int i = 0; i < m; ++i)
-    if (!std::isfinite(c[i])) throw std::invalid_argument("SDP: c[" + std::to_string(i + 1) + "] is not finite");
-  for (int k = 0; k <= m; ++k) {
-    std::set<std::tuple<int, int, int>> seen;
-    for (const SdpEntry& e : F[k]) {
-      const std::string where = "SDP: F" + std::to_string(k) + " block " + std::to_string(e.block + 1) +
-                                " entry (" + std::to_string(e.row + 1) + "," + std::to_string(e.col + 1) + ")";
-      if (e.block < 0 || e.block >= numBlocks()) throw std::invalid_argument(where + ": no such block");
-      const int n = blockDim(e.block);
-      if (e.row < 0 || e.col < 0 || e.row >= n || e.col >= n)
-        throw std::invalid_argument(where + ": outside the block of size " + std::to_string(n));
-      if (e.row > e.col) throw std::invalid_argument(where + ": below the diagonal");
-      if (block_sizes[e.block] < 0 && e.row != e.col)
-        throw std::invalid_argument(where + ": off the diagonal of a diagonal block");
-      if (!std::isfinite(e.value)) throw std::invalid_argument(where + ": value is not finite");
-      if (!seen.insert({e.block, e.row, e.col}).second) throw std::invalid_argument(where + ": duplicated");
-    }
+    if (!std::isfinite(p.c[i])) throw std::invalid_argument("SDP: c[" + std::to_string(i + 1) + "] is not finite");
+}
+
+void validateMatrix(const SdpProblem& p, int k) {
+  std::set<std::tuple<int, int, int>> seen;
+  for (const SdpEntry& e : p.F[k]) {
+    // the message is only built for a bad entry (this runs on every entry of every solve's F_0)
+    auto where = [&]() {
+      return "SDP: F" + std::to_string(k) + " block " + std::to_string(e.block + 1) + " entry (" +
+             std::to_string(e.row + 1) + "," + std::to_string(e.col + 1) + ")";
+    };
+    if (e.block < 0 || e.block >= p.numBlocks()) throw std::invalid_argument(where() + ": no such block");
+    const int n = p.blockDim(e.block);
+    if (e.row < 0 || e.col < 0 || e.row >= n || e.col >= n)
+      throw std::invalid_argument(where() + ": outside the block of size " + std::to_string(n));
+    if (e.row > e.col) throw std::invalid_argument(where() + ": below the diagonal");
+    if (p.block_sizes[e.block] < 0 && e.row != e.col)
+      throw std::invalid_argument(where() + ": off the diagonal of a diagonal block");
+    if (!std::isfinite(e.value)) throw std::invalid_argument(where() + ": value is not finite");
+    if (!seen.insert({e.block, e.row, e.col}).second) throw std::invalid_argument(where() + ": duplicated");
   }
+}
+
+}  // namespace detail
+
+void SdpProblem::validate() const {
+  detail::validateShape(*this);
+  for (int k = 0; k <= numVariables(); ++k) detail::validateMatrix(*this, k);
 }
 
 std::vector<Eigen::MatrixXd> SdpProblem::matrix(int i) const {

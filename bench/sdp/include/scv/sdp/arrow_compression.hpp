@@ -23,12 +23,31 @@ struct ArrowCompression {
     int block = 0;       // block index (the same in both problems: blocks are only made smaller)
     int original_n = 0;  // n
     Eigen::MatrixXd T;   // n x (k + 1), orthonormal columns, T(0, 0) = 1
+    // The variables' part of the basis: the Householder QR of their columns of W (n-1 x k_var).
+    // Q's first k_var columns are its Q (they depend on the F_i only); the constant's column,
+    // if w has one (has_constant), is the last: the next Householder step applied to the constant
+    // (updateConstant recomputes only that column).
+    Eigen::HouseholderQR<Eigen::MatrixXd> variables_qr;
+    int k_var = 0;
+    bool has_constant = false;
   };
   SdpProblem reduced;               // the problem with the compressed blocks
   std::vector<Compressed> blocks;   // empty: nothing to compress (reduced == the input)
 
   // Detects the blocks and builds the reduced problem. Blocks are compressed only when k + 1 < n.
+  // In a compressed block the variables' reduced coefficients Q' w_i have no entry on the
+  // constant's column: w_i lies in the span of the variables' columns, to which it is orthogonal.
   static ArrowCompression build(const SdpProblem& p);
+  // For p with the F_i (i >= 1) and block sizes of the problem this was built from (the caller
+  // checks that): recomputes T's constant column and reduced.F[0] from p's F_0 (reduced.c too),
+  // exactly as build(p) would (same code), and returns true; returns false and changes nothing
+  // if p's F_0 changes which blocks are compressed or whether w has a constant (then use build).
+  bool updateConstant(const SdpProblem& p);
+
+  // Per block of the input: the number of variables with a nonzero coefficient on row 0's tail
+  // if every F_i (i >= 1) lies on row 0 of the block, else -1 (never compressed). With F_0's
+  // pattern this decides which blocks are compressed (updateConstant uses it).
+  std::vector<int> row0_variables;
 
   // Original-space Z and Y from the reduced problem's (other blocks copied). complement_y: the
   // value put on Y's complement I - T T' (0: Y = T Y' T', an exact dual of the same objective;

@@ -7,6 +7,7 @@
 // is formed block by block from the sparse F_i (only the rows an F_i touches enter the products),
 // and factorised densely (m is small).
 #include <Eigen/Dense>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -85,15 +86,31 @@ struct SolverResult {
   WarmStart checkpoint;
 };
 
+// The solver keeps the prepared structure of its last problem (the F_i, i >= 1: index lists,
+// the arrow presolve's bases, workspaces): a problem with exactly the same block sizes and F_i
+// (entries compared one by one, values bitwise) re-uses it and only validates and loads F_0 and c,
+// which is what the controller's steps are. The result is exactly (bitwise) that of a fresh
+// solver. A copy starts without the cache. solve() is const but updates the cache: one IpmSolver
+// must not solve in two threads at once (give each thread its own).
 class IpmSolver {
  public:
-  explicit IpmSolver(SolverOptions options = {}) : options_(options) {}
+  explicit IpmSolver(SolverOptions options = {});
+  ~IpmSolver();
+  IpmSolver(const IpmSolver& other);
+  IpmSolver& operator=(const IpmSolver& other);
+  IpmSolver(IpmSolver&&) noexcept;
+  IpmSolver& operator=(IpmSolver&&) noexcept;
+
   SolverOptions& options() { return options_; }
   // Throws std::invalid_argument if the problem does not validate.
   SolverResult solve(const SdpProblem& problem, const WarmStart* warm = nullptr) const;
+  // How many solves prepared their problem's structure afresh (the others re-used the cache).
+  int preparations() const;
 
  private:
+  struct Cache;
   SolverOptions options_;
+  mutable std::unique_ptr<Cache> cache_;
 };
 
 }  // namespace scv::sdp
