@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "../common/realtime_loop.hpp"
 #include "scv/dds/periodic_timer.hpp"
 #include "scv/faults/hil_adapters.hpp"
 #ifdef SCV_WITH_CAN
@@ -186,24 +187,16 @@ int ActuatorGatewayService::runLockstep() {
 }
 
 int ActuatorGatewayService::runRealtime() {
-  auto start = node_.waitStart();
-  if (!start || start->phase() == static_cast<int>(ClockPhase::kStop)) return 0;
-  PeriodicTimer timer =
-      realtimeTimer(tick_period_s_, start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kGateway);
-  node_.setState(ServiceState::kRunning);
-  while (!shutdownRequested() && !node_.stopReceived()) {
-    const uint64_t misses_before = timer.deadlineMisses();
-    const long k = timer.waitNext();
-    if (k >= ticks_) break;
-    node_.logPeriod(k, timer.wakeLatencyNs(), timer.lastIntervalNs(), timer.deadlineMisses() > misses_before);
+  RealtimeLoop loop(node_, tick_period_s_, tick_period_s_, RealtimePhase::kGateway);
+  if (!loop.waitStart()) return 0;
+  for (long k; loop.next(ticks_, k);) {
+    loop.logWake(k);
     crash_.atTick(k);
     const double t = tickTime(k, tick_period_s_);
     tick(k, t, command_sub_->takeAll());
-    node_.setProgress(steps_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, t);
+    node_.setProgress(steps_, loop.timer().deadlineMisses(), loop.lastIntervalS(), t);
   }
-  node_.setProgress(steps_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(ticks_, tick_period_s_));
-  node_.setState(ServiceState::kStopping);
-  node_.waitStop();
+  loop.finish(steps_, loop.timer().deadlineMisses(), tickTime(ticks_, tick_period_s_));
   return 0;
 }
 

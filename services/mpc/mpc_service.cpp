@@ -3,6 +3,7 @@
 #include <cmath>
 #include <thread>
 
+#include "../common/realtime_loop.hpp"
 #include "scv/dds/periodic_timer.hpp"
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/sensor_emulator.hpp"
@@ -143,16 +144,11 @@ int MpcService::runLockstep() {
 }
 
 int MpcService::runRealtime() {
-  auto start = node_.waitStart();
-  if (!start || start->phase() == static_cast<int>(ClockPhase::kStop)) return 0;
-  PeriodicTimer timer =
-      realtimeTimer(control_period_s_, start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kMpc);
-  node_.setState(ServiceState::kRunning);
+  RealtimeLoop loop(node_, control_period_s_, tick_period_s_, RealtimePhase::kMpc);
+  if (!loop.waitStart()) return 0;
   const long steps = (ticks_ + decimation_ - 1) / decimation_;
   std::optional<SensorSample> last;
-  while (!shutdownRequested() && !node_.stopReceived()) {
-    const long j = timer.waitNext();
-    if (j >= steps) break;
+  for (long j; loop.next(steps, j);) {
     crash_.atTick(j * decimation_);
     const double t = j * control_period_s_;
     takeSamples(sensor_sub_->takeAll(), j * decimation_, t);
@@ -162,7 +158,8 @@ int MpcService::runRealtime() {
     const bool computed = last.has_value();  // nothing to control on before the first sample
     // a period without a new sample counts towards the validator's hold time
     if (computed) control(j * decimation_, t, j, fresh ? &*fresh : nullptr);
-    const bool missed = monotonicNowNs() > timer.startOf(j + 1);
+    // the mpc's deadline is the end of its own computation, not its wake-up
+    const bool missed = monotonicNowNs() > loop.timer().startOf(j + 1);
     if (missed) ++deadline_misses_;
     // period overrun detector: reported when a run of overrunning steps begins
     if (missed && !overran_) {
@@ -175,12 +172,10 @@ int MpcService::runRealtime() {
     }
     overran_ = missed;
     publish(j * decimation_, t, computed, missed);
-    node_.logPeriod(j, timer.wakeLatencyNs(), timer.lastIntervalNs(), missed);
-    node_.setProgress(steps_, deadline_misses_, timer.lastIntervalNs() * 1e-9, t);
+    loop.logPeriod(j, missed);
+    node_.setProgress(steps_, deadline_misses_, loop.lastIntervalS(), t);
   }
-  node_.setProgress(steps_, deadline_misses_, timer.lastIntervalNs() * 1e-9, steps * control_period_s_);
-  node_.setState(ServiceState::kStopping);
-  node_.waitStop();
+  loop.finish(steps_, deadline_misses_, steps * control_period_s_);
   return 0;
 }
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "../common/realtime_loop.hpp"
 #include "scv/dds/periodic_timer.hpp"
 #include "scv/faults/hil_adapters.hpp"
 
@@ -96,17 +97,11 @@ int PlantService::runLockstep() {
 }
 
 int PlantService::runRealtime() {
-  auto start = node_.waitStart();
-  if (!start || start->phase() == static_cast<int>(ClockPhase::kStop)) return 0;
-  PeriodicTimer timer =
-      realtimeTimer(tick_period_s_, start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kPlant);
-  node_.setState(ServiceState::kRunning);
+  RealtimeLoop loop(node_, tick_period_s_, tick_period_s_, RealtimePhase::kPlant);
+  if (!loop.waitStart()) return 0;
   long plant_tick = 0;  // the plant's state is that of t = plant_tick * T
-  while (!shutdownRequested() && !node_.stopReceived()) {
-    const uint64_t misses_before = timer.deadlineMisses();
-    const long k = timer.waitNext();
-    if (k >= ticks_) break;
-    node_.logPeriod(k, timer.wakeLatencyNs(), timer.lastIntervalNs(), timer.deadlineMisses() > misses_before);
+  for (long k; loop.next(ticks_, k);) {
+    loop.logWake(k);
     crash_.atTick(k);
     // The tick that just elapsed is integrated with the newest actuator state, the one the gateway
     // computed during that tick from the truth published at its start (RealtimePhase); periods lost
@@ -118,12 +113,10 @@ int PlantService::runRealtime() {
     }
     publishTruth(k, tickTime(k, tick_period_s_));
     ++ticks_done_;
-    node_.setProgress(ticks_done_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(k, tick_period_s_));
+    node_.setProgress(ticks_done_, loop.timer().deadlineMisses(), loop.lastIntervalS(), tickTime(k, tick_period_s_));
   }
-  deadline_misses_ = timer.deadlineMisses();
-  node_.setProgress(ticks_done_, deadline_misses_, timer.lastIntervalNs() * 1e-9, tickTime(ticks_done_, tick_period_s_));
-  node_.setState(ServiceState::kStopping);
-  node_.waitStop();
+  deadline_misses_ = loop.timer().deadlineMisses();
+  loop.finish(ticks_done_, deadline_misses_, tickTime(ticks_done_, tick_period_s_));
   return 0;
 }
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "../common/realtime_loop.hpp"
 #include "scv/dds/periodic_timer.hpp"
 #include "scv/faults/hil_adapters.hpp"
 
@@ -69,23 +70,15 @@ int SensorEmulatorService::runLockstep() {
 }
 
 int SensorEmulatorService::runRealtime() {
-  auto start = node_.waitStart();
-  if (!start || start->phase() == static_cast<int>(ClockPhase::kStop)) return 0;
-  PeriodicTimer timer =
-      realtimeTimer(tick_period_s_, start->epoch_monotonic_ns(), tick_period_s_, RealtimePhase::kSensor);
-  node_.setState(ServiceState::kRunning);
-  while (!shutdownRequested() && !node_.stopReceived()) {
-    const uint64_t misses_before = timer.deadlineMisses();
-    const long k = timer.waitNext();
-    if (k >= ticks_) break;
-    node_.logPeriod(k, timer.wakeLatencyNs(), timer.lastIntervalNs(), timer.deadlineMisses() > misses_before);
+  RealtimeLoop loop(node_, tick_period_s_, tick_period_s_, RealtimePhase::kSensor);
+  if (!loop.waitStart()) return 0;
+  for (long k; loop.next(ticks_, k);) {
+    loop.logWake(k);
     crash_.atTick(k);
     onTick(k, tickTime(k, tick_period_s_), truth_sub_->takeAll());
-    node_.setProgress(samples_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(k, tick_period_s_));
+    node_.setProgress(samples_, loop.timer().deadlineMisses(), loop.lastIntervalS(), tickTime(k, tick_period_s_));
   }
-  node_.setProgress(samples_, timer.deadlineMisses(), timer.lastIntervalNs() * 1e-9, tickTime(ticks_, tick_period_s_));
-  node_.setState(ServiceState::kStopping);
-  node_.waitStop();
+  loop.finish(samples_, loop.timer().deadlineMisses(), tickTime(ticks_, tick_period_s_));
   return 0;
 }
 
