@@ -74,14 +74,12 @@ class Recorder {
     truth_ = record<PlantTruth>([this](const PlantTruth& s) {
       std::lock_guard lk(m_);
       truths_.push_back(s);
-      gate("truth").onSample();
-      if (s.header().mark_tick() >= 0) onMark("truth", s.header().mark_tick(), s.header().mark_published());
+      onDataSample("truth", s.header());
     });
     sensor_ = record<SensorSample>([this](const SensorSample& s) {
       arrival(rx_sensor_, s.header().tick());
       std::lock_guard lk(m_);
-      gate("sensor").onSample();
-      if (s.header().mark_tick() >= 0) onMark("sensor", s.header().mark_tick(), s.header().mark_published());
+      onDataSample("sensor", s.header());
     });
     command_ = record<ControlCommand>([this](const ControlCommand& c) {
       if (c.computed()) {
@@ -92,14 +90,12 @@ class Recorder {
       arrival(rx_command_, c.header().tick());
       std::lock_guard lk(m_);
       commands_.push_back(c);
-      gate("command").onSample();
-      if (c.header().mark_tick() >= 0) onMark("command", c.header().mark_tick(), c.header().mark_published());
+      onDataSample("command", c.header());
     });
     actuator_ = record<ActuatorState>([this](const ActuatorState& a) {
       arrival(rx_actuator_, a.header().tick());
       std::lock_guard lk(m_);
-      gate("actuator").onSample();
-      if (a.header().mark_tick() >= 0) onMark("actuator", a.header().mark_tick(), a.header().mark_published());
+      onDataSample("actuator", a.header());
     });
     // Lockstep: the writers' marks tell how many samples of each data topic a tick brought (one
     // DDS topic per data topic, all recorded to topic_mark.csv).
@@ -252,6 +248,13 @@ class Recorder {
     v[tick] = now;
   }
   TopicTickGate& gate(const std::string& topic) { return gates_.at(topic); }  // under m_
+  // A data sample of `topic` arrived: it counts towards its tick, and the tick's last sample carries
+  // the writer's mark (mark_tick >= 0); under m_.
+  template <class Header>
+  void onDataSample(const std::string& topic, const Header& h) {
+    gate(topic).onSample();
+    if (h.mark_tick() >= 0) onMark(topic, h.mark_tick(), h.mark_published());
+  }
   // A writer's mark of tick (on its last sample of the tick, or a TopicMark); under m_.
   void onMark(const std::string& topic, int64_t tick, uint64_t published) {
     if (!gates_.count(topic)) {
