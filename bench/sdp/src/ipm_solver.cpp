@@ -181,27 +181,74 @@ double tridiagonalMinEigenvalue(const Eigen::VectorXd& a, const Eigen::VectorXd&
 // is convex and X > 0, so every point before it is too). Called with the smallest step found so
 // far in the other blocks as `limit`, most blocks cost one Cholesky factorisation (`probe`) and
 // only the binding ones an eigenvalue computation.
+// Per-block workspaces of the iteration, sized once per prepared pattern (Workspace::resize):
+// the loop allocates nothing.
+struct Workspace {
+  std::vector<MatrixXd> AX, Rp, AdX, dZ, dY, S, Zinv, dZa, dYa, P1, T, Zr, G;
+  std::vector<Eigen::LLT<MatrixXd>> lltZ, lltY, probe;
+  std::vector<Eigen::Tridiagonalization<MatrixXd>> tri;
+  MatrixXd H, Hreg;
+  Eigen::LLT<MatrixXd> lltH;
+  VectorXd rd, rhs, dx, fy, r;
+
+  void resize(const Prepared& P) {
+    const size_t nb = P.blocks.size();
+    for (auto* v : {&AX, &Rp, &AdX, &dZ, &dY, &S, &Zinv, &dZa, &dYa, &P1, &T, &Zr, &G}) {
+      v->resize(nb);
+      for (size_t b = 0; b < nb; ++b) (*v)[b].setZero(P.blocks[b].n, P.blocks[b].n);
+    }
+    lltZ.assign(nb, Eigen::LLT<MatrixXd>());
+    lltY.assign(nb, Eigen::LLT<MatrixXd>());
+    probe.assign(nb, Eigen::LLT<MatrixXd>());
+    tri.clear();
+    for (size_t b = 0; b < nb; ++b) tri.emplace_back(P.blocks[b].n);
+    for (size_t b = 0; b < nb; ++b) {
+      lltZ[b].compute(MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n));  // sizes their storage
+      lltY[b].compute(MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n));
+      probe[b].compute(MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n));
+    }
+    H.setZero(P.m, P.m);
+    Hreg.setZero(P.m, P.m);
+    lltH.compute(MatrixXd::Identity(P.m, P.m));
+    for (auto* v : {&rd, &rhs, &dx, &fy, &r}) v->setZero(P.m);
+  }
+};
+
+// M = (M + M') / 2 in place (the same rounding as the expression: each pair summed once).
+inline void symmetrize(MatrixXd& M) {
+  const Eigen::Index n = M.rows();
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (Eigen::Index i = 0; i < j; ++i) M(i, j) = M(j, i) = 0.5 * (M(i, j) + M(j, i));
+}
+
+// Largest alpha <= limit with X + alpha dX >= 0, given the Cholesky factor of X:
+// alpha = -1 / lambda_min(L^-1 dX L^-T), or `limit` if X + limit dX is positive definite (the cone
+// is convex and X > 0, so every point before it is too). Called with the smallest step found so
+// far in the other blocks as `limit`, most blocks cost one Cholesky factorisation (`probe`) and
+// only the binding ones an eigenvalue computation. work: an n x n scratch matrix.
 double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& X, const MatrixXd& dX, double limit,
-               Eigen::LLT<MatrixXd>& probe) {
+               Eigen::LLT<MatrixXd>& probe, Eigen::Tridiagonalization<MatrixXd>& tri, MatrixXd& work) {
   const int n = static_cast<int>(dX.rows());
-  probe.compute(X + limit * dX);
+  work = X + limit * dX;
+  probe.compute(work);
   if (probe.info() == Eigen::Success && (probe.matrixLLT().diagonal().array() > 0.0).all()) return limit;
-  MatrixXd M = llt.matrixL().solve(dX);
-  M = llt.matrixL().solve(M.transpose().eval());
-  M = 0.5 * (M + M.transpose()).eval();
+  work = dX;
+  llt.matrixL().solveInPlace(work);
+  work.transposeInPlace();
+  llt.matrixL().solveInPlace(work);
+  symmetrize(work);
   double lmin;
   if (n == 1) {
-    lmin = M(0, 0);
+    lmin = work(0, 0);
   } else {
-    Eigen::Tridiagonalization<MatrixXd> tri(M);
+    tri.compute(work);
     lmin = tridiagonalMinEigenvalue(tri.diagonal(), tri.subDiagonal(), -1.0 / limit);
   }
   return lmin >= 0.0 ? limit : std::min(limit, -1.0 / lmin);
 }
 
-inline void symmetrize(MatrixXd& M) { M = 0.5 * (M + M.transpose()).eval(); }
-
-SolverResult solveDirect(const Prepared& P, const WarmStart* warm, const SolverOptions& o, Clock::time_point t0) {
+SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm, const SolverOptions& o,
+                         Clock::time_point t0) {
   auto elapsedMs = [&]() { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
   const int m = P.m;
   const int nb = static_cast<int>(P.blocks.size());
@@ -223,7 +270,8 @@ SolverResult solveDirect(const Prepared& P, const WarmStart* warm, const SolverO
     Y[b] = 10.0 * alpha * MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n);
     Z[b] = 10.0 * beta * MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n);
   }
-  std::vector<MatrixXd> AX(nb), Rp(nb), AdX(nb), dZ(nb), dY(nb), S(nb), Zinv(nb), dZa(nb), dYa(nb);
+  std::vector<MatrixXd>&AX = W.AX, &Rp = W.Rp, &AdX = W.AdX, &dZ = W.dZ, &dY = W.dY, &S = W.S, &Zinv = W.Zinv,
+                        &dZa = W.dZa, &dYa = W.dYa;
   if (warm && warm->x.size() == m && warm->x.allFinite()) {
     x = warm->x;
     const bool have_zy = static_cast<int>(warm->Z.size()) == nb && static_cast<int>(warm->Y.size()) == nb;
@@ -243,10 +291,9 @@ SolverResult solveDirect(const Prepared& P, const WarmStart* warm, const SolverO
     }
   }
 
-  MatrixXd H(m, m);
-  VectorXd rd(m), rhs(m), dx(m), fy(m);
-  std::vector<Eigen::LLT<MatrixXd>> lltZ(nb), lltY(nb);
-  MatrixXd T, G, Zr, Tb;
+  MatrixXd& H = W.H;
+  VectorXd &rd = W.rd, &rhs = W.rhs, &dx = W.dx, &fy = W.fy;
+  std::vector<Eigen::LLT<MatrixXd>>&lltZ = W.lltZ, &lltY = W.lltY;
   int stalled = 0;
   SolverResult best;
   double best_gap = std::numeric_limits<double>::infinity();
@@ -259,7 +306,10 @@ SolverResult solveDirect(const Prepared& P, const WarmStart* warm, const SolverO
       lltZ[b].compute(Z[b]);
       lltY[b].compute(Y[b]);
       ok = lltZ[b].info() == Eigen::Success && lltY[b].info() == Eigen::Success;
-      if (ok) Zinv[b] = lltZ[b].solve(MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n));
+      if (ok) {
+        Zinv[b].setIdentity();
+        lltZ[b].solveInPlace(Zinv[b]);
+      }
     }
     if (!ok) {
       res.status = SolverStatus::kNumericalError;
@@ -340,14 +390,16 @@ SolverResult solveDirect(const Prepared& P, const WarmStart* warm, const SolverO
       for (size_t a = 0; a < B.vars.size(); ++a) {
         const VarBlock& va = B.vars[a];
         const int nr = static_cast<int>(va.rows.size());
-        T.setZero(nr, n);
+        auto T = W.T[b].topRows(nr);
+        T.setZero();
         for (size_t q = 0; q < va.ents.size(); ++q) {
           const Ent& e = va.ents[q];
           T.row(va.pos_r[q]) += e.v * Y[b].row(e.c);
           if (e.r != e.c) T.row(va.pos_c[q]) += e.v * Y[b].row(e.r);
         }
-        Zr.resize(n, nr);
+        auto Zr = W.Zr[b].leftCols(nr);
         for (int k = 0; k < nr; ++k) Zr.col(k) = Zinv[b].col(va.rows[k]);
+        MatrixXd& G = W.G[b];
         G.noalias() = Zr.lazyProduct(T);  // one small product instead of nr outer products
         for (size_t c2 = a; c2 < B.vars.size(); ++c2) {
           const VarBlock& vc = B.vars[c2];
@@ -361,11 +413,15 @@ SolverResult solveDirect(const Prepared& P, const WarmStart* warm, const SolverO
         const double s = H(i, j) + H(j, i);
         H(i, j) = H(j, i) = s;
       }
-    Eigen::LLT<MatrixXd> lltH(H);
+    Eigen::LLT<MatrixXd>& lltH = W.lltH;
+    lltH.compute(H);
     // Linearly dependent F_i make H singular: regularise its diagonal, increasingly, before giving up.
     const double hdiag = H.diagonal().cwiseAbs().maxCoeff();
-    for (double reg = 1e-14; lltH.info() != Eigen::Success && reg <= 1e-6; reg *= 100.0)
-      lltH.compute(H + MatrixXd(MatrixXd::Identity(m, m) * (reg * hdiag)));
+    for (double reg = 1e-14; lltH.info() != Eigen::Success && reg <= 1e-6; reg *= 100.0) {
+      W.Hreg = H;
+      W.Hreg.diagonal().array() += reg * hdiag;
+      lltH.compute(W.Hreg);
+    }
     if (lltH.info() != Eigen::Success) {
       res.status = SolverStatus::kNumericalError;
       break;
@@ -374,30 +430,42 @@ SolverResult solveDirect(const Prepared& P, const WarmStart* warm, const SolverO
     auto solveDirection = [&](std::vector<MatrixXd>& Sm) {
       applyAdjoint(P, Sm, rhs);
       rhs -= rd;
-      dx = lltH.solve(rhs);
+      dx = rhs;
+      lltH.solveInPlace(dx);
       // Two steps of iterative refinement: H is ill-conditioned near the optimum and the dual
       // residual F(Y) - c inherits the solve's error.
-      for (int ref = 0; ref < 2; ++ref) dx += lltH.solve(rhs - H * dx);
+      for (int ref = 0; ref < 2; ++ref) {
+        W.r = rhs;
+        W.r.noalias() -= H * dx;
+        lltH.solveInPlace(W.r);
+        dx += W.r;
+      }
       applyOperator(P, dx, AdX);
       for (int b = 0; b < nb; ++b) {
         dZ[b] = AdX[b] + Rp[b];
-        dY[b] = Sm[b] - lltZ[b].solve(AdX[b] * Y[b]);
+        // dY = Sm - Z^-1 AdX Y. Z^-1 products are Cholesky solves, not products with the explicit
+        // inverse: that is as fast at these sizes but less accurate on the ill-conditioned Z near
+        // the optimum (measured: the loop's iterations p99 35-40 instead of 18-24; docs/performance.md).
+        W.P1[b].noalias() = AdX[b] * Y[b];
+        lltZ[b].solveInPlace(W.P1[b]);
+        dY[b] = Sm[b] - W.P1[b];
         symmetrize(dY[b]);
       }
     };
     const double max_needed = 1.0 / o.step_fraction;
-    Eigen::LLT<MatrixXd> probe;
     // Step lengths >= max_needed are all capped alike: they are reported as max_needed.
     auto stepLengths = [&](double& ap, double& ad) {
       ap = ad = max_needed;
       for (int b = 0; b < nb; ++b) {
-        ap = maxStep(lltZ[b], Z[b], dZ[b], ap, probe);
-        ad = maxStep(lltY[b], Y[b], dY[b], ad, probe);
+        ap = maxStep(lltZ[b], Z[b], dZ[b], ap, W.probe[b], W.tri[b], W.P1[b]);
+        ad = maxStep(lltY[b], Y[b], dY[b], ad, W.probe[b], W.tri[b], W.P1[b]);
       }
     };
     // Predictor (affine scaling, sigma = 0).
     for (int b = 0; b < nb; ++b) {
-      S[b] = -Y[b] - lltZ[b].solve(Rp[b] * Y[b]);
+      W.P1[b].noalias() = Rp[b] * Y[b];
+      lltZ[b].solveInPlace(W.P1[b]);
+      S[b] = -Y[b] - W.P1[b];
       symmetrize(S[b]);
     }
     solveDirection(S);
@@ -410,9 +478,15 @@ SolverResult solveDirect(const Prepared& P, const WarmStart* warm, const SolverO
     const double sigma = std::clamp(std::pow(std::max(zy_aff, 0.0) / zy, 3.0), 0.0, 1.0);
     // Corrector with the second-order term.
     for (int b = 0; b < nb; ++b) {
-      dZa[b] = dZ[b];
-      dYa[b] = dY[b];
-      S[b] = sigma * mu * Zinv[b] - Y[b] - lltZ[b].solve(dZa[b] * dYa[b] + Rp[b] * Y[b]);
+      dZa[b].swap(dZ[b]);  // the predictor's direction; dZ, dY are overwritten by the corrector
+      dYa[b].swap(dY[b]);
+      // One solve of the sum, not Z^-1 Rp Y from the predictor plus a second solve: the same
+      // in exact arithmetic, but the rounding differs and lmi-ordinary's tie-broken law at the
+      // 1e-7 stop moved by 2.5e-3 relative with it (LmiTieBreak.LawIsIndependentOfTheSolverPath).
+      W.P1[b].noalias() = dZa[b] * dYa[b];
+      W.P1[b].noalias() += Rp[b] * Y[b];
+      lltZ[b].solveInPlace(W.P1[b]);
+      S[b] = sigma * mu * Zinv[b] - Y[b] - W.P1[b];
       symmetrize(S[b]);
     }
     solveDirection(S);
@@ -467,6 +541,7 @@ struct IpmSolver::Cache {
   std::vector<std::vector<SdpEntry>> F;     // (F[0] is not kept)
   ArrowCompression arrow;                   // compress: the presolve of the input
   Prepared prepared;                        // of the problem solveDirect sees
+  Workspace work;                           // sized for `prepared`
   int preparations = 0;
 
   // Same block sizes and F_i (i >= 1), entry by entry, values bitwise.
@@ -516,6 +591,7 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
     C.valid = false;
     if (compress) C.arrow = ArrowCompression::build(problem);
     C.prepared = preparePattern(compress ? C.arrow.reduced : problem);
+    C.work.resize(C.prepared);
     C.block_sizes = problem.block_sizes;
     C.F.assign(problem.F.size(), {});
     for (size_t i = 1; i < problem.F.size(); ++i) C.F[i] = problem.F[i];
@@ -525,14 +601,14 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
   }
   const bool reduced = compress && !C.arrow.blocks.empty();
   setConstant(C.prepared, reduced ? C.arrow.reduced : problem);
-  if (!reduced) return solveDirect(C.prepared, warm, options_, t0);
+  if (!reduced) return solveDirect(C.prepared, C.work, warm, options_, t0);
   const ArrowCompression& ac = C.arrow;
   WarmStart reduced_warm;
   if (warm) {
     reduced_warm = *warm;
     ac.reduce(reduced_warm.Z, reduced_warm.Y);
   }
-  SolverResult res = solveDirect(C.prepared, warm ? &reduced_warm : nullptr, options_, t0);
+  SolverResult res = solveDirect(C.prepared, C.work, warm ? &reduced_warm : nullptr, options_, t0);
   // Back to the original blocks: the final Y exactly (T Y' T', same objective). The checkpoint
   // stays in the reduced blocks: the next, nearby problem (the controller's next step) has the
   // same reduced block sizes, its basis has the same leading columns (the variables'
