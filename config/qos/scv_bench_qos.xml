@@ -144,8 +144,11 @@
          actuator -> plant): as scv_reliable_reader plus DEADLINE 20 ms = 2.5 bench ticks of 8 ms.
          Every input is published once per tick (T = 8 ms in every scenario here), so one late or
          lost period (jitter up to 1.5 T on a loaded machine) is tolerated and two missing periods
-         are reported, like the gateway's 2-period command watchdog. A scenario with another tick
-         needs another period here. Not used in lockstep: virtual time pauses between ticks. -->
+         are reported, like the gateway's 2-period command watchdog. This is the period for the
+         shipped 8 ms tick: a service started with its scenario offers and requests 2.5 of its
+         scenario's publishing periods instead (tick; command: control period), in code because
+         the scenario chooses them (scv/dds/input_deadline.hpp, DataPeriods). Not used in
+         lockstep: virtual time pauses between ticks. -->
     <data_reader profile_name="scv_deadline_reader">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>

@@ -34,6 +34,8 @@ struct ServiceContext {
   scv::dds::ServiceArgs args;
   scv::hil::Scenario scenario;
   scv::dds::BenchSettings bench;
+  // The scenario's publishing periods (the data topics' DEADLINE follows them).
+  scv::dds::DataPeriods dataPeriods() const { return {scenario.tickPeriod(), scenario.control_period_s}; }
 };
 
 // main() of every service: parses the command line, loads the resolved scenario, installs the

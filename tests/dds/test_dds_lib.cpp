@@ -356,6 +356,40 @@ TEST(ServiceArgs, ParsesAndRejects) {
 }
 
 // One typed sample over DDS on the loopback-only profile: seq/source are stamped, values arrive intact.
+// The data topics' DEADLINE: the XML profiles' 20 ms (the shipped 8 ms tick) without the scenario's
+// periods; with them kDeadlinePeriods (2.5) publishing periods of each topic, offered by the writers
+// and requested by the deadline readers alike (a reader requesting less than its writer offers
+// would not match): truth, sensor and actuator per bench tick, command per control period.
+TEST(DataDeadline, FollowsTheScenarioPeriodsOrTheProfile) {
+  Participant plain(202, "test-plain");
+  plain.requestInputDeadlines();
+  EXPECT_NEAR(plain.makeWriter<SensorSample>()->offeredDeadlineS(), 0.020, 1e-12);
+  auto plain_reader = plain.makeReader<SensorSample>();
+  plain_reader->start();
+  EXPECT_NEAR(plain_reader->requestedDeadlineS(), 0.020, 1e-12);
+
+  Participant scenario(202, "test-scenario");
+  scenario.setDataPeriods({0.004, 0.012});  // tick 4 ms, control period 12 ms
+  scenario.requestInputDeadlines();
+  EXPECT_NEAR(scenario.makeWriter<PlantTruth>()->offeredDeadlineS(), 0.010, 1e-12);
+  EXPECT_NEAR(scenario.makeWriter<SensorSample>()->offeredDeadlineS(), 0.010, 1e-12);
+  EXPECT_NEAR(scenario.makeWriter<ActuatorState>()->offeredDeadlineS(), 0.010, 1e-12);
+  EXPECT_NEAR(scenario.makeWriter<ControlCommand>()->offeredDeadlineS(), 0.030, 1e-12);
+  auto sensor_in = scenario.makeReader<SensorSample>();
+  auto command_in = scenario.makeReader<ControlCommand>();
+  sensor_in->start();
+  command_in->start();
+  EXPECT_NEAR(sensor_in->requestedDeadlineS(), 0.010, 1e-12);
+  EXPECT_NEAR(command_in->requestedDeadlineS(), 0.030, 1e-12);
+
+  // lockstep readers request none (virtual time pauses between ticks), whatever the periods
+  Participant lockstep(202, "test-lockstep");
+  lockstep.setDataPeriods({0.004, 0.012});
+  auto lockstep_in = lockstep.makeReader<SensorSample>();
+  lockstep_in->start();
+  EXPECT_GT(lockstep_in->requestedDeadlineS(), 1e6);
+}
+
 TEST(DdsRoundTrip, ReliableSampleArrivesStampedAndNothingInDevShm) {
   auto before = std::distance(fs::directory_iterator("/dev/shm"), fs::directory_iterator{});
   {

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -248,6 +249,27 @@ TEST(DetectionRealtime, PausedMpcMissesTheCommandDeadline) {
   for (const auto& ev : events(d))
     if (ev.kind == "deadline_recovered" && ev.text.find("command") != std::string::npos && ev.t_s > m.t_s) recovered = true;
   EXPECT_TRUE(recovered) << describe(events(d));
+}
+
+// The DDS DEADLINE follows the scenario's periods (2.5 publishing periods, scv/dds/input_deadline.hpp;
+// the QoS values themselves: DataDeadline.* in test_dds_lib), not the XML profiles' 20 ms of the
+// 8 ms tick: at control_period_s = 0.024 (tick 24 ms, d = 1) the fixed 20 ms made every one of the
+// four inputs report deadline_missed from the first period (measured: 4 reports at t = 0.024 s). A
+// fault-free real-time run now reports none; on a loaded machine one input may still see a real
+// late period (a service delayed by more than 1.5 periods: seen on one input at a time at load 4.5),
+// so the assertion is that at most two inputs report, which the false-alarm regime (all four) cannot pass.
+TEST(DetectionRealtime, DeadlineFollowsTheScenarioPeriods) {
+  const fs::path d = freshDir(kOutRoot, "deadline-24ms");
+  auto r = runScenario(kScenarioDir / "step.yaml", d, 198,
+                       {"--mode", "realtime", "--set", "control_period_s=0.024", "--set", "duration_s=1.0"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto missed = detections(d, "deadline_missed");
+  std::set<std::string> inputs;
+  for (const auto& m : missed) {
+    const size_t at = m.text.find("subject=");
+    inputs.insert(m.text.substr(at, m.text.find(' ', at) - at));
+  }
+  EXPECT_LE(inputs.size(), 2u) << describe(missed);
 }
 
 // bench.validation and bench.tracking read from the scenario are the settings the mpc and the

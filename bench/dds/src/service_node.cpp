@@ -65,9 +65,10 @@ void installShutdownHandlers() {
 bool shutdownRequested() { return g_shutdown != 0; }
 void requestShutdown() { g_shutdown = 1; }
 
-ServiceNode::ServiceNode(const std::string& name, const ServiceArgs& args, bool follows_clock)
+ServiceNode::ServiceNode(const std::string& name, const ServiceArgs& args, bool follows_clock, const DataPeriods& periods)
     : name_(name), args_(args), follows_clock_(follows_clock) {
   participant_ = std::make_unique<Participant>(args.domain, name, args.qos);
+  participant_->setDataPeriods(periods);
   // real time: every data input watched by its DDS deadline (lockstep: virtual time pauses)
   if (args.mode == Mode::kRealtime) participant_->requestInputDeadlines();
   ack_ = participant_->makeWriter<TickAck>();

@@ -24,6 +24,25 @@ inline constexpr const char* kDataWriter = "scv_data_writer";
 inline constexpr const char* kDeadlineReader = "scv_deadline_reader";
 }  // namespace profiles
 
+// The DEADLINE period of a data topic is kDeadlinePeriods of its publishing period: one late or
+// lost period (jitter up to 1.5 periods on a loaded machine) is tolerated, two missing ones are
+// reported, like the gateway's 2-period command watchdog. The XML profiles hold it for the 8 ms
+// tick of the shipped scenarios (20 ms); a service given its scenario's periods (DataPeriods)
+// offers and requests the scenario's own, so a scenario with another tick or control period gets
+// the same rule instead of false deadline_missed reports (24 ms periods: every period missed).
+inline constexpr double kDeadlinePeriods = 2.5;
+
+// Publishing periods of the data topics in real time: truth, sensor and actuator every bench
+// tick, command every control period. Zero: not known (the XML profiles' period applies).
+struct DataPeriods {
+  double tick_s = 0.0;
+  double control_s = 0.0;
+  // The DEADLINE period of `topic` (truth, sensor, command, actuator), s; 0 if not known.
+  double deadlineS(const std::string& topic) const {
+    return kDeadlinePeriods * (topic == "command" ? control_s : tick_s);
+  }
+};
+
 // Which topics are service data inputs, and their fault-target name (the subject of a
 // deadline_missed detection, as the ledger relates it to comm/process faults).
 template <class T>
@@ -44,8 +63,9 @@ SCV_DEADLINE_INPUT(ActuatorState, "actuator", "actuator-gateway");
 #undef SCV_DEADLINE_INPUT
 
 // Counted by one reader's listener thread, read by the service thread.
-// The same reader also requests the writers' LIVELINESS (AUTOMATIC, lease in the profiles): a
-// killed or stopped writer process stops asserting it and is reported after the lease.
+// The same reader also requests the writers' LIVELINESS (MANUAL_BY_TOPIC, lease in the profiles;
+// see Participant::assertDataWriterLiveliness): a killed or stopped writer process stops asserting
+// it and is reported after the lease.
 struct InputDeadlineStatus {
   InputDeadlineStatus(std::string t, std::string w) : topic(std::move(t)), writer(std::move(w)) {}
   const std::string topic;                // truth, sensor, command, actuator

@@ -45,6 +45,12 @@ class Writer;
 template <class T>
 class Reader;
 
+inline double durationS(const eprosima::fastrtps::Duration_t& d) { return d.seconds + d.nanosec * 1e-9; }
+inline eprosima::fastrtps::Duration_t deadlineDuration(double s) {
+  const auto ns = static_cast<int64_t>(s * 1e9 + 0.5);
+  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(ns / 1000000000), static_cast<uint32_t>(ns % 1000000000));
+}
+
 class Participant {
  public:
   // Loads `qos_file` (once per process) and creates a participant of profile scv_participant on
@@ -70,6 +76,11 @@ class Participant {
   // call before the readers are started (a real-time service's ServiceNode does).
   void requestInputDeadlines() { input_deadlines_requested_ = true; }
   bool inputDeadlinesRequested() const { return input_deadlines_requested_; }
+  // The scenario's publishing periods: the data writers and deadline readers made afterwards use
+  // kDeadlinePeriods of their topic's period instead of the XML profiles' (8 ms tick) period.
+  void setDataPeriods(const DataPeriods& p) { data_periods_ = p; }
+  // The DEADLINE of `topic`'s writers and deadline readers, s (0: the profile's).
+  double dataDeadlineS(const std::string& topic) const { return data_periods_.deadlineS(topic); }
   // The deadline counters of the readers started so far (one per data input).
   std::vector<std::shared_ptr<InputDeadlineStatus>> inputDeadlines() {
     std::lock_guard lk(topics_mutex_);
@@ -119,6 +130,7 @@ class Participant {
   std::mutex topics_mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   bool input_deadlines_requested_ = false;
+  DataPeriods data_periods_;
   std::vector<std::shared_ptr<InputDeadlineStatus>> input_deadlines_;
   std::mutex data_writers_mutex_;
   std::vector<eprosima::fastdds::dds::DataWriter*> data_writers_;
@@ -131,8 +143,19 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   explicit Writer(Participant& p, const std::string& topic_name = TopicTraits<T>::kName) : participant_(p) {
     // data topics offer the DDS deadline that real-time inputs request (scv/dds/input_deadline.hpp)
     const char* profile = DeadlineInput<T>::kWatched ? profiles::kDataWriter : TopicTraits<T>::kWriterProfile;
-    writer_ = p.publisher()->create_datawriter_with_profile(p.template topic<T>(topic_name), profile, this,
-                                                            eprosima::fastdds::dds::StatusMask::publication_matched());
+    const auto mask = eprosima::fastdds::dds::StatusMask::publication_matched();
+    double deadline_s = 0.0;
+    if constexpr (DeadlineInput<T>::kWatched) deadline_s = p.dataDeadlineS(DeadlineInput<T>::kTopic);
+    if (deadline_s > 0.0) {
+      // the profile's QoS with the scenario's DEADLINE (input_deadline.hpp, kDeadlinePeriods)
+      eprosima::fastdds::dds::DataWriterQos qos;
+      if (p.publisher()->get_datawriter_qos_from_profile(profile, qos) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+        throw DdsError(std::string("QoS profile ") + profile + " not found");
+      qos.deadline().period = deadlineDuration(deadline_s);
+      writer_ = p.publisher()->create_datawriter(p.template topic<T>(topic_name), qos, this, mask);
+    } else {
+      writer_ = p.publisher()->create_datawriter_with_profile(p.template topic<T>(topic_name), profile, this, mask);
+    }
     if (!writer_) throw DdsError(std::string("cannot create writer for ") + TopicTraits<T>::kName);
     if constexpr (DeadlineInput<T>::kWatched) p.addDataWriter(writer_);
   }
@@ -140,6 +163,9 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     if constexpr (DeadlineInput<T>::kWatched) participant_.removeDataWriter(writer_);
     participant_.publisher()->delete_datawriter(writer_);
   }
+
+  // The DDS DEADLINE period this writer offers, s.
+  double offeredDeadlineS() const { return durationS(writer_->get_qos().deadline().period); }
 
   // Stamps and publishes; returns false if the middleware refused (e.g. history full past the
   // QoS max_blocking_time).
@@ -217,10 +243,27 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
         profile = profiles::kDeadlineReader;
       }
     }
-    reader_ = participant_.subscriber()->create_datareader_with_profile(participant_.template topic<T>(topic_name_),
-                                                                        profile, this);
+    double deadline_s = 0.0;
+    if constexpr (DeadlineInput<T>::kWatched) {
+      if (deadline_) deadline_s = participant_.dataDeadlineS(DeadlineInput<T>::kTopic);
+    }
+    if (deadline_s > 0.0) {
+      // the profile's QoS with the scenario's DEADLINE (input_deadline.hpp, kDeadlinePeriods)
+      eprosima::fastdds::dds::DataReaderQos qos;
+      if (participant_.subscriber()->get_datareader_qos_from_profile(profile, qos) !=
+          eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+        throw DdsError(std::string("QoS profile ") + profile + " not found");
+      qos.deadline().period = deadlineDuration(deadline_s);
+      reader_ = participant_.subscriber()->create_datareader(participant_.template topic<T>(topic_name_), qos, this);
+    } else {
+      reader_ = participant_.subscriber()->create_datareader_with_profile(
+          participant_.template topic<T>(topic_name_), profile, this);
+    }
     if (!reader_) throw DdsError(std::string("cannot create reader for ") + TopicTraits<T>::kName);
   }
+
+  // The DDS DEADLINE period this (started) reader requests, s (infinite: none).
+  double requestedDeadlineS() const { return durationS(reader_->get_qos().deadline().period); }
 
   // Next queued sample, waiting up to `timeout`; nullopt on timeout or after interrupt().
   std::optional<T> waitNext(std::chrono::steady_clock::duration timeout) {

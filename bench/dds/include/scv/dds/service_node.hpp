@@ -47,7 +47,9 @@ class ServiceNode {
  public:
   // follows_clock: the service paces itself on BenchClock samples (the plant in lockstep, every
   // service's start in real time); the others only watch the clock for the stop phase.
-  ServiceNode(const std::string& name, const ServiceArgs& args, bool follows_clock);
+  // periods: the scenario's publishing periods, for the data topics' DEADLINE (input_deadline.hpp);
+  // default: the XML profiles' period.
+  ServiceNode(const std::string& name, const ServiceArgs& args, bool follows_clock, const DataPeriods& periods = {});
   ~ServiceNode();
 
   Participant& participant() { return *participant_; }
