@@ -33,6 +33,14 @@ TEST(ConfigError, WhatHasFileLineKeyReason) {
   EXPECT_EQ(e.reason, "must be in (0, 1)");
 }
 
+// Without a source line (a --set value, a default, a whole-file error) no ":0" line is named.
+TEST(ConfigError, WhatOmitsAMissingLine) {
+  EXPECT_STREQ(ConfigError("step.yaml", "control_period_s", 0, "must divide tau").what(),
+               "step.yaml: key 'control_period_s' (no source line: --set or default): must divide tau");
+  EXPECT_STREQ(ConfigError("gone.yaml", "", 0, "cannot open file").what(), "gone.yaml: cannot open file");
+  EXPECT_STREQ(ConfigError("cfg.yaml", "", 3, "YAML syntax error: x").what(), "cfg.yaml:3: YAML syntax error: x");
+}
+
 TEST(LoadYamlFile, ReadsValidFile) {
   auto dir = scv::test::scratchDir();
   auto p = scv::test::writeFile(dir / "ok.yaml", "a:\n  b: 3\n");

@@ -8,8 +8,14 @@ namespace scv::common {
 
 namespace {
 std::string formatWhat(const std::string& file, const std::string& key, int line, const std::string& reason) {
+  // file:line: key 'k': reason; without a source line (a --set value, a default, a whole-file
+  // error) the ":0" is left out rather than naming a line that does not exist
   std::ostringstream os;
-  os << file << ":" << line << ": key '" << key << "': " << reason;
+  os << file;
+  if (line > 0) os << ":" << line;
+  os << ": ";
+  if (!key.empty()) os << "key '" << key << "'" << (line > 0 ? "" : " (no source line: --set or default)") << ": ";
+  os << reason;
   return os.str();
 }
 
