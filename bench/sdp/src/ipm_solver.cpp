@@ -229,8 +229,7 @@ inline void symmetrize(MatrixXd& M) {
 double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& X, const MatrixXd& dX, double limit,
                Eigen::LLT<MatrixXd>& probe, Eigen::Tridiagonalization<MatrixXd>& tri, MatrixXd& work) {
   const int n = static_cast<int>(dX.rows());
-  work = X + limit * dX;
-  probe.compute(work);
+  probe.compute(X + limit * dX);  // evaluated into the probe's own storage
   if (probe.info() == Eigen::Success && (probe.matrixLLT().diagonal().array() > 0.0).all()) return limit;
   work = dX;
   llt.matrixL().solveInPlace(work);
@@ -390,17 +389,19 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       for (size_t a = 0; a < B.vars.size(); ++a) {
         const VarBlock& va = B.vars[a];
         const int nr = static_cast<int>(va.rows.size());
-        auto T = W.T[b].topRows(nr);
-        T.setZero();
+        // (F_a Y)'s rows F_a touches, stored as columns: Y is exactly symmetric (built from
+        // symmetrised updates), so Y.col(c) is Y.row(c)' and the gathers are contiguous.
+        auto Tt = W.T[b].leftCols(nr);
+        Tt.setZero();
         for (size_t q = 0; q < va.ents.size(); ++q) {
           const Ent& e = va.ents[q];
-          T.row(va.pos_r[q]) += e.v * Y[b].row(e.c);
-          if (e.r != e.c) T.row(va.pos_c[q]) += e.v * Y[b].row(e.r);
+          Tt.col(va.pos_r[q]) += e.v * Y[b].col(e.c);
+          if (e.r != e.c) Tt.col(va.pos_c[q]) += e.v * Y[b].col(e.r);
         }
         auto Zr = W.Zr[b].leftCols(nr);
         for (int k = 0; k < nr; ++k) Zr.col(k) = Zinv[b].col(va.rows[k]);
         MatrixXd& G = W.G[b];
-        G.noalias() = Zr.lazyProduct(T);  // one small product instead of nr outer products
+        G.noalias() = Zr.lazyProduct(Tt.transpose());  // one small product instead of nr outer products
         for (size_t c2 = a; c2 < B.vars.size(); ++c2) {
           const VarBlock& vc = B.vars[c2];
           H(va.var, vc.var) += dotEnts(vc.ents, G);
