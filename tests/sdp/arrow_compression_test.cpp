@@ -28,13 +28,8 @@ SolverOptions options(bool compress) {
   return o;
 }
 
-bool usable(const SolverResult& r) { return r.status == SolverStatus::kOptimal || r.status == SolverStatus::kNearOptimal; }
-
-double dataScale(const SdpProblem& p) {
-  double s = 0.0;
-  for (const auto& b : p.matrix(0)) s = std::max(s, b.norm());
-  return 1.0 + s;
-}
+using scv::control::testgen::dataScale;
+using scv::control::testgen::usable;
 
 // Checks the result of the presolved solve against the original problem.
 void expectCertifiedOptimum(const SdpProblem& original, const SolverResult& r, double reference_objective,

@@ -22,14 +22,7 @@ namespace {
 
 const Eigen::Vector4d kStepError(-1.0, 0.0, 0.0, 0.0);  // x - x_ref at the start of the 1 m step
 
-SolverOptions tightOptions() {
-  SolverOptions o;
-  o.gap_tolerance = 1e-8;
-  o.feasibility_tolerance = 1e-8;
-  o.dual_feasibility_tolerance = 1e-5;  // see ipm_solver.hpp: the dual residual stalls near 1e-6
-  o.max_iterations = 100;
-  return o;
-}
+using testgen::tightOptions;
 
 // A mid-transient error history (taken from a closed-loop run's neighbourhood: 0.6 m still to go,
 // pitched and moving).

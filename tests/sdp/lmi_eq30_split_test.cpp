@@ -28,23 +28,13 @@ namespace {
 
 // The controller's solver settings (compress_arrows as in lmi-fcv) with gap 1e-8 instead of 1e-7.
 SolverOptions tightOptions() {
-  SolverOptions o;
-  o.gap_tolerance = 1e-8;
-  o.feasibility_tolerance = 1e-8;
-  o.dual_feasibility_tolerance = 1e-5;  // see ipm_solver.hpp: the dual residual stalls near 1e-6
-  o.max_iterations = 100;
+  SolverOptions o = testgen::tightOptions();
   o.max_step_fraction = 0.99;
   o.compress_arrows = true;
   return o;
 }
-
-bool usable(const SolverResult& r) { return r.status == SolverStatus::kOptimal || r.status == SolverStatus::kNearOptimal; }
-
-double dataScale(const SdpProblem& p) {
-  double s = 0.0;
-  for (const auto& b : p.matrix(0)) s = std::max(s, b.norm());
-  return 1.0 + s;
-}
+using testgen::dataScale;
+using testgen::usable;
 
 struct History {
   Eigen::Vector4d e0;

@@ -16,16 +16,8 @@ using namespace scv::sdp;
 
 namespace {
 
-SolverOptions tightOptions() {
-  SolverOptions o;
-  o.gap_tolerance = 1e-8;
-  o.feasibility_tolerance = 1e-8;
-  o.dual_feasibility_tolerance = 1e-5;  // see ipm_solver.hpp
-  o.max_iterations = 100;
-  return o;
-}
-
-bool usable(const SolverResult& r) { return r.status == SolverStatus::kOptimal || r.status == SolverStatus::kNearOptimal; }
+using scv::control::testgen::tightOptions;
+using scv::control::testgen::usable;
 
 }  // namespace
 

@@ -1,11 +1,13 @@
 #pragma once
 // The controllers' design model as the bench builds it: config/vehicle.yaml -> LPV -> ZOH at 8 ms.
+#include <algorithm>
 #include <string>
 #include <vector>
 
 #include "scv/control/controller.hpp"
 #include "scv/model/lpv.hpp"
 #include "scv/model/params.hpp"
+#include "scv/sdp/ipm_solver.hpp"
 
 namespace scv::control::testgen {
 
@@ -16,6 +18,30 @@ inline ControllerContext designContext(const std::vector<std::string>& overrides
   ctx.model = scv::model::discretize(scv::model::buildLpvModel(p), 0.008);
   ctx.V = p.V;
   return ctx;
+}
+
+// The solver settings the LMI tests compare with: gap and primal feasibility 1e-8 (tighter than the
+// controller's 1e-7, so that "the same optimum" is checked below the controller's own accuracy), the
+// dual residual relaxed to 1e-5 (ipm_solver.hpp: it stalls near 1e-6 on these problems).
+inline scv::sdp::SolverOptions tightOptions() {
+  scv::sdp::SolverOptions o;
+  o.gap_tolerance = 1e-8;
+  o.feasibility_tolerance = 1e-8;
+  o.dual_feasibility_tolerance = 1e-5;
+  o.max_iterations = 100;
+  return o;
+}
+
+// A result whose x the controller would apply (its LMIs hold; near_optimal: cost to ~1e-5).
+inline bool usable(const scv::sdp::SolverResult& r) {
+  return r.status == scv::sdp::SolverStatus::kOptimal || r.status == scv::sdp::SolverStatus::kNearOptimal;
+}
+
+// 1 + the largest block norm of F_0: the scale of an eigenvalue feasibility tolerance.
+inline double dataScale(const scv::sdp::SdpProblem& p) {
+  double s = 0.0;
+  for (const auto& b : p.matrix(0)) s = std::max(s, b.norm());
+  return 1.0 + s;
 }
 
 }  // namespace scv::control::testgen

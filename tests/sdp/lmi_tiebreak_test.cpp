@@ -55,9 +55,7 @@ SolverOptions options(double gap, double max_step_fraction) {
   return o;
 }
 
-bool usable(const SolverResult& r) {
-  return r.status == SolverStatus::kOptimal || r.status == SolverStatus::kNearOptimal;
-}
+using testgen::usable;
 
 }  // namespace
 
