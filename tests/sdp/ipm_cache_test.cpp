@@ -242,3 +242,27 @@ TEST(IpmCache, ArrowUpdateOfTheConstantIsTheBuildOfTheNewProblem) {
   expectIdentical(cached.solve(broken), IpmSolver(controllerLikeOptions(true)).solve(broken), "broken tail");
   EXPECT_EQ(cached.preparations(), 2);
 }
+
+// The iteration relies on an exactly symmetric Y (the Schur formation reads Y's columns for its
+// rows): a caller's warm Y that is not symmetric (e.g. an expanded T Y' T', asymmetric by
+// rounding) is used as its symmetric part, bitwise.
+TEST(IpmCache, AsymmetricWarmYIsUsedAsItsSymmetricPart) {
+  const SdpProblem p = testgen::randomFeasibleSdp(95, 9, {6, 5});
+  SolverOptions o = controllerLikeOptions(false);
+  const SolverResult first = IpmSolver(o).solve(p);
+  ASSERT_GT(first.checkpoint.x.size(), 0);
+  WarmStart skewed = first.checkpoint, symmetric = first.checkpoint;
+  for (size_t b = 0; b < skewed.Y.size(); ++b) {
+    const int n = static_cast<int>(skewed.Y[b].rows());
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n);
+    K(0, n - 1) = 1e-3 * skewed.Y[b](0, 0);
+    K(n - 1, 0) = -K(0, n - 1);
+    skewed.Y[b] += K;  // symmetric part unchanged
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < j; ++i)
+        symmetric.Y[b](i, j) = symmetric.Y[b](j, i) = 0.5 * (skewed.Y[b](i, j) + skewed.Y[b](j, i));
+  }
+  const SolverResult a = IpmSolver(o).solve(p, &skewed), b = IpmSolver(o).solve(p, &symmetric);
+  ASSERT_EQ(a.status, SolverStatus::kOptimal);
+  expectIdentical(a, b, "skewed warm Y");
+}

@@ -290,6 +290,10 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     }
   }
 
+  // Y stays exactly symmetric from here on (its updates are symmetrised), which the Schur
+  // formation relies on (Y.col(c) for Y.row(c)'). A no-op for the cold start and for checkpoints;
+  // a caller's warm Y (e.g. an expanded T Y' T') can be asymmetric by rounding.
+  for (int b = 0; b < nb; ++b) symmetrize(Y[b]);
   MatrixXd& H = W.H;
   VectorXd &rd = W.rd, &rhs = W.rhs, &dx = W.dx, &fy = W.fy;
   std::vector<Eigen::LLT<MatrixXd>>&lltZ = W.lltZ, &lltY = W.lltY;
@@ -389,8 +393,8 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       for (size_t a = 0; a < B.vars.size(); ++a) {
         const VarBlock& va = B.vars[a];
         const int nr = static_cast<int>(va.rows.size());
-        // (F_a Y)'s rows F_a touches, stored as columns: Y is exactly symmetric (built from
-        // symmetrised updates), so Y.col(c) is Y.row(c)' and the gathers are contiguous.
+        // (F_a Y)'s rows F_a touches, stored as columns: Y is exactly symmetric (see above), so
+        // Y.col(c) is Y.row(c)' and the gathers are contiguous.
         auto Tt = W.T[b].leftCols(nr);
         Tt.setZero();
         for (size_t q = 0; q < va.ents.size(); ++q) {
