@@ -46,7 +46,7 @@ void MpcService::takeSamples(std::vector<Received<SensorSample>> arrived, long t
   if (!fresh.empty()) pending_sample_ = std::move(fresh.back());
 }
 
-void MpcService::control(long tick, double t, long step, const SensorSample* sample) {
+void MpcService::control(long tick, double t, long step, const SensorSample* sample, double time_left_ms) {
   faults_.dispatch(t, tick, {&compute_faults_, &command_pub_->faults()});
   faults_.advance(t, tick, {&compute_faults_});
   const scv::faults::SampleVerdict v =
@@ -63,6 +63,7 @@ void MpcService::control(long tick, double t, long step, const SensorSample* sam
   in.t = t;
   in.x = scv::hil::Vec4(v.x[0], v.x[1], v.x[2], v.x[3]);
   in.x_ref = reference_.at(t);
+  in.time_left_ms = time_left_ms;
   // model residual: this accepted estimate against the prediction made at the previous step
   if (v.accepted)
     if (auto predicted = prediction_.predictionFor(step))
@@ -151,15 +152,27 @@ int MpcService::runRealtime() {
   for (long j; loop.next(steps, j);) {
     crash_.atTick(j * decimation_);
     const double t = j * control_period_s_;
-    takeSamples(sensor_sub_->takeAll(), j * decimation_, t);
+    // This tick's sensor sample is published at RealtimePhase::kSensor, one DDS hop before this
+    // wake-up; on a loaded machine it can arrive after it, and computing on the previous tick's
+    // sample adds a tick of loop delay that the paper's controllers (no actuator limits, gains of
+    // tens of rad per m) do not tolerate. So wait for it, up to kMpcSampleWait of the tick.
+    const auto sample_deadline = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(
+        loop.timer().startOf(j) + static_cast<int64_t>(RealtimePhase::kMpcSampleWait * tick_period_s_ * 1e9)));
+    takeSamples(sensor_sub_->takeAllAwaiting(j * decimation_, sample_deadline), j * decimation_, t);
     std::optional<SensorSample> fresh = std::move(pending_sample_);
     pending_sample_.reset();
     if (fresh) last = fresh;
     const bool computed = last.has_value();  // nothing to control on before the first sample
     // a period without a new sample counts towards the validator's hold time
-    if (computed) control(j * decimation_, t, j, fresh ? &*fresh : nullptr);
-    // the mpc's deadline is the end of its own computation, not its wake-up
-    const bool missed = monotonicNowNs() > loop.timer().startOf(j + 1);
+    // The command must be out before the gateway applies it (RealtimePhase::kGateway of the tick):
+    // the controller's wall-clock budget is cut to that window, less kCommandMargin for the hop.
+    const int64_t command_due =
+        loop.timer().startOf(j) + static_cast<int64_t>((RealtimePhase::kGateway - RealtimePhase::kMpc) * tick_period_s_ * 1e9);
+    const double time_left_ms =
+        (command_due - monotonicNowNs()) * 1e-6 - RealtimePhase::kCommandMargin * tick_period_s_ * 1e3;
+    if (computed) control(j * decimation_, t, j, fresh ? &*fresh : nullptr, std::max(time_left_ms, 1e-3));
+    // the mpc's deadline is the gateway's wake-up: a later command is applied one tick late
+    const bool missed = monotonicNowNs() > command_due;
     if (missed) ++deadline_misses_;
     // period overrun detector: reported when a run of overrunning steps begins
     if (missed && !overran_) {

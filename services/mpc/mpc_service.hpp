@@ -29,7 +29,8 @@ class MpcService {
   int runLockstep();
   int runRealtime();
   // Runs the controller for control step `step` on `sample` (or holds when `sample` is null).
-  void control(long tick, double t, long step, const scv::dds::SensorSample* sample);
+  // time_left_ms: real time, the wall-clock window left for this step's command (ControlInput)
+  void control(long tick, double t, long step, const scv::dds::SensorSample* sample, double time_left_ms = 0.0);
   void publish(long tick, double t, bool computed, bool deadline_missed);
 
   scv::dds::ServiceNode& node_;

@@ -427,6 +427,49 @@ TEST(DdsRoundTrip, ReliableSampleArrivesStampedAndNothingInDevShm) {
 // three; the reader gets exactly those per tick. The mark rides on a tick's last sample; a tick
 // without one ends with a TopicMark (another DDS topic, so it may overtake earlier samples: the
 // count keeps the reader waiting for them).
+// Real time: the mpc waits after its wake-up for the current tick's sensor sample (its writer woke
+// 0.1 T earlier, the hop may not be done). takeAllAwaiting returns as soon as a sample of that tick
+// is in, with everything that arrived before it, and returns what there is at the deadline if it
+// never comes (an earlier tick's sample: the caller then computes on the newest it has).
+TEST(TickInputRealtime, TakeAllAwaitingWaitsForTheTickUpToTheDeadline) {
+  Participant pub(203, "test-pub");
+  Participant sub(203, "test-sub");
+  TickInput<SensorSample> in(sub, "sensor");
+  in.start();
+  auto data = pub.makeWriter<SensorSample>();
+  ASSERT_TRUE(data->waitMatched(1, std::chrono::seconds(5)));
+  auto publishTick = [&](int64_t k) {
+    SensorSample s;
+    s.header().tick(k);
+    ASSERT_TRUE(data->publish(s));
+  };
+  publishTick(4);
+  using Clock = std::chrono::steady_clock;
+  // tick 5 is published 50 ms from now: the call returns with it (and tick 4's), well before 5 s
+  std::thread late([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    publishTick(5);
+  });
+  const auto t0 = Clock::now();
+  const auto got = in.takeAllAwaiting(5, t0 + std::chrono::seconds(5));
+  const double waited_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  late.join();
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0].sample.header().tick(), 4);
+  EXPECT_EQ(got[1].sample.header().tick(), 5);
+  EXPECT_GE(waited_ms, 40.0);
+  EXPECT_LT(waited_ms, 4000.0);
+  // tick 6 never comes: an earlier tick's sample is returned at the deadline, not before it
+  publishTick(5);
+  const auto t1 = Clock::now();
+  const auto stale = in.takeAllAwaiting(6, t1 + std::chrono::milliseconds(60));
+  const double stale_ms = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
+  EXPECT_GE(stale_ms, 55.0);
+  ASSERT_EQ(stale.size(), 1u);
+  EXPECT_EQ(stale[0].sample.header().tick(), 5);
+  EXPECT_TRUE(in.takeAll().empty());
+}
+
 TEST(TickInputRoundTrip, ReaderGetsTheSamplesEachMarkCounts) {
   Participant pub(180, "test-pub");
   Participant sub(180, "test-sub");

@@ -182,6 +182,41 @@ TEST(LmiController, TimeBudgetExceededReportsTimeoutAndAppliesTheCertifiedLaw) {
   EXPECT_LT((out.u - expect).norm(), 1e-12);
 }
 
+// Real time: the mpc service passes the wall-clock window left before the gateway applies the
+// command (ControlInput::time_left_ms); the budget is the smaller of it and the configured one. The
+// same first step solves with the default 6 ms budget and no window (9 iterations, ~2 ms here), and
+// times out with a 1e-4 ms window, applying the certified law; a window never lengthens a budget
+// that is off (0: lockstep, virtual time).
+TEST(LmiController, RealTimeWindowCutsTheBudget) {
+  const ControllerContext ctx = designContext();
+  LmiControllerConfig cfg;  // time_budget_ms: the default (6 ms)
+  ASSERT_GT(cfg.time_budget_ms, 1.0);
+  ControlInput in;
+  in.x_ref << 1.0, 0.0, 0.0, 0.0;
+  {
+    LmiController c(LmiController::Kind::kFcv, ctx, cfg);
+    in.time_left_ms = 0.0;
+    const ControlOutput out = c.step(in);
+    EXPECT_EQ(out.status, ControllerStatus::kNotReady) << toString(out.status);  // solved (not ready: no history)
+    EXPECT_EQ(c.lastResult().status, SolverStatus::kOptimal);
+  }
+  {
+    LmiController c(LmiController::Kind::kFcv, ctx, cfg);
+    in.time_left_ms = 1e-4;
+    const ControlOutput out = c.step(in);
+    EXPECT_EQ(out.status, ControllerStatus::kTimeout);
+    const Eigen::Vector4d e = in.x - in.x_ref;
+    EXPECT_LT((out.u - (ctx.model.u_trim + c.certifiedK1() * e + c.certifiedK2() * e)).norm(), 1e-12);
+  }
+  {
+    cfg.time_budget_ms = 0.0;
+    LmiController c(LmiController::Kind::kFcv, ctx, cfg);
+    in.time_left_ms = 1e-4;
+    const ControlOutput out = c.step(in);
+    EXPECT_EQ(c.lastResult().status, SolverStatus::kOptimal) << toString(out.status);
+  }
+}
+
 TEST(LmiController, SfcIsAFixedMemoryStateFeedback) {
   const ControllerContext ctx = designContext();
   LmiController c(LmiController::Kind::kSfc, ctx, LmiControllerConfig{});

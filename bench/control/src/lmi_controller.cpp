@@ -557,9 +557,11 @@ ControlOutput LmiController::step(const ControlInput& in) {
           tie_break ? online.buildTieBreak(online.build(e / sigma, past_n), cfg_.tie_break_weight)
                     : online.build(e / sigma, past_n);
       scv::sdp::SolverOptions& so = solver_.options();
-      auto budgetLeft = [&]() {
-        return cfg_.time_budget_ms > 0.0 ? std::max(1e-3, cfg_.time_budget_ms - elapsed()) : 0.0;
-      };
+      // the configured budget, cut to the caller's window (ControlInput::time_left_ms) in real time
+      const double budget_ms = cfg_.time_budget_ms > 0.0 && in.time_left_ms > 0.0
+                                   ? std::min(cfg_.time_budget_ms, in.time_left_ms)
+                                   : cfg_.time_budget_ms;
+      auto budgetLeft = [&]() { return budget_ms > 0.0 ? std::max(1e-3, budget_ms - elapsed()) : 0.0; };
       auto usable = [](const scv::sdp::SolverResult& r) {
         return r.status == scv::sdp::SolverStatus::kOptimal || r.status == scv::sdp::SolverStatus::kNearOptimal;
       };

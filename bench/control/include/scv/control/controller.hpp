@@ -29,6 +29,10 @@ struct ControlInput {
   double t = 0.0;                       // bench time, s
   scv::model::Vec4 x = scv::model::Vec4::Zero();      // state estimate [z, w, theta, q]
   scv::model::Vec4 x_ref = scv::model::Vec4::Zero();  // reference state
+  // Real time: wall-clock ms left until the command must be out (the mpc service's window before
+  // the gateway applies it); 0: no such limit (virtual time, offline use). A controller with a
+  // wall-clock budget uses the smaller of the two.
+  double time_left_ms = 0.0;
 };
 
 struct ControlOutput {

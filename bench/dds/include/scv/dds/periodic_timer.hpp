@@ -27,6 +27,12 @@ struct RealtimePhase {
   static constexpr double kSensor = 0.1;
   static constexpr double kMpc = 0.2;
   static constexpr double kGateway = 0.7;
+  // The mpc waits up to this much of the tick after its wake-up for the tick's sensor sample
+  // (mpc_service.cpp); it then has kGateway - kMpc - kMpcSampleWait = 0.35 of the tick left.
+  static constexpr double kMpcSampleWait = 0.15;
+  // The mpc's command is due at kGateway; its controller's budget ends this much of the tick
+  // before, for publishing and the DDS hop (~0.1-1 ms on a loaded loopback).
+  static constexpr double kCommandMargin = 0.05;
 };
 inline int64_t phasedEpochNs(int64_t epoch_ns, double tick_period_s, double fraction) {
   return epoch_ns + static_cast<int64_t>(fraction * tick_period_s * 1e9 + 0.5);

@@ -97,6 +97,20 @@ class TickInput {
     return out;
   }
 
+  // Real time: like takeAll, but first waits until a sample of tick >= `tick` has arrived or
+  // `deadline` passed (a reader that wakes just after its input's writer: the hop may not be done).
+  std::vector<Received<T>> takeAllAwaiting(int64_t tick, std::chrono::steady_clock::time_point deadline) {
+    std::unique_lock lk(m_);
+    cv_.wait_until(lk, deadline, [&] {
+      for (const auto& r : arrived_)
+        if (r.sample.header().tick() >= tick) return true;
+      return false;
+    });
+    std::vector<Received<T>> out(std::make_move_iterator(arrived_.begin()), std::make_move_iterator(arrived_.end()));
+    arrived_.clear();
+    return out;
+  }
+
   // Real time: every sample that arrived since the last call, in arrival order.
   std::vector<Received<T>> takeAll() {
     std::lock_guard lk(m_);
