@@ -36,7 +36,7 @@ TEST(ConfigError, WhatHasFileLineKeyReason) {
 // Without a source line (a --set value, a default, a whole-file error) no ":0" line is named.
 TEST(ConfigError, WhatOmitsAMissingLine) {
   EXPECT_STREQ(ConfigError("step.yaml", "control_period_s", 0, "must divide tau").what(),
-               "step.yaml: key 'control_period_s' (no source line: --set or default): must divide tau");
+               "step.yaml: key 'control_period_s': must divide tau");
   EXPECT_STREQ(ConfigError("gone.yaml", "", 0, "cannot open file").what(), "gone.yaml: cannot open file");
   EXPECT_STREQ(ConfigError("cfg.yaml", "", 3, "YAML syntax error: x").what(), "cfg.yaml:3: YAML syntax error: x");
 }

@@ -14,7 +14,7 @@ std::string formatWhat(const std::string& file, const std::string& key, int line
   os << file;
   if (line > 0) os << ":" << line;
   os << ": ";
-  if (!key.empty()) os << "key '" << key << "'" << (line > 0 ? "" : " (no source line: --set or default)") << ": ";
+  if (!key.empty()) os << "key '" << key << "': ";
   os << reason;
   return os.str();
 }
