@@ -63,6 +63,12 @@ ActuatorGatewayService::ActuatorGatewayService(ServiceNode& node, const ServiceC
   actuator_pub_ = std::make_unique<TopicOutput<ActuatorState>>(node.participant(), "actuator", faults_.scheduled(),
                                                               ctx.scenario.seed, mode_ == Mode::kLockstep);
   command_sub_ = std::make_unique<TickInput<ControlCommand>>(node.participant(), "command");
+  // a service restarted in lockstep joins at the supervisor's tick (ServiceArgs::resume_*)
+  if (ctx.args.resume_tick > 0) {
+    first_tick_ = ctx.args.resume_tick;
+    command_sub_->resumeAt(ctx.args.resume_tick, ctx.args.resume_input_count);
+    actuator_pub_->resumeCount(ctx.args.resume_output_count);
+  }
   command_sub_->start();
   command_seq_ = std::make_unique<SequenceCheck>("command", "actuator-gateway");
 }
@@ -172,7 +178,7 @@ int ActuatorGatewayService::Run() {
 }
 
 int ActuatorGatewayService::runLockstep() {
-  for (long k = 0;; ++k) {
+  for (long k = first_tick_;; ++k) {
     auto cmds = waitTickSamples(node_, *command_sub_, k);
     if (!cmds) break;
     node_.setState(ServiceState::kRunning);

@@ -44,6 +44,7 @@ class ActuatorGatewayService {
   std::unique_ptr<SequenceCheck> command_seq_;
   // parameters
   scv::dds::Mode mode_;
+  long first_tick_ = 0;  // lockstep: the first tick this process takes (> 0: restarted, --resume)
   double tick_period_s_;
   long ticks_;
   bool can_enabled_ = false;  // can.enabled (the CAN link is wired by the CAN issue)

@@ -70,6 +70,8 @@ class TopicOutput {
     if (!marks_->publish(m)) throw scv::dds::DdsError("cannot publish the " + topic_ + " mark of tick " + std::to_string(tick));
   }
   uint64_t written() const { return written_; }
+  // Lockstep, a restarted service: the topic's count so far (its marks continue it).
+  void resumeCount(uint64_t count) { written_ = count; }
 
  private:
   std::string topic_;

@@ -37,6 +37,12 @@ MpcService::MpcService(ServiceNode& node, const ServiceContext& ctx)
   command_pub_ = std::make_unique<TopicOutput<ControlCommand>>(node.participant(), "command", faults_.scheduled(),
                                                               ctx.scenario.seed, mode_ == Mode::kLockstep);
   sensor_sub_ = std::make_unique<TickInput<SensorSample>>(node.participant(), "sensor");
+  // a service restarted in lockstep joins at the supervisor's tick (ServiceArgs::resume_*)
+  if (ctx.args.resume_tick > 0) {
+    first_tick_ = ctx.args.resume_tick;
+    sensor_sub_->resumeAt(ctx.args.resume_tick, ctx.args.resume_input_count);
+    command_pub_->resumeCount(ctx.args.resume_output_count);
+  }
   sensor_sub_->start();
   sensor_seq_ = std::make_unique<SequenceCheck>("sensor", "mpc");
 }
@@ -124,7 +130,7 @@ int MpcService::Run() {
 }
 
 int MpcService::runLockstep() {
-  for (long k = 0;; ++k) {
+  for (long k = first_tick_;; ++k) {
     auto samples = waitTickSamples(node_, *sensor_sub_, k);
     if (!samples) break;
     node_.setState(ServiceState::kRunning);

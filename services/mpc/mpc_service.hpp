@@ -44,6 +44,7 @@ class MpcService {
   void takeSamples(std::vector<scv::dds::Received<scv::dds::SensorSample>> arrived, long tick, double t);
   // parameters
   scv::dds::Mode mode_;
+  long first_tick_ = 0;  // lockstep: the first tick this process takes (> 0: restarted, --resume)
   double tick_period_s_;
   double control_period_s_;
   int decimation_;

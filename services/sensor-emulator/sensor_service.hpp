@@ -36,6 +36,7 @@ class SensorEmulatorService {
   std::optional<scv::dds::PlantTruth> last_truth_;
   // parameters
   scv::dds::Mode mode_;
+  long first_tick_ = 0;  // lockstep: the first tick this process takes (> 0: restarted, --resume)
   double tick_period_s_;
   long ticks_;
   CrashSwitch crash_;

@@ -353,6 +353,16 @@ TEST(ServiceArgs, ParsesAndRejects) {
   EXPECT_THROW(parseServiceArgs(3, const_cast<char**>(missing)), std::invalid_argument);
   const char* unknown[] = {"x", "--scenario", "s", "--domain", "1", "--fast"};
   EXPECT_THROW(parseServiceArgs(6, const_cast<char**>(unknown)), std::invalid_argument);
+  EXPECT_EQ(a.resume_tick, -1) << "a normal start";
+  const char* resume[] = {"x", "--scenario", "s", "--domain", "1", "--resume", "38:37:25"};
+  auto b = parseServiceArgs(7, const_cast<char**>(resume));
+  EXPECT_EQ(b.resume_tick, 38);
+  EXPECT_EQ(b.resume_input_count, 37u);
+  EXPECT_EQ(b.resume_output_count, 25u);
+  for (const char* bad : {"38:37", "0:1:2", "-3:1:2", "38:-1:2", "38:1:2x", "a:b:c", ""}) {
+    const char* argv[] = {"x", "--scenario", "s", "--domain", "1", "--resume", bad};
+    EXPECT_THROW(parseServiceArgs(7, const_cast<char**>(argv)), std::invalid_argument) << bad;
+  }
 }
 
 // One typed sample over DDS on the loopback-only profile: seq/source are stamped, values arrive intact.

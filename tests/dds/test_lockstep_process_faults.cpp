@@ -2,7 +2,7 @@
 // bench: `scvbench run` with the four service processes (docs/faults.md, "Process faults in
 // lockstep", compute.mpc_delay). step.yaml has ideal sensors and actuators, so the applied
 // deflection of tick k is exactly the command the gateway holds at tick k. Each test has its own
-// DDS domain (161..169) and run directory.
+// DDS domain (161..169, 204..206) and run directory.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -173,8 +173,98 @@ TEST(LockstepProcessFaults, KilledMpcRunsAreByteIdentical) {
   }
 }
 
+// process.kill of the mpc for 0.1 s in lockstep (duration_s: a restart). Killed before tick 25
+// (0.2 s), the supervisor marks its topic for ticks 25..37 and the gateway holds, then goes to the
+// fail-safe trim after two periods; at tick 38 (0.304 s, the first tick after the fault's end) a
+// new mpc process joins (--resume 38:...): its first command is of tick 38 with seq 0 (a new
+// writer), not_ready for d = 3 steps (a fresh controller: no history), then ok; the gateway leaves
+// the fail-safe at once and applies each command at its tick again. Two runs are byte-identical.
+TEST(LockstepProcessFaults, KilledMpcWithARestartJoinsAtItsTickAndTakesBack) {
+  const fs::path p = scenarioWithFaults("kill-restart", "  - {id: kill-mpc, kind: process.kill, target: mpc, "
+                                                        "start_s: 0.2, duration_s: 0.1}\n"
+                                                        "bench:\n  failsafe: {mode: trim, timeout_periods: 2, "
+                                                        "trim_rad: [0.0875, -0.0275]}\n");
+  const fs::path d = freshDir("kill-restart");
+  auto r = runScenario(p, d, 169, setArgs({"duration_s=0.6"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(jsonField(readFile(d / "summary.json"), "ticks_done"), "75");
+  EXPECT_TRUE(fs::exists(d / "logs" / "mpc.restart1.log"));
+  const auto cmd = readCsv(d / "control_command.csv"), act = readCsv(d / "actuator_state.csv");
+  const auto c = rowsByTick(cmd), a = rowsByTick(act);
+  ASSERT_EQ(cmd.size(), 1 + 25u + 37u) << "commands of ticks 0..24 and 38..74";
+  for (long k = 25; k < 38; ++k) EXPECT_EQ(c.count(k), 0u) << k;
+  const size_t seq = column(cmd[0], "seq"), status = column(cmd[0], "status"), cf = column(cmd[0], "delta_f_rad");
+  const size_t af = column(act[0], "delta_f_rad");
+  EXPECT_EQ(num(c.at(38)[seq]), 0) << "the restarted process's writer";
+  EXPECT_EQ(num(c.at(74)[seq]), 36);
+  for (long k = 38; k < 41; ++k) EXPECT_EQ(num(c.at(k)[status]), 5) << k << ": not ready, no history yet";
+  EXPECT_EQ(num(c.at(41)[status]), 0);
+  for (long k = 25; k < 27; ++k) EXPECT_EQ(num(a.at(k)[af]), num(c.at(24)[cf])) << k << ": last command held";
+  for (long k = 27; k < 38; ++k) EXPECT_EQ(num(a.at(k)[af]), 0.0875) << k << ": fail-safe trim";
+  for (long k = 38; k < 75; ++k) EXPECT_EQ(num(a.at(k)[af]), num(c.at(k)[cf])) << k << ": commands applied again";
+  const std::string events = readFile(d / "bench_event.csv");
+  EXPECT_NE(events.find("0.216,27,"), std::string::npos) << events;  // command_timeout, two periods after the kill
+  EXPECT_NE(events.find("failsafe_recovered"), std::string::npos) << events;
+  // the supervisor marked the mpc's topic only while it was down, at the count it had reached
+  const auto marks = readCsv(d / "topic_mark.csv");
+  const size_t mt = column(marks[0], "topic"), mtick = column(marks[0], "tick"), mp = column(marks[0], "published");
+  int command_marks = 0;
+  for (size_t i = 1; i < marks.size(); ++i)
+    if (marks[i][mt] == "command") {
+      ++command_marks;
+      EXPECT_GE(num(marks[i][mtick]), 25);
+      EXPECT_LE(num(marks[i][mtick]), 37);
+      EXPECT_EQ(num(marks[i][mp]), 25);
+    }
+  EXPECT_EQ(command_marks, 13);
+  const std::string e = faultEntry(readFile(d / "summary.json"), "kill-mpc");
+  ASSERT_FALSE(e.empty());
+  EXPECT_NEAR(num(jsonField(e, "detected_at_s")), 0.216, 1e-9) << e;
+
+  const fs::path d2 = freshDir("kill-restart-again");
+  auto r2 = runScenario(p, d2, 204, setArgs({"duration_s=0.6"}));
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  for (const char* f : {"plant_truth.csv", "sensor_sample.csv", "control_command.csv", "actuator_state.csv"})
+    EXPECT_TRUE(readFile(d / f) == readFile(d2 / f)) << f << " differs between two lockstep runs";
+}
+
+// The sensor emulator and, in another run, the gateway killed for 0.1 s and restarted in lockstep:
+// each new process joins at tick 38 with its writer's seq from 0 and its topic's marks continuing
+// the count, the run completes, and its readers take its samples again from that tick (the mpc a
+// fresh estimate, the plant the restarted gateway's actuator state, which is the command of the
+// same tick with ideal actuators).
+TEST(LockstepProcessFaults, RestartedSensorEmulatorOrGatewayIsReadAgainFromItsTick) {
+  struct Case {
+    std::string target, topic_file;
+    int domain;
+  };
+  for (const Case& c : {Case{"sensor-emulator", "sensor_sample.csv", 205}, Case{"actuator-gateway", "actuator_state.csv", 206}}) {
+    const fs::path p = scenarioWithFaults("restart-" + c.target, "  - {id: kill, kind: process.kill, target: " + c.target +
+                                                                    ", start_s: 0.2, duration_s: 0.1}\n");
+    const fs::path d = freshDir("restart-" + c.target);
+    auto r = runScenario(p, d, c.domain, setArgs({"duration_s=0.6"}));
+    ASSERT_EQ(r.code, 0) << c.target << ": " << r.err;
+    EXPECT_TRUE(fs::exists(d / "logs" / (c.target + ".restart1.log"))) << c.target;
+    const auto rows = readCsv(d / c.topic_file);
+    const auto byTick = rowsByTick(rows);
+    ASSERT_EQ(rows.size(), 1 + 25u + 37u) << c.target << ": ticks 0..24 and 38..74";
+    EXPECT_EQ(num(byTick.at(38)[column(rows[0], "seq")]), 0) << c.target;
+    EXPECT_EQ(byTick.rbegin()->first, 74) << c.target;
+    const auto cmd = readCsv(d / "control_command.csv");
+    const auto cmds = rowsByTick(cmd);
+    ASSERT_EQ(cmd.size(), 76u) << c.target << ": the mpc answers every tick";
+    if (c.target == "sensor-emulator") {
+      EXPECT_EQ(num(cmds.at(37)[column(cmd[0], "status")]), 4) << "stale estimate while the sensor was down";
+      EXPECT_EQ(num(cmds.at(38)[column(cmd[0], "status")]), 0) << "a fresh sample again";
+    } else {
+      const size_t af = column(rows[0], "delta_f_rad"), cf = column(cmd[0], "delta_f_rad");
+      for (long k = 38; k < 75; ++k) EXPECT_EQ(num(byTick.at(k)[af]), num(cmds.at(k)[cf])) << k;
+    }
+  }
+}
+
 // What lockstep cannot do yet is bad input (exit 2) naming file, key and the rule: killing the
-// plant (it paces the clock), a kill with a duration (no restart in lockstep), a pause.
+// plant (it paces the clock), a pause.
 TEST(LockstepProcessFaults, UnsupportedProcessFaultsAreRejectedNamingTheRule) {
   struct Case {
     std::string name, fault, key, rule;
@@ -182,8 +272,6 @@ TEST(LockstepProcessFaults, UnsupportedProcessFaultsAreRejectedNamingTheRule) {
   const std::vector<Case> cases = {
       {"kill-plant", "{id: k, kind: process.kill, target: plant, start_s: 0.4}", "faults[0].target",
        "the plant paces the bench clock"},
-      {"kill-restart", "{id: k, kind: process.kill, target: mpc, start_s: 0.4, duration_s: 0.1}", "faults[0].duration_s",
-       "does not restart a killed service"},
       {"pause-mpc", "{id: k, kind: process.pause, target: mpc, start_s: 0.4, duration_s: 0.1}", "faults[0].kind",
        "skip the ticks it missed"},
   };
@@ -254,4 +342,17 @@ TEST(LockstepBarrier, RemovedServiceIsNoLongerAwaited) {
   b.begin(2);
   EXPECT_THROW(b.ack("mpc", 2), scv::dds::ProtocolError);
   EXPECT_THROW(b.remove("mpc"), scv::dds::ProtocolError);
+  // a restarted mpc is added between ticks: the current tick stays complete, the next waits for it
+  b.ack("plant", 2);
+  b.ack("gateway", 2);
+  b.add("mpc");
+  EXPECT_TRUE(b.complete());
+  EXPECT_THROW(b.add("mpc"), scv::dds::ProtocolError);
+  b.begin(3);
+  b.ack("plant", 3);
+  b.ack("gateway", 3);
+  EXPECT_FALSE(b.complete());
+  EXPECT_EQ(b.missing(), (std::vector<std::string>{"mpc"}));
+  b.ack("mpc", 3);
+  EXPECT_TRUE(b.complete());
 }

@@ -43,6 +43,13 @@ void TickBarrier::remove(const std::string& service) {
   early_.erase(service);
 }
 
+void TickBarrier::add(const std::string& service) {
+  if (std::find(services_.begin(), services_.end(), service) != services_.end())
+    throw ProtocolError("TickBarrier: service '" + service + "' is already in the barrier");
+  services_.push_back(service);
+  answered_.insert(service);  // it had no part in the current tick: that tick stays complete
+}
+
 std::vector<std::string> TickBarrier::missing() const {
   std::vector<std::string> m;
   for (const auto& s : services_)

@@ -1,6 +1,7 @@
 #include "scv/dds/service_node.hpp"
 
 #include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -41,6 +42,18 @@ ServiceArgs parseServiceArgs(int argc, char** argv) {
       long long e = std::strtoll(v.c_str(), &end, 10);
       if (v.empty() || *end || e <= 0) throw std::invalid_argument("--epoch must be a positive integer (ns), got '" + v + "'");
       a.epoch_ns = e;
+    } else if (opt == "--resume") {
+      const std::string v = value();
+      long long tick = -1;
+      unsigned long long in = 0, out = 0;
+      int used = 0;
+      if (std::sscanf(v.c_str(), "%lld:%llu:%llu%n", &tick, &in, &out, &used) != 3 ||
+          used != static_cast<int>(v.size()) || tick < 1 || v.find('-') != std::string::npos)
+        throw std::invalid_argument("--resume must be TICK:INPUT_COUNT:OUTPUT_COUNT (TICK >= 1, counts >= 0), got '" +
+                                    v + "'");
+      a.resume_tick = tick;
+      a.resume_input_count = in;
+      a.resume_output_count = out;
     }
     else
       throw std::invalid_argument("unknown option '" + opt + "'");

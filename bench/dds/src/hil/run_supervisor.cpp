@@ -160,6 +160,18 @@ class Recorder {
     std::lock_guard lk(m_);
     return last_status_;
   }
+  // Lockstep restart: the killed process's last status is dropped, so that readyAgain() waits for
+  // the new process (Ready, no tick done yet).
+  void forgetStatus(const std::string& service) {
+    std::lock_guard lk(m_);
+    last_status_.erase(service);
+  }
+  bool readyAgain(const std::string& service) {
+    std::lock_guard lk(m_);
+    auto it = last_status_.find(service);
+    return it != last_status_.end() && it->second.state() >= static_cast<int>(ServiceState::kReady) &&
+           it->second.ticks_done() == 0;
+  }
   // Services whose heartbeat has not been alive for longer than `grace`. A killed service is
   // normally reported first by waitpid; this catches a hung one (and a short lapse of a loaded
   // machine that misses the 200 ms lease once is forgiven).
@@ -457,9 +469,10 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
     // Validated before anything starts: an unknown kind, target or parameter is bad input (exit 2)
     // naming file, key and line and listing the valid names.
     fault_specs = scv::faults::parseFaults(scenario.faults, scenario.file);
-    // Lockstep takes process.kill of the sensor-emulator, mpc or gateway for the rest of the run
-    // (the supervisor drops it from the tick barrier and marks its topic on its behalf); what it
-    // cannot do yet is rejected up front, naming the rule.
+    // Lockstep takes process.kill of the sensor-emulator, mpc or gateway, for the rest of the run or
+    // (duration_s) with a restart: the supervisor drops it from the tick barrier and marks its
+    // topic on its behalf, and a restarted process joins at a tick (--resume); what it cannot do
+    // yet is rejected up front, naming the rule.
     if (parseMode(scenario.mode) == Mode::kLockstep)
       for (size_t i = 0; i < fault_specs.size(); ++i) {
         const auto& f = fault_specs[i];
@@ -474,11 +487,6 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
           throw scv::common::ConfigError(scenario.file, key + ".target", 0,
                                          "process.kill of the plant needs mode: realtime (in lockstep the plant "
                                          "paces the bench clock: every tick starts with its truth)");
-        if (f.duration_s)
-          throw scv::common::ConfigError(scenario.file, key + ".duration_s", 0,
-                                         "process.kill with duration_s needs mode: realtime (lockstep does not "
-                                         "restart a killed service: leave out duration_s to kill it for the rest "
-                                         "of the run)");
       }
     mode = parseMode(scenario.mode);
   } catch (const scv::common::ConfigError& e) {
@@ -617,12 +625,46 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
         scv::faults::ProcessFaultApplier process_faults(fault_specs);
         const std::map<std::string, std::string> topic_of = {
             {"plant", "truth"}, {"sensor-emulator", "sensor"}, {"mpc", "command"}, {"actuator-gateway", "actuator"}};
+        const std::map<std::string, std::string> input_of = {
+            {"plant", "actuator"}, {"sensor-emulator", "truth"}, {"mpc", "sensor"}, {"actuator-gateway", "command"}};
+        int lockstep_restarts = 0;
         std::map<std::string, std::unique_ptr<Writer<TopicMark>>> marks_for_stopped;  // topic -> writer
         for (int64_t k = 0; k < n_ticks && outcome.code == 0; ++k) {
           const double t_k = tickTime(k, dt);
           std::vector<scv::faults::FaultEvent> pev;
           for (const auto& a : process_faults.step(t_k, &pev)) {
-            if (a.action != scv::faults::ProcessAction::kKill) continue;  // the only one validated for lockstep
+            if (a.action == scv::faults::ProcessAction::kRestart) {
+              // A new process joins at tick k: it takes its input from tick k on and continues its
+              // topic's count (both final: all of tick k-1 is recorded), and is in the barrier again
+              // once it is ready (its readers and writers matched, ServiceNode) and before
+              // BenchClock(k); the supervisor's marks for its topic stop.
+              const std::string& out_topic = topic_of.at(a.service);
+              const std::string& in_topic = input_of.at(a.service);
+              std::vector<std::string> argv = serviceArgv(a.service);
+              argv.insert(argv.end(), {"--resume", std::to_string(k) + ":" + std::to_string(rec.markedCount(in_topic)) +
+                                                       ":" + std::to_string(rec.markedCount(out_topic))});
+              rec.forgetStatus(a.service);
+              try {
+                services.spawn(a.service, argv,
+                               (dir / "logs" / (a.service + ".restart" + std::to_string(++lockstep_restarts) + ".log")).string());
+              } catch (const std::exception& e) {
+                outcome.fail(1, "cannot restart " + a.service + ": " + e.what());
+                break;
+              }
+              const auto until = Clock::now() + std::chrono::duration<double>(bench.startup_timeout_s);
+              while (outcome.code == 0 && checkServices(false) && !rec.readyAgain(a.service)) {
+                if (Clock::now() > until) {
+                  outcome.fail(1, "restarted " + a.service + " not ready within " + std::to_string(bench.startup_timeout_s) + " s");
+                  break;
+                }
+                notify.waitFor(std::chrono::milliseconds(5));
+              }
+              marks_for_stopped.erase(out_topic);
+              barrier.add(a.service);
+              down_by_fault.erase(a.service);
+              continue;
+            }
+            if (a.action != scv::faults::ProcessAction::kKill) continue;  // validated: kill, restart
             killed_by_fault.insert(a.service);
             down_by_fault.insert(a.service);
             services.signal(a.service, a.signal ? a.signal : SIGKILL);

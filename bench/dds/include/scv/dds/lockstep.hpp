@@ -42,6 +42,9 @@ class TickBarrier {
   // No longer waits for `service` (killed by a process fault; called between ticks). Throws
   // ProtocolError for an unknown service.
   void remove(const std::string& service);
+  // Waits for `service` again from the next begin() on (restarted after a process fault; called
+  // between ticks). Throws ProtocolError if it is already waited for.
+  void add(const std::string& service);
 
  private:
   std::vector<std::string> services_;
@@ -59,6 +62,14 @@ class TopicTickGate {
   // The writer's mark of `tick`. Throws ProtocolError if the marks go back in tick or in count.
   void onMark(int64_t tick, uint64_t published);
   void onSample() { ++taken_; }
+  // A reader that joins at `tick` (a restarted service): the writer had published `count` samples
+  // before it; the marks of earlier ticks will not come.
+  void resumeAt(int64_t tick, uint64_t count) {
+    marks_.clear();
+    last_tick_ = tick - 1;
+    last_count_ = count;
+    taken_ = count;
+  }
   // The mark of tick arrived and every sample it counts has been taken.
   bool complete(int64_t tick) const;
   // Samples tick's mark counts beyond those taken (nullopt: no mark of tick yet).

@@ -31,6 +31,13 @@ struct ServiceArgs {
   // --epoch NS (real time, a service restarted by a process fault): the run's common epoch
   // (CLOCK_MONOTONIC ns), so it joins the running bench without the start sample it missed.
   int64_t epoch_ns = 0;
+  // --resume TICK:INPUT:OUTPUT (lockstep, a service restarted by a process fault): it joins the
+  // running bench at tick TICK; its input topic had INPUT samples through TICK - 1 (its tick gate
+  // starts counting there) and its output topic OUTPUT (its marks continue that count, which the
+  // supervisor kept while it was down). resume_tick < 0: a normal start at tick 0.
+  int64_t resume_tick = -1;
+  uint64_t resume_input_count = 0;
+  uint64_t resume_output_count = 0;
 };
 // Throws std::invalid_argument naming the bad or missing option.
 ServiceArgs parseServiceArgs(int argc, char** argv);

@@ -69,6 +69,13 @@ class TickInput {
         {}, false);
   }
 
+  // Lockstep, a restarted service: the first tick it takes is `tick`, its writer published `count`
+  // samples before (ServiceArgs::resume_*). Call before start().
+  void resumeAt(int64_t tick, uint64_t count) {
+    std::lock_guard lk(m_);
+    gate_.resumeAt(tick, count);
+  }
+
   Reader<T>& reader() { return *data_; }
   Reader<TopicMark>& markReader() { return *marks_; }
   const std::string& topic() const { return topic_; }
