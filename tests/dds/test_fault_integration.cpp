@@ -50,11 +50,11 @@ TEST(FaultRunInput, UnknownKindTargetOrParameterExitsTwoListingTheValidNames) {
   EXPECT_NE(r.err.find("faults[0].params.prob"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("probability"), std::string::npos) << r.err;
 
-  // a kill with a restart in lockstep is not supported (docs/faults.md): rejected, real time is required
-  p = scenarioWithFaults("kill-lockstep", "  - {kind: process.kill, target: mpc, start_s: 0.2, duration_s: 0.1}\n");
-  r = runScenario(p, kOutRoot / "kill-lockstep-out", 221);
+  // a pause in lockstep is not supported (docs/faults.md): rejected, real time is required
+  p = scenarioWithFaults("pause-lockstep", "  - {kind: process.pause, target: mpc, start_s: 0.2, duration_s: 0.1}\n");
+  r = runScenario(p, kOutRoot / "pause-lockstep-out", 221);
   EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_NE(r.err.find("faults[0].duration_s"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("faults[0].kind"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("needs mode: realtime"), std::string::npos) << r.err;
 }
 

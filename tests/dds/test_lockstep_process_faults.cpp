@@ -27,6 +27,17 @@ fs::path scenarioWithFaults(const std::string& name, const std::string& faults_y
 
 long tickOf(double t) { return std::lround(t / kT); }
 
+// The TopicMark samples of `topic` in a run's topic_mark.csv (ticks without a sample: sent by the
+// writer, or by the supervisor for a killed one): tick -> published count.
+std::map<long, double> marksOf(const fs::path& run_dir, const std::string& topic) {
+  const auto marks = readCsv(run_dir / "topic_mark.csv");
+  const size_t mt = column(marks[0], "topic"), mtick = column(marks[0], "tick"), mp = column(marks[0], "published");
+  std::map<long, double> out;
+  for (size_t i = 1; i < marks.size(); ++i)
+    if (marks[i][mt] == topic) out[std::lround(num(marks[i][mtick]))] = num(marks[i][mp]);
+  return out;
+}
+
 }  // namespace
 
 // compute.mpc_delay of two ticks (0.016 s) for 0.2 s in lockstep: the command computed at tick k
@@ -139,16 +150,12 @@ TEST(LockstepProcessFaults, KilledMpcTripsTheGatewayFailSafeAndTheRestRunsOn) {
   const std::string events = readFile(d / "bench_event.csv");
   EXPECT_NE(events.find("signal=command_timeout subject=command"), std::string::npos) << events;
   // the supervisor's marks on the mpc's behalf: ticks 50..74, the count staying at 50
-  const auto marks = readCsv(d / "topic_mark.csv");
-  const size_t mt = column(marks[0], "topic"), mtick = column(marks[0], "tick"), mp = column(marks[0], "published");
-  int command_marks = 0;
-  for (size_t i = 1; i < marks.size(); ++i)
-    if (marks[i][mt] == "command") {
-      ++command_marks;
-      EXPECT_GE(num(marks[i][mtick]), 50);
-      EXPECT_EQ(num(marks[i][mp]), 50);
-    }
-  EXPECT_EQ(command_marks, 25);
+  const auto command_marks = marksOf(d, "command");
+  EXPECT_EQ(command_marks.size(), 25u);
+  for (const auto& [tick, published] : command_marks) {
+    EXPECT_GE(tick, 50);
+    EXPECT_EQ(published, 50) << tick;
+  }
 
   const std::string e = faultEntry(summary, "kill-mpc");
   ASSERT_FALSE(e.empty()) << summary;
@@ -206,17 +213,13 @@ TEST(LockstepProcessFaults, KilledMpcWithARestartJoinsAtItsTickAndTakesBack) {
   EXPECT_NE(events.find("0.216,27,"), std::string::npos) << events;  // command_timeout, two periods after the kill
   EXPECT_NE(events.find("failsafe_recovered"), std::string::npos) << events;
   // the supervisor marked the mpc's topic only while it was down, at the count it had reached
-  const auto marks = readCsv(d / "topic_mark.csv");
-  const size_t mt = column(marks[0], "topic"), mtick = column(marks[0], "tick"), mp = column(marks[0], "published");
-  int command_marks = 0;
-  for (size_t i = 1; i < marks.size(); ++i)
-    if (marks[i][mt] == "command") {
-      ++command_marks;
-      EXPECT_GE(num(marks[i][mtick]), 25);
-      EXPECT_LE(num(marks[i][mtick]), 37);
-      EXPECT_EQ(num(marks[i][mp]), 25);
-    }
-  EXPECT_EQ(command_marks, 13);
+  const auto command_marks = marksOf(d, "command");
+  EXPECT_EQ(command_marks.size(), 13u);
+  for (const auto& [tick, published] : command_marks) {
+    EXPECT_GE(tick, 25);
+    EXPECT_LE(tick, 37);
+    EXPECT_EQ(published, 25) << tick;
+  }
   const std::string e = faultEntry(readFile(d / "summary.json"), "kill-mpc");
   ASSERT_FALSE(e.empty());
   EXPECT_NEAR(num(jsonField(e, "detected_at_s")), 0.216, 1e-9) << e;
