@@ -63,12 +63,8 @@ ActuatorGatewayService::ActuatorGatewayService(ServiceNode& node, const ServiceC
   actuator_pub_ = std::make_unique<TopicOutput<ActuatorState>>(node.participant(), "actuator", faults_.scheduled(),
                                                               ctx.scenario.seed, mode_ == Mode::kLockstep);
   command_sub_ = std::make_unique<TickInput<ControlCommand>>(node.participant(), "command");
-  // a service restarted in lockstep joins at the supervisor's tick (ServiceArgs::resume_*)
-  if (ctx.args.resume_tick > 0) {
-    first_tick_ = ctx.args.resume_tick;
-    command_sub_->resumeAt(ctx.args.resume_tick, ctx.args.resume_input_count);
-    actuator_pub_->resumeCount(ctx.args.resume_output_count);
-  }
+  // a service restarted in lockstep joins at the supervisor's tick
+  first_tick_ = resumeLockstep(ctx.args, *command_sub_, *actuator_pub_);
   command_sub_->start();
   command_seq_ = std::make_unique<SequenceCheck>("command", "actuator-gateway");
 }

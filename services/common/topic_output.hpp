@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "scv/dds/participant.hpp"
+#include "scv/dds/service_node.hpp"
+#include "scv/dds/tick_input.hpp"
 #include "scv/faults/appliers.hpp"
 
 namespace scv::services {
@@ -81,5 +83,17 @@ class TopicOutput {
   std::unique_ptr<scv::dds::Writer<scv::dds::TopicMark>> marks_;
   uint64_t written_ = 0;
 };
+
+// Lockstep, a service restarted by a process fault (--resume, ServiceArgs::resume_*): its input's
+// tick gate starts at the resume tick with the input's count so far, and its output's marks
+// continue its topic's count. Returns the first tick the service takes (0: a normal start). Call
+// before in.start().
+template <class In, class Out>
+long resumeLockstep(const scv::dds::ServiceArgs& args, scv::dds::TickInput<In>& in, TopicOutput<Out>& out) {
+  if (args.resume_tick <= 0) return 0;
+  in.resumeAt(args.resume_tick, args.resume_input_count);
+  out.resumeCount(args.resume_output_count);
+  return static_cast<long>(args.resume_tick);
+}
 
 }  // namespace scv::services

@@ -37,12 +37,8 @@ MpcService::MpcService(ServiceNode& node, const ServiceContext& ctx)
   command_pub_ = std::make_unique<TopicOutput<ControlCommand>>(node.participant(), "command", faults_.scheduled(),
                                                               ctx.scenario.seed, mode_ == Mode::kLockstep);
   sensor_sub_ = std::make_unique<TickInput<SensorSample>>(node.participant(), "sensor");
-  // a service restarted in lockstep joins at the supervisor's tick (ServiceArgs::resume_*)
-  if (ctx.args.resume_tick > 0) {
-    first_tick_ = ctx.args.resume_tick;
-    sensor_sub_->resumeAt(ctx.args.resume_tick, ctx.args.resume_input_count);
-    command_pub_->resumeCount(ctx.args.resume_output_count);
-  }
+  // a service restarted in lockstep joins at the supervisor's tick
+  first_tick_ = resumeLockstep(ctx.args, *sensor_sub_, *command_pub_);
   sensor_sub_->start();
   sensor_seq_ = std::make_unique<SequenceCheck>("sensor", "mpc");
 }
@@ -162,8 +158,8 @@ int MpcService::runRealtime() {
     // wake-up; on a loaded machine it can arrive after it, and computing on the previous tick's
     // sample adds a tick of loop delay that the paper's controllers (no actuator limits, gains of
     // tens of rad per m) do not tolerate. So wait for it, up to kMpcSampleWait of the tick.
-    const auto sample_deadline = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(
-        loop.timer().startOf(j) + static_cast<int64_t>(RealtimePhase::kMpcSampleWait * tick_period_s_ * 1e9)));
+    const auto sample_deadline = std::chrono::steady_clock::time_point(
+        std::chrono::nanoseconds(phasedEpochNs(loop.timer().startOf(j), tick_period_s_, RealtimePhase::kMpcSampleWait)));
     takeSamples(sensor_sub_->takeAllAwaiting(j * decimation_, sample_deadline), j * decimation_, t);
     std::optional<SensorSample> fresh = std::move(pending_sample_);
     pending_sample_.reset();
@@ -173,7 +169,7 @@ int MpcService::runRealtime() {
     // The command must be out before the gateway applies it (RealtimePhase::kGateway of the tick):
     // the controller's wall-clock budget is cut to that window, less kCommandMargin for the hop.
     const int64_t command_due =
-        loop.timer().startOf(j) + static_cast<int64_t>((RealtimePhase::kGateway - RealtimePhase::kMpc) * tick_period_s_ * 1e9);
+        phasedEpochNs(loop.timer().startOf(j), tick_period_s_, RealtimePhase::kGateway - RealtimePhase::kMpc);
     const double time_left_ms =
         (command_due - monotonicNowNs()) * 1e-6 - RealtimePhase::kCommandMargin * tick_period_s_ * 1e3;
     if (computed) control(j * decimation_, t, j, fresh ? &*fresh : nullptr, std::max(time_left_ms, 1e-3));

@@ -22,12 +22,8 @@ SensorEmulatorService::SensorEmulatorService(ServiceNode& node, const ServiceCon
   sample_pub_ = std::make_unique<TopicOutput<SensorSample>>(node.participant(), "sensor", faults_.scheduled(),
                                                             ctx.scenario.seed, mode_ == Mode::kLockstep);
   truth_sub_ = std::make_unique<TickInput<PlantTruth>>(node.participant(), "truth");
-  // a service restarted in lockstep joins at the supervisor's tick (ServiceArgs::resume_*)
-  if (ctx.args.resume_tick > 0) {
-    first_tick_ = ctx.args.resume_tick;
-    truth_sub_->resumeAt(ctx.args.resume_tick, ctx.args.resume_input_count);
-    sample_pub_->resumeCount(ctx.args.resume_output_count);
-  }
+  // a service restarted in lockstep joins at the supervisor's tick
+  first_tick_ = resumeLockstep(ctx.args, *truth_sub_, *sample_pub_);
   truth_sub_->start();
 }
 

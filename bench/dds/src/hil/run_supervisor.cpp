@@ -481,8 +481,8 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
         if (f.kind != "process.kill")
           throw scv::common::ConfigError(scenario.file, key + ".kind", 0,
                                          f.kind + " needs mode: realtime (lockstep: a resumed service would have to "
-                                         "skip the ticks it missed, not supported; use process.kill without "
-                                         "duration_s, or mode: realtime)");
+                                         "skip the ticks it missed, not supported; use process.kill, or "
+                                         "mode: realtime)");
         if (f.target == "plant")
           throw scv::common::ConfigError(scenario.file, key + ".target", 0,
                                          "process.kill of the plant needs mode: realtime (in lockstep the plant "
@@ -618,10 +618,11 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
       event(0, "run_started", scenario.name + " " + toString(mode), 0.0);
       if (mode == Mode::kLockstep) {
         TickBarrier barrier(std::vector<std::string>(std::begin(kServiceNames), std::end(kServiceNames)));
-        // Process faults (process.kill, no duration; validated above) act between ticks: after the
-        // barrier of k-1, before BenchClock(k). The killed service's topic then gets, every tick,
-        // a mark from the supervisor with its count unchanged ("no sample this tick"), so its
-        // readers and the recorder proceed and react as they do to a lost writer in real time.
+        // Process faults (process.kill, with a restart after duration_s; validated above) act
+        // between ticks: after the barrier of k-1, before BenchClock(k). The killed service's topic
+        // then gets, every tick until its restart, a mark from the supervisor with its count
+        // unchanged ("no sample this tick"), so its readers and the recorder proceed and react as
+        // they do to a lost writer in real time.
         scv::faults::ProcessFaultApplier process_faults(fault_specs);
         const std::map<std::string, std::string> topic_of = {
             {"plant", "truth"}, {"sensor-emulator", "sensor"}, {"mpc", "command"}, {"actuator-gateway", "actuator"}};

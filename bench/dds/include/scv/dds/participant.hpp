@@ -237,15 +237,13 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     on_liveliness_ = std::move(on_liveliness);
     queue_samples_ = queue;
     const char* profile = TopicTraits<T>::kReaderProfile;
+    double deadline_s = 0.0;  // > 0: the scenario's DEADLINE instead of the profile's
     if constexpr (DeadlineInput<T>::kWatched) {
       if (participant_.inputDeadlinesRequested()) {
         deadline_ = participant_.addInputDeadline(DeadlineInput<T>::kTopic, DeadlineInput<T>::kWriter);
         profile = profiles::kDeadlineReader;
+        deadline_s = participant_.dataDeadlineS(DeadlineInput<T>::kTopic);
       }
-    }
-    double deadline_s = 0.0;
-    if constexpr (DeadlineInput<T>::kWatched) {
-      if (deadline_) deadline_s = participant_.dataDeadlineS(DeadlineInput<T>::kTopic);
     }
     if (deadline_s > 0.0) {
       // the profile's QoS with the scenario's DEADLINE (input_deadline.hpp, kDeadlinePeriods)
