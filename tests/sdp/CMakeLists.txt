@@ -1,7 +1,7 @@
 # Tests of the SDP layer (scv_sdp), the CSDP agreement tests and the LMI controllers' tests
 # (which live here so that their CMakeLists belongs to the sdp engineer).
 scv_add_gtest(sdp_tests
-  SOURCES sdpa_io_test.cpp lmi_problem_test.cpp ipm_solver_test.cpp
+  SOURCES sdpa_io_test.cpp lmi_problem_test.cpp ipm_solver_test.cpp small_dense_test.cpp
   LIBS scv_sdp)
 target_include_directories(sdp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 

@@ -1,0 +1,147 @@
+// The IPM's small dense kernels (small_dense.hpp) against Eigen's general routines on random
+// matrices of every size they are instantiated for (1..kMaxFixed) and a few runtime sizes above.
+// Tolerances: the kernels are the textbook backward-stable algorithms, so their results differ
+// from Eigen's by rounding only: relative errors ~ n * cond * eps. The test matrices have
+// cond <= ~1e3 (eigenvalues in [1, 1e3]), n <= 24: 24 * 1e3 * 2.2e-16 ~ 5e-12; the bound 1e-10
+// leaves a margin for the two-sided products and would still catch any wrong index (errors O(1)).
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <random>
+#include <vector>
+
+#include "scv/sdp/small_dense.hpp"
+
+namespace {
+
+using Eigen::MatrixXd;
+using scv::sdp::dense::Kernels;
+using scv::sdp::dense::kernelsFor;
+using scv::sdp::dense::kMaxFixed;
+
+// Symmetric with the given eigenvalues: Q diag(eig) Q' with a random orthogonal Q.
+MatrixXd withEigenvalues(const Eigen::VectorXd& eig, std::mt19937& rng) {
+  const int n = static_cast<int>(eig.size());
+  std::normal_distribution<double> g;
+  MatrixXd R(n, n);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) R(i, j) = g(rng);
+  const MatrixXd Q = Eigen::HouseholderQR<MatrixXd>(R).householderQ();
+  MatrixXd A = Q * eig.asDiagonal() * Q.transpose();
+  return 0.5 * (A + A.transpose());
+}
+
+MatrixXd spd(int n, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0.0, 3.0);
+  Eigen::VectorXd eig(n);
+  for (int i = 0; i < n; ++i) eig[i] = std::pow(10.0, u(rng));  // [1, 1e3]
+  return withEigenvalues(eig, rng);
+}
+
+MatrixXd randomMatrix(int n, std::mt19937& rng) {
+  std::normal_distribution<double> g;
+  MatrixXd M(n, n);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) M(i, j) = g(rng);
+  return M;
+}
+
+double relErr(const MatrixXd& a, const MatrixXd& b) { return (a - b).norm() / std::max(1.0, b.norm()); }
+
+std::vector<int> sizes() {
+  std::vector<int> s;
+  for (int n = 1; n <= kMaxFixed; ++n) s.push_back(n);
+  for (int n : {kMaxFixed + 1, kMaxFixed + 4}) s.push_back(n);  // the runtime-size versions
+  return s;
+}
+
+}  // namespace
+
+TEST(SmallDense, CholeskyAndPositiveDefinitenessMatchEigen) {
+  std::mt19937 rng(11);
+  for (int n : sizes()) {
+    const Kernels& k = kernelsFor(n);
+    const MatrixXd A = spd(n, rng);
+    MatrixXd L(n, n), U(n, n);
+    ASSERT_TRUE(k.cholesky(A.data(), L.data(), U.data(), n)) << n;
+    const MatrixXd Le = Eigen::LLT<MatrixXd>(A).matrixL();
+    EXPECT_LT(relErr(L, Le), 1e-10) << n;
+    EXPECT_EQ(U, MatrixXd(L.transpose())) << n;
+    EXPECT_EQ(L.triangularView<Eigen::StrictlyUpper>().toDenseMatrix().norm(), 0.0) << n;
+    // Indefinite: one eigenvalue -1 among [1, 1e3] -> rejected; A + t B definite iff t > t*.
+    Eigen::VectorXd eig = Eigen::VectorXd::LinSpaced(n, 1.0, 1e3);
+    eig[n / 2] = -1.0;
+    const MatrixXd Ind = withEigenvalues(eig, rng);
+    MatrixXd work(n, n);
+    EXPECT_FALSE(k.cholesky(Ind.data(), L.data(), U.data(), n)) << n;
+    const MatrixXd I = MatrixXd::Identity(n, n);
+    EXPECT_FALSE(k.positiveDefinite(Ind.data(), I.data(), 0.99, work.data(), n)) << n;  // lambda_min -0.01
+    EXPECT_TRUE(k.positiveDefinite(Ind.data(), I.data(), 1.01, work.data(), n)) << n;   // +0.01
+    // NaN is not positive definite
+    MatrixXd Nan = A;
+    Nan(n - 1, n - 1) = std::nan("");
+    EXPECT_FALSE(k.cholesky(Nan.data(), L.data(), U.data(), n)) << n;
+  }
+}
+
+TEST(SmallDense, RightSolvesAndProductsMatchEigen) {
+  std::mt19937 rng(12);
+  for (int n : sizes()) {
+    const Kernels& k = kernelsFor(n);
+    const MatrixXd A = spd(n, rng), T0 = randomMatrix(n, rng), B = randomMatrix(n, rng);
+    MatrixXd L(n, n), U(n, n);
+    ASSERT_TRUE(k.cholesky(A.data(), L.data(), U.data(), n));
+    // T A^-1 by an independent factorisation (pivoted LU of A')
+    const MatrixXd expect = Eigen::FullPivLU<MatrixXd>(A.transpose()).solve(T0.transpose()).transpose();
+    MatrixXd T = T0;
+    k.rightSolve(L.data(), U.data(), T.data(), n);
+    EXPECT_LT(relErr(T, expect), 1e-10) << n;
+    // T L'^-1 (L from Eigen's factorisation: the kernel's own L agrees to 1e-10, see above)
+    const MatrixXd Le = Eigen::LLT<MatrixXd>(A).matrixL();
+    const MatrixXd expect_lt = Le.triangularView<Eigen::Lower>().solve(T0.transpose()).transpose();
+    T = T0;
+    k.rightSolveLt(L.data(), U.data(), T.data(), n);
+    EXPECT_LT(relErr(T, expect_lt), 1e-10) << n;
+    MatrixXd C(n, n);
+    k.multiply(T0.data(), B.data(), C.data(), n);
+    EXPECT_LT(relErr(C, T0 * B), 1e-12) << n;
+    k.multiplyAdd(B.data(), T0.data(), C.data(), n);
+    EXPECT_LT(relErr(C, T0 * B + B * T0), 1e-12) << n;
+  }
+}
+
+// The step to the boundary of the cone against the generalized eigenproblem (dX, X) solved by
+// Eigen: alpha* = -1 / lambda_min(X^-1/2 dX X^-1/2). The kernel returns a lower bound (the step
+// must stay inside) accurate to ~1e-5 of the spectral radius of L^-1 dX L^-T.
+TEST(SmallDense, StepToBoundaryMatchesTheGeneralizedEigenvalue) {
+  std::mt19937 rng(13);
+  for (int n : sizes()) {
+    const Kernels& k = kernelsFor(n);
+    const MatrixXd X = spd(n, rng);
+    MatrixXd dX = randomMatrix(n, rng);
+    dX = (10.0 * (dX + dX.transpose())).eval();  // eval: dX is on both sides
+    MatrixXd L(n, n), U(n, n), work(n, n);
+    ASSERT_TRUE(k.cholesky(X.data(), L.data(), U.data(), n));
+    const Eigen::GeneralizedSelfAdjointEigenSolver<MatrixXd> ges(dX, X, Eigen::EigenvaluesOnly);
+    const double lmin = ges.eigenvalues()(0), radius = ges.eigenvalues().cwiseAbs().maxCoeff();
+    if (lmin >= 0.0) continue;  // no boundary along dX (rare for a random symmetric dX)
+    const double exact = -1.0 / lmin;
+    const double got = k.stepToBoundary(L.data(), U.data(), X.data(), dX.data(), 1e30, work.data(), n);
+    EXPECT_LE(got, exact * (1.0 + 1e-12)) << n;
+    // |1/l - 1/(l - e)| with e <= 1e-5 radius (bisection) + rounding
+    const double slack = 1.0 / -lmin - 1.0 / (-lmin + 2e-5 * radius);
+    EXPECT_GE(got, exact - slack) << n << ": exact " << exact;
+    // inside: X + 0.999 got dX is positive definite; a limit below the exact step is returned as is
+    EXPECT_TRUE(Eigen::LLT<MatrixXd>(X + 0.999 * got * dX).info() == Eigen::Success) << n;
+    EXPECT_EQ(k.stepToBoundary(L.data(), U.data(), X.data(), dX.data(), 0.5 * exact, work.data(), n), 0.5 * exact);
+    // no boundary: dX >= 0 -> the limit
+    const MatrixXd psd = dX * dX.transpose();
+    EXPECT_EQ(k.stepToBoundary(L.data(), U.data(), X.data(), psd.data(), 7.0, work.data(), n), 7.0) << n;
+  }
+}
+
+TEST(SmallDense, SizesAboveTheFixedOnesUseTheRuntimeKernels) {
+  EXPECT_EQ(&kernelsFor(kMaxFixed + 1), &kernelsFor(kMaxFixed + 30));
+  EXPECT_NE(&kernelsFor(kMaxFixed), &kernelsFor(kMaxFixed + 1));
+  EXPECT_NE(&kernelsFor(3), &kernelsFor(4));
+}
