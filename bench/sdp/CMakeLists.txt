@@ -5,9 +5,15 @@ add_library(scv_sdp STATIC
   src/sdpa_io.cpp
   src/lmi_problem.cpp
   src/ipm_solver.cpp
+  src/small_dense.cpp
   src/arrow_compression.cpp)
 target_include_directories(scv_sdp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(scv_sdp PUBLIC Eigen3::Eigen)
+# Profiling aid (x86): the IPM counts TSC cycles per phase of its iteration and prints them at exit.
+option(SCV_IPM_PROFILE "IpmSolver: print per-phase cycles per iteration at exit (profiling)" OFF)
+if(SCV_IPM_PROFILE)
+  set_source_files_properties(src/ipm_solver.cpp PROPERTIES COMPILE_DEFINITIONS SCV_IPM_PROFILE)
+endif()
 
 # CSDP (Debian libsdp-dev) as an independent reference solver, only for tests and benchmarks.
 find_path(CSDP_INCLUDE_DIR csdp/declarations.h)

@@ -2,15 +2,49 @@
 
 #include "scv/sdp/arrow_compression.hpp"
 #include "scv/sdp/ipm_validation.hpp"
+#include "scv/sdp/small_dense.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <iterator>
 #include <limits>
 #include <stdexcept>
+#include <utility>
+
+// Per-phase cycle counts of the iteration, for profiling (docs/performance.md "Dense kernels"):
+// configure with -DSCV_IPM_PROFILE=ON (x86) and the process prints them at exit.
+#if defined(SCV_IPM_PROFILE)
+#include <x86intrin.h>
+namespace {
+struct PhaseTimes {
+  unsigned long long t[12] = {};
+  unsigned long long last = 0;
+  long iterations = 0;
+  ~PhaseTimes() {
+    const char* names[] = {"factor",   "residuals", "schur",    "schur_chol", "pred_rhs", "pred_dir",
+                           "pred_step", "corr_rhs", "corr_dir", "corr_step",  "update"};
+    std::fprintf(stderr, "ipm phases over %ld iterations (TSC cycles per iteration):\n", iterations);
+    for (int i = 0; i < 11; ++i) std::fprintf(stderr, "  %-10s %8.0f\n", names[i], double(t[i]) / iterations);
+  }
+} g_phases;
+// closes the phase that ran since the previous mark (k < 0: only restarts the clock)
+inline void phase(int k) {
+  const unsigned long long now = __rdtsc();
+  if (k >= 0) g_phases.t[k] += now - g_phases.last;
+  g_phases.last = now;
+}
+}  // namespace
+#define SCV_IPM_PHASE(k) phase(k)
+#define SCV_IPM_COUNT_ITERATION() (++g_phases.iterations)
+#else
+#define SCV_IPM_PHASE(k) ((void)0)
+#define SCV_IPM_COUNT_ITERATION() ((void)0)
+#endif
 
 namespace scv::sdp {
 
@@ -43,11 +77,21 @@ struct VarBlock {
   std::vector<Ent> ents;  // upper triangle
   std::vector<int> rows;  // distinct row indices of the full symmetric pattern
   std::vector<int> pos_r, pos_c;  // positions of each entry's row and column in `rows`
+  // The columns of G = Z^-1 F Y that the Schur complement reads: the union of `rows` of this and
+  // the later variables of the block (schurBlock)
+  std::vector<int> need;
 };
 struct Block {
   int n;
+  const dense::Kernels* k = nullptr;  // the dense kernels for size n
   MatrixXd F0;
   std::vector<VarBlock> vars;
+  // The entries of all vars (in vars' order) flattened for the Schur complement's dot products
+  // F_c . G: offsets of (r, c) and (c, r) in an n x n column-major array, and the
+  // value (halved on the diagonal, where both offsets coincide: exact). var_start[a] = first
+  // entry of vars[a].
+  std::vector<int> ent_off1, ent_off2, var_start, var_index;  // var_index[a] = vars[a].var
+  std::vector<double> ent_val;
 };
 struct Prepared {
   int m = 0;
@@ -68,6 +112,7 @@ Prepared preparePattern(const SdpProblem& p) {
   P.blocks.resize(nb);
   for (int b = 0; b < nb; ++b) {
     P.blocks[b].n = p.blockDim(b);
+    P.blocks[b].k = &dense::kernelsFor(P.blocks[b].n);
     P.blocks[b].F0 = MatrixXd::Zero(P.blocks[b].n, P.blocks[b].n);
   }
   std::vector<std::vector<Ent>> per_block(nb);
@@ -76,7 +121,7 @@ Prepared preparePattern(const SdpProblem& p) {
     for (const SdpEntry& e : p.F[i]) per_block[e.block].push_back({e.row, e.col, e.value});
     for (int b = 0; b < nb; ++b) {
       if (per_block[b].empty()) continue;
-      VarBlock vb{i - 1, per_block[b], {}, {}, {}};
+      VarBlock vb{i - 1, per_block[b], {}, {}, {}, {}};
       for (const Ent& e : vb.ents) {
         vb.rows.push_back(e.r);
         vb.rows.push_back(e.c);
@@ -89,6 +134,25 @@ Prepared preparePattern(const SdpProblem& p) {
       }
       P.blocks[b].vars.push_back(std::move(vb));
     }
+  }
+  for (Block& B : P.blocks) {
+    std::vector<int> later;
+    for (size_t a = B.vars.size(); a-- > 0;) {
+      std::vector<int> u;
+      std::set_union(later.begin(), later.end(), B.vars[a].rows.begin(), B.vars[a].rows.end(), std::back_inserter(u));
+      later = u;
+      B.vars[a].need = std::move(u);
+    }
+    for (const VarBlock& vb : B.vars) {
+      B.var_index.push_back(vb.var);
+      B.var_start.push_back(static_cast<int>(B.ent_val.size()));
+      for (const Ent& e : vb.ents) {
+        B.ent_off1.push_back(e.r + e.c * B.n);
+        B.ent_off2.push_back(e.c + e.r * B.n);
+        B.ent_val.push_back(e.r == e.c ? 0.5 * e.v : e.v);
+      }
+    }
+    B.var_start.push_back(static_cast<int>(B.ent_val.size()));
   }
   P.normFi.assign(P.m, 0.0);
   for (const Block& B : P.blocks)
@@ -142,75 +206,89 @@ void applyAdjoint(const Prepared& P, const std::vector<MatrixXd>& S, VectorXd& o
     for (const VarBlock& vb : P.blocks[b].vars) out[vb.var] += dotEnts(vb.ents, S[b]);
 }
 
-// Smallest eigenvalue of a symmetric tridiagonal matrix by Sturm-sequence bisection, to a relative
-// accuracy of ~1e-5 of the spectral radius, or `floor` if no eigenvalue is below it (enough for a step length that is scaled by 0.95 anyway).
-double tridiagonalMinEigenvalue(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double floor) {
-  const int n = static_cast<int>(a.size());
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (int i = 0; i < n; ++i) {
-    const double r = (i > 0 ? std::fabs(b[i - 1]) : 0.0) + (i < n - 1 ? std::fabs(b[i]) : 0.0);
-    lo = std::min(lo, a[i] - r);
-    hi = std::max(hi, a[i] + r);
-  }
-  const double tol = 1e-5 * std::max(std::fabs(lo), std::fabs(hi)) + 1e-300;
-  // count of eigenvalues < x
-  auto countBelow = [&](double x) {
-    int cnt = 0;
-    double q = a[0] - x;
-    if (q < 0) ++cnt;
-    for (int i = 1; i < n; ++i) {
-      if (q == 0.0) q = 1e-300;
-      q = a[i] - x - b[i - 1] * b[i - 1] / q;
-      if (q < 0) ++cnt;
+// One block's contribution to the Schur complement, H(c, a) += F_c . (Z^-1 F_a Y) for every pair
+// of the block's variables a <= c (one triangle; the caller symmetrises). Per variable a:
+//   Tt = (F_a Y)' restricted to the rows R_a that F_a touches (n x |R_a|; Y exactly symmetric,
+//        so Y's columns are its rows and the gathers are contiguous),
+//   G  = Z^-1(:, R_a) Tt' (n x n, a rank-|R_a| sum of outer products; Z^-1 symmetric likewise),
+// then the dot products with the later variables' entries. NC: the block size at compile time
+// (0: runtime), as in small_dense.cpp.
+template <int NC>
+void schurBlock(const Block& B, const double* __restrict Zinv, const double* __restrict Y, double* __restrict Tt,
+                double* __restrict G, double* __restrict H, int ldh) {
+  const int n = NC > 0 ? NC : B.n;
+  for (size_t a = 0; a < B.vars.size(); ++a) {
+    const VarBlock& va = B.vars[a];
+    const int nr = static_cast<int>(va.rows.size());
+    for (int i = 0; i < n * nr; ++i) Tt[i] = 0.0;
+    for (size_t q = 0; q < va.ents.size(); ++q) {
+      const Ent& e = va.ents[q];
+      double* tr = Tt + static_cast<ptrdiff_t>(va.pos_r[q]) * n;
+      const double* yc = Y + static_cast<ptrdiff_t>(e.c) * n;
+      for (int i = 0; i < n; ++i) tr[i] += e.v * yc[i];
+      if (e.r != e.c) {
+        double* tc = Tt + static_cast<ptrdiff_t>(va.pos_c[q]) * n;
+        const double* yr = Y + static_cast<ptrdiff_t>(e.r) * n;
+        for (int i = 0; i < n; ++i) tc[i] += e.v * yr[i];
+      }
     }
-    return cnt;
-  };
-  // Eigenvalues above `floor` all give the same (capped) step: no need to locate them.
-  if (floor > lo && countBelow(floor) == 0) return floor;
-  hi = std::min(hi, floor);
-  while (hi - lo > tol) {
-    const double mid = 0.5 * (lo + hi);
-    if (countBelow(mid) >= 1) hi = mid;
-    else lo = mid;
+    for (const int j : va.need) {  // the other columns are not read
+      double* gj = G + static_cast<ptrdiff_t>(j) * n;
+      const double* z0 = Zinv + static_cast<ptrdiff_t>(va.rows[0]) * n;
+      const double t0 = Tt[j];
+      for (int i = 0; i < n; ++i) gj[i] = t0 * z0[i];
+      for (int k = 1; k < nr; ++k) {
+        const double* zk = Zinv + static_cast<ptrdiff_t>(va.rows[k]) * n;
+        const double tk = Tt[j + static_cast<ptrdiff_t>(k) * n];
+        for (int i = 0; i < n; ++i) gj[i] += tk * zk[i];
+      }
+    }
+    // one sum per later variable (a chain of read-modify-writes of H per entry is latency-bound)
+    double* hcol = H + static_cast<ptrdiff_t>(va.var) * ldh;
+    const int* __restrict start = B.var_start.data();
+    const int* __restrict off1 = B.ent_off1.data();
+    const int* __restrict off2 = B.ent_off2.data();
+    const double* __restrict val = B.ent_val.data();
+    const int* __restrict var = B.var_index.data();
+    const int nv = static_cast<int>(B.vars.size());
+    for (int c = static_cast<int>(a); c < nv; ++c) {
+      double sum = 0.0;
+      for (int e = start[c]; e < start[c + 1]; ++e) sum += val[e] * (G[off1[e]] + G[off2[e]]);
+      hcol[var[c]] += sum;
+    }
   }
-  return lo;  // a lower bound within tol: the step stays inside the cone
 }
 
-// Largest alpha <= limit with X + alpha dX >= 0, given the Cholesky factor of X:
-// alpha = -1 / lambda_min(L^-1 dX L^-T), or `limit` if X + limit dX is positive definite (the cone
-// is convex and X > 0, so every point before it is too). Called with the smallest step found so
-// far in the other blocks as `limit`, most blocks cost one Cholesky factorisation (`probe`) and
-// only the binding ones an eigenvalue computation.
+using SchurBlockFn = void (*)(const Block&, const double*, const double*, double*, double*, double*, int);
+template <int... I>
+constexpr std::array<SchurBlockFn, sizeof...(I) + 1> schurTable(std::integer_sequence<int, I...>) {
+  return {&schurBlock<0>, &schurBlock<I + 1>...};
+}
+constexpr auto kSchurBlock = schurTable(std::make_integer_sequence<int, dense::kMaxFixed>{});
+SchurBlockFn schurBlockFor(int n) { return n >= 1 && n <= dense::kMaxFixed ? kSchurBlock[n] : kSchurBlock[0]; }
+
 // Per-block workspaces of the iteration, sized once per prepared pattern (Workspace::resize):
 // the loop allocates nothing.
 struct Workspace {
   std::vector<MatrixXd> AX, Rp, AdX, dZ, dY, S, Zinv, dZa, dYa, P1, T, Zr, G;
-  std::vector<Eigen::LLT<MatrixXd>> lltZ, lltY, probe;
-  std::vector<Eigen::Tridiagonalization<MatrixXd>> tri;
+  // Cholesky factors of Z and Y (L lower and U = L', small_dense.hpp) and the step probe's scratch
+  std::vector<MatrixXd> LZ, UZ, LY, UY, probe;
+  std::vector<MatrixXd> best_Z, best_Y;  // the best primal-feasible iterate (near_optimal)
+  VectorXd best_x;
   MatrixXd H, Hreg;
   Eigen::LLT<MatrixXd> lltH;
   VectorXd rd, rhs, dx, fy, r;
 
   void resize(const Prepared& P) {
     const size_t nb = P.blocks.size();
-    for (auto* v : {&AX, &Rp, &AdX, &dZ, &dY, &S, &Zinv, &dZa, &dYa, &P1, &T, &Zr, &G}) {
+    for (auto* v : {&AX, &Rp, &AdX, &dZ, &dY, &S, &Zinv, &dZa, &dYa, &P1, &T, &Zr, &G, &LZ, &UZ, &LY, &UY, &probe, &best_Z, &best_Y}) {
       v->resize(nb);
       for (size_t b = 0; b < nb; ++b) (*v)[b].setZero(P.blocks[b].n, P.blocks[b].n);
-    }
-    lltZ.assign(nb, Eigen::LLT<MatrixXd>());
-    lltY.assign(nb, Eigen::LLT<MatrixXd>());
-    probe.assign(nb, Eigen::LLT<MatrixXd>());
-    tri.clear();
-    for (size_t b = 0; b < nb; ++b) tri.emplace_back(P.blocks[b].n);
-    for (size_t b = 0; b < nb; ++b) {
-      lltZ[b].compute(MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n));  // sizes their storage
-      lltY[b].compute(MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n));
-      probe[b].compute(MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n));
     }
     H.setZero(P.m, P.m);
     Hreg.setZero(P.m, P.m);
     lltH.compute(MatrixXd::Identity(P.m, P.m));
-    for (auto* v : {&rd, &rhs, &dx, &fy, &r}) v->setZero(P.m);
+    for (auto* v : {&rd, &rhs, &dx, &fy, &r, &best_x}) v->setZero(P.m);
   }
 };
 
@@ -219,31 +297,6 @@ inline void symmetrize(MatrixXd& M) {
   const Eigen::Index n = M.rows();
   for (Eigen::Index j = 0; j < n; ++j)
     for (Eigen::Index i = 0; i < j; ++i) M(i, j) = M(j, i) = 0.5 * (M(i, j) + M(j, i));
-}
-
-// Largest alpha <= limit with X + alpha dX >= 0, given the Cholesky factor of X:
-// alpha = -1 / lambda_min(L^-1 dX L^-T), or `limit` if X + limit dX is positive definite (the cone
-// is convex and X > 0, so every point before it is too). Called with the smallest step found so
-// far in the other blocks as `limit`, most blocks cost one Cholesky factorisation (`probe`) and
-// only the binding ones an eigenvalue computation. work: an n x n scratch matrix.
-double maxStep(const Eigen::LLT<MatrixXd>& llt, const MatrixXd& X, const MatrixXd& dX, double limit,
-               Eigen::LLT<MatrixXd>& probe, Eigen::Tridiagonalization<MatrixXd>& tri, MatrixXd& work) {
-  const int n = static_cast<int>(dX.rows());
-  probe.compute(X + limit * dX);  // evaluated into the probe's own storage
-  if (probe.info() == Eigen::Success && (probe.matrixLLT().diagonal().array() > 0.0).all()) return limit;
-  work = dX;
-  llt.matrixL().solveInPlace(work);
-  work.transposeInPlace();
-  llt.matrixL().solveInPlace(work);
-  symmetrize(work);
-  double lmin;
-  if (n == 1) {
-    lmin = work(0, 0);
-  } else {
-    tri.compute(work);
-    lmin = tridiagonalMinEigenvalue(tri.diagonal(), tri.subDiagonal(), -1.0 / limit);
-  }
-  return lmin >= 0.0 ? limit : std::min(limit, -1.0 / lmin);
 }
 
 SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm, const SolverOptions& o,
@@ -296,28 +349,34 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
   for (int b = 0; b < nb; ++b) symmetrize(Y[b]);
   MatrixXd& H = W.H;
   VectorXd &rd = W.rd, &rhs = W.rhs, &dx = W.dx, &fy = W.fy;
-  std::vector<Eigen::LLT<MatrixXd>>&lltZ = W.lltZ, &lltY = W.lltY;
+  std::vector<MatrixXd>&LZ = W.LZ, &UZ = W.UZ;
   int stalled = 0;
+  int first_z = 0, first_y = 0;  // the blocks that bound the last steps (stepLengths)
+  // the best primal-feasible iterate (see below); its matrices in the workspace (no allocation)
   SolverResult best;
   double best_gap = std::numeric_limits<double>::infinity();
   res.status = SolverStatus::kMaxIterations;
   int iter = 0;
   for (;; ++iter) {
+    SCV_IPM_PHASE(-1);
+    SCV_IPM_COUNT_ITERATION();
     // Factorisations and residuals of the current iterate.
     bool ok = true;
     for (int b = 0; b < nb && ok; ++b) {
-      lltZ[b].compute(Z[b]);
-      lltY[b].compute(Y[b]);
-      ok = lltZ[b].info() == Eigen::Success && lltY[b].info() == Eigen::Success;
+      const dense::Kernels& k = *P.blocks[b].k;
+      const int n = P.blocks[b].n;
+      ok = k.cholesky(Z[b].data(), LZ[b].data(), UZ[b].data(), n) &&
+           k.cholesky(Y[b].data(), W.LY[b].data(), W.UY[b].data(), n);
       if (ok) {
         Zinv[b].setIdentity();
-        lltZ[b].solveInPlace(Zinv[b]);
+        k.rightSolve(LZ[b].data(), UZ[b].data(), Zinv[b].data(), n);
       }
     }
     if (!ok) {
       res.status = SolverStatus::kNumericalError;
       break;
     }
+    SCV_IPM_PHASE(0);
     applyOperator(P, x, AX);
     double rp2 = 0.0, dobj = 0.0, zy = 0.0;
     for (int b = 0; b < nb; ++b) {
@@ -344,10 +403,16 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     if (res.primal_infeasibility < o.feasibility_tolerance && res.dual_infeasibility < 1e-3 &&
         res.relative_gap < best_gap) {
       best_gap = res.relative_gap;
-      best = res;
-      best.x = x;
-      best.Z = Z;
-      best.Y = Y;
+      best.primal_objective = res.primal_objective;
+      best.dual_objective = res.dual_objective;
+      best.primal_infeasibility = res.primal_infeasibility;
+      best.dual_infeasibility = res.dual_infeasibility;
+      best.relative_gap = res.relative_gap;
+      W.best_x = x;
+      for (int b = 0; b < nb; ++b) {
+        W.best_Z[b] = Z[b];
+        W.best_Y[b] = Y[b];
+      }
     }
     if (o.checkpoint_gap > 0.0 && res.checkpoint.x.size() == 0 && res.relative_gap < o.checkpoint_gap &&
         res.primal_infeasibility < o.checkpoint_gap) {
@@ -386,38 +451,18 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
 
     // Schur complement H_ij = tr(F_i Z^-1 F_j Y), block by block. G = Z^-1 F_i Y uses only the
     // rows of F_i Y that F_i touches.
+    SCV_IPM_PHASE(1);
     H.setZero();
-    for (int b = 0; b < nb; ++b) {
-      const Block& B = P.blocks[b];
-      const int n = B.n;
-      for (size_t a = 0; a < B.vars.size(); ++a) {
-        const VarBlock& va = B.vars[a];
-        const int nr = static_cast<int>(va.rows.size());
-        // (F_a Y)'s rows F_a touches, stored as columns: Y is exactly symmetric (see above), so
-        // Y.col(c) is Y.row(c)' and the gathers are contiguous.
-        auto Tt = W.T[b].leftCols(nr);
-        Tt.setZero();
-        for (size_t q = 0; q < va.ents.size(); ++q) {
-          const Ent& e = va.ents[q];
-          Tt.col(va.pos_r[q]) += e.v * Y[b].col(e.c);
-          if (e.r != e.c) Tt.col(va.pos_c[q]) += e.v * Y[b].col(e.r);
-        }
-        auto Zr = W.Zr[b].leftCols(nr);
-        for (int k = 0; k < nr; ++k) Zr.col(k) = Zinv[b].col(va.rows[k]);
-        MatrixXd& G = W.G[b];
-        G.noalias() = Zr.lazyProduct(Tt.transpose());  // one small product instead of nr outer products
-        for (size_t c2 = a; c2 < B.vars.size(); ++c2) {
-          const VarBlock& vc = B.vars[c2];
-          H(va.var, vc.var) += dotEnts(vc.ents, G);
-        }
-      }
-    }
+    for (int b = 0; b < nb; ++b)
+      schurBlockFor(P.blocks[b].n)(P.blocks[b], Zinv[b].data(), Y[b].data(), W.T[b].data(), W.G[b].data(), H.data(),
+                                   static_cast<int>(H.rows()));
     // only one triangle was accumulated per pair (a <= c2 in block order, which follows variable order)
     for (int i = 0; i < m; ++i)
       for (int j = i + 1; j < m; ++j) {
         const double s = H(i, j) + H(j, i);
         H(i, j) = H(j, i) = s;
       }
+    SCV_IPM_PHASE(2);
     Eigen::LLT<MatrixXd>& lltH = W.lltH;
     lltH.compute(H);
     // Linearly dependent F_i make H singular: regularise its diagonal, increasingly, before giving up.
@@ -451,31 +496,58 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
         // dY = Sm - Z^-1 AdX Y. Z^-1 products are Cholesky solves, not products with the explicit
         // inverse: that is as fast at these sizes but less accurate on the ill-conditioned Z near
         // the optimum (measured: the loop's iterations p99 35-40 instead of 18-24; docs/performance.md).
-        W.P1[b].noalias() = AdX[b] * Y[b];
-        lltZ[b].solveInPlace(W.P1[b]);
+        const dense::Kernels& k = *P.blocks[b].k;
+        const int n = P.blocks[b].n;
+        // P1 = (Z^-1 AdX Y)' = (Y AdX) Z^-1 (AdX, Y, Z symmetric): right solves (small_dense.hpp);
+        // dY is symmetrised, so the transpose does not matter
+        k.multiply(Y[b].data(), AdX[b].data(), W.P1[b].data(), n);
+        k.rightSolve(LZ[b].data(), UZ[b].data(), W.P1[b].data(), n);
         dY[b] = Sm[b] - W.P1[b];
         symmetrize(dY[b]);
       }
     };
     const double max_needed = 1.0 / o.step_fraction;
     // Step lengths >= max_needed are all capped alike: they are reported as max_needed.
+    // Called with the smallest step found so far in the other blocks as the limit, most blocks
+    // cost one Cholesky factorisation and only binding ones an eigenvalue computation; the blocks
+    // that bound the previous call's steps go first, so that usually only they do.
     auto stepLengths = [&](double& ap, double& ad) {
       ap = ad = max_needed;
-      for (int b = 0; b < nb; ++b) {
-        ap = maxStep(lltZ[b], Z[b], dZ[b], ap, W.probe[b], W.tri[b], W.P1[b]);
-        ad = maxStep(lltY[b], Y[b], dY[b], ad, W.probe[b], W.tri[b], W.P1[b]);
-      }
+      auto scan = [&](std::vector<MatrixXd>& X, std::vector<MatrixXd>& dX, std::vector<MatrixXd>& L,
+                      std::vector<MatrixXd>& U, int& first) {
+        double a = max_needed;
+        int binding = first;
+        for (int q = 0; q < nb; ++q) {
+          const int b = (first + q) % nb;
+          const double s = P.blocks[b].k->stepToBoundary(L[b].data(), U[b].data(), X[b].data(), dX[b].data(), a,
+                                                         W.probe[b].data(), P.blocks[b].n);
+          if (s < a) {
+            a = s;
+            binding = b;
+          }
+        }
+        first = binding;
+        return a;
+      };
+      ap = scan(Z, dZ, LZ, UZ, first_z);
+      ad = scan(Y, dY, W.LY, W.UY, first_y);
     };
+    SCV_IPM_PHASE(3);
     // Predictor (affine scaling, sigma = 0).
     for (int b = 0; b < nb; ++b) {
-      W.P1[b].noalias() = Rp[b] * Y[b];
-      lltZ[b].solveInPlace(W.P1[b]);
+      const dense::Kernels& k = *P.blocks[b].k;
+      const int n = P.blocks[b].n;
+      k.multiply(Y[b].data(), Rp[b].data(), W.P1[b].data(), n);  // (Z^-1 Rp Y)', as in the direction
+      k.rightSolve(LZ[b].data(), UZ[b].data(), W.P1[b].data(), n);
       S[b] = -Y[b] - W.P1[b];
       symmetrize(S[b]);
     }
+    SCV_IPM_PHASE(4);
     solveDirection(S);
+    SCV_IPM_PHASE(5);
     double ap, ad;
     stepLengths(ap, ad);
+    SCV_IPM_PHASE(6);
     ap = std::min(1.0, ap);
     ad = std::min(1.0, ad);
     double zy_aff = 0.0;
@@ -488,14 +560,19 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       // One solve of the sum, not Z^-1 Rp Y from the predictor plus a second solve: the same
       // in exact arithmetic, but the rounding differs and lmi-ordinary's tie-broken law at the
       // 1e-7 stop moved by 2.5e-3 relative with it (LmiTieBreak.LawIsIndependentOfTheSolverPath).
-      W.P1[b].noalias() = dZa[b] * dYa[b];
-      W.P1[b].noalias() += Rp[b] * Y[b];
-      lltZ[b].solveInPlace(W.P1[b]);
+      const dense::Kernels& k = *P.blocks[b].k;
+      const int n = P.blocks[b].n;
+      k.multiply(dYa[b].data(), dZa[b].data(), W.P1[b].data(), n);  // transposed, as above
+      k.multiplyAdd(Y[b].data(), Rp[b].data(), W.P1[b].data(), n);
+      k.rightSolve(LZ[b].data(), UZ[b].data(), W.P1[b].data(), n);
       S[b] = sigma * mu * Zinv[b] - Y[b] - W.P1[b];
       symmetrize(S[b]);
     }
+    SCV_IPM_PHASE(7);
     solveDirection(S);
+    SCV_IPM_PHASE(8);
     stepLengths(ap, ad);
+    SCV_IPM_PHASE(9);
     {
       // Long steps mean the iterate is well centred: go closer to the boundary (as SDPT3 does).
       const double frac = o.max_step_fraction > o.step_fraction
@@ -514,6 +591,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       Z[b] += ap * dZ[b];
       Y[b] += ad * dY[b];
     }
+    SCV_IPM_PHASE(10);
     stalled = (ap < 1e-6 && ad < 1e-6) ? stalled + 1 : 0;
     if (stalled >= 3) {
       res.status = SolverStatus::kNumericalError;
@@ -529,6 +607,9 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     const int its = res.iterations;
     WarmStart cp = std::move(res.checkpoint);
     res = std::move(best);
+    res.x = W.best_x;
+    res.Z = W.best_Z;
+    res.Y = W.best_Y;
     res.checkpoint = std::move(cp);
     res.iterations = its;
     res.status = SolverStatus::kNearOptimal;
