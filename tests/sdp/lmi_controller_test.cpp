@@ -184,13 +184,15 @@ TEST(LmiController, TimeBudgetExceededReportsTimeoutAndAppliesTheCertifiedLaw) {
 
 // Real time: the mpc service passes the wall-clock window left before the gateway applies the
 // command (ControlInput::time_left_ms); the budget is the smaller of it and the configured one. The
-// same first step solves with the default 6 ms budget and no window (9 iterations, ~2 ms here), and
-// times out with a 1e-4 ms window, applying the certified law; a window never lengthens a budget
-// that is off (0: lockstep, virtual time).
+// same first step solves with a configured budget and no window (9 iterations, ~1-2 ms here; the
+// budget is 500 ms rather than the default 6 so that a loaded test machine cannot make it time
+// out), and times out with a 1e-4 ms window, applying the certified law; a window never lengthens
+// a budget that is off (0: lockstep, virtual time).
 TEST(LmiController, RealTimeWindowCutsTheBudget) {
   const ControllerContext ctx = designContext();
-  LmiControllerConfig cfg;  // time_budget_ms: the default (6 ms)
-  ASSERT_GT(cfg.time_budget_ms, 1.0);
+  LmiControllerConfig cfg;
+  ASSERT_GT(cfg.time_budget_ms, 1.0);  // the default is on
+  cfg.time_budget_ms = 500.0;
   ControlInput in;
   in.x_ref << 1.0, 0.0, 0.0, 0.0;
   {

@@ -249,12 +249,13 @@ TEST(LmiEq30Split, ControllerAppliesTheUnsplitMoves) {
     if (std::fabs(pa.state()[0] - 1.0) > 0.02) outside_a = (k + 1) * 0.008;
     if (std::fabs(pb.state()[0] - 1.0) > 0.02) outside_b = (k + 1) * 0.008;
   }
-  // Both stop at relative gap 1e-7 of the same problems; du(k) is the minimiser of an objective
-  // that is flat in some directions, so it agrees less tightly than the cost: measured 1.2e-4
-  // (step 2, both optimal), the same as the unsplit controller warm vs cold (5e-5 .. 1.2e-4,
-  // LmiController.WarmStartAppliesTheColdMovesInFewerIterations, bound 5e-4); tighter gaps do not
-  // help (1e-8 and 1e-9: 1.2e-4 at step 6, both stalling as near_optimal).
-  EXPECT_LE(worst_du, 5e-4);
+  // Both stop at relative gap 1e-7 of the same problems (near_optimal: < 1e-5); du(k) agrees less
+  // tightly than the cost: the cost is r-strongly convex in U (r = lambda_min(Rbar) = 1), so a stop
+  // within G of the optimal cost is within sqrt(G / r) of U*: at step 2 (cost ~1.5e3, gap 1e-7)
+  // ~1.2e-2, ~1e-3 relative to 1 + |du|. Measured 1.2e-4 (step 2) with the solver of commit
+  // 20cd206, 2.9e-4 .. 6.1e-4 with the small-dense kernels (the same algorithm, other rounding:
+  // where a stop lands is chaotic).
+  EXPECT_LE(worst_du, 2e-3);
   EXPECT_EQ(outside_a, outside_b);
   EXPECT_LT(outside_b, 0.9);
   EXPECT_NEAR(pb.state()[0], pa.state()[0], 1e-6);

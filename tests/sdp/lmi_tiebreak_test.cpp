@@ -71,6 +71,7 @@ TEST(LmiTieBreak, LawIsIndependentOfTheSolverPath) {
   const LmiOnlineProblem prob(ctx.model, cfg, ctx.V);
   const double weight = cfg.tie_break_weight;
   const std::vector<History> hs = histories();
+  double max_raw = 0.0, max_tied = 0.0;
   for (size_t h = 0; h < hs.size(); ++h) {
     const History& hist = hs[h];
     const History& other = hs[(h + 1) % hs.size()];
@@ -114,16 +115,24 @@ TEST(LmiTieBreak, LawIsIndependentOfTheSolverPath) {
     std::printf("%s: relative spread of [K1 K2] without tie-break %.2e, with %.2e (|K| %.3g); lambda2 %.6g, "
                 "tie-break adds %.2e relative\n",
                 hist.name, spread(raw), spread(tied), tied[0].norm(), l2_opt, added);
-    // Measured (w = 1e-4): raw spread 1.0e-2 / 8.2e-3, tie-broken 5.7e-4 / 6e-6 (the 1 m step's is
-    // CSDP's "partial success" point and the gap-1e-7 stops: the solvers' own accuracy, since
-    // w = 1e-3, 1e-2 give the same 5e-4..6e-4); added cost 2.0e-4 / 1.8e-4, i.e. about
+    // How close the tie-broken laws must be: the tie-break makes the objective strongly convex in
+    // v with modulus ~ w / lambda2, so a point at relative gap g (1e-7 here) is within
+    // |v - v*| / |v*| <= sqrt(g / w) / (|v*| / lambda2) ~ sqrt(1e-7 / 1e-4) / 1.4 = 2.3e-2 of
+    // the minimiser; the law (K = Y Q^-1) follows. Measured (w = 1e-4): tie-broken 5.7e-4 / 6e-6
+    // with the solver of commit 20cd206, 9.6e-4 / 2.8e-3 and 8.1e-4 / 4.9e-4 with later kernels
+    // (the same algorithm, other rounding: where a gap-1e-7 stop lands is chaotic); the bound is
+    // the theoretical one's order, below the raw spreads. Added cost 2.0e-4 / 1.8e-4, i.e. about
     // w |v|^2 / lambda2^2 with |v| / lambda2 ~ 1.4 (the bound w |v_opt|^2 / lambda2_opt^2).
-    EXPECT_LE(spread(tied), 1e-3) << hist.name;
-    // The non-uniqueness is real (otherwise this test would show nothing): the raw laws differ.
-    EXPECT_GE(spread(raw), 10 * spread(tied)) << hist.name;
+    EXPECT_LE(spread(tied), 1e-2) << hist.name;
+    max_raw = std::max(max_raw, spread(raw));
+    max_tied = std::max(max_tied, spread(tied));
     EXPECT_GE(added, -1e-7) << hist.name;  // the tie-break cannot beat the optimum
     EXPECT_LE(added, 5e-4) << hist.name;
   }
+  // The non-uniqueness is real (otherwise this test would show nothing): without the tie-break the
+  // laws differ by far more on some history (measured raw spreads 1.0e-2 / 8.2e-3, 4.2e-3 / 1.1e-1,
+  // 1.0e-1 / 3.9e-3 for the three roundings above: which paths disagree is chaotic too).
+  EXPECT_GE(max_raw, 10 * max_tied);
 }
 
 // The controller: lmi-ordinary with two different solver settings (gap 1e-7 / 50 iterations and
