@@ -176,34 +176,47 @@ void setConstant(Prepared& P, const SdpProblem& p) {
   P.normC = P.c.norm();
 }
 
-// F . S for the upper-triangle entries of F and a (not necessarily symmetric) S.
-inline double dotEnts(const std::vector<Ent>& ents, const MatrixXd& S) {
-  double s = 0.0;
-  for (const Ent& e : ents) s += e.r == e.c ? e.v * S(e.r, e.r) : e.v * (S(e.r, e.c) + S(e.c, e.r));
-  return s;
-}
-
-// out_b = sum_i F_ib x_i
+// out_b = sum_i F_ib x_i. Branch-free on the flat entries: each adds val x_i at (r, c) and at
+// (c, r), which on the diagonal (val halved) adds v x_i exactly.
 void applyOperator(const Prepared& P, const VectorXd& x, std::vector<MatrixXd>& out) {
   for (size_t b = 0; b < P.blocks.size(); ++b) {
     const Block& B = P.blocks[b];
     out[b].setZero(B.n, B.n);
-    for (const VarBlock& vb : B.vars) {
-      const double xi = x[vb.var];
+    double* __restrict o = out[b].data();
+    const int* __restrict start = B.var_start.data();
+    const int* __restrict off1 = B.ent_off1.data();
+    const int* __restrict off2 = B.ent_off2.data();
+    const double* __restrict val = B.ent_val.data();
+    const int nv = static_cast<int>(B.vars.size());
+    for (int a = 0; a < nv; ++a) {
+      const double xi = x[B.var_index[a]];
       if (xi == 0.0) continue;
-      for (const Ent& e : vb.ents) {
-        out[b](e.r, e.c) += e.v * xi;
-        if (e.r != e.c) out[b](e.c, e.r) += e.v * xi;
+      for (int e = start[a]; e < start[a + 1]; ++e) {
+        const double h = val[e] * xi;
+        o[off1[e]] += h;
+        o[off2[e]] += h;
       }
     }
   }
 }
 
-// F_i . S summed over blocks, for every i.
+// F_i . S summed over blocks, for every i (S need not be symmetric: val (S(r, c) + S(c, r))).
 void applyAdjoint(const Prepared& P, const std::vector<MatrixXd>& S, VectorXd& out) {
   out.setZero(P.m);
-  for (size_t b = 0; b < P.blocks.size(); ++b)
-    for (const VarBlock& vb : P.blocks[b].vars) out[vb.var] += dotEnts(vb.ents, S[b]);
+  for (size_t b = 0; b < P.blocks.size(); ++b) {
+    const Block& B = P.blocks[b];
+    const double* __restrict sb = S[b].data();
+    const int* __restrict start = B.var_start.data();
+    const int* __restrict off1 = B.ent_off1.data();
+    const int* __restrict off2 = B.ent_off2.data();
+    const double* __restrict val = B.ent_val.data();
+    const int nv = static_cast<int>(B.vars.size());
+    for (int a = 0; a < nv; ++a) {
+      double sum = 0.0;
+      for (int e = start[a]; e < start[a + 1]; ++e) sum += val[e] * (sb[off1[e]] + sb[off2[e]]);
+      out[B.var_index[a]] += sum;
+    }
+  }
 }
 
 // One block's contribution to the Schur complement, H(c, a) += F_c . (Z^-1 F_a Y) for every pair
@@ -413,6 +426,18 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
         W.best_Z[b] = Z[b];
         W.best_Y[b] = Y[b];
       }
+    }
+    // Lack of progress: once mu is tiny the Schur complement loses the accuracy the dual direction
+    // needs, the dual residual grows by orders of magnitude within a few iterations and the
+    // iterates get no closer to the optimum (measured on the controller's transient: the best
+    // iterate at gap ~1e-7, then 4-6 iterations with the dual residual x10-x1000 until a stall,
+    // docs/performance.md "Dense kernels"). Stop at the first iterate whose dual residual is 10x
+    // the best iterate's (and above tolerance) with a worse gap: the best iterate is returned,
+    // near_optimal, as after a stall.
+    if (best_gap < o.near_optimal_gap && res.relative_gap > best_gap &&
+        res.dual_infeasibility > std::max(10.0 * best.dual_infeasibility, o.dual_feasibility_tolerance)) {
+      res.status = SolverStatus::kNumericalError;
+      break;
     }
     if (o.checkpoint_gap > 0.0 && res.checkpoint.x.size() == 0 && res.relative_gap < o.checkpoint_gap &&
         res.primal_infeasibility < o.checkpoint_gap) {

@@ -22,7 +22,8 @@ enum class SolverStatus {
   kMaxIterations,
   kNumericalError,      // Schur complement not positive definite, or no progress
   kTimeBudgetExceeded,  // stopped at the caller's wall-time budget
-  // The iteration stalled (numerical_error or max_iter) at a point that is primal feasible to
+  // The iteration stalled (numerical_error, max_iter, or lack of progress: a dual residual ten
+  // times the best iterate's with a worse gap, see ipm_solver.cpp) after a point that is primal feasible to
   // feasibility_tolerance with a relative gap below near_optimal_gap and a dual residual below
   // 1e-3: x is usable (its constraints hold), its objective is accurate to about that gap.
   // (CSDP's analogue is "partial success".)
