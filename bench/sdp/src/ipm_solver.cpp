@@ -288,8 +288,7 @@ struct Workspace {
   std::vector<MatrixXd> LZ, UZ, LY, UY, probe;
   std::vector<MatrixXd> best_Z, best_Y;  // the best primal-feasible iterate (near_optimal)
   VectorXd best_x;
-  MatrixXd H, Hreg;
-  Eigen::LLT<MatrixXd> lltH;
+  MatrixXd H, Hreg, LH, UH;  // the Schur complement, its regularised copy, its Cholesky factors
   VectorXd rd, rhs, dx, fy, r;
 
   void resize(const Prepared& P) {
@@ -300,7 +299,8 @@ struct Workspace {
     }
     H.setZero(P.m, P.m);
     Hreg.setZero(P.m, P.m);
-    lltH.compute(MatrixXd::Identity(P.m, P.m));
+    LH.setZero(P.m, P.m);
+    UH.setZero(P.m, P.m);
     for (auto* v : {&rd, &rhs, &dx, &fy, &r, &best_x}) v->setZero(P.m);
   }
 };
@@ -488,16 +488,16 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
         H(i, j) = H(j, i) = s;
       }
     SCV_IPM_PHASE(2);
-    Eigen::LLT<MatrixXd>& lltH = W.lltH;
-    lltH.compute(H);
+    const dense::Kernels& kH = dense::kernelsFor(m);
+    bool h_ok = kH.cholesky(H.data(), W.LH.data(), W.UH.data(), m);
     // Linearly dependent F_i make H singular: regularise its diagonal, increasingly, before giving up.
     const double hdiag = H.diagonal().cwiseAbs().maxCoeff();
-    for (double reg = 1e-14; lltH.info() != Eigen::Success && reg <= 1e-6; reg *= 100.0) {
+    for (double reg = 1e-14; !h_ok && reg <= 1e-6; reg *= 100.0) {
       W.Hreg = H;
       W.Hreg.diagonal().array() += reg * hdiag;
-      lltH.compute(W.Hreg);
+      h_ok = kH.cholesky(W.Hreg.data(), W.LH.data(), W.UH.data(), m);
     }
-    if (lltH.info() != Eigen::Success) {
+    if (!h_ok) {
       res.status = SolverStatus::kNumericalError;
       break;
     }
@@ -506,13 +506,13 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       applyAdjoint(P, Sm, rhs);
       rhs -= rd;
       dx = rhs;
-      lltH.solveInPlace(dx);
+      dense::choleskySolveVector(W.LH.data(), W.UH.data(), dx.data(), m);
       // Two steps of iterative refinement: H is ill-conditioned near the optimum and the dual
       // residual F(Y) - c inherits the solve's error.
       for (int ref = 0; ref < 2; ++ref) {
         W.r = rhs;
         W.r.noalias() -= H * dx;
-        lltH.solveInPlace(W.r);
+        dense::choleskySolveVector(W.LH.data(), W.UH.data(), W.r.data(), m);
         dx += W.r;
       }
       applyOperator(P, dx, AdX);

@@ -62,11 +62,38 @@ inline bool choleskyFixed(const double* __restrict A, double* __restrict L) {
   return true;
 }
 
+// Runtime size (the Schur complement, m ~ 50-70, and blocks above kMaxFixed): left-looking as
+// well, the column accumulated in a stack buffer up to kMaxBuffered rows (measured at n = 54:
+// 13.7k cycles against Eigen's LLT 22k), right-looking in place beyond.
+constexpr int kMaxBuffered = 256;
+inline bool choleskyLeftLooking(const double* __restrict A, double* __restrict L, int n) {
+  double acc[kMaxBuffered];
+  for (int j = 0; j < n; ++j) {
+    const double* aj = A + static_cast<std::ptrdiff_t>(j) * n;
+    for (int r = j; r < n; ++r) acc[r] = aj[r];
+    for (int k = 0; k < j; ++k) {
+      const double* lk = L + static_cast<std::ptrdiff_t>(k) * n;
+      const double l = lk[j];
+      for (int r = j; r < n; ++r) acc[r] -= lk[r] * l;
+    }
+    const double d = acc[j];
+    if (!(d > 0.0)) return false;  // also NaN
+    const double s = std::sqrt(d), inv = 1.0 / s;
+    double* lj = L + static_cast<std::ptrdiff_t>(j) * n;
+    for (int r = 0; r < j; ++r) lj[r] = 0.0;
+    lj[j] = s;
+    for (int r = j + 1; r < n; ++r) lj[r] = acc[r] * inv;
+  }
+  return true;
+}
+
 template <int NC>
 bool cholesky(const double* A, double* L, double* U, int n_) {
   const int n = dim<NC>(n_);
   if constexpr (NC > 0) {
     if (!choleskyFixed<NC>(A, L)) return false;
+  } else if (n <= kMaxBuffered) {
+    if (!choleskyLeftLooking(A, L, n)) return false;
   } else {
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) L[i + j * n] = i >= j ? A[i + j * n] : 0.0;
@@ -289,5 +316,21 @@ static_assert(sizeof(kTable) / sizeof(kTable[0]) == kMaxFixed + 1);
 }  // namespace
 
 const Kernels& kernelsFor(int n) { return n >= 1 && n <= kMaxFixed ? kTable[n] : kTable[0]; }
+
+// Forward with L's columns, backward with U's (both contiguous axpys).
+void choleskySolveVector(const double* __restrict L, const double* __restrict U, double* __restrict x, int n) {
+  for (int k = 0; k < n; ++k) {
+    const double* lk = L + static_cast<std::ptrdiff_t>(k) * n;
+    const double xk = x[k] / lk[k];
+    x[k] = xk;
+    for (int i = k + 1; i < n; ++i) x[i] -= lk[i] * xk;
+  }
+  for (int k = n - 1; k >= 0; --k) {
+    const double* uk = U + static_cast<std::ptrdiff_t>(k) * n;
+    const double xk = x[k] / uk[k];
+    x[k] = xk;
+    for (int i = 0; i < k; ++i) x[i] -= uk[i] * xk;
+  }
+}
 
 }  // namespace scv::sdp::dense

@@ -42,4 +42,7 @@ struct Kernels {
 // The kernels for size n (n >= 1): compile-time-size ones for n <= kMaxFixed.
 const Kernels& kernelsFor(int n);
 
+// x <- (L L')^-1 x for a vector x (any n), with the factors of Kernels::cholesky.
+void choleskySolveVector(const double* L, const double* U, double* x, int n);
+
 }  // namespace scv::sdp::dense
