@@ -187,3 +187,22 @@ TEST(IpmSolver, AdaptiveStepFractionSameOptimumFewerIterations) {
   }
   EXPECT_LE(adaptive_total, fixed_total);
 }
+
+// SolverOptions::sigma_exponent changes the path only: with the linear centring rule (1) and
+// Mehrotra's cubic one (3, the default) random feasible SDPs reach the same optimum (both stop at
+// relative gap 1e-9: objectives agree to 1e-7 relative), and the option does reach the iteration
+// (the iteration counts differ on some of them).
+TEST(IpmSolver, SigmaExponentChangesThePathNotTheOptimum) {
+  int differ = 0;
+  for (unsigned seed = 40; seed < 46; ++seed) {
+    const SdpProblem p = testgen::randomFeasibleSdp(seed, 14, {6, 5, 4});
+    SolverOptions lin;
+    lin.sigma_exponent = 1.0;
+    const SolverResult a = IpmSolver().solve(p), b = IpmSolver(lin).solve(p);
+    ASSERT_EQ(a.status, SolverStatus::kOptimal) << seed;
+    ASSERT_EQ(b.status, SolverStatus::kOptimal) << seed;
+    EXPECT_NEAR(b.primal_objective, a.primal_objective, 1e-7 * (1 + std::fabs(a.primal_objective))) << seed;
+    differ += a.iterations != b.iterations;
+  }
+  EXPECT_GT(differ, 0);
+}

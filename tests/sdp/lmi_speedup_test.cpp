@@ -172,3 +172,86 @@ TEST(LmiController, OrdinaryIgnoresWarmStart) {
     EXPECT_NE(oa.status, ControllerStatus::kFallback) << "step " << k;
   }
 }
+
+// SolverOptions::stall_iterations on the problems where it matters: the paper's SDPs of the 1 m
+// step's transient (lastSdp() of the warm controller's first 20 steps, as it runs them), solved cold
+// with and without it. The stopped run follows the same path (its iterations are a prefix of the
+// other's), so it never needs more iterations; where it stops early its point is the usable best
+// iterate seen so far: primal feasible (eigenvalues of the slack, recomputed from the data) and
+// within near_optimal_gap of the full run's cost. Where it does not stop early the result is the
+// same, bit for bit. The early stop must actually happen on some of these instances (otherwise
+// this test would check nothing).
+TEST(IpmSolver, StallStopReturnsAUsablePointOfTheSamePathEarlier) {
+  const scv::model::VehicleParams params = scv::model::loadVehicleParams(std::string(SCV_CONFIG_DIR) + "/vehicle.yaml");
+  const ControllerContext ctx = testgen::designContext();
+  LmiControllerConfig cfg;
+  cfg.horizon = 3;
+  cfg.time_budget_ms = 0.0;
+  LmiController ctl(LmiController::Kind::kFcv, ctx, cfg);
+  scv::model::VehiclePlant plant(params);
+  const int substeps = static_cast<int>(std::lround(0.008 / plant.dt()));
+  SolverOptions full = tightOptions();
+  SolverOptions stop = full;
+  stop.stall_iterations = 2;
+  int stopped_early = 0, saved = 0;
+  for (int k = 0; k < 20; ++k) {
+    ControlInput in;
+    in.step = k;
+    in.x = plant.state();
+    in.x_ref << 1.0, 0.0, 0.0, 0.0;
+    const ControlOutput out = ctl.step(in);
+    ASSERT_TRUE(ctl.lastSdp().has_value());
+    const SdpProblem& p = *ctl.lastSdp();
+    const SolverResult a = IpmSolver(full).solve(p), b = IpmSolver(stop).solve(p);
+    ASSERT_TRUE(usable(a)) << "step " << k << " " << toString(a.status);
+    ASSERT_TRUE(usable(b)) << "step " << k << " " << toString(b.status);
+    EXPECT_LE(b.iterations, a.iterations) << "step " << k;
+    if (b.iterations < a.iterations) {
+      ++stopped_early;
+      saved += a.iterations - b.iterations;
+      EXPECT_EQ(b.status, SolverStatus::kNearOptimal) << "step " << k;
+      const double scale = testgen::dataScale(p);
+      for (const Eigen::MatrixXd& s : p.slack(b.x))
+        EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(s).eigenvalues()(0), -1e-8 * scale) << "step " << k;
+      EXPECT_LE(std::fabs(b.primal_objective - a.primal_objective),
+                stop.near_optimal_gap * (1.0 + std::fabs(a.primal_objective)))
+          << "step " << k;
+    } else {
+      EXPECT_EQ(b.status, a.status) << "step " << k;
+      EXPECT_EQ(b.x, a.x) << "step " << k;
+    }
+    for (int s = 0; s < substeps; ++s) plant.step(out.u);
+  }
+  EXPECT_GT(stopped_early, 0);
+  std::printf("20 transient steps: the stall stop ended %d solves early, %d iterations saved\n", stopped_early, saved);
+}
+
+// The warm-started controller's worst transient steps (the p99 of docs/performance.md "IPM
+// iterations"): over the 1 m step's first 40 steps (every step with >= 10 iterations is among them)
+// no step needs more than 19 iterations (measured 17 with the linear centring rule and the stall
+// stop; 22 with Mehrotra's cubic rule and without the stop), and every step is solved.
+TEST(LmiController, WarmTransientStepsNeedFewIterations) {
+  const scv::model::VehicleParams params = scv::model::loadVehicleParams(std::string(SCV_CONFIG_DIR) + "/vehicle.yaml");
+  const ControllerContext ctx = testgen::designContext();
+  LmiControllerConfig cfg;
+  cfg.horizon = 3;
+  cfg.time_budget_ms = 0.0;
+  LmiController ctl(LmiController::Kind::kFcv, ctx, cfg);
+  scv::model::VehiclePlant plant(params);
+  const int substeps = static_cast<int>(std::lround(0.008 / plant.dt()));
+  int worst = 0, total = 0;
+  for (int k = 0; k < 40; ++k) {
+    ControlInput in;
+    in.step = k;
+    in.x = plant.state();
+    in.x_ref << 1.0, 0.0, 0.0, 0.0;
+    const ControlOutput out = ctl.step(in);
+    ASSERT_TRUE(out.status == ControllerStatus::kOk || out.status == ControllerStatus::kNotReady)
+        << "step " << k << " " << toString(ctl.lastResult().status);
+    worst = std::max(worst, out.iterations);
+    total += out.iterations;
+    for (int s = 0; s < substeps; ++s) plant.step(out.u);
+  }
+  EXPECT_LE(worst, 19);
+  std::printf("40 steps: iterations max %d total %d\n", worst, total);
+}

@@ -442,6 +442,16 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   // moves 30 % apart), so it would change that controller's behaviour (docs/controller.md, 15).
   warm_enabled_ = cfg_.warm_start && kind_ == Kind::kFcv;
   so.checkpoint_gap = warm_enabled_ ? kWarmCheckpointGap : 0.0;
+  if (warm_enabled_) {
+    // A warm start from the previous step's checkpoint is far from the new problem's central path
+    // in the transient (short first steps): Mehrotra's cubic centring rule then drives sigma to ~0
+    // too early, the linear one keeps the iterate centred; and the end-game's dual-residual stalls
+    // are cut after 2 non-improving iterations (their best point is what they return anyway).
+    // Measured on the 1 m step, N = 3: iterations p50 / p99 / max 6 / 19 / 22 -> 3 / 17 / 17
+    // (docs/performance.md "IPM iterations"; choice 15).
+    so.sigma_exponent = 1.0;
+    so.stall_iterations = 2;
+  }
   so.max_step_fraction = 0.99;
   // The exact arrow presolve: eq. 27's blocks 15x15 -> 8x8 at N = 3, larger ones at larger N
   // (docs/controller.md choice 17; measured in docs/performance.md "LMI controller / SDP solver").

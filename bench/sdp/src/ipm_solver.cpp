@@ -300,6 +300,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
   int stalled = 0;
   SolverResult best;
   double best_gap = std::numeric_limits<double>::infinity();
+  int best_iter = -1;  // the iteration `best` is from
   res.status = SolverStatus::kMaxIterations;
   int iter = 0;
   for (;; ++iter) {
@@ -344,6 +345,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     if (res.primal_infeasibility < o.feasibility_tolerance && res.dual_infeasibility < 1e-3 &&
         res.relative_gap < best_gap) {
       best_gap = res.relative_gap;
+      best_iter = iter;
       best = res;
       best.x = x;
       best.Z = Z;
@@ -374,6 +376,12 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
         res.status = SolverStatus::kUnbounded;
         break;
       }
+    }
+    // Stall: no better point for stall_iterations iterations after a usable one (near_optimal
+    // below; the same point a later factorisation failure would return, found earlier).
+    if (o.stall_iterations > 0 && best_gap < o.near_optimal_gap && iter - best_iter >= o.stall_iterations) {
+      res.status = SolverStatus::kNumericalError;
+      break;
     }
     if (iter >= o.max_iterations) {
       res.status = SolverStatus::kMaxIterations;
@@ -480,7 +488,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     ad = std::min(1.0, ad);
     double zy_aff = 0.0;
     for (int b = 0; b < nb; ++b) zy_aff += (Z[b] + ap * dZ[b]).cwiseProduct(Y[b] + ad * dY[b]).sum();
-    const double sigma = std::clamp(std::pow(std::max(zy_aff, 0.0) / zy, 3.0), 0.0, 1.0);
+    const double sigma = std::clamp(std::pow(std::max(zy_aff, 0.0) / zy, o.sigma_exponent), 0.0, 1.0);
     // Corrector with the second-order term.
     for (int b = 0; b < nb; ++b) {
       dZa[b].swap(dZ[b]);  // the predictor's direction; dZ, dY are overwritten by the corrector

@@ -47,6 +47,17 @@ struct SolverOptions {
   // > step_fraction: the fraction grows with the step, clamp(0.9 + 0.09 min(ap, ad), step_fraction,
   // max_step_fraction) (SDPT3's rule): fewer iterations near the optimum, same end point.
   double max_step_fraction = 0.0;
+  // Mehrotra's centring rule sigma = (mu_aff / mu)^sigma_exponent (mu_aff: the complementarity
+  // after the predictor's steps). 3 is Mehrotra's; warm-started solves that begin far from the
+  // new problem's central path do better with 1 (less aggressive centring-off; measured on the
+  // LMI controller's loop, docs/performance.md "IPM iterations").
+  double sigma_exponent = 3.0;
+  // > 0: once a primal-feasible iterate with relative gap below near_optimal_gap has been seen
+  // (the point a stall returns, see kNearOptimal), stop after this many further iterations that
+  // do not improve on its gap, and return it as near_optimal. Near the optimum of ill-conditioned
+  // problems the dual residual then typically grows while the gap stagnates, and the iteration
+  // otherwise runs on until a factorisation fails or max_iterations. 0: off.
+  int stall_iterations = 0;
   bool verbose = false;                 // one line per iteration on stderr
   // > 0: SolverResult::checkpoint keeps the first iterate whose relative gap is below this and
   // whose primal residual is below checkpoint_gap too: a well-centred interior point near the
