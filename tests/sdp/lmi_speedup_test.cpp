@@ -228,7 +228,7 @@ TEST(IpmSolver, StallStopReturnsAUsablePointOfTheSamePathEarlier) {
 
 // The warm-started controller's worst transient steps (the p99 of docs/performance.md "IPM
 // iterations"): over the 1 m step's first 40 steps (every step with >= 10 iterations is among them)
-// no step needs more than 19 iterations (measured 17 with the linear centring rule and the stall
+// no step needs more than 18 iterations (measured 16 with the linear centring rule and the stall
 // stop; 22 with Mehrotra's cubic rule and without the stop), and every step is solved.
 TEST(LmiController, WarmTransientStepsNeedFewIterations) {
   const scv::model::VehicleParams params = scv::model::loadVehicleParams(std::string(SCV_CONFIG_DIR) + "/vehicle.yaml");
@@ -252,6 +252,6 @@ TEST(LmiController, WarmTransientStepsNeedFewIterations) {
     total += out.iterations;
     for (int s = 0; s < substeps; ++s) plant.step(out.u);
   }
-  EXPECT_LE(worst, 19);
+  EXPECT_LE(worst, 18);
   std::printf("40 steps: iterations max %d total %d\n", worst, total);
 }

@@ -447,7 +447,7 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
     // in the transient (short first steps): Mehrotra's cubic centring rule then drives sigma to ~0
     // too early, the linear one keeps the iterate centred; and the end-game's dual-residual stalls
     // are cut after 2 non-improving iterations (their best point is what they return anyway).
-    // Measured on the 1 m step, N = 3: iterations p50 / p99 / max 6 / 19 / 22 -> 3 / 17 / 17
+    // Measured on the 1 m step, N = 3: iterations p50 / p99 / max 6 / 19 / 22 -> 3 / 16 / 16
     // (docs/performance.md "IPM iterations"; choice 15).
     so.sigma_exponent = 1.0;
     so.stall_iterations = 2;

@@ -378,8 +378,11 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       }
     }
     // Stall: no better point for stall_iterations iterations after a usable one (near_optimal
-    // below; the same point a later factorisation failure would return, found earlier).
-    if (o.stall_iterations > 0 && best_gap < o.near_optimal_gap && iter - best_iter >= o.stall_iterations) {
+    // below; the same point a later factorisation failure would return, found earlier), or at once
+    // when the gap is 10x worse than that point's: the dual residual has blown up (on the
+    // controller's problems it then grew on, it never recovered; docs/performance.md "IPM iterations").
+    if (o.stall_iterations > 0 && best_gap < o.near_optimal_gap &&
+        (iter - best_iter >= o.stall_iterations || (iter > best_iter && res.relative_gap > 10.0 * best_gap))) {
       res.status = SolverStatus::kNumericalError;
       break;
     }

@@ -54,9 +54,10 @@ struct SolverOptions {
   double sigma_exponent = 3.0;
   // > 0: once a primal-feasible iterate with relative gap below near_optimal_gap has been seen
   // (the point a stall returns, see kNearOptimal), stop after this many further iterations that
-  // do not improve on its gap, and return it as near_optimal. Near the optimum of ill-conditioned
-  // problems the dual residual then typically grows while the gap stagnates, and the iteration
-  // otherwise runs on until a factorisation fails or max_iterations. 0: off.
+  // do not improve on its gap, or at once at an iterate whose gap is 10x worse than its, and
+  // return it as near_optimal. Near the optimum of ill-conditioned problems the dual residual then
+  // typically grows while the gap stagnates, and the iteration otherwise runs on until a
+  // factorisation fails or max_iterations. 0: off.
   int stall_iterations = 0;
   bool verbose = false;                 // one line per iteration on stderr
   // > 0: SolverResult::checkpoint keeps the first iterate whose relative gap is below this and
