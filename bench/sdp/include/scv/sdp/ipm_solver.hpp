@@ -22,9 +22,9 @@ enum class SolverStatus {
   kMaxIterations,
   kNumericalError,      // Schur complement not positive definite, or no progress
   kTimeBudgetExceeded,  // stopped at the caller's wall-time budget
-  // The iteration stalled (numerical_error or max_iter) at a point that is primal feasible to
-  // feasibility_tolerance with a relative gap below near_optimal_gap and a dual residual below
-  // 1e-3: x is usable (its constraints hold), its objective is accurate to about that gap.
+  // The iteration stalled (numerical_error, max_iter or the stall stop, stall_iterations) at a
+  // point that is primal feasible to feasibility_tolerance with a relative gap below
+  // near_optimal_gap and a dual residual below 1e-3: x is usable (its constraints hold), its objective is accurate to about that gap.
   // (CSDP's analogue is "partial success".)
   kNearOptimal,
 };
