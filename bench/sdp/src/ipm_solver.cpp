@@ -368,6 +368,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
   // the best primal-feasible iterate (see below); its matrices in the workspace (no allocation)
   SolverResult best;
   double best_gap = std::numeric_limits<double>::infinity();
+  int best_iter = -1;  // the iteration `best` is from
   res.status = SolverStatus::kMaxIterations;
   int iter = 0;
   for (;; ++iter) {
@@ -416,6 +417,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     if (res.primal_infeasibility < o.feasibility_tolerance && res.dual_infeasibility < 1e-3 &&
         res.relative_gap < best_gap) {
       best_gap = res.relative_gap;
+      best_iter = iter;
       best.primal_objective = res.primal_objective;
       best.dual_objective = res.dual_objective;
       best.primal_infeasibility = res.primal_infeasibility;
@@ -426,18 +428,6 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
         W.best_Z[b] = Z[b];
         W.best_Y[b] = Y[b];
       }
-    }
-    // Lack of progress: once mu is tiny the Schur complement loses the accuracy the dual direction
-    // needs, the dual residual grows by orders of magnitude within a few iterations and the
-    // iterates get no closer to the optimum (measured on the controller's transient: the best
-    // iterate at gap ~1e-7, then 4-6 iterations with the dual residual x10-x1000 until a stall,
-    // docs/performance.md "Dense kernels"). Stop at the first iterate whose dual residual is 10x
-    // the best iterate's (and above tolerance) with a worse gap: the best iterate is returned,
-    // near_optimal, as after a stall.
-    if (best_gap < o.near_optimal_gap && res.relative_gap > best_gap &&
-        res.dual_infeasibility > std::max(10.0 * best.dual_infeasibility, o.dual_feasibility_tolerance)) {
-      res.status = SolverStatus::kNumericalError;
-      break;
     }
     if (o.checkpoint_gap > 0.0 && res.checkpoint.x.size() == 0 && res.relative_gap < o.checkpoint_gap &&
         res.primal_infeasibility < o.checkpoint_gap) {
@@ -464,6 +454,15 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
         res.status = SolverStatus::kUnbounded;
         break;
       }
+    }
+    // Stall: no better point for stall_iterations iterations after a usable one (near_optimal
+    // below; the same point a later factorisation failure would return, found earlier), or at once
+    // when the gap is 10x worse than that point's: the dual residual has blown up (on the
+    // controller's problems it then grew on, it never recovered; docs/performance.md "IPM iterations").
+    if (o.stall_iterations > 0 && best_gap < o.near_optimal_gap &&
+        (iter - best_iter >= o.stall_iterations || (iter > best_iter && res.relative_gap > 10.0 * best_gap))) {
+      res.status = SolverStatus::kNumericalError;
+      break;
     }
     if (iter >= o.max_iterations) {
       res.status = SolverStatus::kMaxIterations;
@@ -577,7 +576,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     ad = std::min(1.0, ad);
     double zy_aff = 0.0;
     for (int b = 0; b < nb; ++b) zy_aff += (Z[b] + ap * dZ[b]).cwiseProduct(Y[b] + ad * dY[b]).sum();
-    const double sigma = std::clamp(std::pow(std::max(zy_aff, 0.0) / zy, 3.0), 0.0, 1.0);
+    const double sigma = std::clamp(std::pow(std::max(zy_aff, 0.0) / zy, o.sigma_exponent), 0.0, 1.0);
     // Corrector with the second-order term.
     for (int b = 0; b < nb; ++b) {
       dZa[b].swap(dZ[b]);  // the predictor's direction; dZ, dY are overwritten by the corrector
