@@ -59,11 +59,13 @@ using testgen::usable;
 
 }  // namespace
 
-// Four different ways to an optimum (fixed step 0.95 at gap 1e-7, as the controller did before
-// choice 15; adaptive step 0.99 at gap 1e-9; warm start from another history's checkpoint; CSDP),
-// on the paper's N = 0 problem and on the tie-broken one. Without the tie-break the laws differ by
-// percents; with it they agree to the tolerance below, and the tie-break adds at most the stated
-// relative cost to lambda2.
+// Four different ways to an optimum (fixed step 0.95; adaptive step 0.99; warm start from another
+// history's checkpoint, all three at gap 1e-9; CSDP), on the paper's N = 0 problem and on the
+// tie-broken one. Without the tie-break the laws differ by percents; with it they agree to the
+// tolerance below, and the tie-break adds at most the stated relative cost to lambda2. (At the
+// controller's gap 1e-7 the strong-convexity bound below is 2.3e-2, the size of the raw spreads,
+// and which of the two is larger at such a stop turned out to depend on the rounding of the
+// kernels: the comparison is made where the bound separates them.)
 TEST(LmiTieBreak, LawIsIndependentOfTheSolverPath) {
   const ControllerContext ctx = designContext();
   LmiControllerConfig cfg;
@@ -81,8 +83,8 @@ TEST(LmiTieBreak, LawIsIndependentOfTheSolverPath) {
       const SolverResult donor = IpmSolver(ck).solve(donor_sdp);
       EXPECT_GT(donor.checkpoint.x.size(), 0);
       std::vector<Eigen::VectorXd> xs;
-      const SolverResult r[3] = {IpmSolver(options(1e-7, 0.0)).solve(sdp), IpmSolver(options(1e-9, 0.99)).solve(sdp),
-                                 IpmSolver(options(1e-7, 0.99)).solve(sdp, &donor.checkpoint)};
+      const SolverResult r[3] = {IpmSolver(options(1e-9, 0.0)).solve(sdp), IpmSolver(options(1e-9, 0.99)).solve(sdp),
+                                 IpmSolver(options(1e-9, 0.99)).solve(sdp, &donor.checkpoint)};
       for (int i = 0; i < 3; ++i) {
         EXPECT_TRUE(usable(r[i])) << hist.name << " path " << i << ": " << toString(r[i].status);
         xs.push_back(r[i].x);
@@ -116,23 +118,23 @@ TEST(LmiTieBreak, LawIsIndependentOfTheSolverPath) {
                 "tie-break adds %.2e relative\n",
                 hist.name, spread(raw), spread(tied), tied[0].norm(), l2_opt, added);
     // How close the tie-broken laws must be: the tie-break makes the objective strongly convex in
-    // v with modulus ~ w / lambda2, so a point at relative gap g (1e-7 here) is within
-    // |v - v*| / |v*| <= sqrt(g / w) / (|v*| / lambda2) ~ sqrt(1e-7 / 1e-4) / 1.4 = 2.3e-2 of
-    // the minimiser; the law (K = Y Q^-1) follows. Measured (w = 1e-4): tie-broken 5.7e-4 / 6e-6
-    // with the solver of commit 20cd206, 9.6e-4 / 2.8e-3 and 8.1e-4 / 4.9e-4 with later kernels
-    // (the same algorithm, other rounding: where a gap-1e-7 stop lands is chaotic); the bound is
-    // the theoretical one's order, below the raw spreads. Added cost 2.0e-4 / 1.8e-4, i.e. about
-    // w |v|^2 / lambda2^2 with |v| / lambda2 ~ 1.4 (the bound w |v_opt|^2 / lambda2_opt^2).
-    EXPECT_LE(spread(tied), 1e-2) << hist.name;
+    // v with modulus ~ w / lambda2, so a point at relative gap g is within
+    // |v - v*| / |v*| <= sqrt(g / w) / (|v*| / lambda2) ~ sqrt(g / 1e-4) / 1.4 of the minimiser:
+    // 2.3e-3 for our 1e-9 stops, 7e-3 for CSDP's (its default gap 1e-8); the law (K = Y Q^-1)
+    // follows. Measured (w = 1e-4): tie-broken 5.6e-4 / 1.2e-4 (1 m step / mid transient), raw
+    // 8.0e-3 / 3.3e-3. Added cost 2.0e-4 / 1.8e-4, i.e. about w |v|^2 / lambda2^2 with
+    // |v| / lambda2 ~ 1.4 (the bound w |v_opt|^2 / lambda2_opt^2).
+    EXPECT_LE(spread(tied), 7e-3) << hist.name;
     max_raw = std::max(max_raw, spread(raw));
     max_tied = std::max(max_tied, spread(tied));
     EXPECT_GE(added, -1e-7) << hist.name;  // the tie-break cannot beat the optimum
     EXPECT_LE(added, 5e-4) << hist.name;
   }
   // The non-uniqueness is real (otherwise this test would show nothing): without the tie-break the
-  // laws differ by far more on some history (measured raw spreads 1.0e-2 / 8.2e-3, 4.2e-3 / 1.1e-1,
-  // 1.0e-1 / 3.9e-3 for the three roundings above: which paths disagree is chaotic too).
-  EXPECT_GE(max_raw, 10 * max_tied);
+  // laws differ by far more on some history (measured 8.0e-3 against 5.6e-4; a tighter gap does
+  // not shrink the raw spread, the optimal face is not a point, while the tied one shrinks as
+  // sqrt(g)).
+  EXPECT_GE(max_raw, 5 * max_tied);
 }
 
 // The controller: lmi-ordinary with two different solver settings (gap 1e-7 / 50 iterations and

@@ -234,9 +234,12 @@ void multiply(const double* __restrict A, const double* __restrict B, double* __
   }
 }
 
-// Smallest eigenvalue of the symmetric tridiagonal (a, b) by Sturm-sequence bisection, to ~1e-5
-// of the spectral radius, as a lower bound (the step stays inside the cone); `floor` if no
-// eigenvalue is below it (all those give the same capped step).
+// Smallest eigenvalue of the symmetric tridiagonal (a, b) by Sturm-sequence bisection, as a lower
+// bound (the step stays inside the cone) to 1e-7 relative: the step is -1 / lambda_min, so the
+// tolerance is relative to lambda_min itself, not to the spectral radius (a block whose largest
+// eigenvalue is 1e3 x |lambda_min| would otherwise get a step short by up to 1 %, which undoes the
+// 0.99 step fraction). `floor` (< 0) if no eigenvalue is below it (all those give the same
+// capped step).
 inline double tridiagonalMinEigenvalue(const double* a, const double* b, int n, double floor) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (int i = 0; i < n; ++i) {
@@ -244,7 +247,6 @@ inline double tridiagonalMinEigenvalue(const double* a, const double* b, int n, 
     lo = std::min(lo, a[i] - r);
     hi = std::max(hi, a[i] + r);
   }
-  const double tol = 1e-5 * std::max(std::fabs(lo), std::fabs(hi)) + 1e-300;
   auto countBelow = [&](double x) {  // eigenvalues < x
     int cnt = 0;
     double q = a[0] - x;
@@ -258,7 +260,7 @@ inline double tridiagonalMinEigenvalue(const double* a, const double* b, int n, 
   };
   if (floor > lo && countBelow(floor) == 0) return floor;
   hi = std::min(hi, floor);
-  while (hi - lo > tol) {
+  while (hi - lo > 1e-7 * std::fabs(hi)) {  // hi <= floor < 0
     const double mid = 0.5 * (lo + hi);
     if (countBelow(mid) >= 1) hi = mid;
     else lo = mid;
