@@ -103,37 +103,42 @@ TEST(LmiTieBreak, LawIsIndependentOfTheSolverPath) {
       }
       return out;
     };
-    auto spread = [](const std::vector<Law>& k) {
+    // laws 0-2 are our three paths (gap 1e-9), law 3 is CSDP's (its own, looser, stop)
+    auto spread = [](const std::vector<Law>& k) {  // of our paths
       double s = 0.0;
-      for (size_t i = 1; i < k.size(); ++i) s = std::max(s, (k[i] - k[0]).norm() / k[0].norm());
+      for (size_t i = 1; i < 3; ++i) s = std::max(s, (k[i] - k[0]).norm() / k[0].norm());
       return s;
     };
+    auto csdpDeviation = [](const std::vector<Law>& k) { return (k[3] - k[0]).norm() / k[0].norm(); };
     const SdpProblem sdp = prob.build(hist.e0, hist.past), donor = prob.build(other.e0, other.past);
     std::vector<double> l2_raw, l2_tied;
     const std::vector<Law> raw = laws(sdp, donor, l2_raw);
     const std::vector<Law> tied = laws(prob.buildTieBreak(sdp, weight), prob.buildTieBreak(donor, weight), l2_tied);
     const double l2_opt = *std::min_element(l2_raw.begin(), l2_raw.end());
     const double added = (*std::max_element(l2_tied.begin(), l2_tied.end()) - l2_opt) / l2_opt;
-    std::printf("%s: relative spread of [K1 K2] without tie-break %.2e, with %.2e (|K| %.3g); lambda2 %.6g, "
-                "tie-break adds %.2e relative\n",
-                hist.name, spread(raw), spread(tied), tied[0].norm(), l2_opt, added);
+    std::printf("%s: relative spread of [K1 K2] (our paths / CSDP's) without tie-break %.2e / %.2e, with "
+                "%.2e / %.2e (|K| %.3g); lambda2 %.6g, tie-break adds %.2e relative\n",
+                hist.name, spread(raw), csdpDeviation(raw), spread(tied), csdpDeviation(tied), tied[0].norm(), l2_opt,
+                added);
     // How close the tie-broken laws must be: the tie-break makes the objective strongly convex in
     // v with modulus ~ w / lambda2, so a point at relative gap g is within
     // |v - v*| / |v*| <= sqrt(g / w) / (|v*| / lambda2) ~ sqrt(g / 1e-4) / 1.4 of the minimiser:
     // 2.3e-3 for our 1e-9 stops, 7e-3 for CSDP's (its default gap 1e-8); the law (K = Y Q^-1)
-    // follows. Measured (w = 1e-4): tie-broken 5.6e-4 / 1.2e-4 (1 m step / mid transient), raw
-    // 8.0e-3 / 3.3e-3. Added cost 2.0e-4 / 1.8e-4, i.e. about w |v|^2 / lambda2^2 with
-    // |v| / lambda2 ~ 1.4 (the bound w |v_opt|^2 / lambda2_opt^2).
-    EXPECT_LE(spread(tied), 7e-3) << hist.name;
+    // follows. Measured (w = 1e-4; 1 m step / mid transient): our paths tie-broken 5.6e-4 /
+    // 1.2e-4, raw 7.1e-3 / 3.3e-3; CSDP tie-broken 5.5e-5 / 9.6e-5 (4.0e-3 / 1.5e-4 with
+    // -march=x86-64-v3's rounding), raw 8.0e-3 / 2.9e-3. Added cost 2.0e-4 / 1.8e-4, i.e. about
+    // w |v|^2 / lambda2^2 with |v| / lambda2 ~ 1.4 (the bound w |v_opt|^2 / lambda2_opt^2).
+    EXPECT_LE(spread(tied), 2.3e-3) << hist.name;
+    EXPECT_LE(csdpDeviation(tied), 7e-3) << hist.name;
     max_raw = std::max(max_raw, spread(raw));
     max_tied = std::max(max_tied, spread(tied));
     EXPECT_GE(added, -1e-7) << hist.name;  // the tie-break cannot beat the optimum
     EXPECT_LE(added, 5e-4) << hist.name;
   }
-  // The non-uniqueness is real (otherwise this test would show nothing): without the tie-break the
-  // laws differ by far more on some history (measured 8.0e-3 against 5.6e-4; a tighter gap does
-  // not shrink the raw spread, the optimal face is not a point, while the tied one shrinks as
-  // sqrt(g)).
+  // The non-uniqueness is real (otherwise this test would show nothing): without the tie-break our
+  // paths' laws differ by far more on some history (measured 7.1e-3 against 5.6e-4, 1.5e-2 against
+  // 2.9e-4 with -march=x86-64-v3; a tighter gap does not shrink the raw spread, the optimal face
+  // is not a point, while the tied one shrinks as sqrt(g)).
   EXPECT_GE(max_raw, 5 * max_tied);
 }
 
