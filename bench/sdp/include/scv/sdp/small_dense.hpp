@@ -34,7 +34,7 @@ struct Kernels {
   // The largest alpha <= limit with X + alpha dX >= 0, for X > 0 with Cholesky factor (L, U) and
   // symmetric dX: `limit` if X + limit dX is positive definite (one factorisation: the cone is
   // convex, so every shorter step is inside too), else -1 / lambda_min(L^-1 dX L^-T), with
-  // lambda_min a lower bound to ~1e-5 of the spectral radius. work: n*n doubles.
+  // lambda_min a lower bound to 1e-7 relative. work: n*n doubles.
   double (*stepToBoundary)(const double* L, const double* U, const double* X, const double* dX, double limit,
                            double* work, int n);
 };
