@@ -204,8 +204,9 @@ TEST(ArrowCompression, OnlineProblemsSameOptimumAsTheOriginalAndCsdp) {
     ASSERT_TRUE(usable(off)) << what;
     // CSDP reaches only "partial success" on some of these; the untransformed solve is the reference then
     const double reference = ref.optimal() ? ref.primal_objective : off.primal_objective;
-    if (ref.optimal())
+    if (ref.optimal()) {
       EXPECT_NEAR(off.primal_objective, ref.primal_objective, 1e-6 * (1.0 + std::fabs(reference))) << what;
+    }
     expectCertifiedOptimum(p, on, reference, what);
     std::printf("%s: iterations off %d on %d, objective %.10e / %.10e / csdp %.10e (%s)\n", what.c_str(),
                 off.iterations, on.iterations, off.primal_objective, on.primal_objective, ref.primal_objective,

@@ -97,7 +97,9 @@ TEST(LmiEq30Split, PapersBlockIsTheSumOfTheSplitBlocks) {
     EXPECT_EQ(split.numLmis(), 13);  // 8 (eq. 27, 28) + one A + four B_i
     EXPECT_EQ(split.numPaperVariables(), paper.numDecisionVariables());
     EXPECT_EQ(split.numDecisionVariables(), paper.numDecisionVariables() + (4 + r) * (5 + r) / 2);  // + M: 21
-    if (N == 3) EXPECT_EQ(split.numDecisionVariables(), 54);
+    if (N == 3) {
+      EXPECT_EQ(split.numDecisionVariables(), 54);
+    }
     const History h = histories()[1];
     const SdpProblem p = paper.build(h.e0, h.past), s = split.build(h.e0, h.past);
     ASSERT_EQ(s.numBlocks(), 13);
@@ -204,7 +206,6 @@ TEST(LmiEq30Split, SameOptimumAsThePapersProblemAndCsdp) {
 // and unsplit, each in its own loop over the 1 m step. Both solve every step; the moves agree to
 // the accuracy of the solves (the optimum fixes du(k)) and the 2 % settling times are equal.
 TEST(LmiEq30Split, ControllerAppliesTheUnsplitMoves) {
-  const scv::model::VehicleParams params = scv::model::loadVehicleParams(std::string(SCV_CONFIG_DIR) + "/vehicle.yaml");
   const ControllerContext ctx = testgen::designContext();
   LmiControllerConfig cfg;
   cfg.horizon = 3;
@@ -216,19 +217,12 @@ TEST(LmiEq30Split, ControllerAppliesTheUnsplitMoves) {
   EXPECT_FALSE(unsplit.solvedProblem().eq30Split());
   EXPECT_TRUE(split.solvedProblem().eq30Split());
   EXPECT_EQ(split.problem().numLmis(), 12);  // lastSdp() / sdp export: the paper's problem
-  scv::model::VehiclePlant pa(params), pb(params);
-  const int substeps = static_cast<int>(std::lround(0.008 / pa.dt()));
+  testgen::StepLoop la, lb;  // one plant per controller
   double worst_du = 0.0, outside_a = 0.0, outside_b = 0.0;
   int it_a = 0, it_b = 0;
   std::string worst_at;
   for (int k = 0; k < 125; ++k) {
-    ControlInput ia, ib;
-    ia.step = ib.step = k;
-    ia.x = pa.state();
-    ib.x = pb.state();
-    ia.x_ref << 1.0, 0.0, 0.0, 0.0;
-    ib.x_ref = ia.x_ref;
-    const ControlOutput a = unsplit.step(ia), b = split.step(ib);
+    const ControlOutput a = unsplit.step(la.input(k)), b = split.step(lb.input(k));
     ASSERT_NE(a.status, ControllerStatus::kFallback) << "step " << k;
     ASSERT_NE(b.status, ControllerStatus::kFallback) << "step " << k << ": " << toString(split.lastResult().status);
     ASSERT_TRUE(split.lastSdp().has_value());
@@ -242,12 +236,10 @@ TEST(LmiEq30Split, ControllerAppliesTheUnsplitMoves) {
       worst_at = "step " + std::to_string(k) + " (" + toString(unsplit.lastResult().status) + " / " +
                  toString(split.lastResult().status) + ")";
     }
-    for (int s = 0; s < substeps; ++s) {
-      pa.step(a.u);
-      pb.step(b.u);
-    }
-    if (std::fabs(pa.state()[0] - 1.0) > 0.02) outside_a = (k + 1) * 0.008;
-    if (std::fabs(pb.state()[0] - 1.0) > 0.02) outside_b = (k + 1) * 0.008;
+    la.advance(a.u);
+    lb.advance(b.u);
+    if (std::fabs(la.plant.state()[0] - 1.0) > 0.02) outside_a = (k + 1) * 0.008;
+    if (std::fabs(lb.plant.state()[0] - 1.0) > 0.02) outside_b = (k + 1) * 0.008;
   }
   // Both stop at relative gap 1e-7 of the same problems (near_optimal: < 1e-5); du(k) agrees less
   // tightly than the cost: the cost is r-strongly convex in U (r = lambda_min(Rbar) = 1), so a stop
@@ -258,7 +250,7 @@ TEST(LmiEq30Split, ControllerAppliesTheUnsplitMoves) {
   EXPECT_LE(worst_du, 2e-3);
   EXPECT_EQ(outside_a, outside_b);
   EXPECT_LT(outside_b, 0.9);
-  EXPECT_NEAR(pb.state()[0], pa.state()[0], 1e-6);
+  EXPECT_NEAR(lb.plant.state()[0], la.plant.state()[0], 1e-6);
   std::printf("125 steps: iterations unsplit %d split %d, worst relative du difference %.2e at %s, settling %.3f / %.3f s\n",
               it_a, it_b, worst_du, worst_at.c_str(), outside_a, outside_b);
 }

@@ -77,8 +77,9 @@ TEST(LmiOnlineProblem, NormalisedProblemMapsBackToThePapersOptimum) {
     EXPECT_GE(c.terminal_margin, -1e-6 * (1.0 + s.lambda2)) << what;
     EXPECT_LE(c.decrease_max_eig, 1e-6 * c.decrease_scale) << what;
     const CsdpResult ref = solveWithCsdp(original);
-    if (ref.return_code == 0)  // CSDP's "partial success" is no reference (see lmi_controller_test)
+    if (ref.return_code == 0) {  // CSDP's "partial success" is no reference (see lmi_controller_test)
       EXPECT_LE(std::fabs(obj - ref.primal_objective), 2e-5 * std::fabs(ref.primal_objective)) << what;
+    }
   }
 }
 
@@ -115,7 +116,6 @@ TEST(LmiOnlineProblem, ScaleSolutionMapsSlackByACongruence) {
 // warm-started one sees the same inputs. Both solve every step (no fallback); the moves agree to
 // the accuracy of the solves and the warm one needs far fewer iterations.
 TEST(LmiController, WarmStartAppliesTheColdMovesInFewerIterations) {
-  const scv::model::VehicleParams params = scv::model::loadVehicleParams(std::string(SCV_CONFIG_DIR) + "/vehicle.yaml");
   const ControllerContext ctx = testgen::designContext();
   LmiControllerConfig cfg;
   cfg.horizon = 3;
@@ -124,15 +124,11 @@ TEST(LmiController, WarmStartAppliesTheColdMovesInFewerIterations) {
   LmiController cold(LmiController::Kind::kFcv, ctx, cfg);
   cfg.warm_start = true;
   LmiController warm(LmiController::Kind::kFcv, ctx, cfg);
-  scv::model::VehiclePlant plant(params);
-  const int substeps = static_cast<int>(std::lround(0.008 / plant.dt()));
+  testgen::StepLoop loop;
   int it_cold = 0, it_warm = 0;
   double worst_du = 0.0, worst_cost = 0.0;
   for (int k = 0; k < 40; ++k) {
-    ControlInput in;
-    in.step = k;
-    in.x = plant.state();
-    in.x_ref << 1.0, 0.0, 0.0, 0.0;
+    const ControlInput in = loop.input(k);
     const ControlOutput a = cold.step(in), b = warm.step(in);
     ASSERT_NE(a.status, ControllerStatus::kFallback) << "step " << k;
     ASSERT_NE(b.status, ControllerStatus::kFallback) << "step " << k << ": " << toString(warm.lastResult().status);
@@ -140,7 +136,7 @@ TEST(LmiController, WarmStartAppliesTheColdMovesInFewerIterations) {
     it_warm += b.iterations;
     worst_du = std::max(worst_du, (a.u - b.u).norm() / (1.0 + (a.u - ctx.model.u_trim).norm()));
     worst_cost = std::max(worst_cost, std::fabs(a.cost_bound - b.cost_bound) / (1.0 + std::fabs(a.cost_bound)));
-    for (int s = 0; s < substeps; ++s) plant.step(a.u);
+    loop.advance(a.u);
   }
   // Both stop at relative gap 1e-7 (near_optimal: 1e-5) of the same problems; the moves are the
   // minimisers of a flat objective in some directions, so they agree less tightly than the cost.
@@ -182,24 +178,17 @@ TEST(LmiController, OrdinaryIgnoresWarmStart) {
 // same, bit for bit. The early stop must actually happen on some of these instances (otherwise
 // this test would check nothing).
 TEST(IpmSolver, StallStopReturnsAUsablePointOfTheSamePathEarlier) {
-  const scv::model::VehicleParams params = scv::model::loadVehicleParams(std::string(SCV_CONFIG_DIR) + "/vehicle.yaml");
-  const ControllerContext ctx = testgen::designContext();
   LmiControllerConfig cfg;
   cfg.horizon = 3;
   cfg.time_budget_ms = 0.0;
-  LmiController ctl(LmiController::Kind::kFcv, ctx, cfg);
-  scv::model::VehiclePlant plant(params);
-  const int substeps = static_cast<int>(std::lround(0.008 / plant.dt()));
+  LmiController ctl(LmiController::Kind::kFcv, testgen::designContext(), cfg);
+  testgen::StepLoop loop;
   SolverOptions full = tightOptions();
   SolverOptions stop = full;
   stop.stall_iterations = 2;
   int stopped_early = 0, saved = 0;
   for (int k = 0; k < 20; ++k) {
-    ControlInput in;
-    in.step = k;
-    in.x = plant.state();
-    in.x_ref << 1.0, 0.0, 0.0, 0.0;
-    const ControlOutput out = ctl.step(in);
+    const ControlOutput out = ctl.step(loop.input(k));
     ASSERT_TRUE(ctl.lastSdp().has_value());
     const SdpProblem& p = *ctl.lastSdp();
     const SolverResult a = IpmSolver(full).solve(p), b = IpmSolver(stop).solve(p);
@@ -220,7 +209,7 @@ TEST(IpmSolver, StallStopReturnsAUsablePointOfTheSamePathEarlier) {
       EXPECT_EQ(b.status, a.status) << "step " << k;
       EXPECT_EQ(b.x, a.x) << "step " << k;
     }
-    for (int s = 0; s < substeps; ++s) plant.step(out.u);
+    loop.advance(out.u);
   }
   EXPECT_GT(stopped_early, 0);
   std::printf("20 transient steps: the stall stop ended %d solves early, %d iterations saved\n", stopped_early, saved);
@@ -231,26 +220,19 @@ TEST(IpmSolver, StallStopReturnsAUsablePointOfTheSamePathEarlier) {
 // no step needs more than 18 iterations (measured 16 with the linear centring rule and the stall
 // stop; 22 with Mehrotra's cubic rule and without the stop), and every step is solved.
 TEST(LmiController, WarmTransientStepsNeedFewIterations) {
-  const scv::model::VehicleParams params = scv::model::loadVehicleParams(std::string(SCV_CONFIG_DIR) + "/vehicle.yaml");
-  const ControllerContext ctx = testgen::designContext();
   LmiControllerConfig cfg;
   cfg.horizon = 3;
   cfg.time_budget_ms = 0.0;
-  LmiController ctl(LmiController::Kind::kFcv, ctx, cfg);
-  scv::model::VehiclePlant plant(params);
-  const int substeps = static_cast<int>(std::lround(0.008 / plant.dt()));
+  LmiController ctl(LmiController::Kind::kFcv, testgen::designContext(), cfg);
+  testgen::StepLoop loop;
   int worst = 0, total = 0;
   for (int k = 0; k < 40; ++k) {
-    ControlInput in;
-    in.step = k;
-    in.x = plant.state();
-    in.x_ref << 1.0, 0.0, 0.0, 0.0;
-    const ControlOutput out = ctl.step(in);
+    const ControlOutput out = ctl.step(loop.input(k));
     ASSERT_TRUE(out.status == ControllerStatus::kOk || out.status == ControllerStatus::kNotReady)
         << "step " << k << " " << toString(ctl.lastResult().status);
     worst = std::max(worst, out.iterations);
     total += out.iterations;
-    for (int s = 0; s < substeps; ++s) plant.step(out.u);
+    loop.advance(out.u);
   }
   EXPECT_LE(worst, 18);
   std::printf("40 steps: iterations max %d total %d\n", worst, total);

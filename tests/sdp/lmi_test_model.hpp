@@ -1,12 +1,14 @@
 #pragma once
 // The controllers' design model as the bench builds it: config/vehicle.yaml -> LPV -> ZOH at 8 ms.
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include "scv/control/controller.hpp"
 #include "scv/model/lpv.hpp"
 #include "scv/model/params.hpp"
+#include "scv/model/plant.hpp"
 #include "scv/sdp/ipm_solver.hpp"
 
 namespace scv::control::testgen {
@@ -43,5 +45,24 @@ inline double dataScale(const scv::sdp::SdpProblem& p) {
   for (const auto& b : p.matrix(0)) s = std::max(s, b.norm());
   return 1.0 + s;
 }
+
+// The 1 m depth step in process, for tests that run a controller over it step by step:
+// scv_model's nonlinear VehiclePlant (config/vehicle.yaml) from rest, reference z = 1 m from t = 0,
+// the command held over each 8 ms period.
+struct StepLoop {
+  scv::model::VehiclePlant plant{scv::model::loadVehicleParams(std::string(SCV_CONFIG_DIR) + "/vehicle.yaml")};
+  int substeps = static_cast<int>(std::lround(0.008 / plant.dt()));  // plant steps per control period
+
+  ControlInput input(int k) const {
+    ControlInput in;
+    in.step = k;
+    in.x = plant.state();
+    in.x_ref << 1.0, 0.0, 0.0, 0.0;
+    return in;
+  }
+  void advance(const Eigen::Vector2d& u) {
+    for (int s = 0; s < substeps; ++s) plant.step(u);
+  }
+};
 
 }  // namespace scv::control::testgen
