@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -112,7 +113,8 @@ TEST(SmallDense, RightSolvesAndProductsMatchEigen) {
 
 // The step to the boundary of the cone against the generalized eigenproblem (dX, X) solved by
 // Eigen: alpha* = -1 / lambda_min(X^-1/2 dX X^-1/2). The kernel returns a lower bound (the step
-// must stay inside) accurate to ~1e-5 of the spectral radius of L^-1 dX L^-T.
+// must stay inside) accurate to 1e-7 of lambda_min (bisection) plus the rounding of L^-1 dX L^-T
+// (~1e-13 here: X is well conditioned).
 TEST(SmallDense, StepToBoundaryMatchesTheGeneralizedEigenvalue) {
   std::mt19937 rng(13);
   for (int n : sizes()) {
@@ -128,15 +130,44 @@ TEST(SmallDense, StepToBoundaryMatchesTheGeneralizedEigenvalue) {
     const double exact = -1.0 / lmin;
     const double got = k.stepToBoundary(L.data(), U.data(), X.data(), dX.data(), 1e30, work.data(), n);
     EXPECT_LE(got, exact * (1.0 + 1e-12)) << n;
-    // |1/l - 1/(l - e)| with e <= 1e-5 radius (bisection) + rounding
-    const double slack = 1.0 / -lmin - 1.0 / (-lmin + 2e-5 * radius);
-    EXPECT_GE(got, exact - slack) << n << ": exact " << exact;
+    (void)radius;
+    EXPECT_GE(got, exact * (1.0 - 2e-7)) << n << ": exact " << exact;
     // inside: X + 0.999 got dX is positive definite; a limit below the exact step is returned as is
     EXPECT_TRUE(Eigen::LLT<MatrixXd>(X + 0.999 * got * dX).info() == Eigen::Success) << n;
     EXPECT_EQ(k.stepToBoundary(L.data(), U.data(), X.data(), dX.data(), 0.5 * exact, work.data(), n), 0.5 * exact);
     // no boundary: dX >= 0 -> the limit
     const MatrixXd psd = dX * dX.transpose();
     EXPECT_EQ(k.stepToBoundary(L.data(), U.data(), X.data(), psd.data(), 7.0, work.data(), n), 7.0) << n;
+  }
+}
+
+// A block whose spectral radius is 1e4 times |lambda_min| (X = I, dX = Q diag(1e4, ..., 1e4, -1) Q'
+// with a random rotation Q, so that the Gershgorin bound the bisection starts from is far below
+// lambda_min: the exact step is 1). The bisection's tolerance is relative to lambda_min: the first
+// version's, 1e-5 of the spectral radius, returned steps up to 10 % short here.
+// Non-finite directions (an overflowed dX) end the bisection and give no step beyond the limit.
+TEST(SmallDense, StepToBoundaryIsAccurateOnIllConditionedDirectionsAndEndsOnNonFiniteOnes) {
+  std::mt19937 rng(29);
+  for (int n : sizes()) {
+    if (n < 2) continue;
+    const Kernels& k = kernelsFor(n);
+    const MatrixXd X = MatrixXd::Identity(n, n);
+    Eigen::VectorXd d = Eigen::VectorXd::Constant(n, 1e4);
+    d(n - 1) = -1.0;
+    const MatrixXd Q = Eigen::HouseholderQR<MatrixXd>(randomMatrix(n, rng)).householderQ();
+    MatrixXd dX = Q * d.asDiagonal() * Q.transpose();
+    dX = (0.5 * (dX + dX.transpose())).eval();
+    MatrixXd L(n, n), U(n, n), work(n, n);
+    ASSERT_TRUE(k.cholesky(X.data(), L.data(), U.data(), n));
+    const double got = k.stepToBoundary(L.data(), U.data(), X.data(), dX.data(), 1e30, work.data(), n);
+    EXPECT_LE(got, 1.0) << n;
+    EXPECT_GE(got, 1.0 - 2e-7) << n;
+    for (double bad : {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN(), 1e308}) {
+      MatrixXd d2 = dX;
+      d2(0, n - 1) = d2(n - 1, 0) = bad;
+      const double s = k.stepToBoundary(L.data(), U.data(), X.data(), d2.data(), 0.99, work.data(), n);
+      EXPECT_FALSE(s > 0.99) << n << " " << bad;  // returns (the loop ends), never beyond the limit
+    }
   }
 }
 

@@ -260,7 +260,9 @@ inline double tridiagonalMinEigenvalue(const double* a, const double* b, int n, 
   };
   if (floor > lo && countBelow(floor) == 0) return floor;
   hi = std::min(hi, floor);
-  while (hi - lo > 1e-7 * std::fabs(hi)) {  // hi <= floor < 0
+  // hi <= floor < 0. From finite bounds, ~100 halvings reach the tolerance; the cap ends the loop
+  // on non-finite data (lo = -inf from an overflowed dX), which the IPM then rejects (dx finite).
+  for (int it = 0; it < 200 && hi - lo > 1e-7 * std::fabs(hi); ++it) {
     const double mid = 0.5 * (lo + hi);
     if (countBelow(mid) >= 1) hi = mid;
     else lo = mid;
