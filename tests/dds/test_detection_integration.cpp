@@ -233,16 +233,18 @@ TEST(DetectionRealtime, PausedMpcMissesTheCommandDeadline) {
   auto r = runScenario(p, d, 195, {"--mode", "realtime", "--set", "duration_s=0.9", "--set", "reference.amplitude_m=0"});
   ASSERT_EQ(r.code, 0) << r.err;
   const auto missed = detections(d, "deadline_missed");
-  std::vector<Event> on_command;
-  for (const auto& e : missed)
-    if (e.text.find("subject=command ") != std::string::npos) on_command.push_back(e);
-  ASSERT_EQ(on_command.size(), 1u) << describe(missed);
-  const Event& m = on_command.front();
-  EXPECT_NE(m.text.find("actuator-gateway: no sample on command within its DDS deadline"), std::string::npos) << m.text;
   const std::string e = faultEntry(readFile(d / "summary.json"), "pause-mpc");
   ASSERT_FALSE(e.empty());
   const double t_in = num(jsonField(e, "injected_at_s"));
-  EXPECT_GT(m.t_s, t_in);
+  // The pause's detections: those on command after the injection. (A scheduling hiccup of the
+  // machine can make every reader miss a deadline at once before it, e.g. all four at
+  // 0.05-0.07 s in a CI run under a concurrent build; those are real misses but not this fault's.)
+  std::vector<Event> on_command;
+  for (const auto& ev : missed)
+    if (ev.text.find("subject=command ") != std::string::npos && ev.t_s > t_in) on_command.push_back(ev);
+  ASSERT_EQ(on_command.size(), 1u) << describe(missed);
+  const Event& m = on_command.front();
+  EXPECT_NE(m.text.find("actuator-gateway: no sample on command within its DDS deadline"), std::string::npos) << m.text;
   EXPECT_LE(m.t_s, t_in + 2 * 0.008 + 0.020 + 0.008 + 1e-9) << describe(missed);
   EXPECT_NE(jsonField(e, "reacted").find("no sample on command within its DDS deadline"), std::string::npos) << e;
   bool recovered = false;
