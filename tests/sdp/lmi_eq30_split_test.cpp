@@ -207,9 +207,7 @@ TEST(LmiEq30Split, SameOptimumAsThePapersProblemAndCsdp) {
 // the accuracy of the solves (the optimum fixes du(k)) and the 2 % settling times are equal.
 TEST(LmiEq30Split, ControllerAppliesTheUnsplitMoves) {
   const ControllerContext ctx = testgen::designContext();
-  LmiControllerConfig cfg;
-  cfg.horizon = 3;
-  cfg.time_budget_ms = 0.0;
+  LmiControllerConfig cfg = testgen::unbudgetedConfig();
   cfg.eq30_split = false;
   LmiController unsplit(LmiController::Kind::kFcv, ctx, cfg);
   cfg.eq30_split = true;

@@ -117,9 +117,7 @@ TEST(LmiOnlineProblem, ScaleSolutionMapsSlackByACongruence) {
 // the accuracy of the solves and the warm one needs far fewer iterations.
 TEST(LmiController, WarmStartAppliesTheColdMovesInFewerIterations) {
   const ControllerContext ctx = testgen::designContext();
-  LmiControllerConfig cfg;
-  cfg.horizon = 3;
-  cfg.time_budget_ms = 0.0;
+  LmiControllerConfig cfg = testgen::unbudgetedConfig();
   cfg.warm_start = false;
   LmiController cold(LmiController::Kind::kFcv, ctx, cfg);
   cfg.warm_start = true;
@@ -178,10 +176,7 @@ TEST(LmiController, OrdinaryIgnoresWarmStart) {
 // same, bit for bit. The early stop must actually happen on some of these instances (otherwise
 // this test would check nothing).
 TEST(IpmSolver, StallStopReturnsAUsablePointOfTheSamePathEarlier) {
-  LmiControllerConfig cfg;
-  cfg.horizon = 3;
-  cfg.time_budget_ms = 0.0;
-  LmiController ctl(LmiController::Kind::kFcv, testgen::designContext(), cfg);
+  LmiController ctl(LmiController::Kind::kFcv, testgen::designContext(), testgen::unbudgetedConfig());
   testgen::StepLoop loop;
   SolverOptions full = tightOptions();
   SolverOptions stop = full;
@@ -220,10 +215,7 @@ TEST(IpmSolver, StallStopReturnsAUsablePointOfTheSamePathEarlier) {
 // no step needs more than 18 iterations (measured 16 with the linear centring rule and the stall
 // stop; 22 with Mehrotra's cubic rule and without the stop), and every step is solved.
 TEST(LmiController, WarmTransientStepsNeedFewIterations) {
-  LmiControllerConfig cfg;
-  cfg.horizon = 3;
-  cfg.time_budget_ms = 0.0;
-  LmiController ctl(LmiController::Kind::kFcv, testgen::designContext(), cfg);
+  LmiController ctl(LmiController::Kind::kFcv, testgen::designContext(), testgen::unbudgetedConfig());
   testgen::StepLoop loop;
   int worst = 0, total = 0;
   for (int k = 0; k < 40; ++k) {

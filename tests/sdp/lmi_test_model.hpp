@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "scv/control/controller.hpp"
+#include "scv/control/lmi_controller.hpp"
 #include "scv/model/lpv.hpp"
 #include "scv/model/params.hpp"
 #include "scv/model/plant.hpp"
@@ -46,9 +47,18 @@ inline double dataScale(const scv::sdp::SdpProblem& p) {
   return 1.0 + s;
 }
 
+// The deployed LMI controller settings (N = 3) without the wall-clock budget: a closed loop in a
+// test must not depend on the load of the test machine (lockstep runs do the same).
+inline LmiControllerConfig unbudgetedConfig() {
+  LmiControllerConfig cfg;
+  cfg.horizon = 3;
+  cfg.time_budget_ms = 0.0;
+  return cfg;
+}
+
 // The 1 m depth step in process, for tests that run a controller over it step by step:
 // scv_model's nonlinear VehiclePlant (config/vehicle.yaml) from rest, reference z = 1 m from t = 0,
-// the command held over each 8 ms period.
+// the command held over each 8 ms period (bench time t = 8 ms k).
 struct StepLoop {
   scv::model::VehiclePlant plant{scv::model::loadVehicleParams(std::string(SCV_CONFIG_DIR) + "/vehicle.yaml")};
   int substeps = static_cast<int>(std::lround(0.008 / plant.dt()));  // plant steps per control period
@@ -56,6 +66,7 @@ struct StepLoop {
   ControlInput input(int k) const {
     ControlInput in;
     in.step = k;
+    in.t = k * 0.008;
     in.x = plant.state();
     in.x_ref << 1.0, 0.0, 0.0, 0.0;
     return in;
