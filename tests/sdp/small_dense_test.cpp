@@ -125,12 +125,11 @@ TEST(SmallDense, StepToBoundaryMatchesTheGeneralizedEigenvalue) {
     MatrixXd L(n, n), U(n, n), work(n, n);
     ASSERT_TRUE(k.cholesky(X.data(), L.data(), U.data(), n));
     const Eigen::GeneralizedSelfAdjointEigenSolver<MatrixXd> ges(dX, X, Eigen::EigenvaluesOnly);
-    const double lmin = ges.eigenvalues()(0), radius = ges.eigenvalues().cwiseAbs().maxCoeff();
+    const double lmin = ges.eigenvalues()(0);
     if (lmin >= 0.0) continue;  // no boundary along dX (rare for a random symmetric dX)
     const double exact = -1.0 / lmin;
     const double got = k.stepToBoundary(L.data(), U.data(), X.data(), dX.data(), 1e30, work.data(), n);
     EXPECT_LE(got, exact * (1.0 + 1e-12)) << n;
-    (void)radius;
     EXPECT_GE(got, exact * (1.0 - 2e-7)) << n << ": exact " << exact;
     // inside: X + 0.999 got dX is positive definite; a limit below the exact step is returned as is
     EXPECT_TRUE(Eigen::LLT<MatrixXd>(X + 0.999 * got * dX).info() == Eigen::Success) << n;

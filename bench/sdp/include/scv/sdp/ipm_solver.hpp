@@ -22,9 +22,10 @@ enum class SolverStatus {
   kMaxIterations,
   kNumericalError,      // Schur complement not positive definite, or no progress
   kTimeBudgetExceeded,  // stopped at the caller's wall-time budget
-  // The iteration stalled (numerical_error, max_iter or the stall stop, stall_iterations) at a
+  // The iteration stalled (numerical_error, max_iter or the stall stop, stall_iterations) after a
   // point that is primal feasible to feasibility_tolerance with a relative gap below
-  // near_optimal_gap and a dual residual below 1e-3: x is usable (its constraints hold), its objective is accurate to about that gap.
+  // near_optimal_gap and a dual residual below 1e-3: x is that point, usable (its constraints
+  // hold), its objective accurate to about that gap.
   // (CSDP's analogue is "partial success".)
   kNearOptimal,
 };
