@@ -1,7 +1,9 @@
 // The production IPM on problems with known answers, status detection, time budget and warm start.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
+#include <string>
 
 #include "random_sdp.hpp"
 #include "scv/sdp/ipm_solver.hpp"
@@ -78,7 +80,11 @@ TEST(IpmSolver, WarmStartFromTheSolutionOfANearbyProblemConverges) {
   ASSERT_EQ(cold.status, SolverStatus::kOptimal);
   for (auto& e : p.F[0]) e.value *= 1.01;  // perturb the constant term
   const SolverResult ref = IpmSolver().solve(p);
-  WarmStart w{cold.x, cold.Z, cold.Y, 0.1};
+  WarmStart w;
+  w.x = cold.x;
+  w.Z = cold.Z;
+  w.Y = cold.Y;
+  w.recentre = 0.1;
   const SolverResult warm = IpmSolver().solve(p, &w);
   ASSERT_EQ(ref.status, SolverStatus::kOptimal);
   ASSERT_EQ(warm.status, SolverStatus::kOptimal);
@@ -208,4 +214,130 @@ TEST(IpmSolver, SigmaExponentChangesThePathNotTheOptimum) {
     differ += a.iterations != b.iterations;
   }
   EXPECT_GT(differ, 0);
+}
+
+namespace {
+
+// min t + s  s.t.  [t, (M u - b)'; M u - b, I3] >= 0 (t >= |M u - b|^2)  and  s I2 - diag(u) >= 0,
+// variables (u1, u2, t, s): b enters F_0 only, and d = (0, 0, t, s) is a recession direction
+// (F(d) = [t, 0; 0, 0] and s I2, both >= 0 for t, s > 0), the structure of the LMI controller's
+// problem (docs/controller.md, choice 15).
+SdpProblem arrowWithRay(const Eigen::Vector3d& b) {
+  Eigen::Matrix<double, 3, 2> M;
+  M << 1.0, 0.5, -0.3, 2.0, 0.7, -1.0;
+  LmiProblem lp;
+  const int u1 = lp.addScalar("u1"), u2 = lp.addScalar("u2"), t = lp.addScalar("t"), s = lp.addScalar("s");
+  LmiBlock& arrow = lp.addLmi(4, "arrow");
+  arrow.set(0, 0, lp.scalar(t));
+  for (int r = 0; r < 3; ++r) {
+    AffineExpr w = AffineExpr(-b[r]);
+    w += AffineExpr::variable(u1, M(r, 0));
+    w += AffineExpr::variable(u2, M(r, 1));
+    arrow.set(0, 1 + r, w);
+  }
+  arrow.setIdentity(1, 3);
+  LmiBlock& maxu = lp.addLmi(2, "s I - diag(u)");
+  AffineExpr d1 = lp.scalar(s), d2 = lp.scalar(s);
+  d1 -= lp.scalar(u1);
+  d2 -= lp.scalar(u2);
+  maxu.set(0, 0, d1);
+  maxu.set(1, 1, d2);
+  lp.addObjective(lp.scalar(t));
+  lp.addObjective(lp.scalar(s));
+  return lp.toSdp();
+}
+
+// A well-centred interior point of the problem for b1 (the solver's checkpoint at gap 0.1), as
+// the controller carries it to the next step.
+WarmStart arrowCheckpoint(const Eigen::Vector3d& b1) {
+  SolverOptions o;
+  o.checkpoint_gap = 0.1;
+  const SolverResult r = IpmSolver(o).solve(arrowWithRay(b1));
+  EXPECT_EQ(r.status, SolverStatus::kOptimal);
+  EXPECT_EQ(r.checkpoint.x.size(), 4);
+  return r.checkpoint;
+}
+
+// The smallest eigenvalue over the blocks of Z(x) - margin Zw.
+double marginEigenvalue(const SdpProblem& p, const Eigen::VectorXd& x, const std::vector<Eigen::MatrixXd>& Zw,
+                        double margin) {
+  std::vector<Eigen::MatrixXd> s = p.slack(x);
+  for (size_t b = 0; b < s.size(); ++b) s[b] -= margin * Zw[b];
+  return minEigenvalue(s);
+}
+
+}  // namespace
+
+// WarmStart::ray: the warm point of a changed F_0, infeasible for it, is moved along the ray by
+// the smallest step (to the documented 5 %) at which every block's slack dominates ray_margin
+// times the warm Z, checked here by eigenvalues; the solve starts primal feasible there (zero
+// iterations: the start itself) and ends at the cold solve's optimum.
+TEST(IpmSolver, WarmStartRayRestoresPrimalFeasibility) {
+  const Eigen::Vector3d b1(1.0, -0.5, 0.8), b2(2.5, 1.5, -1.0);
+  WarmStart w = arrowCheckpoint(b1);
+  const SdpProblem p = arrowWithRay(b2);
+  w.ray = Eigen::VectorXd::Zero(4);
+  w.ray[2] = w.x[2];
+  w.ray[3] = w.x[3];
+  ASSERT_GT(w.ray[2], 0.0);
+  ASSERT_GT(w.ray[3], 0.0);
+  for (double margin : {0.3, 0.6}) {
+    w.ray_margin = margin;
+    // the unmoved warm point lacks the margin in the new problem (it is even infeasible)
+    ASSERT_LT(minEigenvalue(p.slack(w.x)), 0.0);
+    SolverOptions zero;
+    zero.max_iterations = 0;
+    const SolverResult start = IpmSolver(zero).solve(p, &w);
+    EXPECT_LT(start.primal_infeasibility, 1e-14) << margin;
+    // x = x_w + a d, a > 0: u unchanged, t and s scaled by the same 1 + a
+    EXPECT_EQ(start.x[0], w.x[0]);
+    EXPECT_EQ(start.x[1], w.x[1]);
+    const double a = (start.x[2] - w.x[2]) / w.x[2];
+    EXPECT_GT(a, 0.0);
+    EXPECT_NEAR((start.x[3] - w.x[3]) / w.x[3], a, 1e-12 * (1.0 + a));
+    // the margin holds at a, and fails 6 % below it (the bisection's 5 %)
+    EXPECT_GE(marginEigenvalue(p, start.x, w.Z, margin), -1e-12);
+    EXPECT_LT(marginEigenvalue(p, w.x + (a / 1.06) * w.ray, w.Z, margin), 0.0);
+    const SolverResult cold = IpmSolver().solve(p);
+    const SolverResult warm = IpmSolver().solve(p, &w);
+    ASSERT_EQ(cold.status, SolverStatus::kOptimal);
+    ASSERT_EQ(warm.status, SolverStatus::kOptimal);
+    EXPECT_NEAR(warm.primal_objective, cold.primal_objective, 1e-7 * (1.0 + std::fabs(cold.primal_objective)));
+  }
+}
+
+// A ray along which the margin is never reached (F(d) <= 0 here) leaves the warm start as it is:
+// the solve is bitwise that without the ray. A bad ray or margin is an error naming the field.
+TEST(IpmSolver, WarmStartRayThatCannotRestoreIsIgnoredAndBadRaysAreRejected) {
+  const Eigen::Vector3d b1(1.0, -0.5, 0.8), b2(2.5, 1.5, -1.0);
+  WarmStart w = arrowCheckpoint(b1);
+  const SdpProblem p = arrowWithRay(b2);
+  const SolverResult plain = IpmSolver().solve(p, &w);
+  w.ray = Eigen::VectorXd::Zero(4);
+  w.ray[2] = -w.x[2];
+  w.ray[3] = -w.x[3];
+  const SolverResult ignored = IpmSolver().solve(p, &w);
+  EXPECT_EQ(ignored.status, plain.status);
+  EXPECT_EQ(ignored.iterations, plain.iterations);
+  EXPECT_EQ(ignored.x, plain.x);
+  EXPECT_EQ(ignored.primal_objective, plain.primal_objective);
+  auto expectError = [&](const WarmStart& bad, const std::string& field) {
+    try {
+      IpmSolver().solve(p, &bad);
+      ADD_FAILURE() << "no error for a bad " << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  WarmStart bad = w;
+  bad.ray = Eigen::VectorXd::Ones(3);
+  expectError(bad, "WarmStart::ray must have one finite entry per variable (4), got 3");
+  bad.ray = Eigen::VectorXd::Ones(4);
+  bad.ray[1] = std::numeric_limits<double>::quiet_NaN();
+  expectError(bad, "non-finite");
+  bad.ray = Eigen::VectorXd::Ones(4);
+  for (double m : {0.0, -0.5, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
+    bad.ray_margin = m;
+    expectError(bad, "WarmStart::ray_margin must be in (0, 1]");
+  }
 }

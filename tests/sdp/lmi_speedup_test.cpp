@@ -112,6 +112,72 @@ TEST(LmiOnlineProblem, ScaleSolutionMapsSlackByACongruence) {
   }
 }
 
+// recessionDirection (the warm start's restoration ray, choice 15): at an interior point of one
+// history's problem, F(d) = Z(d) - Z(0) is positive semidefinite on every block (eigenvalues, per
+// form of eq. 30 and Lyapunov option), Z(x + a d) keeps growing with a, and for a large enough
+// x + a d is strictly feasible for another history's problem (a mid-transient one), whose moves
+// are those of x.
+TEST(LmiOnlineProblem, RecessionDirectionRestoresFeasibilityForNewData) {
+  const ControllerContext ctx = testgen::designContext();
+  struct Case {
+    std::string lyapunov;
+    LmiOnlineProblem::Eq30Form form;
+  };
+  const Case cases[] = {{"common", LmiOnlineProblem::Eq30Form::kPaper},
+                        {"common", LmiOnlineProblem::Eq30Form::kSplit},
+                        {"vertex", LmiOnlineProblem::Eq30Form::kPaper}};
+  for (const Case& cs : cases) {
+    LmiControllerConfig cfg;
+    cfg.lyapunov = cs.lyapunov;
+    const LmiOnlineProblem prob(ctx.model, cfg, ctx.V, cs.form);
+    const std::string what = cs.lyapunov + (cs.form == LmiOnlineProblem::Eq30Form::kSplit ? " split" : " paper");
+    // the 1 m step's initial history, then a mid-transient one 2.5 times its size
+    const Eigen::Vector4d e1(-1.0, 0.0, 0.0, 0.0), e2 = 2.5 * Eigen::Vector4d(-0.6, 1.2, 0.015, -0.4);
+    const std::vector<Eigen::Vector4d> past1(3, e1);
+    const std::vector<Eigen::Vector4d> past2 = {2.5 * Eigen::Vector4d(-0.62, 1.1, 0.014, -0.3),
+                                                2.5 * Eigen::Vector4d(-0.66, 0.9, 0.012, -0.2),
+                                                2.5 * Eigen::Vector4d(-0.7, 0.6, 0.01, 0.0)};
+    const SdpProblem p1 = prob.build(e1, past1), p2 = prob.build(e2, past2);
+    SolverOptions o = tightOptions();
+    o.checkpoint_gap = 0.1;
+    const SolverResult r = IpmSolver(o).solve(p1);
+    ASSERT_TRUE(usable(r)) << what;
+    const Eigen::VectorXd& x = r.checkpoint.x;
+    ASSERT_EQ(x.size(), p1.numVariables()) << what;
+    ASSERT_GT(minEigenvalue(p1.slack(x)), 0.0) << what;  // interior
+    const Eigen::VectorXd d = prob.recessionDirection(x);
+    const auto z0 = p1.slack(Eigen::VectorXd::Zero(x.size())), zd = p1.slack(d);
+    double scale = 0.0;
+    std::vector<Eigen::MatrixXd> Fd(z0.size());
+    for (size_t b = 0; b < z0.size(); ++b) {
+      Fd[b] = zd[b] - z0[b];
+      scale = std::max(scale, Fd[b].norm());
+    }
+    EXPECT_GE(minEigenvalue(Fd), -1e-12 * scale) << what;
+    // d keeps every entry of x but the moves, which it zeroes
+    const int np = prob.numPaperVariables();
+    EXPECT_EQ(prob.extract(d.head(np)).U, Eigen::VectorXd::Zero(2 * prob.horizon())) << what;
+    int kept = 0;
+    for (int i = 0; i < x.size(); ++i) kept += d[i] == x[i];
+    EXPECT_EQ(kept, x.size() - 2 * prob.horizon()) << what;
+    // the new data make x infeasible; some a <= 1e4 restores it (strictly)
+    EXPECT_LT(minEigenvalue(p2.slack(x)), 0.0) << what;
+    double found = -1.0;
+    for (double a = 1.0; a <= 1e4 && found < 0.0; a *= 2.0)
+      if (minEigenvalue(p2.slack(x + a * d)) > 0.0) found = a;
+    EXPECT_GT(found, 0.0) << what;
+    // and it stays feasible beyond, with the moves of x
+    if (found > 0.0) {
+      EXPECT_GT(minEigenvalue(p2.slack(x + 4.0 * found * d)), 0.0) << what;
+    }
+    EXPECT_EQ(prob.extract((x + found * d).head(np)).U, prob.extract(x.head(np)).U) << what;
+  }
+  // a point of the wrong size is an error naming the sizes
+  LmiControllerConfig cfg;
+  const LmiOnlineProblem prob(ctx.model, cfg, ctx.V);
+  EXPECT_THROW(prob.recessionDirection(Eigen::VectorXd::Zero(3)), std::invalid_argument);
+}
+
 // Replay: the cold controller runs the 1 m step in closed loop (40 steps, the transient), the
 // warm-started one sees the same inputs. Both solve every step (no fallback); the moves agree to
 // the accuracy of the solves and the warm one needs far fewer iterations.
@@ -212,8 +278,9 @@ TEST(IpmSolver, StallStopReturnsAUsablePointOfTheSamePathEarlier) {
 
 // The warm-started controller's worst transient steps (the p99 of docs/performance.md "IPM
 // iterations"): over the 1 m step's first 40 steps (every step with >= 10 iterations is among them)
-// no step needs more than 18 iterations (measured 16 with the linear centring rule and the stall
-// stop; 22 with Mehrotra's cubic rule and without the stop), and every step is solved.
+// no step needs more than 16 iterations (measured 15 with the warm start's feasibility
+// restoration, 16 without it, 22 with Mehrotra's cubic rule and without the stall stop), and every
+// step is solved.
 TEST(LmiController, WarmTransientStepsNeedFewIterations) {
   LmiController ctl(LmiController::Kind::kFcv, testgen::designContext(), testgen::unbudgetedConfig());
   testgen::StepLoop loop;
@@ -226,6 +293,6 @@ TEST(LmiController, WarmTransientStepsNeedFewIterations) {
     total += out.iterations;
     loop.advance(out.u);
   }
-  EXPECT_LE(worst, 18);
+  EXPECT_LE(worst, 16);
   std::printf("40 steps: iterations max %d total %d\n", worst, total);
 }

@@ -310,6 +310,15 @@ VectorXd LmiOnlineProblem::scaleSolution(const VectorXd& x, double s) const {
   return y;
 }
 
+VectorXd LmiOnlineProblem::recessionDirection(const VectorXd& x) const {
+  if (x.size() != m_dec_)
+    throw std::invalid_argument("LmiOnlineProblem::recessionDirection: x has " + std::to_string(x.size()) +
+                                " entries, the problem " + std::to_string(m_dec_));
+  VectorXd d = x;
+  if (N_ > 0) d.segment(u_first_, 2 * N_).setZero();
+  return d;
+}
+
 SdpProblem LmiOnlineProblem::buildTieBreak(const SdpProblem& online, double weight) const {
   if (!(weight > 0.0) || !std::isfinite(weight))
     throw std::invalid_argument("LmiOnlineProblem::buildTieBreak: weight must be finite and > 0");
@@ -578,6 +587,9 @@ ControlOutput LmiController::step(const ControlInput& in) {
       so.time_budget_ms = budgetLeft();
       so.gap_offset = 1.0 / (sigma * sigma);  // the gap criterion of the paper's scaling (choice 15)
       const bool warm = warm_enabled_ && have_warm_;
+      // The warm point is restored to feasibility for the new data along the direction that
+      // scales every variable but the moves (recessionDirection, choice 15).
+      if (warm) warm_.ray = online.recessionDirection(warm_.x);
       last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
       int iterations = last_result_.iterations;
       // A warm start that fails (the state jumped) is retried from the cold start, time permitting.

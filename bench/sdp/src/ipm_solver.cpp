@@ -312,6 +312,45 @@ inline void symmetrize(MatrixXd& M) {
     for (Eigen::Index i = 0; i < j; ++i) M(i, j) = M(j, i) = 0.5 * (M(i, j) + M(j, i));
 }
 
+// WarmStart::ray: x <- x + a d with the smallest a >= 0 (to 5 %) at which Z(x + a d) - margin Z is
+// positive definite on every block, and Z <- Z(x + a d). Every probe is one Cholesky per block
+// (Kernels::positiveDefinite of S + a D, S = Z(x) - margin Z, D = F(d)); a feasible a is only
+// ever narrowed from above, so the a used has passed its probe. False (x, Z untouched) if no
+// a <= 1e6 passes. Uses AX, AdX, S and probe of the workspace (the iteration recomputes them).
+bool restoreFeasibility(const Prepared& P, Workspace& W, const VectorXd& d, double margin, VectorXd& x,
+                        std::vector<MatrixXd>& Z) {
+  const int nb = static_cast<int>(P.blocks.size());
+  std::vector<MatrixXd>&AX = W.AX, &D = W.AdX, &S = W.S;
+  applyOperator(P, x, AX);
+  applyOperator(P, d, D);
+  for (int b = 0; b < nb; ++b) S[b] = AX[b] - P.blocks[b].F0 - margin * Z[b];
+  auto inside = [&](double a) {
+    for (int b = 0; b < nb; ++b)
+      if (!P.blocks[b].k->positiveDefinite(S[b].data(), D[b].data(), a, W.probe[b].data(), P.blocks[b].n))
+        return false;
+    return true;
+  };
+  double a = 0.0;
+  if (!inside(0.0)) {
+    // bracket [lo, a]: lo fails, a passes (the cone is convex and D >= 0: every larger a passes too)
+    double lo = 0.0;
+    a = 1.0;
+    while (!inside(a)) {
+      lo = a;
+      a *= 4.0;
+      if (a > 1e6) return false;
+    }
+    while (a - lo > 0.05 * a) {
+      const double mid = 0.5 * (lo + a);
+      (inside(mid) ? a : lo) = mid;
+    }
+  }
+  x += a * d;
+  applyOperator(P, x, AX);
+  for (int b = 0; b < nb; ++b) Z[b] = AX[b] - P.blocks[b].F0;
+  return true;
+}
+
 SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm, const SolverOptions& o,
                          Clock::time_point t0) {
   auto elapsedMs = [&]() { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
@@ -354,6 +393,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
         Z[b] = sl + std::max(0.0, beta - lmin) * MatrixXd::Identity(n, n);
       }
     }
+    if (have_zy && warm->ray.size() == m) restoreFeasibility(P, W, warm->ray, warm->ray_margin, x, Z);
   }
 
   // Y stays exactly symmetric from here on (its updates are symmetrised), which the Schur
@@ -686,6 +726,15 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
   const auto t0 = Clock::now();
   if (!cache_) cache_ = std::make_unique<Cache>();
   Cache& C = *cache_;
+  if (warm && warm->ray.size() > 0) {
+    if (warm->ray.size() != problem.numVariables() || !warm->ray.allFinite())
+      throw std::invalid_argument("IpmSolver::solve: WarmStart::ray must have one finite entry per variable (" +
+                                  std::to_string(problem.numVariables()) + "), got " +
+                                  std::to_string(warm->ray.size()) + (warm->ray.allFinite() ? "" : " with non-finite entries"));
+    if (!(warm->ray_margin > 0.0 && warm->ray_margin <= 1.0))
+      throw std::invalid_argument("IpmSolver::solve: WarmStart::ray_margin must be in (0, 1], got " +
+                                  std::to_string(warm->ray_margin));
+  }
   const bool compress = options_.compress_arrows;
   bool same = C.valid && C.compress == compress && C.samePattern(problem);
   if (same) {

@@ -118,6 +118,15 @@ class LmiOnlineProblem {
   double normalization(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past) const;
   // A solution x for the history e -> the corresponding solution for s e: U * s, all others * s^2.
   Eigen::VectorXd scaleSolution(const Eigen::VectorXd& x, double s) const;
+  // A recession direction of build()'s feasible set at an interior point x (a point of any
+  // history's problem): d = x with the moves U set to 0. Every variable but U enters the LMIs
+  // only through blocks where d's share is positive semidefinite: lambda1 the corner of eq. 27
+  // ([lambda1, 0; 0, 0]), Q and Kd~ the diagonal of eq. 28 ([0, 0; 0, blkdiag(Q, Kd~, ...)]),
+  // and eq. 30 (and its split) is homogeneous in them (its share is its own slack at x, > 0). So
+  // x + a d stays feasible for a >= 0 and becomes feasible for the next step's data for a large
+  // enough: the IPM's feasibility restoration of the warm start (scv::sdp::WarmStart::ray,
+  // choice 15). Not for buildTieBreak()'s problems (the extra t is not covered).
+  Eigen::VectorXd recessionDirection(const Eigen::VectorXd& x) const;
 
   // The tie-broken problem of `online` (a problem built by build()): the same LMIs and objective
   // plus weight * t with [t, v'; v, lambda2 I] >= 0 (t >= |v|^2 / lambda2), v = (Q, Kd~, Y1, Y2[,

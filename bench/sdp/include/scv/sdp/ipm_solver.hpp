@@ -82,6 +82,22 @@ struct WarmStart {
   Eigen::VectorXd x;
   std::vector<Eigen::MatrixXd> Z, Y;
   double recentre = 0.1;
+  // Feasibility restoration (optional; used with x, Z and Y): a direction d in x's space with
+  // F(d) = sum_i d_i F_i >= 0 on every block, i.e. a recession direction of the primal feasible
+  // set (the LMI controller's: every variable but the moves, LmiOnlineProblem::recessionDirection).
+  // Before the first iteration the solver moves x to x + a d with the smallest a >= 0 (to 5 %,
+  // by bisection on Cholesky probes) at which the new problem's slack Z(x + a d) dominates
+  // `ray_margin` times the warm Z on every block, and starts from Z = Z(x + a d): a primal-feasible
+  // start that is no nearer any block's boundary, in the metric of the warm Z, than
+  // ray_margin of the warm point. Why: the warm point of a changed F_0 is otherwise primal
+  // infeasible, and its Newton directions, which remove that residual in one full step, hit the
+  // boundary after steps of 0.03-0.3 for several iterations (docs/performance.md, "Warm start
+  // restoration"). If no a <= 1e6 reaches the margin (d is no such direction, or a block d does
+  // not move lacks the margin), the warm start is used as it is. An empty ray: off. A ray of the
+  // wrong size or with non-finite entries is std::invalid_argument from solve(), as is a
+  // ray_margin outside (0, 1].
+  Eigen::VectorXd ray;
+  double ray_margin = 0.7;
 };
 
 struct SolverResult {
