@@ -3,11 +3,15 @@
 // in the same run. Prints one table (figures for docs/performance.md).
 //   build/bin/bench_sdp_lmi_step [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold]
 //                                [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K]
+//                                [--budget MS]
 // --presolve-every K: every K-th step's SDP (lastSdp(), the paper's 12 LMIs) is also solved cold by
 // our IPM with the arrow presolve off and on (SolverOptions::compress_arrows): iterations, thread
 // CPU per iteration and the objectives' agreement, on the same instances.
 // --warm / --cold: mpc.lmi.warm_start on / off (default: the controller's default); --gap: the
 // controller's gap_tolerance; --log: one line per step (status, iterations, times, du, cost).
+// --budget MS: mpc.lmi.time_budget_ms (default 0: off, every solve runs to its tolerance). With a
+// budget the steps that exceed it time out and apply the certified terminal law, as in real time
+// (the plant then follows those commands); the statuses column counts them.
 // --no-split: mpc.lmi.eq30_split off (the online solve on the paper's eq. 30 blocks, choice 18).
 // --split-every K: every K-th step's normalised online problem (the controller's history) is also
 // solved cold in both eq. 30 forms (paper's, split) with the controller's settings: iterations,
@@ -56,6 +60,7 @@ int main(int argc, char** argv) {
   bool warm = scv::control::LmiControllerConfig{}.warm_start, log = false;
   bool split = scv::control::LmiControllerConfig{}.eq30_split;
   double gap = scv::control::LmiControllerConfig{}.gap_tolerance;
+  double budget_ms = 0.0;
   std::vector<int> horizons = {3, 4, 6, 8};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -67,6 +72,7 @@ int main(int argc, char** argv) {
     else if (a == "--no-split") split = false;
     else if (a == "--split-every" && i + 1 < argc) split_every = std::atoi(argv[++i]);
     else if (a == "--gap" && i + 1 < argc) gap = std::atof(argv[++i]);
+    else if (a == "--budget" && i + 1 < argc) budget_ms = std::atof(argv[++i]);
     else if (a == "--presolve-every" && i + 1 < argc) presolve_every = std::atoi(argv[++i]);
     else if (a == "--horizons" && i + 1 < argc) {
       horizons.clear();
@@ -74,7 +80,7 @@ int main(int argc, char** argv) {
       std::string t;
       while (std::getline(ss, t, ',')) horizons.push_back(std::atoi(t.c_str()));
     } else {
-      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K] [--budget MS]\n", argv[0]);
       return 2;
     }
   }
@@ -89,7 +95,7 @@ int main(int argc, char** argv) {
   for (int N : horizons) {
     scv::control::LmiControllerConfig cfg;
     cfg.horizon = N;
-    cfg.time_budget_ms = 0.0;
+    cfg.time_budget_ms = budget_ms;
     cfg.warm_start = warm;
     cfg.gap_tolerance = gap;
     cfg.eq30_split = split;

@@ -296,3 +296,43 @@ TEST(LmiController, WarmTransientStepsNeedFewIterations) {
   EXPECT_LE(worst, 16);
   std::printf("40 steps: iterations max %d total %d\n", worst, total);
 }
+
+// A solve cut by the time budget applies the certified terminal law (the contract) and keeps the
+// previous step's checkpoint as the next warm start: with the feasibility restoration it is a
+// good start for the later data too. (It used to be dropped, so every later solve started cold,
+// needed ~20 iterations and timed out again: one slow moment in real time turned into a run of
+// terminal-law steps; docs/performance.md "Timeouts keep the warm start".) The timeouts are
+// forced deterministically by a 1e-4 ms window (ControlInput::time_left_ms) at a transient step
+// and at a tail step; the next step, without a window, is compared with a cold-started
+// controller fed the same inputs (same problem).
+TEST(LmiController, TimeoutKeepsTheWarmStart) {
+  const ControllerContext ctx = testgen::designContext();
+  LmiControllerConfig cfg = testgen::unbudgetedConfig();
+  cfg.time_budget_ms = 500.0;  // on (a window only cuts a budget that is on), never reached here
+  LmiController warm(LmiController::Kind::kFcv, ctx, cfg);
+  cfg.warm_start = false;
+  LmiController cold(LmiController::Kind::kFcv, ctx, cfg);
+  testgen::StepLoop loop;
+  const int forced[] = {10, 60};
+  for (int k = 0; k <= 61; ++k) {
+    ControlInput in = loop.input(k);
+    const ControlOutput ref = cold.step(in);
+    const bool force = k == forced[0] || k == forced[1];
+    if (force) in.time_left_ms = 1e-4;
+    const ControlOutput out = warm.step(in);
+    if (force) {
+      ASSERT_EQ(out.status, ControllerStatus::kTimeout) << "step " << k;
+      ASSERT_TRUE(out.u.allFinite());
+    } else if (k == forced[0] + 1 || k == forced[1] + 1) {
+      ASSERT_EQ(out.status, ControllerStatus::kOk) << "step " << k << " " << toString(warm.lastResult().status);
+      ASSERT_EQ(ref.status, ControllerStatus::kOk) << "step " << k;
+      // measured: warm 12 (transient) and 0 (tail) iterations, cold 26 and 17
+      EXPECT_LE(2 * out.iterations, ref.iterations) << "step " << k << ": warm " << out.iterations << ", cold "
+                                                    << ref.iterations;
+      // the same problem, solved to the same tolerance
+      EXPECT_LE(std::fabs(out.cost_bound - ref.cost_bound) / (1.0 + std::fabs(ref.cost_bound)), 1e-5) << "step " << k;
+      std::printf("step %d after a timeout: iterations warm %d cold %d\n", k, out.iterations, ref.iterations);
+    }
+    loop.advance(out.u);
+  }
+}

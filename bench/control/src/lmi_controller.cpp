@@ -559,7 +559,7 @@ ControlOutput LmiController::step(const ControlInput& in) {
     du = has_offline_ ? Eigen::Vector2d(K1o_ * e + K2o_ * ed) : Eigen::Vector2d::Zero();
     if (!has_offline_) status = ControllerStatus::kFallback;
   } else {
-    bool solved = false;
+    bool solved = false, keep_warm = false;
     try {
       // the paper's problem (exported, compared with CSDP); lmi-ordinary's tie-broken (choice 16)
       const bool tie_break = tieBroken(kind_, cfg_);
@@ -593,15 +593,27 @@ ControlOutput LmiController::step(const ControlInput& in) {
       last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
       int iterations = last_result_.iterations;
       // A warm start that fails (the state jumped) is retried from the cold start, time permitting.
-      if (warm && !usable(last_result_) && last_result_.status != scv::sdp::SolverStatus::kTimeBudgetExceeded) {
+      const bool warm_failed =
+          warm && !usable(last_result_) && last_result_.status != scv::sdp::SolverStatus::kTimeBudgetExceeded;
+      if (warm_failed) {
         so.time_budget_ms = budgetLeft();
         last_result_ = solver_.solve(normalised);
         iterations += last_result_.iterations;
       }
       last_result_.iterations = iterations;
+      // A solve cut by the time budget before its checkpoint keeps the previous one (unless that
+      // one has just failed): the restoration (recessionDirection) makes it a feasible start for
+      // later data too, while a cold start needs ~20 iterations and times out again, step after
+      // step (measured: docs/performance.md "Timeouts keep the warm start"). After a failure
+      // without a checkpoint the warm start is dropped.
+      keep_warm = last_result_.status == scv::sdp::SolverStatus::kTimeBudgetExceeded && !warm_failed;
       if (warm_enabled_) {
-        have_warm_ = last_result_.checkpoint.x.size() > 0;
-        if (have_warm_) warm_ = last_result_.checkpoint;
+        if (last_result_.checkpoint.x.size() > 0) {
+          warm_ = last_result_.checkpoint;
+          have_warm_ = true;
+        } else if (!keep_warm) {
+          have_warm_ = false;
+        }
       }
       // back to the paper's scaling (x and objectives; Z, Y stay those of the normalised problem)
       last_result_.x = online.scaleSolution(last_result_.x, sigma);
@@ -631,7 +643,7 @@ ControlOutput LmiController::step(const ControlInput& in) {
       solved = false;  // an exception in the solve is a failed solve: fall back below
     }
     if (!solved) {
-      have_warm_ = false;
+      if (!keep_warm) have_warm_ = false;
       du = has_certified_ ? terminalLaw(e, ed) : Eigen::Vector2d::Zero();
       status = last_result_.status == scv::sdp::SolverStatus::kTimeBudgetExceeded ? ControllerStatus::kTimeout
                                                                                  : ControllerStatus::kFallback;
