@@ -494,9 +494,14 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   if (warm_enabled_) {
     const double sigma = solved.normalization(cfg_.sfc_design_error, past);
     const std::vector<Eigen::Vector4d> past_n(solved.delay(), cfg_.sfc_design_error / sigma);
-    scv::sdp::IpmSolver first(so);
-    first.options().max_iterations = std::max(cfg_.max_iterations, 100);
-    const scv::sdp::SolverResult r0 = first.solve(solved.build(cfg_.sfc_design_error / sigma, past_n));
+    // Solved by the online solver itself: its cache (the prepared structure, the workspace) is
+    // then built here, not in the first online step, which in real time is the first 1 m step's
+    // move and has the tightest window (measured: performance.md "Bench (DDS)"). The cache's
+    // results are bitwise those of a fresh solver, so nothing else changes.
+    const int max_iterations = solver_.options().max_iterations;
+    solver_.options().max_iterations = std::max(cfg_.max_iterations, 100);
+    const scv::sdp::SolverResult r0 = solver_.solve(solved.build(cfg_.sfc_design_error / sigma, past_n));
+    solver_.options().max_iterations = max_iterations;
     if (r0.checkpoint.x.size() > 0) {
       initial_warm_ = r0.checkpoint;
       have_initial_warm_ = true;
