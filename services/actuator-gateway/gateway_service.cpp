@@ -20,6 +20,7 @@ ActuatorGatewayService::ActuatorGatewayService(ServiceNode& node, const ServiceC
     : node_(node),
       mode_(ctx.args.mode),
       tick_period_s_(ctx.scenario.tickPeriod()),
+      decimation_(ctx.scenario.sensor_decimation),
       ticks_(ctx.scenario.ticks()),
       crash_(ctx.bench, "actuator-gateway"),
       model_(ctx.scenario.actuator, trimInput(ctx.scenario)),
@@ -195,7 +196,15 @@ int ActuatorGatewayService::runRealtime() {
     loop.logWake(k);
     crash_.atTick(k);
     const double t = tickTime(k, tick_period_s_);
-    tick(k, t, command_sub_->takeAll());
+    // On a control step, wait a little for this tick's command (RealtimePhase::kGatewayCommandWait):
+    // one that arrives just after the wake-up is still applied in its own tick.
+    if (k % decimation_ == 0) {
+      const auto deadline = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(
+          phasedEpochNs(loop.timer().startOf(k), tick_period_s_, RealtimePhase::kGatewayCommandWait)));
+      tick(k, t, command_sub_->takeAllAwaiting(k, deadline));
+    } else {
+      tick(k, t, command_sub_->takeAll());
+    }
     node_.setProgress(steps_, loop.timer().deadlineMisses(), loop.lastIntervalS(), t);
   }
   loop.finish(steps_, loop.timer().deadlineMisses(), tickTime(ticks_, tick_period_s_));

@@ -46,6 +46,7 @@ class ActuatorGatewayService {
   scv::dds::Mode mode_;
   long first_tick_ = 0;  // lockstep: the first tick this process takes (> 0: restarted, --resume)
   double tick_period_s_;
+  long decimation_;  // bench ticks per control step: the ticks that carry a command
   long ticks_;
   bool can_enabled_ = false;  // can.enabled (the CAN link is wired by the CAN issue)
 #ifdef SCV_WITH_CAN

@@ -173,8 +173,10 @@ int MpcService::runRealtime() {
     const double time_left_ms =
         (command_due - monotonicNowNs()) * 1e-6 - RealtimePhase::kCommandMargin * tick_period_s_ * 1e3;
     if (computed) control(j * decimation_, t, j, fresh ? &*fresh : nullptr, std::max(time_left_ms, 1e-3));
-    // the mpc's deadline is the gateway's wake-up: a later command is applied one tick late
-    const bool missed = monotonicNowNs() > command_due;
+    // the mpc's deadline is the end of the gateway's wait for the command (its wake-up plus
+    // RealtimePhase::kGatewayCommandWait): a later command is applied one tick late
+    const bool missed =
+        monotonicNowNs() > command_due + static_cast<int64_t>(RealtimePhase::kGatewayCommandWait * tick_period_s_ * 1e9);
     if (missed) ++deadline_misses_;
     // period overrun detector: reported when a run of overrunning steps begins
     if (missed && !overran_) {

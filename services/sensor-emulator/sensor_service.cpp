@@ -77,7 +77,10 @@ int SensorEmulatorService::runRealtime() {
   for (long k; loop.next(ticks_, k);) {
     loop.logWake(k);
     crash_.atTick(k);
-    onTick(k, tickTime(k, tick_period_s_), truth_sub_->takeAll());
+    // this tick's truth, published at RealtimePhase::kPlant, may still be on its way
+    const auto deadline = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(
+        phasedEpochNs(loop.timer().startOf(k), tick_period_s_, RealtimePhase::kSensorTruthWait)));
+    onTick(k, tickTime(k, tick_period_s_), truth_sub_->takeAllAwaiting(k, deadline));
     node_.setProgress(samples_, loop.timer().deadlineMisses(), loop.lastIntervalS(), tickTime(k, tick_period_s_));
   }
   loop.finish(samples_, loop.timer().deadlineMisses(), tickTime(ticks_, tick_period_s_));

@@ -1,5 +1,5 @@
 // Integration tests of the fault wiring: `scvbench run` with the four service processes and faults
-// from the scenario's faults: list (docs/faults.md). Each test has its own DDS domain (220..230) and
+// from the scenario's faults: list (docs/faults.md). Each test has its own DDS domain (220..231) and
 // run directory under the build tree; runs are short lockstep runs of step.yaml.
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <thread>
 
@@ -348,6 +349,38 @@ TEST(FaultLoop, MpcComputeDelayOverrunsTheControlPeriodAndIsDetected) {
   EXPECT_GE(num(jsonField(e, "detected_at_s")), 0.5 - 1e-9);
   EXPECT_LE(num(jsonField(e, "detected_at_s")), 0.5 + 0.024 + 1e-9);
   EXPECT_NE(jsonField(e, "reacted").find("mpc: control step overran its period"), std::string::npos) << e;
+}
+
+// Real time: a command a little after the gateway's wake-up (0.7 T) is still applied in its own
+// tick. compute.mpc_delay of 3.9 ms for 0.3 s delays each command's publication from the mpc's
+// 0.2 T wake-up to ~0.75 T, inside the gateway's bounded wait (RealtimePhase::kGatewayCommandWait,
+// 0.1 T): the actuator state of tick k carries tick k's command, and the mpc does not count a
+// deadline miss. Measured on this machine (2 cores, idle or with one core busy): 32-35 of the 35
+// commands in the window on time; without the wait 0 of 35 (each applied a tick late, 37 misses).
+TEST(FaultLoop, CommandJustAfterTheGatewaysWakeUpIsAppliedInItsTick) {
+  auto p = scenarioWithFaults("late-command", "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, start_s: 0.1, "
+                                              "duration_s: 0.3, params: {delay_s: 0.0039}}\n");
+  const fs::path d = freshDir("late-command");
+  auto r = runScenario(p, d, 231, {"--mode", "realtime", "--set", "duration_s=0.6"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto cmd = readCsv(d / "control_command.csv");
+  auto act = readCsv(d / "actuator_state.csv");
+  const size_t ct = column(cmd[0], "t_s"), ck = column(cmd[0], "tick"), cc = column(cmd[0], "computed"),
+               cf = column(cmd[0], "delta_f_rad"), cm = column(cmd[0], "deadline_missed");
+  const size_t ak = column(act[0], "tick"), af = column(act[0], "delta_f_rad");
+  std::map<std::string, double> applied;
+  for (size_t i = 1; i < act.size(); ++i) applied[act[i][ak]] = num(act[i][af]);
+  size_t n = 0, on_time = 0, missed = 0;
+  for (size_t i = 1; i < cmd.size(); ++i) {
+    const double t = num(cmd[i][ct]);
+    if (t < 0.1 + 0.016 || t >= 0.4 || cmd[i][cc] != "1" || !applied.count(cmd[i][ck])) continue;
+    ++n;
+    if (applied[cmd[i][ck]] == num(cmd[i][cf])) ++on_time;  // the 1 m step's commands change every tick
+    if (cmd[i][cm] == "1") ++missed;
+  }
+  ASSERT_GE(n, 30u);
+  EXPECT_GE(4 * on_time, 3 * n) << on_time << " of " << n << " commands applied in their own tick";
+  EXPECT_LE(4 * missed, n) << missed << " of " << n << " counted as deadline misses";
 }
 
 // Process class, pause: SIGSTOP of the sensor emulator for 0.3 s (real time, at rest). No samples

@@ -21,7 +21,8 @@ void sleepUntilNs(int64_t t_ns);  // CLOCK_MONOTONIC, TIMER_ABSTIME, restarted o
 // real transport and compute latency. (With every service waking at the same instant, each hop
 // would read the previous tick's sample: three ticks of extra loop delay, which the controllers,
 // designed for the ZOH model, do not tolerate.) The mpc has kGateway - kMpc of the tick to compute
-// and deliver its command; a later command is applied one tick later and is a deadline miss.
+// and deliver its command; the gateway waits up to kGatewayCommandWait past its phase for it, and
+// a command later than that is applied one tick later and is a deadline miss.
 struct RealtimePhase {
   static constexpr double kPlant = 0.0;
   static constexpr double kSensor = 0.1;
@@ -33,6 +34,17 @@ struct RealtimePhase {
   // The mpc's command is due at kGateway; its controller's budget ends this much of the tick
   // before, for publishing and the DDS hop (~0.1-1 ms on a loaded loopback).
   static constexpr double kCommandMargin = 0.05;
+  // The sensor emulator waits up to this much of the tick after its wake-up for the tick's plant
+  // truth (sensor_service.cpp): without it, a truth sample that arrived just after the wake-up
+  // was sampled a tick late (measured: the first tick's, in 3 of 12 real-time runs on this
+  // machine, which then started one tick late). It still publishes before the mpc's wake-up.
+  static constexpr double kSensorTruthWait = 0.05;
+  // The gateway waits up to this much of the tick after its wake-up for the tick's command
+  // (gateway_service.cpp), which the solver's budget check (between iterations) and the hop can
+  // deliver after kGateway: applying the previous command for one more tick instead perturbed
+  // the paper's controllers, whose moves are tens of rad (measured: performance.md "Bench (DDS)").
+  // The actuator state then still reaches the plant before the next tick, 0.2 of a tick later.
+  static constexpr double kGatewayCommandWait = 0.1;
 };
 inline int64_t phasedEpochNs(int64_t epoch_ns, double tick_period_s, double fraction) {
   return epoch_ns + static_cast<int64_t>(fraction * tick_period_s * 1e9 + 0.5);
