@@ -1,5 +1,6 @@
 #include "service_setup.hpp"
 
+#include <sched.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -37,6 +38,17 @@ int serviceMain(const char* name, int argc, char** argv, const std::function<int
               << "usage: scv-" << name
               << " --scenario FILE --domain N [--mode lockstep|realtime] [--run-dir DIR] [--qos FILE]\n";
     return 2;
+  }
+  // Real time: the scheduling this process inherited from the supervisor (bench.realtime_priority),
+  // in its log; a service started by hand for a real-time bench that asks for SCHED_FIFO says so.
+  if (ctx.args.mode == scv::dds::Mode::kRealtime) {
+    sched_param p{};
+    const bool fifo = ::sched_getscheduler(0) == SCHED_FIFO && ::sched_getparam(0, &p) == 0;
+    std::cerr << "scv-" << name << ": scheduling "
+              << (fifo ? "SCHED_FIFO priority " + std::to_string(p.sched_priority) : std::string("SCHED_OTHER")) << "\n";
+    if (ctx.bench.realtime_priority > 0 && (!fifo || p.sched_priority != ctx.bench.realtime_priority))
+      std::cerr << "scv-" << name << ": warning: bench.realtime_priority is " << ctx.bench.realtime_priority
+                << " but this process did not inherit it (started outside scvbench?)\n";
   }
   try {
     return body(ctx);

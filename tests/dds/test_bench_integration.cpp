@@ -91,6 +91,29 @@ TEST(BenchRealtime, TwoSecondRunCompletesAndReportsDeadlineMisses) {
   EXPECT_GE(truth.size(), 200u);
   EXPECT_LE(truth.size(), 251u);
   EXPECT_TRUE(processesOf(d).empty());
+  // ordinary scheduling unless bench.realtime_priority asks otherwise (next test)
+  EXPECT_EQ(jsonField(summary, "realtime_priority"), "0");
+  for (const char* s : {"plant", "sensor-emulator", "mpc", "actuator-gateway"})
+    EXPECT_NE(readFile(d / "logs" / (std::string(s) + ".log")).find("scheduling SCHED_OTHER"), std::string::npos) << s;
+}
+
+// bench.realtime_priority: the supervisor switches to SCHED_FIFO before it starts anything, and
+// every service process inherits it (each logs the policy it runs with). Needs a machine that
+// allows SCHED_FIFO (root or CAP_SYS_NICE, as CI's): elsewhere the run fails with exit 1 and says
+// why, and so does this test.
+TEST(BenchRealtime, RealtimePriorityIsInheritedByEveryService) {
+  fs::path d = freshDir("realtime-priority");
+  auto r = scvbench({"run", (kScenarios / "step.yaml").string(), "--out", d.string(), "--domain", "217", "--mode",
+                     "realtime", "--set", "duration_s=0.5", "--set", "bench.realtime_priority=10", "--quiet"},
+                    kOutRoot / "realtime-priority.err");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(jsonField(readFile(d / "summary.json"), "realtime_priority"), "10");
+  for (const char* s : {"plant", "sensor-emulator", "mpc", "actuator-gateway"}) {
+    const std::string log = readFile(d / "logs" / (std::string(s) + ".log"));
+    EXPECT_NE(log.find("scheduling SCHED_FIFO priority 10"), std::string::npos) << s << ": " << log;
+    EXPECT_EQ(log.find("warning"), std::string::npos) << s << ": " << log;
+  }
+  EXPECT_TRUE(processesOf(d).empty());
 }
 
 TEST(BenchInput, BadScenarioFilesExitTwoNamingFileKeyAndLine) {
@@ -121,6 +144,14 @@ TEST(BenchInput, BadScenarioFilesExitTwoNamingFileKeyAndLine) {
                kOutRoot / "bad-bench.err");
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("bench.no_such_key"), std::string::npos) << r.err;
+
+  for (const char* prio : {"99", "-1", "high"}) {
+    r = scvbench({"run", (kScenarios / "step.yaml").string(), "--mode", "realtime", "--set",
+                  std::string("bench.realtime_priority=") + prio, "--domain", "213"},
+                 kOutRoot / "bad-priority.err");
+    EXPECT_EQ(r.code, 2) << prio << ": " << r.err;
+    EXPECT_NE(r.err.find("bench.realtime_priority"), std::string::npos) << r.err;
+  }
 
   r = scvbench({"run", (kOutRoot / "does-not-exist.yaml").string()}, kOutRoot / "missing.err");
   EXPECT_EQ(r.code, 2) << r.err;

@@ -30,6 +30,12 @@ BenchSettings read(const YAML::Node& bench, const scv::hil::Scenario& s) {
   b.tick_timeout_s = r.positive("tick_timeout_s", b.tick_timeout_s);
   b.shutdown_grace_s = r.positive("shutdown_grace_s", b.shutdown_grace_s);
   b.liveliness_timeout_s = r.positive("liveliness_timeout_s", b.liveliness_timeout_s);
+  if (r.has("realtime_priority")) {
+    b.realtime_priority = r.integer("realtime_priority");
+    // 99 is left to the kernel's own threads (watchdogs, migration)
+    if (b.realtime_priority < 0 || b.realtime_priority > 98)
+      r.fail("realtime_priority", "must be 0 (off) or a SCHED_FIFO priority 1..98");
+  }
   if (r.has("test_crash")) {
     auto c = r.child("test_crash");
     b.test_crash_service = c.choice("service", std::nullopt,

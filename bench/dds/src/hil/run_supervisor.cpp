@@ -1,12 +1,15 @@
 #include "scv/dds/run_supervisor.hpp"
 
+#include <sched.h>
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <ctime>
 #include <set>
 #include <filesystem>
@@ -40,6 +43,38 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 namespace scv::dds {
+namespace {
+
+// SCHED_FIFO at `priority` for the calling thread (the supervisor's main thread: everything it
+// starts afterwards inherits it) for the object's lifetime; `why` is set when the kernel refuses.
+class RealtimeScheduling {
+ public:
+  RealtimeScheduling(int priority, std::string& why) {
+    old_policy_ = ::sched_getscheduler(0);
+    ::sched_getparam(0, &old_param_);
+    sched_param p{};
+    p.sched_priority = priority;
+    if (::sched_setscheduler(0, SCHED_FIFO, &p) != 0) {
+      why = std::string("cannot switch to SCHED_FIFO: ") + std::strerror(errno) +
+            " (needs root, CAP_SYS_NICE or an rtprio limit; set bench.realtime_priority: 0 to run without)";
+      return;
+    }
+    active_ = true;
+  }
+  ~RealtimeScheduling() {
+    if (active_) ::sched_setscheduler(0, old_policy_, &old_param_);
+  }
+  RealtimeScheduling(const RealtimeScheduling&) = delete;
+  RealtimeScheduling& operator=(const RealtimeScheduling&) = delete;
+
+ private:
+  int old_policy_ = SCHED_OTHER;
+  sched_param old_param_{};
+  bool active_ = false;
+};
+
+}  // namespace
+
 namespace {
 
 // Wakes the supervisor loop whenever a sample it waits for arrives.
@@ -501,6 +536,21 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
     return result;
   }
 
+  // bench.realtime_priority (real time): SCHED_FIFO for this process before it creates a thread
+  // or a service, so that all of them inherit it (fork and exec keep the policy); restored when
+  // the run returns. A machine that does not allow it fails the run here, before anything starts.
+  std::optional<RealtimeScheduling> rt_sched;
+  if (mode == Mode::kRealtime && bench.realtime_priority > 0) {
+    std::string why;
+    rt_sched.emplace(bench.realtime_priority, why);
+    if (!why.empty()) {
+      log << "scvbench run: bench.realtime_priority " << bench.realtime_priority << ": " << why << "\n";
+      result.exit_code = 1;
+      result.error = why;
+      return result;
+    }
+  }
+
   std::optional<DomainLease> lease;
   try {
     lease.emplace(DomainLease::acquire(opt.domain ? opt.domain : bench.domain));
@@ -880,6 +930,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
     j.set("failure", outcome.error.empty() ? scv::common::Json() : scv::common::Json(outcome.error));
     j.set("scenario", scenario.name);
     j.set("mode", toString(mode));
+    j.set("realtime_priority", rt_sched ? bench.realtime_priority : 0);  // SCHED_FIFO priority, 0: off
     j.set("domain", domain);
     j.set("ticks", static_cast<long>(n_ticks));
     j.set("ticks_done", ticks_done);

@@ -7,6 +7,8 @@
 //     tick_timeout_s: 5        # lockstep: a tick not answered within this fails the run
 //     shutdown_grace_s: 3      # SIGTERM -> SIGKILL delay when stopping the services
 //     liveliness_timeout_s: 2  # a heartbeat not alive this long fails the run (hung service)
+//     realtime_priority: 0     # real time: > 0 runs the supervisor and every service at SCHED_FIFO
+//                              # with this priority (1..98); 0: ordinary scheduling (SCHED_OTHER)
 //     test_crash: {service: mpc, at_tick: 40}   # TEST ONLY: that service SIGKILLs itself there
 //   and the detectors' settings (scv/faults/detector_config.hpp, docs/faults.md), applied by the mpc
 //   (validation, residual) and the actuator gateway (failsafe, tracking):
@@ -28,6 +30,11 @@ struct BenchSettings {
   double tick_timeout_s = 5.0;
   double shutdown_grace_s = 3.0;
   double liveliness_timeout_s = 2.0;
+  // Real time only (lockstep ignores it: virtual time). The supervisor switches itself to
+  // SCHED_FIFO at this priority before it creates anything, so its DDS threads and the four
+  // service processes (and their threads) inherit it: on a loaded machine their wake-ups and DDS
+  // hops then preempt ordinary processes (docs/performance.md "Bench (DDS)"). 0: off.
+  int realtime_priority = 0;
   std::string test_crash_service;  // empty: none
   long test_crash_at_tick = -1;
   // detectors (defaults: their config structs)
