@@ -73,10 +73,6 @@ class RealtimeScheduling {
   bool active_ = false;
 };
 
-}  // namespace
-
-namespace {
-
 // Wakes the supervisor loop whenever a sample it waits for arrives.
 class Notifier {
  public:
