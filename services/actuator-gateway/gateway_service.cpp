@@ -199,9 +199,7 @@ int ActuatorGatewayService::runRealtime() {
     // On a control step, wait a little for this tick's command (RealtimePhase::kGatewayCommandWait):
     // one that arrives just after the wake-up is still applied in its own tick.
     if (k % decimation_ == 0) {
-      const auto deadline = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(
-          phasedEpochNs(loop.timer().startOf(k), tick_period_s_, RealtimePhase::kGatewayCommandWait)));
-      tick(k, t, command_sub_->takeAllAwaiting(k, deadline));
+      tick(k, t, command_sub_->takeAllAwaiting(k, loop.afterWake(k, RealtimePhase::kGatewayCommandWait)));
     } else {
       tick(k, t, command_sub_->takeAll());
     }

@@ -7,6 +7,7 @@
 //   if (!loop.waitStart()) return 0;
 //   for (long k; loop.next(periods, k);) { loop.logWake(k); ...; node_.setProgress(...); }
 //   loop.finish(done, loop.timer().deadlineMisses(), t_end);
+#include <chrono>
 #include <cstdint>
 
 #include "scv/dds/periodic_timer.hpp"
@@ -46,6 +47,12 @@ class RealtimeLoop {
     node_.logPeriod(k, timer_.wakeLatencyNs(), timer_.lastIntervalNs(), missed);
   }
   const scv::dds::PeriodicTimer& timer() const { return timer_; }
+  // `fraction` of a bench tick after period k's wake-up, as the deadline of a bounded wait for
+  // that period's input (TickInput::takeAllAwaiting; steady_clock is CLOCK_MONOTONIC here).
+  std::chrono::steady_clock::time_point afterWake(int64_t k, double fraction) const {
+    return std::chrono::steady_clock::time_point(
+        std::chrono::nanoseconds(scv::dds::phasedEpochNs(timer_.startOf(k), tick_period_s_, fraction)));
+  }
   double lastIntervalS() const { return timer_.lastIntervalNs() * 1e-9; }
 
   // The final progress (`done` periods, `misses`, the run's end time), Stopping, and the wait for

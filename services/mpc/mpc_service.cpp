@@ -158,9 +158,8 @@ int MpcService::runRealtime() {
     // wake-up; on a loaded machine it can arrive after it, and computing on the previous tick's
     // sample adds a tick of loop delay that the paper's controllers (no actuator limits, gains of
     // tens of rad per m) do not tolerate. So wait for it, up to kMpcSampleWait of the tick.
-    const auto sample_deadline = std::chrono::steady_clock::time_point(
-        std::chrono::nanoseconds(phasedEpochNs(loop.timer().startOf(j), tick_period_s_, RealtimePhase::kMpcSampleWait)));
-    takeSamples(sensor_sub_->takeAllAwaiting(j * decimation_, sample_deadline), j * decimation_, t);
+    takeSamples(sensor_sub_->takeAllAwaiting(j * decimation_, loop.afterWake(j, RealtimePhase::kMpcSampleWait)),
+                j * decimation_, t);
     std::optional<SensorSample> fresh = std::move(pending_sample_);
     pending_sample_.reset();
     if (fresh) last = fresh;
@@ -176,7 +175,7 @@ int MpcService::runRealtime() {
     // the mpc's deadline is the end of the gateway's wait for the command (its wake-up plus
     // RealtimePhase::kGatewayCommandWait): a later command is applied one tick late
     const bool missed =
-        monotonicNowNs() > command_due + static_cast<int64_t>(RealtimePhase::kGatewayCommandWait * tick_period_s_ * 1e9);
+        monotonicNowNs() > phasedEpochNs(command_due, tick_period_s_, RealtimePhase::kGatewayCommandWait);
     if (missed) ++deadline_misses_;
     // period overrun detector: reported when a run of overrunning steps begins
     if (missed && !overran_) {

@@ -78,9 +78,8 @@ int SensorEmulatorService::runRealtime() {
     loop.logWake(k);
     crash_.atTick(k);
     // this tick's truth, published at RealtimePhase::kPlant, may still be on its way
-    const auto deadline = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(
-        phasedEpochNs(loop.timer().startOf(k), tick_period_s_, RealtimePhase::kSensorTruthWait)));
-    onTick(k, tickTime(k, tick_period_s_), truth_sub_->takeAllAwaiting(k, deadline));
+    onTick(k, tickTime(k, tick_period_s_),
+           truth_sub_->takeAllAwaiting(k, loop.afterWake(k, RealtimePhase::kSensorTruthWait)));
     node_.setProgress(samples_, loop.timer().deadlineMisses(), loop.lastIntervalS(), tickTime(k, tick_period_s_));
   }
   loop.finish(samples_, loop.timer().deadlineMisses(), tickTime(ticks_, tick_period_s_));
