@@ -3,7 +3,7 @@
 // in the same run. Prints one table (figures for docs/performance.md).
 //   build/bin/bench_sdp_lmi_step [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold]
 //                                [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K]
-//                                [--budget MS]
+//                                [--budget MS] [--lanes auto|portable|off]
 // --presolve-every K: every K-th step's SDP (lastSdp(), the paper's 12 LMIs) is also solved cold by
 // our IPM with the arrow presolve off and on (SolverOptions::compress_arrows): iterations, thread
 // CPU per iteration and the objectives' agreement, on the same instances.
@@ -12,6 +12,7 @@
 // --budget MS: mpc.lmi.time_budget_ms (default 0: off, every solve runs to its tolerance). With a
 // budget the steps that exceed it time out and apply the certified terminal law, as in real time
 // (the plant then follows those commands); the statuses column counts them.
+// --lanes: mpc.lmi.lanes (the IPM's vertex lanes; bitwise the same solves, different speed).
 // --no-split: mpc.lmi.eq30_split off (the online solve on the paper's eq. 30 blocks, choice 18).
 // --split-every K: every K-th step's normalised online problem (the controller's history) is also
 // solved cold in both eq. 30 forms (paper's, split) with the controller's settings: iterations,
@@ -61,6 +62,7 @@ int main(int argc, char** argv) {
   bool split = scv::control::LmiControllerConfig{}.eq30_split;
   double gap = scv::control::LmiControllerConfig{}.gap_tolerance;
   double budget_ms = 0.0;
+  std::string lanes = scv::control::LmiControllerConfig{}.lanes;
   std::vector<int> horizons = {3, 4, 6, 8};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -73,6 +75,13 @@ int main(int argc, char** argv) {
     else if (a == "--split-every" && i + 1 < argc) split_every = std::atoi(argv[++i]);
     else if (a == "--gap" && i + 1 < argc) gap = std::atof(argv[++i]);
     else if (a == "--budget" && i + 1 < argc) budget_ms = std::atof(argv[++i]);
+    else if (a == "--lanes" && i + 1 < argc) {
+      lanes = argv[++i];
+      if (lanes != "auto" && lanes != "portable" && lanes != "off") {
+        std::fprintf(stderr, "--lanes: expected auto, portable or off, got '%s'\n", lanes.c_str());
+        return 2;
+      }
+    }
     else if (a == "--presolve-every" && i + 1 < argc) presolve_every = std::atoi(argv[++i]);
     else if (a == "--horizons" && i + 1 < argc) {
       horizons.clear();
@@ -80,7 +89,7 @@ int main(int argc, char** argv) {
       std::string t;
       while (std::getline(ss, t, ',')) horizons.push_back(std::atoi(t.c_str()));
     } else {
-      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K] [--budget MS]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K] [--budget MS] [--lanes auto|portable|off]\n", argv[0]);
       return 2;
     }
   }
@@ -88,8 +97,8 @@ int main(int argc, char** argv) {
   scv::control::ControllerContext ctx;
   ctx.model = scv::model::discretize(scv::model::buildLpvModel(params), 0.008);
   ctx.V = params.V;
-  std::printf("# 1 m depth step, lmi-fcv, %d control steps, CSDP on every %d-th step's SDP, warm start %s, eq30 split %s\n",
-              steps, csdp_every, warm ? "on" : "off", split ? "on" : "off");
+  std::printf("# 1 m depth step, lmi-fcv, %d control steps, CSDP on every %d-th step's SDP, warm start %s, eq30 split %s, lanes %s\n",
+              steps, csdp_every, warm ? "on" : "off", split ? "on" : "off", lanes.c_str());
   std::printf("%-3s %6s %5s | %8s %8s %8s %6s | %8s %8s %8s | %6s %6s | %s\n", "N", "blocks", "vars", "p50 ms",
               "p99 ms", "max ms", "iters", "csdp p50", "csdp p99", "csdp max", "ratio", "agree", "statuses (ours / csdp)");
   for (int N : horizons) {
@@ -99,6 +108,7 @@ int main(int argc, char** argv) {
     cfg.warm_start = warm;
     cfg.gap_tolerance = gap;
     cfg.eq30_split = split;
+    cfg.lanes = lanes;
     scv::control::LmiController c(scv::control::LmiController::Kind::kFcv, ctx, cfg);
     scv::model::VehiclePlant plant(params);
     const int sub = static_cast<int>(std::lround(0.008 / plant.dt()));

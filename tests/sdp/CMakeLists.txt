@@ -44,4 +44,9 @@ if("model" IN_LIST SCV_COMPONENTS AND "control" IN_LIST SCV_COMPONENTS)
     LIBS scv_control scv_model scv_common scv_sdp)
   target_include_directories(sdp_ipm_cache_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(sdp_ipm_cache_tests PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
+  # The IPM's vertex lanes: bitwise the one-block path (online problems, the controller loop, random copies).
+  scv_add_gtest(sdp_ipm_lanes_tests SOURCES ipm_lanes_test.cpp
+    LIBS scv_control scv_model scv_common scv_sdp)
+  target_include_directories(sdp_ipm_lanes_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(sdp_ipm_lanes_tests PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
 endif()

@@ -55,6 +55,7 @@ LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::s
   c.tie_break = r.choice("tie_break", c.tie_break, {"min-norm", "none"});
   c.tie_break_weight = r.positive("tie_break_weight", c.tie_break_weight);
   c.eq30_split = r.boolean("eq30_split", c.eq30_split);
+  c.lanes = r.choice("lanes", c.lanes, {"auto", "portable", "off"});
   if (c.tie_break_weight > 1e-1) r.fail("tie_break_weight", "must be <= 1e-1 (the cost it adds grows with it)");
   r.rejectUnknown();
   return c;
@@ -465,6 +466,9 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   // The exact arrow presolve: eq. 27's blocks 15x15 -> 8x8 at N = 3, larger ones at larger N
   // (docs/controller.md choice 17; measured in docs/performance.md "LMI controller / SDP solver").
   so.compress_arrows = true;
+  so.lanes = cfg_.lanes == "off"        ? scv::sdp::SolverOptions::Lanes::kOff
+             : cfg_.lanes == "portable" ? scv::sdp::SolverOptions::Lanes::kPortable
+                                        : scv::sdp::SolverOptions::Lanes::kAuto;
   solver_ = scv::sdp::IpmSolver(so);
   // Offline design: the N = 0 problem at a constant error history e = sfc_design_error. It gives
   // sfc its fixed law and every controller a certified fallback law before its first online solve.

@@ -3,6 +3,7 @@
 #include "scv/sdp/arrow_compression.hpp"
 #include "scv/sdp/ipm_validation.hpp"
 #include "scv/sdp/small_dense.hpp"
+#include "ipm_lanes.hpp"
 
 #include <algorithm>
 #include <array>
@@ -13,6 +14,9 @@
 #include <cstring>
 #include <iterator>
 #include <limits>
+#include <new>
+#include <set>
+#include <tuple>
 #include <stdexcept>
 #include <utility>
 
@@ -77,9 +81,6 @@ struct VarBlock {
   std::vector<Ent> ents;  // upper triangle
   std::vector<int> rows;  // distinct row indices of the full symmetric pattern
   std::vector<int> pos_r, pos_c;  // positions of each entry's row and column in `rows`
-  // The columns of G = Z^-1 F Y that the Schur complement reads: the union of `rows` of this and
-  // the later variables of the block (schurBlock)
-  std::vector<int> need;
 };
 struct Block {
   int n;
@@ -93,18 +94,207 @@ struct Block {
   std::vector<int> ent_off1, ent_off2, var_start, var_index;  // var_index[a] = vars[a].var
   std::vector<double> ent_val;
 };
+// Storage of the iteration's matrices: 64-byte aligned (the lane kernels load 32-byte vectors).
+template <class T>
+struct AlignedAllocator {
+  using value_type = T;
+  AlignedAllocator() = default;
+  template <class U>
+  AlignedAllocator(const AlignedAllocator<U>&) {}
+  T* allocate(size_t k) { return static_cast<T*>(::operator new(k * sizeof(T), std::align_val_t(64))); }
+  void deallocate(T* q, size_t) { ::operator delete(q, std::align_val_t(64)); }
+  template <class U>
+  bool operator==(const AlignedAllocator<U>&) const { return true; }
+  template <class U>
+  bool operator!=(const AlignedAllocator<U>&) const { return false; }
+};
+using Buf = std::vector<double, AlignedAllocator<double>>;
+
+// The unit the iteration works on: one block (L = 1), or four blocks of one size with one
+// sparsity pattern up to zeros stored interleaved (L = 4, ipm_lanes.hpp). The pattern is the union
+// of the members' (variables, rows, entries), each list in the order the one-block code uses, with
+// one value per lane (0 where a member lacks the entry): the lane code then performs per lane the
+// operations of its block alone, plus additions of exact zeros.
+struct Group {
+  int n = 0, L = 1;
+  std::vector<int> blocks;  // lane -> block index (ascending)
+  const dense::Kernels* k = nullptr;        // one-block kernels of size n
+  const lanes::LaneKernels* lk = nullptr;   // L == 4
+  lanes::SchurFn schur = nullptr;
+  std::vector<int> var_index, rows_start, rows, ent_start, ent_r, ent_c, pos_r, pos_c, need_start, need, off1, off2;
+  Buf ent_v, half_v;  // L values per entry (aligned: read as lane vectors)
+  int max_rows = 1;
+  std::vector<int> pair_h;  // per Schur pair (a, c >= a): the offset of H(var c, var a)
+  Buf F0;                   // n x n x L, interleaved
+
+  lanes::SchurPattern pattern() const {
+    lanes::SchurPattern p;
+    p.n = n;
+    p.nv = static_cast<int>(var_index.size());
+    p.lanes = L;
+    p.rows_start = rows_start.data();
+    p.rows = rows.data();
+    p.ent_start = ent_start.data();
+    p.ent_r = ent_r.data();
+    p.ent_c = ent_c.data();
+    p.pos_r = pos_r.data();
+    p.pos_c = pos_c.data();
+    p.ent_v = ent_v.data();
+    p.need_start = need_start.data();
+    p.need = need.data();
+    p.off1 = off1.data();
+    p.off2 = off2.data();
+    p.half_v = half_v.data();
+    return p;
+  }
+};
+
 struct Prepared {
   int m = 0;
   int ntot = 0;
   std::vector<Block> blocks;
+  std::vector<Group> groups;                 // every block in exactly one group
+  std::vector<int> block_group, block_lane;  // block -> its group and lane
   std::vector<double> normFi;  // Frobenius norms of the F_i (the cold start's scaling)
   // The constant data, loaded per solve (setConstant).
   VectorXd c;
   double normF0 = 0.0, normC = 0.0;
 };
 
+// The group of `members` (blocks of P, one size; their entries in increasing (row, col) per variable).
+Group makeGroup(const Prepared& P, const std::vector<int>& members) {
+  Group g;
+  g.blocks = members;
+  g.L = static_cast<int>(members.size());
+  const int L = g.L;
+  g.n = P.blocks[members[0]].n;
+  g.k = P.blocks[members[0]].k;
+  // union of the variables, then per variable the union of rows and of entries
+  std::set<int> vars;
+  for (int b : members)
+    for (const VarBlock& vb : P.blocks[b].vars) vars.insert(vb.var);
+  std::vector<std::vector<int>> later_rows;
+  for (int v : vars) {
+    std::set<int> rows;
+    std::set<std::pair<int, int>> ents;
+    for (int b : members)
+      for (const VarBlock& vb : P.blocks[b].vars)
+        if (vb.var == v) {
+          rows.insert(vb.rows.begin(), vb.rows.end());
+          for (const Ent& e : vb.ents) ents.insert({e.r, e.c});
+        }
+    const std::vector<int> rv(rows.begin(), rows.end());
+    g.var_index.push_back(v);
+    g.rows_start.push_back(static_cast<int>(g.rows.size()));
+    g.rows.insert(g.rows.end(), rv.begin(), rv.end());
+    g.max_rows = std::max(g.max_rows, static_cast<int>(rv.size()));
+    g.ent_start.push_back(static_cast<int>(g.ent_r.size()));
+    for (const auto& [r, c] : ents) {
+      g.ent_r.push_back(r);
+      g.ent_c.push_back(c);
+      g.pos_r.push_back(static_cast<int>(std::lower_bound(rv.begin(), rv.end(), r) - rv.begin()));
+      g.pos_c.push_back(static_cast<int>(std::lower_bound(rv.begin(), rv.end(), c) - rv.begin()));
+      g.off1.push_back(r + c * g.n);
+      g.off2.push_back(c + r * g.n);
+      for (int l = 0; l < L; ++l) {
+        double val = 0.0;
+        for (const VarBlock& vb : P.blocks[members[l]].vars)
+          if (vb.var == v)
+            for (const Ent& e : vb.ents)
+              if (e.r == r && e.c == c) val = e.v;
+        g.ent_v.push_back(val);
+        g.half_v.push_back(r == c ? 0.5 * val : val);
+      }
+    }
+    later_rows.push_back(rv);
+  }
+  g.rows_start.push_back(static_cast<int>(g.rows.size()));
+  g.ent_start.push_back(static_cast<int>(g.ent_r.size()));
+  // need[a]: the columns of G = Z^-1 F_a Y that the Schur complement reads, the union of the rows
+  // of variables a, a+1, ...
+  const int nv = static_cast<int>(g.var_index.size());
+  std::vector<std::vector<int>> need(nv);
+  std::vector<int> acc;
+  for (int a = nv; a-- > 0;) {
+    std::vector<int> u;
+    std::set_union(acc.begin(), acc.end(), later_rows[a].begin(), later_rows[a].end(), std::back_inserter(u));
+    acc = u;
+    need[a] = std::move(u);
+  }
+  for (int a = 0; a < nv; ++a) {
+    g.need_start.push_back(static_cast<int>(g.need.size()));
+    g.need.insert(g.need.end(), need[a].begin(), need[a].end());
+  }
+  g.need_start.push_back(static_cast<int>(g.need.size()));
+  for (int a = 0; a < nv; ++a)
+    for (int c = a; c < nv; ++c) g.pair_h.push_back(g.var_index[a] * P.m + g.var_index[c]);
+  g.schur = lanes::scalarSchur(g.n);
+  g.F0.assign(static_cast<size_t>(g.n) * g.n * L, 0.0);
+  return g;
+}
+
+// Lane groups (SolverOptions::lanes): greedily, in block order, a block and the next three
+// ungrouped blocks of its size whose patterns together are not much larger than each (the union's
+// entries at most 1.5x the largest member's: the lanes do the union's work). Each block's entries
+// must be in increasing (row, col) order per variable, the order of the union (LmiProblem and the
+// arrow presolve produce them so); a block that is not stays alone. Everything else: groups of one.
+void formGroups(Prepared& P, SolverOptions::Lanes mode) {
+  const int nb = static_cast<int>(P.blocks.size());
+  auto sortedEntries = [&](int b) {
+    for (const VarBlock& vb : P.blocks[b].vars)
+      for (size_t q = 1; q < vb.ents.size(); ++q)
+        if (std::make_pair(vb.ents[q - 1].r, vb.ents[q - 1].c) >= std::make_pair(vb.ents[q].r, vb.ents[q].c))
+          return false;
+    return true;
+  };
+  auto entries = [&](const std::vector<int>& members) {
+    std::set<std::tuple<int, int, int>> u;
+    size_t largest = 0;
+    for (int b : members) {
+      size_t cnt = 0;
+      for (const VarBlock& vb : P.blocks[b].vars)
+        for (const Ent& e : vb.ents) {
+          u.insert({vb.var, e.r, e.c});
+          ++cnt;
+        }
+      largest = std::max(largest, cnt);
+    }
+    return std::make_pair(u.size(), largest);
+  };
+  const lanes::LaneKernels* (*kernels)(int) = nullptr;
+  if (mode == SolverOptions::Lanes::kPortable) kernels = &lanes::portableKernels;
+  if (mode == SolverOptions::Lanes::kAuto)
+    kernels = lanes::avxKernels(1) != nullptr ? &lanes::avxKernels : &lanes::portableKernels;
+  std::vector<int> assigned(nb, 0);
+  P.block_group.assign(nb, -1);
+  P.block_lane.assign(nb, 0);
+  for (int b = 0; b < nb; ++b) {
+    if (assigned[b]) continue;
+    std::vector<int> members = {b};
+    const int n = P.blocks[b].n;
+    if (kernels && kernels(n) && !P.blocks[b].vars.empty() && sortedEntries(b)) {
+      for (int c = b + 1; c < nb && members.size() < static_cast<size_t>(lanes::kLanes); ++c) {
+        if (assigned[c] || P.blocks[c].n != n || P.blocks[c].vars.empty() || !sortedEntries(c)) continue;
+        std::vector<int> trial = members;
+        trial.push_back(c);
+        const auto [uni, largest] = entries(trial);
+        if (2 * uni <= 3 * largest) members = trial;
+      }
+    }
+    if (members.size() != static_cast<size_t>(lanes::kLanes)) members = {b};
+    for (size_t l = 0; l < members.size(); ++l) {
+      assigned[members[l]] = 1;
+      P.block_group[members[l]] = static_cast<int>(P.groups.size());
+      P.block_lane[members[l]] = static_cast<int>(l);
+    }
+    P.groups.push_back(makeGroup(P, members));
+    if (members.size() > 1) P.groups.back().lk = kernels(n);
+    if (members.size() > 1) P.groups.back().schur = P.groups.back().lk->schur;
+  }
+}
+
 // The structure that depends on the F_i (i >= 1) and the block sizes only. p is validated.
-Prepared preparePattern(const SdpProblem& p) {
+Prepared preparePattern(const SdpProblem& p, SolverOptions::Lanes lanes_mode) {
   Prepared P;
   P.m = p.numVariables();
   P.ntot = p.totalDim();
@@ -121,7 +311,7 @@ Prepared preparePattern(const SdpProblem& p) {
     for (const SdpEntry& e : p.F[i]) per_block[e.block].push_back({e.row, e.col, e.value});
     for (int b = 0; b < nb; ++b) {
       if (per_block[b].empty()) continue;
-      VarBlock vb{i - 1, per_block[b], {}, {}, {}, {}};
+      VarBlock vb{i - 1, per_block[b], {}, {}, {}};
       for (const Ent& e : vb.ents) {
         vb.rows.push_back(e.r);
         vb.rows.push_back(e.c);
@@ -136,13 +326,6 @@ Prepared preparePattern(const SdpProblem& p) {
     }
   }
   for (Block& B : P.blocks) {
-    std::vector<int> later;
-    for (size_t a = B.vars.size(); a-- > 0;) {
-      std::vector<int> u;
-      std::set_union(later.begin(), later.end(), B.vars[a].rows.begin(), B.vars[a].rows.end(), std::back_inserter(u));
-      later = u;
-      B.vars[a].need = std::move(u);
-    }
     for (const VarBlock& vb : B.vars) {
       B.var_index.push_back(vb.var);
       B.var_start.push_back(static_cast<int>(B.ent_val.size()));
@@ -159,6 +342,7 @@ Prepared preparePattern(const SdpProblem& p) {
     for (const VarBlock& vb : B.vars)
       for (const Ent& e : vb.ents) P.normFi[vb.var] += (e.r == e.c ? 1.0 : 2.0) * e.v * e.v;
   for (double& v : P.normFi) v = std::sqrt(v);
+  formGroups(P, lanes_mode);
   return P;
 }
 
@@ -168,6 +352,13 @@ void setConstant(Prepared& P, const SdpProblem& p) {
   for (const SdpEntry& e : p.F[0]) {
     P.blocks[e.block].F0(e.row, e.col) = e.value;
     P.blocks[e.block].F0(e.col, e.row) = e.value;
+  }
+  for (Group& g : P.groups) {
+    const int nn = g.n * g.n;
+    for (int l = 0; l < g.L; ++l) {
+      const double* f = P.blocks[g.blocks[l]].F0.data();
+      for (int q = 0; q < nn; ++q) g.F0[static_cast<size_t>(q) * g.L + l] = f[q];
+    }
   }
   P.c = p.c;
   double f0 = 0.0;
@@ -200,103 +391,55 @@ void applyOperator(const Prepared& P, const VectorXd& x, std::vector<MatrixXd>& 
   }
 }
 
-// F_i . S summed over blocks, for every i (S need not be symmetric: val (S(r, c) + S(c, r))).
-void applyAdjoint(const Prepared& P, const std::vector<MatrixXd>& S, VectorXd& out) {
-  out.setZero(P.m);
-  for (size_t b = 0; b < P.blocks.size(); ++b) {
-    const Block& B = P.blocks[b];
-    const double* __restrict sb = S[b].data();
-    const int* __restrict start = B.var_start.data();
-    const int* __restrict off1 = B.ent_off1.data();
-    const int* __restrict off2 = B.ent_off2.data();
-    const double* __restrict val = B.ent_val.data();
-    const int nv = static_cast<int>(B.vars.size());
-    for (int a = 0; a < nv; ++a) {
-      double sum = 0.0;
-      for (int e = start[a]; e < start[a + 1]; ++e) sum += val[e] * (sb[off1[e]] + sb[off2[e]]);
-      out[B.var_index[a]] += sum;
-    }
-  }
-}
 
-// One block's contribution to the Schur complement, H(c, a) += F_c . (Z^-1 F_a Y) for every pair
-// of the block's variables a <= c (one triangle; the caller symmetrises). Per variable a:
-//   Tt = (F_a Y)' restricted to the rows R_a that F_a touches (n x |R_a|; Y exactly symmetric,
-//        so Y's columns are its rows and the gathers are contiguous),
-//   G  = Z^-1(:, R_a) Tt' (n x n, a rank-|R_a| sum of outer products; Z^-1 symmetric likewise),
-// then the dot products with the later variables' entries. NC: the block size at compile time
-// (0: runtime), as in small_dense.cpp.
-template <int NC>
-void schurBlock(const Block& B, const double* __restrict Zinv, const double* __restrict Y, double* __restrict Tt,
-                double* __restrict G, double* __restrict H, int ldh) {
-  const int n = NC > 0 ? NC : B.n;
-  for (size_t a = 0; a < B.vars.size(); ++a) {
-    const VarBlock& va = B.vars[a];
-    const int nr = static_cast<int>(va.rows.size());
-    for (int i = 0; i < n * nr; ++i) Tt[i] = 0.0;
-    for (size_t q = 0; q < va.ents.size(); ++q) {
-      const Ent& e = va.ents[q];
-      double* tr = Tt + static_cast<ptrdiff_t>(va.pos_r[q]) * n;
-      const double* yc = Y + static_cast<ptrdiff_t>(e.c) * n;
-      for (int i = 0; i < n; ++i) tr[i] += e.v * yc[i];
-      if (e.r != e.c) {
-        double* tc = Tt + static_cast<ptrdiff_t>(va.pos_c[q]) * n;
-        const double* yr = Y + static_cast<ptrdiff_t>(e.r) * n;
-        for (int i = 0; i < n; ++i) tc[i] += e.v * yr[i];
-      }
-    }
-    for (const int j : va.need) {  // the other columns are not read
-      double* gj = G + static_cast<ptrdiff_t>(j) * n;
-      const double* z0 = Zinv + static_cast<ptrdiff_t>(va.rows[0]) * n;
-      const double t0 = Tt[j];
-      for (int i = 0; i < n; ++i) gj[i] = t0 * z0[i];
-      for (int k = 1; k < nr; ++k) {
-        const double* zk = Zinv + static_cast<ptrdiff_t>(va.rows[k]) * n;
-        const double tk = Tt[j + static_cast<ptrdiff_t>(k) * n];
-        for (int i = 0; i < n; ++i) gj[i] += tk * zk[i];
-      }
-    }
-    // one sum per later variable (a chain of read-modify-writes of H per entry is latency-bound)
-    double* hcol = H + static_cast<ptrdiff_t>(va.var) * ldh;
-    const int* __restrict start = B.var_start.data();
-    const int* __restrict off1 = B.ent_off1.data();
-    const int* __restrict off2 = B.ent_off2.data();
-    const double* __restrict val = B.ent_val.data();
-    const int* __restrict var = B.var_index.data();
-    const int nv = static_cast<int>(B.vars.size());
-    for (int c = static_cast<int>(a); c < nv; ++c) {
-      double sum = 0.0;
-      for (int e = start[c]; e < start[c + 1]; ++e) sum += val[e] * (G[off1[e]] + G[off2[e]]);
-      hcol[var[c]] += sum;
-    }
-  }
-}
-
-using SchurBlockFn = void (*)(const Block&, const double*, const double*, double*, double*, double*, int);
-template <int... I>
-constexpr std::array<SchurBlockFn, sizeof...(I) + 1> schurTable(std::integer_sequence<int, I...>) {
-  return {&schurBlock<0>, &schurBlock<I + 1>...};
-}
-constexpr auto kSchurBlock = schurTable(std::make_integer_sequence<int, dense::kMaxFixed>{});
-SchurBlockFn schurBlockFor(int n) { return n >= 1 && n <= dense::kMaxFixed ? kSchurBlock[n] : kSchurBlock[0]; }
 
 // Per-block workspaces of the iteration, sized once per prepared pattern (Workspace::resize):
 // the loop allocates nothing.
+// One group's matrices in the iteration (n x n x L each, interleaved as Group::F0).
+struct GroupWork {
+  Buf Z, Y, AX, Rp, AdX, dZ, dY, S, Zinv, dZa, dYa, P1, LZ, UZ, LY, UY, probe, best_Z, best_Y, Tt, G;
+  Buf stage, adj;  // Schur pair sums and adjoint sums, L per pair / variable
+};
+
+// Per-block workspaces of the iteration, sized once per prepared pattern (Workspace::resize):
+// the loop allocates nothing. The iterate lives in the groups (GroupWork); the per-block matrices
+// serve the warm start's restoration before the loop.
 struct Workspace {
-  std::vector<MatrixXd> AX, Rp, AdX, dZ, dY, S, Zinv, dZa, dYa, P1, T, Zr, G;
-  // Cholesky factors of Z and Y (L lower and U = L', small_dense.hpp) and the step probe's scratch
-  std::vector<MatrixXd> LZ, UZ, LY, UY, probe;
-  std::vector<MatrixXd> best_Z, best_Y;  // the best primal-feasible iterate (near_optimal)
+  std::vector<MatrixXd> AX, AdX, S, probe;
+  std::vector<GroupWork> g;
+  // a binding lane's matrices copied out for the one-block step length (L, U, X, dX, scratch)
+  std::vector<double> lane_L, lane_U, lane_X, lane_dX, lane_work;
+  std::vector<unsigned> probed;  // per group: lanes found inside at the scan's probe
+  std::vector<char> probed_valid;
+  std::vector<double> block_val;  // per block: one reduction's value (summed in block order)
   VectorXd best_x;
   MatrixXd H, Hreg, LH, UH;  // the Schur complement, its regularised copy, its Cholesky factors
   VectorXd rd, rhs, dx, fy, r;
 
   void resize(const Prepared& P) {
     const size_t nb = P.blocks.size();
-    for (auto* v : {&AX, &Rp, &AdX, &dZ, &dY, &S, &Zinv, &dZa, &dYa, &P1, &T, &Zr, &G, &LZ, &UZ, &LY, &UY, &probe, &best_Z, &best_Y}) {
+    for (auto* v : {&AX, &AdX, &S, &probe}) {
       v->resize(nb);
       for (size_t b = 0; b < nb; ++b) (*v)[b].setZero(P.blocks[b].n, P.blocks[b].n);
     }
+    g.resize(P.groups.size());
+    size_t nmax = 1;
+    for (size_t q = 0; q < P.groups.size(); ++q) {
+      const Group& G = P.groups[q];
+      GroupWork& w = g[q];
+      const size_t sz = static_cast<size_t>(G.n) * G.n * G.L;
+      for (Buf* v : {&w.Z, &w.Y, &w.AX, &w.Rp, &w.AdX, &w.dZ, &w.dY, &w.S, &w.Zinv, &w.dZa, &w.dYa, &w.P1, &w.LZ,
+                     &w.UZ, &w.LY, &w.UY, &w.probe, &w.best_Z, &w.best_Y, &w.G})
+        v->assign(sz, 0.0);
+      w.Tt.assign(static_cast<size_t>(G.n) * G.max_rows * G.L, 0.0);
+      w.stage.assign(G.pair_h.size() * G.L, 0.0);
+      w.adj.assign(G.var_index.size() * G.L, 0.0);
+      nmax = std::max(nmax, static_cast<size_t>(G.n));
+    }
+    for (auto* v : {&lane_L, &lane_U, &lane_X, &lane_dX, &lane_work}) v->assign(nmax * nmax, 0.0);
+    probed.assign(P.groups.size(), 0u);
+    probed_valid.assign(P.groups.size(), 0);
+    block_val.assign(nb, 0.0);
     H.setZero(P.m, P.m);
     Hreg.setZero(P.m, P.m);
     LH.setZero(P.m, P.m);
@@ -304,6 +447,149 @@ struct Workspace {
     for (auto* v : {&rd, &rhs, &dx, &fy, &r, &best_x}) v->setZero(P.m);
   }
 };
+
+// The sum of elem(0) ... elem(s - 1) in the order of Eigen 3.4's vectorised reduction with
+// 2-double packets (SSE2: the baseline build's `M.squaredNorm()`, `A.cwiseProduct(B).sum()`):
+// two packet accumulators over groups of four, combined, then the odd tail. Written out so that the
+// lanes reproduce the one-block code's sums exactly (and independently of Eigen's build flags).
+template <class F>
+inline double eigenOrderSum(int s, F elem) {
+  if (s < 2) return s == 1 ? elem(0) : 0.0;
+  const int end2 = (s / 4) * 4, end = (s / 2) * 2;
+  double p0 = elem(0), p1 = elem(1);
+  if (end > 2) {
+    double q0 = elem(2), q1 = elem(3);
+    for (int i = 4; i < end2; i += 4) {
+      p0 += elem(i);
+      p1 += elem(i + 1);
+      q0 += elem(i + 2);
+      q1 += elem(i + 3);
+    }
+    p0 += q0;
+    p1 += q1;
+    if (end > end2) {
+      p0 += elem(end2);
+      p1 += elem(end2 + 1);
+    }
+  }
+  double res = p0 + p1;
+  for (int i = end; i < s; ++i) res += elem(i);
+  return res;
+}
+
+// Per block of group g: W.block_val[block] = eigenOrderSum over the block's n^2 elements of f(q),
+// q the element's index in the interleaved arrays.
+template <class F>
+inline void blockSums(const Group& g, Workspace& W, F f) {
+  const int nn = g.n * g.n, L = g.L;
+  for (int l = 0; l < L; ++l) W.block_val[g.blocks[l]] = eigenOrderSum(nn, [&](int k) { return f(k * L + l); });
+}
+
+// The sum of W.block_val in block order (the one-block loop's accumulation order).
+inline double sumInBlockOrder(const Workspace& W) {
+  double t = 0.0;
+  for (double v : W.block_val) t += v;
+  return t;
+}
+
+// M = (M + M') / 2 per lane (as symmetrize below, on the interleaved storage)
+inline void symmetrizeGroup(const Group& g, double* M) {
+  const int n = g.n, L = g.L;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < j; ++i)
+      for (int l = 0; l < L; ++l) {
+        double& u = M[(static_cast<size_t>(j) * n + i) * L + l];
+        double& v = M[(static_cast<size_t>(i) * n + j) * L + l];
+        u = v = 0.5 * (u + v);
+      }
+}
+
+inline void setIdentityGroup(const Group& g, double* M) {
+  const int n = g.n, L = g.L;
+  std::fill(M, M + static_cast<size_t>(n) * n * L, 0.0);
+  for (int i = 0; i < n; ++i)
+    for (int l = 0; l < L; ++l) M[(static_cast<size_t>(i) * n + i) * L + l] = 1.0;
+}
+
+// Group storage <-> one matrix per block.
+void loadGroups(const Prepared& P, const std::vector<MatrixXd>& M, Buf GroupWork::*dst, Workspace& W) {
+  for (size_t q = 0; q < P.groups.size(); ++q) {
+    const Group& g = P.groups[q];
+    double* out = (W.g[q].*dst).data();
+    const int nn = g.n * g.n;
+    for (int l = 0; l < g.L; ++l) {
+      const double* m = M[g.blocks[l]].data();
+      for (int k = 0; k < nn; ++k) out[static_cast<size_t>(k) * g.L + l] = m[k];
+    }
+  }
+}
+void storeGroups(const Prepared& P, const Workspace& W, Buf GroupWork::*src, std::vector<MatrixXd>& M) {
+  M.resize(P.blocks.size());
+  for (size_t q = 0; q < P.groups.size(); ++q) {
+    const Group& g = P.groups[q];
+    const double* in = (W.g[q].*src).data();
+    const int nn = g.n * g.n;
+    for (int l = 0; l < g.L; ++l) {
+      MatrixXd& m = M[g.blocks[l]];
+      m.resize(g.n, g.n);
+      for (int k = 0; k < nn; ++k) m.data()[k] = in[static_cast<size_t>(k) * g.L + l];
+    }
+  }
+}
+
+// applyOperator on the groups: (W.g[q].*out) = sum_i F_i x_i, per lane in the one-block order
+// (variables ascending, entries in order; a lane's missing entries add exact zeros).
+void applyOperatorGroups(const Prepared& P, const VectorXd& x, Workspace& W, Buf GroupWork::*out) {
+  for (size_t q = 0; q < P.groups.size(); ++q) {
+    const Group& g = P.groups[q];
+    double* __restrict o = (W.g[q].*out).data();
+    const int L = g.L;
+    std::fill(o, o + static_cast<size_t>(g.n) * g.n * L, 0.0);
+    const int nv = static_cast<int>(g.var_index.size());
+    for (int a = 0; a < nv; ++a) {
+      const double xi = x[g.var_index[a]];
+      if (xi == 0.0) continue;
+      for (int e = g.ent_start[a]; e < g.ent_start[a + 1]; ++e) {
+        double* o1 = o + static_cast<size_t>(g.off1[e]) * L;
+        double* o2 = o + static_cast<size_t>(g.off2[e]) * L;
+        const double* v = g.half_v.data() + static_cast<size_t>(e) * L;
+        for (int l = 0; l < L; ++l) {
+          const double h = v[l] * xi;
+          o1[l] += h;
+          o2[l] += h;
+        }
+      }
+    }
+  }
+}
+
+// applyAdjoint on the groups: out_i = sum over blocks (in block order) of F_i . S.
+void applyAdjointGroups(const Prepared& P, Workspace& W, Buf GroupWork::*src, VectorXd& out) {
+  for (size_t q = 0; q < P.groups.size(); ++q) {
+    const Group& g = P.groups[q];
+    GroupWork& w = W.g[q];
+    const double* __restrict sb = (w.*src).data();
+    const int L = g.L;
+    const int nv = static_cast<int>(g.var_index.size());
+    for (int a = 0; a < nv; ++a)
+      for (int l = 0; l < L; ++l) {
+        double sum = 0.0;
+        for (int e = g.ent_start[a]; e < g.ent_start[a + 1]; ++e)
+          sum += g.half_v[static_cast<size_t>(e) * L + l] *
+                 (sb[static_cast<size_t>(g.off1[e]) * L + l] + sb[static_cast<size_t>(g.off2[e]) * L + l]);
+        w.adj[static_cast<size_t>(a) * L + l] = sum;
+      }
+  }
+  out.setZero(P.m);
+  const int nb = static_cast<int>(P.blocks.size());
+  for (int b = 0; b < nb; ++b) {
+    const Group& g = P.groups[P.block_group[b]];
+    const GroupWork& w = W.g[P.block_group[b]];
+    const int l = P.block_lane[b], L = g.L;
+    const int nv = static_cast<int>(g.var_index.size());
+    for (int a = 0; a < nv; ++a) out[g.var_index[a]] += w.adj[static_cast<size_t>(a) * L + l];
+  }
+}
 
 // M = (M + M') / 2 in place (the same rounding as the expression: each pair summed once).
 inline void symmetrize(MatrixXd& M) {
@@ -374,8 +660,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     Y[b] = 10.0 * alpha * MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n);
     Z[b] = 10.0 * beta * MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n);
   }
-  std::vector<MatrixXd>&AX = W.AX, &Rp = W.Rp, &AdX = W.AdX, &dZ = W.dZ, &dY = W.dY, &S = W.S, &Zinv = W.Zinv,
-                        &dZa = W.dZa, &dYa = W.dYa;
+  std::vector<MatrixXd>& AX = W.AX;
   if (warm && warm->x.size() == m && warm->x.allFinite()) {
     x = warm->x;
     const bool have_zy = static_cast<int>(warm->Z.size()) == nb && static_cast<int>(warm->Y.size()) == nb;
@@ -400,9 +685,13 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
   // formation relies on (Y.col(c) for Y.row(c)'). A no-op for the cold start and for checkpoints;
   // a caller's warm Y (e.g. an expanded T Y' T') can be asymmetric by rounding.
   for (int b = 0; b < nb; ++b) symmetrize(Y[b]);
+  // The iteration runs on the groups' storage (one block, or four interleaved: ipm_lanes.hpp).
+  const int ng = static_cast<int>(P.groups.size());
+  loadGroups(P, Z, &GroupWork::Z, W);
+  loadGroups(P, Y, &GroupWork::Y, W);
+  auto flat = [&](int q) { return static_cast<size_t>(P.groups[q].n) * P.groups[q].n * P.groups[q].L; };
   MatrixXd& H = W.H;
   VectorXd &rd = W.rd, &rhs = W.rhs, &dx = W.dx, &fy = W.fy;
-  std::vector<MatrixXd>&LZ = W.LZ, &UZ = W.UZ;
   int stalled = 0;
   int first_z = 0, first_y = 0;  // the blocks that bound the last steps (stepLengths)
   // the best primal-feasible iterate (see below); its matrices in the workspace (no allocation)
@@ -416,14 +705,23 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     SCV_IPM_COUNT_ITERATION();
     // Factorisations and residuals of the current iterate.
     bool ok = true;
-    for (int b = 0; b < nb && ok; ++b) {
-      const dense::Kernels& k = *P.blocks[b].k;
-      const int n = P.blocks[b].n;
-      ok = k.cholesky(Z[b].data(), LZ[b].data(), UZ[b].data(), n) &&
-           k.cholesky(Y[b].data(), W.LY[b].data(), W.UY[b].data(), n);
-      if (ok) {
-        Zinv[b].setIdentity();
-        k.rightSolve(LZ[b].data(), UZ[b].data(), Zinv[b].data(), n);
+    for (int q = 0; q < ng && ok; ++q) {
+      const Group& g = P.groups[q];
+      GroupWork& w = W.g[q];
+      const int n = g.n;
+      if (g.L == 1) {
+        ok = g.k->cholesky(w.Z.data(), w.LZ.data(), w.UZ.data(), n) &&
+             g.k->cholesky(w.Y.data(), w.LY.data(), w.UY.data(), n);
+        if (ok) {
+          setIdentityGroup(g, w.Zinv.data());
+          g.k->rightSolve(w.LZ.data(), w.UZ.data(), w.Zinv.data(), n);
+        }
+      } else {
+        ok = g.lk->cholesky(w.Z.data(), w.LZ.data(), w.UZ.data()) && g.lk->cholesky(w.Y.data(), w.LY.data(), w.UY.data());
+        if (ok) {
+          setIdentityGroup(g, w.Zinv.data());
+          g.lk->rightSolve(w.LZ.data(), w.UZ.data(), w.Zinv.data());
+        }
       }
     }
     if (!ok) {
@@ -431,15 +729,22 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       break;
     }
     SCV_IPM_PHASE(0);
-    applyOperator(P, x, AX);
-    double rp2 = 0.0, dobj = 0.0, zy = 0.0;
-    for (int b = 0; b < nb; ++b) {
-      Rp[b] = AX[b] - P.blocks[b].F0 - Z[b];
-      rp2 += Rp[b].squaredNorm();
-      dobj += P.blocks[b].F0.cwiseProduct(Y[b]).sum();
-      zy += Z[b].cwiseProduct(Y[b]).sum();
+    applyOperatorGroups(P, x, W, &GroupWork::AX);
+    for (int q = 0; q < ng; ++q) {
+      GroupWork& w = W.g[q];
+      const double *ax = w.AX.data(), *f0 = P.groups[q].F0.data(), *z = w.Z.data();
+      double* rp = w.Rp.data();
+      for (size_t i = 0, e = flat(q); i < e; ++i) rp[i] = ax[i] - f0[i] - z[i];
     }
-    applyAdjoint(P, Y, fy);
+    // three sums over the blocks, each in block order
+    for (int q = 0; q < ng; ++q) blockSums(P.groups[q], W, [&](size_t i) { return W.g[q].Rp[i] * W.g[q].Rp[i]; });
+    const double rp2 = sumInBlockOrder(W);
+    for (int q = 0; q < ng; ++q)
+      blockSums(P.groups[q], W, [&](size_t i) { return P.groups[q].F0[i] * W.g[q].Y[i]; });
+    const double dobj = sumInBlockOrder(W);
+    for (int q = 0; q < ng; ++q) blockSums(P.groups[q], W, [&](size_t i) { return W.g[q].Z[i] * W.g[q].Y[i]; });
+    const double zy = sumInBlockOrder(W);
+    applyAdjointGroups(P, W, &GroupWork::Y, fy);
     rd = P.c - fy;
     const double pobj = P.c.dot(x);
     const double mu = zy / n_total;
@@ -464,16 +769,16 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       best.dual_infeasibility = res.dual_infeasibility;
       best.relative_gap = res.relative_gap;
       W.best_x = x;
-      for (int b = 0; b < nb; ++b) {
-        W.best_Z[b] = Z[b];
-        W.best_Y[b] = Y[b];
+      for (int q = 0; q < ng; ++q) {
+        W.g[q].best_Z = W.g[q].Z;
+        W.g[q].best_Y = W.g[q].Y;
       }
     }
     if (o.checkpoint_gap > 0.0 && res.checkpoint.x.size() == 0 && res.relative_gap < o.checkpoint_gap &&
         res.primal_infeasibility < o.checkpoint_gap) {
       res.checkpoint.x = x;
-      res.checkpoint.Z = Z;
-      res.checkpoint.Y = Y;
+      storeGroups(P, W, &GroupWork::Z, res.checkpoint.Z);
+      storeGroups(P, W, &GroupWork::Y, res.checkpoint.Y);
       res.checkpoint.recentre = 0.0;
     }
     if (res.primal_infeasibility < o.feasibility_tolerance && res.dual_infeasibility < o.dual_feasibility_tolerance &&
@@ -488,8 +793,12 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       break;
     }
     if (pobj < 0.0) {
-      double r = 0.0;
-      for (int b = 0; b < nb; ++b) r += (P.blocks[b].F0 + Rp[b]).squaredNorm();
+      for (int q = 0; q < ng; ++q)
+        blockSums(P.groups[q], W, [&](size_t i) {
+          const double v = P.groups[q].F0[i] + W.g[q].Rp[i];
+          return v * v;
+        });
+      const double r = sumInBlockOrder(W);
       if (std::sqrt(r) / -pobj < 1e-8 && -pobj > 1e6 * (1.0 + P.normF0)) {
         res.status = SolverStatus::kUnbounded;
         break;
@@ -513,13 +822,24 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       break;
     }
 
-    // Schur complement H_ij = tr(F_i Z^-1 F_j Y), block by block. G = Z^-1 F_i Y uses only the
-    // rows of F_i Y that F_i touches.
+    // Schur complement H_ij = tr(F_i Z^-1 F_j Y), group by group into the groups' pair sums, then
+    // added to H block by block in block order (the order in which one block at a time adds them).
     SCV_IPM_PHASE(1);
+    for (int q = 0; q < ng; ++q) {
+      const Group& g = P.groups[q];
+      GroupWork& w = W.g[q];
+      g.schur(g.pattern(), w.Zinv.data(), w.Y.data(), w.Tt.data(), w.G.data(), w.stage.data());
+    }
     H.setZero();
-    for (int b = 0; b < nb; ++b)
-      schurBlockFor(P.blocks[b].n)(P.blocks[b], Zinv[b].data(), Y[b].data(), W.T[b].data(), W.G[b].data(), H.data(),
-                                   static_cast<int>(H.rows()));
+    {
+      double* h = H.data();
+      for (int b = 0; b < nb; ++b) {
+        const int q = P.block_group[b], l = P.block_lane[b], L = P.groups[q].L;
+        const std::vector<int>& ph = P.groups[q].pair_h;
+        const double* st = W.g[q].stage.data() + l;
+        for (size_t k = 0, e = ph.size(); k < e; ++k) h[ph[k]] += st[k * L];
+      }
+    }
     // only one triangle was accumulated per pair (a <= c2 in block order, which follows variable order)
     for (int i = 0; i < m; ++i)
       for (int j = i + 1; j < m; ++j) {
@@ -541,8 +861,21 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       break;
     }
 
-    auto solveDirection = [&](std::vector<MatrixXd>& Sm) {
-      applyAdjoint(P, Sm, rhs);
+    // P1 = (Z^-1 M Y)' = (Y M) Z^-1 (M, Y, Z symmetric): right solves (small_dense.hpp); the
+    // results are symmetrised, so the transpose does not matter. kAdd: P1 += Y M first-added to P1.
+    auto yTimesSolve = [&](int q, const Buf& M, bool add) {
+      const Group& g = P.groups[q];
+      GroupWork& w = W.g[q];
+      if (g.L == 1) {
+        (add ? g.k->multiplyAdd : g.k->multiply)(w.Y.data(), M.data(), w.P1.data(), g.n);
+        g.k->rightSolve(w.LZ.data(), w.UZ.data(), w.P1.data(), g.n);
+      } else {
+        (add ? g.lk->multiplyAdd : g.lk->multiply)(w.Y.data(), M.data(), w.P1.data());
+        g.lk->rightSolve(w.LZ.data(), w.UZ.data(), w.P1.data());
+      }
+    };
+    auto solveDirection = [&](Buf GroupWork::*Sm) {
+      applyAdjointGroups(P, W, Sm, rhs);
       rhs -= rd;
       dx = rhs;
       dense::choleskySolveVector(W.LH.data(), W.UH.data(), dx.data(), m);
@@ -554,37 +887,65 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
         dense::choleskySolveVector(W.LH.data(), W.UH.data(), W.r.data(), m);
         dx += W.r;
       }
-      applyOperator(P, dx, AdX);
-      for (int b = 0; b < nb; ++b) {
-        dZ[b] = AdX[b] + Rp[b];
+      applyOperatorGroups(P, dx, W, &GroupWork::AdX);
+      for (int q = 0; q < ng; ++q) {
+        GroupWork& w = W.g[q];
+        {
+          const double *adx = w.AdX.data(), *rp = w.Rp.data();
+          double* dz = w.dZ.data();
+          for (size_t i = 0, e = flat(q); i < e; ++i) dz[i] = adx[i] + rp[i];
+        }
         // dY = Sm - Z^-1 AdX Y. Z^-1 products are Cholesky solves, not products with the explicit
         // inverse: that is as fast at these sizes but less accurate on the ill-conditioned Z near
         // the optimum (measured: the loop's iterations p99 35-40 instead of 18-24; docs/performance.md).
-        const dense::Kernels& k = *P.blocks[b].k;
-        const int n = P.blocks[b].n;
-        // P1 = (Z^-1 AdX Y)' = (Y AdX) Z^-1 (AdX, Y, Z symmetric): right solves (small_dense.hpp);
-        // dY is symmetrised, so the transpose does not matter
-        k.multiply(Y[b].data(), AdX[b].data(), W.P1[b].data(), n);
-        k.rightSolve(LZ[b].data(), UZ[b].data(), W.P1[b].data(), n);
-        dY[b] = Sm[b] - W.P1[b];
-        symmetrize(dY[b]);
+        yTimesSolve(q, w.AdX, false);
+        const double *sm = (w.*Sm).data(), *p1 = w.P1.data();
+        double* dy = w.dY.data();
+        for (size_t i = 0, e = flat(q); i < e; ++i) dy[i] = sm[i] - p1[i];
+        symmetrizeGroup(P.groups[q], dy);
       }
     };
     const double max_needed = 1.0 / o.step_fraction;
     // Step lengths >= max_needed are all capped alike: they are reported as max_needed.
     // Called with the smallest step found so far in the other blocks as the limit, most blocks
     // cost one Cholesky factorisation and only binding ones an eigenvalue computation; the blocks
-    // that bound the previous call's steps go first, so that usually only they do.
+    // that bound the previous call's steps go first, so that usually only they do. A lane group is
+    // probed once, all four lanes at the limit of its first block's turn; a lane inside there is
+    // inside at every later, smaller limit too (the cone is convex), which is what its own probe
+    // would find; the other lanes get the one-block computation at their turn.
     auto stepLengths = [&](double& ap, double& ad) {
       ap = ad = max_needed;
-      auto scan = [&](std::vector<MatrixXd>& X, std::vector<MatrixXd>& dX, std::vector<MatrixXd>& L,
-                      std::vector<MatrixXd>& U, int& first) {
+      auto scan = [&](Buf GroupWork::*X, Buf GroupWork::*dX, Buf GroupWork::*Lf, Buf GroupWork::*Uf, int& first) {
         double a = max_needed;
         int binding = first;
-        for (int q = 0; q < nb; ++q) {
-          const int b = (first + q) % nb;
-          const double s = P.blocks[b].k->stepToBoundary(L[b].data(), U[b].data(), X[b].data(), dX[b].data(), a,
-                                                         W.probe[b].data(), P.blocks[b].n);
+        std::fill(W.probed_valid.begin(), W.probed_valid.end(), 0);
+        for (int k = 0; k < nb; ++k) {
+          const int b = (first + k) % nb;
+          const int q = P.block_group[b];
+          const Group& g = P.groups[q];
+          GroupWork& w = W.g[q];
+          const int n = g.n;
+          double s;
+          if (g.L == 1) {
+            s = g.k->stepToBoundary((w.*Lf).data(), (w.*Uf).data(), (w.*X).data(), (w.*dX).data(), a, w.probe.data(), n);
+          } else {
+            if (!W.probed_valid[q]) {
+              W.probed[q] = g.lk->positiveDefinite((w.*X).data(), (w.*dX).data(), a, w.probe.data());
+              W.probed_valid[q] = 1;
+            }
+            const int l = P.block_lane[b], L = g.L;
+            if (W.probed[q] >> l & 1u) continue;
+            const double *lf = (w.*Lf).data(), *uf = (w.*Uf).data(), *xx = (w.*X).data(), *dd = (w.*dX).data();
+            for (int i = 0; i < n * n; ++i) {
+              const size_t at = static_cast<size_t>(i) * L + l;
+              W.lane_L[i] = lf[at];
+              W.lane_U[i] = uf[at];
+              W.lane_X[i] = xx[at];
+              W.lane_dX[i] = dd[at];
+            }
+            s = g.k->stepToBoundary(W.lane_L.data(), W.lane_U.data(), W.lane_X.data(), W.lane_dX.data(), a,
+                                    W.lane_work.data(), n);
+          }
           if (s < a) {
             a = s;
             binding = b;
@@ -593,47 +954,53 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
         first = binding;
         return a;
       };
-      ap = scan(Z, dZ, LZ, UZ, first_z);
-      ad = scan(Y, dY, W.LY, W.UY, first_y);
+      ap = scan(&GroupWork::Z, &GroupWork::dZ, &GroupWork::LZ, &GroupWork::UZ, first_z);
+      ad = scan(&GroupWork::Y, &GroupWork::dY, &GroupWork::LY, &GroupWork::UY, first_y);
     };
     SCV_IPM_PHASE(3);
     // Predictor (affine scaling, sigma = 0).
-    for (int b = 0; b < nb; ++b) {
-      const dense::Kernels& k = *P.blocks[b].k;
-      const int n = P.blocks[b].n;
-      k.multiply(Y[b].data(), Rp[b].data(), W.P1[b].data(), n);  // (Z^-1 Rp Y)', as in the direction
-      k.rightSolve(LZ[b].data(), UZ[b].data(), W.P1[b].data(), n);
-      S[b] = -Y[b] - W.P1[b];
-      symmetrize(S[b]);
+    for (int q = 0; q < ng; ++q) {
+      GroupWork& w = W.g[q];
+      yTimesSolve(q, w.Rp, false);  // (Z^-1 Rp Y)', as in the direction
+      const double *y = w.Y.data(), *p1 = w.P1.data();
+      double* sm = w.S.data();
+      for (size_t i = 0, e = flat(q); i < e; ++i) sm[i] = -y[i] - p1[i];
+      symmetrizeGroup(P.groups[q], sm);
     }
     SCV_IPM_PHASE(4);
-    solveDirection(S);
+    solveDirection(&GroupWork::S);
     SCV_IPM_PHASE(5);
     double ap, ad;
     stepLengths(ap, ad);
     SCV_IPM_PHASE(6);
     ap = std::min(1.0, ap);
     ad = std::min(1.0, ad);
-    double zy_aff = 0.0;
-    for (int b = 0; b < nb; ++b) zy_aff += (Z[b] + ap * dZ[b]).cwiseProduct(Y[b] + ad * dY[b]).sum();
+    for (int q = 0; q < ng; ++q) {
+      const GroupWork& w = W.g[q];
+      blockSums(P.groups[q], W, [&](size_t i) { return (w.Z[i] + ap * w.dZ[i]) * (w.Y[i] + ad * w.dY[i]); });
+    }
+    const double zy_aff = sumInBlockOrder(W);
     const double sigma = std::clamp(std::pow(std::max(zy_aff, 0.0) / zy, o.sigma_exponent), 0.0, 1.0);
     // Corrector with the second-order term.
-    for (int b = 0; b < nb; ++b) {
-      dZa[b].swap(dZ[b]);  // the predictor's direction; dZ, dY are overwritten by the corrector
-      dYa[b].swap(dY[b]);
+    for (int q = 0; q < ng; ++q) {
+      GroupWork& w = W.g[q];
+      w.dZa.swap(w.dZ);  // the predictor's direction; dZ, dY are overwritten by the corrector
+      w.dYa.swap(w.dY);
       // One solve of the sum, not Z^-1 Rp Y from the predictor plus a second solve: the same
       // in exact arithmetic, but the rounding differs and lmi-ordinary's tie-broken law at the
       // 1e-7 stop moved by 2.5e-3 relative with it (LmiTieBreak.LawIsIndependentOfTheSolverPath).
-      const dense::Kernels& k = *P.blocks[b].k;
-      const int n = P.blocks[b].n;
-      k.multiply(dYa[b].data(), dZa[b].data(), W.P1[b].data(), n);  // transposed, as above
-      k.multiplyAdd(Y[b].data(), Rp[b].data(), W.P1[b].data(), n);
-      k.rightSolve(LZ[b].data(), UZ[b].data(), W.P1[b].data(), n);
-      S[b] = sigma * mu * Zinv[b] - Y[b] - W.P1[b];
-      symmetrize(S[b]);
+      const Group& g = P.groups[q];
+      if (g.L == 1) g.k->multiply(w.dYa.data(), w.dZa.data(), w.P1.data(), g.n);  // transposed, as above
+      else g.lk->multiply(w.dYa.data(), w.dZa.data(), w.P1.data());
+      yTimesSolve(q, w.Rp, true);
+      const double sm_mu = sigma * mu;
+      const double *zi = w.Zinv.data(), *y = w.Y.data(), *p1 = w.P1.data();
+      double* sm = w.S.data();
+      for (size_t i = 0, e = flat(q); i < e; ++i) sm[i] = sm_mu * zi[i] - y[i] - p1[i];
+      symmetrizeGroup(g, sm);
     }
     SCV_IPM_PHASE(7);
-    solveDirection(S);
+    solveDirection(&GroupWork::S);
     SCV_IPM_PHASE(8);
     stepLengths(ap, ad);
     SCV_IPM_PHASE(9);
@@ -651,9 +1018,14 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     }
     if (o.verbose) std::fprintf(stderr, "      step primal %.3f dual %.3f sigma %.3f\n", ap, ad, sigma);
     x += ap * dx;
-    for (int b = 0; b < nb; ++b) {
-      Z[b] += ap * dZ[b];
-      Y[b] += ad * dY[b];
+    for (int q = 0; q < ng; ++q) {
+      GroupWork& w = W.g[q];
+      double *z = w.Z.data(), *y = w.Y.data();
+      const double *dz = w.dZ.data(), *dy = w.dY.data();
+      for (size_t i = 0, e = flat(q); i < e; ++i) {
+        z[i] += ap * dz[i];
+        y[i] += ad * dy[i];
+      }
     }
     SCV_IPM_PHASE(10);
     stalled = (ap < 1e-6 && ad < 1e-6) ? stalled + 1 : 0;
@@ -664,16 +1036,16 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
   }
   res.iterations = iter;
   res.x = std::move(x);
-  res.Z = std::move(Z);
-  res.Y = std::move(Y);
+  storeGroups(P, W, &GroupWork::Z, res.Z);
+  storeGroups(P, W, &GroupWork::Y, res.Y);
   if ((res.status == SolverStatus::kNumericalError || res.status == SolverStatus::kMaxIterations) &&
       best_gap < o.near_optimal_gap) {
     const int its = res.iterations;
     WarmStart cp = std::move(res.checkpoint);
     res = std::move(best);
     res.x = W.best_x;
-    res.Z = W.best_Z;
-    res.Y = W.best_Y;
+    storeGroups(P, W, &GroupWork::best_Z, res.Z);
+    storeGroups(P, W, &GroupWork::best_Y, res.Y);
     res.checkpoint = std::move(cp);
     res.iterations = its;
     res.status = SolverStatus::kNearOptimal;
@@ -687,6 +1059,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
 struct IpmSolver::Cache {
   bool valid = false;
   bool compress = false;                    // options().compress_arrows when it was prepared
+  SolverOptions::Lanes lanes = SolverOptions::Lanes::kAuto;  // options().lanes when it was prepared
   std::vector<int> block_sizes;             // the input's pattern: block sizes and F_1..F_m
   std::vector<std::vector<SdpEntry>> F;     // (F[0] is not kept)
   ArrowCompression arrow;                   // compress: the presolve of the input
@@ -721,6 +1094,13 @@ IpmSolver& IpmSolver::operator=(const IpmSolver& other) {
 IpmSolver::IpmSolver(IpmSolver&&) noexcept = default;
 IpmSolver& IpmSolver::operator=(IpmSolver&&) noexcept = default;
 int IpmSolver::preparations() const { return cache_ ? cache_->preparations : 0; }
+int IpmSolver::laneGroups() const {
+  if (!cache_ || !cache_->valid) return 0;
+  int k = 0;
+  for (const Group& g : cache_->prepared.groups) k += g.L > 1 ? 1 : 0;
+  return k;
+}
+bool IpmSolver::avxLanesAvailable() { return lanes::avxKernels(1) != nullptr; }
 
 SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) const {
   const auto t0 = Clock::now();
@@ -736,7 +1116,7 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
                                   std::to_string(warm->ray_margin));
   }
   const bool compress = options_.compress_arrows;
-  bool same = C.valid && C.compress == compress && C.samePattern(problem);
+  bool same = C.valid && C.compress == compress && C.lanes == options_.lanes && C.samePattern(problem);
   if (same) {
     // The F_i were validated with the cached pattern: what validate() would check is F_0 and c.
     detail::validateShape(problem);
@@ -749,12 +1129,13 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
   if (!same) {
     C.valid = false;
     if (compress) C.arrow = ArrowCompression::build(problem);
-    C.prepared = preparePattern(compress ? C.arrow.reduced : problem);
+    C.prepared = preparePattern(compress ? C.arrow.reduced : problem, options_.lanes);
     C.work.resize(C.prepared);
     C.block_sizes = problem.block_sizes;
     C.F.assign(problem.F.size(), {});
     for (size_t i = 1; i < problem.F.size(); ++i) C.F[i] = problem.F[i];
     C.compress = compress;
+    C.lanes = options_.lanes;
     C.valid = true;
     ++C.preparations;
   }

@@ -71,6 +71,14 @@ struct SolverOptions {
   // warm start of the next presolved solve; see ipm_solver.cpp). Off by default (the generic
   // solver keeps its results' shapes); the LMI controller switches it on.
   bool compress_arrows = false;
+  // Vertex lanes: blocks of the same size whose F_i have one sparsity pattern up to zeros (an
+  // LMI's copies at the polytope's vertices) are stored interleaved and iterated four at a time, one
+  // block per SIMD lane (src/ipm_lanes.hpp). The lane code performs each block's operations
+  // exactly, so the iterates and results are bitwise those of kOff; only the speed differs.
+  // kAuto: the AVX build of the lane kernels where the CPU has AVX, else the portable one;
+  // kPortable: the portable build always; kOff: every block alone (the reference path).
+  enum class Lanes { kAuto, kPortable, kOff };
+  Lanes lanes = Lanes::kAuto;
 };
 
 // Optional starting point. x alone: Z is the slack Z(x) shifted to be positive definite, Y as for a
@@ -135,6 +143,10 @@ class IpmSolver {
   SolverResult solve(const SdpProblem& problem, const WarmStart* warm = nullptr) const;
   // How many solves prepared their problem's structure afresh (the others re-used the cache).
   int preparations() const;
+  // How many lane groups (SolverOptions::lanes) the last solve's prepared pattern has (0 before a solve).
+  int laneGroups() const;
+  // Whether Lanes::kAuto runs the AVX build of the lane kernels here (x86-64 build, CPU with AVX).
+  static bool avxLanesAvailable();
 
  private:
   struct Cache;

@@ -1,0 +1,38 @@
+// The lane kernels built for the baseline instruction set (each 4-lane operation is two SSE2
+// operations on x86-64), and the one-block Schur contribution used by ungrouped blocks.
+#include <emmintrin.h>
+
+#include <array>
+#include <utility>
+
+#include "ipm_lanes.hpp"
+#include "scv/sdp/small_dense.hpp"
+
+// V (4 doubles) in functions of a build without AVX: internal linkage, so the ABI note does not apply.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+namespace scv::sdp::lanes {
+namespace {
+#include "ipm_lanes.inc"
+
+template <int... I>
+constexpr auto scalarSchurTable(std::integer_sequence<int, I...>) {
+  return std::array<SchurFn, sizeof...(I) + 1>{&schur<0, double>, &schur<I + 1, double>...};
+}
+constexpr auto kScalarSchur = scalarSchurTable(std::make_integer_sequence<int, dense::kMaxFixed>{});
+}  // namespace
+
+#if defined(SCV_SDP_AVX_LANES)
+const LaneKernels* avxKernelTable(int n);  // ipm_lanes_avx.cpp
+const LaneKernels* avxKernels(int n) {
+  static const bool has_avx = (__builtin_cpu_init(), __builtin_cpu_supports("avx"));
+  return has_avx ? avxKernelTable(n) : nullptr;
+}
+#else
+const LaneKernels* avxKernels(int) { return nullptr; }
+#endif
+
+const LaneKernels* portableKernels(int n) { return laneKernelsFor(n); }
+SchurFn scalarSchur(int n) { return n >= 1 && n <= dense::kMaxFixed ? kScalarSchur[n] : kScalarSchur[0]; }
+
+}  // namespace scv::sdp::lanes
