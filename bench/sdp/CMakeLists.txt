@@ -9,11 +9,13 @@ add_library(scv_sdp STATIC
   src/arrow_compression.cpp
   src/ipm_lanes_portable.cpp)
 target_include_directories(scv_sdp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-# The IPM's lane kernels a second time with AVX (no FMA: bitwise the portable build's results),
-# chosen at run time on CPUs that have it (src/ipm_lanes.hpp).
+# The IPM's lane kernels and the Eigen-free dense kernels a second time with AVX (no FMA: bitwise
+# the portable build's results), chosen at run time on CPUs that have it (src/ipm_lanes.hpp,
+# src/small_dense_avx.hpp).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
-  target_sources(scv_sdp PRIVATE src/ipm_lanes_avx.cpp)
-  set_source_files_properties(src/ipm_lanes_avx.cpp PROPERTIES COMPILE_OPTIONS "-mavx;-mno-fma;-ffp-contract=off")
+  target_sources(scv_sdp PRIVATE src/ipm_lanes_avx.cpp src/small_dense_avx.cpp)
+  set_source_files_properties(src/ipm_lanes_avx.cpp src/small_dense_avx.cpp
+                              PROPERTIES COMPILE_OPTIONS "-mavx;-mno-fma;-ffp-contract=off")
   target_compile_definitions(scv_sdp PRIVATE SCV_SDP_AVX_LANES)
 endif()
 target_link_libraries(scv_sdp PUBLIC Eigen3::Eigen)

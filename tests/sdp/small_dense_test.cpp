@@ -175,3 +175,46 @@ TEST(SmallDense, SizesAboveTheFixedOnesUseTheRuntimeKernels) {
   EXPECT_NE(&kernelsFor(kMaxFixed), &kernelsFor(kMaxFixed + 1));
   EXPECT_NE(&kernelsFor(3), &kernelsFor(4));
 }
+
+// kernelsFor() uses the AVX build of the Eigen-free kernels on CPUs with AVX (small_dense_avx.hpp):
+// the same source without FMA, so every result must be bitwise the baseline build's (on a CPU
+// without AVX both are the baseline build and this compares it with itself), at every compile-time
+// size and at runtime sizes, including a failing factorisation.
+TEST(SmallDense, AvxBuildIsBitwiseTheBaselineBuild) {
+  std::mt19937 rng(77);
+  std::normal_distribution<double> g;
+  for (int n : {1, 2, 3, 5, 8, 10, 11, 14, 18, 20, 23, 54}) {
+    const Kernels& k = kernelsFor(n);
+    const Kernels& b = scv::sdp::dense::baselineKernelsFor(n);
+    const MatrixXd A = spd(n, rng), B = spd(n, rng);
+    MatrixXd D = MatrixXd::NullaryExpr(n, n, [&]() { return g(rng); });
+    D = (0.5 * (D + D.transpose())).eval();
+    MatrixXd L1(n, n), U1(n, n), L2(n, n), U2(n, n), w1(n, n), w2(n, n);
+    ASSERT_TRUE(k.cholesky(A.data(), L1.data(), U1.data(), n));
+    ASSERT_TRUE(b.cholesky(A.data(), L2.data(), U2.data(), n));
+    EXPECT_TRUE(L1 == L2 && U1 == U2) << "cholesky n = " << n;
+    for (double t : {0.1, 10.0, 1e3})
+      EXPECT_EQ(k.positiveDefinite(A.data(), D.data(), t, w1.data(), n),
+                b.positiveDefinite(A.data(), D.data(), t, w2.data(), n))
+          << "positiveDefinite n = " << n << " t = " << t;
+    MatrixXd T1 = B, T2 = B;
+    k.rightSolve(L1.data(), U1.data(), T1.data(), n);
+    b.rightSolve(L2.data(), U2.data(), T2.data(), n);
+    EXPECT_TRUE(T1 == T2) << "rightSolve n = " << n;
+    T1 = B, T2 = B;
+    k.rightSolveLt(L1.data(), U1.data(), T1.data(), n);
+    b.rightSolveLt(L2.data(), U2.data(), T2.data(), n);
+    EXPECT_TRUE(T1 == T2) << "rightSolveLt n = " << n;
+    k.multiply(A.data(), D.data(), T1.data(), n);
+    b.multiply(A.data(), D.data(), T2.data(), n);
+    k.multiplyAdd(B.data(), D.data(), T1.data(), n);
+    b.multiplyAdd(B.data(), D.data(), T2.data(), n);
+    EXPECT_TRUE(T1 == T2) << "multiply n = " << n;
+    Eigen::VectorXd x1 = Eigen::VectorXd::NullaryExpr(n, [&]() { return g(rng); }), x2 = x1;
+    scv::sdp::dense::choleskySolveVector(L1.data(), U1.data(), x1.data(), n);
+    scv::sdp::dense::baselineCholeskySolveVector(L2.data(), U2.data(), x2.data(), n);
+    EXPECT_TRUE(x1 == x2) << "choleskySolveVector n = " << n;
+    const MatrixXd bad = A - 2.0 * A.norm() * MatrixXd::Identity(n, n);
+    EXPECT_FALSE(k.cholesky(bad.data(), L1.data(), U1.data(), n)) << n;
+  }
+}

@@ -16,6 +16,7 @@
 namespace scv::sdp::lanes {
 
 constexpr int kLanes = 4;
+constexpr unsigned kAllLanes = (1u << kLanes) - 1;  // a positiveDefinite mask with every lane inside
 
 // One group's pattern for the Schur complement (and the operator), flattened: variables a = 0..nv-1
 // in increasing variable order; per variable its rows (the union over the lanes, ascending), its

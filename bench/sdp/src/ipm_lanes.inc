@@ -18,11 +18,13 @@ inline V splat(double x) { return V{x, x, x, x}; }
 inline V vsqrt(V x) {
 #if defined(__AVX__)
   return (V)_mm256_sqrt_pd((__m256d)x);
-#else
+#elif defined(__SSE2__)
   V2 lo = {x[0], x[1]}, hi = {x[2], x[3]};
   lo = (V2)_mm_sqrt_pd((__m128d)lo);
   hi = (V2)_mm_sqrt_pd((__m128d)hi);
   return V{lo[0], lo[1], hi[0], hi[1]};
+#else
+  return V{__builtin_sqrt(x[0]), __builtin_sqrt(x[1]), __builtin_sqrt(x[2]), __builtin_sqrt(x[3])};
 #endif
 }
 

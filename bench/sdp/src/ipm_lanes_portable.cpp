@@ -1,6 +1,8 @@
 // The lane kernels built for the baseline instruction set (each 4-lane operation is two SSE2
 // operations on x86-64), and the one-block Schur contribution used by ungrouped blocks.
+#if defined(__SSE2__)
 #include <emmintrin.h>
+#endif
 
 #include <array>
 #include <utility>
@@ -24,15 +26,24 @@ constexpr auto kScalarSchur = scalarSchurTable(std::make_integer_sequence<int, d
 
 #if defined(SCV_SDP_AVX_LANES)
 const LaneKernels* avxKernelTable(int n);  // ipm_lanes_avx.cpp
-const LaneKernels* avxKernels(int n) {
+SchurFn avxScalarSchur(int n);
+namespace {
+bool cpuHasAvx() {
   static const bool has_avx = (__builtin_cpu_init(), __builtin_cpu_supports("avx"));
-  return has_avx ? avxKernelTable(n) : nullptr;
+  return has_avx;
 }
+}  // namespace
+const LaneKernels* avxKernels(int n) { return cpuHasAvx() ? avxKernelTable(n) : nullptr; }
 #else
 const LaneKernels* avxKernels(int) { return nullptr; }
 #endif
 
 const LaneKernels* portableKernels(int n) { return laneKernelsFor(n); }
-SchurFn scalarSchur(int n) { return n >= 1 && n <= dense::kMaxFixed ? kScalarSchur[n] : kScalarSchur[0]; }
+SchurFn scalarSchur(int n) {
+#if defined(SCV_SDP_AVX_LANES)
+  if (cpuHasAvx()) return avxScalarSchur(n);  // the same operations, 4-wide (bitwise the same sums)
+#endif
+  return n >= 1 && n <= dense::kMaxFixed ? kScalarSchur[n] : kScalarSchur[0];
+}
 
 }  // namespace scv::sdp::lanes

@@ -28,12 +28,14 @@ namespace {
 struct PhaseTimes {
   unsigned long long t[12] = {};
   unsigned long long last = 0;
-  long iterations = 0;
+  long iterations = 0, solves = 0;
   ~PhaseTimes() {
     const char* names[] = {"factor",   "residuals", "schur",    "schur_chol", "pred_rhs", "pred_dir",
                            "pred_step", "corr_rhs", "corr_dir", "corr_step",  "update"};
     std::fprintf(stderr, "ipm phases over %ld iterations (TSC cycles per iteration):\n", iterations);
     for (int i = 0; i < 11; ++i) std::fprintf(stderr, "  %-10s %8.0f\n", names[i], double(t[i]) / iterations);
+    std::fprintf(stderr, "  setup (warm start, restoration; per solve, %ld solves) %8.0f\n", solves,
+                 double(t[11]) / std::max(solves, 1L));
   }
 } g_phases;
 // closes the phase that ran since the previous mark (k < 0: only restarts the clock)
@@ -45,9 +47,11 @@ inline void phase(int k) {
 }  // namespace
 #define SCV_IPM_PHASE(k) phase(k)
 #define SCV_IPM_COUNT_ITERATION() (++g_phases.iterations)
+#define SCV_IPM_COUNT_SOLVE() (++g_phases.solves)
 #else
 #define SCV_IPM_PHASE(k) ((void)0)
 #define SCV_IPM_COUNT_ITERATION() ((void)0)
+#define SCV_IPM_COUNT_SOLVE() ((void)0)
 #endif
 
 namespace scv::sdp {
@@ -411,6 +415,7 @@ struct Workspace {
   std::vector<double> lane_L, lane_U, lane_X, lane_dX, lane_work;
   std::vector<unsigned> probed;  // per group: lanes found inside at the scan's probe
   std::vector<char> probed_valid;
+  std::vector<double> probed_at;  // the limit of that probe
   std::vector<double> block_val;  // per block: one reduction's value (summed in block order)
   VectorXd best_x;
   MatrixXd H, Hreg, LH, UH;  // the Schur complement, its regularised copy, its Cholesky factors
@@ -439,6 +444,7 @@ struct Workspace {
     for (auto* v : {&lane_L, &lane_U, &lane_X, &lane_dX, &lane_work}) v->assign(nmax * nmax, 0.0);
     probed.assign(P.groups.size(), 0u);
     probed_valid.assign(P.groups.size(), 0);
+    probed_at.assign(P.groups.size(), 0.0);
     block_val.assign(nb, 0.0);
     H.setZero(P.m, P.m);
     Hreg.setZero(P.m, P.m);
@@ -479,10 +485,58 @@ inline double eigenOrderSum(int s, F elem) {
 
 // Per block of group g: W.block_val[block] = eigenOrderSum over the block's n^2 elements of f(q),
 // q the element's index in the interleaved arrays.
+// eigenOrderSum of four interleaved sequences at once (lane l: elem(4 k + l)), the same order per lane.
+template <class F>
+inline void eigenOrderSum4(int s, F elem, double* out) {
+  constexpr int L = lanes::kLanes;
+  double p0[L], p1[L], q0[L], q1[L];
+  if (s < 2) {
+    for (int l = 0; l < L; ++l) out[l] = s == 1 ? elem(l) : 0.0;
+    return;
+  }
+  const int end2 = (s / 4) * 4, end = (s / 2) * 2;
+  for (int l = 0; l < L; ++l) {
+    p0[l] = elem(l);
+    p1[l] = elem(L + l);
+  }
+  if (end > 2) {
+    for (int l = 0; l < L; ++l) {
+      q0[l] = elem(2 * L + l);
+      q1[l] = elem(3 * L + l);
+    }
+    for (int i = 4; i < end2; i += 4)
+      for (int l = 0; l < L; ++l) {
+        p0[l] += elem(i * L + l);
+        p1[l] += elem((i + 1) * L + l);
+        q0[l] += elem((i + 2) * L + l);
+        q1[l] += elem((i + 3) * L + l);
+      }
+    for (int l = 0; l < L; ++l) {
+      p0[l] += q0[l];
+      p1[l] += q1[l];
+    }
+    if (end > end2)
+      for (int l = 0; l < L; ++l) {
+        p0[l] += elem(end2 * L + l);
+        p1[l] += elem((end2 + 1) * L + l);
+      }
+  }
+  for (int l = 0; l < L; ++l) {
+    out[l] = p0[l] + p1[l];
+    for (int i = end; i < s; ++i) out[l] += elem(i * L + l);
+  }
+}
+
 template <class F>
 inline void blockSums(const Group& g, Workspace& W, F f) {
-  const int nn = g.n * g.n, L = g.L;
-  for (int l = 0; l < L; ++l) W.block_val[g.blocks[l]] = eigenOrderSum(nn, [&](int k) { return f(k * L + l); });
+  const int nn = g.n * g.n;
+  if (g.L == 1) {
+    W.block_val[g.blocks[0]] = eigenOrderSum(nn, f);
+    return;
+  }
+  double v[lanes::kLanes];
+  eigenOrderSum4(nn, f, v);
+  for (int l = 0; l < lanes::kLanes; ++l) W.block_val[g.blocks[l]] = v[l];
 }
 
 // The sum of W.block_val in block order (the one-block loop's accumulation order).
@@ -493,15 +547,18 @@ inline double sumInBlockOrder(const Workspace& W) {
 }
 
 // M = (M + M') / 2 per lane (as symmetrize below, on the interleaved storage)
-inline void symmetrizeGroup(const Group& g, double* M) {
-  const int n = g.n, L = g.L;
+template <int L>
+inline void symmetrizeLanes(int n, double* __restrict M) {
   for (int j = 0; j < n; ++j)
-    for (int i = 0; i < j; ++i)
-      for (int l = 0; l < L; ++l) {
-        double& u = M[(static_cast<size_t>(j) * n + i) * L + l];
-        double& v = M[(static_cast<size_t>(i) * n + j) * L + l];
-        u = v = 0.5 * (u + v);
-      }
+    for (int i = 0; i < j; ++i) {
+      double* __restrict u = M + (static_cast<size_t>(j) * n + i) * L;  // (i, j) and (j, i): disjoint
+      double* __restrict v = M + (static_cast<size_t>(i) * n + j) * L;
+      for (int l = 0; l < L; ++l) u[l] = v[l] = 0.5 * (u[l] + v[l]);
+    }
+}
+inline void symmetrizeGroup(const Group& g, double* M) {
+  if (g.L == 1) symmetrizeLanes<1>(g.n, M);
+  else symmetrizeLanes<lanes::kLanes>(g.n, M);
 }
 
 inline void setIdentityGroup(const Group& g, double* M) {
@@ -539,11 +596,9 @@ void storeGroups(const Prepared& P, const Workspace& W, Buf GroupWork::*src, std
 
 // applyOperator on the groups: (W.g[q].*out) = sum_i F_i x_i, per lane in the one-block order
 // (variables ascending, entries in order; a lane's missing entries add exact zeros).
-void applyOperatorGroups(const Prepared& P, const VectorXd& x, Workspace& W, Buf GroupWork::*out) {
-  for (size_t q = 0; q < P.groups.size(); ++q) {
-    const Group& g = P.groups[q];
-    double* __restrict o = (W.g[q].*out).data();
-    const int L = g.L;
+template <int L>
+void applyOperatorGroup(const Group& g, const VectorXd& x, double* __restrict o) {
+  {
     std::fill(o, o + static_cast<size_t>(g.n) * g.n * L, 0.0);
     const int nv = static_cast<int>(g.var_index.size());
     for (int a = 0; a < nv; ++a) {
@@ -562,23 +617,37 @@ void applyOperatorGroups(const Prepared& P, const VectorXd& x, Workspace& W, Buf
     }
   }
 }
+void applyOperatorGroups(const Prepared& P, const VectorXd& x, Workspace& W, Buf GroupWork::*out) {
+  for (size_t q = 0; q < P.groups.size(); ++q) {
+    const Group& g = P.groups[q];
+    if (g.L == 1) applyOperatorGroup<1>(g, x, (W.g[q].*out).data());
+    else applyOperatorGroup<lanes::kLanes>(g, x, (W.g[q].*out).data());
+  }
+}
 
 // applyAdjoint on the groups: out_i = sum over blocks (in block order) of F_i . S.
+template <int L>
+void adjointGroup(const Group& g, const double* __restrict sb, double* __restrict adj) {
+  const int nv = static_cast<int>(g.var_index.size());
+  const double* __restrict hv = g.half_v.data();
+  for (int a = 0; a < nv; ++a) {
+    double sum[L];
+    for (int l = 0; l < L; ++l) sum[l] = 0.0;
+    for (int e = g.ent_start[a]; e < g.ent_start[a + 1]; ++e) {
+      const double* s1 = sb + static_cast<size_t>(g.off1[e]) * L;
+      const double* s2 = sb + static_cast<size_t>(g.off2[e]) * L;
+      const double* v = hv + static_cast<size_t>(e) * L;
+      for (int l = 0; l < L; ++l) sum[l] += v[l] * (s1[l] + s2[l]);
+    }
+    for (int l = 0; l < L; ++l) adj[static_cast<size_t>(a) * L + l] = sum[l];
+  }
+}
 void applyAdjointGroups(const Prepared& P, Workspace& W, Buf GroupWork::*src, VectorXd& out) {
   for (size_t q = 0; q < P.groups.size(); ++q) {
     const Group& g = P.groups[q];
     GroupWork& w = W.g[q];
-    const double* __restrict sb = (w.*src).data();
-    const int L = g.L;
-    const int nv = static_cast<int>(g.var_index.size());
-    for (int a = 0; a < nv; ++a)
-      for (int l = 0; l < L; ++l) {
-        double sum = 0.0;
-        for (int e = g.ent_start[a]; e < g.ent_start[a + 1]; ++e)
-          sum += g.half_v[static_cast<size_t>(e) * L + l] *
-                 (sb[static_cast<size_t>(g.off1[e]) * L + l] + sb[static_cast<size_t>(g.off2[e]) * L + l]);
-        w.adj[static_cast<size_t>(a) * L + l] = sum;
-      }
+    if (g.L == 1) adjointGroup<1>(g, (w.*src).data(), w.adj.data());
+    else adjointGroup<lanes::kLanes>(g, (w.*src).data(), w.adj.data());
   }
   out.setZero(P.m);
   const int nb = static_cast<int>(P.blocks.size());
@@ -610,10 +679,17 @@ bool restoreFeasibility(const Prepared& P, Workspace& W, const VectorXd& d, doub
   applyOperator(P, x, AX);
   applyOperator(P, d, D);
   for (int b = 0; b < nb; ++b) S[b] = AX[b] - P.blocks[b].F0 - margin * Z[b];
+  // the probes run on the groups (a lane group's four blocks in one lane probe: the same outcome)
+  loadGroups(P, S, &GroupWork::S, W);
+  loadGroups(P, D, &GroupWork::AdX, W);
   auto inside = [&](double a) {
-    for (int b = 0; b < nb; ++b)
-      if (!P.blocks[b].k->positiveDefinite(S[b].data(), D[b].data(), a, W.probe[b].data(), P.blocks[b].n))
-        return false;
+    for (size_t q = 0; q < P.groups.size(); ++q) {
+      const Group& g = P.groups[q];
+      GroupWork& w = W.g[q];
+      const bool pd = g.L == 1 ? g.k->positiveDefinite(w.S.data(), w.AdX.data(), a, w.probe.data(), g.n)
+                               : g.lk->positiveDefinite(w.S.data(), w.AdX.data(), a, w.probe.data()) == lanes::kAllLanes;
+      if (!pd) return false;
+    }
     return true;
   };
   double a = 0.0;
@@ -640,6 +716,8 @@ bool restoreFeasibility(const Prepared& P, Workspace& W, const VectorXd& d, doub
 SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm, const SolverOptions& o,
                          Clock::time_point t0) {
   auto elapsedMs = [&]() { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
+  SCV_IPM_PHASE(-1);
+  SCV_IPM_COUNT_SOLVE();
   const int m = P.m;
   const int nb = static_cast<int>(P.blocks.size());
 
@@ -689,6 +767,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
   const int ng = static_cast<int>(P.groups.size());
   loadGroups(P, Z, &GroupWork::Z, W);
   loadGroups(P, Y, &GroupWork::Y, W);
+  SCV_IPM_PHASE(11);
   auto flat = [&](int q) { return static_cast<size_t>(P.groups[q].n) * P.groups[q].n * P.groups[q].L; };
   MatrixXd& H = W.H;
   VectorXd &rd = W.rd, &rhs = W.rhs, &dx = W.dx, &fy = W.fy;
@@ -836,7 +915,18 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       for (int b = 0; b < nb; ++b) {
         const int q = P.block_group[b], l = P.block_lane[b], L = P.groups[q].L;
         const std::vector<int>& ph = P.groups[q].pair_h;
-        const double* st = W.g[q].stage.data() + l;
+        const double* st = W.g[q].stage.data();
+        if (L > 1 && l == 0 && P.groups[q].blocks.back() == b + L - 1) {
+          // a group of consecutive blocks: its lanes one after the other per entry, in one pass
+          for (size_t k = 0, e = ph.size(); k < e; ++k) {
+            double v = h[ph[k]];
+            for (int j = 0; j < L; ++j) v += st[k * L + j];
+            h[ph[k]] = v;
+          }
+          b += L - 1;
+          continue;
+        }
+        st += l;
         for (size_t k = 0, e = ph.size(); k < e; ++k) h[ph[k]] += st[k * L];
       }
     }
@@ -932,6 +1022,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
             if (!W.probed_valid[q]) {
               W.probed[q] = g.lk->positiveDefinite((w.*X).data(), (w.*dX).data(), a, w.probe.data());
               W.probed_valid[q] = 1;
+              W.probed_at[q] = a;
             }
             const int l = P.block_lane[b], L = g.L;
             if (W.probed[q] >> l & 1u) continue;
@@ -943,8 +1034,11 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
               W.lane_X[i] = xx[at];
               W.lane_dX[i] = dd[at];
             }
-            s = g.k->stepToBoundary(W.lane_L.data(), W.lane_U.data(), W.lane_X.data(), W.lane_dX.data(), a,
-                                    W.lane_work.data(), n);
+            // at the lane probe's own limit the one-block probe would fail exactly as the lane did
+            s = W.probed_at[q] == a
+                    ? g.k->stepFromOutside(W.lane_L.data(), W.lane_U.data(), W.lane_dX.data(), a, n)
+                    : g.k->stepToBoundary(W.lane_L.data(), W.lane_U.data(), W.lane_X.data(), W.lane_dX.data(), a,
+                                          W.lane_work.data(), n);
           }
           if (s < a) {
             a = s;

@@ -37,12 +37,20 @@ struct Kernels {
   // lambda_min a lower bound to 1e-7 relative. work: n*n doubles.
   double (*stepToBoundary)(const double* L, const double* U, const double* X, const double* dX, double limit,
                            double* work, int n);
+  // stepToBoundary for a caller that knows X + limit dX is not positive definite (its own probe of
+  // the same data failed): the same result without the probe.
+  double (*stepFromOutside)(const double* L, const double* U, const double* dX, double limit, int n);
 };
 
-// The kernels for size n (n >= 1): compile-time-size ones for n <= kMaxFixed.
+// The kernels for size n (n >= 1): compile-time-size ones for n <= kMaxFixed. On x86-64 CPUs with
+// AVX the Eigen-free ones (all but stepToBoundary) are the same source compiled with -mavx (no FMA):
+// bitwise the same results as baselineKernelsFor(n), faster.
 const Kernels& kernelsFor(int n);
+const Kernels& baselineKernelsFor(int n);
 
-// x <- (L L')^-1 x for a vector x (any n), with the factors of Kernels::cholesky.
+// x <- (L L')^-1 x for a vector x (any n), with the factors of Kernels::cholesky (the AVX build
+// where the CPU has it, as kernelsFor); the baseline build's, bitwise the same result.
 void choleskySolveVector(const double* L, const double* U, double* x, int n);
+void baselineCholeskySolveVector(const double* L, const double* U, double* x, int n);
 
 }  // namespace scv::sdp::dense

@@ -1,0 +1,25 @@
+#pragma once
+// The AVX build of small_dense.inc's kernels (internal to scv_sdp): the same source compiled with
+// -mavx and without FMA, so every result is bitwise the baseline build's; kernelsFor() and
+// choleskySolveVector() use it where the CPU has AVX. stepToBoundary stays in the baseline build
+// (it uses Eigen, whose inline functions must not be compiled twice with different instruction sets).
+#include "scv/sdp/small_dense.hpp"
+
+namespace scv::sdp::dense::avx {
+
+struct Fns {
+  bool (*cholesky)(const double* A, double* L, double* U, int n);
+  bool (*positiveDefinite)(const double* A, const double* B, double t, double* work, int n);
+  void (*rightSolveLt)(const double* L, const double* U, double* T, int n);
+  void (*rightSolve)(const double* L, const double* U, double* T, int n);
+  void (*multiply)(const double* A, const double* B, double* C, int n);
+  void (*multiplyAdd)(const double* A, const double* B, double* C, int n);
+};
+using SolveVectorFn = void (*)(const double* L, const double* U, double* x, int n);
+
+// Only to be called once the CPU is known to have AVX (small_dense.cpp checks): index 0 is the
+// runtime-size version, 1 .. kMaxFixed the compile-time sizes.
+const Fns& tableUnchecked(int n);
+SolveVectorFn solveVectorUnchecked();
+
+}  // namespace scv::sdp::dense::avx
