@@ -11,40 +11,17 @@
 #include <random>
 #include <string>
 
+#include "ipm_result_compare.hpp"
 #include "lmi_test_model.hpp"
 #include "scv/common/config.hpp"
 #include "scv/control/lmi_controller.hpp"
 #include "scv/sdp/ipm_solver.hpp"
 
 using namespace scv::sdp;
+using scv::sdp::testgen::expectIdentical;
+using scv::sdp::testgen::onlineProblem;
 
 namespace {
-
-void expectIdenticalMatrices(const std::vector<Eigen::MatrixXd>& a, const std::vector<Eigen::MatrixXd>& b,
-                             const std::string& what) {
-  ASSERT_EQ(a.size(), b.size()) << what;
-  for (size_t k = 0; k < a.size(); ++k) {
-    ASSERT_EQ(a[k].rows(), b[k].rows()) << what << " block " << k;
-    EXPECT_TRUE(a[k] == b[k]) << what << " block " << k << " differs by " << (a[k] - b[k]).cwiseAbs().maxCoeff();
-  }
-}
-
-void expectIdentical(const SolverResult& a, const SolverResult& b, const std::string& what) {
-  EXPECT_EQ(a.status, b.status) << what;
-  EXPECT_EQ(a.iterations, b.iterations) << what;
-  EXPECT_EQ(a.primal_objective, b.primal_objective) << what;
-  EXPECT_EQ(a.dual_objective, b.dual_objective) << what;
-  EXPECT_EQ(a.primal_infeasibility, b.primal_infeasibility) << what;
-  EXPECT_EQ(a.dual_infeasibility, b.dual_infeasibility) << what;
-  ASSERT_EQ(a.x.size(), b.x.size()) << what;
-  EXPECT_TRUE(a.x == b.x) << what << " x differs by " << (a.x - b.x).cwiseAbs().maxCoeff();
-  expectIdenticalMatrices(a.Z, b.Z, what + " Z");
-  expectIdenticalMatrices(a.Y, b.Y, what + " Y");
-  ASSERT_EQ(a.checkpoint.x.size(), b.checkpoint.x.size()) << what;
-  EXPECT_TRUE(a.checkpoint.x == b.checkpoint.x) << what;
-  expectIdenticalMatrices(a.checkpoint.Z, b.checkpoint.Z, what + " checkpoint Z");
-  expectIdenticalMatrices(a.checkpoint.Y, b.checkpoint.Y, what + " checkpoint Y");
-}
 
 SolverOptions controllerLikeOptions(SolverOptions::Lanes lanes) {
   SolverOptions o;
@@ -132,14 +109,6 @@ SdpProblem vertexLikeSdp(unsigned seed, int m, int n, int copies, const std::vec
   return p;
 }
 
-// The normalised online problem at error e0 with a constant history (what the controller solves).
-SdpProblem onlineProblem(const scv::control::LmiOnlineProblem& prob, const Eigen::Vector4d& e0) {
-  const std::vector<Eigen::Vector4d> past(prob.delay(), e0);
-  const double sigma = prob.normalization(e0, past);
-  std::vector<Eigen::Vector4d> past_n = past;
-  for (auto& q : past_n) q /= sigma;
-  return prob.build(e0 / sigma, past_n);
-}
 
 }  // namespace
 
@@ -195,11 +164,11 @@ TEST(IpmLanes, ControllerLoopDoesNotDependOnTheLanes) {
   using namespace scv::control;
   const char* modes[] = {"off", "portable", "auto"};
   std::vector<std::unique_ptr<LmiController>> ctl;
-  std::vector<testgen::StepLoop> loop(3);
+  std::vector<scv::control::testgen::StepLoop> loop(3);
   for (const char* mode : modes) {
-    LmiControllerConfig cfg = testgen::unbudgetedConfig();
+    LmiControllerConfig cfg = scv::control::testgen::unbudgetedConfig();
     cfg.lanes = mode;
-    ctl.push_back(std::make_unique<LmiController>(LmiController::Kind::kFcv, testgen::designContext(), cfg));
+    ctl.push_back(std::make_unique<LmiController>(LmiController::Kind::kFcv, scv::control::testgen::designContext(), cfg));
   }
   int iterations = 0;
   for (int k = 0; k < 30; ++k) {

@@ -2,7 +2,7 @@
 // ipm_lanes_portable.cpp (baseline instruction set) and ipm_lanes_avx.cpp (-mavx): internal linkage,
 // so the two builds never share a symbol (an inline function of one build chosen by the linker for
 // the other would run AVX code on a CPU without it). Only compiler builtins and intrinsics here, no
-// library headers, for the same reason.
+// library headers, for the same reason (std::integer_sequence below is used only at compile time).
 //
 // Every function is the one-block kernel of small_dense.cpp (or schurBlock of ipm_solver.cpp) with
 // `double` replaced by V, a vector of kLanes doubles: the same operations in the same order per lane
@@ -198,3 +198,15 @@ static_assert(sizeof(kLaneTable) / sizeof(kLaneTable[0]) == dense::kMaxFixed);
 inline const LaneKernels* laneKernelsFor(int n) {
   return n >= 1 && n <= dense::kMaxFixed ? &kLaneTable[n - 1] : nullptr;
 }
+
+// The one-block Schur contribution for each compile-time size (index 0: runtime size). A plain
+// array, not std::array: its operator[] would be an inline function shared with the other build.
+struct ScalarSchurTable {
+  SchurFn fn[dense::kMaxFixed + 1];
+};
+template <int... I>
+constexpr ScalarSchurTable scalarSchurTable(std::integer_sequence<int, I...>) {
+  return ScalarSchurTable{{&schur<0, double>, &schur<I + 1, double>...}};
+}
+constexpr ScalarSchurTable kScalarSchur = scalarSchurTable(std::make_integer_sequence<int, dense::kMaxFixed>{});
+inline SchurFn scalarSchurFor(int n) { return n >= 1 && n <= dense::kMaxFixed ? kScalarSchur.fn[n] : kScalarSchur.fn[0]; }

@@ -3,7 +3,6 @@
 // use anything with external or inline linkage from a header (see ipm_lanes.inc).
 #include <immintrin.h>
 
-#include <array>
 #include <utility>
 
 #include "ipm_lanes.hpp"
@@ -16,17 +15,11 @@
 namespace scv::sdp::lanes {
 namespace {
 #include "ipm_lanes.inc"
-
-template <int... I>
-constexpr auto scalarSchurTable(std::integer_sequence<int, I...>) {
-  return std::array<SchurFn, sizeof...(I) + 1>{&schur<0, double>, &schur<I + 1, double>...};
-}
-constexpr auto kScalarSchur = scalarSchurTable(std::make_integer_sequence<int, dense::kMaxFixed>{});
 }  // namespace
 
 // Only called once the CPU is known to have AVX (avxKernels, in the portable build: this file's
 // code may use AVX instructions anywhere).
 const LaneKernels* avxKernelTable(int n) { return laneKernelsFor(n); }
-SchurFn avxScalarSchur(int n) { return n >= 1 && n <= dense::kMaxFixed ? kScalarSchur[n] : kScalarSchur[0]; }
+SchurFn avxScalarSchur(int n) { return scalarSchurFor(n); }
 
 }  // namespace scv::sdp::lanes

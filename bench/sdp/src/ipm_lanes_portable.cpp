@@ -4,7 +4,6 @@
 #include <emmintrin.h>
 #endif
 
-#include <array>
 #include <utility>
 
 #include "ipm_lanes.hpp"
@@ -16,12 +15,6 @@
 namespace scv::sdp::lanes {
 namespace {
 #include "ipm_lanes.inc"
-
-template <int... I>
-constexpr auto scalarSchurTable(std::integer_sequence<int, I...>) {
-  return std::array<SchurFn, sizeof...(I) + 1>{&schur<0, double>, &schur<I + 1, double>...};
-}
-constexpr auto kScalarSchur = scalarSchurTable(std::make_integer_sequence<int, dense::kMaxFixed>{});
 }  // namespace
 
 #if defined(SCV_SDP_AVX_LANES)
@@ -43,7 +36,7 @@ SchurFn scalarSchur(int n) {
 #if defined(SCV_SDP_AVX_LANES)
   if (cpuHasAvx()) return avxScalarSchur(n);  // the same operations, 4-wide (bitwise the same sums)
 #endif
-  return n >= 1 && n <= dense::kMaxFixed ? kScalarSchur[n] : kScalarSchur[0];
+  return scalarSchurFor(n);
 }
 
 }  // namespace scv::sdp::lanes

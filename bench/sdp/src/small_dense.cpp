@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <utility>
 
 namespace scv::sdp::dense {
 namespace {
@@ -89,17 +90,13 @@ double stepToBoundary(const double* L, const double* U, const double* X, const d
   return stepFromOutside<NC>(L, U, dX, limit, n);
 }
 
-template <int NC>
-constexpr Kernels make() {
-  return Kernels{&cholesky<NC>, &positiveDefinite<NC>, &rightSolveLt<NC>, &rightSolve<NC>,
-                 &multiply<NC, false>, &multiply<NC, true>, &stepToBoundary<NC>, &stepFromOutside<NC>};
+template <int NC, bool kWithSteps>
+constexpr Kernels makeKernels() {
+  static_assert(kWithSteps);
+  return Kernels{&cholesky<NC>,        &positiveDefinite<NC>, &rightSolveLt<NC>,   &rightSolve<NC>,
+                 &multiply<NC, false>, &multiply<NC, true>,   &stepToBoundary<NC>, &stepFromOutside<NC>};
 }
-
-constexpr Kernels kTable[] = {make<0>(),  make<1>(),  make<2>(),  make<3>(),  make<4>(),  make<5>(),
-                              make<6>(),  make<7>(),  make<8>(),  make<9>(),  make<10>(), make<11>(),
-                              make<12>(), make<13>(), make<14>(), make<15>(), make<16>(), make<17>(),
-                              make<18>(), make<19>(), make<20>()};
-static_assert(sizeof(kTable) / sizeof(kTable[0]) == kMaxFixed + 1);
+constexpr KernelTable kTable = kernelTable<true>(std::make_integer_sequence<int, kMaxFixed + 1>{});
 
 }  // namespace
 
@@ -118,11 +115,11 @@ struct Dispatch {
   Kernels k[kMaxFixed + 1];
   avx::SolveVectorFn solve_vector = &solveVectorImpl;
   Dispatch() {
-    for (int n = 0; n <= kMaxFixed; ++n) k[n] = kTable[n];
+    for (int n = 0; n <= kMaxFixed; ++n) k[n] = kTable.k[n];
 #if defined(SCV_SDP_AVX_LANES)
     if (!cpuHasAvx()) return;
     for (int n = 0; n <= kMaxFixed; ++n) {
-      const avx::Fns& f = avx::tableUnchecked(n);
+      const Kernels& f = avx::tableUnchecked(n);
       k[n].cholesky = f.cholesky;
       k[n].positiveDefinite = f.positiveDefinite;
       k[n].rightSolveLt = f.rightSolveLt;
@@ -141,7 +138,7 @@ const Dispatch& dispatch() {
 }  // namespace
 
 const Kernels& kernelsFor(int n) { return n >= 1 && n <= kMaxFixed ? dispatch().k[n] : dispatch().k[0]; }
-const Kernels& baselineKernelsFor(int n) { return n >= 1 && n <= kMaxFixed ? kTable[n] : kTable[0]; }
+const Kernels& baselineKernelsFor(int n) { return n >= 1 && n <= kMaxFixed ? kTable.k[n] : kTable.k[0]; }
 
 // Forward with L's columns, backward with U's (both contiguous axpys); the AVX build where the CPU has it.
 void choleskySolveVector(const double* __restrict L, const double* __restrict U, double* __restrict x, int n) {

@@ -245,3 +245,14 @@ inline void solveVectorImpl(const double* __restrict L, const double* __restrict
   }
 }
 
+// The table of kernels for sizes 0 (runtime) .. kMaxFixed. kWithSteps: the step-length kernels
+// (stepToBoundary, stepFromOutside: small_dense.cpp, Eigen) are filled in; otherwise they are null.
+struct KernelTable {
+  Kernels k[kMaxFixed + 1];
+};
+template <int NC, bool kWithSteps>
+constexpr Kernels makeKernels();
+template <bool kWithSteps, int... I>
+constexpr KernelTable kernelTable(std::integer_sequence<int, I...>) {
+  return KernelTable{{makeKernels<I, kWithSteps>()...}};
+}

@@ -3,6 +3,7 @@
 #include "small_dense_avx.hpp"
 
 #include <cstddef>
+#include <utility>
 
 #if !defined(__AVX__) || defined(__FMA__)
 #error "small_dense_avx.cpp must be compiled with -mavx and without FMA (bench/sdp/CMakeLists.txt)"
@@ -12,20 +13,17 @@ namespace scv::sdp::dense {
 namespace {
 #include "small_dense.inc"
 
-template <int NC>
-constexpr avx::Fns make() {
-  return avx::Fns{&cholesky<NC>, &positiveDefinite<NC>, &rightSolveLt<NC>,
-                  &rightSolve<NC>, &multiply<NC, false>, &multiply<NC, true>};
+template <int NC, bool kWithSteps>
+constexpr Kernels makeKernels() {
+  static_assert(!kWithSteps);  // stepToBoundary uses Eigen: only the baseline build has it
+  return Kernels{&cholesky<NC>,        &positiveDefinite<NC>, &rightSolveLt<NC>, &rightSolve<NC>,
+                 &multiply<NC, false>, &multiply<NC, true>,   nullptr,           nullptr};
 }
-constexpr avx::Fns kTable[] = {make<0>(),  make<1>(),  make<2>(),  make<3>(),  make<4>(),  make<5>(),
-                               make<6>(),  make<7>(),  make<8>(),  make<9>(),  make<10>(), make<11>(),
-                               make<12>(), make<13>(), make<14>(), make<15>(), make<16>(), make<17>(),
-                               make<18>(), make<19>(), make<20>()};
-static_assert(sizeof(kTable) / sizeof(kTable[0]) == kMaxFixed + 1);
+constexpr KernelTable kTable = kernelTable<false>(std::make_integer_sequence<int, kMaxFixed + 1>{});
 }  // namespace
 
 namespace avx {
-const Fns& tableUnchecked(int n) { return n >= 1 && n <= kMaxFixed ? kTable[n] : kTable[0]; }
+const Kernels& tableUnchecked(int n) { return n >= 1 && n <= kMaxFixed ? kTable.k[n] : kTable.k[0]; }
 SolveVectorFn solveVectorUnchecked() { return &solveVectorImpl; }
 }  // namespace avx
 

@@ -7,19 +7,12 @@
 
 namespace scv::sdp::dense::avx {
 
-struct Fns {
-  bool (*cholesky)(const double* A, double* L, double* U, int n);
-  bool (*positiveDefinite)(const double* A, const double* B, double t, double* work, int n);
-  void (*rightSolveLt)(const double* L, const double* U, double* T, int n);
-  void (*rightSolve)(const double* L, const double* U, double* T, int n);
-  void (*multiply)(const double* A, const double* B, double* C, int n);
-  void (*multiplyAdd)(const double* A, const double* B, double* C, int n);
-};
 using SolveVectorFn = void (*)(const double* L, const double* U, double* x, int n);
 
 // Only to be called once the CPU is known to have AVX (small_dense.cpp checks): index 0 is the
-// runtime-size version, 1 .. kMaxFixed the compile-time sizes.
-const Fns& tableUnchecked(int n);
+// runtime-size version, 1 .. kMaxFixed the compile-time sizes. stepToBoundary and stepFromOutside
+// are null (the baseline build's are used).
+const Kernels& tableUnchecked(int n);
 SolveVectorFn solveVectorUnchecked();
 
 }  // namespace scv::sdp::dense::avx

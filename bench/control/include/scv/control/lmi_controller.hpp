@@ -58,8 +58,8 @@ struct LmiControllerConfig {
   // reformulation, docs/controller.md choice 18); lastSdp() and sdp export keep the paper's LMIs.
   // Ignored by lmi-ordinary, sfc and "vertex".
   bool eq30_split = true;
-  // The IPM's vertex lanes (scv::sdp::SolverOptions::lanes): "auto" (AVX where the CPU has it),
-  // "portable" (the baseline instruction set) or "off" (one block at a time). All three give
+  // The IPM's vertex lanes (scv::sdp::SolverOptions::lanes): "auto" (AVX lane kernels where the CPU has it),
+  // "portable" (their baseline build) or "off" (one block at a time). All three give
   // bitwise the same solves; only the speed differs (docs/controller.md, solver tolerances).
   std::string lanes = "auto";
 };
