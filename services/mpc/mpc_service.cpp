@@ -151,15 +151,18 @@ int MpcService::runRealtime() {
   if (!loop.waitStart()) return 0;
   const long steps = (ticks_ + decimation_ - 1) / decimation_;
   std::optional<SensorSample> last;
+  bool first = true;
   for (long j; loop.next(steps, j);) {
     crash_.atTick(j * decimation_);
     const double t = j * control_period_s_;
     // This tick's sensor sample is published at RealtimePhase::kSensor, one DDS hop before this
     // wake-up; on a loaded machine it can arrive after it, and computing on the previous tick's
     // sample adds a tick of loop delay that the paper's controllers (no actuator limits, gains of
-    // tens of rad per m) do not tolerate. So wait for it, up to kMpcSampleWait of the tick.
-    takeSamples(sensor_sub_->takeAllAwaiting(j * decimation_, loop.afterWake(j, RealtimePhase::kMpcSampleWait)),
-                j * decimation_, t);
+    // tens of rad per m) do not tolerate. So wait for it, up to kMpcSampleWait of the tick (the
+    // run's first sample longer: kMpcFirstSampleWait).
+    const double wait = first ? RealtimePhase::kMpcFirstSampleWait : RealtimePhase::kMpcSampleWait;
+    first = false;
+    takeSamples(sensor_sub_->takeAllAwaiting(j * decimation_, loop.afterWake(j, wait)), j * decimation_, t);
     std::optional<SensorSample> fresh = std::move(pending_sample_);
     pending_sample_.reset();
     if (fresh) last = fresh;

@@ -252,7 +252,9 @@ TEST(ProcessGroup, ReportsExitCodesAndSignals) {
   }
   ASSERT_EQ(ended.size(), 2u);
   for (const auto& e : ended) {
-    if (e.name == "ok") EXPECT_TRUE(e.ok());
+    if (e.name == "ok") {
+      EXPECT_TRUE(e.ok());
+    }
     if (e.name == "fails") {
       EXPECT_TRUE(e.exited);
       EXPECT_EQ(e.code, 3);

@@ -45,6 +45,14 @@ struct RealtimePhase {
   // the paper's controllers, whose moves are tens of rad (measured: performance.md "Bench (DDS)").
   // The actuator state then still reaches the plant before the next tick, 0.2 of a tick later.
   static constexpr double kGatewayCommandWait = 0.1;
+  // The run's first tick waits longer for its inputs: the first sample on each DDS path is slow
+  // (measured in real-time runs of the 1 m step: the plant's first truth publish took 0.2-0.6 ms
+  // against a few tens of us later on, and in 1 of 10 runs that truth had still not reached the
+  // sensor emulator 0.7 ms after the publish returned, so the run started a tick late). The
+  // sensor then publishes by 0.3 of the tick, and the mpc, which waits until 0.5, still has 0.2
+  // of the tick (1.6 ms) for its first solve (~0.9 ms at N = 3) before the gateway's phase.
+  static constexpr double kSensorFirstTruthWait = 0.2;
+  static constexpr double kMpcFirstSampleWait = 0.3;
 };
 inline int64_t phasedEpochNs(int64_t epoch_ns, double tick_period_s, double fraction) {
   return epoch_ns + static_cast<int64_t>(fraction * tick_period_s * 1e9 + 0.5);
