@@ -8,6 +8,7 @@
 
 #include "ipm_lanes.hpp"
 #include "scv/sdp/small_dense.hpp"
+#include "small_dense_avx.hpp"
 
 // V (4 doubles) in functions of a build without AVX: internal linkage, so the ABI note does not apply.
 #pragma GCC diagnostic ignored "-Wpsabi"
@@ -20,12 +21,7 @@ namespace {
 #if defined(SCV_SDP_AVX_LANES)
 const LaneKernels* avxKernelTable(int n);  // ipm_lanes_avx.cpp
 SchurFn avxScalarSchur(int n);
-namespace {
-bool cpuHasAvx() {
-  static const bool has_avx = (__builtin_cpu_init(), __builtin_cpu_supports("avx"));
-  return has_avx;
-}
-}  // namespace
+using dense::avx::cpuHasAvx;
 const LaneKernels* avxKernels(int n) { return cpuHasAvx() ? avxKernelTable(n) : nullptr; }
 #else
 const LaneKernels* avxKernels(int) { return nullptr; }

@@ -6,7 +6,6 @@
 #include "ipm_lanes.hpp"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -91,12 +90,6 @@ struct Block {
   const dense::Kernels* k = nullptr;  // the dense kernels for size n
   MatrixXd F0;
   std::vector<VarBlock> vars;
-  // The entries of all vars (in vars' order) flattened for the Schur complement's dot products
-  // F_c . G: offsets of (r, c) and (c, r) in an n x n column-major array, and the
-  // value (halved on the diagonal, where both offsets coincide: exact). var_start[a] = first
-  // entry of vars[a].
-  std::vector<int> ent_off1, ent_off2, var_start, var_index;  // var_index[a] = vars[a].var
-  std::vector<double> ent_val;
 };
 // Storage of the iteration's matrices: 64-byte aligned (the lane kernels load 32-byte vectors).
 template <class T>
@@ -292,8 +285,10 @@ void formGroups(Prepared& P, SolverOptions::Lanes mode) {
       P.block_lane[members[l]] = static_cast<int>(l);
     }
     P.groups.push_back(makeGroup(P, members));
-    if (members.size() > 1) P.groups.back().lk = kernels(n);
-    if (members.size() > 1) P.groups.back().schur = P.groups.back().lk->schur;
+    if (members.size() > 1) {
+      P.groups.back().lk = kernels(n);
+      P.groups.back().schur = P.groups.back().lk->schur;
+    }
   }
 }
 
@@ -329,18 +324,6 @@ Prepared preparePattern(const SdpProblem& p, SolverOptions::Lanes lanes_mode) {
       P.blocks[b].vars.push_back(std::move(vb));
     }
   }
-  for (Block& B : P.blocks) {
-    for (const VarBlock& vb : B.vars) {
-      B.var_index.push_back(vb.var);
-      B.var_start.push_back(static_cast<int>(B.ent_val.size()));
-      for (const Ent& e : vb.ents) {
-        B.ent_off1.push_back(e.r + e.c * B.n);
-        B.ent_off2.push_back(e.c + e.r * B.n);
-        B.ent_val.push_back(e.r == e.c ? 0.5 * e.v : e.v);
-      }
-    }
-    B.var_start.push_back(static_cast<int>(B.ent_val.size()));
-  }
   P.normFi.assign(P.m, 0.0);
   for (const Block& B : P.blocks)
     for (const VarBlock& vb : B.vars)
@@ -371,45 +354,15 @@ void setConstant(Prepared& P, const SdpProblem& p) {
   P.normC = P.c.norm();
 }
 
-// out_b = sum_i F_ib x_i. Branch-free on the flat entries: each adds val x_i at (r, c) and at
-// (c, r), which on the diagonal (val halved) adds v x_i exactly.
-void applyOperator(const Prepared& P, const VectorXd& x, std::vector<MatrixXd>& out) {
-  for (size_t b = 0; b < P.blocks.size(); ++b) {
-    const Block& B = P.blocks[b];
-    out[b].setZero(B.n, B.n);
-    double* __restrict o = out[b].data();
-    const int* __restrict start = B.var_start.data();
-    const int* __restrict off1 = B.ent_off1.data();
-    const int* __restrict off2 = B.ent_off2.data();
-    const double* __restrict val = B.ent_val.data();
-    const int nv = static_cast<int>(B.vars.size());
-    for (int a = 0; a < nv; ++a) {
-      const double xi = x[B.var_index[a]];
-      if (xi == 0.0) continue;
-      for (int e = start[a]; e < start[a + 1]; ++e) {
-        const double h = val[e] * xi;
-        o[off1[e]] += h;
-        o[off2[e]] += h;
-      }
-    }
-  }
-}
-
-
-
-// Per-block workspaces of the iteration, sized once per prepared pattern (Workspace::resize):
-// the loop allocates nothing.
 // One group's matrices in the iteration (n x n x L each, interleaved as Group::F0).
 struct GroupWork {
   Buf Z, Y, AX, Rp, AdX, dZ, dY, S, Zinv, dZa, dYa, P1, LZ, UZ, LY, UY, probe, best_Z, best_Y, Tt, G;
   Buf stage, adj;  // Schur pair sums and adjoint sums, L per pair / variable
 };
 
-// Per-block workspaces of the iteration, sized once per prepared pattern (Workspace::resize):
-// the loop allocates nothing. The iterate lives in the groups (GroupWork); the per-block matrices
-// serve the warm start's restoration before the loop.
+// The workspaces of the iteration, sized once per prepared pattern (Workspace::resize): the loop
+// allocates nothing. The iterate lives in the groups (GroupWork).
 struct Workspace {
-  std::vector<MatrixXd> AX, AdX, S, probe;
   std::vector<GroupWork> g;
   // a binding lane's matrices copied out for the one-block step length (L, U, X, dX, scratch)
   std::vector<double> lane_L, lane_U, lane_X, lane_dX, lane_work;
@@ -423,10 +376,6 @@ struct Workspace {
 
   void resize(const Prepared& P) {
     const size_t nb = P.blocks.size();
-    for (auto* v : {&AX, &AdX, &S, &probe}) {
-      v->resize(nb);
-      for (size_t b = 0; b < nb; ++b) (*v)[b].setZero(P.blocks[b].n, P.blocks[b].n);
-    }
     g.resize(P.groups.size());
     size_t nmax = 1;
     for (size_t q = 0; q < P.groups.size(); ++q) {
@@ -458,37 +407,9 @@ struct Workspace {
 // 2-double packets (SSE2: the baseline build's `M.squaredNorm()`, `A.cwiseProduct(B).sum()`):
 // two packet accumulators over groups of four, combined, then the odd tail. Written out so that the
 // lanes reproduce the one-block code's sums exactly (and independently of Eigen's build flags).
-template <class F>
-inline double eigenOrderSum(int s, F elem) {
-  if (s < 2) return s == 1 ? elem(0) : 0.0;
-  const int end2 = (s / 4) * 4, end = (s / 2) * 2;
-  double p0 = elem(0), p1 = elem(1);
-  if (end > 2) {
-    double q0 = elem(2), q1 = elem(3);
-    for (int i = 4; i < end2; i += 4) {
-      p0 += elem(i);
-      p1 += elem(i + 1);
-      q0 += elem(i + 2);
-      q1 += elem(i + 3);
-    }
-    p0 += q0;
-    p1 += q1;
-    if (end > end2) {
-      p0 += elem(end2);
-      p1 += elem(end2 + 1);
-    }
-  }
-  double res = p0 + p1;
-  for (int i = end; i < s; ++i) res += elem(i);
-  return res;
-}
-
-// Per block of group g: W.block_val[block] = eigenOrderSum over the block's n^2 elements of f(q),
-// q the element's index in the interleaved arrays.
-// eigenOrderSum of four interleaved sequences at once (lane l: elem(4 k + l)), the same order per lane.
-template <class F>
-inline void eigenOrderSum4(int s, F elem, double* out) {
-  constexpr int L = lanes::kLanes;
+// L interleaved sequences at once (lane l: elem(L k + l)) into out[0 .. L), the same order per lane.
+template <int L, class F>
+inline void eigenOrderSum(int s, F elem, double* out) {
   double p0[L], p1[L], q0[L], q1[L];
   if (s < 2) {
     for (int l = 0; l < L; ++l) out[l] = s == 1 ? elem(l) : 0.0;
@@ -527,16 +448,14 @@ inline void eigenOrderSum4(int s, F elem, double* out) {
   }
 }
 
+// Per block of group g: W.block_val[block] = eigenOrderSum over the block's n^2 elements of f(q),
+// q the element's index in the interleaved arrays.
 template <class F>
 inline void blockSums(const Group& g, Workspace& W, F f) {
-  const int nn = g.n * g.n;
-  if (g.L == 1) {
-    W.block_val[g.blocks[0]] = eigenOrderSum(nn, f);
-    return;
-  }
   double v[lanes::kLanes];
-  eigenOrderSum4(nn, f, v);
-  for (int l = 0; l < lanes::kLanes; ++l) W.block_val[g.blocks[l]] = v[l];
+  if (g.L == 1) eigenOrderSum<1>(g.n * g.n, f, v);
+  else eigenOrderSum<lanes::kLanes>(g.n * g.n, f, v);
+  for (int l = 0; l < g.L; ++l) W.block_val[g.blocks[l]] = v[l];
 }
 
 // The sum of W.block_val in block order (the one-block loop's accumulation order).
@@ -559,6 +478,25 @@ inline void symmetrizeLanes(int n, double* __restrict M) {
 inline void symmetrizeGroup(const Group& g, double* M) {
   if (g.L == 1) symmetrizeLanes<1>(g.n, M);
   else symmetrizeLanes<lanes::kLanes>(g.n, M);
+}
+
+// The dense kernels on a group's storage: the one-block kernels (L = 1) or the lane kernels.
+inline bool groupCholesky(const Group& g, const double* A, double* Lf, double* U) {
+  return g.L == 1 ? g.k->cholesky(A, Lf, U, g.n) : g.lk->cholesky(A, Lf, U);
+}
+// Bit l set iff lane l of A + t B is positive definite (allLanes(g): all of them).
+inline unsigned groupPositiveDefinite(const Group& g, const double* A, const double* B, double t, double* work) {
+  return g.L == 1 ? (g.k->positiveDefinite(A, B, t, work, g.n) ? 1u : 0u) : g.lk->positiveDefinite(A, B, t, work);
+}
+inline unsigned allLanes(const Group& g) { return (1u << g.L) - 1; }
+inline void groupRightSolve(const Group& g, const double* Lf, const double* U, double* T) {
+  if (g.L == 1) g.k->rightSolve(Lf, U, T, g.n);
+  else g.lk->rightSolve(Lf, U, T);
+}
+// C = A B, or C += A B with add
+inline void groupMultiply(const Group& g, const double* A, const double* B, double* C, bool add) {
+  if (g.L == 1) (add ? g.k->multiplyAdd : g.k->multiply)(A, B, C, g.n);
+  else (add ? g.lk->multiplyAdd : g.lk->multiply)(A, B, C);
 }
 
 inline void setIdentityGroup(const Group& g, double* M) {
@@ -598,21 +536,21 @@ void storeGroups(const Prepared& P, const Workspace& W, Buf GroupWork::*src, std
 // (variables ascending, entries in order; a lane's missing entries add exact zeros).
 template <int L>
 void applyOperatorGroup(const Group& g, const VectorXd& x, double* __restrict o) {
-  {
-    std::fill(o, o + static_cast<size_t>(g.n) * g.n * L, 0.0);
-    const int nv = static_cast<int>(g.var_index.size());
-    for (int a = 0; a < nv; ++a) {
-      const double xi = x[g.var_index[a]];
-      if (xi == 0.0) continue;
-      for (int e = g.ent_start[a]; e < g.ent_start[a + 1]; ++e) {
-        double* o1 = o + static_cast<size_t>(g.off1[e]) * L;
-        double* o2 = o + static_cast<size_t>(g.off2[e]) * L;
-        const double* v = g.half_v.data() + static_cast<size_t>(e) * L;
-        for (int l = 0; l < L; ++l) {
-          const double h = v[l] * xi;
-          o1[l] += h;
-          o2[l] += h;
-        }
+  std::fill(o, o + static_cast<size_t>(g.n) * g.n * L, 0.0);
+  const int nv = static_cast<int>(g.var_index.size());
+  for (int a = 0; a < nv; ++a) {
+    const double xi = x[g.var_index[a]];
+    if (xi == 0.0) continue;
+    // each entry adds val x_i at (r, c) and at (c, r), which on the diagonal (val halved) adds
+    // v x_i exactly
+    for (int e = g.ent_start[a]; e < g.ent_start[a + 1]; ++e) {
+      double* o1 = o + static_cast<size_t>(g.off1[e]) * L;
+      double* o2 = o + static_cast<size_t>(g.off2[e]) * L;
+      const double* v = g.half_v.data() + static_cast<size_t>(e) * L;
+      for (int l = 0; l < L; ++l) {
+        const double h = v[l] * xi;
+        o1[l] += h;
+        o2[l] += h;
       }
     }
   }
@@ -669,26 +607,27 @@ inline void symmetrize(MatrixXd& M) {
 
 // WarmStart::ray: x <- x + a d with the smallest a >= 0 (to 5 %) at which Z(x + a d) - margin Z is
 // positive definite on every block, and Z <- Z(x + a d). Every probe is one Cholesky per block
-// (Kernels::positiveDefinite of S + a D, S = Z(x) - margin Z, D = F(d)); a feasible a is only
-// ever narrowed from above, so the a used has passed its probe. False (x, Z untouched) if no
-// a <= 1e6 passes. Uses AX, AdX, S and probe of the workspace (the iteration recomputes them).
-bool restoreFeasibility(const Prepared& P, Workspace& W, const VectorXd& d, double margin, VectorXd& x,
+// (positiveDefinite of S + a D, S = Z(x) - margin Z, D = F(d); a lane group's four blocks in one
+// lane probe, the same outcome); a feasible a is only ever narrowed from above, so the a used has
+// passed its probe. If no a <= 1e6 passes, x and Z are left as they are. Works in the groups' AX,
+// AdX, S, Z and probe (the iteration recomputes them).
+void restoreFeasibility(const Prepared& P, Workspace& W, const VectorXd& d, double margin, VectorXd& x,
                         std::vector<MatrixXd>& Z) {
-  const int nb = static_cast<int>(P.blocks.size());
-  std::vector<MatrixXd>&AX = W.AX, &D = W.AdX, &S = W.S;
-  applyOperator(P, x, AX);
-  applyOperator(P, d, D);
-  for (int b = 0; b < nb; ++b) S[b] = AX[b] - P.blocks[b].F0 - margin * Z[b];
-  // the probes run on the groups (a lane group's four blocks in one lane probe: the same outcome)
-  loadGroups(P, S, &GroupWork::S, W);
-  loadGroups(P, D, &GroupWork::AdX, W);
+  const int ng = static_cast<int>(P.groups.size());
+  auto flat = [&](int q) { return static_cast<size_t>(P.groups[q].n) * P.groups[q].n * P.groups[q].L; };
+  applyOperatorGroups(P, x, W, &GroupWork::AX);
+  applyOperatorGroups(P, d, W, &GroupWork::AdX);
+  loadGroups(P, Z, &GroupWork::Z, W);
+  for (int q = 0; q < ng; ++q) {
+    GroupWork& w = W.g[q];
+    const double *ax = w.AX.data(), *f0 = P.groups[q].F0.data(), *z = w.Z.data();
+    for (size_t i = 0, e = flat(q); i < e; ++i) w.S[i] = ax[i] - f0[i] - margin * z[i];
+  }
   auto inside = [&](double a) {
-    for (size_t q = 0; q < P.groups.size(); ++q) {
+    for (int q = 0; q < ng; ++q) {
       const Group& g = P.groups[q];
       GroupWork& w = W.g[q];
-      const bool pd = g.L == 1 ? g.k->positiveDefinite(w.S.data(), w.AdX.data(), a, w.probe.data(), g.n)
-                               : g.lk->positiveDefinite(w.S.data(), w.AdX.data(), a, w.probe.data()) == lanes::kAllLanes;
-      if (!pd) return false;
+      if (groupPositiveDefinite(g, w.S.data(), w.AdX.data(), a, w.probe.data()) != allLanes(g)) return false;
     }
     return true;
   };
@@ -700,7 +639,7 @@ bool restoreFeasibility(const Prepared& P, Workspace& W, const VectorXd& d, doub
     while (!inside(a)) {
       lo = a;
       a *= 4.0;
-      if (a > 1e6) return false;
+      if (a > 1e6) return;
     }
     while (a - lo > 0.05 * a) {
       const double mid = 0.5 * (lo + a);
@@ -708,9 +647,13 @@ bool restoreFeasibility(const Prepared& P, Workspace& W, const VectorXd& d, doub
     }
   }
   x += a * d;
-  applyOperator(P, x, AX);
-  for (int b = 0; b < nb; ++b) Z[b] = AX[b] - P.blocks[b].F0;
-  return true;
+  applyOperatorGroups(P, x, W, &GroupWork::AX);
+  for (int q = 0; q < ng; ++q) {
+    GroupWork& w = W.g[q];
+    const double *ax = w.AX.data(), *f0 = P.groups[q].F0.data();
+    for (size_t i = 0, e = flat(q); i < e; ++i) w.Z[i] = ax[i] - f0[i];
+  }
+  storeGroups(P, W, &GroupWork::Z, Z);
 }
 
 SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm, const SolverOptions& o,
@@ -738,11 +681,10 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     Y[b] = 10.0 * alpha * MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n);
     Z[b] = 10.0 * beta * MatrixXd::Identity(P.blocks[b].n, P.blocks[b].n);
   }
-  std::vector<MatrixXd>& AX = W.AX;
   if (warm && warm->x.size() == m && warm->x.allFinite()) {
     x = warm->x;
     const bool have_zy = static_cast<int>(warm->Z.size()) == nb && static_cast<int>(warm->Y.size()) == nb;
-    applyOperator(P, x, AX);
+    std::vector<MatrixXd> AX;  // F(x), per block, computed for the first block that needs its slack
     for (int b = 0; b < nb; ++b) {
       const int n = P.blocks[b].n;
       if (have_zy && warm->Z[b].rows() == n && warm->Y[b].rows() == n) {
@@ -751,6 +693,10 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
         Y[b] = warm->Y[b] + warm->recentre * yc * MatrixXd::Identity(n, n);
       } else {
         // Z from the slack of x, shifted so that its smallest eigenvalue is at least beta.
+        if (AX.empty()) {
+          applyOperatorGroups(P, x, W, &GroupWork::AX);
+          storeGroups(P, W, &GroupWork::AX, AX);
+        }
         MatrixXd sl = AX[b] - P.blocks[b].F0;
         const double lmin = Eigen::SelfAdjointEigenSolver<MatrixXd>(sl, Eigen::EigenvaluesOnly).eigenvalues()(0);
         Z[b] = sl + std::max(0.0, beta - lmin) * MatrixXd::Identity(n, n);
@@ -787,20 +733,10 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     for (int q = 0; q < ng && ok; ++q) {
       const Group& g = P.groups[q];
       GroupWork& w = W.g[q];
-      const int n = g.n;
-      if (g.L == 1) {
-        ok = g.k->cholesky(w.Z.data(), w.LZ.data(), w.UZ.data(), n) &&
-             g.k->cholesky(w.Y.data(), w.LY.data(), w.UY.data(), n);
-        if (ok) {
-          setIdentityGroup(g, w.Zinv.data());
-          g.k->rightSolve(w.LZ.data(), w.UZ.data(), w.Zinv.data(), n);
-        }
-      } else {
-        ok = g.lk->cholesky(w.Z.data(), w.LZ.data(), w.UZ.data()) && g.lk->cholesky(w.Y.data(), w.LY.data(), w.UY.data());
-        if (ok) {
-          setIdentityGroup(g, w.Zinv.data());
-          g.lk->rightSolve(w.LZ.data(), w.UZ.data(), w.Zinv.data());
-        }
+      ok = groupCholesky(g, w.Z.data(), w.LZ.data(), w.UZ.data()) && groupCholesky(g, w.Y.data(), w.LY.data(), w.UY.data());
+      if (ok) {
+        setIdentityGroup(g, w.Zinv.data());
+        groupRightSolve(g, w.LZ.data(), w.UZ.data(), w.Zinv.data());
       }
     }
     if (!ok) {
@@ -952,17 +888,12 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
     }
 
     // P1 = (Z^-1 M Y)' = (Y M) Z^-1 (M, Y, Z symmetric): right solves (small_dense.hpp); the
-    // results are symmetrised, so the transpose does not matter. kAdd: P1 += Y M first-added to P1.
+    // results are symmetrised, so the transpose does not matter. add: Y M is added to P1.
     auto yTimesSolve = [&](int q, const Buf& M, bool add) {
       const Group& g = P.groups[q];
       GroupWork& w = W.g[q];
-      if (g.L == 1) {
-        (add ? g.k->multiplyAdd : g.k->multiply)(w.Y.data(), M.data(), w.P1.data(), g.n);
-        g.k->rightSolve(w.LZ.data(), w.UZ.data(), w.P1.data(), g.n);
-      } else {
-        (add ? g.lk->multiplyAdd : g.lk->multiply)(w.Y.data(), M.data(), w.P1.data());
-        g.lk->rightSolve(w.LZ.data(), w.UZ.data(), w.P1.data());
-      }
+      groupMultiply(g, w.Y.data(), M.data(), w.P1.data(), add);
+      groupRightSolve(g, w.LZ.data(), w.UZ.data(), w.P1.data());
     };
     auto solveDirection = [&](Buf GroupWork::*Sm) {
       applyAdjointGroups(P, W, Sm, rhs);
@@ -1084,8 +1015,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       // in exact arithmetic, but the rounding differs and lmi-ordinary's tie-broken law at the
       // 1e-7 stop moved by 2.5e-3 relative with it (LmiTieBreak.LawIsIndependentOfTheSolverPath).
       const Group& g = P.groups[q];
-      if (g.L == 1) g.k->multiply(w.dYa.data(), w.dZa.data(), w.P1.data(), g.n);  // transposed, as above
-      else g.lk->multiply(w.dYa.data(), w.dZa.data(), w.P1.data());
+      groupMultiply(g, w.dYa.data(), w.dZa.data(), w.P1.data(), false);  // transposed, as above
       yTimesSolve(q, w.Rp, true);
       const double sm_mu = sigma * mu;
       const double *zi = w.Zinv.data(), *y = w.Y.data(), *p1 = w.P1.data();

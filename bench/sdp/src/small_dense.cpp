@@ -100,7 +100,7 @@ constexpr KernelTable kTable = kernelTable<true>(std::make_integer_sequence<int,
 
 }  // namespace
 
-namespace {
+namespace avx {
 bool cpuHasAvx() {
 #if defined(SCV_SDP_AVX_LANES)
   static const bool has = (__builtin_cpu_init(), __builtin_cpu_supports("avx"));
@@ -109,6 +109,9 @@ bool cpuHasAvx() {
   return false;
 #endif
 }
+}  // namespace avx
+
+namespace {
 
 // kTable with the Eigen-free kernels of the AVX build where the CPU has it (bitwise the same results).
 struct Dispatch {
@@ -117,7 +120,7 @@ struct Dispatch {
   Dispatch() {
     for (int n = 0; n <= kMaxFixed; ++n) k[n] = kTable.k[n];
 #if defined(SCV_SDP_AVX_LANES)
-    if (!cpuHasAvx()) return;
+    if (!avx::cpuHasAvx()) return;
     for (int n = 0; n <= kMaxFixed; ++n) {
       const Kernels& f = avx::tableUnchecked(n);
       k[n].cholesky = f.cholesky;

@@ -7,6 +7,9 @@
 
 namespace scv::sdp::dense::avx {
 
+// Whether this build has the AVX units and the CPU runs them (the one check for both: small_dense.cpp,
+// ipm_lanes_portable.cpp). Defined in the baseline build.
+bool cpuHasAvx();
 using SolveVectorFn = void (*)(const double* L, const double* U, double* x, int n);
 
 // Only to be called once the CPU is known to have AVX (small_dense.cpp checks): index 0 is the
