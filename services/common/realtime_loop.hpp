@@ -36,8 +36,12 @@ class RealtimeLoop {
     if (scv::dds::shutdownRequested() || node_.stopReceived()) return false;
     misses_before_ = timer_.deadlineMisses();
     k = static_cast<long>(timer_.waitNext());
+    ++served_;
     return k < periods;
   }
+  // The run's first period this service serves (its inputs' first samples are the slow ones:
+  // RealtimePhase::kSensorFirstTruthWait, kMpcFirstSampleWait).
+  bool first() const { return served_ == 1; }
 
   // The period's record (ServiceNode::logPeriod) with the timer's wake-up figures: missed when this
   // wake-up came after the end of the previous period.
@@ -68,6 +72,7 @@ class RealtimeLoop {
   double period_s_, tick_period_s_, phase_;
   scv::dds::PeriodicTimer timer_{1, 0};
   uint64_t misses_before_ = 0;
+  long served_ = 0;  // periods returned by next()
 };
 
 }  // namespace scv::services

@@ -151,7 +151,6 @@ int MpcService::runRealtime() {
   if (!loop.waitStart()) return 0;
   const long steps = (ticks_ + decimation_ - 1) / decimation_;
   std::optional<SensorSample> last;
-  bool first = true;
   for (long j; loop.next(steps, j);) {
     crash_.atTick(j * decimation_);
     const double t = j * control_period_s_;
@@ -160,8 +159,7 @@ int MpcService::runRealtime() {
     // sample adds a tick of loop delay that the paper's controllers (no actuator limits, gains of
     // tens of rad per m) do not tolerate. So wait for it, up to kMpcSampleWait of the tick (the
     // run's first sample longer: kMpcFirstSampleWait).
-    const double wait = first ? RealtimePhase::kMpcFirstSampleWait : RealtimePhase::kMpcSampleWait;
-    first = false;
+    const double wait = loop.first() ? RealtimePhase::kMpcFirstSampleWait : RealtimePhase::kMpcSampleWait;
     takeSamples(sensor_sub_->takeAllAwaiting(j * decimation_, loop.afterWake(j, wait)), j * decimation_, t);
     std::optional<SensorSample> fresh = std::move(pending_sample_);
     pending_sample_.reset();

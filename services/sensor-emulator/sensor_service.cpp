@@ -74,14 +74,12 @@ int SensorEmulatorService::runLockstep() {
 int SensorEmulatorService::runRealtime() {
   RealtimeLoop loop(node_, tick_period_s_, tick_period_s_, RealtimePhase::kSensor);
   if (!loop.waitStart()) return 0;
-  bool first = true;
   for (long k; loop.next(ticks_, k);) {
     loop.logWake(k);
     crash_.atTick(k);
     // this tick's truth, published at RealtimePhase::kPlant, may still be on its way (the run's
     // first one longer: kSensorFirstTruthWait)
-    const double wait = first ? RealtimePhase::kSensorFirstTruthWait : RealtimePhase::kSensorTruthWait;
-    first = false;
+    const double wait = loop.first() ? RealtimePhase::kSensorFirstTruthWait : RealtimePhase::kSensorTruthWait;
     onTick(k, tickTime(k, tick_period_s_), truth_sub_->takeAllAwaiting(k, loop.afterWake(k, wait)));
     node_.setProgress(samples_, loop.timer().deadlineMisses(), loop.lastIntervalS(), tickTime(k, tick_period_s_));
   }
