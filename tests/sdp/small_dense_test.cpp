@@ -177,7 +177,8 @@ TEST(SmallDense, SizesAboveTheFixedOnesUseTheRuntimeKernels) {
 }
 
 // kernelsFor() uses the AVX build of the Eigen-free kernels on CPUs with AVX (small_dense_avx.hpp):
-// the same source without FMA, so every result must be bitwise the baseline build's (on a CPU
+// the same source without FMA (and the step lengths' reductions written out in a fixed order), so
+// every result must be bitwise the baseline build's (on a CPU
 // without AVX both are the baseline build and this compares it with itself), at every compile-time
 // size and at runtime sizes, including a failing factorisation.
 TEST(SmallDense, AvxBuildIsBitwiseTheBaselineBuild) {
@@ -214,6 +215,15 @@ TEST(SmallDense, AvxBuildIsBitwiseTheBaselineBuild) {
     scv::sdp::dense::choleskySolveVector(L1.data(), U1.data(), x1.data(), n);
     scv::sdp::dense::baselineCholeskySolveVector(L2.data(), U2.data(), x2.data(), n);
     EXPECT_TRUE(x1 == x2) << "choleskySolveVector n = " << n;
+    // step lengths (the tridiagonalisation and the multisection), binding and not
+    for (double limit : {1e30, 0.5, 1e-6}) {
+      EXPECT_EQ(k.stepToBoundary(L1.data(), U1.data(), A.data(), D.data(), limit, w1.data(), n),
+                b.stepToBoundary(L2.data(), U2.data(), A.data(), D.data(), limit, w2.data(), n))
+          << "stepToBoundary n = " << n << " limit " << limit;
+      EXPECT_EQ(k.stepFromOutside(L1.data(), U1.data(), D.data(), limit, n),
+                b.stepFromOutside(L2.data(), U2.data(), D.data(), limit, n))
+          << "stepFromOutside n = " << n << " limit " << limit;
+    }
     const MatrixXd bad = A - 2.0 * A.norm() * MatrixXd::Identity(n, n);
     EXPECT_FALSE(k.cholesky(bad.data(), L1.data(), U1.data(), n)) << n;
   }

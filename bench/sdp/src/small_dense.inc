@@ -61,23 +61,60 @@ inline bool choleskyFixed(const double* __restrict A, double* __restrict L) {
 // well, the column accumulated in a stack buffer up to kMaxBuffered rows (measured at n = 54:
 // 13.7k cycles against Eigen's LLT 22k), right-looking in place beyond.
 constexpr int kMaxBuffered = 256;
+// Four columns at a time: each earlier column's entries are loaded once for the four (a column's
+// update from the earlier columns was load-bound). Per element the same operations in the same
+// order as one column at a time (k ascending, then the block's own earlier columns).
 inline bool choleskyLeftLooking(const double* __restrict A, double* __restrict L, int n) {
-  double acc[kMaxBuffered];
-  for (int j = 0; j < n; ++j) {
+  double acc[4][kMaxBuffered];
+  int j = 0;
+  for (; j + 4 <= n; j += 4) {
+    for (int c = 0; c < 4; ++c) {
+      const double* aj = A + static_cast<std::ptrdiff_t>(j + c) * n;
+      for (int r = j; r < n; ++r) acc[c][r] = aj[r];
+    }
+    for (int k = 0; k < j; ++k) {
+      const double* lk = L + static_cast<std::ptrdiff_t>(k) * n;
+      const double l0 = lk[j], l1 = lk[j + 1], l2 = lk[j + 2], l3 = lk[j + 3];
+      for (int r = j; r < n; ++r) {
+        const double x = lk[r];
+        acc[0][r] -= x * l0;
+        acc[1][r] -= x * l1;
+        acc[2][r] -= x * l2;
+        acc[3][r] -= x * l3;
+      }
+    }
+    for (int c = 0; c < 4; ++c) {
+      const int jc = j + c;
+      for (int k = j; k < jc; ++k) {  // the block's own earlier columns, already final in L
+        const double* lk = L + static_cast<std::ptrdiff_t>(k) * n;
+        const double l = lk[jc];
+        for (int r = jc; r < n; ++r) acc[c][r] -= lk[r] * l;
+      }
+      const double d = acc[c][jc];
+      if (!(d > 0.0)) return false;  // also NaN
+      const double s = __builtin_sqrt(d), inv = 1.0 / s;
+      double* lj = L + static_cast<std::ptrdiff_t>(jc) * n;
+      for (int r = 0; r < jc; ++r) lj[r] = 0.0;
+      lj[jc] = s;
+      for (int r = jc + 1; r < n; ++r) lj[r] = acc[c][r] * inv;
+    }
+  }
+  for (; j < n; ++j) {
+    double* a0 = acc[0];
     const double* aj = A + static_cast<std::ptrdiff_t>(j) * n;
-    for (int r = j; r < n; ++r) acc[r] = aj[r];
+    for (int r = j; r < n; ++r) a0[r] = aj[r];
     for (int k = 0; k < j; ++k) {
       const double* lk = L + static_cast<std::ptrdiff_t>(k) * n;
       const double l = lk[j];
-      for (int r = j; r < n; ++r) acc[r] -= lk[r] * l;
+      for (int r = j; r < n; ++r) a0[r] -= lk[r] * l;
     }
-    const double d = acc[j];
+    const double d = a0[j];
     if (!(d > 0.0)) return false;  // also NaN
     const double s = __builtin_sqrt(d), inv = 1.0 / s;
     double* lj = L + static_cast<std::ptrdiff_t>(j) * n;
     for (int r = 0; r < j; ++r) lj[r] = 0.0;
     lj[j] = s;
-    for (int r = j + 1; r < n; ++r) lj[r] = acc[r] * inv;
+    for (int r = j + 1; r < n; ++r) lj[r] = a0[r] * inv;
   }
   return true;
 }
@@ -245,8 +282,187 @@ inline void solveVectorImpl(const double* __restrict L, const double* __restrict
   }
 }
 
-// The table of kernels for sizes 0 (runtime) .. kMaxFixed. kWithSteps: the step-length kernels
-// (stepToBoundary, stepFromOutside: small_dense.cpp, Eigen) are filled in; otherwise they are null.
+// Smallest eigenvalue of the symmetric tridiagonal (a, b) as a lower bound (the step stays inside
+// the cone) to 1e-7 relative: the step is -1 / lambda_min, so the tolerance is relative to
+// lambda_min itself, not to the spectral radius (a block whose largest eigenvalue is 1e3 x
+// |lambda_min| would otherwise get a step short by up to 1 %, which undoes the 0.99 step
+// fraction). `floor` (< 0) if no eigenvalue is below it (all those give the same capped step).
+// Multisection on Sturm counts: each pass counts the eigenvalues below 8 points of the bracket at
+// once, as two vectors of 4 (independent recurrences: their division chains overlap, where
+// bisection waits for one chain per halving), narrowing the bracket 9 times per pass.
+typedef double SdV4 __attribute__((vector_size(32)));
+typedef long SdM4 __attribute__((vector_size(32)));
+inline double tridiagonalMinEigenvalue(const double* a, const double* b, int n, double floor) {
+  double lo = __builtin_inf(), hi = -lo;
+  for (int i = 0; i < n; ++i) {
+    const double r = (i > 0 ? __builtin_fabs(b[i - 1]) : 0.0) + (i < n - 1 ? __builtin_fabs(b[i]) : 0.0);
+    lo = lo < a[i] - r ? lo : a[i] - r;
+    hi = hi > a[i] + r ? hi : a[i] + r;
+  }
+  // the number of eigenvalues below each point (the negative LDL' pivots of T - x I), per lane
+  const SdV4 tiny = {1e-300, 1e-300, 1e-300, 1e-300}, one = {1.0, 1.0, 1.0, 1.0};
+  SdV4 c0, c1;
+  auto countBelow = [&](SdV4 x0, SdV4 x1) __attribute__((always_inline)) {
+    SdV4 q0 = a[0] - x0, q1 = a[0] - x1;
+    c0 = (SdV4)((SdM4)one & (q0 < 0.0));
+    c1 = (SdV4)((SdM4)one & (q1 < 0.0));
+    for (int i = 1; i < n; ++i) {
+      const double bb = b[i - 1] * b[i - 1];
+      const SdM4 z0 = q0 == 0.0, z1 = q1 == 0.0;
+      q0 = (SdV4)(((SdM4)q0 & ~z0) | ((SdM4)tiny & z0));
+      q1 = (SdV4)(((SdM4)q1 & ~z1) | ((SdM4)tiny & z1));
+      q0 = (a[i] - x0) - bb / q0;
+      q1 = (a[i] - x1) - bb / q1;
+      c0 += (SdV4)((SdM4)one & (q0 < 0.0));
+      c1 += (SdV4)((SdM4)one & (q1 < 0.0));
+    }
+  };
+  if (floor > lo) {
+    const SdV4 f = {floor, floor, floor, floor};
+    countBelow(f, f);
+    if (c0[0] == 0.0) return floor;
+  }
+  hi = hi < floor ? hi : floor;
+  // hi <= floor < 0: lo has no eigenvalue below it, hi at least one. From finite bounds ~25 passes
+  // at most reach the tolerance; the cap ends the loop on non-finite data (lo = -inf from an
+  // overflowed dX), which the IPM then rejects (dx finite).
+  for (int it = 0; it < 70 && hi - lo > 1e-7 * __builtin_fabs(hi); ++it) {
+    const double h = (hi - lo) * (1.0 / 9.0);
+    SdV4 x0, x1;
+    for (int p = 0; p < 4; ++p) {
+      x0[p] = lo + (p + 1) * h;
+      x1[p] = lo + (p + 5) * h;
+    }
+    countBelow(x0, x1);
+    double nlo = lo, nhi = hi;
+    for (int p = 0; p < 8; ++p) {
+      if ((p < 4 ? c0[p] : c1[p - 4]) >= 1.0) {
+        nhi = p < 4 ? x0[p] : x1[p - 4];
+        break;
+      }
+      nlo = p < 4 ? x0[p] : x1[p - 4];
+    }
+    if (!(nhi - nlo < hi - lo)) break;  // no progress (non-finite bracket or exhausted precision)
+    lo = nlo;
+    hi = nhi;
+  }
+  return lo;
+}
+
+// The tridiagonal form (d, e) of the symmetric M (n x n, col-major, both triangles) by
+// Householder reflections, column by column: with x = M(k+1:, k), v = x - alpha e_1 (alpha =
+// -sign(x_1) |x|), tau = 2 / v'v, the trailing block becomes A - v w' - w v' with p = tau A v and
+// w = p - (tau / 2)(p'v) v. The eigenvalues do not depend on the reflections' signs. Worked on a
+// copy whose columns are padded to a multiple of 4 rows (zeros, which stay zero: v and w are zero
+// there), as vectors of 4 (GCC's generic vectors: element-wise operations, so the baseline and AVX
+// builds round alike); the two dot products per column are summed in the 4 lanes and combined in a
+// fixed order (one chain of dependent additions made the loop latency-bound).
+template <int NC>
+inline void tridiagonalize(const double* __restrict M_, double* __restrict d, double* __restrict e) {
+  constexpr int n = NC, nq = (NC + 3) / 4;  // vectors per padded column
+  SdV4 M[nq * n];
+  double* Ms = reinterpret_cast<double*>(M);  // element (i, j) at Ms[j * 4 nq + i]
+  constexpr int ld = 4 * nq;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < ld; ++i) Ms[j * ld + i] = i < n ? M_[j * n + i] : 0.0;
+  const SdV4 lane = {0.0, 1.0, 2.0, 3.0};
+  for (int k = 0; k + 2 < n; ++k) {
+    const SdV4* mk = M + k * nq;
+    d[k] = Ms[k * ld + k];
+    const double x0 = Ms[k * ld + k + 1];
+    // v = M(:, k) below row k + 1 (then v(k + 1) = x0 - alpha)
+    SdV4 v[nq], p[nq], w[nq];
+    double* vs = reinterpret_cast<double*>(v);
+    const double* ws = reinterpret_cast<const double*>(w);
+    SdV4 acc = {};
+    for (int q = 0; q < nq; ++q) {
+      const SdM4 keep = (lane + 4.0 * q) > double(k + 1);
+      v[q] = (SdV4)((SdM4)mk[q] & keep);
+      acc += v[q] * v[q];
+    }
+    const double sigma = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    if (sigma == 0.0) {  // already tridiagonal in this column
+      e[k] = x0;
+      continue;
+    }
+    const double norm = __builtin_sqrt(x0 * x0 + sigma);
+    const double alpha = x0 <= 0.0 ? norm : -norm;
+    const double tau = -1.0 / (alpha * (x0 - alpha));  // 2 / v'v, v'v = 2 alpha (alpha - x0)
+    e[k] = alpha;
+    vs[k + 1] = x0 - alpha;
+    for (int q = 0; q < nq; ++q) p[q] = SdV4{};
+    for (int j = k + 1; j < n; ++j) {
+      const SdV4* mj = M + j * nq;
+      const double t = tau * vs[j];
+      const SdV4 tv = {t, t, t, t};
+      for (int q = 0; q < nq; ++q) p[q] += mj[q] * tv;  // rows <= k of p are not used
+    }
+    acc = SdV4{};
+    for (int q = 0; q < nq; ++q) acc += p[q] * v[q];  // v is zero in rows <= k
+    const double kk = 0.5 * tau * ((acc[0] + acc[1]) + (acc[2] + acc[3]));
+    const SdV4 kv = {kk, kk, kk, kk};
+    for (int q = 0; q < nq; ++q) w[q] = p[q] - kv * v[q];
+    for (int j = k + 1; j < n; ++j) {
+      SdV4* mj = M + j * nq;
+      const double vj = vs[j], wj = ws[j];
+      const SdV4 vv = {vj, vj, vj, vj}, wv = {wj, wj, wj, wj};
+      for (int q = 0; q < nq; ++q) mj[q] -= v[q] * wv + w[q] * vv;  // rows <= k: v = 0, stale w unused
+    }
+  }
+  if (n >= 2) {
+    d[n - 2] = Ms[(n - 2) * ld + n - 2];
+    e[n - 2] = Ms[(n - 2) * ld + n - 1];
+  }
+  d[n - 1] = Ms[(n - 1) * ld + n - 1];
+}
+
+// See Kernels::stepToBoundary. M = L^-1 dX L^-T = ((dX L^-T)' L^-T)' (dX symmetric), symmetrised,
+// tridiagonalised, then the multisection. Compile-time sizes (the runtime size: small_dense.cpp).
+template <int NC>
+double stepFromOutsideFixed(const double* L, const double* U, const double* dX, double limit) {
+  constexpr int n = NC;
+  double M[n * n];
+  for (int i = 0; i < n * n; ++i) M[i] = dX[i];
+  rightSolveLt<NC>(L, U, M, n);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < j; ++i) {
+      const double t = M[i + j * n];
+      M[i + j * n] = M[j + i * n];
+      M[j + i * n] = t;
+    }
+  rightSolveLt<NC>(L, U, M, n);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < j; ++i) M[i + j * n] = M[j + i * n] = 0.5 * (M[i + j * n] + M[j + i * n]);
+  double lmin;
+  if (n == 1) {
+    lmin = M[0];
+  } else {
+    double d[n], e[n];
+    tridiagonalize<NC>(M, d, e);
+    lmin = tridiagonalMinEigenvalue(d, e, n, -1.0 / limit);
+  }
+  return lmin >= 0.0 ? limit : (limit < -1.0 / lmin ? limit : -1.0 / lmin);
+}
+template <int NC>
+double stepToBoundaryFixed(const double* L, const double* U, const double* X, const double* dX, double limit,
+                           double* w) {
+  if (positiveDefinite<NC>(X, dX, limit, w, NC)) return limit;
+  return stepFromOutsideFixed<NC>(L, U, dX, limit);
+}
+// The kernel table's entries: compile-time sizes here, the runtime size in small_dense.cpp.
+template <int NC>
+double stepToBoundaryEntry(const double* L, const double* U, const double* X, const double* dX, double limit,
+                           double* w, int) {
+  return stepToBoundaryFixed<NC>(L, U, X, dX, limit, w);
+}
+template <int NC>
+double stepFromOutsideEntry(const double* L, const double* U, const double* dX, double limit, int) {
+  return stepFromOutsideFixed<NC>(L, U, dX, limit);
+}
+
+// The table of kernels for sizes 0 (runtime) .. kMaxFixed. kWithSteps: the runtime size's
+// step-length kernels (small_dense.cpp, Eigen's tridiagonalisation) are filled in; otherwise they
+// are null.
 struct KernelTable {
   Kernels k[kMaxFixed + 1];
 };
