@@ -39,6 +39,11 @@ struct SchurPattern {
   const int* off1 = nullptr;
   const int* off2 = nullptr;
   const double* half_v = nullptr;
+  // per variable: k if every entry of F_a (in every lane) lies in row / column k and the variable
+  // has at least 3 rows, else -1. Then F_a = e_k w' + w e_k' (w_j = the entry (k, j), w_k half the
+  // diagonal entry: half_v), and Z^-1 F_a Y = (Z^-1 e_k)(Y w)' + (Z^-1 w)(Y e_k)' costs O(n) per
+  // column of G instead of O(n rows).
+  const int* star_k = nullptr;
 };
 
 // The group's contribution to the Schur complement: stage[p L + l] = F_c . (Z^-1 F_a Y) of lane l for

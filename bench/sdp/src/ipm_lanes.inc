@@ -147,6 +147,27 @@ void schur(const SchurPattern& p, const double* Zinv_, const double* Y_, double*
   const int nv = p.nv;
   long pair = 0;
   for (int a = 0; a < nv; ++a) {
+    if (const int k = p.star_k[a]; k >= 0) {
+      // rank two: G(:, j) = Z^-1(:, k) (Y w)_j + (Z^-1 w) Y(k, j)
+      T* __restrict yw = Tt;
+      T* __restrict ziw = Tt + n;
+      for (int i = 0; i < n; ++i) yw[i] = ziw[i] = T{};
+      for (int q = p.ent_start[a]; q < p.ent_start[a + 1]; ++q) {
+        const long j = p.ent_r[q] == k ? p.ent_c[q] : p.ent_r[q];
+        const T w = half_v[q];
+        const T* yj = Y + j * n;
+        const T* zj = Zinv + j * n;
+        for (int i = 0; i < n; ++i) yw[i] += w * yj[i];
+        for (int i = 0; i < n; ++i) ziw[i] += w * zj[i];
+      }
+      const T* zk = Zinv + static_cast<long>(k) * n;
+      for (int s = p.need_start[a]; s < p.need_start[a + 1]; ++s) {
+        const int j = p.need[s];
+        T* gj = G + static_cast<long>(j) * n;
+        const T ywj = yw[j], ykj = Y[k + static_cast<long>(j) * n];
+        for (int i = 0; i < n; ++i) gj[i] = zk[i] * ywj + ziw[i] * ykj;
+      }
+    } else {
     const int* rows = p.rows + p.rows_start[a];
     const int nr = p.rows_start[a + 1] - p.rows_start[a];
     for (long i = 0; i < static_cast<long>(n) * nr; ++i) Tt[i] = T{};
@@ -172,6 +193,7 @@ void schur(const SchurPattern& p, const double* Zinv_, const double* Y_, double*
         const T tk = Tt[j + static_cast<long>(k) * n];
         for (int i = 0; i < n; ++i) gj[i] += tk * zk[i];
       }
+    }
     }
     // one sum per later variable (a chain of read-modify-writes of H per entry is latency-bound)
     for (int c = a; c < nv; ++c) {

@@ -118,7 +118,8 @@ struct Group {
   const dense::Kernels* k = nullptr;        // one-block kernels of size n
   const lanes::LaneKernels* lk = nullptr;   // L == 4
   lanes::SchurFn schur = nullptr;
-  std::vector<int> var_index, rows_start, rows, ent_start, ent_r, ent_c, pos_r, pos_c, need_start, need, off1, off2;
+  std::vector<int> var_index, rows_start, rows, ent_start, ent_r, ent_c, pos_r, pos_c, need_start, need, off1, off2,
+      star_k;
   Buf ent_v, half_v;  // L values per entry (aligned: read as lane vectors)
   int max_rows = 1;
   std::vector<int> pair_h;  // per Schur pair (a, c >= a): the offset of H(var c, var a)
@@ -142,6 +143,7 @@ struct Group {
     p.off1 = off1.data();
     p.off2 = off2.data();
     p.half_v = half_v.data();
+    p.star_k = star_k.data();
     return p;
   }
 };
@@ -158,8 +160,30 @@ struct Prepared {
   double normF0 = 0.0, normC = 0.0;
 };
 
-// The group of `members` (blocks of P, one size; their entries in increasing (row, col) per variable).
-Group makeGroup(const Prepared& P, const std::vector<int>& members) {
+// SchurPattern::star_k of variable v over the blocks `set` (the union of their entries): k if
+// every entry lies in row / column k and the union has at least 3 rows (with 1-2 rows the general
+// form is as cheap), else -1.
+int starIndex(const Prepared& P, const std::vector<int>& set, int v) {
+  std::set<int> rows;
+  std::vector<std::pair<int, int>> ents;
+  for (int b : set)
+    for (const VarBlock& vb : P.blocks[b].vars)
+      if (vb.var == v) {
+        rows.insert(vb.rows.begin(), vb.rows.end());
+        for (const Ent& e : vb.ents) ents.push_back({e.r, e.c});
+      }
+  if (rows.size() < 3) return -1;
+  for (int k : {ents[0].first, ents[0].second}) {
+    bool all = true;
+    for (const auto& [r, c] : ents) all = all && (r == k || c == k);
+    if (all) return k;
+  }
+  return -1;
+}
+
+// The group of `members` (blocks of P, one size; their entries in increasing (row, col) per
+// variable); `set` (members among them) decides the star variables.
+Group makeGroup(const Prepared& P, const std::vector<int>& members, const std::vector<int>& set) {
   Group g;
   g.blocks = members;
   g.L = static_cast<int>(members.size());
@@ -207,6 +231,7 @@ Group makeGroup(const Prepared& P, const std::vector<int>& members) {
   }
   g.rows_start.push_back(static_cast<int>(g.rows.size()));
   g.ent_start.push_back(static_cast<int>(g.ent_r.size()));
+  for (int v : vars) g.star_k.push_back(starIndex(P, set, v));
   // need[a]: the columns of G = Z^-1 F_a Y that the Schur complement reads, the union of the rows
   // of variables a, a+1, ...
   const int nv = static_cast<int>(g.var_index.size());
@@ -235,6 +260,8 @@ Group makeGroup(const Prepared& P, const std::vector<int>& members) {
 // entries at most 1.5x the largest member's: the lanes do the union's work). Each block's entries
 // must be in increasing (row, col) order per variable, the order of the union (LmiProblem and the
 // arrow presolve produce them so); a block that is not stays alone. Everything else: groups of one.
+// The sets of four are formed whatever the mode and decide the star variables (SchurPattern::star_k)
+// on their union, so that a block computes the same with or without lanes.
 void formGroups(Prepared& P, SolverOptions::Lanes mode) {
   const int nb = static_cast<int>(P.blocks.size());
   auto sortedEntries = [&](int b) {
@@ -265,29 +292,34 @@ void formGroups(Prepared& P, SolverOptions::Lanes mode) {
   std::vector<int> assigned(nb, 0);
   P.block_group.assign(nb, -1);
   P.block_lane.assign(nb, 0);
-  for (int b = 0; b < nb; ++b) {
-    if (assigned[b]) continue;
-    std::vector<int> members = {b};
-    const int n = P.blocks[b].n;
-    if (kernels && kernels(n) && !P.blocks[b].vars.empty() && sortedEntries(b)) {
-      for (int c = b + 1; c < nb && members.size() < static_cast<size_t>(lanes::kLanes); ++c) {
-        if (assigned[c] || P.blocks[c].n != n || P.blocks[c].vars.empty() || !sortedEntries(c)) continue;
-        std::vector<int> trial = members;
-        trial.push_back(c);
-        const auto [uni, largest] = entries(trial);
-        if (2 * uni <= 3 * largest) members = trial;
-      }
-    }
-    if (members.size() != static_cast<size_t>(lanes::kLanes)) members = {b};
+  auto add = [&](const std::vector<int>& members, const std::vector<int>& set) {
     for (size_t l = 0; l < members.size(); ++l) {
       assigned[members[l]] = 1;
       P.block_group[members[l]] = static_cast<int>(P.groups.size());
       P.block_lane[members[l]] = static_cast<int>(l);
     }
-    P.groups.push_back(makeGroup(P, members));
-    if (members.size() > 1) {
+    P.groups.push_back(makeGroup(P, members, set));
+  };
+  for (int b = 0; b < nb; ++b) {
+    if (assigned[b]) continue;
+    std::vector<int> set = {b};
+    const int n = P.blocks[b].n;
+    if (n <= dense::kMaxFixed && !P.blocks[b].vars.empty() && sortedEntries(b)) {
+      for (int c = b + 1; c < nb && set.size() < static_cast<size_t>(lanes::kLanes); ++c) {
+        if (assigned[c] || P.blocks[c].n != n || P.blocks[c].vars.empty() || !sortedEntries(c)) continue;
+        std::vector<int> trial = set;
+        trial.push_back(c);
+        const auto [uni, largest] = entries(trial);
+        if (2 * uni <= 3 * largest) set = trial;
+      }
+    }
+    if (set.size() != static_cast<size_t>(lanes::kLanes)) set = {b};
+    if (set.size() > 1 && kernels && kernels(n)) {
+      add(set, set);
       P.groups.back().lk = kernels(n);
       P.groups.back().schur = P.groups.back().lk->schur;
+    } else {
+      for (int member : set) add({member}, set);
     }
   }
 }
