@@ -934,11 +934,16 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       dense::choleskySolveVector(W.LH.data(), W.UH.data(), dx.data(), m);
       // Two steps of iterative refinement: H is ill-conditioned near the optimum and the dual
       // residual F(Y) - c inherits the solve's error.
+      // The second is skipped when the first corrected dx by less than 1e-8 relative: such
+      // corrections are the rounding of the residual H dx itself (measured over the 1 m step:
+      // most first and second corrections are 1e-9 ... 1e-11 relative, the second no smaller than
+      // the first), the refinement is for the ill-conditioned H whose corrections are 1e-2 ... 1e-6.
       for (int ref = 0; ref < 2; ++ref) {
         W.r = rhs;
         W.r.noalias() -= H * dx;
         dense::choleskySolveVector(W.LH.data(), W.UH.data(), W.r.data(), m);
         dx += W.r;
+        if (W.r.lpNorm<Eigen::Infinity>() <= 1e-8 * dx.lpNorm<Eigen::Infinity>()) break;
       }
       applyOperatorGroups(P, dx, W, &GroupWork::AdX);
       for (int q = 0; q < ng; ++q) {
@@ -1015,12 +1020,21 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       ad = scan(&GroupWork::Y, &GroupWork::dY, &GroupWork::LY, &GroupWork::UY, first_y);
     };
     SCV_IPM_PHASE(3);
+    // A primal residual at the rounding level (the warm start's restored point is feasible and
+    // steps keep it so: Rp shrinks by 1 - ap per iteration) is left out of the right-hand sides'
+    // Z^-1 Rp Y: it would change them at the rounding level only. dZ = F(dx) + Rp keeps it.
+    const bool rp_negligible = res.primal_infeasibility < 1e-14;
     // Predictor (affine scaling, sigma = 0).
     for (int q = 0; q < ng; ++q) {
       GroupWork& w = W.g[q];
-      yTimesSolve(q, w.Rp, false);  // (Z^-1 Rp Y)', as in the direction
-      const double *y = w.Y.data(), *p1 = w.P1.data();
+      const double* y = w.Y.data();
       double* sm = w.S.data();
+      if (rp_negligible) {
+        for (size_t i = 0, e = flat(q); i < e; ++i) sm[i] = -y[i];  // Y is exactly symmetric
+        continue;
+      }
+      yTimesSolve(q, w.Rp, false);  // (Z^-1 Rp Y)', as in the direction
+      const double* p1 = w.P1.data();
       for (size_t i = 0, e = flat(q); i < e; ++i) sm[i] = -y[i] - p1[i];
       symmetrizeGroup(P.groups[q], sm);
     }
@@ -1048,7 +1062,8 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       // 1e-7 stop moved by 2.5e-3 relative with it (LmiTieBreak.LawIsIndependentOfTheSolverPath).
       const Group& g = P.groups[q];
       groupMultiply(g, w.dYa.data(), w.dZa.data(), w.P1.data(), false);  // transposed, as above
-      yTimesSolve(q, w.Rp, true);
+      if (rp_negligible) groupRightSolve(g, w.LZ.data(), w.UZ.data(), w.P1.data());
+      else yTimesSolve(q, w.Rp, true);
       const double sm_mu = sigma * mu;
       const double *zi = w.Zinv.data(), *y = w.Y.data(), *p1 = w.P1.data();
       double* sm = w.S.data();
