@@ -531,9 +531,23 @@ void LmiController::reset() {
   K1c_ = K1o_;
   K2c_ = K2o_;
   last_sdp_.reset();
+  last_sdp_pending_ = false;
   last_solution_.reset();
   have_warm_ = have_initial_warm_;
   warm_ = initial_warm_;
+}
+
+const std::optional<scv::sdp::SdpProblem>& LmiController::lastSdp() const {
+  if (last_sdp_pending_) {
+    last_sdp_pending_ = false;
+    try {
+      last_sdp_ = problem_->build(last_sdp_e_, last_sdp_past_);
+      if (tieBroken(kind_, cfg_)) last_sdp_ = problem_->buildTieBreak(*last_sdp_, cfg_.tie_break_weight);
+    } catch (const std::exception&) {
+      last_sdp_.reset();  // the step's own build failed alike (a failed solve)
+    }
+  }
+  return last_sdp_;
 }
 
 Eigen::Vector2d LmiController::terminalLaw(const Eigen::Vector4d& e0, const Eigen::Vector4d& ed) const {
@@ -572,8 +586,10 @@ ControlOutput LmiController::step(const ControlInput& in) {
     try {
       // the paper's problem (exported, compared with CSDP); lmi-ordinary's tie-broken (choice 16)
       const bool tie_break = tieBroken(kind_, cfg_);
-      last_sdp_ = problem_->build(e, past);
-      if (tie_break) last_sdp_ = problem_->buildTieBreak(*last_sdp_, cfg_.tie_break_weight);
+      last_sdp_.reset();
+      last_sdp_pending_ = true;
+      last_sdp_e_ = e;
+      last_sdp_past_ = past;
       // What is solved is the same problem for the normalised history (choice 15): its solution
       // maps back exactly (scaleSolution), and the previous step's checkpoint starts it well.
       // With the eq. 30 split (choice 18) that is the split form: same optimum, M dropped afterwards.

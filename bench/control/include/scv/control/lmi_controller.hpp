@@ -195,7 +195,9 @@ class LmiController : public Controller {
   // The problem the online solve uses: problem() or, with the eq. 30 split, its split form (the
   // same optimum; its extra variables M come after problem()'s).
   const LmiOnlineProblem& solvedProblem() const { return split_problem_ ? *split_problem_ : *problem_; }
-  const std::optional<scv::sdp::SdpProblem>& lastSdp() const { return last_sdp_; }
+  // Built on demand from the last step's history (building it every step cost ~10 us of the
+  // step's budget; only export, tests and benchmarks read it).
+  const std::optional<scv::sdp::SdpProblem>& lastSdp() const;
   // x: a point of lastSdp() (the paper's variables, mapped back from the normalised problem; the
   // split's M is dropped); Z, Y: those of the problem solved (normalised, solvedProblem()).
   const scv::sdp::SolverResult& lastResult() const { return last_result_; }
@@ -223,7 +225,10 @@ class LmiController : public Controller {
   // the offline design (sfc's law, and the fallback before the first online certificate)
   bool has_offline_ = false;
   Eigen::Matrix<double, 2, 4> K1o_ = Eigen::Matrix<double, 2, 4>::Zero(), K2o_ = Eigen::Matrix<double, 2, 4>::Zero();
-  std::optional<scv::sdp::SdpProblem> last_sdp_;
+  mutable std::optional<scv::sdp::SdpProblem> last_sdp_;  // lastSdp(): built from last_sdp_e_, last_sdp_past_
+  mutable bool last_sdp_pending_ = false;
+  Eigen::Vector4d last_sdp_e_ = Eigen::Vector4d::Zero();
+  std::vector<Eigen::Vector4d> last_sdp_past_;
   scv::sdp::SolverResult last_result_;
   std::optional<LmiSolution> last_solution_;
   bool warm_enabled_ = false;  // cfg_.warm_start, for lmi-fcv only
