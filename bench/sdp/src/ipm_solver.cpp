@@ -396,7 +396,8 @@ struct GroupWork {
 // allocates nothing. The iterate lives in the groups (GroupWork).
 struct Workspace {
   std::vector<GroupWork> g;
-  // a binding lane's matrices copied out for the one-block step length (L, U, X, dX, scratch)
+  // a binding lane's matrices copied out for the one-block step length (U, X, dX, scratch; L stays
+  // unused: the compile-time sizes' kernels do not read it)
   std::vector<double> lane_L, lane_U, lane_X, lane_dX, lane_work;
   std::vector<unsigned> probed;  // per group: lanes found inside at the scan's probe
   std::vector<char> probed_valid;
@@ -994,19 +995,26 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
             }
             const int l = P.block_lane[b], L = g.L;
             if (W.probed[q] >> l & 1u) continue;
-            const double *lf = (w.*Lf).data(), *uf = (w.*Uf).data(), *xx = (w.*X).data(), *dd = (w.*dX).data();
-            for (int i = 0; i < n * n; ++i) {
-              const size_t at = static_cast<size_t>(i) * L + l;
-              W.lane_L[i] = lf[at];
-              W.lane_U[i] = uf[at];
-              W.lane_X[i] = xx[at];
-              W.lane_dX[i] = dd[at];
-            }
+            // The lane's matrices copied out for the one-block kernels, only those they read:
+            // stepToBoundary is the probe (X, dX), then stepFromOutside (U, dX: at compile-time
+            // sizes, which lane groups have, it does not read L).
+            auto copyOut = [&](Buf GroupWork::*src, std::vector<double>& dst) {
+              const double* v = (w.*src).data();
+              for (int i = 0; i < n * n; ++i) dst[i] = v[static_cast<size_t>(i) * L + l];
+            };
+            copyOut(dX, W.lane_dX);
             // at the lane probe's own limit the one-block probe would fail exactly as the lane did
-            s = W.probed_at[q] == a
-                    ? g.k->stepFromOutside(W.lane_L.data(), W.lane_U.data(), W.lane_dX.data(), a, n)
-                    : g.k->stepToBoundary(W.lane_L.data(), W.lane_U.data(), W.lane_X.data(), W.lane_dX.data(), a,
-                                          W.lane_work.data(), n);
+            bool inside = false;
+            if (W.probed_at[q] != a) {
+              copyOut(X, W.lane_X);
+              inside = g.k->positiveDefinite(W.lane_X.data(), W.lane_dX.data(), a, W.lane_work.data(), n);
+            }
+            if (inside) {
+              s = a;
+            } else {
+              copyOut(Uf, W.lane_U);
+              s = g.k->stepFromOutside(W.lane_L.data(), W.lane_U.data(), W.lane_dX.data(), a, n);
+            }
           }
           if (s < a) {
             a = s;
