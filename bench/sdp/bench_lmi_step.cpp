@@ -3,7 +3,12 @@
 // in the same run. Prints one table (figures for docs/performance.md).
 //   build/bin/bench_sdp_lmi_step [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold]
 //                                [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K]
-//                                [--budget MS] [--lanes auto|portable|off]
+//                                [--budget MS] [--lanes auto|portable|off] [--cpu K] [--csdp-interleaved]
+// CSDP solves the collected instances (every K-th step's lastSdp()) after the controller's loop, in
+// the same run: between two control steps its ~40-200 ms of work would evict the controller's
+// data from the caches, which the controller in the mpc service does not share (measured: N = 3
+// p99 +10 %). --csdp-interleaved solves each right after its step, as before 2026-12-20.
+// --cpu K: pins the process to CPU K first (this 2-vCPU VM's CPUs differ in speed by up to 25 %).
 // --presolve-every K: every K-th step's SDP (lastSdp(), the paper's 12 LMIs) is also solved cold by
 // our IPM with the arrow presolve off and on (SolverOptions::compress_arrows): iterations, thread
 // CPU per iteration and the objectives' agreement, on the same instances.
@@ -19,6 +24,7 @@
 // thread CPU per iteration and the objectives' agreement, on the same instances.
 // "ours" is the controller's step (LmiController::step: build, solve(s), recovery): its wall time
 // and, on the second line, its thread CPU time.
+#include <sched.h>
 #include <time.h>
 
 #include <algorithm>
@@ -64,6 +70,8 @@ int main(int argc, char** argv) {
   double budget_ms = 0.0;
   std::string lanes = scv::control::LmiControllerConfig{}.lanes;
   std::vector<int> horizons = {3, 4, 6, 8};
+  bool csdp_interleaved = false;
+  int cpu = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--csdp-every" && i + 1 < argc) csdp_every = std::atoi(argv[++i]);
@@ -71,6 +79,8 @@ int main(int argc, char** argv) {
     else if (a == "--warm") warm = true;
     else if (a == "--cold") warm = false;
     else if (a == "--log") log = true;
+    else if (a == "--csdp-interleaved") csdp_interleaved = true;
+    else if (a == "--cpu" && i + 1 < argc) cpu = std::atoi(argv[++i]);
     else if (a == "--no-split") split = false;
     else if (a == "--split-every" && i + 1 < argc) split_every = std::atoi(argv[++i]);
     else if (a == "--gap" && i + 1 < argc) gap = std::atof(argv[++i]);
@@ -97,8 +107,18 @@ int main(int argc, char** argv) {
   scv::control::ControllerContext ctx;
   ctx.model = scv::model::discretize(scv::model::buildLpvModel(params), 0.008);
   ctx.V = params.V;
-  std::printf("# 1 m depth step, lmi-fcv, %d control steps, CSDP on every %d-th step's SDP, warm start %s, eq30 split %s, lanes %s\n",
-              steps, csdp_every, warm ? "on" : "off", split ? "on" : "off", lanes.c_str());
+  if (cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    if (sched_setaffinity(0, sizeof(set), &set) != 0) {
+      std::fprintf(stderr, "--cpu %d: sched_setaffinity failed\n", cpu);
+      return 2;
+    }
+  }
+  std::printf("# 1 m depth step, lmi-fcv, %d control steps, CSDP on every %d-th step's SDP (%s), warm start %s, eq30 split %s, lanes %s%s\n",
+              steps, csdp_every, csdp_interleaved ? "interleaved" : "after the loop", warm ? "on" : "off",
+              split ? "on" : "off", lanes.c_str(), cpu >= 0 ? (", cpu " + std::to_string(cpu)).c_str() : "");
   std::printf("%-3s %6s %5s | %8s %8s %8s %6s | %8s %8s %8s | %6s %6s | %s\n", "N", "blocks", "vars", "p50 ms",
               "p99 ms", "max ms", "iters", "csdp p50", "csdp p99", "csdp max", "ratio", "agree", "statuses (ours / csdp)");
   for (int N : horizons) {
@@ -127,6 +147,26 @@ int main(int argc, char** argv) {
     double split_iters[2] = {0, 0}, split_cpu[2] = {0, 0}, split_agree = 0.0;
     int split_n = 0;
     std::map<std::string, int> split_st[2];
+    // CSDP's instances: the step's SDP, our objective and our wall time on it
+    struct Instance {
+      scv::sdp::SdpProblem sdp;
+      double our_objective, our_ms;
+    };
+    std::vector<Instance> instances;
+    auto solveCollected = [&]() {
+      for (const Instance& in : instances) {
+        const double t0 = threadCpuMs();
+        const scv::sdp::CsdpResult ref = scv::sdp::solveWithCsdp(in.sdp);
+        csdp_cpu.push_back(threadCpuMs() - t0);  // includes CSDP's file read (small)
+        csdp.push_back(ref.solve_time_ms);
+        ours_sub.push_back(in.our_ms);
+        ++st_csdp[ref.return_code == 0 ? "success" : ref.return_code == 3 ? "partial" : "other"];
+        if (ref.return_code == 0)
+          worst_rel = std::max(worst_rel, std::fabs(ref.primal_objective - in.our_objective) /
+                                              std::max(1.0, std::fabs(ref.primal_objective)));
+      }
+      instances.clear();
+    };
     for (int k = 0; k < steps; ++k) {
       scv::control::ControlInput in;
       in.step = k;
@@ -192,17 +232,11 @@ int main(int argc, char** argv) {
         ++split_n;
       }
       if (csdp_every > 0 && k % csdp_every == 0 && c.lastSdp()) {
-        const double t0 = threadCpuMs();
-        const scv::sdp::CsdpResult ref = scv::sdp::solveWithCsdp(*c.lastSdp());
-        csdp_cpu.push_back(threadCpuMs() - t0);  // includes CSDP's file read (small)
-        csdp.push_back(ref.solve_time_ms);
-        ours_sub.push_back(ours.back());
-        ++st_csdp[ref.return_code == 0 ? "success" : ref.return_code == 3 ? "partial" : "other"];
-        if (ref.return_code == 0)
-          worst_rel = std::max(worst_rel, std::fabs(ref.primal_objective - r.primal_objective) /
-                                              std::max(1.0, std::fabs(ref.primal_objective)));
+        instances.push_back({*c.lastSdp(), r.primal_objective, ours.back()});
+        if (csdp_interleaved) solveCollected();
       }
     }
+    solveCollected();
     std::string sts;
     for (const auto& [k, v] : st_ours) sts += k + "=" + std::to_string(v) + " ";
     sts += "/ ";

@@ -928,6 +928,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       groupMultiply(g, w.Y.data(), M.data(), w.P1.data(), add);
       groupRightSolve(g, w.LZ.data(), w.UZ.data(), w.P1.data());
     };
+    bool refine_h = true;  // cleared by the predictor's solve (above)
     auto solveDirection = [&](Buf GroupWork::*Sm) {
       applyAdjointGroups(P, W, Sm, rhs);
       rhs -= rd;
@@ -939,12 +940,17 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       // corrections are the rounding of the residual H dx itself (measured over the 1 m step:
       // most first and second corrections are 1e-9 ... 1e-11 relative, the second no smaller than
       // the first), the refinement is for the ill-conditioned H whose corrections are 1e-2 ... 1e-6.
-      for (int ref = 0; ref < 2; ++ref) {
+      // The corrector's solve (the same H) refines only if the predictor's first correction was
+      // larger than that.
+      for (int ref = 0; ref < (refine_h ? 2 : 0); ++ref) {
         W.r = rhs;
         W.r.noalias() -= H * dx;
         dense::choleskySolveVector(W.LH.data(), W.UH.data(), W.r.data(), m);
         dx += W.r;
-        if (W.r.lpNorm<Eigen::Infinity>() <= 1e-8 * dx.lpNorm<Eigen::Infinity>()) break;
+        if (W.r.lpNorm<Eigen::Infinity>() <= 1e-8 * dx.lpNorm<Eigen::Infinity>()) {
+          if (ref == 0) refine_h = false;
+          break;
+        }
       }
       applyOperatorGroups(P, dx, W, &GroupWork::AdX);
       for (int q = 0; q < ng; ++q) {
