@@ -313,16 +313,23 @@ TEST(LmiController, TimeoutKeepsTheWarmStart) {
   cfg.warm_start = false;
   LmiController cold(LmiController::Kind::kFcv, ctx, cfg);
   testgen::StepLoop loop;
-  const int forced[] = {10, 60};
-  for (int k = 0; k <= 61; ++k) {
+  // a transient step and a tail step. In the tail the restored warm start can already meet the
+  // stopping rule, before the budget is looked at (0 iterations, optimal: nothing to time out);
+  // the tail's forced step then moves to the next step.
+  int forced[] = {10, 60};
+  int timeouts = 0;
+  for (int k = 0; k <= forced[1] + 1 && k <= 80; ++k) {
     ControlInput in = loop.input(k);
     const ControlOutput ref = cold.step(in);
     const bool force = k == forced[0] || k == forced[1];
     if (force) in.time_left_ms = 1e-4;
     const ControlOutput out = warm.step(in);
-    if (force) {
+    if (force && k == forced[1] && out.status == ControllerStatus::kOk && warm.lastResult().iterations == 0) {
+      ++forced[1];
+    } else if (force) {
       ASSERT_EQ(out.status, ControllerStatus::kTimeout) << "step " << k;
       ASSERT_TRUE(out.u.allFinite());
+      ++timeouts;
     } else if (k == forced[0] + 1 || k == forced[1] + 1) {
       ASSERT_EQ(out.status, ControllerStatus::kOk) << "step " << k << " " << toString(warm.lastResult().status);
       ASSERT_EQ(ref.status, ControllerStatus::kOk) << "step " << k;
@@ -335,4 +342,5 @@ TEST(LmiController, TimeoutKeepsTheWarmStart) {
     }
     loop.advance(out.u);
   }
+  EXPECT_EQ(timeouts, 2);  // both forced steps timed out (the tail's within 20 steps of 60)
 }
