@@ -466,6 +466,7 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   // The exact arrow presolve: eq. 27's blocks 15x15 -> 8x8 at N = 3, larger ones at larger N
   // (docs/controller.md choice 17; measured in docs/performance.md "LMI controller / SDP solver").
   so.compress_arrows = true;
+  so.result_matrices = false;  // the controller uses x and the checkpoint only
   so.lanes = cfg_.lanes == "off"        ? scv::sdp::SolverOptions::Lanes::kOff
              : cfg_.lanes == "portable" ? scv::sdp::SolverOptions::Lanes::kPortable
                                         : scv::sdp::SolverOptions::Lanes::kAuto;

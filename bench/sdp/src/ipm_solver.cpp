@@ -1121,16 +1121,20 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
   }
   res.iterations = iter;
   res.x = std::move(x);
-  storeGroups(P, W, &GroupWork::Z, res.Z);
-  storeGroups(P, W, &GroupWork::Y, res.Y);
+  if (o.result_matrices) {
+    storeGroups(P, W, &GroupWork::Z, res.Z);
+    storeGroups(P, W, &GroupWork::Y, res.Y);
+  }
   if ((res.status == SolverStatus::kNumericalError || res.status == SolverStatus::kMaxIterations) &&
       best_gap < o.near_optimal_gap) {
     const int its = res.iterations;
     WarmStart cp = std::move(res.checkpoint);
     res = std::move(best);
     res.x = W.best_x;
-    storeGroups(P, W, &GroupWork::best_Z, res.Z);
-    storeGroups(P, W, &GroupWork::best_Y, res.Y);
+    if (o.result_matrices) {
+      storeGroups(P, W, &GroupWork::best_Z, res.Z);
+      storeGroups(P, W, &GroupWork::best_Y, res.Y);
+    }
     res.checkpoint = std::move(cp);
     res.iterations = its;
     res.status = SolverStatus::kNearOptimal;
@@ -1241,7 +1245,7 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
   // is the right correspondence; expanding it with this T and reducing with the next one mixed
   // that direction into the complement and made the warm solves stall (measured: N = 3 p99
   // iterations 37 instead of 21). A warm start whose Z/Y do not match the reduced sizes uses x only.
-  ac.expand(res.Z, res.Y, 0.0);
+  if (options_.result_matrices) ac.expand(res.Z, res.Y, 0.0);
   res.solve_time_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   return res;
 }

@@ -43,6 +43,10 @@ struct SolverOptions {
   // is feasible to 1e-12; callers that only use x may relax this.
   double dual_feasibility_tolerance = 1e-9;
   double near_optimal_gap = 1e-5;       // see SolverStatus::kNearOptimal
+  // false: SolverResult::Z and Y are left empty (x, the objectives and the checkpoint are
+  // returned as usual). Storing them per block and expanding the arrow presolve's blocks back
+  // cost ~6 % of the LMI controller's step, which uses x and the checkpoint only.
+  bool result_matrices = true;
   double time_budget_ms = 0.0;          // <= 0: no budget
   double step_fraction = 0.95;          // fraction of the distance to the boundary
   // > step_fraction: the fraction grows with the step, clamp(0.9 + 0.09 min(ap, ad), step_fraction,
