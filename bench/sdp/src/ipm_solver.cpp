@@ -1232,12 +1232,21 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
   setConstant(C.prepared, reduced ? C.arrow.reduced : problem);
   if (!reduced) return solveDirect(C.prepared, C.work, warm, options_, t0);
   const ArrowCompression& ac = C.arrow;
+  // A warm start in the original blocks is reduced (a copy); one already in the reduced blocks
+  // (the controller's checkpoints) is used as it is.
+  auto original = [&](const std::vector<MatrixXd>& M) {
+    for (const ArrowCompression::Compressed& c : ac.blocks)
+      if (static_cast<int>(M.size()) > c.block && M[c.block].rows() == c.original_n) return true;
+    return false;
+  };
   WarmStart reduced_warm;
-  if (warm) {
+  const WarmStart* solve_warm = warm;
+  if (warm && (original(warm->Z) || original(warm->Y))) {
     reduced_warm = *warm;
     ac.reduce(reduced_warm.Z, reduced_warm.Y);
+    solve_warm = &reduced_warm;
   }
-  SolverResult res = solveDirect(C.prepared, C.work, warm ? &reduced_warm : nullptr, options_, t0);
+  SolverResult res = solveDirect(C.prepared, C.work, solve_warm, options_, t0);
   // Back to the original blocks: the final Y exactly (T Y' T', same objective). The checkpoint
   // stays in the reduced blocks: the next, nearby problem (the controller's next step) has the
   // same reduced block sizes, its basis has the same leading columns (the variables'
