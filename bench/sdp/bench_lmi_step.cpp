@@ -151,7 +151,11 @@ int main(int argc, char** argv) {
     struct Instance {
       scv::sdp::SdpProblem sdp;
       double our_objective, our_ms;
+      int step;
+      std::string our_status;
     };
+    int worst_step = -1;
+    std::string worst_status;
     std::vector<Instance> instances;
     auto solveCollected = [&]() {
       for (const Instance& in : instances) {
@@ -161,9 +165,13 @@ int main(int argc, char** argv) {
         csdp.push_back(ref.solve_time_ms);
         ours_sub.push_back(in.our_ms);
         ++st_csdp[ref.return_code == 0 ? "success" : ref.return_code == 3 ? "partial" : "other"];
-        if (ref.return_code == 0)
-          worst_rel = std::max(worst_rel, std::fabs(ref.primal_objective - in.our_objective) /
-                                              std::max(1.0, std::fabs(ref.primal_objective)));
+        const double rel =
+            std::fabs(ref.primal_objective - in.our_objective) / std::max(1.0, std::fabs(ref.primal_objective));
+        if (ref.return_code == 0 && rel > worst_rel) {
+          worst_rel = rel;
+          worst_step = in.step;
+          worst_status = in.our_status;
+        }
       }
       instances.clear();
     };
@@ -232,7 +240,7 @@ int main(int argc, char** argv) {
         ++split_n;
       }
       if (csdp_every > 0 && k % csdp_every == 0 && c.lastSdp()) {
-        instances.push_back({*c.lastSdp(), r.primal_objective, ours.back()});
+        instances.push_back({*c.lastSdp(), r.primal_objective, ours.back(), k, scv::sdp::toString(r.status)});
         if (csdp_interleaved) solveCollected();
       }
     }
@@ -267,6 +275,9 @@ int main(int argc, char** argv) {
                   split_n, split_iters[0] / split_n, split_cpu[0] / split_iters[0], st[0].c_str(), split_iters[1] / split_n,
                   split_cpu[1] / split_iters[1], st[1].c_str(), split_agree);
     }
+    if (worst_step >= 0)
+      std::printf("    agreement with CSDP (success only): worst %.1e relative at step %d (ours %s)\n", worst_rel, worst_step,
+                  worst_status.c_str());
     std::printf("    closed loop: 2 %% settling time %.3f s, final depth %.9f m\n", last_outside, plant.state()[0]);
     std::fflush(stdout);
   }
