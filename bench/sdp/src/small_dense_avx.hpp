@@ -1,8 +1,9 @@
 #pragma once
 // The AVX build of small_dense.inc's kernels (internal to scv_sdp): the same source compiled with
 // -mavx and without FMA, so every result is bitwise the baseline build's; kernelsFor() and
-// choleskySolveVector() use it where the CPU has AVX. stepToBoundary stays in the baseline build
-// (it uses Eigen, whose inline functions must not be compiled twice with different instruction sets).
+// choleskySolveVector() use it where the CPU has AVX. The runtime size's step lengths stay in the
+// baseline build (they use Eigen, whose inline functions must not be compiled twice with different
+// instruction sets).
 #include "scv/sdp/small_dense.hpp"
 
 namespace scv::sdp::dense::avx {

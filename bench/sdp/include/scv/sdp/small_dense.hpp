@@ -43,8 +43,8 @@ struct Kernels {
 };
 
 // The kernels for size n (n >= 1): compile-time-size ones for n <= kMaxFixed. On x86-64 CPUs with
-// AVX the Eigen-free ones (all but stepToBoundary) are the same source compiled with -mavx (no FMA):
-// bitwise the same results as baselineKernelsFor(n), faster.
+// AVX the Eigen-free ones (all but the runtime size's step lengths) are the same source compiled
+// with -mavx (no FMA): bitwise the same results as baselineKernelsFor(n), faster.
 const Kernels& kernelsFor(int n);
 const Kernels& baselineKernelsFor(int n);
 
