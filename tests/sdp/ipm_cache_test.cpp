@@ -234,3 +234,40 @@ TEST(IpmCache, AsymmetricWarmYIsUsedAsItsSymmetricPart) {
   ASSERT_EQ(a.status, SolverStatus::kOptimal);
   expectIdentical(a, b, "skewed warm Y");
 }
+
+// SolverOptions::result_matrices = false (the LMI controller's setting) leaves the result's Z and Y
+// empty and changes nothing else: the same iterations, x, objectives and checkpoint (Z, Y too) as
+// the default, along a warm-started chain of online problems (the arrow presolve on: the default's
+// Z and Y are expanded back to the original blocks, the option skips that).
+TEST(IpmCache, ResultMatricesOffReturnsTheSameSolveWithoutZAndY) {
+  using namespace scv::control;
+  const ControllerContext ctx = scv::control::testgen::designContext();
+  LmiControllerConfig cfg;
+  cfg.horizon = 3;
+  const LmiOnlineProblem prob(ctx.model, cfg, ctx.V);
+  const Eigen::Vector4d states[] = {Eigen::Vector4d(-1.0, 0.0, 0.0, 0.0), Eigen::Vector4d(-0.9, 1.5, 0.01, -0.2),
+                                    Eigen::Vector4d(-0.6, 1.2, 0.015, -0.4)};
+  SolverOptions lean = controllerLikeOptions(true);
+  lean.result_matrices = false;
+  const IpmSolver with(controllerLikeOptions(true)), without(lean);
+  WarmStart warm;
+  int k = 0;
+  for (const auto& e0 : states) {
+    const SdpProblem p = onlineProblem(prob, e0);
+    const std::string what = "state " + std::to_string(k++);
+    const WarmStart* w = warm.x.size() > 0 ? &warm : nullptr;
+    const SolverResult a = with.solve(p, w), b = without.solve(p, w);
+    ASSERT_TRUE(a.status == SolverStatus::kOptimal || a.status == SolverStatus::kNearOptimal) << what;
+    EXPECT_EQ(static_cast<int>(a.Z.size()), p.numBlocks()) << what;
+    EXPECT_TRUE(b.Z.empty() && b.Y.empty()) << what;
+    EXPECT_EQ(a.status, b.status) << what;
+    EXPECT_EQ(a.iterations, b.iterations) << what;
+    EXPECT_EQ(a.primal_objective, b.primal_objective) << what;
+    EXPECT_EQ(a.dual_objective, b.dual_objective) << what;
+    EXPECT_TRUE(a.x == b.x) << what;
+    EXPECT_TRUE(a.checkpoint.x == b.checkpoint.x) << what;
+    scv::sdp::testgen::expectIdenticalMatrices(a.checkpoint.Z, b.checkpoint.Z, what + " checkpoint Z");
+    scv::sdp::testgen::expectIdenticalMatrices(a.checkpoint.Y, b.checkpoint.Y, what + " checkpoint Y");
+    warm = a.checkpoint;
+  }
+}
