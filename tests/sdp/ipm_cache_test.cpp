@@ -42,6 +42,20 @@ SolverOptions controllerLikeOptions(bool compress) {
   return o;
 }
 
+// The N = 3 online problem and four error states along the 1 m step's transient.
+const scv::control::LmiOnlineProblem& n3Problem() {
+  static const scv::control::ControllerContext ctx = scv::control::testgen::designContext();
+  static const scv::control::LmiControllerConfig cfg = [] {
+    scv::control::LmiControllerConfig c;
+    c.horizon = 3;
+    return c;
+  }();
+  static const scv::control::LmiOnlineProblem prob(ctx.model, cfg, ctx.V);
+  return prob;
+}
+const Eigen::Vector4d kTransientStates[] = {Eigen::Vector4d(-1.0, 0.0, 0.0, 0.0), Eigen::Vector4d(-0.9, 1.5, 0.01, -0.2),
+                                            Eigen::Vector4d(-0.6, 1.2, 0.015, -0.4),
+                                            Eigen::Vector4d(-0.05, 0.3, 0.004, 0.1)};
 
 }  // namespace
 
@@ -73,18 +87,11 @@ TEST(IpmCache, CachedSolveOfAChangedConstantIsExactlyTheFreshSolve) {
 // states of the 1 m step: only F_0 changes, so the presolve's bases and the prepared structure are
 // built once; each step equals a fresh solve from the same warm start.
 TEST(IpmCache, OnlineProblemsReuseThePresolvedStructure) {
-  using namespace scv::control;
-  const ControllerContext ctx = scv::control::testgen::designContext();
-  LmiControllerConfig cfg;
-  cfg.horizon = 3;
-  const LmiOnlineProblem prob(ctx.model, cfg, ctx.V);
-  const Eigen::Vector4d states[] = {Eigen::Vector4d(-1.0, 0.0, 0.0, 0.0), Eigen::Vector4d(-0.9, 1.5, 0.01, -0.2),
-                                    Eigen::Vector4d(-0.6, 1.2, 0.015, -0.4), Eigen::Vector4d(-0.05, 0.3, 0.004, 0.1)};
   const IpmSolver cached(controllerLikeOptions(true));
   WarmStart warm;
   int k = 0;
-  for (const auto& e0 : states) {
-    const SdpProblem p = onlineProblem(prob, e0);
+  for (const auto& e0 : kTransientStates) {
+    const SdpProblem p = onlineProblem(n3Problem(), e0);
     const std::string what = "state " + std::to_string(k);
     const WarmStart* w = warm.x.size() > 0 ? &warm : nullptr;
     const SolverResult a = cached.solve(p, w);
@@ -240,20 +247,13 @@ TEST(IpmCache, AsymmetricWarmYIsUsedAsItsSymmetricPart) {
 // the default, along a warm-started chain of online problems (the arrow presolve on: the default's
 // Z and Y are expanded back to the original blocks, the option skips that).
 TEST(IpmCache, ResultMatricesOffReturnsTheSameSolveWithoutZAndY) {
-  using namespace scv::control;
-  const ControllerContext ctx = scv::control::testgen::designContext();
-  LmiControllerConfig cfg;
-  cfg.horizon = 3;
-  const LmiOnlineProblem prob(ctx.model, cfg, ctx.V);
-  const Eigen::Vector4d states[] = {Eigen::Vector4d(-1.0, 0.0, 0.0, 0.0), Eigen::Vector4d(-0.9, 1.5, 0.01, -0.2),
-                                    Eigen::Vector4d(-0.6, 1.2, 0.015, -0.4)};
   SolverOptions lean = controllerLikeOptions(true);
   lean.result_matrices = false;
   const IpmSolver with(controllerLikeOptions(true)), without(lean);
   WarmStart warm;
   int k = 0;
-  for (const auto& e0 : states) {
-    const SdpProblem p = onlineProblem(prob, e0);
+  for (const auto& e0 : kTransientStates) {
+    const SdpProblem p = onlineProblem(n3Problem(), e0);
     const std::string what = "state " + std::to_string(k++);
     const WarmStart* w = warm.x.size() > 0 ? &warm : nullptr;
     const SolverResult a = with.solve(p, w), b = without.solve(p, w);

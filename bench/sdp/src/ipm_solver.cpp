@@ -160,20 +160,26 @@ struct Prepared {
   double normF0 = 0.0, normC = 0.0;
 };
 
+// The union over the blocks `set` of variable v's rows and upper-triangle entries.
+void unionPattern(const Prepared& P, const std::vector<int>& set, int v, std::set<int>& rows,
+                  std::set<std::pair<int, int>>& ents) {
+  for (int b : set)
+    for (const VarBlock& vb : P.blocks[b].vars)
+      if (vb.var == v) {
+        rows.insert(vb.rows.begin(), vb.rows.end());
+        for (const Ent& e : vb.ents) ents.insert({e.r, e.c});
+      }
+}
+
 // SchurPattern::star_k of variable v over the blocks `set` (the union of their entries): k if
 // every entry lies in row / column k and the union has at least 3 rows (with 1-2 rows the general
 // form is as cheap), else -1.
 int starIndex(const Prepared& P, const std::vector<int>& set, int v) {
   std::set<int> rows;
-  std::vector<std::pair<int, int>> ents;
-  for (int b : set)
-    for (const VarBlock& vb : P.blocks[b].vars)
-      if (vb.var == v) {
-        rows.insert(vb.rows.begin(), vb.rows.end());
-        for (const Ent& e : vb.ents) ents.push_back({e.r, e.c});
-      }
+  std::set<std::pair<int, int>> ents;
+  unionPattern(P, set, v, rows, ents);
   if (rows.size() < 3) return -1;
-  for (int k : {ents[0].first, ents[0].second}) {
+  for (int k : {ents.begin()->first, ents.begin()->second}) {
     bool all = true;
     for (const auto& [r, c] : ents) all = all && (r == k || c == k);
     if (all) return k;
@@ -198,12 +204,7 @@ Group makeGroup(const Prepared& P, const std::vector<int>& members, const std::v
   for (int v : vars) {
     std::set<int> rows;
     std::set<std::pair<int, int>> ents;
-    for (int b : members)
-      for (const VarBlock& vb : P.blocks[b].vars)
-        if (vb.var == v) {
-          rows.insert(vb.rows.begin(), vb.rows.end());
-          for (const Ent& e : vb.ents) ents.insert({e.r, e.c});
-        }
+    unionPattern(P, members, v, rows, ents);
     const std::vector<int> rv(rows.begin(), rows.end());
     g.var_index.push_back(v);
     g.rows_start.push_back(static_cast<int>(g.rows.size()));
