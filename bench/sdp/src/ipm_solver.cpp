@@ -123,6 +123,10 @@ struct Group {
   Buf ent_v, half_v;  // L values per entry (aligned: read as lane vectors)
   int max_rows = 1;
   std::vector<int> pair_h;  // per Schur pair (a, c >= a): the offset of H(var c, var a)
+  // The operator by output element (applyOperatorGroup): per upper-triangle element (r <= c) with
+  // entries, its offsets r + c n and c + r n and its entries (ascending variable order: the order
+  // in which variable by variable the entries were added to it); per entry its variable.
+  std::vector<int> op_start, op_off1, op_off2, op_ent, ent_x;
   Buf F0;                   // n x n x L, interleaved
 
   lanes::SchurPattern pattern() const {
@@ -251,6 +255,25 @@ Group makeGroup(const Prepared& P, const std::vector<int>& members, const std::v
   g.need_start.push_back(static_cast<int>(g.need.size()));
   for (int a = 0; a < nv; ++a)
     for (int c = a; c < nv; ++c) g.pair_h.push_back(g.var_index[a] * P.m + g.var_index[c]);
+  {
+    g.ent_x.assign(g.ent_r.size(), 0);
+    std::vector<std::vector<int>> by_element(static_cast<size_t>(g.n) * g.n);
+    for (int a = 0; a < nv; ++a)
+      for (int e = g.ent_start[a]; e < g.ent_start[a + 1]; ++e) {
+        g.ent_x[e] = g.var_index[a];
+        by_element[g.off1[e]].push_back(e);
+      }
+    for (int c = 0; c < g.n; ++c)
+      for (int r = 0; r <= c; ++r) {
+        const std::vector<int>& list = by_element[r + c * g.n];
+        if (list.empty()) continue;
+        g.op_start.push_back(static_cast<int>(g.op_ent.size()));
+        g.op_off1.push_back(r + c * g.n);
+        g.op_off2.push_back(c + r * g.n);
+        g.op_ent.insert(g.op_ent.end(), list.begin(), list.end());
+      }
+    g.op_start.push_back(static_cast<int>(g.op_ent.size()));
+  }
   g.schur = lanes::scalarSchur(g.n);
   g.F0.assign(static_cast<size_t>(g.n) * g.n * L, 0.0);
   return g;
@@ -566,27 +589,35 @@ void storeGroups(const Prepared& P, const Workspace& W, Buf GroupWork::*src, std
   }
 }
 
-// applyOperator on the groups: (W.g[q].*out) = sum_i F_i x_i, per lane in the one-block order
-// (variables ascending, entries in order; a lane's missing entries add exact zeros).
+// applyOperator on the groups: (W.g[q].*out) = sum_i F_i x_i, per lane. Element by element: the
+// entries that fall on it summed in a register, in ascending variable order, which is the order in
+// which adding each variable's entries into the matrix sums them (and what the results were
+// before this form: bitwise the same; a scatter of read-modify-writes into memory was latency-
+// bound where several variables share an element). Each entry adds h = val x_i at (r, c) and at
+// (c, r), which on the diagonal (val halved) adds h twice. A variable with x_i = 0 adds +-0, which
+// changes no sum (a sum of these terms is never -0).
 template <int L>
 void applyOperatorGroup(const Group& g, const VectorXd& x, double* __restrict o) {
   std::fill(o, o + static_cast<size_t>(g.n) * g.n * L, 0.0);
-  const int nv = static_cast<int>(g.var_index.size());
-  for (int a = 0; a < nv; ++a) {
-    const double xi = x[g.var_index[a]];
-    if (xi == 0.0) continue;
-    // each entry adds val x_i at (r, c) and at (c, r), which on the diagonal (val halved) adds
-    // v x_i exactly
-    for (int e = g.ent_start[a]; e < g.ent_start[a + 1]; ++e) {
-      double* o1 = o + static_cast<size_t>(g.off1[e]) * L;
-      double* o2 = o + static_cast<size_t>(g.off2[e]) * L;
-      const double* v = g.half_v.data() + static_cast<size_t>(e) * L;
+  const double* __restrict hv = g.half_v.data();
+  const int ne = static_cast<int>(g.op_off1.size());
+  for (int p = 0; p < ne; ++p) {
+    double acc[L];
+    for (int l = 0; l < L; ++l) acc[l] = 0.0;
+    const bool diagonal = g.op_off1[p] == g.op_off2[p];
+    for (int k = g.op_start[p]; k < g.op_start[p + 1]; ++k) {
+      const int e = g.op_ent[k];
+      const double xi = x[g.ent_x[e]];
+      const double* v = hv + static_cast<size_t>(e) * L;
       for (int l = 0; l < L; ++l) {
         const double h = v[l] * xi;
-        o1[l] += h;
-        o2[l] += h;
+        acc[l] += h;
+        if (diagonal) acc[l] += h;
       }
     }
+    double* o1 = o + static_cast<size_t>(g.op_off1[p]) * L;
+    double* o2 = o + static_cast<size_t>(g.op_off2[p]) * L;
+    for (int l = 0; l < L; ++l) o1[l] = o2[l] = acc[l];
   }
 }
 void applyOperatorGroups(const Prepared& P, const VectorXd& x, Workspace& W, Buf GroupWork::*out) {
