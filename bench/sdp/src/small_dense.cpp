@@ -15,41 +15,19 @@ namespace {
 #include "small_dense.inc"
 
 // The runtime size's stepFromOutside (blocks above kMaxFixed: general problems, not the
-// controller's): M as in stepFromOutsideFixed, tridiagonalised by Eigen, then the multisection.
+// controller's): stepMatrix, tridiagonalised by Eigen, then the multisection.
 double stepFromOutsideRuntime(const double* L, const double* U, const double* dX, double limit, int n) {
-  Eigen::MatrixXd M = Eigen::Map<const Eigen::MatrixXd>(dX, n, n);
-  rightSolveLt<0>(L, U, M.data(), n);
-  M.transposeInPlace();
-  rightSolveLt<0>(L, U, M.data(), n);
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < j; ++i) M(i, j) = M(j, i) = 0.5 * (M(i, j) + M(j, i));
-  double lmin;
-  if (n == 1) {
-    lmin = M(0, 0);
-  } else {
-    Eigen::Tridiagonalization<Eigen::MatrixXd> tri(M);
-    const Eigen::VectorXd d = tri.diagonal(), e = tri.subDiagonal();
-    lmin = tridiagonalMinEigenvalue(d.data(), e.data(), n, -1.0 / limit);
-  }
-  return lmin >= 0.0 ? limit : std::min(limit, -1.0 / lmin);
+  Eigen::MatrixXd M(n, n);
+  stepMatrix<0>(L, U, dX, M.data(), n);
+  if (n == 1) return stepFromLambdaMin(M(0, 0), limit);
+  Eigen::Tridiagonalization<Eigen::MatrixXd> tri(M);
+  const Eigen::VectorXd d = tri.diagonal(), e = tri.subDiagonal();
+  return stepFromLambdaMin(tridiagonalMinEigenvalue(d.data(), e.data(), n, -1.0 / limit), limit);
 }
-double stepToBoundaryRuntime(const double* L, const double* U, const double* X, const double* dX, double limit,
-                             double* w, int n) {
-  if (positiveDefinite<0>(X, dX, limit, w, n)) return limit;
-  return stepFromOutsideRuntime(L, U, dX, limit, n);
-}
-
-template <int NC, bool kWithSteps>
-constexpr Kernels makeKernels() {
-  static_assert(kWithSteps);
-  if constexpr (NC > 0)
-    return Kernels{&cholesky<NC>,        &positiveDefinite<NC>, &rightSolveLt<NC>,          &rightSolve<NC>,
-                   &multiply<NC, false>, &multiply<NC, true>,   &stepToBoundaryEntry<NC>, &stepFromOutsideEntry<NC>};
-  else
-    return Kernels{&cholesky<0>,        &positiveDefinite<0>, &rightSolveLt<0>,       &rightSolve<0>,
-                   &multiply<0, false>, &multiply<0, true>,   &stepToBoundaryRuntime, &stepFromOutsideRuntime};
-}
-constexpr KernelTable kTable = kernelTable<true>(std::make_integer_sequence<int, kMaxFixed + 1>{});
+struct RuntimeSteps {
+  static constexpr StepFromOutsideFn from_outside = &stepFromOutsideRuntime;
+};
+constexpr KernelTable kTable = kernelTable<RuntimeSteps>(std::make_integer_sequence<int, kMaxFixed + 1>{});
 
 }  // namespace
 

@@ -417,11 +417,10 @@ inline void tridiagonalize(const double* __restrict M_, double* __restrict d, do
 }
 
 // See Kernels::stepToBoundary. M = L^-1 dX L^-T = ((dX L^-T)' L^-T)' (dX symmetric), symmetrised,
-// tridiagonalised, then the multisection. Compile-time sizes (the runtime size: small_dense.cpp).
+// into M (n x n; any size).
 template <int NC>
-double stepFromOutsideFixed(const double* L, const double* U, const double* dX, double limit) {
-  constexpr int n = NC;
-  double M[n * n];
+inline void stepMatrix(const double* L, const double* U, const double* dX, double* M, int n_) {
+  const int n = dim<NC>(n_);
   for (int i = 0; i < n * n; ++i) M[i] = dX[i];
   rightSolveLt<NC>(L, U, M, n);
   for (int j = 0; j < n; ++j)
@@ -433,42 +432,58 @@ double stepFromOutsideFixed(const double* L, const double* U, const double* dX, 
   rightSolveLt<NC>(L, U, M, n);
   for (int j = 0; j < n; ++j)
     for (int i = 0; i < j; ++i) M[i + j * n] = M[j + i * n] = 0.5 * (M[i + j * n] + M[j + i * n]);
-  double lmin;
-  if (n == 1) {
-    lmin = M[0];
-  } else {
-    double d[n], e[n];
-    tridiagonalize<NC>(M, d, e);
-    lmin = tridiagonalMinEigenvalue(d, e, n, -1.0 / limit);
-  }
-  return lmin >= 0.0 ? limit : (limit < -1.0 / lmin ? limit : -1.0 / lmin);
 }
-template <int NC>
-double stepToBoundaryFixed(const double* L, const double* U, const double* X, const double* dX, double limit,
-                           double* w) {
-  if (positiveDefinite<NC>(X, dX, limit, w, NC)) return limit;
-  return stepFromOutsideFixed<NC>(L, U, dX, limit);
+// The step from lambda_min(M) (a lower bound): limit if M >= 0, else min(limit, -1 / lambda_min)
+// (std::min's order: limit when the quotient is NaN, never beyond it).
+inline double stepFromLambdaMin(double lmin, double limit) {
+  if (lmin >= 0.0) return limit;
+  const double s = -1.0 / lmin;
+  return s < limit ? s : limit;
 }
-// The kernel table's entries: compile-time sizes here, the runtime size in small_dense.cpp.
+// Compile-time sizes: stepMatrix, tridiagonalize, the multisection (the runtime size:
+// small_dense.cpp, the same with Eigen's tridiagonalisation).
 template <int NC>
-double stepToBoundaryEntry(const double* L, const double* U, const double* X, const double* dX, double limit,
-                           double* w, int) {
-  return stepToBoundaryFixed<NC>(L, U, X, dX, limit, w);
+double stepFromOutsideFixed(const double* L, const double* U, const double* dX, double limit, int) {
+  constexpr int n = NC;
+  double M[n * n];
+  stepMatrix<NC>(L, U, dX, M, n);
+  if (n == 1) return stepFromLambdaMin(M[0], limit);
+  double d[n], e[n];
+  tridiagonalize<NC>(M, d, e);
+  return stepFromLambdaMin(tridiagonalMinEigenvalue(d, e, n, -1.0 / limit), limit);
 }
-template <int NC>
-double stepFromOutsideEntry(const double* L, const double* U, const double* dX, double limit, int) {
-  return stepFromOutsideFixed<NC>(L, U, dX, limit);
+using StepFromOutsideFn = double (*)(const double* L, const double* U, const double* dX, double limit, int n);
+// Kernels::stepToBoundary: one factorisation at the limit, else the step from outside.
+template <int NC, StepFromOutsideFn kFromOutside>
+double stepToBoundary(const double* L, const double* U, const double* X, const double* dX, double limit, double* w,
+                      int n) {
+  if (positiveDefinite<NC>(X, dX, limit, w, dim<NC>(n))) return limit;
+  return kFromOutside(L, U, dX, limit, n);
 }
 
-// The table of kernels for sizes 0 (runtime) .. kMaxFixed. kWithSteps: the runtime size's
-// step-length kernels (small_dense.cpp, Eigen's tridiagonalisation) are filled in; otherwise they
-// are null.
+// The table of kernels for sizes 0 (runtime) .. kMaxFixed. RuntimeSteps::from_outside: the
+// runtime size's stepFromOutside (small_dense.cpp, Eigen's tridiagonalisation), or nullptr in the
+// build that cannot have it (then both step kernels of size 0 are null).
 struct KernelTable {
   Kernels k[kMaxFixed + 1];
 };
-template <int NC, bool kWithSteps>
-constexpr Kernels makeKernels();
-template <bool kWithSteps, int... I>
+template <int NC, class RuntimeSteps>
+constexpr Kernels makeKernels() {
+  if constexpr (NC > 0) {
+    return Kernels{&cholesky<NC>,        &positiveDefinite<NC>, &rightSolveLt<NC>,
+                   &rightSolve<NC>,      &multiply<NC, false>,  &multiply<NC, true>,
+                   &stepToBoundary<NC, &stepFromOutsideFixed<NC>>, &stepFromOutsideFixed<NC>};
+  } else if constexpr (RuntimeSteps::from_outside != nullptr) {
+    return Kernels{&cholesky<0>,   &positiveDefinite<0>, &rightSolveLt<0>,
+                   &rightSolve<0>, &multiply<0, false>,  &multiply<0, true>,
+                   &stepToBoundary<0, RuntimeSteps::from_outside>, RuntimeSteps::from_outside};
+  } else {
+    return Kernels{&cholesky<0>,   &positiveDefinite<0>, &rightSolveLt<0>,
+                   &rightSolve<0>, &multiply<0, false>,  &multiply<0, true>,
+                   nullptr,        nullptr};
+  }
+}
+template <class RuntimeSteps, int... I>
 constexpr KernelTable kernelTable(std::integer_sequence<int, I...>) {
-  return KernelTable{{makeKernels<I, kWithSteps>()...}};
+  return KernelTable{{makeKernels<I, RuntimeSteps>()...}};
 }

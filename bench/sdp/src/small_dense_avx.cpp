@@ -13,17 +13,11 @@ namespace scv::sdp::dense {
 namespace {
 #include "small_dense.inc"
 
-template <int NC, bool kWithSteps>
-constexpr Kernels makeKernels() {
-  static_assert(!kWithSteps);  // the runtime size's step kernels use Eigen: only the baseline build has them
-  if constexpr (NC > 0)
-    return Kernels{&cholesky<NC>,        &positiveDefinite<NC>, &rightSolveLt<NC>,          &rightSolve<NC>,
-                   &multiply<NC, false>, &multiply<NC, true>,   &stepToBoundaryEntry<NC>, &stepFromOutsideEntry<NC>};
-  else
-    return Kernels{&cholesky<0>,        &positiveDefinite<0>, &rightSolveLt<0>, &rightSolve<0>,
-                   &multiply<0, false>, &multiply<0, true>,   nullptr,          nullptr};
-}
-constexpr KernelTable kTable = kernelTable<false>(std::make_integer_sequence<int, kMaxFixed + 1>{});
+// the runtime size's step kernels use Eigen: only the baseline build has them
+struct NoRuntimeSteps {
+  static constexpr StepFromOutsideFn from_outside = nullptr;
+};
+constexpr KernelTable kTable = kernelTable<NoRuntimeSteps>(std::make_integer_sequence<int, kMaxFixed + 1>{});
 }  // namespace
 
 namespace avx {
