@@ -542,7 +542,7 @@ const std::optional<scv::sdp::SdpProblem>& LmiController::lastSdp() const {
   if (last_sdp_pending_) {
     last_sdp_pending_ = false;
     try {
-      last_sdp_ = problem_->build(last_sdp_e_, last_sdp_past_);
+      last_sdp_ = problem_->build(hist_.front(), {hist_.begin() + 1, hist_.end()});
       if (tieBroken(kind_, cfg_)) last_sdp_ = problem_->buildTieBreak(*last_sdp_, cfg_.tie_break_weight);
     } catch (const std::exception&) {
       last_sdp_.reset();  // the step's own build failed alike (a failed solve)
@@ -588,9 +588,7 @@ ControlOutput LmiController::step(const ControlInput& in) {
       // the paper's problem (exported, compared with CSDP); lmi-ordinary's tie-broken (choice 16)
       const bool tie_break = tieBroken(kind_, cfg_);
       last_sdp_.reset();
-      last_sdp_pending_ = true;
-      last_sdp_e_ = e;
-      last_sdp_past_ = past;
+      last_sdp_pending_ = true;  // of hist_, which holds e and past until the next step
       // What is solved is the same problem for the normalised history (choice 15): its solution
       // maps back exactly (scaleSolution), and the previous step's checkpoint starts it well.
       // With the eq. 30 split (choice 18) that is the split form: same optimum, M dropped afterwards.

@@ -194,13 +194,23 @@ void ArrowCompression::expand(std::vector<MatrixXd>& Z, std::vector<MatrixXd>& Y
   }
 }
 
+namespace {
+bool originalSize(const std::vector<MatrixXd>& M, const ArrowCompression::Compressed& c) {
+  return static_cast<int>(M.size()) > c.block && M[c.block].rows() == c.original_n;
+}
+}  // namespace
+
 void ArrowCompression::reduce(std::vector<MatrixXd>& Z, std::vector<MatrixXd>& Y) const {
   for (const Compressed& c : blocks) {
-    if (static_cast<int>(Z.size()) > c.block && Z[c.block].rows() == c.original_n)
-      Z[c.block] = c.T.transpose() * Z[c.block] * c.T;
-    if (static_cast<int>(Y.size()) > c.block && Y[c.block].rows() == c.original_n)
-      Y[c.block] = c.T.transpose() * Y[c.block] * c.T;
+    if (originalSize(Z, c)) Z[c.block] = c.T.transpose() * Z[c.block] * c.T;
+    if (originalSize(Y, c)) Y[c.block] = c.T.transpose() * Y[c.block] * c.T;
   }
+}
+
+bool ArrowCompression::hasOriginalBlocks(const std::vector<MatrixXd>& M) const {
+  for (const Compressed& c : blocks)
+    if (originalSize(M, c)) return true;
+  return false;
 }
 
 }  // namespace scv::sdp

@@ -1266,14 +1266,9 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
   const ArrowCompression& ac = C.arrow;
   // A warm start in the original blocks is reduced (a copy); one already in the reduced blocks
   // (the controller's checkpoints) is used as it is.
-  auto original = [&](const std::vector<MatrixXd>& M) {
-    for (const ArrowCompression::Compressed& c : ac.blocks)
-      if (static_cast<int>(M.size()) > c.block && M[c.block].rows() == c.original_n) return true;
-    return false;
-  };
   WarmStart reduced_warm;
   const WarmStart* solve_warm = warm;
-  if (warm && (original(warm->Z) || original(warm->Y))) {
+  if (warm && (ac.hasOriginalBlocks(warm->Z) || ac.hasOriginalBlocks(warm->Y))) {
     reduced_warm = *warm;
     ac.reduce(reduced_warm.Z, reduced_warm.Y);
     solve_warm = &reduced_warm;

@@ -225,10 +225,9 @@ class LmiController : public Controller {
   // the offline design (sfc's law, and the fallback before the first online certificate)
   bool has_offline_ = false;
   Eigen::Matrix<double, 2, 4> K1o_ = Eigen::Matrix<double, 2, 4>::Zero(), K2o_ = Eigen::Matrix<double, 2, 4>::Zero();
-  mutable std::optional<scv::sdp::SdpProblem> last_sdp_;  // lastSdp(): built from last_sdp_e_, last_sdp_past_
+  // lastSdp(): built from hist_ (the last solved step's e(k), e(k-1) ..., e(k-d)) when pending
+  mutable std::optional<scv::sdp::SdpProblem> last_sdp_;
   mutable bool last_sdp_pending_ = false;
-  Eigen::Vector4d last_sdp_e_ = Eigen::Vector4d::Zero();
-  std::vector<Eigen::Vector4d> last_sdp_past_;
   scv::sdp::SolverResult last_result_;
   std::optional<LmiSolution> last_solution_;
   bool warm_enabled_ = false;  // cfg_.warm_start, for lmi-fcv only

@@ -57,6 +57,8 @@ struct ArrowCompression {
   // Reduced-space Z' = T' Z T, Y' = T' Y T (the inverse of expand) for warm starts given in the
   // original space; blocks that do not have the original size are left as they are.
   void reduce(std::vector<Eigen::MatrixXd>& Z, std::vector<Eigen::MatrixXd>& Y) const;
+  // Whether reduce would change M: some compressed block of M has its original size.
+  bool hasOriginalBlocks(const std::vector<Eigen::MatrixXd>& M) const;
 };
 
 }  // namespace scv::sdp
