@@ -420,9 +420,8 @@ struct GroupWork {
 // allocates nothing. The iterate lives in the groups (GroupWork).
 struct Workspace {
   std::vector<GroupWork> g;
-  // a binding lane's matrices copied out for the one-block step length (U, X, dX, scratch; L stays
-  // unused: the compile-time sizes' kernels do not read it)
-  std::vector<double> lane_L, lane_U, lane_X, lane_dX, lane_work;
+  // a binding lane's matrices copied out for the one-block step length (U, X, dX, scratch)
+  std::vector<double> lane_U, lane_X, lane_dX, lane_work;
   std::vector<unsigned> probed;  // per group: lanes found inside at the scan's probe
   std::vector<char> probed_valid;
   std::vector<double> probed_at;  // the limit of that probe
@@ -447,7 +446,7 @@ struct Workspace {
       w.adj.assign(G.var_index.size() * G.L, 0.0);
       nmax = std::max(nmax, static_cast<size_t>(G.n));
     }
-    for (auto* v : {&lane_L, &lane_U, &lane_X, &lane_dX, &lane_work}) v->assign(nmax * nmax, 0.0);
+    for (auto* v : {&lane_U, &lane_X, &lane_dX, &lane_work}) v->assign(nmax * nmax, 0.0);
     probed.assign(P.groups.size(), 0u);
     probed_valid.assign(P.groups.size(), 0);
     probed_at.assign(P.groups.size(), 0.0);
@@ -960,7 +959,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
       groupMultiply(g, w.Y.data(), M.data(), w.P1.data(), add);
       groupRightSolve(g, w.LZ.data(), w.UZ.data(), w.P1.data());
     };
-    bool refine_h = true;  // cleared by the predictor's solve (above)
+    bool refine_h = true;  // cleared by the predictor's solve when its first refinement was not needed
     auto solveDirection = [&](Buf GroupWork::*Sm) {
       applyAdjointGroups(P, W, Sm, rhs);
       rhs -= rd;
@@ -1035,7 +1034,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
             if (W.probed[q] >> l & 1u) continue;
             // The lane's matrices copied out for the one-block kernels, only those they read:
             // stepToBoundary is the probe (X, dX), then stepFromOutside (U, dX: at compile-time
-            // sizes, which lane groups have, it does not read L).
+            // sizes, which lane groups have, it does not read L, so none is passed).
             auto copyOut = [&](Buf GroupWork::*src, std::vector<double>& dst) {
               const double* v = (w.*src).data();
               for (int i = 0; i < n * n; ++i) dst[i] = v[static_cast<size_t>(i) * L + l];
@@ -1051,7 +1050,7 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
               s = a;
             } else {
               copyOut(Uf, W.lane_U);
-              s = g.k->stepFromOutside(W.lane_L.data(), W.lane_U.data(), W.lane_dX.data(), a, n);
+              s = g.k->stepFromOutside(nullptr, W.lane_U.data(), W.lane_dX.data(), a, n);
             }
           }
           if (s < a) {
@@ -1153,23 +1152,21 @@ SolverResult solveDirect(const Prepared& P, Workspace& W, const WarmStart* warm,
   }
   res.iterations = iter;
   res.x = std::move(x);
-  if (o.result_matrices) {
-    storeGroups(P, W, &GroupWork::Z, res.Z);
-    storeGroups(P, W, &GroupWork::Y, res.Y);
-  }
-  if ((res.status == SolverStatus::kNumericalError || res.status == SolverStatus::kMaxIterations) &&
-      best_gap < o.near_optimal_gap) {
+  const bool near_optimal =
+      (res.status == SolverStatus::kNumericalError || res.status == SolverStatus::kMaxIterations) &&
+      best_gap < o.near_optimal_gap;
+  if (near_optimal) {
     const int its = res.iterations;
     WarmStart cp = std::move(res.checkpoint);
     res = std::move(best);
     res.x = W.best_x;
-    if (o.result_matrices) {
-      storeGroups(P, W, &GroupWork::best_Z, res.Z);
-      storeGroups(P, W, &GroupWork::best_Y, res.Y);
-    }
     res.checkpoint = std::move(cp);
     res.iterations = its;
     res.status = SolverStatus::kNearOptimal;
+  }
+  if (o.result_matrices) {  // the returned point's matrices
+    storeGroups(P, W, near_optimal ? &GroupWork::best_Z : &GroupWork::Z, res.Z);
+    storeGroups(P, W, near_optimal ? &GroupWork::best_Y : &GroupWork::Y, res.Y);
   }
   res.solve_time_ms = elapsedMs();
   return res;
