@@ -132,6 +132,66 @@ void multiply(const double* A_, const double* B_, double* C_) {
   }
 }
 
+// The columns `need` of G = Z^-1 F_a Y for a star variable a (SchurPattern::star_k = k >= 0), in
+// rank-two form: G(:, j) = Z^-1(:, k) (Y w)_j + (Z^-1 w) Y(k, j). Tt: scratch of 2 n.
+template <int NC, class T>
+inline void starColumns(const SchurPattern& p, int a, int k, int n_, const T* __restrict Zinv, const T* __restrict Y,
+                        const T* __restrict half_v, T* __restrict Tt, T* __restrict G) {
+  const int n = NC > 0 ? NC : n_;
+  T* __restrict yw = Tt;
+  T* __restrict ziw = Tt + n;
+  for (int i = 0; i < n; ++i) yw[i] = ziw[i] = T{};
+  for (int q = p.ent_start[a]; q < p.ent_start[a + 1]; ++q) {
+    const long j = p.ent_r[q] == k ? p.ent_c[q] : p.ent_r[q];
+    const T w = half_v[q];
+    const T* yj = Y + j * n;
+    const T* zj = Zinv + j * n;
+    for (int i = 0; i < n; ++i) yw[i] += w * yj[i];
+    for (int i = 0; i < n; ++i) ziw[i] += w * zj[i];
+  }
+  const T* zk = Zinv + static_cast<long>(k) * n;
+  for (int s = p.need_start[a]; s < p.need_start[a + 1]; ++s) {
+    const int j = p.need[s];
+    T* gj = G + static_cast<long>(j) * n;
+    const T ywj = yw[j], ykj = Y[k + static_cast<long>(j) * n];
+    for (int i = 0; i < n; ++i) gj[i] = zk[i] * ywj + ziw[i] * ykj;
+  }
+}
+
+// The columns `need` of G = Z^-1 F_a Y for any variable a: Tt = (F_a Y)' on the variable's rows,
+// then G(:, j) = sum over those rows of Tt(j, row) Z^-1(:, row). Tt: scratch of n rows.
+template <int NC, class T>
+inline void variableColumns(const SchurPattern& p, int a, int n_, const T* __restrict Zinv, const T* __restrict Y,
+                            const T* __restrict ent_v, T* __restrict Tt, T* __restrict G) {
+  const int n = NC > 0 ? NC : n_;
+  const int* rows = p.rows + p.rows_start[a];
+  const int nr = p.rows_start[a + 1] - p.rows_start[a];
+  for (long i = 0; i < static_cast<long>(n) * nr; ++i) Tt[i] = T{};
+  for (int q = p.ent_start[a]; q < p.ent_start[a + 1]; ++q) {
+    const T v = ent_v[q];
+    T* tr = Tt + static_cast<long>(p.pos_r[q]) * n;
+    const T* yc = Y + static_cast<long>(p.ent_c[q]) * n;
+    for (int i = 0; i < n; ++i) tr[i] += v * yc[i];
+    if (p.ent_r[q] != p.ent_c[q]) {
+      T* tc = Tt + static_cast<long>(p.pos_c[q]) * n;
+      const T* yr = Y + static_cast<long>(p.ent_r[q]) * n;
+      for (int i = 0; i < n; ++i) tc[i] += v * yr[i];
+    }
+  }
+  for (int s = p.need_start[a]; s < p.need_start[a + 1]; ++s) {  // the other columns are not read
+    const int j = p.need[s];
+    T* gj = G + static_cast<long>(j) * n;
+    const T* z0 = Zinv + static_cast<long>(rows[0]) * n;
+    const T t0 = Tt[j];
+    for (int i = 0; i < n; ++i) gj[i] = t0 * z0[i];
+    for (int k = 1; k < nr; ++k) {
+      const T* zk = Zinv + static_cast<long>(rows[k]) * n;
+      const T tk = Tt[j + static_cast<long>(k) * n];
+      for (int i = 0; i < n; ++i) gj[i] += tk * zk[i];
+    }
+  }
+}
+
 // schurBlock of ipm_solver.cpp on the flattened pattern, T = double (one block) or V (four lanes),
 // NC the block size (0: runtime). The pair sums go to `stage` in the pair order a, c >= a.
 template <int NC, class T>
@@ -147,54 +207,8 @@ void schur(const SchurPattern& p, const double* Zinv_, const double* Y_, double*
   const int nv = p.nv;
   long pair = 0;
   for (int a = 0; a < nv; ++a) {
-    if (const int k = p.star_k[a]; k >= 0) {
-      // rank two: G(:, j) = Z^-1(:, k) (Y w)_j + (Z^-1 w) Y(k, j)
-      T* __restrict yw = Tt;
-      T* __restrict ziw = Tt + n;
-      for (int i = 0; i < n; ++i) yw[i] = ziw[i] = T{};
-      for (int q = p.ent_start[a]; q < p.ent_start[a + 1]; ++q) {
-        const long j = p.ent_r[q] == k ? p.ent_c[q] : p.ent_r[q];
-        const T w = half_v[q];
-        const T* yj = Y + j * n;
-        const T* zj = Zinv + j * n;
-        for (int i = 0; i < n; ++i) yw[i] += w * yj[i];
-        for (int i = 0; i < n; ++i) ziw[i] += w * zj[i];
-      }
-      const T* zk = Zinv + static_cast<long>(k) * n;
-      for (int s = p.need_start[a]; s < p.need_start[a + 1]; ++s) {
-        const int j = p.need[s];
-        T* gj = G + static_cast<long>(j) * n;
-        const T ywj = yw[j], ykj = Y[k + static_cast<long>(j) * n];
-        for (int i = 0; i < n; ++i) gj[i] = zk[i] * ywj + ziw[i] * ykj;
-      }
-    } else {
-    const int* rows = p.rows + p.rows_start[a];
-    const int nr = p.rows_start[a + 1] - p.rows_start[a];
-    for (long i = 0; i < static_cast<long>(n) * nr; ++i) Tt[i] = T{};
-    for (int q = p.ent_start[a]; q < p.ent_start[a + 1]; ++q) {
-      const T v = ent_v[q];
-      T* tr = Tt + static_cast<long>(p.pos_r[q]) * n;
-      const T* yc = Y + static_cast<long>(p.ent_c[q]) * n;
-      for (int i = 0; i < n; ++i) tr[i] += v * yc[i];
-      if (p.ent_r[q] != p.ent_c[q]) {
-        T* tc = Tt + static_cast<long>(p.pos_c[q]) * n;
-        const T* yr = Y + static_cast<long>(p.ent_r[q]) * n;
-        for (int i = 0; i < n; ++i) tc[i] += v * yr[i];
-      }
-    }
-    for (int s = p.need_start[a]; s < p.need_start[a + 1]; ++s) {  // the other columns are not read
-      const int j = p.need[s];
-      T* gj = G + static_cast<long>(j) * n;
-      const T* z0 = Zinv + static_cast<long>(rows[0]) * n;
-      const T t0 = Tt[j];
-      for (int i = 0; i < n; ++i) gj[i] = t0 * z0[i];
-      for (int k = 1; k < nr; ++k) {
-        const T* zk = Zinv + static_cast<long>(rows[k]) * n;
-        const T tk = Tt[j + static_cast<long>(k) * n];
-        for (int i = 0; i < n; ++i) gj[i] += tk * zk[i];
-      }
-    }
-    }
+    if (const int k = p.star_k[a]; k >= 0) starColumns<NC, T>(p, a, k, n, Zinv, Y, half_v, Tt, G);
+    else variableColumns<NC, T>(p, a, n, Zinv, Y, ent_v, Tt, G);
     // one sum per later variable (a chain of read-modify-writes of H per entry is latency-bound)
     for (int c = a; c < nv; ++c) {
       T sum = T{};
