@@ -589,12 +589,11 @@ void storeGroups(const Prepared& P, const Workspace& W, Buf GroupWork::*src, std
 }
 
 // applyOperator on the groups: (W.g[q].*out) = sum_i F_i x_i, per lane. Element by element: the
-// entries that fall on it summed in a register, in ascending variable order, which is the order in
-// which adding each variable's entries into the matrix sums them (and what the results were
-// before this form: bitwise the same; a scatter of read-modify-writes into memory was latency-
-// bound where several variables share an element). Each entry adds h = val x_i at (r, c) and at
-// (c, r), which on the diagonal (val halved) adds h twice. A variable with x_i = 0 adds +-0, which
-// changes no sum (a sum of these terms is never -0).
+// entries that fall on it summed in a register, in ascending variable order (the order in which
+// adding the variables' entries one variable at a time sums them; a scatter of read-modify-writes
+// into memory is latency-bound where several variables share an element). Each entry adds
+// h = val x_i at (r, c) and at (c, r), which on the diagonal (val halved) adds h twice. A variable
+// with x_i = 0 adds +-0, which changes no sum (a sum of these terms is never -0).
 template <int L>
 void applyOperatorGroup(const Group& g, const VectorXd& x, double* __restrict o) {
   std::fill(o, o + static_cast<size_t>(g.n) * g.n * L, 0.0);
