@@ -11,7 +11,7 @@
 
 #include "command.hpp"
 #include "scv/common/csv.hpp"
-#include "scv/dds/bench_settings.hpp"
+#include "scv/hil/bench_settings.hpp"
 #include "scv/dds/run_supervisor.hpp"
 #include "scv/hil/metrics.hpp"
 #include "scv/hil/scenario.hpp"
@@ -86,7 +86,7 @@ int perfCommand(const std::vector<std::string>& args) {
               << ")\n";
   }
   const auto sc = scv::hil::loadScenario(scenario);
-  for (const char* s : scv::dds::kServiceNames) {
+  for (const char* s : scv::hil::kServiceNames) {
     // the mpc runs every control period, the others every bench tick
     const double T_us = 1e6 * (std::string(s) == "mpc" ? sc.control_period_s : sc.tickPeriod());
     const fs::path p = fs::path(rt.out_dir) / (std::string("rt_") + s + ".csv");

@@ -12,7 +12,7 @@ namespace scv::services {
 
 scv::model::Vec2 trimInput(const scv::hil::Scenario& s) { return scv::hil::controllerContext(s).model.u_trim; }
 
-CrashSwitch::CrashSwitch(const scv::dds::BenchSettings& b, const std::string& service) {
+CrashSwitch::CrashSwitch(const scv::hil::BenchSettings& b, const std::string& service) {
   if (b.test_crash_service == service) at_ = b.test_crash_at_tick;
 }
 
@@ -29,7 +29,7 @@ int serviceMain(const char* name, int argc, char** argv, const std::function<int
   try {
     ctx.args = scv::dds::parseServiceArgs(argc, argv);
     ctx.scenario = scv::hil::loadScenario(ctx.args.scenario);
-    ctx.bench = scv::dds::readBenchSettings(ctx.scenario);
+    ctx.bench = scv::hil::readBenchSettings(ctx.scenario);
   } catch (const scv::common::ConfigError& e) {
     std::cerr << "scv-" << name << ": " << e.what() << "\n";
     return 2;

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "scv/control/controller.hpp"
-#include "scv/dds/bench_settings.hpp"
+#include "scv/hil/bench_settings.hpp"
 #include "scv/dds/service_node.hpp"
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/scenario.hpp"
@@ -23,7 +23,7 @@ scv::model::Vec2 trimInput(const scv::hil::Scenario& s);
 // exercise the supervisor's crash handling. No-op when the switch names another service.
 class CrashSwitch {
  public:
-  CrashSwitch(const scv::dds::BenchSettings& b, const std::string& service);
+  CrashSwitch(const scv::hil::BenchSettings& b, const std::string& service);
   void atTick(long tick) const;
 
  private:
@@ -33,7 +33,7 @@ class CrashSwitch {
 struct ServiceContext {
   scv::dds::ServiceArgs args;
   scv::hil::Scenario scenario;
-  scv::dds::BenchSettings bench;
+  scv::hil::BenchSettings bench;
   // The scenario's publishing periods (the data topics' DEADLINE follows them).
   scv::dds::DataPeriods dataPeriods() const { return {scenario.tickPeriod(), scenario.control_period_s}; }
 };

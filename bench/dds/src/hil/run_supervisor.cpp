@@ -23,7 +23,7 @@
 
 #include "scv/common/config.hpp"
 #include "scv/common/json.hpp"
-#include "scv/dds/bench_settings.hpp"
+#include "scv/hil/bench_settings.hpp"
 #include "scv/dds/csv.hpp"
 #include "scv/dds/domain_lease.hpp"
 #include "scv/dds/live_bench.hpp"
@@ -43,6 +43,9 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 namespace scv::dds {
+using scv::hil::BenchSettings;
+using scv::hil::kServiceNames;
+using scv::hil::readBenchSettings;
 namespace {
 
 // SCHED_FIFO at `priority` for the calling thread (the supervisor's main thread: everything it

@@ -1,4 +1,4 @@
-#include "scv/dds/bench_settings.hpp"
+#include "scv/hil/bench_settings.hpp"
 
 #include <algorithm>
 #include <iterator>
@@ -8,17 +8,17 @@
 #include "scv/common/config.hpp"
 #include "scv/faults/detector_config.hpp"
 
-namespace scv::dds {
+namespace scv::hil {
 
 namespace {
-BenchSettings read(const YAML::Node& bench, const scv::hil::Scenario& s);
+BenchSettings read(const YAML::Node& bench, const Scenario& s);
 }  // namespace
 
 // s.bench is the scenario file's own node (scv_hil keeps its source marks), so errors name the line.
-BenchSettings readBenchSettings(const scv::hil::Scenario& s) { return read(s.bench, s); }
+BenchSettings readBenchSettings(const Scenario& s) { return read(s.bench, s); }
 
 namespace {
-BenchSettings read(const YAML::Node& bench, const scv::hil::Scenario& s) {
+BenchSettings read(const YAML::Node& bench, const Scenario& s) {
   scv::common::ConfigReader r(bench, s.file, "bench");
   BenchSettings b;
   if (r.has("domain")) {
@@ -59,4 +59,4 @@ BenchSettings read(const YAML::Node& bench, const scv::hil::Scenario& s) {
 }
 }  // namespace
 
-}  // namespace scv::dds
+}  // namespace scv::hil

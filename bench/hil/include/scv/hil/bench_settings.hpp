@@ -22,7 +22,7 @@
 #include "scv/faults/detectors.hpp"
 #include "scv/hil/scenario.hpp"
 
-namespace scv::dds {
+namespace scv::hil {
 
 struct BenchSettings {
   std::optional<int> domain;
@@ -45,9 +45,9 @@ struct BenchSettings {
   scv::faults::ResidualMonitorConfig residual;
 };
 
-BenchSettings readBenchSettings(const scv::hil::Scenario& s);
+BenchSettings readBenchSettings(const Scenario& s);
 
 // The four services, in data-flow order.
 inline constexpr const char* kServiceNames[4] = {"plant", "sensor-emulator", "mpc", "actuator-gateway"};
 
-}  // namespace scv::dds
+}  // namespace scv::hil
