@@ -1,257 +1,31 @@
-// scv-fin-servo: the fin servo emulator. Receives FIN_CMD frames, steps the servo model (lag, rate
-// limit, travel) and answers with ACT_FB frames, like the actuator hardware of a rig would.
-//   lockstep (default): one model step of can.servo.period_s per valid command, answered at once,
-//                       so a lockstep bench over CAN stays deterministic;
-//   realtime:           steps on its own absolute-deadline timer every period_s with the latest
-//                       command and sends feedback each period; CmdTimeout when commands stop.
-// Bad command frames (CRC, length) are answered with CmdRejected and the previous command kept.
-#include <yaml-cpp/yaml.h>
-
-#include <cerrno>
+// scv-fin-servo: the fin servo emulator on the CAN bus (see fin_servo_service.hpp).
 #include <csignal>
-#include <cstring>
 #include <iostream>
-#include <optional>
 #include <string>
 #include <vector>
 
-#include "scv/can/can_socket.hpp"
-#include "scv/can/candump_log.hpp"
-#include "scv/can/dbc.hpp"
+#include "fin_servo_service.hpp"
 #include "scv/can/gateway_link.hpp"
-#include "scv/can/protocol.hpp"
-#include "scv/can/servo_model.hpp"
 
 namespace {
-
-volatile std::sig_atomic_t g_stop = 0;
+volatile int g_stop = 0;
 void onSignal(int) { g_stop = 1; }
-
-const char* kUsage =
-    "usage: scv-fin-servo [--scenario FILE] [--iface IFACE] [--dbc FILE] [--mode lockstep|realtime]\n"
-    "                     [--log FILE] [--duration S] [--tau S] [--rate RAD_S] [--travel RAD] [--period S]\n"
-    "  --scenario: a (resolved) scenario; its can.iface, can.dbc and can.servo section are used.\n"
-    "  Options given on the command line override the scenario.\n";
-
-struct Options {
-  std::string iface = "vcan0";
-  std::string dbc = std::string(SCV_SOURCE_DIR) + "/config/can/supercav.dbc";
-  std::string mode = "lockstep";
-  std::string log;
-  double duration_s = 0;  // 0: until SIGTERM/SIGINT
-  scv::can::ServoConfig servo;
-};
-
-double number(const std::string& opt, const std::string& v) {
-  size_t used = 0;
-  double d = 0;
-  try {
-    d = std::stod(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != v.size() || !std::isfinite(d) || d < 0) throw scv::can::CanConfigError(opt + " '" + v + "' must be a number >= 0");
-  return d;
-}
-
-Options parseArgs(const std::vector<std::string>& args) {
-  Options o;
-  // The scenario first, so that explicit options override it wherever they appear.
-  for (size_t i = 0; i + 1 < args.size(); ++i) {
-    if (args[i] != "--scenario") continue;
-    const std::string& file = args[i + 1];
-    YAML::Node root;
-    try {
-      root = YAML::LoadFile(file);
-    } catch (const YAML::Exception& e) {
-      throw scv::can::CanConfigError(file + ": " + e.what());
-    }
-    const auto link = scv::can::parseCanLinkConfig(root["can"], file, SCV_SOURCE_DIR);
-    o.iface = link.iface;
-    o.dbc = link.dbc_path;
-    if (root["can"] && root["can"]["servo"]) o.servo = scv::can::parseServoConfig(root["can"]["servo"], file);
-  }
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) throw scv::can::CanConfigError(a + " needs a value");
-      return args[++i];
-    };
-    if (a == "--scenario") value();
-    else if (a == "--iface") o.iface = value();
-    else if (a == "--dbc") o.dbc = value();
-    else if (a == "--mode") {
-      o.mode = value();
-      if (o.mode != "lockstep" && o.mode != "realtime") throw scv::can::CanConfigError("--mode must be lockstep or realtime");
-    } else if (a == "--log") o.log = value();
-    else if (a == "--duration") o.duration_s = number(a, value());
-    else if (a == "--tau") o.servo.time_constant_s = number(a, value());
-    else if (a == "--rate") o.servo.rate_limit_rad_s = number(a, value());
-    else if (a == "--travel") o.servo.travel_rad = number(a, value());
-    else if (a == "--period") {
-      o.servo.period_s = number(a, value());
-      if (o.servo.period_s <= 0) throw scv::can::CanConfigError("--period must be > 0");
-    } else throw scv::can::CanConfigError("unknown option '" + a + "'");
-  }
-  return o;
-}
-
-class FinServoEmulator {
- public:
-  FinServoEmulator(const Options& o)
-      : opt_(o), protocol_(scv::can::loadDbc(o.dbc)), model_(o.servo), socket_(scv::can::makeSocketCanSocket()),
-        clock_(scv::can::systemClock()) {
-    if (!o.log.empty()) log_ = std::make_unique<scv::can::CanLogWriter>(o.log);
-  }
-
-  int Run() {
-    const double t_end = opt_.duration_s > 0 ? clock_.now() + opt_.duration_s : 0.0;
-    double next_tick = clock_.now() + opt_.servo.period_s;
-    last_cmd_time_ = clock_.now();
-    while (!g_stop && (t_end == 0.0 || clock_.now() < t_end)) {
-      if (!socket_->isOpen() && !reopen()) {
-        clock_.sleepFor(0.2);
-        continue;
-      }
-      if (opt_.mode == "lockstep") {
-        scv::can::CanFrame f;
-        const int err = socket_->receive(f, 100);
-        if (err == 0) {
-          if (handle(f)) answer(opt_.servo.period_s);
-        } else if (err != EAGAIN && err != EBADMSG) {
-          lost(err);
-        }
-      } else {
-        // Drain what arrived, then step and answer on the absolute schedule.
-        while (true) {
-          const int left_ms = static_cast<int>((next_tick - clock_.now()) * 1000.0);
-          scv::can::CanFrame f;
-          const int err = socket_->receive(f, std::max(0, left_ms));
-          if (err == 0) {
-            handle(f);
-            continue;
-          }
-          if (err != EAGAIN && err != EBADMSG) {
-            lost(err);
-            break;
-          }
-          if (err == EAGAIN && left_ms <= 0) {
-            clock_.sleepUntil(next_tick);  // the sub-millisecond rest: sleep, do not spin
-            break;
-          }
-        }
-        status_.cmd_timeout = clock_.now() - last_cmd_time_ > opt_.servo.command_timeout_s;
-        answer(opt_.servo.period_s);
-        next_tick += opt_.servo.period_s;
-        if (next_tick < clock_.now()) ++overruns_, next_tick = clock_.now() + opt_.servo.period_s;
-      }
-    }
-    std::cerr << "scv-fin-servo: commands=" << commands_ << " rejected=" << rejected_ << " counter_errors="
-              << counter_errors_ << " feedback_sent=" << sent_ << " feedback_dropped=" << dropped_
-              << " overruns=" << overruns_ << "\n";
-    return 0;
-  }
-
- private:
-  bool reopen() {
-    const int err = socket_->open(opt_.iface);
-    if (err == 0) {
-      if (reported_down_) std::cerr << "scv-fin-servo: " << opt_.iface << " is back\n";
-      reported_down_ = false;
-      return true;
-    }
-    if (!reported_down_) std::cerr << "scv-fin-servo: cannot open " << opt_.iface << ": " << std::strerror(err) << "; retrying\n";
-    reported_down_ = true;
-    return false;
-  }
-
-  void lost(int err) {
-    std::cerr << "scv-fin-servo: " << opt_.iface << ": " << std::strerror(err) << "\n";
-    socket_->close();
-    reported_down_ = true;
-  }
-
-  // True for a FIN_CMD frame (valid or rejected): one that the servo answers in lockstep.
-  bool handle(const scv::can::CanFrame& f) {
-    if (log_) log_->write(opt_.iface, f);
-    if (f.id != protocol_.finCommandId() || f.extended) return false;  // heartbeats and foreign frames
-    scv::can::FrameCheck chk;
-    const scv::can::FinCommand cmd = protocol_.decodeFinCommand(f, &chk);
-    ++commands_;
-    if (!chk.length_ok || !chk.crc_ok) {
-      ++rejected_;
-      status_.cmd_rejected = true;
-      return true;
-    }
-    if (last_counter_ && !scv::can::counterInSequence(*last_counter_, cmd.counter)) ++counter_errors_;
-    last_counter_ = cmd.counter;
-    status_.cmd_rejected = false;
-    command_ = cmd.deflection;
-    applied_counter_ = cmd.counter;
-    last_cmd_time_ = clock_.now();
-    return true;
-  }
-
-  void answer(double dt) {
-    const scv::can::ServoOutput out = model_.step(dt, command_);
-    scv::can::ActuatorFeedbackValues fb;
-    fb.measured = out.position;
-    fb.status = status_;
-    fb.status.fin_travel_limit = out.travel_limited[0];
-    fb.status.cav_travel_limit = out.travel_limited[1];
-    fb.status.fin_rate_limit = out.rate_limited[0];
-    fb.status.cav_rate_limit = out.rate_limited[1];
-    fb.cmd_counter_echo = applied_counter_;
-    fb.counter = counter_;
-    counter_ = (counter_ + 1) & 0x0F;
-    const scv::can::CanFrame frame = protocol_.encodeFeedback(fb);
-    int err = socket_->send(frame);
-    for (int r = 0; (err == ENOBUFS || err == EAGAIN) && r < 3; ++r) {
-      clock_.sleepFor(0.0002);
-      err = socket_->send(frame);
-    }
-    if (err == 0) {
-      ++sent_;
-      if (log_) log_->write(opt_.iface, frame);
-    } else if (err == ENOBUFS || err == EAGAIN) {
-      ++dropped_;
-    } else {
-      lost(err);
-    }
-  }
-
-  Options opt_;
-  scv::can::CanProtocol protocol_;
-  scv::can::ServoModel model_;
-  std::unique_ptr<scv::can::CanSocket> socket_;
-  scv::can::Clock& clock_;
-  std::unique_ptr<scv::can::CanLogWriter> log_;
-  Eigen::Vector2d command_ = Eigen::Vector2d::Zero();
-  scv::can::ServoStatus status_;
-  std::optional<uint8_t> last_counter_;
-  uint8_t counter_ = 0;
-  uint8_t applied_counter_ = 0;  // echoed in ACT_FB.CmdCounterEcho
-  double last_cmd_time_ = 0;
-  bool reported_down_ = false;
-  uint64_t commands_ = 0, rejected_ = 0, counter_errors_ = 0, sent_ = 0, dropped_ = 0, overruns_ = 0;
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   for (const auto& a : args)
     if (a == "--help" || a == "-h") {
-      std::cout << kUsage;
+      std::cout << scv::services::kFinServoUsage;
       return 0;
     }
   std::signal(SIGTERM, onSignal);
   std::signal(SIGINT, onSignal);
   try {
-    FinServoEmulator servo(parseArgs(args));
-    return servo.Run();
+    scv::services::FinServoService servo(scv::services::parseFinServoArgs(args));
+    return servo.Run(g_stop);
   } catch (const scv::can::CanConfigError& e) {
-    std::cerr << "scv-fin-servo: " << e.what() << "\n" << kUsage;
+    std::cerr << "scv-fin-servo: " << e.what() << "\n" << scv::services::kFinServoUsage;
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "scv-fin-servo: " << e.what() << "\n";
