@@ -1,10 +1,10 @@
 // Cost of the mpc's residual check per control step (figures in docs/faults.md "Performance"):
-// the one-step prediction (services/mpc/one_step_prediction.hpp) inside the cavity (a cached ZOH
+// the one-step prediction (scv/faults/one_step_prediction.hpp) inside the cavity (a cached ZOH
 // model) and in a wall contact (the LPV model sampled by ZOH at the contact's pi: a matrix
 // exponential per step), and the ResidualMonitor's comparison.
 #include <benchmark/benchmark.h>
 
-#include "one_step_prediction.hpp"
+#include "scv/faults/one_step_prediction.hpp"
 #include "scv/faults/detectors.hpp"
 #include "scv/model/params.hpp"
 
@@ -13,7 +13,7 @@ namespace {
 // offset from the delayed cavity centre is gamma3 = z(k) - z(k-3) = 3 dz_per_step.
 void predict(benchmark::State& st, double dz_per_step) {
   const scv::model::VehicleParams p;
-  scv::services::OneStepPrediction pred(p, 0.008, 3);
+  scv::faults::OneStepPrediction pred(p, 0.008, 3);
   const scv::model::Vec2 u(0.099326, -0.032135);
   long k = 0;
   for (auto _ : st) {

@@ -13,6 +13,7 @@
 #include "scv/faults/detectors.hpp"
 #include "scv/faults/ledger.hpp"
 #include "scv/hil/scenario.hpp"
+#include "scv/hil/tick_report.hpp"
 
 namespace scv::services {
 
@@ -20,7 +21,8 @@ namespace scv::services {
 // scv::faults::FaultError).
 scv::faults::FaultCommand fromIdl(const scv::dds::FaultCommand& c);
 
-class ServiceFaults {
+// Also the tick classes' report (scv::hil::TickReport): their detections and events become bench events.
+class ServiceFaults : public scv::hil::TickReport {
  public:
   // faults: the scenario's faults: list (already validated by the supervisor; parsed again here,
   // so a service started by hand with a bad list fails with the same file/key/line message).
@@ -42,8 +44,9 @@ class ServiceFaults {
   void pollInputDeadlines(double t, long tick);
   void publish(const std::vector<scv::faults::FaultEvent>& events, long tick);
   void publish(const scv::faults::Detection& d, long tick);
+  void detection(const scv::faults::Detection& d, long tick) override { publish(d, tick); }
   // Any other bench event (e.g. the gateway's "failsafe_recovered").
-  void event(int severity, const std::string& kind, const std::string& text, double t, long tick);
+  void event(int severity, const std::string& kind, const std::string& text, double t, long tick) override;
 
  private:
   std::string service_;

@@ -1,19 +1,21 @@
 #pragma once
-// scv-plant: integrates the nonlinear delay model (scv::model::VehiclePlant), publishes the truth
-// state, takes the actuator state. Lockstep: on BenchClock(k) publish truth(k) (through the truth
-// topic's fault queue, then its mark), wait for the actuator topic's mark of tick k, integrate
-// [t_k, t_k + T] with the newest actuator state (the last one held if a fault left none), answer
-// TickAck(k). Real time: every period publish the truth and integrate one period with the newest
-// actuator state held.
+// scv-plant: integrates the nonlinear delay model (scv::hil::PlantTick around
+// scv::model::VehiclePlant), publishes the truth state, takes the actuator state. Lockstep: on
+// BenchClock(k) publish truth(k) (through the truth topic's fault queue, then its mark), wait for
+// the actuator topic's mark of tick k, integrate [t_k, t_k + T] with the newest actuator state (the
+// last one held if a fault left none), answer TickAck(k). Real time: every period publish the
+// truth and integrate one period with the newest actuator state held.
 #include <memory>
+#include <vector>
 
 #include "../common/service_faults.hpp"
+#include "../common/service_loop.hpp"
 #include "../common/service_setup.hpp"
 #include "../common/topic_output.hpp"
 #include "scv/dds/participant.hpp"
 #include "scv/dds/service_node.hpp"
 #include "scv/dds/tick_input.hpp"
-#include "scv/model/plant.hpp"
+#include "scv/hil/plant_tick.hpp"
 
 namespace scv::services {
 
@@ -23,36 +25,29 @@ class PlantService {
   int Run();
 
  private:
-  int runLockstep();
-  int runRealtime();
+  bool realtimePeriod(long k);
   void publishTruth(long tick, double t);
   // [t, t + tick period] with u held, the plant faults active at t applied first
   void integrateTick(long tick, double t, const scv::model::Vec2& u);
   // The actuator states received this tick (sequence-checked); the newest becomes u_held_.
   void takeActuator(std::vector<scv::dds::Received<scv::dds::ActuatorState>> arrived, long tick, double t);
 
-  scv::dds::ServiceNode& node_;
   // publications
   std::unique_ptr<TopicOutput<scv::dds::PlantTruth>> truth_pub_;  // comm faults on "truth"
   // subscriptions
   std::unique_ptr<scv::dds::TickInput<scv::dds::ActuatorState>> actuator_sub_;
-  std::unique_ptr<SequenceCheck> actuator_seq_;
+  SequenceCheck actuator_seq_{"actuator", "plant"};
   // parameters
-  scv::dds::Mode mode_;
   double tick_period_s_;
   long ticks_;
-  int substeps_;  // integrator steps per tick
-  CrashSwitch crash_;
-  // the model
-  std::unique_ptr<scv::model::VehiclePlant> plant_;
+  // the model and its faults (docs/faults.md): cavity radius, speed, external force/moment
+  ServiceFaults faults_;
+  scv::hil::PlantTick plant_;
   scv::model::Vec2 u_held_;
-  // plant faults (docs/faults.md): cavity radius, speed, external force/moment
-  std::unique_ptr<ServiceFaults> faults_;
-  std::unique_ptr<scv::faults::PlantFaultApplier> plant_faults_;
-  scv::faults::PlantPerturbation plant_applied_;
+  long plant_tick_ = 0;  // real time: the plant's state is that of t = plant_tick_ * T
   // perf counters
   uint64_t ticks_done_ = 0;
-  uint64_t deadline_misses_ = 0;
+  ServiceLoop loop_;
 };
 
 }  // namespace scv::services

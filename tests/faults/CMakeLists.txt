@@ -29,9 +29,8 @@ endif()
 if(TARGET scv_hil)
   scv_add_gtest(test_faults_loop SOURCES test_faults_loop.cpp LIBS scv_faults scv_hil LABELS integration)
 endif()
-# The mpc's one-step prediction for its residual monitor (services/mpc/one_step_prediction.hpp,
-# header-only) against the nonlinear plant, and the fault-free residual envelope.
+# The mpc's one-step prediction for its residual monitor (scv/faults/one_step_prediction.hpp)
+# against the nonlinear plant, and the fault-free residual envelope.
 if(TARGET scv_hil)
   scv_add_gtest(test_residual_prediction SOURCES test_residual_prediction.cpp LIBS scv_faults scv_hil)
-  target_include_directories(test_residual_prediction PRIVATE ${CMAKE_SOURCE_DIR}/services/mpc)
 endif()

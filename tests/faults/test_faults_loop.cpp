@@ -1,6 +1,6 @@
 // The appliers and detectors wired into an in-process closed loop (plant, sensor emulator, baseline
 // controller, actuator model of scv_hil/scv_model), in the order of the lockstep bench: this is
-// how the services are meant to call them (hil_adapters.hpp), and each fault class's effect on the
+// how the services are meant to call them (scv/hil/fault_adapters.hpp), and each fault class's effect on the
 // loop and its detection are asserted here without DDS. Process faults are emulated the way the
 // supervisor acts on them: while the mpc is "killed" it computes and publishes nothing, and a
 // restart builds a fresh controller and validator.
@@ -12,12 +12,15 @@
 
 #include "scv/control/controller.hpp"
 #include "scv/faults/detectors.hpp"
-#include "scv/faults/hil_adapters.hpp"
+#include "scv/hil/fault_adapters.hpp"
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/reference.hpp"
 #include "scv/hil/scenario.hpp"
 
 using namespace scv::faults;
+using scv::hil::applyPlantFaults;
+using scv::hil::sampleWithFaults;
+using scv::hil::stepWithFaults;
 
 namespace {
 

@@ -1,4 +1,4 @@
-// The mpc's one-step prediction (services/mpc/one_step_prediction.hpp) and the residual monitor
+// The mpc's one-step prediction (scv/faults/one_step_prediction.hpp) and the residual monitor
 // with its default thresholds (docs/faults.md "Detection and fail-safe"):
 //  - inside the cavity the prediction equals the nonlinear plant (scv_model's DDE RK4
 //    integration, an independent computation) to integration accuracy;
@@ -11,15 +11,15 @@
 #include <cmath>
 #include <cstdio>
 
-#include "one_step_prediction.hpp"
+#include "scv/faults/one_step_prediction.hpp"
 #include "scv/faults/detectors.hpp"
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/scenario.hpp"
 #include "scv/model/lpv.hpp"
 #include "scv/model/plant.hpp"
 
-using scv::services::OneStepPrediction;
-using scv::services::toArray;
+using scv::faults::OneStepPrediction;
+using scv::faults::toArray;
 
 namespace {
 

@@ -3,10 +3,12 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "scv/common/config.hpp"
-#include "scv/faults/detector_config.hpp"
+#include "scv/hil/bench_settings.hpp"
+#include "scv/hil/gateway_tick.hpp"
+#include "scv/hil/mpc_tick.hpp"
+#include "scv/hil/plant_tick.hpp"
+#include "scv/hil/sensor_tick.hpp"
 #include "scv/model/lpv.hpp"
-#include "scv/model/plant.hpp"
 
 namespace scv::hil {
 
@@ -17,54 +19,44 @@ scv::control::ControllerContext controllerContext(const Scenario& s) {
   return ctx;
 }
 
-namespace {
-scv::faults::SampleValidatorConfig readValidation(const YAML::Node& bench, const std::string& file) {
-  scv::common::ConfigReader r(bench, file, "bench");
-  scv::common::ConfigReader v = r.child("validation");
-  auto c = scv::faults::readSampleValidatorConfig(v);
-  v.rejectUnknown();
-  return c;
-}
-}  // namespace
-
 // s.bench is the scenario file's own node (its source marks kept), so errors name the line.
-scv::faults::SampleValidatorConfig sampleValidatorConfig(const Scenario& s) { return readValidation(s.bench, s.file); }
+scv::faults::SampleValidatorConfig sampleValidatorConfig(const Scenario& s) { return readBenchSettings(s).validation; }
+
+namespace {
+// The in-process loop's detections are kept, in order (the services publish theirs as bench events).
+class KeptReport : public TickReport {
+ public:
+  void detection(const scv::faults::Detection& d, long) override { detections.push_back(d); }
+  void event(int, const std::string&, const std::string&, double, long) override {}
+  std::vector<scv::faults::Detection> detections;
+};
+}  // namespace
 
 struct InProcessLoop::Impl {
   Scenario scenario;
+  BenchSettings bench;
   scv::control::ControllerContext ctx;
-  scv::model::VehiclePlant plant;
-  SensorEmulator sensor;
-  ReferenceGenerator reference;
-  std::unique_ptr<scv::control::Controller> controller;
-  scv::faults::SampleValidator validator;
-  ActuatorModel actuator;
+  PlantTick plant;
+  SensorTick sensor;
+  MpcTick mpc;
+  GatewayTick gateway;
   RunMetrics metrics;
+  KeptReport report;
   long k = 0;
   long n_ticks = 0;
-  long substeps = 0;
   double tick_s = 0.0;
-  long control_index = -1;
-  scv::control::ControlOutput command;
 
   explicit Impl(const Scenario& s)
       : scenario(s),
+        bench(readBenchSettings(s)),
         ctx(controllerContext(s)),
-        plant(s.vehicle_params, s.initial_state),
-        sensor(s.sensors, s.seed),
-        reference(s.reference),
-        controller(scv::control::makeController(s.controllerName(), s.mpc, ctx, kVirtualTimeController)),
-        validator(sampleValidatorConfig(s)),
-        actuator(s.actuator, ctx.model.u_trim),
+        plant(s, {}),
+        sensor(s, {}),
+        mpc(s, bench, kVirtualTimeController, {}),
+        gateway(s, bench, {}, ctx.model.u_trim, std::make_unique<ModelActuator>(s.actuator, ctx.model.u_trim)),
         metrics(s.reference) {
     n_ticks = s.ticks();
     tick_s = s.tickPeriod();
-    const double sub = tick_s / plant.dt();
-    substeps = std::lround(sub);
-    if (substeps < 1 || std::abs(sub - static_cast<double>(substeps)) > 1e-9)
-      throw std::invalid_argument("InProcessLoop: the bench tick is not a whole number of integrator steps");
-    controller->reset();
-    command.u = ctx.model.u_trim;
   }
 };
 
@@ -77,42 +69,30 @@ bool InProcessLoop::tick(TickRecord* out) {
   const double t = static_cast<double>(m.k) * m.tick_s;
   // 1. truth(k)
   const Vec4 truth = m.plant.state();
-  const scv::model::PlaningState planing = m.plant.lastPlaning();
+  const scv::model::PlaningState planing = m.plant.planing();
   const bool contact = planing.contact != scv::model::Contact::kInside;
   // 2. sensor(k)
   const SensorReading reading = m.sensor.sample(t, truth);
-  const Vec4 ref = m.reference.at(t);
+  const Vec4 ref = m.mpc.reference(t);
   // 3. command(k) on control ticks; held otherwise
   const bool control_step = m.k % m.scenario.sensor_decimation == 0;
   scv::faults::SampleVerdict estimate;
   if (control_step) {
-    m.control_index = m.k / m.scenario.sensor_decimation;
-    // the mpc service's rule (services/mpc): a rejected sample is replaced by the held last good
-    // estimate; without a usable one the controller does not step and the last command is held
-    estimate = m.validator.onSample(t, reading.t, reading.value, reading.valid);
-    if (estimate.usable()) {
-      scv::control::ControlInput in;
-      in.step = m.control_index;
-      in.t = t;
-      in.x = Vec4(estimate.x[0], estimate.x[1], estimate.x[2], estimate.x[3]);
-      in.x_ref = ref;
-      m.command = m.controller->step(in);
-    } else {
-      m.command.status = scv::control::ControllerStatus::kInvalidInput;
-      m.command.solve_time_ms = 0.0;
-    }
+    estimate = m.mpc.control(m.k, t, m.k / m.scenario.sensor_decimation, &reading, 0.0, m.report).estimate;
+    const scv::control::ControlOutput& c = m.mpc.command();
     MetricsSample ms;
     ms.t = t;
     ms.truth = truth;
     ms.reference = ref;
     ms.planing_force_N = planing.force_N;
     ms.contact = contact;
-    ms.status = m.command.status;
-    ms.solve_time_ms = m.command.solve_time_ms;
+    ms.status = c.status;
+    ms.solve_time_ms = c.solve_time_ms;
     m.metrics.add(ms);
   }
-  // 4. actuator(k)
-  const ActuatorOutput act = m.actuator.step(m.tick_s, m.command.u);
+  const scv::control::ControlOutput& command = m.mpc.command();
+  // 4. actuator(k): the mpc publishes its command (held between control steps) every tick
+  const ActuatorOutput act = m.gateway.step(m.k, t, m.tick_s, {{t, {command.u[0], command.u[1]}}}, m.report);
   if (out) {
     out->tick = m.k;
     out->t = t;
@@ -123,13 +103,13 @@ bool InProcessLoop::tick(TickRecord* out) {
     out->sensor = reading;
     out->reference = ref;
     out->control_step = control_step;
-    out->control_index = m.control_index;
-    out->command = m.command;
+    out->control_index = m.mpc.lastStep();
+    out->command = command;
     out->estimate = estimate;
     out->actuator = act;
   }
   // 5. plant over [t_k, t_k + tick] with actuator(k) held -> truth(k+1)
-  for (long i = 0; i < m.substeps; ++i) m.plant.step(act.applied);
+  m.plant.integrate(t, act.applied);
   ++m.k;
   return true;
 }
@@ -143,6 +123,7 @@ void InProcessLoop::run(const std::function<void(const TickRecord&)>& on_tick) {
 long InProcessLoop::ticksDone() const { return impl_->k; }
 RunSummary InProcessLoop::summary() const { return impl_->metrics.summary(); }
 const Scenario& InProcessLoop::scenario() const { return impl_->scenario; }
-const scv::control::Controller& InProcessLoop::controller() const { return *impl_->controller; }
+const scv::control::Controller& InProcessLoop::controller() const { return impl_->mpc.controller(); }
+const std::vector<scv::faults::Detection>& InProcessLoop::detections() const { return impl_->report.detections; }
 
 }  // namespace scv::hil

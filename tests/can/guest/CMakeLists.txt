@@ -4,6 +4,11 @@ add_executable(can_guest_tests guest_tests.cpp)
 target_link_libraries(can_guest_tests PRIVATE scv_can GTest::gtest GTest::gtest_main)
 target_compile_definitions(can_guest_tests PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
 
+# The servo emulator is built with the services (services/CMakeLists.txt wires CAN into the bench).
+if(NOT TARGET scv-fin-servo)
+  message(WARNING "tests/can: the guest tests need scv-fin-servo: add the services component (SCV_COMPONENTS)")
+  return()
+endif()
 if(TARGET scvbench OR "cli" IN_LIST SCV_COMPONENTS)
   set(_guest_bins --bin $<TARGET_FILE:can_guest_tests> --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/scvbench
                   --bin $<TARGET_FILE:scv-fin-servo>)

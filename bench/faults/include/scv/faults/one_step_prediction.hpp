@@ -14,8 +14,8 @@
 // does not know: an external load, a changed cavity radius or speed, a sensor lag, plus the
 // model's own mismatch in contact (pi and x(t - tau) frozen over T) and sensor noise.
 //
-// Header-only (scv_model only) so that tests can check it against the nonlinear plant without the
-// DDS service around it.
+// Header-only (scv_model only), beside the ResidualMonitor it feeds, so that tests check it against
+// the nonlinear plant without the mpc around it.
 #include <array>
 #include <cmath>
 #include <deque>
@@ -26,7 +26,7 @@
 #include "scv/model/lpv.hpp"
 #include "scv/model/planing.hpp"
 
-namespace scv::services {
+namespace scv::faults {
 
 class OneStepPrediction {
  public:
@@ -108,4 +108,4 @@ class OneStepPrediction {
 
 inline std::array<double, 4> toArray(const scv::model::Vec4& v) { return {v[0], v[1], v[2], v[3]}; }
 
-}  // namespace scv::services
+}  // namespace scv::faults

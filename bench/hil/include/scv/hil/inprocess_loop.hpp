@@ -21,6 +21,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "scv/control/controller.hpp"
 #include "scv/faults/detectors.hpp"
@@ -82,6 +83,8 @@ class InProcessLoop {
   RunSummary summary() const;
   const Scenario& scenario() const;
   const scv::control::Controller& controller() const;
+  // What the mpc's and the gateway's detectors found (validator, residual, watchdog, tracking), in order.
+  const std::vector<scv::faults::Detection>& detections() const;
 
  private:
   struct Impl;
