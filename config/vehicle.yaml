@@ -1,4 +1,4 @@
-# Vehicle model configuration (issue 2; docs/model.md explains every key). Every key is validated
+# Vehicle model configuration (docs/model.md explains every key). Every key is validated
 # and unknown keys are rejected. Override on the command line with --set section.key=value.
 
 vehicle:            # Table 1 of the paper

@@ -308,7 +308,7 @@ std::vector<scv::hil::TickRecord> goldenCompare(const std::vector<std::string>& 
 
 TEST(BenchGolden, LockstepStepEqualsInProcessLoop) { goldenCompare({}, "golden-step", 217); }
 
-// The paper's controller through the four processes (issue 4's closed-loop check): lmi-fcv, N = 3,
+// The paper's controller through the four processes: lmi-fcv, N = 3,
 // on the 1 m step, number for number equal to the in-process loop (so no sample was lost or
 // reordered, and the wall-clock solve budget does not act in lockstep), and settled within 2 %.
 TEST(BenchGolden, LmiFcvStepEqualsInProcessLoopAndSettles) {

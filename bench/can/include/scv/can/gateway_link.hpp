@@ -34,8 +34,8 @@ struct CanLinkConfig {
   double heartbeat_period_s = 0.1;        // bench time between GW_HEARTBEAT frames (0: none)
   bool log = true;                        // frame log to <run dir>/can.log
   // Where the plant's actuator state comes from: "model" (the gateway's own ActuatorModel; the
-  // frames still go out on the bus) or "can" (the servo's ACT_FB feedback frames). The issue calls
-  // this actuator.source; it lives in can: until the scenario loader accepts that key (see docs/can.md).
+  // frames still go out on the bus) or "can" (the servo's ACT_FB feedback frames). In can:, not
+  // actuator:, because the actuator section describes the modelled actuator (see docs/can.md).
   std::string actuator_source = "model";
 };
 
