@@ -221,6 +221,7 @@ TEST(BenchFailure, CtrlCStopsTheRunAndKeepsWhatWasRecorded) {
 // ---- golden check: a lockstep DDS run reproduces scv::hil::InProcessLoop exactly ----
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/scenario.hpp"
+#include <yaml-cpp/yaml.h>
 
 namespace {
 void expectSameNumber(const std::string& cell, double ref, const std::string& what) {
@@ -301,8 +302,8 @@ std::vector<scv::hil::TickRecord> goldenCompare(const std::vector<std::string>& 
   if (sum.rms_depth_error_m) {
     EXPECT_EQ(num(jsonField(summary, "rms_depth_error_m")), *sum.rms_depth_error_m);
   }
-  return ref;
   EXPECT_EQ(num(jsonField(summary, "peak_planing_force_N")), sum.peak_planing_force_N);
+  return ref;
 }
 }  // namespace
 
@@ -339,3 +340,39 @@ TEST(BenchGolden, LockstepWithNoiseDropoutLimitsAndDecimationEqualsInProcessLoop
   EXPECT_GT(held, 5);
   EXPECT_GT(stale, 0);
 }
+
+// Sensor, actuator and plant faults act in the tick classes that both benches call, so a lockstep
+// run with them is still the in-process loop number for number, and both fault ledgers (the
+// supervisor's from the services' bench events, the loop's own) tell the same story.
+TEST(BenchGolden, LockstepWithSensorActuatorAndPlantFaultsEqualsInProcessLoop) {
+  const std::string faults =
+      "faults=[{id: bias, kind: sensor.bias, target: z, start_s: 0.2, duration_s: 0.3, params: {offset: 0.05}},"
+      " {id: nan, kind: sensor.nan, target: theta, start_s: 0.3, duration_s: 0.02},"
+      " {id: stuck, kind: actuator.stuck, target: fin, start_s: 0.5, duration_s: 0.1},"
+      " {id: tx, kind: actuator.can_tx_failure, target: can, start_s: 0.62, duration_s: 0.03},"
+      " {id: pulse, kind: plant.force_pulse, target: plant, start_s: 0.7}]";
+  goldenCompare({faults}, "golden-faults", 209);
+  scv::hil::InProcessLoop loop(scv::hil::loadScenario((kScenarios / "step.yaml").string(), {faults}));
+  loop.run();
+  const YAML::Node dds = YAML::LoadFile((kOutRoot / "golden-faults" / "summary.json").string())["faults"];
+  const auto& entries = loop.faultLedger().entries();
+  ASSERT_EQ(dds.size(), entries.size());
+  ASSERT_EQ(entries.size(), 5u);
+  int detected = 0;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const auto& e = entries[i];
+    const std::string at = " (fault " + e.spec.id + ")";
+    EXPECT_EQ(dds[i]["id"].as<std::string>(), e.spec.id) << at;
+    EXPECT_EQ(dds[i]["injected_at_s"].as<double>(), e.injected_at_s) << at;
+    ASSERT_TRUE(e.cleared_at_s.has_value()) << at;
+    EXPECT_EQ(dds[i]["cleared_at_s"].as<double>(), *e.cleared_at_s) << at;
+    if (e.detected_at_s) {
+      ++detected;
+      EXPECT_EQ(dds[i]["detected_at_s"].as<double>(), *e.detected_at_s) << at;
+    } else {
+      EXPECT_TRUE(dds[i]["detected_at_s"].IsNull()) << at;
+    }
+  }
+  EXPECT_GE(detected, 3);  // the nan, the stuck fin and the pulse at least (docs/faults.md)
+}
+

@@ -236,3 +236,56 @@ TEST(InProcessLoop, ControllersRunWithoutTheirWallClockBudgetInVirtualTime) {
   EXPECT_EQ(scv::control::makeController(s.controllerName(), s.mpc, scv::hil::controllerContext(s))->wallClockBudgetMs(),
             0.0);
 }
+
+// The scenario's sensor faults act in the loop (SensorTick, as in the sensor-emulator service): a
+// bias of 0.05 m on z offsets exactly the ticks of its window against the fault-free run (ideal
+// sensors in step.yaml, so the offset is the whole difference), and the ledger has its life span.
+TEST(InProcessLoop, ScenarioSensorFaultActsInItsWindowAndIsInTheLedger) {
+  const std::string bias =
+      "faults=[{id: b, kind: sensor.bias, target: z, start_s: 0.2, duration_s: 0.1, params: {offset: 0.05}}]";
+  std::vector<TickRecord> clean, faulty;
+  InProcessLoop a(loadScenario(scenarioPath("step.yaml"), {"duration_s=0.4"}));
+  a.run([&](const TickRecord& r) { clean.push_back(r); });
+  InProcessLoop b(loadScenario(scenarioPath("step.yaml"), {"duration_s=0.4", bias}));
+  b.run([&](const TickRecord& r) { faulty.push_back(r); });
+  ASSERT_EQ(clean.size(), faulty.size());
+  int biased = 0;
+  for (std::size_t k = 0; k < clean.size(); ++k) {
+    const double t = clean[k].t;
+    if (t < 0.2 - 1e-9) {  // before the fault the runs are the same numbers
+      EXPECT_EQ(faulty[k].sensor.value[0], clean[k].sensor.value[0]) << "t = " << t;
+      EXPECT_EQ(faulty[k].truth[0], clean[k].truth[0]) << "t = " << t;
+    } else if (t < 0.3 - 1e-9) {  // in the window: the reading is the truth + 0.05 m
+      EXPECT_DOUBLE_EQ(faulty[k].sensor.value[0], faulty[k].truth[0] + 0.05) << "t = " << t;
+      ++biased;
+    } else {  // after it, the reading is the truth again
+      EXPECT_EQ(faulty[k].sensor.value[0], faulty[k].truth[0]) << "t = " << t;
+    }
+  }
+  EXPECT_EQ(biased, 13);  // 0.2 <= t < 0.3 at 8 ms: ticks 25 .. 37
+  const auto& entries = b.faultLedger().entries();
+  ASSERT_EQ(entries.size(), 1u);
+  EXPECT_EQ(entries[0].spec.id, "b");
+  EXPECT_DOUBLE_EQ(entries[0].injected_at_s, 0.2);
+  ASSERT_TRUE(entries[0].cleared_at_s.has_value());
+  EXPECT_NEAR(*entries[0].cleared_at_s, 0.3, 0.008 + 1e-9);  // on the tick grid
+}
+
+// Faults on topics, processes or compute timing need the DDS bench: the loop refuses the scenario
+// (exit 2 in scvbench closed-loop) naming the fault's key and line instead of running without them.
+TEST(InProcessLoop, CommProcessAndComputeFaultsAreRefusedNamingTheKey) {
+  for (const std::string kind : {"comm.drop", "process.kill", "compute.mpc_delay"}) {
+    const std::string target = kind == "comm.drop" ? "command" : "mpc";
+    const std::string params = kind == "compute.mpc_delay" ? ", params: {delay_s: 0.01}" : "";
+    const auto s = loadScenario(scenarioPath("step.yaml"),
+                                {"faults=[{kind: sensor.bias, target: z, params: {offset: 0.1}}, {kind: " + kind +
+                                 ", target: " + target + params + "}]"});
+    try {
+      InProcessLoop loop(s);
+      ADD_FAILURE() << kind << " accepted";
+    } catch (const scv::common::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("faults[1].kind"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("needs the DDS bench"), std::string::npos) << e.what();
+    }
+  }
+}

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "scv/common/config.hpp"
+#include "scv/faults/fault_schedule.hpp"
 #include "scv/hil/bench_settings.hpp"
 #include "scv/hil/gateway_tick.hpp"
 #include "scv/hil/mpc_tick.hpp"
@@ -23,18 +25,47 @@ scv::control::ControllerContext controllerContext(const Scenario& s) {
 scv::faults::SampleValidatorConfig sampleValidatorConfig(const Scenario& s) { return readBenchSettings(s).validation; }
 
 namespace {
-// The in-process loop's detections are kept, in order (the services publish theirs as bench events).
+// The in-process loop's detections are kept, in order, and go into its fault ledger with the
+// faults' events (the services publish theirs as bench events, which the supervisor's ledger reads).
 class KeptReport : public TickReport {
  public:
-  void detection(const scv::faults::Detection& d, long) override { detections.push_back(d); }
+  void detection(const scv::faults::Detection& d, long) override {
+    detections.push_back(d);
+    ledger.onDetection(d);
+  }
   void event(int, const std::string&, const std::string&, double, long) override {}
+  void faultEvents(const std::vector<scv::faults::FaultEvent>& events) {
+    for (const auto& e : events) ledger.onEvent(e);
+  }
   std::vector<scv::faults::Detection> detections;
+  scv::faults::FaultLedger ledger;
 };
+
+// The scenario's faults that act on what the loop has: the sensors, the actuators, the plant.
+// Communication, process and compute faults act on topics, processes and their timing, which only
+// the DDS bench has: a scenario with one is refused rather than run without it.
+std::vector<scv::faults::FaultSpec> inProcessFaults(const Scenario& s) {
+  std::vector<scv::faults::FaultSpec> faults = scv::faults::parseFaults(s.faults, s.file);
+  for (std::size_t i = 0; i < faults.size(); ++i) {
+    const scv::faults::FaultClass c = scv::faults::classOf(faults[i]);
+    if (c == scv::faults::FaultClass::kSensor || c == scv::faults::FaultClass::kActuator ||
+        c == scv::faults::FaultClass::kPlant)
+      continue;
+    const YAML::Node item = s.faults[i];
+    const int line = item && item["kind"] ? item["kind"].Mark().line + 1 : (item ? item.Mark().line + 1 : 0);
+    throw scv::common::ConfigError(s.file, "faults[" + std::to_string(i) + "].kind", line,
+                                   "'" + faults[i].kind + "' needs the DDS bench (scvbench run): the in-process " +
+                                       "loop has no topics, processes or compute timing to fault (it applies sensor, " +
+                                       "actuator and plant faults)");
+  }
+  return faults;
+}
 }  // namespace
 
 struct InProcessLoop::Impl {
   Scenario scenario;
   BenchSettings bench;
+  std::vector<scv::faults::FaultSpec> faults;
   scv::control::ControllerContext ctx;
   PlantTick plant;
   SensorTick sensor;
@@ -49,11 +80,12 @@ struct InProcessLoop::Impl {
   explicit Impl(const Scenario& s)
       : scenario(s),
         bench(readBenchSettings(s)),
+        faults(inProcessFaults(s)),
         ctx(controllerContext(s)),
-        plant(s, {}),
-        sensor(s, {}),
-        mpc(s, bench, kVirtualTimeController, {}),
-        gateway(s, bench, {}, ctx.model.u_trim, std::make_unique<ModelActuator>(s.actuator, ctx.model.u_trim)),
+        plant(s, faults),
+        sensor(s, faults),
+        mpc(s, bench, kVirtualTimeController, faults),
+        gateway(s, bench, faults, ctx.model.u_trim, std::make_unique<ModelActuator>(s.actuator, ctx.model.u_trim)),
         metrics(s.reference) {
     n_ticks = s.ticks();
     tick_s = s.tickPeriod();
@@ -72,6 +104,7 @@ bool InProcessLoop::tick(TickRecord* out) {
   const scv::model::PlaningState planing = m.plant.planing();
   const bool contact = planing.contact != scv::model::Contact::kInside;
   // 2. sensor(k)
+  m.report.faultEvents(m.sensor.faults().advance(t));
   const SensorReading reading = m.sensor.sample(t, truth);
   const Vec4 ref = m.mpc.reference(t);
   // 3. command(k) on control ticks; held otherwise
@@ -92,6 +125,7 @@ bool InProcessLoop::tick(TickRecord* out) {
   }
   const scv::control::ControlOutput& command = m.mpc.command();
   // 4. actuator(k): the mpc publishes its command (held between control steps) every tick
+  m.report.faultEvents(m.gateway.faults().advance(t));
   const ActuatorOutput act = m.gateway.step(m.k, t, m.tick_s, {{t, {command.u[0], command.u[1]}}}, m.report);
   if (out) {
     out->tick = m.k;
@@ -109,6 +143,7 @@ bool InProcessLoop::tick(TickRecord* out) {
     out->actuator = act;
   }
   // 5. plant over [t_k, t_k + tick] with actuator(k) held -> truth(k+1)
+  m.report.faultEvents(m.plant.faults().advance(t));
   m.plant.integrate(t, act.applied);
   ++m.k;
   return true;
@@ -125,5 +160,6 @@ RunSummary InProcessLoop::summary() const { return impl_->metrics.summary(); }
 const Scenario& InProcessLoop::scenario() const { return impl_->scenario; }
 const scv::control::Controller& InProcessLoop::controller() const { return impl_->mpc.controller(); }
 const std::vector<scv::faults::Detection>& InProcessLoop::detections() const { return impl_->report.detections; }
+const scv::faults::FaultLedger& InProcessLoop::faultLedger() const { return impl_->report.ledger; }
 
 }  // namespace scv::hil

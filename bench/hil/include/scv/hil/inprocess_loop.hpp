@@ -15,6 +15,10 @@
 //      command is held
 //   4. actuator(k) = ActuatorModel::step(tickPeriod(), command(k))
 //   5. the plant integrates [t_k, t_k + tickPeriod()] holding actuator(k).applied -> truth(k+1)
+// Each step is the tick class the DDS service calls (PlantTick, SensorTick, MpcTick, GatewayTick,
+// with the command watchdog and the detectors). The scenario's sensor, actuator and plant faults
+// are applied as the services apply them; a scenario with communication, process or compute faults
+// is refused (ConfigError naming faults[i].kind): those need the DDS bench.
 // Metrics are fed at every control step with truth(k), reference(t_k) and command(k).
 // The plant integrates with its own step (vehicle integrator.dt, tickPeriod() / dt substeps); the
 // actuator starts at the model's trim u_trim; the controller is reset at construction.
@@ -25,6 +29,7 @@
 
 #include "scv/control/controller.hpp"
 #include "scv/faults/detectors.hpp"
+#include "scv/faults/ledger.hpp"
 #include "scv/hil/actuator_model.hpp"
 #include "scv/hil/metrics.hpp"
 #include "scv/hil/reference.hpp"
@@ -85,6 +90,8 @@ class InProcessLoop {
   const scv::control::Controller& controller() const;
   // What the mpc's and the gateway's detectors found (validator, residual, watchdog, tracking), in order.
   const std::vector<scv::faults::Detection>& detections() const;
+  // The scenario's faults and those detections, attributed (summary.json "faults").
+  const scv::faults::FaultLedger& faultLedger() const;
 
  private:
   struct Impl;
