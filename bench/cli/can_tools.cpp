@@ -8,6 +8,7 @@
 #include "scv/can/candump_log.hpp"
 #include "scv/can/codec.hpp"
 #include "scv/can/dbc.hpp"
+#include "scv/can/parse_number.hpp"
 #include "scv/can/protocol.hpp"
 
 namespace {
@@ -57,15 +58,9 @@ int encode(const std::vector<std::string>& rest, const scv::can::Dbc& dbc, int c
     const size_t eq = rest[i].find('=');
     if (eq == std::string::npos) throw scv::can::CanConfigError("encode: '" + rest[i] + "' must be SIGNAL=VALUE");
     const std::string v = rest[i].substr(eq + 1);
-    size_t used = 0;
-    double d = 0;
-    try {
-      d = std::stod(v, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != v.size()) throw scv::can::CanConfigError("encode: '" + v + "' is not a number");
-    values[rest[i].substr(0, eq)] = d;
+    const std::optional<double> d = scv::can::parseNumber(v);
+    if (!d) throw scv::can::CanConfigError("encode: '" + v + "' is not a number");
+    values[rest[i].substr(0, eq)] = *d;
   }
   if (m->findSignal("AliveCounter") && !values.count("AliveCounter")) values["AliveCounter"] = counter;
   std::vector<std::string> saturated;

@@ -10,6 +10,7 @@
 
 #include "scv/can/dbc.hpp"
 #include "scv/can/gateway_link.hpp"
+#include "scv/can/parse_number.hpp"
 
 namespace scv::services {
 
@@ -21,15 +22,9 @@ const char* const kFinServoUsage =
 
 namespace {
 double number(const std::string& opt, const std::string& v) {
-  size_t used = 0;
-  double d = 0;
-  try {
-    d = std::stod(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != v.size() || !std::isfinite(d) || d < 0) throw scv::can::CanConfigError(opt + " '" + v + "' must be a number >= 0");
-  return d;
+  const std::optional<double> d = scv::can::parseNumber(v);
+  if (!d || !std::isfinite(*d) || *d < 0) throw scv::can::CanConfigError(opt + " '" + v + "' must be a number >= 0");
+  return *d;
 }
 }  // namespace
 

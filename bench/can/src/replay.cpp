@@ -5,6 +5,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "scv/can/parse_number.hpp"
+
 namespace scv::can {
 
 namespace {
@@ -37,15 +39,9 @@ ReplayCommandLine parseReplayArgs(const std::vector<std::string>& args) {
       cl.options.default_iface = value();
     } else if (a == "--speed") {
       const std::string v = value();
-      size_t used = 0;
-      double s = 0;
-      try {
-        s = std::stod(v, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != v.size() || !std::isfinite(s) || s <= 0) badArg("--speed '" + v + "' must be a number > 0");
-      cl.options.speed = s;
+      const std::optional<double> s = scv::can::parseNumber(v);
+      if (!s || !std::isfinite(*s) || *s <= 0) badArg("--speed '" + v + "' must be a number > 0");
+      cl.options.speed = *s;
     } else if (a == "--map") {
       const std::string v = value();
       const size_t eq = v.find('=');
