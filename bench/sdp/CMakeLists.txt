@@ -5,6 +5,15 @@ add_library(scv_sdp STATIC
   src/sdpa_io.cpp
   src/lmi_problem.cpp
   src/ipm_solver.cpp
+  src/ipm_prepare.cpp
+  src/ipm_operator.cpp
+  src/ipm_start.cpp
+  src/ipm_residuals.cpp
+  src/ipm_termination.cpp
+  src/ipm_schur.cpp
+  src/ipm_direction.cpp
+  src/ipm_step.cpp
+  src/ipm_update.cpp
   src/small_dense.cpp
   src/arrow_compression.cpp
   src/ipm_lanes_portable.cpp)
@@ -19,11 +28,6 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   target_compile_definitions(scv_sdp PRIVATE SCV_SDP_AVX_LANES)
 endif()
 target_link_libraries(scv_sdp PUBLIC Eigen3::Eigen)
-# Profiling aid (x86): the IPM counts TSC cycles per phase of its iteration and prints them at exit.
-option(SCV_IPM_PROFILE "IpmSolver: print per-phase cycles per iteration at exit (profiling)" OFF)
-if(SCV_IPM_PROFILE)
-  set_source_files_properties(src/ipm_solver.cpp PROPERTIES COMPILE_DEFINITIONS SCV_IPM_PROFILE)
-endif()
 
 # CSDP (Debian libsdp-dev) as an independent reference solver, only for tests and benchmarks.
 find_path(CSDP_INCLUDE_DIR csdp/declarations.h)

@@ -112,6 +112,29 @@ struct WarmStart {
   double ray_margin = 0.7;
 };
 
+// Where one solve's time went, by the solver's phases (docs/solver.md; each phase is one file of
+// src/): wall-clock seconds, summed over the solve's iterations for the per-iteration phases. One
+// steady_clock read per phase boundary. Sums of several solves add (operator+=).
+struct PhaseTimings {
+  double prepare = 0.0;          // per solve: validation, pattern (when not cached), F_0 and c, presolve
+  double start = 0.0;            // per solve: start point, warm start, feasibility restoration
+  double factorize = 0.0;        // Cholesky factors of Z and Y, Z^-1
+  double residuals = 0.0;        // residuals, objectives, gap
+  double termination = 0.0;      // stopping rules, best point, checkpoint
+  double schur = 0.0;            // forming the Schur complement H
+  double schur_factorize = 0.0;  // its Cholesky factorisation (regularised if needed)
+  double predictor = 0.0;        // predictor right-hand side and direction
+  double corrector = 0.0;        // centring, corrector right-hand side and direction
+  double step_lengths = 0.0;     // distances to the boundary (predictor's and corrector's)
+  double update = 0.0;           // the step
+  double finish = 0.0;           // per solve: the returned point, its Z and Y (expanded from the presolve)
+  int iterations = 0;            // iterations of the solve(s) (SolverResult::iterations)
+  int solves = 0;
+
+  double total() const;
+  PhaseTimings& operator+=(const PhaseTimings& other);
+};
+
 struct SolverResult {
   SolverStatus status = SolverStatus::kNumericalError;
   double primal_objective = 0.0;  // c'x
@@ -125,6 +148,7 @@ struct SolverResult {
   std::vector<Eigen::MatrixXd> Z, Y;  // primal slack and dual matrix, one dense matrix per block
   // The iterate kept by SolverOptions::checkpoint_gap (empty x if none was reached).
   WarmStart checkpoint;
+  PhaseTimings timings;
 };
 
 // The solver keeps the prepared structure of its last problem (the F_i, i >= 1: index lists,
