@@ -117,3 +117,47 @@ TEST(SdpaIo, OffDiagonalEntryInDiagonalBlockIsRejected) {
 TEST(SdpaIo, MissingFileIsAnError) {
   EXPECT_THROW(readSdpaFile("/nonexistent/x.dat-s"), SdpaParseError);
 }
+
+// The header as SDPA's manual writes it (its example 1): each header line's numbers followed by
+// an annotation, the block structure and c in braces; CSDP reads it. The same problem as the file
+// without the annotations, entry for entry.
+TEST(SdpaIo, AcceptsTheSdpaManualsAnnotatedHeader) {
+  const std::string entries =
+      "0 1 1 1 -11\n0 1 2 2 23\n1 1 1 1 10\n1 1 1 2 4\n2 1 2 2 -8\n3 1 1 2 -8\n3 1 2 2 -2\n";
+  std::istringstream plain("3\n1\n2\n48 -8 20\n" + entries);
+  const SdpProblem expect = readSdpa(plain, "plain");
+  for (const std::string header : {
+           "\"Example 1: mDim = 3, nBLOCK = 1, {2}\"\n   3  =  mDIM\n   1  =  nBOLCK\n   2  = bLOCKsTRUCT\n"
+           "{48, -8, 20}\n",
+           "3=mDIM\n1=nBLOCK\n(2) = bLOCKsTRUCT\n{48, -8, 20} objective\n",  // '=' without spaces
+           "* comment\n3 = mDIM\n\"a comment between header lines\n1 = nBLOCK\n{2} = bLOCKsTRUCT\n48 -8 20 = c\n",
+       }) {
+    std::istringstream in(header + entries);
+    SCOPED_TRACE(header);
+    expectSameProblem(expect, readSdpa(in, "annotated"));
+  }
+  // the three-block structure of the issue's example, with its annotation
+  std::istringstream three("2 = mDIM\n3 = nBLOCK\n{2, 3, -2} = bLOCKsTRUCT\n{1.0, 2.0}\n1 3 2 2 1.0\n");
+  const SdpProblem p = readSdpa(three, "three");
+  EXPECT_EQ(p.block_sizes, (std::vector<int>{2, 3, -2}));
+  EXPECT_EQ(p.c[1], 2.0);
+  ASSERT_EQ(p.F[1].size(), 1u);
+  EXPECT_EQ(p.F[1][0].block, 2);
+}
+
+// Text is a comment only after a complete header item: inside one (a block structure or c
+// cut short by text) it is still an error on its line, as is text before a line's numbers.
+TEST(SdpaIo, AnnotationsDoNotHideMalformedHeaders) {
+  std::string what;
+  EXPECT_EQ(errorLine("2 = mDIM\n2 = nBLOCK\n{2, x} = bLOCKsTRUCT\n1.0 2.0\n", &what), 3);
+  EXPECT_NE(what.find("block size 'x'"), std::string::npos) << what;
+  EXPECT_EQ(errorLine("2 = mDIM\n1 = nBLOCK\n2\n1.0 oops 2.0\n", &what), 4);
+  EXPECT_NE(what.find("'oops'"), std::string::npos) << what;
+  EXPECT_EQ(errorLine("mDIM = 2\n1\n2\n1.0 2.0\n", &what), 1);
+  EXPECT_NE(what.find("number of variables"), std::string::npos) << what;
+  // a number after the complete objective is not an annotation
+  EXPECT_EQ(errorLine("1 = mDIM\n1 = nBLOCK\n2\n1.0 5.0\n", &what), 4);
+  EXPECT_NE(what.find("after the objective vector"), std::string::npos) << what;
+  // comment lines are header lines only: among the entries they are malformed entries
+  EXPECT_EQ(errorLine("1\n1\n2\n1.0\n1 1 1 1 1.0\n* late comment\n"), 6);
+}

@@ -25,11 +25,14 @@ struct Token {
   int line;
 };
 
-// SDPA allows , { } ( ) as separators in the header; we accept them everywhere.
-std::vector<std::string> splitLine(const std::string& line) {
+// SDPA allows , { } ( ) as separators in the header; we accept them everywhere. header: '=' too
+// (SDPA's manual annotates the header as "3 = mDIM", sometimes written without spaces).
+std::vector<std::string> splitLine(const std::string& line, bool header) {
   std::string s = line;
   for (char& ch : s)
-    if (ch == ',' || ch == '{' || ch == '}' || ch == '(' || ch == ')' || ch == '\t' || ch == '\r') ch = ' ';
+    if (ch == ',' || ch == '{' || ch == '}' || ch == '(' || ch == ')' || ch == '\t' || ch == '\r' ||
+        (header && ch == '='))
+      ch = ' ';
   std::istringstream is(s);
   std::vector<std::string> out;
   std::string t;
@@ -67,7 +70,6 @@ bool parseInt(const std::string& t, long& v) {
 SdpProblem readSdpa(std::istream& in, const std::string& src) {
   std::string line;
   int lineno = 0;
-  bool in_header_comments = true;
   // Header tokens (m, nblocks, block sizes, c) may be spread over lines; entries are one per line.
   std::vector<Token> header;
   long m = -1, nblocks = -1;
@@ -98,19 +100,31 @@ SdpProblem readSdpa(std::istream& in, const std::string& src) {
     header_done = true;
   };
 
+  // Whether the header tokens so far end one of its items (m, nblocks, the block sizes, c): where
+  // SDPA's manual ends a header line, and text after it on that line is a comment ("2 = nBLOCK",
+  // "{2, 3, -2} = bLOCKsTRUCT"), as CSDP reads it. Text inside an item stays an error.
+  auto itemComplete = [&]() {
+    const size_t h = header.size();
+    return h == 1 || h == 2 || (h > 2 && (h == static_cast<size_t>(2 + nblocks) || h == needed_header));
+  };
   while (std::getline(in, line)) {
     ++lineno;
-    if (in_header_comments) {
-      size_t k = line.find_first_not_of(" \t");
+    if (!header_done) {
+      const size_t k = line.find_first_not_of(" \t");
       if (k != std::string::npos && (line[k] == '"' || line[k] == '*')) continue;
-      in_header_comments = false;
     }
-    std::vector<std::string> toks = splitLine(line);
+    std::vector<std::string> toks = splitLine(line, !header_done);
     if (toks.empty()) continue;
     if (!header_done) {
+      bool took_token = false;  // a header token was taken from this line
       for (const std::string& t : toks) {
-        if (header.size() >= needed_header)
+        double ignored;
+        if (took_token && itemComplete() && !parseDouble(t, ignored)) break;  // a trailing comment
+        if (header.size() >= needed_header) {
+          finishHeader();  // a malformed header token before this one is the error to report
           throw SdpaParseError(src, lineno, "unexpected token '" + t + "' after the objective vector");
+        }
+        took_token = true;
         header.push_back({t, lineno});
         if (header.size() == 1) {
           if (!parseInt(t, m) || m < 1 || m > 10000000)

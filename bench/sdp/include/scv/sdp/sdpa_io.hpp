@@ -1,11 +1,13 @@
 #pragma once
 // SDPA sparse format (.dat-s), the format CSDP, DSDP and SDPA read:
-//   "comment lines (first lines starting with \" or *)
+//   "comment lines (header lines starting with \" or *)
 //   m                      number of variables
 //   nblocks                number of blocks
 //   s1 s2 ... snblocks     block sizes (negative = diagonal block); separators , { } ( ) allowed
 //   c1 ... cm              objective
 //   k b i j v              one line per nonzero upper-triangle entry of F_k (k = 0..m), 1-based
+// The header's numbers may share lines; text after a complete header item on its line is a
+// comment, as in SDPA's manual ("3 = mDIM", "{2, 3, -2} = bLOCKsTRUCT"), which CSDP reads too.
 // with SDPA's sign convention: min c'x s.t. sum_i F_i x_i - F_0 >= 0 (see sdp_problem.hpp).
 #include <iosfwd>
 #include <stdexcept>
