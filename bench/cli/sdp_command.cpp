@@ -27,7 +27,9 @@ const char* kUsage =
     "usage: scvbench sdp solve FILE.dat-s [--tolerance T] [--max-iter N] [--time-budget-ms MS]\n"
     "         Solves an SDP in SDPA sparse format (min c'x s.t. sum F_i x_i - F_0 >= 0) with the\n"
     "         production interior-point solver and prints one JSON object: status, primal_objective,\n"
-    "         dual_objective, iterations, solve_time_ms (plus the residuals).\n"
+    "         dual_objective, iterations, solve_time_ms (plus the residuals) and unmet_tolerances:\n"
+    "         the tolerances the returned point misses ({name, value, tolerance} for gap,\n"
+    "         primal_infeasibility, dual_infeasibility; empty when optimal).\n"
     "         Exit: 0 optimal/near_optimal/infeasible/unbounded, 1 no answer (max_iter, numerical_error,\n"
     "         time_budget_exceeded), 2 bad input (a malformed file names its line).\n"
     "       scvbench sdp export SCENARIO.yaml --step K --out FILE.dat-s [--set key=value ...]\n"
@@ -87,7 +89,14 @@ int runSolve(const std::vector<std::string>& args) {
             << ", \"iterations\": " << r.iterations << ", \"solve_time_ms\": " << jsonNumber(r.solve_time_ms)
             << ", \"relative_gap\": " << jsonNumber(r.relative_gap)
             << ", \"primal_infeasibility\": " << jsonNumber(r.primal_infeasibility)
-            << ", \"dual_infeasibility\": " << jsonNumber(r.dual_infeasibility) << "}\n";
+            << ", \"dual_infeasibility\": " << jsonNumber(r.dual_infeasibility) << ", \"unmet_tolerances\": [";
+  const char* sep = "";
+  for (const scv::sdp::UnmetTolerance& t : scv::sdp::unmetTolerances(r, o)) {
+    std::cout << sep << "{\"name\": \"" << t.name << "\", \"value\": " << jsonNumber(t.value)
+              << ", \"tolerance\": " << jsonNumber(t.tolerance) << "}";
+    sep = ", ";
+  }
+  std::cout << "]}\n";
   using S = scv::sdp::SolverStatus;
   return (r.status == S::kOptimal || r.status == S::kNearOptimal || r.status == S::kInfeasible || r.status == S::kUnbounded) ? scv::cli::kExitOk
                                                                                                 : scv::cli::kExitFailed;

@@ -1,6 +1,7 @@
 // The production IPM on problems with known answers, status detection, time budget and warm start.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <limits>
 #include <random>
 #include <string>
@@ -339,5 +340,82 @@ TEST(IpmSolver, WarmStartRayThatCannotRestoreIsIgnoredAndBadRaysAreRejected) {
   for (double m : {0.0, -0.5, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
     bad.ray_margin = m;
     expectError(bad, "WarmStart::ray_margin must be in (0, 1]");
+  }
+}
+
+// unmetTolerances names the tolerances the returned point misses, with the result's own values:
+// none for an optimal result; for a near_optimal one (the dual tolerance set out of reach, so
+// the iteration stalls after a primal-feasible point with a small gap) the dual residual.
+TEST(IpmSolver, UnmetTolerancesNameWhatANonOptimalResultMisses) {
+  const SdpProblem p = testgen::randomFeasibleSdp(3, 12, {6, 4, 3});
+  SolverOptions o;
+  const SolverResult opt = IpmSolver(o).solve(p);
+  ASSERT_EQ(opt.status, SolverStatus::kOptimal);
+  EXPECT_TRUE(unmetTolerances(opt, o).empty());
+
+  o.dual_feasibility_tolerance = 1e-30;  // below the rounding of F*(Y)
+  const SolverResult near = IpmSolver(o).solve(p);
+  ASSERT_EQ(near.status, SolverStatus::kNearOptimal) << toString(near.status);
+  const std::vector<UnmetTolerance> missed = unmetTolerances(near, o);
+  ASSERT_FALSE(missed.empty());
+  bool dual = false;
+  for (const UnmetTolerance& t : missed) {
+    const std::string name = t.name;
+    if (name == "dual_infeasibility") {
+      dual = true;
+      EXPECT_EQ(t.value, near.dual_infeasibility);
+      EXPECT_EQ(t.tolerance, 1e-30);
+    } else if (name == "gap") {
+      EXPECT_EQ(t.value, near.relative_gap);
+      EXPECT_GE(t.value, o.gap_tolerance);
+    } else {
+      EXPECT_EQ(name, "primal_infeasibility");
+      EXPECT_EQ(t.value, near.primal_infeasibility);
+      EXPECT_GE(t.value, o.feasibility_tolerance);
+    }
+  }
+  EXPECT_TRUE(dual);
+  // a near_optimal point is primal feasible with a gap below near_optimal_gap
+  EXPECT_LT(near.primal_infeasibility, o.feasibility_tolerance);
+  EXPECT_LT(near.relative_gap, o.near_optimal_gap);
+
+  o = SolverOptions{};
+  o.max_iterations = 2;  // stopped far from the optimum: the gap is missed
+  const SolverResult early = IpmSolver(o).solve(p);
+  ASSERT_EQ(early.status, SolverStatus::kMaxIterations);
+  const std::vector<UnmetTolerance> early_missed = unmetTolerances(early, o);
+  ASSERT_FALSE(early_missed.empty());
+  EXPECT_STREQ(early_missed[0].name, "gap");
+  EXPECT_EQ(early_missed[0].value, early.relative_gap);
+}
+
+// SolverResult::timings: every phase non-negative, the iterations' phases timed when there were
+// iterations, and the phases together the solve's time: the phases tile the interval from
+// solve()'s start to its last boundary, which contains the interval solve_time_ms measures and
+// lies within the caller's clock readings around the call (the same steady clock).
+TEST(IpmSolver, PhaseTimingsAccountForTheSolve) {
+  const SdpProblem p = testgen::randomFeasibleSdp(4, 20, {8, 6, 5});
+  IpmSolver solver;
+  for (int k = 0; k < 2; ++k) {  // the second solve re-uses the prepared pattern
+    const auto before = std::chrono::steady_clock::now();
+    const SolverResult r = solver.solve(p);
+    const double outer = std::chrono::duration<double>(std::chrono::steady_clock::now() - before).count();
+    ASSERT_EQ(r.status, SolverStatus::kOptimal);
+    const PhaseTimings& t = r.timings;
+    EXPECT_EQ(t.iterations, r.iterations);
+    EXPECT_EQ(t.solves, 1);
+    for (double v : {t.prepare, t.start, t.factorize, t.residuals, t.termination, t.schur, t.schur_factorize,
+                     t.predictor, t.corrector, t.step_lengths, t.update, t.finish})
+      EXPECT_GE(v, 0.0);
+    ASSERT_GT(r.iterations, 0);
+    for (double v : {t.factorize, t.residuals, t.schur, t.predictor, t.corrector, t.step_lengths, t.update})
+      EXPECT_GT(v, 0.0);
+    EXPECT_GE(t.total(), 1e-3 * r.solve_time_ms * (1 - 1e-12));
+    EXPECT_LE(t.total(), outer * (1 + 1e-12));
+    PhaseTimings sum = t;
+    sum += t;
+    EXPECT_DOUBLE_EQ(sum.total(), 2.0 * t.total());
+    EXPECT_EQ(sum.iterations, 2 * t.iterations);
+    EXPECT_EQ(sum.solves, 2);
   }
 }

@@ -2,8 +2,10 @@
 // malformed file named with its line, an exported online SDP that reads back and solves.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include "random_sdp.hpp"
@@ -50,6 +52,32 @@ TEST(SdpCli, SolvePrintsOneJsonObjectWithTheContractKeys) {
   EXPECT_NEAR(std::stod(r.out.substr(k)), expect, 1e-9 * (1 + std::fabs(expect)));
 }
 
+// The JSON's value of key (a number) in out.
+double jsonValue(const std::string& out, const std::string& key, size_t from = 0) {
+  const size_t k = out.find("\"" + key + "\": ", from);
+  if (k == std::string::npos) return NAN;
+  return std::stod(out.substr(k + key.size() + 4));
+}
+
+// unmet_tolerances names the tolerances the returned point misses, with the values printed for
+// the result: none when optimal, the gap when stopped early, the dual residual for the online
+// SDP at 1e-9 (near_optimal: its dual residual stalls above 1e-9 once the gap is below it).
+TEST(SdpCli, SolveReportsTheTolerancesTheResultMisses) {
+  const scv::sdp::SdpProblem p = scv::sdp::testgen::randomFeasibleSdp(4, 9, {5, 3});
+  const std::string f = tmpPath("cli_random_unmet.dat-s");
+  scv::sdp::writeSdpaFile(f, p);
+  const CliRun ok = run("sdp solve " + f);
+  ASSERT_EQ(ok.code, 0) << ok.out;
+  EXPECT_NE(ok.out.find("\"unmet_tolerances\": []}"), std::string::npos) << ok.out;
+  const CliRun early = run("sdp solve " + f + " --max-iter 2");
+  EXPECT_EQ(early.code, 1) << early.out;
+  EXPECT_NE(early.out.find("\"status\": \"max_iter\""), std::string::npos) << early.out;
+  const size_t gap = early.out.find("{\"name\": \"gap\", ");
+  ASSERT_NE(gap, std::string::npos) << early.out;
+  EXPECT_EQ(jsonValue(early.out, "value", gap), jsonValue(early.out, "relative_gap"));
+  EXPECT_EQ(jsonValue(early.out, "tolerance", gap), 1e-9);
+}
+
 TEST(SdpCli, MalformedFileExitsTwoNamingTheLine) {
   const std::string f = tmpPath("cli_bad.dat-s");
   std::ofstream(f) << "1\n1\n2\n1.0\n1 1 1 1 1.0\n1 1 1 2 oops\n";
@@ -58,6 +86,24 @@ TEST(SdpCli, MalformedFileExitsTwoNamingTheLine) {
   EXPECT_NE(r.out.find(f + ":6:"), std::string::npos) << r.out;
   EXPECT_EQ(run("sdp solve /nonexistent.dat-s").code, 2);
   EXPECT_EQ(run("sdp frobnicate").code, 2);
+}
+
+// A file as SDPA's manual writes it (example 1: annotated header, braces) is solved, to the
+// manual's optimum -41.9 (SDPA's objValPrimal) and to the library's objective on the plain file.
+TEST(SdpCli, SolvesAFileWithTheSdpaManualsAnnotatedHeader) {
+  const std::string f = tmpPath("cli_sdpa_manual.dat-s");
+  const std::string entries =
+      "0 1 1 1 -11\n0 1 2 2 23\n1 1 1 1 10\n1 1 1 2 4\n2 1 2 2 -8\n3 1 1 2 -8\n3 1 2 2 -2\n";
+  std::ofstream(f) << "\"Example 1: mDim = 3, nBLOCK = 1, {2}\"\n   3  =  mDIM\n   1  =  nBOLCK\n"
+                   << "   2  = bLOCKsTRUCT\n{48, -8, 20}\n" << entries;
+  const CliRun r = run("sdp solve " + f);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("\"status\": \"optimal\""), std::string::npos) << r.out;
+  const size_t k = r.out.find("\"primal_objective\": ") + 20;
+  EXPECT_NEAR(std::stod(r.out.substr(k)), -41.9, 1e-7 * 41.9);
+  std::istringstream plain("3\n1\n2\n48 -8 20\n" + entries);
+  const double expect = scv::sdp::IpmSolver().solve(scv::sdp::readSdpa(plain)).primal_objective;
+  EXPECT_EQ(std::stod(r.out.substr(k)), expect);  // %.17g: the same double
 }
 
 TEST(SdpCli, ExportWritesTheOnlineSdpOfAStep) {
@@ -70,6 +116,14 @@ TEST(SdpCli, ExportWritesTheOnlineSdpOfAStep) {
   EXPECT_EQ(p.numVariables(), 33);
   const CliRun s = run("sdp solve " + f + " --tolerance 1e-7");
   EXPECT_EQ(s.code, 0) << s.out;
+  // at 1e-9 the dual residual stalls above the tolerance: near_optimal, and the JSON says why
+  const CliRun tight = run("sdp solve " + f);
+  EXPECT_EQ(tight.code, 0) << tight.out;
+  EXPECT_NE(tight.out.find("\"status\": \"near_optimal\""), std::string::npos) << tight.out;
+  const size_t dual = tight.out.find("{\"name\": \"dual_infeasibility\", ");
+  ASSERT_NE(dual, std::string::npos) << tight.out;
+  EXPECT_EQ(jsonValue(tight.out, "value", dual), jsonValue(tight.out, "dual_infeasibility"));
+  EXPECT_GE(jsonValue(tight.out, "value", dual), 1e-9);
   // the header's LMI count is the file's block count: 12 for lmi-fcv, the paper's 5 plus the
   // tie-break block for lmi-ordinary (docs/controller.md choice 16)
   auto header = [](const std::string& path) {

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <utility>
+#include <vector>
 
 #include "ipm_work.hpp"
 
@@ -81,6 +82,25 @@ bool terminate(const Prepared& P, IpmWork& W, const SolverOptions& o, int iter, 
   }
   return false;
 }
+
+}  // namespace scv::sdp::ipm
+
+namespace scv::sdp {
+
+std::vector<UnmetTolerance> unmetTolerances(const SolverResult& r, const SolverOptions& o) {
+  // kOptimal's rule in terminate (there without allocation): each measure strictly below its tolerance
+  const UnmetTolerance rule[] = {{"gap", r.relative_gap, o.gap_tolerance},
+                                 {"primal_infeasibility", r.primal_infeasibility, o.feasibility_tolerance},
+                                 {"dual_infeasibility", r.dual_infeasibility, o.dual_feasibility_tolerance}};
+  std::vector<UnmetTolerance> missed;
+  for (const UnmetTolerance& t : rule)
+    if (!(t.value < t.tolerance)) missed.push_back(t);
+  return missed;
+}
+
+}  // namespace scv::sdp
+
+namespace scv::sdp::ipm {
 
 void finishResult(const Prepared& P, IpmWork& W, const SolverOptions& o, SolverResult& res) {
   res.x = W.x;

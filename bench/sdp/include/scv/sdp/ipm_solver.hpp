@@ -151,6 +151,17 @@ struct SolverResult {
   PhaseTimings timings;
 };
 
+// One of kOptimal's tolerances that a result misses: the measure (named as in SolverResult and in
+// `scvbench sdp solve`'s JSON), its value at the returned point and the tolerance it had to be below.
+struct UnmetTolerance {
+  const char* name;  // "gap", "primal_infeasibility" or "dual_infeasibility"
+  double value = 0.0, tolerance = 0.0;
+};
+// The tolerances of o (gap_tolerance, feasibility_tolerance, dual_feasibility_tolerance) that r's
+// returned point misses, in that order: empty for kOptimal; for kNearOptimal, which of them made
+// the point near optimal only (docs/solver.md, "Statuses").
+std::vector<UnmetTolerance> unmetTolerances(const SolverResult& r, const SolverOptions& o);
+
 // The solver keeps the prepared structure of its last problem (the F_i, i >= 1: index lists,
 // the arrow presolve's bases, workspaces): a problem with exactly the same block sizes and F_i
 // (entries compared one by one, values bitwise) re-uses it and only validates and loads F_0 and c,
