@@ -616,6 +616,7 @@ ControlOutput LmiController::step(const ControlInput& in) {
       if (warm) warm_.ray = online.recessionDirection(warm_.x);
       last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
       int iterations = last_result_.iterations;
+      scv::sdp::PhaseTimings timings = last_result_.timings;
       // A warm start that fails (the state jumped) is retried from the cold start, time permitting.
       const bool warm_failed =
           warm && !usable(last_result_) && last_result_.status != scv::sdp::SolverStatus::kTimeBudgetExceeded;
@@ -623,8 +624,10 @@ ControlOutput LmiController::step(const ControlInput& in) {
         so.time_budget_ms = budgetLeft();
         last_result_ = solver_.solve(normalised);
         iterations += last_result_.iterations;
+        timings += last_result_.timings;
       }
       last_result_.iterations = iterations;
+      last_result_.timings = timings;
       // A solve cut by the time budget before its checkpoint keeps the previous one (unless that
       // one has just failed): the restoration (recessionDirection) makes it a feasible start for
       // later data too, while a cold start needs ~20 iterations and times out again, step after

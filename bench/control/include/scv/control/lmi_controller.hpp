@@ -200,6 +200,7 @@ class LmiController : public Controller {
   const std::optional<scv::sdp::SdpProblem>& lastSdp() const;
   // x: a point of lastSdp() (the paper's variables, mapped back from the normalised problem; the
   // split's M is dropped); Z, Y: those of the problem solved (normalised, solvedProblem()).
+  // iterations and timings: of the step's solves (a failed warm solve and its cold retry summed).
   const scv::sdp::SolverResult& lastResult() const { return last_result_; }
   const std::optional<LmiSolution>& lastSolution() const { return last_solution_; }
   bool hasCertifiedLaw() const { return has_certified_; }
