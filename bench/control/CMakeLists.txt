@@ -4,3 +4,12 @@ file(GLOB SCV_CONTROL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/
 add_library(scv_control STATIC ${SCV_CONTROL_SOURCES})
 target_include_directories(scv_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(scv_control PUBLIC scv_common scv_model scv_sdp Eigen3::Eigen yaml-cpp)
+
+# Benchmark: the LMI controller's per-step solve time over the 1 m step, ours vs CSDP on the same
+# instances (docs/solver.md). Beside the controller it drives; its name keeps the sdp prefix
+# (docs and users call build/bin/bench_sdp_lmi_step).
+if(TARGET scv_sdp_csdp)
+  add_executable(bench_sdp_lmi_step bench_lmi_step.cpp)
+  target_link_libraries(bench_sdp_lmi_step PRIVATE scv_control scv_model scv_common scv_sdp_csdp)
+  target_compile_definitions(bench_sdp_lmi_step PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
+endif()

@@ -42,11 +42,3 @@ if(CSDP_INCLUDE_DIR AND CSDP_LIBRARY AND LAPACK_FOUND)
 else()
   message(WARNING "CSDP (libsdp-dev) not found: SDP reference tests and benchmarks are not built")
 endif()
-
-# Benchmark: per-step solve time over the 1 m step, ours vs CSDP on the same instances (needs
-# scv_model and scv_control, configured after this directory; resolved by name at generate time).
-if(TARGET scv_sdp_csdp AND "model" IN_LIST SCV_COMPONENTS AND "control" IN_LIST SCV_COMPONENTS)
-  add_executable(bench_sdp_lmi_step bench_lmi_step.cpp)
-  target_link_libraries(bench_sdp_lmi_step PRIVATE scv_control scv_model scv_common scv_sdp_csdp)
-  target_compile_definitions(bench_sdp_lmi_step PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
-endif()

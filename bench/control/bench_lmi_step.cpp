@@ -4,6 +4,7 @@
 //   build/bin/bench_sdp_lmi_step [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold]
 //                                [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K]
 //                                [--budget MS] [--lanes auto|portable|off] [--cpu K] [--csdp-interleaved]
+//                                [--phases]
 // CSDP solves the collected instances (every K-th step's lastSdp()) after the controller's loop, in
 // the same run: between two control steps its ~40-200 ms of work would evict the controller's
 // data from the caches, which the controller in the mpc service does not share (measured: N = 3
@@ -22,6 +23,9 @@
 // --split-every K: every K-th step's normalised online problem (the controller's history) is also
 // solved cold in both eq. 30 forms (paper's, split) with the controller's settings: iterations,
 // thread CPU per iteration and the objectives' agreement, on the same instances.
+// --phases: per N, where the controller's solves spent their time, by the solver's phases
+// (SolverResult::timings summed over the steps, docs/solver.md): microseconds per iteration for the
+// iteration's phases, per solve for the others, and each phase's share of the solves' time.
 // "ours" is the controller's step (LmiController::step: build, solve(s), recovery): its wall time
 // and, on the second line, its thread CPU time.
 #include <sched.h>
@@ -60,6 +64,29 @@ double percentile(std::vector<double> v, double p) {  // nearest rank
   return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
 }
 
+// --phases: the solver's phase profile of the summed timings t.
+void printPhases(const scv::sdp::PhaseTimings& t) {
+  using T = scv::sdp::PhaseTimings;
+  const double total = t.total(), its = std::max(t.iterations, 1), solves = std::max(t.solves, 1);
+  std::printf("    solver phases, %d solves, %d iterations, %.3f ms per solve:\n", t.solves, t.iterations,
+              1e3 * total / solves);
+  const struct {
+    const char* name;
+    double T::*field;
+    bool per_iteration;
+  } rows[] = {{"prepare", &T::prepare, false},       {"start", &T::start, false},
+              {"factorize", &T::factorize, true},    {"residuals", &T::residuals, true},
+              {"termination", &T::termination, true}, {"schur", &T::schur, true},
+              {"schur_factorize", &T::schur_factorize, true}, {"predictor", &T::predictor, true},
+              {"corrector", &T::corrector, true},    {"step_lengths", &T::step_lengths, true},
+              {"update", &T::update, true},          {"finish", &T::finish, false}};
+  for (const auto& row : rows) {
+    const double s = t.*row.field;
+    std::printf("      %-16s %8.2f us per %-9s %5.1f %%\n", row.name, 1e6 * s / (row.per_iteration ? its : solves),
+                row.per_iteration ? "iteration" : "solve", total > 0.0 ? 100.0 * s / total : 0.0);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -70,7 +97,7 @@ int main(int argc, char** argv) {
   double budget_ms = 0.0;
   std::string lanes = scv::control::LmiControllerConfig{}.lanes;
   std::vector<int> horizons = {3, 4, 6, 8};
-  bool csdp_interleaved = false;
+  bool csdp_interleaved = false, phases = false;
   int cpu = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -80,6 +107,7 @@ int main(int argc, char** argv) {
     else if (a == "--cold") warm = false;
     else if (a == "--log") log = true;
     else if (a == "--csdp-interleaved") csdp_interleaved = true;
+    else if (a == "--phases") phases = true;
     else if (a == "--cpu" && i + 1 < argc) cpu = std::atoi(argv[++i]);
     else if (a == "--no-split") split = false;
     else if (a == "--split-every" && i + 1 < argc) split_every = std::atoi(argv[++i]);
@@ -99,7 +127,7 @@ int main(int argc, char** argv) {
       std::string t;
       while (std::getline(ss, t, ',')) horizons.push_back(std::atoi(t.c_str()));
     } else {
-      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K] [--budget MS] [--lanes auto|portable|off]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K] [--budget MS] [--lanes auto|portable|off] [--cpu K] [--csdp-interleaved] [--phases]\n", argv[0]);
       return 2;
     }
   }
@@ -134,6 +162,7 @@ int main(int argc, char** argv) {
     const int sub = static_cast<int>(std::lround(0.008 / plant.dt()));
     std::vector<double> ours, ours_sub, csdp, iters, ours_cpu, csdp_cpu;
     std::map<std::string, int> st_ours, st_csdp;
+    scv::sdp::PhaseTimings phase_sum;  // --phases: the controller's solves, all steps
     double worst_rel = 0.0;
     double last_outside = 0.0;  // closed-loop effect of the solver settings: 2 % settling time
     // --presolve-every: [0] presolve off, [1] on
@@ -190,6 +219,7 @@ int main(int argc, char** argv) {
       ours.push_back(out.solve_time_ms);
       iters.push_back(r.iterations);
       ++st_ours[scv::sdp::toString(r.status)];
+      phase_sum += r.timings;
       if (log)
         std::printf("  step %3d %-13s iters %2d wall %.3f cpu %.3f ms du %+.9e %+.9e cost %.9e\n", k,
                     scv::sdp::toString(r.status), r.iterations, out.solve_time_ms, ours_cpu.back(),
@@ -278,6 +308,7 @@ int main(int argc, char** argv) {
     if (worst_step >= 0)
       std::printf("    agreement with CSDP (success only): worst %.1e relative at step %d (ours %s)\n", worst_rel, worst_step,
                   worst_status.c_str());
+    if (phases) printPhases(phase_sum);
     std::printf("    closed loop: 2 %% settling time %.3f s, final depth %.9f m\n", last_outside, plant.state()[0]);
     std::fflush(stdout);
   }
