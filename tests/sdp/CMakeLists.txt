@@ -1,5 +1,5 @@
-# Tests of the SDP layer (scv_sdp), the CSDP agreement tests and the LMI controllers' tests
-# (which live here so that their CMakeLists belongs to the sdp engineer).
+# Tests of the SDP layer (scv_sdp) and the CSDP agreement tests. The LMI controllers' tests are in
+# tests/control (they share lmi_test_model.hpp, kept here for the IPM tests on the online problem).
 scv_add_gtest(sdp_tests
   SOURCES sdpa_io_test.cpp lmi_problem_test.cpp ipm_solver_test.cpp small_dense_test.cpp
   LIBS scv_sdp)
@@ -10,25 +10,13 @@ if(TARGET scv_sdp_csdp)
   target_include_directories(sdp_csdp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 
-# The controllers' tests need scv_model and scv_control (configured after this directory: targets
-# are resolved by name at generate time). The closed loop uses scv_model's plant directly.
+# The arrow presolve on the online problem needs scv_model and scv_control (configured after this
+# directory: targets are resolved by name at generate time).
 if(TARGET scv_sdp_csdp AND "model" IN_LIST SCV_COMPONENTS AND "control" IN_LIST SCV_COMPONENTS)
   scv_add_gtest(sdp_arrow_tests SOURCES arrow_compression_test.cpp
     LIBS scv_control scv_model scv_common scv_sdp_csdp)
   target_include_directories(sdp_arrow_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(sdp_arrow_tests PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
-  scv_add_gtest(sdp_lmi_controller_tests
-    SOURCES lmi_controller_test.cpp lmi_closed_loop_test.cpp lmi_speedup_test.cpp
-    LIBS scv_control scv_model scv_common scv_sdp_csdp)
-  target_include_directories(sdp_lmi_controller_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  # lmi-ordinary's / sfc's tie-break (docs/controller.md, choice 16)
-  scv_add_gtest(sdp_lmi_tiebreak_tests SOURCES lmi_tiebreak_test.cpp
-    LIBS scv_control scv_model scv_common scv_sdp_csdp)
-  target_include_directories(sdp_lmi_tiebreak_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  # lmi-fcv's exact eq. 30 split (docs/controller.md, choice 18)
-  scv_add_gtest(sdp_lmi_eq30_split_tests SOURCES lmi_eq30_split_test.cpp
-    LIBS scv_control scv_model scv_common scv_sdp_csdp)
-  target_include_directories(sdp_lmi_eq30_split_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 
 # scvbench sdp solve/export end to end (the binary is built by bench/cli, configured last).
