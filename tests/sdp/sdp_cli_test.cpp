@@ -33,12 +33,20 @@ CliRun run(const std::string& args) {
 
 std::string tmpPath(const std::string& name) { return ::testing::TempDir() + "/" + name; }
 
+// The random feasible SDP the solve tests use, written to `name` in the temporary directory.
+std::string randomSdpFile(const std::string& name, scv::sdp::SdpProblem* problem = nullptr) {
+  const scv::sdp::SdpProblem p = scv::sdp::testgen::randomFeasibleSdp(4, 9, {5, 3});
+  const std::string f = tmpPath(name);
+  scv::sdp::writeSdpaFile(f, p);
+  if (problem) *problem = p;
+  return f;
+}
+
 }  // namespace
 
 TEST(SdpCli, SolvePrintsOneJsonObjectWithTheContractKeys) {
-  const scv::sdp::SdpProblem p = scv::sdp::testgen::randomFeasibleSdp(4, 9, {5, 3});
-  const std::string f = tmpPath("cli_random.dat-s");
-  scv::sdp::writeSdpaFile(f, p);
+  scv::sdp::SdpProblem p;
+  const std::string f = randomSdpFile("cli_random.dat-s", &p);
   const CliRun r = run("sdp solve " + f);
   ASSERT_EQ(r.code, 0) << r.out;
   for (const char* key : {"\"status\": \"optimal\"", "\"primal_objective\": ", "\"dual_objective\": ",
@@ -59,23 +67,29 @@ double jsonValue(const std::string& out, const std::string& key, size_t from = 0
   return std::stod(out.substr(k + key.size() + 4));
 }
 
+// The unmet_tolerances entry `name` of a solve's JSON: present, its value the result's printed
+// measure (relative_gap for "gap") and at least its tolerance, which is `tolerance`.
+void expectUnmet(const std::string& out, const std::string& name, double tolerance) {
+  const size_t at = out.find("{\"name\": \"" + name + "\", ");
+  ASSERT_NE(at, std::string::npos) << name << " in " << out;
+  const double value = jsonValue(out, "value", at);
+  EXPECT_EQ(value, jsonValue(out, name == "gap" ? "relative_gap" : name)) << out;
+  EXPECT_EQ(jsonValue(out, "tolerance", at), tolerance) << out;
+  EXPECT_GE(value, tolerance) << out;
+}
+
 // unmet_tolerances names the tolerances the returned point misses, with the values printed for
 // the result: none when optimal, the gap when stopped early, the dual residual for the online
 // SDP at 1e-9 (near_optimal: its dual residual stalls above 1e-9 once the gap is below it).
 TEST(SdpCli, SolveReportsTheTolerancesTheResultMisses) {
-  const scv::sdp::SdpProblem p = scv::sdp::testgen::randomFeasibleSdp(4, 9, {5, 3});
-  const std::string f = tmpPath("cli_random_unmet.dat-s");
-  scv::sdp::writeSdpaFile(f, p);
+  const std::string f = randomSdpFile("cli_random_unmet.dat-s");
   const CliRun ok = run("sdp solve " + f);
   ASSERT_EQ(ok.code, 0) << ok.out;
   EXPECT_NE(ok.out.find("\"unmet_tolerances\": []}"), std::string::npos) << ok.out;
   const CliRun early = run("sdp solve " + f + " --max-iter 2");
   EXPECT_EQ(early.code, 1) << early.out;
   EXPECT_NE(early.out.find("\"status\": \"max_iter\""), std::string::npos) << early.out;
-  const size_t gap = early.out.find("{\"name\": \"gap\", ");
-  ASSERT_NE(gap, std::string::npos) << early.out;
-  EXPECT_EQ(jsonValue(early.out, "value", gap), jsonValue(early.out, "relative_gap"));
-  EXPECT_EQ(jsonValue(early.out, "tolerance", gap), 1e-9);
+  expectUnmet(early.out, "gap", 1e-9);
 }
 
 TEST(SdpCli, MalformedFileExitsTwoNamingTheLine) {
@@ -120,10 +134,7 @@ TEST(SdpCli, ExportWritesTheOnlineSdpOfAStep) {
   const CliRun tight = run("sdp solve " + f);
   EXPECT_EQ(tight.code, 0) << tight.out;
   EXPECT_NE(tight.out.find("\"status\": \"near_optimal\""), std::string::npos) << tight.out;
-  const size_t dual = tight.out.find("{\"name\": \"dual_infeasibility\", ");
-  ASSERT_NE(dual, std::string::npos) << tight.out;
-  EXPECT_EQ(jsonValue(tight.out, "value", dual), jsonValue(tight.out, "dual_infeasibility"));
-  EXPECT_GE(jsonValue(tight.out, "value", dual), 1e-9);
+  expectUnmet(tight.out, "dual_infeasibility", 1e-9);
   // the header's LMI count is the file's block count: 12 for lmi-fcv, the paper's 5 plus the
   // tie-break block for lmi-ordinary (docs/controller.md choice 16)
   auto header = [](const std::string& path) {

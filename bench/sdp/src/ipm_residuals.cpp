@@ -37,17 +37,13 @@ void residuals(const Prepared& P, IpmWork& W, const SolverOptions& o, int iter, 
   const double rp2 = sumInBlockOrder(W);
   for (int q = 0; q < ng; ++q)
     blockSums(P.groups[q], W, [&](size_t i) { return P.groups[q].F0[i] * W.g[q].Y[i]; });
-  const double dobj = sumInBlockOrder(W);
+  const double dobj = W.dobj = sumInBlockOrder(W);
   for (int q = 0; q < ng; ++q) blockSums(P.groups[q], W, [&](size_t i) { return W.g[q].Z[i] * W.g[q].Y[i]; });
-  const double zy = sumInBlockOrder(W);
+  const double zy = W.zy = sumInBlockOrder(W);
   applyAdjointGroups(P, W, &GroupWork::Y, W.fy);
   W.rd = P.c - W.fy;
-  const double pobj = P.c.dot(W.x);
-  const double mu = zy / W.n_total;
-  W.pobj = pobj;
-  W.dobj = dobj;
-  W.zy = zy;
-  W.mu = mu;
+  const double pobj = W.pobj = P.c.dot(W.x);
+  W.mu = zy / W.n_total;
   res.primal_objective = pobj;
   res.dual_objective = dobj;
   res.primal_infeasibility = std::sqrt(rp2) / (1.0 + P.normF0);
@@ -60,7 +56,7 @@ void residuals(const Prepared& P, IpmWork& W, const SolverOptions& o, int iter, 
   W.rp_negligible = res.primal_infeasibility < 1e-14;
   if (o.verbose)
     std::fprintf(stderr, "ipm %2d pobj %+.10e dobj %+.10e gap %.2e pinf %.2e dinf %.2e mu %.2e\n", iter, pobj,
-                 dobj, res.relative_gap, res.primal_infeasibility, res.dual_infeasibility, mu);
+                 dobj, res.relative_gap, res.primal_infeasibility, res.dual_infeasibility, W.mu);
 }
 
 }  // namespace scv::sdp::ipm
