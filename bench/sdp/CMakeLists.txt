@@ -5,6 +5,15 @@ add_library(scv_sdp STATIC
   src/sdpa_io.cpp
   src/lmi_problem.cpp
   src/ipm_solver.cpp
+  src/ipm_prepare.cpp
+  src/ipm_operator.cpp
+  src/ipm_start.cpp
+  src/ipm_residuals.cpp
+  src/ipm_termination.cpp
+  src/ipm_schur.cpp
+  src/ipm_direction.cpp
+  src/ipm_step.cpp
+  src/ipm_update.cpp
   src/small_dense.cpp
   src/arrow_compression.cpp
   src/ipm_lanes_portable.cpp)
@@ -19,11 +28,6 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   target_compile_definitions(scv_sdp PRIVATE SCV_SDP_AVX_LANES)
 endif()
 target_link_libraries(scv_sdp PUBLIC Eigen3::Eigen)
-# Profiling aid (x86): the IPM counts TSC cycles per phase of its iteration and prints them at exit.
-option(SCV_IPM_PROFILE "IpmSolver: print per-phase cycles per iteration at exit (profiling)" OFF)
-if(SCV_IPM_PROFILE)
-  set_source_files_properties(src/ipm_solver.cpp PROPERTIES COMPILE_DEFINITIONS SCV_IPM_PROFILE)
-endif()
 
 # CSDP (Debian libsdp-dev) as an independent reference solver, only for tests and benchmarks.
 find_path(CSDP_INCLUDE_DIR csdp/declarations.h)
@@ -37,12 +41,4 @@ if(CSDP_INCLUDE_DIR AND CSDP_LIBRARY AND LAPACK_FOUND)
   target_link_libraries(scv_sdp_csdp PUBLIC scv_sdp ${CSDP_LIBRARY} ${LAPACK_LIBRARIES} m)
 else()
   message(WARNING "CSDP (libsdp-dev) not found: SDP reference tests and benchmarks are not built")
-endif()
-
-# Benchmark: per-step solve time over the 1 m step, ours vs CSDP on the same instances (needs
-# scv_model and scv_control, configured after this directory; resolved by name at generate time).
-if(TARGET scv_sdp_csdp AND "model" IN_LIST SCV_COMPONENTS AND "control" IN_LIST SCV_COMPONENTS)
-  add_executable(bench_sdp_lmi_step bench_lmi_step.cpp)
-  target_link_libraries(bench_sdp_lmi_step PRIVATE scv_control scv_model scv_common scv_sdp_csdp)
-  target_compile_definitions(bench_sdp_lmi_step PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
 endif()
