@@ -29,11 +29,12 @@ include(GoogleTest)
 # The project is split in components so that one can be configured alone while others are
 # being worked on: cmake -DSCV_COMPONENTS="common;model" ...  They are configured in this order
 # (dependencies first), whatever the order given in SCV_COMPONENTS; see docs/architecture.md.
-set(SCV_ALL_COMPONENTS common model sdp control faults hil can dds services cli)
+set(SCV_ALL_COMPONENTS common model sdp control faults hil can dds supervisor services cli)
 set(SCV_COMPONENTS "${SCV_ALL_COMPONENTS}" CACHE STRING "components to build")
 # What each component needs (a configuration without them stops here, naming what is missing).
-# dds alone is the transport library; its run supervisor (and scvbench run/up/down/perf/inject/
-# clear) comes with hil and faults. services need dds, hil, faults; cli links whatever exists.
+# dds is the transport library alone; supervisor (scvbench run/up/down/perf and the live transport
+# of inject/clear) joins it to hil and faults. services need dds, hil, faults; cli links whatever
+# exists.
 set(SCV_NEEDS_model common)
 set(SCV_NEEDS_sdp "")
 set(SCV_NEEDS_control common model sdp)
@@ -41,6 +42,7 @@ set(SCV_NEEDS_faults common)
 set(SCV_NEEDS_hil common model sdp control faults)
 set(SCV_NEEDS_can "")
 set(SCV_NEEDS_dds "")
+set(SCV_NEEDS_supervisor common model sdp control faults hil dds)
 set(SCV_NEEDS_services common model sdp control faults hil dds)
 set(SCV_NEEDS_cli common)
 foreach(comp ${SCV_COMPONENTS})

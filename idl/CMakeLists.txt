@@ -1,6 +1,7 @@
 # scv_dds: the bench's typed topics (generated from scv_bench.idl by fastddsgen at build time) and
 # the DDS helper library in bench/dds (participant/reader/writer wrappers, lockstep protocol,
-# recorder CSV format, domain leases, process supervision, real-time timer, service plumbing).
+# recorder CSV format, domain leases, process supervision, real-time timer, service plumbing). The
+# transport only: what runs a bench on it (the run supervisor) is scv_supervisor (bench/supervisor).
 find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
@@ -21,19 +22,9 @@ add_custom_command(
 
 set(SCV_DDS_DIR ${CMAKE_SOURCE_DIR}/bench/dds)
 file(GLOB SCV_DDS_SOURCES CONFIGURE_DEPENDS ${SCV_DDS_DIR}/src/*.cpp)
-# The run supervisor and the bench settings use the plain HIL libraries (scenario, metrics); they
-# are left out of a configuration without scv_hil so that the DDS layer builds alone. The supervisor
-# also validates the scenario's faults and keeps the fault ledger (scv_faults).
-if(TARGET scv_hil AND TARGET scv_faults)
-  file(GLOB SCV_DDS_HIL_SOURCES CONFIGURE_DEPENDS ${SCV_DDS_DIR}/src/hil/*.cpp)
-  list(APPEND SCV_DDS_SOURCES ${SCV_DDS_HIL_SOURCES})
-endif()
 add_library(scv_dds STATIC ${SCV_IDL_GENERATED} ${SCV_DDS_SOURCES})
 target_include_directories(scv_dds PUBLIC ${SCV_IDL_OUT} ${SCV_DDS_DIR}/include)
 target_link_libraries(scv_dds PUBLIC fastrtps fastcdr Threads::Threads)
-if(TARGET scv_hil AND TARGET scv_faults)
-  target_link_libraries(scv_dds PUBLIC scv_hil scv_faults scv_common)
-endif()
 target_compile_definitions(scv_dds PRIVATE
   SCV_DEFAULT_QOS_FILE="${CMAKE_SOURCE_DIR}/config/qos/scv_bench_qos.xml")
 # Generated code is not ours to warn about.

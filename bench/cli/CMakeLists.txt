@@ -1,12 +1,12 @@
 # scvbench: main.cpp plus one file per subcommand, named <component>_<command>.cpp and compiled in
 # only when that component's library target exists (so partial configurations still build).
-# The dds commands (run, up, down, perf) and the live transport of inject/clear need scv_dds's run
-# supervisor, which scv_dds has only with scv_hil and scv_faults: without them scv_dds is not
-# linked, and inject/clear then only validate (their __has_include of the live bench is false).
+# The dds commands (run, up, down, perf) and the live transport of inject/clear need the run
+# supervisor (scv_supervisor): without it they are left out, and inject/clear then only validate
+# (their __has_include of the live bench is false).
 set(SCV_CLI_SOURCES main.cpp)
 set(SCV_CLI_LIBS)
 foreach(pair "common:scv_common" "model:scv_model" "sdp:scv_sdp" "control:scv_control" "hil:scv_hil"
-             "can:scv_can" "faults:scv_faults" "dds:scv_dds:scv_hil:scv_faults")
+             "can:scv_can" "faults:scv_faults" "dds:scv_supervisor")
   string(REPLACE ":" ";" pl ${pair})
   list(GET pl 0 comp)
   list(GET pl 1 lib)

@@ -9,7 +9,7 @@
 #include <thread>
 
 #include "command.hpp"
-#include "scv/dds/live_bench.hpp"
+#include "scv/supervisor/live_bench.hpp"
 
 namespace {
 
@@ -27,9 +27,9 @@ int downCommand(const std::vector<std::string>& args) {
     std::cerr << "usage: scvbench down   (stops the bench started by 'scvbench up')\n";
     return (args[0] == "--help" || args[0] == "-h") ? scv::cli::kExitOk : scv::cli::kExitBadInput;
   }
-  scv::dds::LiveBenchState s;
+  scv::supervisor::LiveBenchState s;
   try {
-    s = scv::dds::readLiveState();
+    s = scv::supervisor::readLiveState();
   } catch (const std::runtime_error& e) {
     std::cerr << "scvbench down: " << e.what() << "\n";
     return scv::cli::kExitFailed;

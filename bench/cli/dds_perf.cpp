@@ -12,7 +12,7 @@
 #include "command.hpp"
 #include "scv/common/csv.hpp"
 #include "scv/hil/bench_settings.hpp"
-#include "scv/dds/run_supervisor.hpp"
+#include "scv/supervisor/run_bench.hpp"
 #include "scv/hil/metrics.hpp"
 #include "scv/hil/scenario.hpp"
 
@@ -57,22 +57,22 @@ int perfCommand(const std::vector<std::string>& args) {
     }
   }
 
-  scv::dds::RunOptions lock;
+  scv::supervisor::RunOptions lock;
   lock.scenario = scenario;
-  lock.bin_dir = scv::dds::serviceBinDir();
+  lock.bin_dir = scv::supervisor::serviceBinDir();
   lock.mode = "lockstep";
   lock.sets = {"duration_s=" + std::to_string(duration)};
   lock.out_dir = out + "/lockstep";
   lock.domain = domain;
   lock.progress = false;
-  auto r1 = scv::dds::runBench(lock, std::cerr);
+  auto r1 = scv::supervisor::runBench(lock, std::cerr);
   if (r1.exit_code != 0) return r1.exit_code;
 
-  scv::dds::RunOptions rt = lock;
+  scv::supervisor::RunOptions rt = lock;
   rt.mode = "realtime";
   rt.sets = {"duration_s=" + std::to_string(rt_duration)};
   rt.out_dir = out + "/realtime";
-  auto r2 = scv::dds::runBench(rt, std::cerr);
+  auto r2 = scv::supervisor::runBench(rt, std::cerr);
   if (r2.exit_code != 0) return r2.exit_code;
 
   std::cout << std::fixed << std::setprecision(1);

@@ -6,7 +6,7 @@
 #include <iostream>
 
 #include "command.hpp"
-#include "scv/dds/run_supervisor.hpp"
+#include "scv/supervisor/run_bench.hpp"
 
 namespace {
 
@@ -23,8 +23,8 @@ const char* kUsage =
     "exit: 0 completed, 1 a service failed / timeout / interrupted, 2 bad input\n";
 
 int runCommand(const std::vector<std::string>& args) {
-  scv::dds::RunOptions opt;
-  opt.bin_dir = scv::dds::serviceBinDir();
+  scv::supervisor::RunOptions opt;
+  opt.bin_dir = scv::supervisor::serviceBinDir();
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> const std::string* {
@@ -82,7 +82,7 @@ int runCommand(const std::vector<std::string>& args) {
     return scv::cli::kExitBadInput;
   }
   if (!isatty(STDERR_FILENO)) opt.progress = false;
-  return scv::dds::runBench(opt, std::cerr).exit_code;
+  return scv::supervisor::runBench(opt, std::cerr).exit_code;
 }
 
 }  // namespace

@@ -4,8 +4,8 @@
 #include <iostream>
 
 #include "command.hpp"
-#include "scv/dds/live_bench.hpp"
-#include "scv/dds/run_supervisor.hpp"
+#include "scv/supervisor/live_bench.hpp"
+#include "scv/supervisor/run_bench.hpp"
 
 namespace {
 
@@ -19,8 +19,8 @@ const char* kUsage =
     "exit: 0 stopped, 1 a service failed, 2 bad input\n";
 
 int upCommand(const std::vector<std::string>& args) {
-  scv::dds::RunOptions opt;
-  opt.bin_dir = scv::dds::serviceBinDir();
+  scv::supervisor::RunOptions opt;
+  opt.bin_dir = scv::supervisor::serviceBinDir();
   opt.until_stopped = true;
   opt.progress = false;
   std::string max_s = "3600";
@@ -68,8 +68,8 @@ int upCommand(const std::vector<std::string>& args) {
     return scv::cli::kExitBadInput;
   }
   try {
-    scv::dds::readLiveState();
-    std::cerr << "scvbench up: a bench is already up (" << scv::dds::liveStatePath()
+    scv::supervisor::readLiveState();
+    std::cerr << "scvbench up: a bench is already up (" << scv::supervisor::liveStatePath()
               << "); stop it with 'scvbench down' first\n";
     return scv::cli::kExitFailed;
   } catch (const std::runtime_error&) {
@@ -80,7 +80,7 @@ int upCommand(const std::vector<std::string>& args) {
   opt.sets = {"duration_s=" + max_s};
   opt.sets.insert(opt.sets.end(), user_sets.begin(), user_sets.end());
   opt.mode = "realtime";
-  return scv::dds::runBench(opt, std::cerr).exit_code;
+  return scv::supervisor::runBench(opt, std::cerr).exit_code;
 }
 
 }  // namespace

@@ -3,8 +3,8 @@
 
 #include "command.hpp"
 #include "scv/faults/fault_cli.hpp"
-#if __has_include("scv/dds/live_bench.hpp")  // the DDS transport exists when scv_dds is configured
-#include "scv/dds/live_bench.hpp"
+#if __has_include("scv/supervisor/live_bench.hpp")  // the live bench exists when scv_supervisor is configured
+#include "scv/supervisor/live_bench.hpp"
 #define SCV_LIVE_BENCH 1
 #endif
 
@@ -24,8 +24,8 @@ int runClear(const std::vector<std::string>& args) {
   }
 #ifdef SCV_LIVE_BENCH
   try {
-    const scv::dds::LiveBenchState bench = scv::dds::readLiveState();
-    if (!scv::dds::publishFaultCommand(cmd, bench, std::cerr)) return scv::cli::kExitFailed;
+    const scv::supervisor::LiveBenchState bench = scv::supervisor::readLiveState();
+    if (!scv::supervisor::publishFaultCommand(cmd, bench, std::cerr)) return scv::cli::kExitFailed;
   } catch (const std::exception& e) {
     std::cerr << "scvbench clear: cannot clear " << (cmd.spec.id.empty() ? "all faults" : "fault " + cmd.spec.id)
               << ": the bench is not reachable: " << e.what() << "\n";
@@ -35,7 +35,7 @@ int runClear(const std::vector<std::string>& args) {
   return scv::cli::kExitOk;
 #else
   std::cerr << "scvbench clear: cannot clear " << (cmd.spec.id.empty() ? "all faults" : "fault " + cmd.spec.id)
-            << ": this scvbench has no DDS (scv_dds not configured): no bench is reachable\n";
+            << ": this scvbench has no DDS (scv_supervisor not configured): no bench is reachable\n";
   return scv::cli::kExitFailed;
 #endif
 }

@@ -1,4 +1,4 @@
-#include "scv/dds/run_supervisor.hpp"
+#include "scv/supervisor/run_bench.hpp"
 
 #include <sched.h>
 #include <unistd.h>
@@ -26,7 +26,7 @@
 #include "scv/hil/bench_settings.hpp"
 #include "scv/dds/csv.hpp"
 #include "scv/dds/domain_lease.hpp"
-#include "scv/dds/live_bench.hpp"
+#include "scv/supervisor/live_bench.hpp"
 #include "scv/dds/lockstep.hpp"
 #include "scv/dds/participant.hpp"
 #include "scv/dds/periodic_timer.hpp"
@@ -42,7 +42,8 @@
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-namespace scv::dds {
+namespace scv::supervisor {
+using namespace scv::dds;
 using scv::hil::BenchSettings;
 using scv::hil::kServiceNames;
 using scv::hil::readBenchSettings;
@@ -957,4 +958,4 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
   return result;
 }
 
-}  // namespace scv::dds
+}  // namespace scv::supervisor

@@ -1,4 +1,4 @@
-#include "scv/dds/live_bench.hpp"
+#include "scv/supervisor/live_bench.hpp"
 
 #include <signal.h>
 #include <unistd.h>
@@ -16,7 +16,8 @@
 
 namespace fs = std::filesystem;
 
-namespace scv::dds {
+namespace scv::supervisor {
+using namespace scv::dds;
 
 std::string liveStatePath() {
   if (const char* p = std::getenv("SCVBENCH_UP_STATE"); p && *p) return p;
@@ -104,4 +105,4 @@ bool publishFaultCommand(const scv::faults::FaultCommand& cmd, const LiveBenchSt
   return true;
 }
 
-}  // namespace scv::dds
+}  // namespace scv::supervisor

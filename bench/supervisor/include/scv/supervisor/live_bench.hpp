@@ -13,7 +13,7 @@
 
 #include "scv/faults/fault_schedule.hpp"
 
-namespace scv::dds {
+namespace scv::supervisor {
 
 struct LiveBenchState {
   pid_t pid = -1;
@@ -36,4 +36,4 @@ void removeLiveState(pid_t owner);  // only if the file is still the owner's
 bool publishFaultCommand(const scv::faults::FaultCommand& cmd, const LiveBenchState& bench, std::ostream& err,
                          std::chrono::milliseconds match_timeout = std::chrono::milliseconds(5000));
 
-}  // namespace scv::dds
+}  // namespace scv::supervisor

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-namespace scv::dds {
+namespace scv::supervisor {
 
 struct RunOptions {
   std::string scenario;               // scenario YAML
@@ -32,7 +32,7 @@ struct RunOptions {
   std::string qos;                    // QoS XML; empty: defaultQosFile()
   bool progress = true;               // progress line on stderr
   // `scvbench up`: real time until SIGINT/SIGTERM (or the scenario's duration), which then is a
-  // normal end (exit 0); the live state file (scv/dds/live_bench.hpp) names the bench meanwhile.
+  // normal end (exit 0); the live state file (scv/supervisor/live_bench.hpp) names the bench meanwhile.
   bool until_stopped = false;
 };
 
@@ -52,4 +52,4 @@ std::string serviceBinDir();
 // Never throws for run-time failures: they become exit codes with `error` set (and printed to log).
 RunResult runBench(const RunOptions& opt, std::ostream& log);
 
-}  // namespace scv::dds
+}  // namespace scv::supervisor
