@@ -13,6 +13,7 @@
 
 #include "scv/common/json.hpp"
 #include "scv/dds/participant.hpp"
+#include "scv/supervisor/bench_map.hpp"
 
 namespace fs = std::filesystem;
 
@@ -73,16 +74,7 @@ void removeLiveState(pid_t owner) {
   fs::remove(liveStatePath(), ec);
 }
 
-bool publishFaultCommand(const scv::faults::FaultCommand& cmd, const LiveBenchState& bench, std::ostream& err,
-                         std::chrono::milliseconds match_timeout) {
-  Participant p(bench.domain, "scvbench", bench.qos.empty() ? defaultQosFile() : bench.qos);
-  auto w = p.makeWriter<FaultCommand>();
-  constexpr int kReaders = 5;  // plant, sensor-emulator, mpc, actuator-gateway, recorder
-  if (!w->waitMatched(kReaders, match_timeout)) {
-    err << "the bench on DDS domain " << bench.domain << " does not answer (" << w->matchedReaders() << " of "
-        << kReaders << " fault-command readers matched)\n";
-    return false;
-  }
+FaultCommand toIdl(const scv::faults::FaultCommand& cmd) {
   FaultCommand c;
   c.header().t_s(cmd.spec.start_s);
   c.header().tick(-1);  // not from the bench clock: the services stamp what they apply
@@ -98,6 +90,34 @@ bool publishFaultCommand(const scv::faults::FaultCommand& cmd, const LiveBenchSt
     kv.value(v);
     c.params().push_back(kv);
   }
+  return c;
+}
+
+scv::faults::FaultCommand fromIdl(const FaultCommand& c) {
+  scv::faults::FaultCommand cmd;
+  cmd.action = c.action() == static_cast<int32_t>(FaultAction::kClear) ? scv::faults::FaultCommand::Action::kClear
+                                                                       : scv::faults::FaultCommand::Action::kInject;
+  cmd.spec.id = c.id().to_string();
+  cmd.spec.kind = c.kind().to_string();
+  cmd.spec.target = c.target().to_string();
+  cmd.spec.start_s = c.start_s();
+  cmd.spec.duration_s = scv::faults::durationFromIdl(c.duration_s());
+  std::vector<std::pair<std::string, std::string>> kv;
+  for (const auto& p : c.params()) kv.emplace_back(p.key().to_string(), p.value().to_string());
+  cmd.spec.params = scv::faults::paramsFromKeyValues(kv);
+  return cmd;
+}
+
+bool publishFaultCommand(const scv::faults::FaultCommand& cmd, const LiveBenchState& bench, std::ostream& err,
+                         std::chrono::milliseconds match_timeout) {
+  Participant p(bench.domain, "scvbench", bench.qos.empty() ? defaultQosFile() : bench.qos);
+  auto w = p.makeWriter<FaultCommand>();
+  if (!w->waitMatched(kServiceAndRecorderReaders, match_timeout)) {
+    err << "the bench on DDS domain " << bench.domain << " does not answer (" << w->matchedReaders() << " of "
+        << kServiceAndRecorderReaders << " fault-command readers matched)\n";
+    return false;
+  }
+  FaultCommand c = toIdl(cmd);
   if (!w->publish(c) || !w->waitAcknowledged(std::chrono::milliseconds(3000))) {
     err << "the fault command was not acknowledged by the bench on DDS domain " << bench.domain << "\n";
     return false;

@@ -11,6 +11,7 @@
 #include <iosfwd>
 #include <string>
 
+#include "scv/dds/topics.hpp"
 #include "scv/faults/fault_schedule.hpp"
 
 namespace scv::supervisor {
@@ -29,6 +30,11 @@ void writeLiveState(const LiveBenchState& s);  // throws std::runtime_error
 // process that no longer exists.
 LiveBenchState readLiveState();
 void removeLiveState(pid_t owner);  // only if the file is still the owner's
+
+// A fault command as sent on the fault-command topic, and back (fromIdl throws
+// scv::faults::FaultError for parameters that do not parse).
+scv::dds::FaultCommand toIdl(const scv::faults::FaultCommand& cmd);
+scv::faults::FaultCommand fromIdl(const scv::dds::FaultCommand& c);
 
 // Publishes `cmd` on the bench's fault-command topic: waits (at most `match_timeout`) until the
 // four services and the recorder read the topic, publishes, waits for their acknowledgement.

@@ -2,19 +2,9 @@
 // `scvbench run`: starts the four services on a domain of their own, drives the bench clock
 // (lockstep or real time), records every topic to the run directory, watches the services
 // (waitpid + DDS liveliness), stops them, and writes summary.json.
-//
-// Run directory:
-//   scenario.resolved.yaml   the fully resolved scenario the services were started with
-//   <topic>.csv              one per topic (plant_truth, sensor_sample, control_command,
-//                            actuator_state, bench_clock, tick_ack, bench_event, fault_command,
-//                            service_status); header row with units
-//   timing.csv               wall-clock part of the control commands (solve time): kept out of
-//                            control_command.csv so that lockstep recordings are byte-identical
-//   hop_latency.csv          lockstep: per tick, sensor->command and command->actuator latency
-//                            seen at the recorder, us (wall clock)
-//   rt_<service>.csv         real time: per period, wake-up latency and interval, us (wall clock)
-//   summary.json             metrics, deadline misses, outcome, resolved configuration
-//   logs/<service>.log       each service's stdout/stderr
+// The run is cut into start-up (startup.hpp), a driver of the clock (lockstep_driver.hpp or
+// realtime_driver.hpp) with the recorder (recorder.hpp) and summary.json (summary.hpp); the
+// run directory is described in bench_map.hpp.
 #include <iosfwd>
 #include <optional>
 #include <string>

@@ -1,0 +1,37 @@
+#pragma once
+// summary.json of a run (also of a failed one: what was recorded up to the failure): the metrics
+// of the recorded truths and commands (as scv::hil::InProcessLoop computes them), deadline misses
+// per service, the outcome, the speed of the clocked part, the rows recorded, the fault ledger and
+// the resolved scenario.
+#include <filesystem>
+#include <vector>
+
+#include "scv/common/json.hpp"
+#include "scv/hil/metrics.hpp"
+#include "scv/supervisor/run_bench.hpp"
+#include "scv/supervisor/session.hpp"
+#include "scv/supervisor/startup.hpp"
+
+namespace scv::supervisor {
+
+// Pairs each computed command with the plant truth it was computed for (lockstep: of its tick;
+// real time: the newest published at or before it) and feeds the metrics exactly as
+// scv::hil::InProcessLoop does (truth(k), reference(t_k), command(k)).
+scv::hil::RunSummary computeSummary(const scv::hil::Scenario& s, scv::dds::Mode mode,
+                                    std::vector<scv::dds::PlantTruth> truths,
+                                    std::vector<scv::dds::ControlCommand> cmds);
+
+// summary.json "faults": every fault and detection bench event into one FaultLedger.
+scv::common::Json faultLedgerJson(std::vector<scv::dds::BenchEvent> events);
+
+// What the summary says beyond the recording.
+struct RunFacts {
+  const RunInput& in;
+  int domain;
+  bool realtime_scheduled;  // SCHED_FIFO was on
+  const RunResult& result;  // exit code, error, ticks done, wall times
+};
+// Throws on a failure to compute or write it.
+void writeSummary(const std::filesystem::path& path, const RunFacts& facts, const Recording& rec);
+
+}  // namespace scv::supervisor

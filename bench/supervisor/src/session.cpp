@@ -1,0 +1,128 @@
+#include "scv/supervisor/session.hpp"
+
+#include <csignal>
+#include <iomanip>
+#include <ostream>
+#include <thread>
+
+#include "scv/dds/lockstep.hpp"
+#include "scv/supervisor/bench_map.hpp"
+
+namespace fs = std::filesystem;
+
+namespace scv::supervisor {
+using namespace scv::dds;
+
+Session::Session(const RunInput& in, const RunOptions& opt, const RunSite& site, std::ostream& log)
+    : in_(in),
+      opt_(opt),
+      site_(site),
+      log_(log),
+      participant_(site.domain, "supervisor", site.qos),
+      rec_(participant_, site.dir, notify_, in.mode == Mode::kLockstep),
+      clock_(participant_.makeWriter<BenchClock>()),
+      events_(participant_.makeWriter<BenchEvent>()) {}
+
+void Session::fail(int code, const std::string& error) {
+  if (code_ == 0) {
+    code_ = code;
+    error_ = error;
+  }
+}
+
+bool Session::check(bool stopping) {
+  for (const auto& e : services_.poll()) {
+    if (killed_by_fault_.erase(e.name) && !e.exited) continue;  // the process fault's own SIGKILL/SIGTERM
+    if (!stopping || !e.ok()) fail(1, "service " + e.name + " " + e.describe());
+  }
+  for (const auto& s : rec_.lostFor(
+           std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(in_.bench.liveliness_timeout_s))))
+    if (!stopping && !down_by_fault_.count(s)) fail(1, "service " + s + " lost DDS liveliness (hung or killed)");
+  if (shutdownRequested()) {
+    if (opt_.until_stopped)
+      stop_is_normal_ = true;  // `up`: Ctrl-C, SIGTERM or `scvbench down` is how it ends
+    else
+      fail(1, "interrupted");
+  }
+  return ok();
+}
+
+void Session::event(int severity, const std::string& kind, const std::string& text, double t) {
+  BenchEvent e = makeBenchEvent(severity, kind, text, t, ticks_done_);
+  events_->publish(e);
+}
+
+bool Session::publishClock(int64_t tick, double t, ClockPhase phase, int64_t epoch_ns) {
+  BenchClock c;
+  c.header().t_s(t);
+  c.header().tick(tick);
+  c.dt_s(in_.scenario.tickPeriod());
+  c.phase(static_cast<int>(phase));
+  c.epoch_monotonic_ns(epoch_ns);
+  return clock_->publish(c);
+}
+
+void Session::progress(double t, bool final_line) {
+  if (!opt_.progress) return;
+  if (!final_line && Clock::now() - last_progress_ < std::chrono::milliseconds(250)) return;
+  last_progress_ = Clock::now();
+  log_ << "\r  " << toString(in_.mode) << "  t = " << std::fixed << std::setprecision(3) << t << " / "
+       << in_.scenario.duration_s << " s" << std::defaultfloat << std::flush;
+  if (final_line) log_ << "\n";
+}
+
+std::vector<std::string> Session::serviceArgv(const std::string& name) const {
+  return {(fs::path(opt_.bin_dir) / ("scv-" + name)).string(), "--scenario", site_.resolved_scenario.string(),
+          "--domain", std::to_string(site_.domain), "--mode", toString(in_.mode), "--run-dir", site_.dir.string(),
+          "--qos", site_.qos};
+}
+
+void Session::killByFault(const std::string& service, int signal) {
+  killed_by_fault_.insert(service);
+  down_by_fault_.insert(service);
+  services_.signal(service, signal ? signal : SIGKILL);
+}
+
+void Session::pauseByFault(const std::string& service) {
+  down_by_fault_.insert(service);
+  services_.signal(service, SIGSTOP);
+}
+
+void Session::resumeByFault(const std::string& service) {
+  services_.signal(service, SIGCONT);
+  down_by_fault_.erase(service);
+}
+
+bool Session::restart(const std::string& service, const std::vector<std::string>& extra_args) {
+  std::vector<std::string> argv = serviceArgv(service);
+  argv.insert(argv.end(), extra_args.begin(), extra_args.end());
+  try {
+    services_.spawn(service, argv, (site_.dir / run_file::restartLog(service, ++restarts_)).string());
+  } catch (const std::exception& e) {
+    fail(1, "cannot restart " + service + ": " + e.what());
+    return false;
+  }
+  return true;
+}
+
+void Session::stop() {
+  for (const auto& s : down_by_fault_) services_.signal(s, SIGCONT);  // a paused one must hear the stop
+  publishClock(ticks_done_, tickTime(ticks_done_, in_.scenario.tickPeriod()), ClockPhase::kStop);
+  const auto grace = std::chrono::duration<double>(in_.bench.shutdown_grace_s);
+  const auto deadline = Clock::now() + grace;
+  while (!services_.running().empty() && Clock::now() < deadline) {
+    check(true);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  for (const auto& e : services_.stop(std::chrono::duration_cast<std::chrono::milliseconds>(grace) / 2))
+    if (!e.ok()) fail(1, "service " + e.name + " " + e.describe() + " while stopping");
+  events_->waitAcknowledged(std::chrono::milliseconds(500));
+  rec_.flush();
+  if (in_.mode == Mode::kLockstep) rec_.writeHopLatency(site_.dir / run_file::kHopLatency);
+}
+
+Recording Session::recording() {
+  return {rec_.truths(), rec_.commands(), rec_.events(), rec_.lastStatus(), rec_.rowCounts()};
+}
+
+}  // namespace scv::supervisor

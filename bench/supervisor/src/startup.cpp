@@ -1,0 +1,131 @@
+#include "scv/supervisor/startup.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <ostream>
+#include <stdexcept>
+
+#include "scv/common/config.hpp"
+#include "scv/faults/fault_schedule.hpp"
+#include "scv/supervisor/bench_map.hpp"
+#include "scv/supervisor/session.hpp"
+
+namespace fs = std::filesystem;
+
+namespace scv::supervisor {
+namespace {
+
+std::string utcStamp() {
+  std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", &tm);
+  return buf;
+}
+
+}  // namespace
+
+RunInput loadRunInput(const RunOptions& opt) {
+  RunInput in;
+  std::vector<std::string> sets = opt.sets;
+  if (opt.mode) sets.push_back("mode=" + *opt.mode);
+  in.scenario = scv::hil::loadScenario(opt.scenario, sets);
+  in.bench = scv::hil::readBenchSettings(in.scenario);
+  // Validated before anything starts: an unknown kind, target or parameter is bad input (exit 2)
+  // naming file, key and line and listing the valid names.
+  in.faults = scv::faults::parseFaults(in.scenario.faults, in.scenario.file);
+  in.mode = scv::dds::parseMode(in.scenario.mode);
+  // Lockstep takes process.kill of the sensor-emulator, mpc or gateway, for the rest of the run or
+  // (duration_s) with a restart: the supervisor drops it from the tick barrier and marks its
+  // topic on its behalf, and a restarted process joins at a tick (--resume); what it cannot do
+  // yet is rejected up front, naming the rule.
+  if (in.mode == scv::dds::Mode::kLockstep)
+    for (size_t i = 0; i < in.faults.size(); ++i) {
+      const auto& f = in.faults[i];
+      if (scv::faults::classOf(f) != scv::faults::FaultClass::kProcess) continue;
+      const std::string key = "faults[" + std::to_string(i) + "]";
+      if (f.kind != "process.kill")
+        throw scv::common::ConfigError(in.scenario.file, key + ".kind", 0,
+                                       f.kind + " needs mode: realtime (lockstep: a resumed service would have to "
+                                       "skip the ticks it missed, not supported; use process.kill, or "
+                                       "mode: realtime)");
+      if (f.target == "plant")
+        throw scv::common::ConfigError(in.scenario.file, key + ".target", 0,
+                                       "process.kill of the plant needs mode: realtime (in lockstep the plant "
+                                       "paces the bench clock: every tick starts with its truth)");
+    }
+  return in;
+}
+
+fs::path runDirFor(const RunOptions& opt, const scv::hil::Scenario& s) {
+  return opt.out_dir.empty() ? fs::path("runs") / (s.name + "-" + utcStamp()) : fs::path(opt.out_dir);
+}
+
+void writeResolvedScenario(const fs::path& path, const scv::hil::Scenario& s) {
+  // `file` and `vehicle_file` record where the scenario came from; they are not scenario keys, so
+  // they go in a comment (the resolved `vehicle:` section holds every vehicle parameter anyway).
+  YAML::Node copy = YAML::Clone(s.resolved);
+  copy.remove("file");
+  copy.remove("vehicle_file");
+  YAML::Emitter e;
+  e << copy;
+  std::ofstream f(path);
+  f << "# Fully resolved scenario written by scvbench run from " << s.file
+    << " (vehicle base " << (s.vehicle_file.empty() ? "built-in defaults" : s.vehicle_file)
+    << "); the services are started with it.\n"
+    << e.c_str() << "\n";
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+}
+
+RealtimeScheduling::RealtimeScheduling(int priority, std::string& why) {
+  old_policy_ = ::sched_getscheduler(0);
+  ::sched_getparam(0, &old_param_);
+  sched_param p{};
+  p.sched_priority = priority;
+  if (::sched_setscheduler(0, SCHED_FIFO, &p) != 0) {
+    why = std::string("cannot switch to SCHED_FIFO: ") + std::strerror(errno) +
+          " (needs root, CAP_SYS_NICE or an rtprio limit; set bench.realtime_priority: 0 to run without)";
+    return;
+  }
+  active_ = true;
+}
+
+RealtimeScheduling::~RealtimeScheduling() {
+  if (active_) ::sched_setscheduler(0, old_policy_, &old_param_);
+}
+
+void startServices(Session& s) {
+  const auto& sc = s.input().scenario;
+  try {
+    for (const char* name : scv::hil::kServiceNames)
+      s.services().spawn(name, s.serviceArgv(name), (s.site().dir / run_file::serviceLog(name)).string());
+  } catch (const std::exception& e) {
+    s.fail(1, e.what());
+  }
+  s.log() << "scvbench run: " << sc.name << " (" << toString(s.input().mode) << ", " << sc.ticks() << " ticks of "
+          << sc.tickPeriod() * 1e3 << " ms, DDS domain " << s.site().domain << ") -> " << s.site().dir.string() << "\n";
+
+  const double timeout_s = s.input().bench.startup_timeout_s;
+  const auto deadline = Session::Clock::now() + std::chrono::duration<double>(timeout_s);
+  std::vector<std::string> not_ready;
+  while (s.ok() && s.check(false)) {
+    if (s.recorder().allReady(not_ready) && s.recorder().dataMatched() &&
+        s.clock().matchedReaders() >= kServiceAndRecorderReaders)
+      break;
+    if (Session::Clock::now() > deadline) {
+      std::string list;
+      for (auto& n : not_ready) list += (list.empty() ? "" : ", ") + n;
+      s.fail(1, "services not ready within " + std::to_string(timeout_s) +
+                    " s (not ready: " + (list.empty() ? "topics not matched" : list) + ")");
+      break;
+    }
+    s.notifier().waitFor(std::chrono::milliseconds(20));
+  }
+}
+
+}  // namespace scv::supervisor
