@@ -11,10 +11,11 @@
 
 #include "command.hpp"
 #include "scv/common/csv.hpp"
-#include "scv/hil/bench_settings.hpp"
-#include "scv/supervisor/run_bench.hpp"
+#include "scv/dds/service_node.hpp"
 #include "scv/hil/metrics.hpp"
 #include "scv/hil/scenario.hpp"
+#include "scv/supervisor/bench_map.hpp"
+#include "scv/supervisor/run_bench.hpp"
 
 namespace fs = std::filesystem;
 
@@ -79,17 +80,17 @@ int perfCommand(const std::vector<std::string>& args) {
   std::cout << "lockstep: " << duration << " s simulated in " << std::setprecision(3) << r1.loop_wall_s
             << " s wall -> " << std::setprecision(1) << duration / r1.loop_wall_s
             << " simulated s per wall s (4 service processes + supervisor)\n";
-  const fs::path hop = fs::path(lock.out_dir) / "hop_latency.csv";
+  const fs::path hop = fs::path(lock.out_dir) / scv::supervisor::run_file::kHopLatency;
   for (const char* c : {"sensor_to_command_us", "command_to_actuator_us"}) {
     auto v = column(hop, c);
     std::cout << "hop " << c << ": p50 " << pct(v, 50) << " us, p99 " << pct(v, 99) << " us (n = " << v.size()
               << ")\n";
   }
   const auto sc = scv::hil::loadScenario(scenario);
-  for (const char* s : scv::hil::kServiceNames) {
-    // the mpc runs every control period, the others every bench tick
-    const double T_us = 1e6 * (std::string(s) == "mpc" ? sc.control_period_s : sc.tickPeriod());
-    const fs::path p = fs::path(rt.out_dir) / (std::string("rt_") + s + ".csv");
+  for (const auto& w : scv::supervisor::kWiring) {
+    const char* s = w.service;
+    const double T_us = 1e6 * (w.every_control_period ? sc.control_period_s : sc.tickPeriod());
+    const fs::path p = fs::path(rt.out_dir) / scv::dds::periodLogFile(s);
     auto interval = column(p, "interval_us");
     std::vector<double> jitter;
     for (double x : interval)

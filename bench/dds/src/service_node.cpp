@@ -179,7 +179,7 @@ void ServiceNode::publishStatus() {
 
 void ServiceNode::logPeriod(int64_t period, int64_t wake_latency_ns, int64_t interval_ns, bool missed) {
   if (!period_log_)
-    period_log_ = std::make_unique<CsvFile>(args_.run_dir + "/rt_" + name_ + ".csv",
+    period_log_ = std::make_unique<CsvFile>(args_.run_dir + "/" + periodLogFile(name_),
                                             "period,wake_latency_us,interval_us,deadline_missed");
   std::string row;
   appendNumber(row, static_cast<long long>(period));

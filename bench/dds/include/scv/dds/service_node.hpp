@@ -47,6 +47,9 @@ void installShutdownHandlers();
 bool shutdownRequested();
 void requestShutdown();
 
+// Real time: the run directory's file of a service's per-period timing (ServiceNode::logPeriod).
+inline std::string periodLogFile(const std::string& service) { return "rt_" + service + ".csv"; }
+
 // Wait granularity of blocking reads in service loops: how fast a service notices SIGTERM.
 inline constexpr std::chrono::milliseconds kPollSlice{50};
 

@@ -58,7 +58,7 @@ inline constexpr int kServiceAndRecorderReaders = static_cast<int>(kWiring.size(
 //   hop_latency.csv          lockstep: per tick, sensor->command and command->actuator latency
 //                            seen at the recorder, us (wall clock)
 //   rt_<service>.csv         real time: per period, wake-up latency and interval, us (wall clock;
-//                            written by each service)
+//                            written by each service, scv::dds::periodLogFile)
 //   summary.json             metrics, deadline misses, outcome, resolved configuration
 //   logs/<service>.log       each service's stdout/stderr
 namespace run_file {
