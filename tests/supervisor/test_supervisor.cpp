@@ -1,0 +1,79 @@
+#include <gtest/gtest.h>
+
+#include <set>
+#include <string>
+
+#include "scv/supervisor/bench_map.hpp"
+#include "scv/supervisor/live_bench.hpp"
+#include "scv/supervisor/summary.hpp"
+
+namespace sup = scv::supervisor;
+
+TEST(BenchMap, EveryServiceReadsWhatAnotherPublishes) {
+  std::set<std::string> published, read;
+  for (const auto& w : sup::kWiring) {
+    published.insert(w.publishes);
+    read.insert(w.reads);
+  }
+  EXPECT_EQ(published, read);
+  EXPECT_EQ(published, std::set<std::string>(sup::kDataTopics.begin(), sup::kDataTopics.end()));
+  EXPECT_STREQ(sup::wiringOf("mpc").publishes, "command");
+  EXPECT_STREQ(sup::wiringOf("mpc").reads, "sensor");
+  EXPECT_TRUE(sup::wiringOf("mpc").every_control_period);
+  EXPECT_THROW(sup::wiringOf("supervisor"), std::out_of_range);
+}
+
+TEST(LiveBench, FaultCommandSurvivesTheWire) {
+  scv::faults::FaultCommand cmd;
+  cmd.action = scv::faults::FaultCommand::Action::kInject;
+  cmd.spec = {"live-1", "sensor.bias", "z", 0.25, 1.5, {{"offset", 0.1}}};
+  const auto back = sup::fromIdl(sup::toIdl(cmd));
+  EXPECT_EQ(back.action, cmd.action);
+  EXPECT_EQ(back.spec.id, "live-1");
+  EXPECT_EQ(back.spec.kind, "sensor.bias");
+  EXPECT_EQ(back.spec.target, "z");
+  EXPECT_EQ(back.spec.start_s, 0.25);
+  EXPECT_EQ(back.spec.duration_s, 1.5);
+  EXPECT_EQ(back.spec.params, cmd.spec.params);
+
+  cmd.action = scv::faults::FaultCommand::Action::kClear;
+  cmd.spec.duration_s.reset();  // until cleared
+  const auto clear = sup::fromIdl(sup::toIdl(cmd));
+  EXPECT_EQ(clear.action, cmd.action);
+  EXPECT_FALSE(clear.spec.duration_s);
+}
+
+// A communication fault may duplicate samples (same seq) or deliver them out of order: the
+// summary counts each once, in seq order.
+TEST(Summary, DuplicatedAndReorderedSamplesCountOnce) {
+  const auto scenario = scv::hil::loadScenario(std::string(SCV_CONFIG_DIR) + "/scenarios/step.yaml");
+  std::vector<scv::dds::PlantTruth> truths;
+  std::vector<scv::dds::ControlCommand> cmds;
+  for (int k = 0; k < 20; ++k) {
+    scv::dds::PlantTruth t;
+    t.header().seq(k);
+    t.header().tick(k);
+    t.header().t_s(k * scenario.tickPeriod());
+    t.z_m(0.01 * k);
+    truths.push_back(t);
+    scv::dds::ControlCommand c;
+    c.header().seq(k);
+    c.header().tick(k);
+    c.header().t_s(k * scenario.tickPeriod());
+    c.computed(k % 2 == 0);
+    c.deadline_missed(k == 4);
+    cmds.push_back(c);
+  }
+  using scv::dds::Mode;
+  const auto clean = scv::hil::summaryToJson(sup::computeSummary(scenario, Mode::kLockstep, truths, cmds));
+  auto faulty_truths = truths;
+  auto faulty_cmds = cmds;
+  faulty_truths.push_back(truths[3]);
+  faulty_cmds.push_back(cmds[4]);
+  std::swap(faulty_cmds[1], faulty_cmds[7]);
+  const auto faulty =
+      scv::hil::summaryToJson(sup::computeSummary(scenario, Mode::kLockstep, faulty_truths, faulty_cmds));
+  EXPECT_EQ(faulty.dump(), clean.dump());
+  EXPECT_EQ(sup::computeSummary(scenario, Mode::kLockstep, truths, cmds).control_steps, 10);
+  EXPECT_EQ(sup::computeSummary(scenario, Mode::kLockstep, faulty_truths, faulty_cmds).deadline_misses, 1);
+}
