@@ -93,24 +93,9 @@ Recorder::Recorder(Participant& p, const fs::path& dir, Notifier& notify, bool l
       });
 }
 
-std::vector<PlantTruth> Recorder::truths() {
+Recording Recorder::recording() {
   std::lock_guard lk(m_);
-  return truths_;
-}
-
-std::vector<ControlCommand> Recorder::commands() {
-  std::lock_guard lk(m_);
-  return commands_;
-}
-
-std::vector<BenchEvent> Recorder::events() {
-  std::lock_guard lk(m_);
-  return events_;
-}
-
-std::map<std::string, ServiceStatus> Recorder::lastStatus() {
-  std::lock_guard lk(m_);
-  return last_status_;
+  return {truths_, commands_, events_, last_status_, rowCounts()};
 }
 
 std::vector<FaultCommand> Recorder::takeFaultCommands() {

@@ -114,7 +114,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
         session.event(2, "run_failed", session.error(), t_end);
     }
     session.stop();
-    recording = session.recording();
+    recording = session.recorder().recording();
     result.ticks_done = session.ticksDone();
     code = session.code();
     error = session.error();

@@ -121,8 +121,4 @@ void Session::stop() {
   if (in_.mode == Mode::kLockstep) rec_.writeHopLatency(site_.dir / run_file::kHopLatency);
 }
 
-Recording Session::recording() {
-  return {rec_.truths(), rec_.commands(), rec_.events(), rec_.lastStatus(), rec_.rowCounts()};
-}
-
 }  // namespace scv::supervisor

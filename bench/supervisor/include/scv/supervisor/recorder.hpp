@@ -34,6 +34,15 @@ class Notifier {
   uint64_t gen_ = 0;
 };
 
+// What the summary is computed from, taken out of the recorder at the end of the run.
+struct Recording {
+  std::vector<scv::dds::PlantTruth> truths;
+  std::vector<scv::dds::ControlCommand> commands;
+  std::vector<scv::dds::BenchEvent> events;
+  std::map<std::string, scv::dds::ServiceStatus> final_status;  // each service's last heartbeat
+  std::vector<std::pair<std::string, uint64_t>> rows;            // rows written per file
+};
+
 class Recorder {
  public:
   using Clock = std::chrono::steady_clock;
@@ -43,10 +52,7 @@ class Recorder {
   Recorder& operator=(const Recorder&) = delete;
 
   // The summary's inputs, copied out under the lock.
-  std::vector<scv::dds::PlantTruth> truths();
-  std::vector<scv::dds::ControlCommand> commands();
-  std::vector<scv::dds::BenchEvent> events();
-  std::map<std::string, scv::dds::ServiceStatus> lastStatus();
+  Recording recording();
   // Live fault commands received since the last call (the supervisor applies the process faults).
   std::vector<scv::dds::FaultCommand> takeFaultCommands();
 
@@ -76,8 +82,6 @@ class Recorder {
   void writeHopLatency(const std::filesystem::path& path);
 
   void flush();
-  // Rows written per file (summary.json "recorded_rows").
-  std::vector<std::pair<std::string, uint64_t>> rowCounts() const;
 
  private:
   template <class T>
@@ -90,6 +94,7 @@ class Recorder {
                                      typename scv::dds::Reader<T>::LivelinessCallback on_liveliness = {},
                                      const std::string& topic_name = scv::dds::TopicTraits<T>::kName,
                                      scv::dds::CsvFile* shared_file = nullptr);
+  std::vector<std::pair<std::string, uint64_t>> rowCounts() const;
   void arrival(std::vector<int64_t>& v, int64_t tick);
   scv::dds::TopicTickGate& gate(const std::string& topic) { return gates_.at(topic); }  // under m_
   template <class Header>

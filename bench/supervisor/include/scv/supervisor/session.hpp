@@ -6,13 +6,10 @@
 // Ctrl-C/SIGTERM is its normal end).
 #include <chrono>
 #include <cstdint>
-#include <filesystem>
 #include <iosfwd>
-#include <map>
 #include <memory>
 #include <set>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "scv/dds/participant.hpp"
@@ -23,15 +20,6 @@
 #include "scv/supervisor/startup.hpp"
 
 namespace scv::supervisor {
-
-// What the summary is computed from, taken out of the recorder at the end of the run.
-struct Recording {
-  std::vector<scv::dds::PlantTruth> truths;
-  std::vector<scv::dds::ControlCommand> commands;
-  std::vector<scv::dds::BenchEvent> events;
-  std::map<std::string, scv::dds::ServiceStatus> final_status;
-  std::vector<std::pair<std::string, uint64_t>> rows;  // per recorded file
-};
 
 class Session {
  public:
@@ -80,7 +68,6 @@ class Session {
 
   // Stop clock, the grace period, then SIGTERM/SIGKILL for what is left; the recorder flushed.
   void stop();
-  Recording recording();
 
  private:
   const RunInput& in_;

@@ -8,8 +8,8 @@
 
 #include "scv/common/json.hpp"
 #include "scv/hil/metrics.hpp"
+#include "scv/supervisor/recorder.hpp"
 #include "scv/supervisor/run_bench.hpp"
-#include "scv/supervisor/session.hpp"
 #include "scv/supervisor/startup.hpp"
 
 namespace scv::supervisor {
