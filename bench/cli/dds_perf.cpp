@@ -11,10 +11,11 @@
 
 #include "command.hpp"
 #include "scv/common/csv.hpp"
-#include "scv/hil/bench_settings.hpp"
-#include "scv/dds/run_supervisor.hpp"
+#include "scv/dds/service_node.hpp"
 #include "scv/hil/metrics.hpp"
 #include "scv/hil/scenario.hpp"
+#include "scv/supervisor/bench_map.hpp"
+#include "scv/supervisor/run_bench.hpp"
 
 namespace fs = std::filesystem;
 
@@ -57,39 +58,39 @@ int perfCommand(const std::vector<std::string>& args) {
     }
   }
 
-  scv::dds::RunOptions lock;
+  scv::supervisor::RunOptions lock;
   lock.scenario = scenario;
-  lock.bin_dir = scv::dds::serviceBinDir();
+  lock.bin_dir = scv::supervisor::serviceBinDir();
   lock.mode = "lockstep";
   lock.sets = {"duration_s=" + std::to_string(duration)};
   lock.out_dir = out + "/lockstep";
   lock.domain = domain;
   lock.progress = false;
-  auto r1 = scv::dds::runBench(lock, std::cerr);
+  auto r1 = scv::supervisor::runBench(lock, std::cerr);
   if (r1.exit_code != 0) return r1.exit_code;
 
-  scv::dds::RunOptions rt = lock;
+  scv::supervisor::RunOptions rt = lock;
   rt.mode = "realtime";
   rt.sets = {"duration_s=" + std::to_string(rt_duration)};
   rt.out_dir = out + "/realtime";
-  auto r2 = scv::dds::runBench(rt, std::cerr);
+  auto r2 = scv::supervisor::runBench(rt, std::cerr);
   if (r2.exit_code != 0) return r2.exit_code;
 
   std::cout << std::fixed << std::setprecision(1);
   std::cout << "lockstep: " << duration << " s simulated in " << std::setprecision(3) << r1.loop_wall_s
             << " s wall -> " << std::setprecision(1) << duration / r1.loop_wall_s
             << " simulated s per wall s (4 service processes + supervisor)\n";
-  const fs::path hop = fs::path(lock.out_dir) / "hop_latency.csv";
+  const fs::path hop = fs::path(lock.out_dir) / scv::supervisor::run_file::kHopLatency;
   for (const char* c : {"sensor_to_command_us", "command_to_actuator_us"}) {
     auto v = column(hop, c);
     std::cout << "hop " << c << ": p50 " << pct(v, 50) << " us, p99 " << pct(v, 99) << " us (n = " << v.size()
               << ")\n";
   }
   const auto sc = scv::hil::loadScenario(scenario);
-  for (const char* s : scv::hil::kServiceNames) {
-    // the mpc runs every control period, the others every bench tick
-    const double T_us = 1e6 * (std::string(s) == "mpc" ? sc.control_period_s : sc.tickPeriod());
-    const fs::path p = fs::path(rt.out_dir) / (std::string("rt_") + s + ".csv");
+  for (const auto& w : scv::supervisor::kWiring) {
+    const char* s = w.service;
+    const double T_us = 1e6 * (w.every_control_period ? sc.control_period_s : sc.tickPeriod());
+    const fs::path p = fs::path(rt.out_dir) / scv::dds::periodLogFile(s);
     auto interval = column(p, "interval_us");
     std::vector<double> jitter;
     for (double x : interval)

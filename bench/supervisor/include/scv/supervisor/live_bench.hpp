@@ -11,9 +11,10 @@
 #include <iosfwd>
 #include <string>
 
+#include "scv/dds/topics.hpp"
 #include "scv/faults/fault_schedule.hpp"
 
-namespace scv::dds {
+namespace scv::supervisor {
 
 struct LiveBenchState {
   pid_t pid = -1;
@@ -30,10 +31,15 @@ void writeLiveState(const LiveBenchState& s);  // throws std::runtime_error
 LiveBenchState readLiveState();
 void removeLiveState(pid_t owner);  // only if the file is still the owner's
 
+// A fault command as sent on the fault-command topic, and back (fromIdl throws
+// scv::faults::FaultError for parameters that do not parse).
+scv::dds::FaultCommand toIdl(const scv::faults::FaultCommand& cmd);
+scv::faults::FaultCommand fromIdl(const scv::dds::FaultCommand& c);
+
 // Publishes `cmd` on the bench's fault-command topic: waits (at most `match_timeout`) until the
 // four services and the recorder read the topic, publishes, waits for their acknowledgement.
 // False (with the reason on err) if the bench did not answer.
 bool publishFaultCommand(const scv::faults::FaultCommand& cmd, const LiveBenchState& bench, std::ostream& err,
                          std::chrono::milliseconds match_timeout = std::chrono::milliseconds(5000));
 
-}  // namespace scv::dds
+}  // namespace scv::supervisor
