@@ -30,7 +30,11 @@ include(GoogleTest)
 # being worked on: cmake -DSCV_COMPONENTS="common;model" ...  They are configured in this order
 # (dependencies first), whatever the order given in SCV_COMPONENTS; see docs/architecture.md.
 set(SCV_ALL_COMPONENTS common model sdp control faults hil can dds supervisor services cli)
-set(SCV_COMPONENTS "${SCV_ALL_COMPONENTS}" CACHE STRING "components to build")
+# "all" (the default) follows SCV_ALL_COMPONENTS, so a build directory picks up a new component.
+set(SCV_COMPONENTS "all" CACHE STRING "components to build (all, or a list)")
+if(SCV_COMPONENTS STREQUAL "all")
+  set(SCV_COMPONENTS ${SCV_ALL_COMPONENTS})
+endif()
 # What each component needs (a configuration without them stops here, naming what is missing).
 # dds is the transport library alone; supervisor (scvbench run/up/down/perf and the live transport
 # of inject/clear) joins it to hil and faults. services need dds, hil, faults; cli links whatever
