@@ -11,6 +11,7 @@ PACKAGES=(
   libsdp-dev            # CSDP: the independent reference SDP solver used by the tests
   can-utils iproute2 python3-can  # python3-can: a test reads the bench's can.log with python-can
   gnuplot-nox           # scvbench report renders its PNG figures with gnuplot
+  clang-format          # deploy/check-format.sh (a test): the sources follow .clang-format
   qemu-system-x86 busybox-static cpio kmod  # CAN tests run in a real kernel under qemu
 )
 

@@ -31,7 +31,8 @@ int runReplay(const std::vector<std::string>& args) {
     std::cerr << e.what() << "\n" << kReplayUsage;
     return scv::cli::kExitBadInput;
   }
-  scv::can::Replayer player(cl.options, [] { return scv::can::makeSocketCanSocket(); }, scv::can::systemClock());
+  scv::can::Replayer player(
+      cl.options, [] { return scv::can::makeSocketCanSocket(); }, scv::can::systemClock());
   scv::can::ReplayStats st;
   try {
     st = player.play(log);

@@ -81,9 +81,12 @@ int runCan(const std::vector<std::string>& args) {
     int counter = 0;
     std::vector<std::string> rest;
     for (size_t i = 1; i < args.size(); ++i) {
-      if (args[i] == "--dbc" && i + 1 < args.size()) dbc_path = args[++i];
-      else if (args[i] == "--counter" && i + 1 < args.size()) counter = std::stoi(args[++i]);
-      else rest.push_back(args[i]);
+      if (args[i] == "--dbc" && i + 1 < args.size())
+        dbc_path = args[++i];
+      else if (args[i] == "--counter" && i + 1 < args.size())
+        counter = std::stoi(args[++i]);
+      else
+        rest.push_back(args[i]);
     }
     const scv::can::Dbc dbc = scv::can::loadDbc(dbc_path);
     if (args[0] == "decode") {

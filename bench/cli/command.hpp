@@ -14,7 +14,7 @@ constexpr int kExitFailed = 1;    // the run/command failed (e.g. a service died
 constexpr int kExitBadInput = 2;  // bad arguments, config, scenario or input file
 
 struct Command {
-  std::string summary;  // one line for `scvbench help`
+  std::string summary;                                           // one line for `scvbench help`
   std::function<int(const std::vector<std::string>& args)> run;  // args after the subcommand name
 };
 

@@ -4,8 +4,8 @@
 
 #include <chrono>
 #include <fstream>
-#include <sstream>
 #include <iostream>
+#include <sstream>
 #include <thread>
 
 #include "command.hpp"

@@ -77,14 +77,13 @@ int perfCommand(const std::vector<std::string>& args) {
   if (r2.exit_code != 0) return r2.exit_code;
 
   std::cout << std::fixed << std::setprecision(1);
-  std::cout << "lockstep: " << duration << " s simulated in " << std::setprecision(3) << r1.loop_wall_s
-            << " s wall -> " << std::setprecision(1) << duration / r1.loop_wall_s
+  std::cout << "lockstep: " << duration << " s simulated in " << std::setprecision(3) << r1.loop_wall_s << " s wall -> "
+            << std::setprecision(1) << duration / r1.loop_wall_s
             << " simulated s per wall s (4 service processes + supervisor)\n";
   const fs::path hop = fs::path(lock.out_dir) / scv::supervisor::run_file::kHopLatency;
   for (const char* c : {"sensor_to_command_us", "command_to_actuator_us"}) {
     auto v = column(hop, c);
-    std::cout << "hop " << c << ": p50 " << pct(v, 50) << " us, p99 " << pct(v, 99) << " us (n = " << v.size()
-              << ")\n";
+    std::cout << "hop " << c << ": p50 " << pct(v, 50) << " us, p99 " << pct(v, 99) << " us (n = " << v.size() << ")\n";
   }
   const auto sc = scv::hil::loadScenario(scenario);
   for (const auto& w : scv::supervisor::kWiring) {

@@ -14,8 +14,9 @@ namespace {
 
 // Live ids must be unique within a run; the wall clock (ms) makes them so for a human at a shell.
 std::string liveId() {
-  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                      std::chrono::system_clock::now().time_since_epoch()).count();
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
+          .count();
   return "live-" + std::to_string(ms % 100000000);
 }
 

@@ -34,8 +34,10 @@ int runClosedLoopCommand(const std::vector<std::string>& args) {
         std::cerr << "scvbench closed-loop: missing value after " << a << "\n" << kUsage;
         return scv::cli::kExitBadInput;
       }
-      if (a == "--out") out_dir = args[++i];
-      else sets.push_back(args[++i]);
+      if (a == "--out")
+        out_dir = args[++i];
+      else
+        sets.push_back(args[++i]);
     } else if (!a.empty() && a[0] != '-' && !scenario_path) {
       scenario_path = a;
     } else {

@@ -53,9 +53,9 @@ InputSchedule readInput(const std::string& path) {
   for (std::size_t i = 0; i < table.rows.size(); ++i) {
     const double t = table.rows[i][ct];
     if (i > 0 && !(t > s.t.back()))
-      throw scv::common::CsvError(path, table.lines[i], "time not increasing (t = " +
-                                                            scv::common::formatNumber(t) + " after " +
-                                                            scv::common::formatNumber(s.t.back()) + ")");
+      throw scv::common::CsvError(path, table.lines[i],
+                                  "time not increasing (t = " + scv::common::formatNumber(t) + " after " +
+                                      scv::common::formatNumber(s.t.back()) + ")");
     s.t.push_back(t);
     s.df.push_back(table.rows[i][cf]);
     s.dc.push_back(table.rows[i][cc]);
@@ -95,13 +95,20 @@ int runSimulate(const std::vector<std::string>& args) {
       }
       if (i + 1 >= args.size()) throw std::invalid_argument("missing value after " + a);
       const std::string& v = args[++i];
-      if (a == "--input") input = v;
-      else if (a == "--out") out = v;
-      else if (a == "--config") config = v;
-      else if (a == "--duration") duration = number(a, v);
-      else if (a == "--dt") dt = number(a, v);
-      else if (a == "--set") overrides.push_back(v);
-      else throw std::invalid_argument("unknown option " + a);
+      if (a == "--input")
+        input = v;
+      else if (a == "--out")
+        out = v;
+      else if (a == "--config")
+        config = v;
+      else if (a == "--duration")
+        duration = number(a, v);
+      else if (a == "--dt")
+        dt = number(a, v);
+      else if (a == "--set")
+        overrides.push_back(v);
+      else
+        throw std::invalid_argument("unknown option " + a);
     }
     if (!input || !out || !duration) throw std::invalid_argument("--input, --duration and --out are required");
   } catch (const std::invalid_argument& e) {
@@ -124,7 +131,8 @@ int runSimulate(const std::vector<std::string>& args) {
   scv::model::VehiclePlant plant(params);
   std::unique_ptr<scv::common::CsvWriter> w;
   try {
-    w = std::make_unique<scv::common::CsvWriter>(*out, std::vector<std::string>{"t", "z", "w", "theta", "q", "F_plane_N", "contact"});
+    w = std::make_unique<scv::common::CsvWriter>(
+        *out, std::vector<std::string>{"t", "z", "w", "theta", "q", "F_plane_N", "contact"});
   } catch (const std::exception& e) {
     return badInput(e.what());
   }

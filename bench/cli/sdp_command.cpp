@@ -84,9 +84,10 @@ int runSolve(const std::vector<std::string>& args) {
     return scv::cli::kExitBadInput;
   }
   const scv::sdp::SolverResult r = scv::sdp::IpmSolver(o).solve(p);
-  std::cout << "{\"status\": \"" << scv::sdp::toString(r.status) << "\", \"primal_objective\": "
-            << jsonNumber(r.primal_objective) << ", \"dual_objective\": " << jsonNumber(r.dual_objective)
-            << ", \"iterations\": " << r.iterations << ", \"solve_time_ms\": " << jsonNumber(r.solve_time_ms)
+  std::cout << "{\"status\": \"" << scv::sdp::toString(r.status)
+            << "\", \"primal_objective\": " << jsonNumber(r.primal_objective)
+            << ", \"dual_objective\": " << jsonNumber(r.dual_objective) << ", \"iterations\": " << r.iterations
+            << ", \"solve_time_ms\": " << jsonNumber(r.solve_time_ms)
             << ", \"relative_gap\": " << jsonNumber(r.relative_gap)
             << ", \"primal_infeasibility\": " << jsonNumber(r.primal_infeasibility)
             << ", \"dual_infeasibility\": " << jsonNumber(r.dual_infeasibility) << ", \"unmet_tolerances\": [";
@@ -98,8 +99,10 @@ int runSolve(const std::vector<std::string>& args) {
   }
   std::cout << "]}\n";
   using S = scv::sdp::SolverStatus;
-  return (r.status == S::kOptimal || r.status == S::kNearOptimal || r.status == S::kInfeasible || r.status == S::kUnbounded) ? scv::cli::kExitOk
-                                                                                                : scv::cli::kExitFailed;
+  return (r.status == S::kOptimal || r.status == S::kNearOptimal || r.status == S::kInfeasible ||
+          r.status == S::kUnbounded)
+             ? scv::cli::kExitOk
+             : scv::cli::kExitFailed;
 }
 
 int runExport(const std::vector<std::string>& args) {
@@ -115,8 +118,10 @@ int runExport(const std::vector<std::string>& args) {
     if (a == "--step" || a == "--out" || a == "--set") {
       if (i + 1 >= args.size()) throw std::invalid_argument("missing value after " + a);
       const std::string v = args[++i];
-      if (a == "--out") out = v;
-      else if (a == "--set") sets.push_back(v);
+      if (a == "--out")
+        out = v;
+      else if (a == "--set")
+        sets.push_back(v);
       else {
         std::size_t used = 0;
         long k = -1;

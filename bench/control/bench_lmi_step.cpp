@@ -74,12 +74,18 @@ void printPhases(const scv::sdp::PhaseTimings& t) {
     const char* name;
     double T::*field;
     bool per_iteration;
-  } rows[] = {{"prepare", &T::prepare, false},       {"start", &T::start, false},
-              {"factorize", &T::factorize, true},    {"residuals", &T::residuals, true},
-              {"termination", &T::termination, true}, {"schur", &T::schur, true},
-              {"schur_factorize", &T::schur_factorize, true}, {"predictor", &T::predictor, true},
-              {"corrector", &T::corrector, true},    {"step_lengths", &T::step_lengths, true},
-              {"update", &T::update, true},          {"finish", &T::finish, false}};
+  } rows[] = {{"prepare", &T::prepare, false},
+              {"start", &T::start, false},
+              {"factorize", &T::factorize, true},
+              {"residuals", &T::residuals, true},
+              {"termination", &T::termination, true},
+              {"schur", &T::schur, true},
+              {"schur_factorize", &T::schur_factorize, true},
+              {"predictor", &T::predictor, true},
+              {"corrector", &T::corrector, true},
+              {"step_lengths", &T::step_lengths, true},
+              {"update", &T::update, true},
+              {"finish", &T::finish, false}};
   for (const auto& row : rows) {
     const double s = t.*row.field;
     std::printf("      %-16s %8.2f us per %-9s %5.1f %%\n", row.name, 1e6 * s / (row.per_iteration ? its : solves),
@@ -101,33 +107,49 @@ int main(int argc, char** argv) {
   int cpu = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--csdp-every" && i + 1 < argc) csdp_every = std::atoi(argv[++i]);
-    else if (a == "--steps" && i + 1 < argc) steps = std::atoi(argv[++i]);
-    else if (a == "--warm") warm = true;
-    else if (a == "--cold") warm = false;
-    else if (a == "--log") log = true;
-    else if (a == "--csdp-interleaved") csdp_interleaved = true;
-    else if (a == "--phases") phases = true;
-    else if (a == "--cpu" && i + 1 < argc) cpu = std::atoi(argv[++i]);
-    else if (a == "--no-split") split = false;
-    else if (a == "--split-every" && i + 1 < argc) split_every = std::atoi(argv[++i]);
-    else if (a == "--gap" && i + 1 < argc) gap = std::atof(argv[++i]);
-    else if (a == "--budget" && i + 1 < argc) budget_ms = std::atof(argv[++i]);
+    if (a == "--csdp-every" && i + 1 < argc)
+      csdp_every = std::atoi(argv[++i]);
+    else if (a == "--steps" && i + 1 < argc)
+      steps = std::atoi(argv[++i]);
+    else if (a == "--warm")
+      warm = true;
+    else if (a == "--cold")
+      warm = false;
+    else if (a == "--log")
+      log = true;
+    else if (a == "--csdp-interleaved")
+      csdp_interleaved = true;
+    else if (a == "--phases")
+      phases = true;
+    else if (a == "--cpu" && i + 1 < argc)
+      cpu = std::atoi(argv[++i]);
+    else if (a == "--no-split")
+      split = false;
+    else if (a == "--split-every" && i + 1 < argc)
+      split_every = std::atoi(argv[++i]);
+    else if (a == "--gap" && i + 1 < argc)
+      gap = std::atof(argv[++i]);
+    else if (a == "--budget" && i + 1 < argc)
+      budget_ms = std::atof(argv[++i]);
     else if (a == "--lanes" && i + 1 < argc) {
       lanes = argv[++i];
       if (lanes != "auto" && lanes != "portable" && lanes != "off") {
         std::fprintf(stderr, "--lanes: expected auto, portable or off, got '%s'\n", lanes.c_str());
         return 2;
       }
-    }
-    else if (a == "--presolve-every" && i + 1 < argc) presolve_every = std::atoi(argv[++i]);
+    } else if (a == "--presolve-every" && i + 1 < argc)
+      presolve_every = std::atoi(argv[++i]);
     else if (a == "--horizons" && i + 1 < argc) {
       horizons.clear();
       std::stringstream ss(argv[++i]);
       std::string t;
       while (std::getline(ss, t, ',')) horizons.push_back(std::atoi(t.c_str()));
     } else {
-      std::fprintf(stderr, "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log] [--presolve-every K] [--no-split] [--split-every K] [--budget MS] [--lanes auto|portable|off] [--cpu K] [--csdp-interleaved] [--phases]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--csdp-every K] [--steps S] [--horizons 3,4,6,8] [--warm | --cold] [--gap TOL] [--log] "
+                   "[--presolve-every K] [--no-split] [--split-every K] [--budget MS] [--lanes auto|portable|off] "
+                   "[--cpu K] [--csdp-interleaved] [--phases]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -144,11 +166,14 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  std::printf("# 1 m depth step, lmi-fcv, %d control steps, CSDP on every %d-th step's SDP (%s), warm start %s, eq30 split %s, lanes %s%s\n",
-              steps, csdp_every, csdp_interleaved ? "interleaved" : "after the loop", warm ? "on" : "off",
-              split ? "on" : "off", lanes.c_str(), cpu >= 0 ? (", cpu " + std::to_string(cpu)).c_str() : "");
+  std::printf(
+      "# 1 m depth step, lmi-fcv, %d control steps, CSDP on every %d-th step's SDP (%s), warm start %s, eq30 split %s, "
+      "lanes %s%s\n",
+      steps, csdp_every, csdp_interleaved ? "interleaved" : "after the loop", warm ? "on" : "off", split ? "on" : "off",
+      lanes.c_str(), cpu >= 0 ? (", cpu " + std::to_string(cpu)).c_str() : "");
   std::printf("%-3s %6s %5s | %8s %8s %8s %6s | %8s %8s %8s | %6s %6s | %s\n", "N", "blocks", "vars", "p50 ms",
-              "p99 ms", "max ms", "iters", "csdp p50", "csdp p99", "csdp max", "ratio", "agree", "statuses (ours / csdp)");
+              "p99 ms", "max ms", "iters", "csdp p50", "csdp p99", "csdp max", "ratio", "agree",
+              "statuses (ours / csdp)");
   for (int N : horizons) {
     scv::control::LmiControllerConfig cfg;
     cfg.horizon = N;
@@ -266,7 +291,8 @@ int main(int argc, char** argv) {
           obj[f] = sr.primal_objective;
         }
         // relative in the paper's scaling (the stopping rule's: |diff| / (1 + |cost|), cost = sigma^2 obj)
-        split_agree = std::max(split_agree, sigma * sigma * std::fabs(obj[1] - obj[0]) / (1.0 + sigma * sigma * std::fabs(obj[0])));
+        split_agree = std::max(split_agree,
+                               sigma * sigma * std::fabs(obj[1] - obj[0]) / (1.0 + sigma * sigma * std::fabs(obj[0])));
         ++split_n;
       }
       if (csdp_every > 0 && k % csdp_every == 0 && c.lastSdp()) {
@@ -279,35 +305,41 @@ int main(int argc, char** argv) {
     for (const auto& [k, v] : st_ours) sts += k + "=" + std::to_string(v) + " ";
     sts += "/ ";
     for (const auto& [k, v] : st_csdp) sts += k + "=" + std::to_string(v) + " ";
-    std::printf("%-3d %6d %5d | %8.3f %8.3f %8.3f %6.0f | %8.3f %8.3f %8.3f | %6.1f %6.0e | %s\n", N, c.solvedProblem().numLmis(),
-                c.solvedProblem().numDecisionVariables(), percentile(ours, 50), percentile(ours, 99), percentile(ours, 100),
-                percentile(iters, 50), percentile(csdp, 50), percentile(csdp, 99), percentile(csdp, 100),
-                percentile(csdp, 50) / percentile(ours_sub, 50), worst_rel, sts.c_str());
-    std::printf("    thread CPU time: ours p50 %.3f p99 %.3f max %.3f ms | csdp (incl. its file read) p50 %.3f max %.3f ms | ratio %.1f | iters p99 %.0f max %.0f\n",
-                percentile(ours_cpu, 50), percentile(ours_cpu, 99), percentile(ours_cpu, 100), percentile(csdp_cpu, 50),
-                percentile(csdp_cpu, 100), percentile(csdp_cpu, 50) / percentile(ours_cpu, 50), percentile(iters, 99),
-                percentile(iters, 100));
+    std::printf("%-3d %6d %5d | %8.3f %8.3f %8.3f %6.0f | %8.3f %8.3f %8.3f | %6.1f %6.0e | %s\n", N,
+                c.solvedProblem().numLmis(), c.solvedProblem().numDecisionVariables(), percentile(ours, 50),
+                percentile(ours, 99), percentile(ours, 100), percentile(iters, 50), percentile(csdp, 50),
+                percentile(csdp, 99), percentile(csdp, 100), percentile(csdp, 50) / percentile(ours_sub, 50), worst_rel,
+                sts.c_str());
+    std::printf(
+        "    thread CPU time: ours p50 %.3f p99 %.3f max %.3f ms | csdp (incl. its file read) p50 %.3f max %.3f ms | "
+        "ratio %.1f | iters p99 %.0f max %.0f\n",
+        percentile(ours_cpu, 50), percentile(ours_cpu, 99), percentile(ours_cpu, 100), percentile(csdp_cpu, 50),
+        percentile(csdp_cpu, 100), percentile(csdp_cpu, 50) / percentile(ours_cpu, 50), percentile(iters, 99),
+        percentile(iters, 100));
     if (pre_n > 0) {
       std::string st[2];
       for (int on = 0; on < 2; ++on)
         for (const auto& [k, v] : pre_st[on]) st[on] += k + "=" + std::to_string(v) + " ";
-      std::printf("    arrow presolve, %d cold solves of the paper's SDP: off %.1f iters, %.3f ms CPU/iter (%s) | on %.1f iters, "
-                  "%.3f ms CPU/iter (%s) | objectives agree %.0e\n",
-                  pre_n, pre_iters[0] / pre_n, pre_cpu[0] / pre_iters[0], st[0].c_str(), pre_iters[1] / pre_n,
-                  pre_cpu[1] / pre_iters[1], st[1].c_str(), pre_agree);
+      std::printf(
+          "    arrow presolve, %d cold solves of the paper's SDP: off %.1f iters, %.3f ms CPU/iter (%s) | on %.1f "
+          "iters, "
+          "%.3f ms CPU/iter (%s) | objectives agree %.0e\n",
+          pre_n, pre_iters[0] / pre_n, pre_cpu[0] / pre_iters[0], st[0].c_str(), pre_iters[1] / pre_n,
+          pre_cpu[1] / pre_iters[1], st[1].c_str(), pre_agree);
     }
     if (split_n > 0) {
       std::string st[2];
       for (int f = 0; f < 2; ++f)
         for (const auto& [k, v] : split_st[f]) st[f] += k + "=" + std::to_string(v) + " ";
-      std::printf("    eq30 split, %d cold solves of the normalised problem: paper's %.1f iters, %.3f ms CPU/iter (%s) | "
-                  "split %.1f iters, %.3f ms CPU/iter (%s) | objectives agree %.0e (relative, paper's scaling)\n",
-                  split_n, split_iters[0] / split_n, split_cpu[0] / split_iters[0], st[0].c_str(), split_iters[1] / split_n,
-                  split_cpu[1] / split_iters[1], st[1].c_str(), split_agree);
+      std::printf(
+          "    eq30 split, %d cold solves of the normalised problem: paper's %.1f iters, %.3f ms CPU/iter (%s) | "
+          "split %.1f iters, %.3f ms CPU/iter (%s) | objectives agree %.0e (relative, paper's scaling)\n",
+          split_n, split_iters[0] / split_n, split_cpu[0] / split_iters[0], st[0].c_str(), split_iters[1] / split_n,
+          split_cpu[1] / split_iters[1], st[1].c_str(), split_agree);
     }
     if (worst_step >= 0)
-      std::printf("    agreement with CSDP (success only): worst %.1e relative at step %d (ours %s)\n", worst_rel, worst_step,
-                  worst_status.c_str());
+      std::printf("    agreement with CSDP (success only): worst %.1e relative at step %d (ours %s)\n", worst_rel,
+                  worst_step, worst_status.c_str());
     if (phases) printPhases(phase_sum);
     std::printf("    closed loop: 2 %% settling time %.3f s, final depth %.9f m\n", last_outside, plant.state()[0]);
     std::fflush(stdout);

@@ -4,8 +4,8 @@
 // exponential per step), and the ResidualMonitor's comparison.
 #include <benchmark/benchmark.h>
 
-#include "scv/faults/one_step_prediction.hpp"
 #include "scv/faults/detectors.hpp"
+#include "scv/faults/one_step_prediction.hpp"
 #include "scv/model/params.hpp"
 
 namespace {

@@ -64,8 +64,8 @@ void BM_InProcessStepScenario(benchmark::State& st) {
     loop.run();
     benchmark::DoNotOptimize(loop.ticksDone());
   }
-  st.counters["sim_s_per_wall_s"] = benchmark::Counter(s.duration_s * static_cast<double>(st.iterations()),
-                                                       benchmark::Counter::kIsRate);
+  st.counters["sim_s_per_wall_s"] =
+      benchmark::Counter(s.duration_s * static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_InProcessStepScenario)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -75,8 +75,8 @@ class CanActuator : public scv::hil::Actuator {
 
   scv::can::GatewayCanLink link_;
   bool lockstep_;
-  bool from_can_;  // can.actuator_source = can: the applied state is the servos' feedback
-  scv::hil::ActuatorModel model_;  // can.actuator_source = model
+  bool from_can_;                     // can.actuator_source = can: the applied state is the servos' feedback
+  scv::hil::ActuatorModel model_;     // can.actuator_source = model
   scv::hil::ActuatorOutput applied_;  // the last state from feedback, held when an answer is missing
   // Lockstep: the servo answered the previous command, so its answer to this one is waited for up
   // to kLockstepFeedbackWait_s (virtual time has no deadline, and a slow machine, the qemu TCG guest

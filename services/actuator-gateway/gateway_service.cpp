@@ -24,7 +24,7 @@ ActuatorGatewayService::ActuatorGatewayService(ServiceNode& node, const ServiceC
       }()),
       loop_(node, ctx, "actuator-gateway", steps_) {
   actuator_pub_ = std::make_unique<TopicOutput<ActuatorState>>(node.participant(), "actuator", faults_.scheduled(),
-                                                              ctx.scenario.seed, loop_.lockstep());
+                                                               ctx.scenario.seed, loop_.lockstep());
   command_sub_ = std::make_unique<TickInput<ControlCommand>>(node.participant(), "command");
   // a service restarted in lockstep joins at the supervisor's tick
   first_tick_ = resumeLockstep(ctx.args, *command_sub_, *actuator_pub_);
@@ -54,22 +54,23 @@ void ActuatorGatewayService::publish(long tick, double t, const scv::hil::Actuat
 
 int ActuatorGatewayService::Run() {
   loop_.waitReady(*command_sub_, *actuator_pub_, faults_);
-  const int rc = loop_.lockstep()
-                     ? loop_.runLockstep(*command_sub_, first_tick_,
-                                         [this](long k, double t, auto cmds) { tick(k, t, std::move(cmds)); })
-                     : loop_.runRealtime(tick_period_s_, RealtimePhase::kGateway, ticks_, ServiceLoop::Deadline::kWakeUp,
-                                         [this](RealtimeLoop& loop, long k) {
-                                           const double t = tickTime(k, tick_period_s_);
-                                           // On a control step, wait a little for this tick's command
-                                           // (RealtimePhase::kGatewayCommandWait): one that arrives just
-                                           // after the wake-up is still applied in its own tick.
-                                           if (k % decimation_ == 0)
-                                             tick(k, t, command_sub_->takeAllAwaiting(
-                                                            k, loop.afterWake(k, RealtimePhase::kGatewayCommandWait)));
-                                           else
-                                             tick(k, t, command_sub_->takeAll());
-                                           return false;
-                                         });
+  const int rc =
+      loop_.lockstep()
+          ? loop_.runLockstep(*command_sub_, first_tick_,
+                              [this](long k, double t, auto cmds) { tick(k, t, std::move(cmds)); })
+          : loop_.runRealtime(
+                tick_period_s_, RealtimePhase::kGateway, ticks_, ServiceLoop::Deadline::kWakeUp,
+                [this](RealtimeLoop& loop, long k) {
+                  const double t = tickTime(k, tick_period_s_);
+                  // On a control step, wait a little for this tick's command
+                  // (RealtimePhase::kGatewayCommandWait): one that arrives just
+                  // after the wake-up is still applied in its own tick.
+                  if (k % decimation_ == 0)
+                    tick(k, t, command_sub_->takeAllAwaiting(k, loop.afterWake(k, RealtimePhase::kGatewayCommandWait)));
+                  else
+                    tick(k, t, command_sub_->takeAll());
+                  return false;
+                });
   gateway_.actuator().finish();
   return rc;
 }

@@ -3,7 +3,8 @@
 
 int main(int argc, char** argv) {
   return scv::services::serviceMain("actuator-gateway", argc, argv, [](const scv::services::ServiceContext& ctx) {
-    scv::dds::ServiceNode node("actuator-gateway", ctx.args, ctx.args.mode == scv::dds::Mode::kRealtime, ctx.dataPeriods());
+    scv::dds::ServiceNode node("actuator-gateway", ctx.args, ctx.args.mode == scv::dds::Mode::kRealtime,
+                               ctx.dataPeriods());
     scv::services::ActuatorGatewayService service(node, ctx);
     return service.Run();
   });

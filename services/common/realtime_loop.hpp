@@ -47,9 +47,7 @@ class RealtimeLoop {
   // wake-up came after the end of the previous period.
   void logWake(long k) { logPeriod(k, timer_.deadlineMisses() > misses_before_); }
   // The same with the service's own verdict (the mpc judges the end of its computation).
-  void logPeriod(long k, bool missed) {
-    node_.logPeriod(k, timer_.wakeLatencyNs(), timer_.lastIntervalNs(), missed);
-  }
+  void logPeriod(long k, bool missed) { node_.logPeriod(k, timer_.wakeLatencyNs(), timer_.lastIntervalNs(), missed); }
   const scv::dds::PeriodicTimer& timer() const { return timer_; }
   // `fraction` of a bench tick after period k's wake-up, as the deadline of a bounded wait for
   // that period's input (TickInput::takeAllAwaiting; steady_clock is CLOCK_MONOTONIC here).

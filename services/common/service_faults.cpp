@@ -65,12 +65,13 @@ void ServiceFaults::pollInputDeadlines(double t, long tick) {
   for (auto& in : deadlines_) {
     const auto r = in.deadline.update(t, in.status->missed.load(), in.status->received.load());
     if (r.detection) publish(*r.detection, tick);
-    if (r.recovered) event(0, "deadline_recovered", service_ + ": samples on " + in.status->topic + " are back", t, tick);
+    if (r.recovered)
+      event(0, "deadline_recovered", service_ + ": samples on " + in.status->topic + " are back", t, tick);
     const auto l = in.liveliness.update(t, in.status->writers_lost.load(), in.status->writers_alive.load());
     if (l.detection) publish(*l.detection, tick);
     if (l.recovered)
-      event(0, "liveliness_recovered", service_ + ": the writer of " + in.status->topic + " (" + in.status->writer +
-                                           ") is alive again", t, tick);
+      event(0, "liveliness_recovered",
+            service_ + ": the writer of " + in.status->topic + " (" + in.status->writer + ") is alive again", t, tick);
   }
 }
 

@@ -40,7 +40,8 @@ class ServiceFaults : public scv::hil::TickReport {
   // The DDS DEADLINE counters of the participant's data inputs (scv/dds/input_deadline.hpp): a run
   // of misses is published as a deadline_missed detection (subject: the topic), the samples'
   // return as a "deadline_recovered" event; a writer's lost DDS liveliness as a liveliness_lost
-  // detection (subject: the writing service), its return as "liveliness_recovered". Nothing to do in lockstep (no input has a deadline).
+  // detection (subject: the writing service), its return as "liveliness_recovered". Nothing to do in lockstep (no input
+  // has a deadline).
   void pollInputDeadlines(double t, long tick);
   void publish(const std::vector<scv::faults::FaultEvent>& events, long tick);
   void publish(const scv::faults::Detection& d, long tick);

@@ -16,10 +16,10 @@
 #include <utility>
 
 #include "realtime_loop.hpp"
-#include "service_setup.hpp"
 #include "scv/dds/lockstep.hpp"
 #include "scv/dds/service_node.hpp"
 #include "scv/dds/tick_input.hpp"
+#include "service_setup.hpp"
 
 namespace scv::services {
 

@@ -45,7 +45,8 @@ int serviceMain(const char* name, int argc, char** argv, const std::function<int
     sched_param p{};
     const bool fifo = ::sched_getscheduler(0) == SCHED_FIFO && ::sched_getparam(0, &p) == 0;
     std::cerr << "scv-" << name << ": scheduling "
-              << (fifo ? "SCHED_FIFO priority " + std::to_string(p.sched_priority) : std::string("SCHED_OTHER")) << "\n";
+              << (fifo ? "SCHED_FIFO priority " + std::to_string(p.sched_priority) : std::string("SCHED_OTHER"))
+              << "\n";
     if (ctx.bench.realtime_priority > 0 && (!fifo || p.sched_priority != ctx.bench.realtime_priority))
       std::cerr << "scv-" << name << ": warning: bench.realtime_priority is " << ctx.bench.realtime_priority
                 << " but this process did not inherit it (started outside scvbench?)\n";

@@ -7,8 +7,8 @@
 #include <string>
 
 #include "scv/control/controller.hpp"
-#include "scv/hil/bench_settings.hpp"
 #include "scv/dds/service_node.hpp"
+#include "scv/hil/bench_settings.hpp"
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/scenario.hpp"
 

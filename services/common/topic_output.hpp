@@ -69,7 +69,8 @@ class TopicOutput {
     m.header().tick(tick);
     m.topic(topic_);
     m.published(written_);
-    if (!marks_->publish(m)) throw scv::dds::DdsError("cannot publish the " + topic_ + " mark of tick " + std::to_string(tick));
+    if (!marks_->publish(m))
+      throw scv::dds::DdsError("cannot publish the " + topic_ + " mark of tick " + std::to_string(tick));
   }
   uint64_t written() const { return written_; }
   // Lockstep, a restarted service: the topic's count so far (its marks continue it).

@@ -52,21 +52,31 @@ FinServoOptions parseFinServoArgs(const std::vector<std::string>& args) {
       if (i + 1 >= args.size()) throw scv::can::CanConfigError(a + " needs a value");
       return args[++i];
     };
-    if (a == "--scenario") value();
-    else if (a == "--iface") o.iface = value();
-    else if (a == "--dbc") o.dbc = value();
+    if (a == "--scenario")
+      value();
+    else if (a == "--iface")
+      o.iface = value();
+    else if (a == "--dbc")
+      o.dbc = value();
     else if (a == "--mode") {
       o.mode = value();
-      if (o.mode != "lockstep" && o.mode != "realtime") throw scv::can::CanConfigError("--mode must be lockstep or realtime");
-    } else if (a == "--log") o.log = value();
-    else if (a == "--duration") o.duration_s = number(a, value());
-    else if (a == "--tau") o.servo.time_constant_s = number(a, value());
-    else if (a == "--rate") o.servo.rate_limit_rad_s = number(a, value());
-    else if (a == "--travel") o.servo.travel_rad = number(a, value());
+      if (o.mode != "lockstep" && o.mode != "realtime")
+        throw scv::can::CanConfigError("--mode must be lockstep or realtime");
+    } else if (a == "--log")
+      o.log = value();
+    else if (a == "--duration")
+      o.duration_s = number(a, value());
+    else if (a == "--tau")
+      o.servo.time_constant_s = number(a, value());
+    else if (a == "--rate")
+      o.servo.rate_limit_rad_s = number(a, value());
+    else if (a == "--travel")
+      o.servo.travel_rad = number(a, value());
     else if (a == "--period") {
       o.servo.period_s = number(a, value());
       if (o.servo.period_s <= 0) throw scv::can::CanConfigError("--period must be > 0");
-    } else throw scv::can::CanConfigError("unknown option '" + a + "'");
+    } else
+      throw scv::can::CanConfigError("unknown option '" + a + "'");
   }
   return o;
 }
@@ -94,8 +104,8 @@ int FinServoService::Run(const volatile int& stop) {
     else
       runRealtimePeriod(next_tick);
   }
-  std::cerr << "scv-fin-servo: commands=" << commands_ << " rejected=" << rejected_ << " counter_errors="
-            << counter_errors_ << " feedback_sent=" << sent_ << " feedback_dropped=" << dropped_
+  std::cerr << "scv-fin-servo: commands=" << commands_ << " rejected=" << rejected_
+            << " counter_errors=" << counter_errors_ << " feedback_sent=" << sent_ << " feedback_dropped=" << dropped_
             << " overruns=" << overruns_ << "\n";
   return 0;
 }
@@ -144,7 +154,8 @@ bool FinServoService::reopen() {
     reported_down_ = false;
     return true;
   }
-  if (!reported_down_) std::cerr << "scv-fin-servo: cannot open " << opt_.iface << ": " << std::strerror(err) << "; retrying\n";
+  if (!reported_down_)
+    std::cerr << "scv-fin-servo: cannot open " << opt_.iface << ": " << std::strerror(err) << "; retrying\n";
   reported_down_ = true;
   return false;
 }

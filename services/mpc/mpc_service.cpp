@@ -18,7 +18,7 @@ MpcService::MpcService(ServiceNode& node, const ServiceContext& ctx)
       mpc_(ctx.scenario, ctx.bench, {.virtual_time = ctx.args.mode == Mode::kLockstep}, faults_.scheduled()),
       loop_(node, ctx, "mpc", steps_) {
   command_pub_ = std::make_unique<TopicOutput<ControlCommand>>(node.participant(), "command", faults_.scheduled(),
-                                                              ctx.scenario.seed, loop_.lockstep());
+                                                               ctx.scenario.seed, loop_.lockstep());
   sensor_sub_ = std::make_unique<TickInput<SensorSample>>(node.participant(), "sensor");
   // a service restarted in lockstep joins at the supervisor's tick
   first_tick_ = resumeLockstep(ctx.args, *sensor_sub_, *command_pub_);
@@ -84,9 +84,8 @@ void MpcService::publish(long tick, double t, bool computed, bool deadline_misse
 int MpcService::Run() {
   loop_.waitReady(*sensor_sub_, *command_pub_, faults_);
   if (loop_.lockstep())
-    return loop_.runLockstep(*sensor_sub_, first_tick_, [this](long k, double t, auto samples) {
-      lockstepTick(k, t, std::move(samples));
-    });
+    return loop_.runLockstep(*sensor_sub_, first_tick_,
+                             [this](long k, double t, auto samples) { lockstepTick(k, t, std::move(samples)); });
   const long steps = (ticks_ + decimation_ - 1) / decimation_;
   return loop_.runRealtime(control_period_s_, RealtimePhase::kMpc, steps, ServiceLoop::Deadline::kOwn,
                            [this](RealtimeLoop& loop, long j) { return realtimePeriod(loop, j); });

@@ -53,7 +53,7 @@ class MpcService {
   scv::hil::MpcTick mpc_;
   bool overran_ = false;  // the previous step missed its deadline (real time) or its tick (lockstep compute delay)
   double command_delay_s_ = 0.0;  // lockstep compute.mpc_delay of this tick's command (bench time, tick grid)
-  bool sampled_ = false;  // real time: a sample has arrived (nothing to control on before)
+  bool sampled_ = false;          // real time: a sample has arrived (nothing to control on before)
   // perf counters
   uint64_t steps_ = 0;
   ServiceLoop loop_;

@@ -45,15 +45,15 @@ int SensorEmulatorService::Run() {
   if (loop_.lockstep())
     return loop_.runLockstep(*truth_sub_, first_tick_,
                              [this](long k, double t, auto truths) { onTick(k, t, std::move(truths)); });
-  return loop_.runRealtime(tick_period_s_, RealtimePhase::kSensor, ticks_, ServiceLoop::Deadline::kWakeUp,
-                           [this](RealtimeLoop& loop, long k) {
-                             // this tick's truth, published at RealtimePhase::kPlant, may still be on
-                             // its way (the run's first one longer: kSensorFirstTruthWait)
-                             const double wait = loop.first() ? RealtimePhase::kSensorFirstTruthWait
-                                                              : RealtimePhase::kSensorTruthWait;
-                             onTick(k, tickTime(k, tick_period_s_), truth_sub_->takeAllAwaiting(k, loop.afterWake(k, wait)));
-                             return false;
-                           });
+  return loop_.runRealtime(
+      tick_period_s_, RealtimePhase::kSensor, ticks_, ServiceLoop::Deadline::kWakeUp,
+      [this](RealtimeLoop& loop, long k) {
+        // this tick's truth, published at RealtimePhase::kPlant, may still be on
+        // its way (the run's first one longer: kSensorFirstTruthWait)
+        const double wait = loop.first() ? RealtimePhase::kSensorFirstTruthWait : RealtimePhase::kSensorTruthWait;
+        onTick(k, tickTime(k, tick_period_s_), truth_sub_->takeAllAwaiting(k, loop.afterWake(k, wait)));
+        return false;
+      });
 }
 
 }  // namespace scv::services

@@ -27,9 +27,9 @@ struct FakeBus {
   std::deque<int> send_results;
   std::deque<std::pair<int, CanFrame>> rx;  // (errno or 0, frame)
   std::vector<CanFrame> sent;
-  std::vector<std::string> opened;          // interface names passed to open()
+  std::vector<std::string> opened;  // interface names passed to open()
   int open_calls = 0, send_calls = 0;
-  FakeClock* clock = nullptr;               // receive(timeout) advances it when nothing is queued
+  FakeClock* clock = nullptr;  // receive(timeout) advances it when nothing is queued
 };
 
 class FakeCanSocket : public CanSocket {

@@ -56,9 +56,10 @@ TEST(CandumpLog, MalformedLinesNameFileAndLine) {
   } catch (const CanConfigError& e) {
     EXPECT_EQ(std::string(e.what()), path + ":3: frame data '0' has an odd number of hex digits");
   }
-  for (const std::string bad : {"1.000000 vcan0 110#00", "(1.0) vcan0 110#00", "(1.000000) vcan0 110", "(1.000000) vcan0 800#00",
-                                "(1.000000) vcan0 110#000102030405060708", "(1.000000) vcan0 110##1122",
-                                "(1.000000) vcan0 11#00", "(1.000000) vcan0 1G0#00", "(1.000000) vcan0"}) {
+  for (const std::string bad :
+       {"1.000000 vcan0 110#00", "(1.0) vcan0 110#00", "(1.000000) vcan0 110", "(1.000000) vcan0 800#00",
+        "(1.000000) vcan0 110#000102030405060708", "(1.000000) vcan0 110##1122", "(1.000000) vcan0 11#00",
+        "(1.000000) vcan0 1G0#00", "(1.000000) vcan0"}) {
     EXPECT_THROW(parseLogLine(bad, "x"), CanConfigError) << bad;
   }
   unlink(path.c_str());
@@ -111,8 +112,8 @@ TEST(CandumpLog, PythonCanReadsTheBenchLog) {
       w.write(entries.back());
     }
   }
-  const std::string cmd = std::string("/usr/bin/python3 ") + SCV_SOURCE_DIR + "/tests/can/python_can_reads_log.py " + path +
-                          " > " + out + " 2>&1";
+  const std::string cmd = std::string("/usr/bin/python3 ") + SCV_SOURCE_DIR + "/tests/can/python_can_reads_log.py " +
+                          path + " > " + out + " 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << "python-can could not read the log (is python3-can installed?)";
   std::ifstream in(out);
   std::string line;
@@ -127,8 +128,8 @@ TEST(CandumpLog, PythonCanReadsTheBenchLog) {
       std::snprintf(h, sizeof h, "%02X", e.frame.data[b]);
       data += h;
     }
-    std::snprintf(want, sizeof want, "%lld.%06lld %s %X %d %d %d %s", (long long)e.sec, (long long)e.usec, e.iface.c_str(),
-                  e.frame.id, int(e.frame.extended), int(e.frame.rtr), int(e.frame.dlc), data.c_str());
+    std::snprintf(want, sizeof want, "%lld.%06lld %s %X %d %d %d %s", (long long)e.sec, (long long)e.usec,
+                  e.iface.c_str(), e.frame.id, int(e.frame.extended), int(e.frame.rtr), int(e.frame.dlc), data.c_str());
     // python prints the dlc-0 frame with an empty data field: strip a trailing space on both sides.
     std::string w = want;
     while (!w.empty() && w.back() == ' ') w.pop_back();

@@ -46,7 +46,7 @@ TEST(Dbc, ProjectFileDefinesTheThreeMessages) {
 TEST(Dbc, ParsesMotorolaExtendedIdsAndSkipsOtherSections) {
   const std::string text =
       "VERSION \"x\"\n\nNS_ :\n\tCM_\n\tBA_\n\nBS_:\nBU_: A B\n"
-      "BO_ 2147484160 EXT: 4 A\n"                       // 0x80000200: extended id 0x200
+      "BO_ 2147484160 EXT: 4 A\n"  // 0x80000200: extended id 0x200
       " SG_ Be : 7|12@0- (0.5,-1) [0|0] \"m\" B\n"
       " SG_ Le : 20|4@1+ (1,0) [0|15] \"\" B\n"
       "CM_ \"a comment\nthat spans lines; BO_ 1 X: 8 A inside it is not a message\";\n"
@@ -67,12 +67,16 @@ TEST(Dbc, ParsesMotorolaExtendedIdsAndSkipsOtherSections) {
 TEST(Dbc, ErrorsNameFileAndLine) {
   EXPECT_EQ(errorOf("BO_ 16 A: 8 N\n SG_ S : 0|8@1+ (1,0) [0|1] \"\" N\n SG_ T : 4|8@1+ (1,0) [0|1] \"\" N\n"),
             "t.dbc:3: signal T overlaps another signal of A at bit 4");
-  EXPECT_EQ(errorOf("BO_ 16 A: 2 N\n SG_ S : 8|9@1+ (1,0) [0|1] \"\" N\n"), "t.dbc:2: signal S does not fit the 2-byte frame of A");
+  EXPECT_EQ(errorOf("BO_ 16 A: 2 N\n SG_ S : 8|9@1+ (1,0) [0|1] \"\" N\n"),
+            "t.dbc:2: signal S does not fit the 2-byte frame of A");
   // Motorola: start bit 3 with 8 bits runs 3..0 then 15..12 -> fits 2 bytes, not 1.
-  EXPECT_EQ(errorOf("BO_ 16 A: 1 N\n SG_ S : 3|8@0+ (1,0) [0|1] \"\" N\n"), "t.dbc:2: signal S does not fit the 1-byte frame of A");
+  EXPECT_EQ(errorOf("BO_ 16 A: 1 N\n SG_ S : 3|8@0+ (1,0) [0|1] \"\" N\n"),
+            "t.dbc:2: signal S does not fit the 1-byte frame of A");
   EXPECT_EQ(errorOf("BO_ 16 A: 2 N\n SG_ S : 3|8@0+ (1,0) [0|1] \"\" N\n"), "");
-  EXPECT_NE(errorOf("BO_ 16 A: 8 N\n SG_ S : 0|8@1+ (1;0) [0|1] \"\" N\n").find("t.dbc:2: malformed SG_"), std::string::npos);
-  EXPECT_EQ(errorOf("BO_ 16 A: 8 N\n SG_ S m1 : 0|8@1+ (1,0) [0|1] \"\" N\n"), "t.dbc:2: signal S: multiplexing ('m1') is not supported");
+  EXPECT_NE(errorOf("BO_ 16 A: 8 N\n SG_ S : 0|8@1+ (1;0) [0|1] \"\" N\n").find("t.dbc:2: malformed SG_"),
+            std::string::npos);
+  EXPECT_EQ(errorOf("BO_ 16 A: 8 N\n SG_ S m1 : 0|8@1+ (1,0) [0|1] \"\" N\n"),
+            "t.dbc:2: signal S: multiplexing ('m1') is not supported");
   EXPECT_EQ(errorOf("BO_ 16 A: 8 N\nBO_ 16 B: 8 N\n"), "t.dbc:2: duplicate message id 16 (A at line 1)");
   EXPECT_EQ(errorOf("BO_ 16 A: 8 N\nBO_ 17 A: 8 N\n"), "t.dbc:2: duplicate message name A (first at line 1)");
   EXPECT_EQ(errorOf("BO_ 2048 A: 8 N\n"), "t.dbc:1: message id 2048 out of range (11-bit, or bit 31 set for 29-bit)");

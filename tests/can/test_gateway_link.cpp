@@ -97,7 +97,7 @@ TEST(GatewayLink, MissingInterfaceIsReportedRetriedAndRecovered) {
   EXPECT_FALSE(link.sendFinCommand(0.008, Vec2(0.1, 0)).sent);
   EXPECT_EQ(bus.open_calls, 2);
   EXPECT_EQ(link.stats().iface_down_events, 1u);  // one event, not one per attempt
-  clock.t += 0.25;  // back
+  clock.t += 0.25;                                // back
   EXPECT_TRUE(link.sendFinCommand(0.016, Vec2(0.1, 0)).sent);
   EXPECT_TRUE(link.ifaceUp());
   EXPECT_EQ(link.lastError(), "");
@@ -174,7 +174,10 @@ TEST(GatewayLink, CrcErrorsAreFlaggedAndNotUsedCounterErrorsAreFlagged) {
   LinkRig r;
   CanFrame bad = r.feedback(0.3, 0, 1);
   bad.data[0] ^= 0x01;
-  r.bus.rx = {{0, r.feedback(0.1, 0, 0)}, {0, bad}, {0, r.feedback(0.11, 0, 1)}, {0, r.feedback(0.12, 0, 3)},
+  r.bus.rx = {{0, r.feedback(0.1, 0, 0)},
+              {0, bad},
+              {0, r.feedback(0.11, 0, 1)},
+              {0, r.feedback(0.12, 0, 3)},
               {0, r.feedback(0.13, 0, 3)}};
   const CanPollResult pr = r.link->poll();
   ASSERT_EQ(pr.feedback.size(), 5u);
@@ -303,7 +306,8 @@ TEST(GatewayLinkConfig, ParsesTheCanSection) {
   EXPECT_DOUBLE_EQ(c.feedback_timeout_s, 0.02);
   EXPECT_EQ(c.max_tx_retries, 2);
   EXPECT_EQ(c.actuator_source, "model");
-  EXPECT_EQ(parseCanLinkConfig(YAML::Load("{enabled: true, actuator_source: can}"), "s.yaml", "/r").actuator_source, "can");
+  EXPECT_EQ(parseCanLinkConfig(YAML::Load("{enabled: true, actuator_source: can}"), "s.yaml", "/r").actuator_source,
+            "can");
 }
 
 TEST(GatewayLinkConfig, StatsAsJson) {
@@ -330,7 +334,8 @@ TEST(GatewayLinkConfig, BadKeysNameFileLineAndKey) {
   EXPECT_EQ(err("can:\n  max_tx_retries: 1.5\n"), "s.yaml:2: can.max_tx_retries: must be an integer in 0..100");
   EXPECT_EQ(err("can:\n  reopen_period_s: -1\n"), "s.yaml:2: can.reopen_period_s: must be a finite number >= 0");
   EXPECT_EQ(err("can:\n  enabled: maybe\n"), "s.yaml:2: can.enabled: expected true or false");
-  EXPECT_EQ(err("can:\n  enabled: true\n  actuator_source: servo\n"), "s.yaml:3: can.actuator_source: must be model or can, not 'servo'");
+  EXPECT_EQ(err("can:\n  enabled: true\n  actuator_source: servo\n"),
+            "s.yaml:3: can.actuator_source: must be model or can, not 'servo'");
   EXPECT_EQ(err("can:\n  actuator_source: can\n"), "s.yaml:2: can.actuator_source: 'can' needs can.enabled: true");
   EXPECT_EQ(err("can:\n  max_tx_retries: 10\n  tx_retry_backoff_s: 0.001\n"),
             "s.yaml:2: can.max_tx_retries: times can.tx_retry_backoff_s exceeds 4 ms (half a control period)");

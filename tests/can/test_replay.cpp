@@ -21,14 +21,19 @@ struct Rig {
   FakeClock clock;
   std::map<std::string, FakeBus> buses;
   Replayer make(ReplayOptions o) {
-    return Replayer(std::move(o), [this] { return std::make_unique<Routed>(*this); }, clock);
+    return Replayer(
+        std::move(o), [this] { return std::make_unique<Routed>(*this); }, clock);
   }
   // A socket that records into the bus named by the interface it was opened on.
   struct Routed : CanSocket {
     explicit Routed(Rig& r) : rig(r) {}
     Rig& rig;
     std::string iface;
-    int open(const std::string& i) override { iface = i; rig.buses[i]; return 0; }
+    int open(const std::string& i) override {
+      iface = i;
+      rig.buses[i];
+      return 0;
+    }
     void close() override {}
     bool isOpen() const override { return true; }
     int send(const CanFrame& f) override {
@@ -95,7 +100,8 @@ TEST(Replay, LateFramesGoOutAtOnceAndAreCounted) {
   ReplayOptions o;
   o.default_iface = "vcan0";
   FakeBus bus;
-  Replayer r(o, [&] { return std::make_unique<FakeCanSocket>(bus); }, clock);
+  Replayer r(
+      o, [&] { return std::make_unique<FakeCanSocket>(bus); }, clock);
   const ReplayStats st = r.play(sampleLog());
   EXPECT_EQ(st.sent, 4u);
   EXPECT_EQ(st.late, 4u);
@@ -112,7 +118,8 @@ TEST(Replay, FullQueueIsRetriedBoundedThenDropped) {
   o.max_retries = 2;
   // Frame 1: ENOBUFS once then ok; frame 2: ENOBUFS three times (dropped); frame 3: ENETDOWN.
   bus.send_results = {ENOBUFS, 0, ENOBUFS, ENOBUFS, ENOBUFS, ENETDOWN};
-  Replayer r(o, [&] { return std::make_unique<FakeCanSocket>(bus); }, clock);
+  Replayer r(
+      o, [&] { return std::make_unique<FakeCanSocket>(bus); }, clock);
   const ReplayStats st = r.play(sampleLog());
   EXPECT_EQ(st.sent, 2u);  // frames 1 and 4
   EXPECT_EQ(st.dropped, 1u);
@@ -126,7 +133,8 @@ TEST(Replay, UnopenableInterfaceIsAnError) {
   bus.open_results = {ENODEV};
   ReplayOptions o;
   o.default_iface = "vcan7";
-  Replayer r(o, [&] { return std::make_unique<FakeCanSocket>(bus); }, clock);
+  Replayer r(
+      o, [&] { return std::make_unique<FakeCanSocket>(bus); }, clock);
   try {
     r.play(sampleLog());
     FAIL();
@@ -136,8 +144,8 @@ TEST(Replay, UnopenableInterfaceIsAnError) {
 }
 
 TEST(ReplayArgs, ParsesTheDocumentedFlags) {
-  const ReplayCommandLine cl =
-      parseReplayArgs({"run/can.log", "--iface", "vcan1", "--speed", "2.5", "--map", "vcan0=vcan1", "--map", "can1=vcan2", "--ids", "210,1abc"});
+  const ReplayCommandLine cl = parseReplayArgs({"run/can.log", "--iface", "vcan1", "--speed", "2.5", "--map",
+                                                "vcan0=vcan1", "--map", "can1=vcan2", "--ids", "210,1abc"});
   EXPECT_EQ(cl.log_path, "run/can.log");
   EXPECT_EQ(cl.options.default_iface, "vcan1");
   EXPECT_DOUBLE_EQ(cl.options.speed, 2.5);
@@ -157,10 +165,12 @@ TEST(ReplayArgs, BadInputNamesTheOption) {
   EXPECT_EQ(err({"x.log"}), "scvbench replay: missing --iface IFACE");
   EXPECT_EQ(err({"--iface", "vcan0"}), "scvbench replay: missing LOG (a candump log file)");
   EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--speed", "0"}), "scvbench replay: --speed '0' must be a number > 0");
-  EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--speed", "fast"}), "scvbench replay: --speed 'fast' must be a number > 0");
+  EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--speed", "fast"}),
+            "scvbench replay: --speed 'fast' must be a number > 0");
   EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--map", "vcan0"}),
             "scvbench replay: --map 'vcan0' must be from=to (logged interface = output interface)");
   EXPECT_EQ(err({"x.log", "--iface"}), "scvbench replay: --iface needs a value");
   EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--loop"}), "scvbench replay: unknown option '--loop'");
-  EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--ids", "21x"}), "scvbench replay: --ids: '21x' is not a hex CAN id (e.g. 210)");
+  EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--ids", "21x"}),
+            "scvbench replay: --ids: '21x' is not a hex CAN id (e.g. 210)");
 }

@@ -25,8 +25,8 @@ CsvError expectCsvError(F&& f) {
 }  // namespace
 
 TEST(FormatNumber, ShortestRoundTrip) {
-  for (double v : {0.0, 1.0, -2.5, 0.1, 1.0 / 3.0, 6.02214076e23, 5e-324, std::numeric_limits<double>::max(),
-                   -0.099326, 1e-17}) {
+  for (double v :
+       {0.0, 1.0, -2.5, 0.1, 1.0 / 3.0, 6.02214076e23, 5e-324, std::numeric_limits<double>::max(), -0.099326, 1e-17}) {
     const auto s = formatNumber(v);
     EXPECT_EQ(std::strtod(s.c_str(), nullptr), v) << s;  // strtod: stod throws on subnormals
   }

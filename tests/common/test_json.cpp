@@ -41,7 +41,9 @@ TEST(Json, NumbersFiniteOrNullRoundTrip) {
 }
 
 TEST(Json, StringsEscaped) {
-  Json j = std::string("q\"b\\s/n\nt\tc\x01\x1f" "\xc3\xa9");
+  Json j = std::string(
+      "q\"b\\s/n\nt\tc\x01\x1f"
+      "\xc3\xa9");
   EXPECT_EQ(j.dump(0), "\"q\\\"b\\\\s/n\\nt\\tc\\u0001\\u001f\xc3\xa9\"");
   Json o;
   o["k\"ey"] = "\r\b\f";

@@ -9,14 +9,14 @@
 #include "scv/model/lpv.hpp"
 #include "scv/model/params.hpp"
 
+using Eigen::MatrixXd;
+using Eigen::Vector2d;
+using Eigen::Vector4d;
 using scv::control::BaselineConfig;
 using scv::control::BaselineController;
 using scv::control::ControlInput;
 using scv::control::ControllerContext;
 using scv::control::ControllerStatus;
-using Eigen::MatrixXd;
-using Eigen::Vector2d;
-using Eigen::Vector4d;
 
 namespace {
 // The real design pipeline: Table-1 parameters -> LPV model -> ZOH at T = 8 ms (d = 3).
@@ -158,7 +158,8 @@ TEST(Baseline, ResetForgetsTheHistory) {
 }
 
 TEST(Baseline, ConfigIsValidatedWithKeyAndLine) {
-  const YAML::Node mpc = YAML::Load("controller: baseline\nbaseline:\n  q_weights: [10, 0.1, 1, 0.01]\n  r_weights: [1, 2]\n");
+  const YAML::Node mpc =
+      YAML::Load("controller: baseline\nbaseline:\n  q_weights: [10, 0.1, 1, 0.01]\n  r_weights: [1, 2]\n");
   const BaselineConfig cfg = scv::control::parseBaselineConfig(mpc, "s.yaml");
   EXPECT_EQ(cfg.q_weights, Vector4d(10, 0.1, 1, 0.01));
   EXPECT_EQ(cfg.r_weights, Vector2d(1, 2));
@@ -172,7 +173,8 @@ TEST(Baseline, ConfigIsValidatedWithKeyAndLine) {
     EXPECT_EQ(e.line, 2);
     EXPECT_EQ(e.file, "s.yaml");
   }
-  EXPECT_THROW(scv::control::parseBaselineConfig(YAML::Load("baseline: {gain: 3}"), "s.yaml"), scv::common::ConfigError);
+  EXPECT_THROW(scv::control::parseBaselineConfig(YAML::Load("baseline: {gain: 3}"), "s.yaml"),
+               scv::common::ConfigError);
   BaselineConfig bad;
   bad.design_vertex = 17;
   EXPECT_THROW(BaselineController(paperContext(), bad), std::invalid_argument);

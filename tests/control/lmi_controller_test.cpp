@@ -41,8 +41,8 @@ TEST(LmiOnlineProblem, TwelveLmisForNEquals3AndTheDelayReduction) {
   LmiControllerConfig cfg;
   cfg.horizon = 3;
   const LmiOnlineProblem p(ctx.model, cfg, ctx.V);
-  EXPECT_EQ(p.numLmis(), 12);                 // per vertex: eq. 27, eq. 28, eq. 30
-  EXPECT_EQ(p.delayMap().rows(), 2);          // Pd = Cd' Pd~ Cd with 2x2 Pd~
+  EXPECT_EQ(p.numLmis(), 12);         // per vertex: eq. 27, eq. 28, eq. 30
+  EXPECT_EQ(p.delayMap().rows(), 2);  // Pd = Cd' Pd~ Cd with 2x2 Pd~
   // U (6) + lambda1 + lambda2 + Q (10) + Kd~ (3) + Y1 (8) + Y2 (4)
   EXPECT_EQ(p.numDecisionVariables(), 33);
   cfg.horizon = 0;
@@ -94,8 +94,8 @@ TEST(LmiOnlineProblem, AgreesWithCsdpOnTheOnlineProblem) {
     int N;
     bool mid;
   };
-  for (const Instance inst : {Instance{3, false}, Instance{2, false}, Instance{1, true}, Instance{0, true},
-                              Instance{4, false}}) {
+  for (const Instance inst :
+       {Instance{3, false}, Instance{2, false}, Instance{1, true}, Instance{0, true}, Instance{4, false}}) {
     LmiControllerConfig cfg;
     cfg.horizon = inst.N;
     const LmiOnlineProblem prob(ctx.model, cfg, ctx.V);
@@ -248,7 +248,8 @@ TEST(LmiControllerConfig, UnknownKeyAndBadValuesNameTheKey) {
   }
   EXPECT_THROW(parseLmiControllerConfig(YAML::Load("{lmi: {r_weights: [1, -1]}}"), "s.yaml"), scv::common::ConfigError);
   EXPECT_THROW(parseLmiControllerConfig(YAML::Load("{lmi: {lyapunov: both}}"), "s.yaml"), scv::common::ConfigError);
-  const LmiControllerConfig c = parseLmiControllerConfig(YAML::Load("{horizon: 6, lmi: {time_budget_ms: 0}}"), "s.yaml");
+  const LmiControllerConfig c =
+      parseLmiControllerConfig(YAML::Load("{horizon: 6, lmi: {time_budget_ms: 0}}"), "s.yaml");
   EXPECT_EQ(c.horizon, 6);
   EXPECT_EQ(c.time_budget_ms, 0.0);
 }

@@ -45,15 +45,16 @@ struct History {
 // Points of the 1 m step (its start, mid transient, near the end) and a disturbance in pitch rate.
 std::vector<History> histories() {
   std::vector<History> h;
-  h.push_back({Eigen::Vector4d(-1.0, 0.0, 0.0, 0.0), std::vector<Eigen::Vector4d>(3, Eigen::Vector4d(-1.0, 0.0, 0.0, 0.0)),
-               "1 m step"});
+  h.push_back({Eigen::Vector4d(-1.0, 0.0, 0.0, 0.0),
+               std::vector<Eigen::Vector4d>(3, Eigen::Vector4d(-1.0, 0.0, 0.0, 0.0)), "1 m step"});
   h.push_back({Eigen::Vector4d(-0.6, 1.2, 0.015, -0.4),
                {Eigen::Vector4d(-0.62, 1.1, 0.014, -0.3), Eigen::Vector4d(-0.66, 0.9, 0.012, -0.2),
                 Eigen::Vector4d(-0.7, 0.6, 0.01, 0.0)},
                "mid transient"});
-  h.push_back({Eigen::Vector4d(-0.05, 0.3, 0.004, 0.1), std::vector<Eigen::Vector4d>(3, Eigen::Vector4d(-0.06, 0.25, 0.003, 0.1)),
-               "near the end"});
-  h.push_back({Eigen::Vector4d(0.0, 0.0, 0.0, 0.5), std::vector<Eigen::Vector4d>(3, Eigen::Vector4d::Zero()), "pitch-rate kick"});
+  h.push_back({Eigen::Vector4d(-0.05, 0.3, 0.004, 0.1),
+               std::vector<Eigen::Vector4d>(3, Eigen::Vector4d(-0.06, 0.25, 0.003, 0.1)), "near the end"});
+  h.push_back({Eigen::Vector4d(0.0, 0.0, 0.0, 0.5), std::vector<Eigen::Vector4d>(3, Eigen::Vector4d::Zero()),
+               "pitch-rate kick"});
   return h;
 }
 
@@ -103,7 +104,7 @@ TEST(LmiEq30Split, PapersBlockIsTheSumOfTheSplitBlocks) {
     const History h = histories()[1];
     const SdpProblem p = paper.build(h.e0, h.past), s = split.build(h.e0, h.past);
     ASSERT_EQ(s.numBlocks(), 13);
-    EXPECT_EQ(s.blockDim(8), 10 + 2 * r);  // 14
+    EXPECT_EQ(s.blockDim(8), 10 + 2 * r);                             // 14
     for (int i = 0; i < 4; ++i) EXPECT_EQ(s.blockDim(9 + i), 8 + r);  // 10
     std::mt19937 rng(7 + N);
     std::normal_distribution<double> g(0.0, 1.0);
@@ -111,7 +112,8 @@ TEST(LmiEq30Split, PapersBlockIsTheSumOfTheSplitBlocks) {
     for (int k = 0; k < x.size(); ++k) x[k] = g(rng);
     const auto zp = p.slack(x.head(paper.numDecisionVariables())), zs = s.slack(x);
     // eq. 27 / 28 blocks are the same matrices
-    for (int b = 0; b < 8; ++b) EXPECT_LE((zp[b] - zs[b]).norm(), 1e-14 * (1.0 + zp[b].norm())) << "N " << N << " block " << b;
+    for (int b = 0; b < 8; ++b)
+      EXPECT_LE((zp[b] - zs[b]).norm(), 1e-14 * (1.0 + zp[b].norm())) << "N " << N << " block " << b;
     const int n30 = 14 + 2 * r;
     for (int i = 0; i < 4; ++i) {
       ASSERT_EQ(zp[8 + i].rows(), n30);
@@ -192,12 +194,15 @@ TEST(LmiEq30Split, SameOptimumAsThePapersProblemAndCsdp) {
       ASSERT_EQ(k, s.numVariables());
       const auto zs = s.slack(xs);
       for (int b = 8; b < 13; ++b)
-        EXPECT_GE(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(zs[b]).eigenvalues().minCoeff(), -1e-7 * (1.0 + zs[b].norm()))
+        EXPECT_GE(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(zs[b]).eigenvalues().minCoeff(),
+                  -1e-7 * (1.0 + zs[b].norm()))
             << what << " block " << b;
-      std::printf("%s: objective paper %.10e split %.10e csdp %.10e (%s), iterations paper %d split %d (%s / %s, gaps %.0e / %.0e), du(k) %.1e apart\n",
-                  what.c_str(), rp.primal_objective, obj, ref.primal_objective, csdpReturnCodeName(ref.return_code),
-                  rp.iterations, rs.iterations, toString(rp.status), toString(rs.status), rp.relative_gap, rs.relative_gap,
-                  du_rel);
+      std::printf(
+          "%s: objective paper %.10e split %.10e csdp %.10e (%s), iterations paper %d split %d (%s / %s, gaps %.0e / "
+          "%.0e), du(k) %.1e apart\n",
+          what.c_str(), rp.primal_objective, obj, ref.primal_objective, csdpReturnCodeName(ref.return_code),
+          rp.iterations, rs.iterations, toString(rp.status), toString(rs.status), rp.relative_gap, rs.relative_gap,
+          du_rel);
     }
   }
 }
@@ -215,7 +220,7 @@ TEST(LmiEq30Split, ControllerAppliesTheUnsplitMoves) {
   EXPECT_FALSE(unsplit.solvedProblem().eq30Split());
   EXPECT_TRUE(split.solvedProblem().eq30Split());
   EXPECT_EQ(split.problem().numLmis(), 12);  // lastSdp() / sdp export: the paper's problem
-  testgen::StepLoop la, lb;  // one plant per controller
+  testgen::StepLoop la, lb;                  // one plant per controller
   double worst_du = 0.0, outside_a = 0.0, outside_b = 0.0;
   int it_a = 0, it_b = 0;
   std::string worst_at;
@@ -249,8 +254,9 @@ TEST(LmiEq30Split, ControllerAppliesTheUnsplitMoves) {
   EXPECT_EQ(outside_a, outside_b);
   EXPECT_LT(outside_b, 0.9);
   EXPECT_NEAR(lb.plant.state()[0], la.plant.state()[0], 1e-6);
-  std::printf("125 steps: iterations unsplit %d split %d, worst relative du difference %.2e at %s, settling %.3f / %.3f s\n",
-              it_a, it_b, worst_du, worst_at.c_str(), outside_a, outside_b);
+  std::printf(
+      "125 steps: iterations unsplit %d split %d, worst relative du difference %.2e at %s, settling %.3f / %.3f s\n",
+      it_a, it_b, worst_du, worst_at.c_str(), outside_a, outside_b);
 }
 
 TEST(LmiControllerConfig, Eq30SplitKey) {

@@ -33,8 +33,8 @@ TEST(LmiOnlineProblem, NormalisedProblemMapsBackToThePapersOptimum) {
     double scale;
     bool mid;
   };
-  const Case cases[] = {{3, "common", 1.0, false},  {3, "common", 0.01, false}, {3, "common", 30.0, false},
-                        {3, "common", 1.0, true},   {2, "common", 0.2, true},   {3, "vertex", 0.05, false},
+  const Case cases[] = {{3, "common", 1.0, false}, {3, "common", 0.01, false}, {3, "common", 30.0, false},
+                        {3, "common", 1.0, true},  {2, "common", 0.2, true},   {3, "vertex", 0.05, false},
                         {0, "common", 3.0, true}};
   for (const Case& cs : cases) {
     LmiControllerConfig cfg;
@@ -207,8 +207,8 @@ TEST(LmiController, WarmStartAppliesTheColdMovesInFewerIterations) {
   EXPECT_LE(worst_cost, 1e-5);
   EXPECT_LE(worst_du, 5e-4);  // measured 5e-5 .. 1.2e-4
   EXPECT_LT(it_warm, it_cold / 2) << "warm " << it_warm << " cold " << it_cold;
-  std::printf("40 steps: iterations cold %d warm %d, worst relative du difference %.2e, cost %.2e\n", it_cold,
-              it_warm, worst_du, worst_cost);
+  std::printf("40 steps: iterations cold %d warm %d, worst relative du difference %.2e, cost %.2e\n", it_cold, it_warm,
+              worst_du, worst_cost);
 }
 
 // lmi-ordinary ignores warm_start (its K1, K2 are not unique at the optimum: a warm-started solve
@@ -334,8 +334,8 @@ TEST(LmiController, TimeoutKeepsTheWarmStart) {
       ASSERT_EQ(out.status, ControllerStatus::kOk) << "step " << k << " " << toString(warm.lastResult().status);
       ASSERT_EQ(ref.status, ControllerStatus::kOk) << "step " << k;
       // measured: warm 12 (transient) and 0 (tail) iterations, cold 26 and 17
-      EXPECT_LE(2 * out.iterations, ref.iterations) << "step " << k << ": warm " << out.iterations << ", cold "
-                                                    << ref.iterations;
+      EXPECT_LE(2 * out.iterations, ref.iterations)
+          << "step " << k << ": warm " << out.iterations << ", cold " << ref.iterations;
       // the same problem, solved to the same tolerance
       EXPECT_LE(std::fabs(out.cost_bound - ref.cost_bound) / (1.0 + std::fabs(ref.cost_bound)), 1e-5) << "step " << k;
       std::printf("step %d after a timeout: iterations warm %d cold %d\n", k, out.iterations, ref.iterations);

@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "lmi_test_model.hpp"
@@ -91,7 +91,8 @@ TEST(LmiTieBreak, LawIsIndependentOfTheSolverPath) {
       }
       // CSDP may stop with "partial success" (3, reduced accuracy); its point is one more path.
       const CsdpResult c = solveWithCsdp(sdp);
-      EXPECT_TRUE(c.return_code == 0 || c.return_code == 3) << hist.name << ": CSDP " << csdpReturnCodeName(c.return_code);
+      EXPECT_TRUE(c.return_code == 0 || c.return_code == 3)
+          << hist.name << ": CSDP " << csdpReturnCodeName(c.return_code);
       xs.push_back(c.x);
       std::vector<Law> out;
       double scale = 0.0;
@@ -116,10 +117,10 @@ TEST(LmiTieBreak, LawIsIndependentOfTheSolverPath) {
     const std::vector<Law> tied = laws(prob.buildTieBreak(sdp, weight), prob.buildTieBreak(donor, weight), l2_tied);
     const double l2_opt = *std::min_element(l2_raw.begin(), l2_raw.end());
     const double added = (*std::max_element(l2_tied.begin(), l2_tied.end()) - l2_opt) / l2_opt;
-    std::printf("%s: relative spread of [K1 K2] (our paths / CSDP's) without tie-break %.2e / %.2e, with "
-                "%.2e / %.2e (|K| %.3g); lambda2 %.6g, tie-break adds %.2e relative\n",
-                hist.name, spread(raw), csdpDeviation(raw), spread(tied), csdpDeviation(tied), tied[0].norm(), l2_opt,
-                added);
+    std::printf(
+        "%s: relative spread of [K1 K2] (our paths / CSDP's) without tie-break %.2e / %.2e, with "
+        "%.2e / %.2e (|K| %.3g); lambda2 %.6g, tie-break adds %.2e relative\n",
+        hist.name, spread(raw), csdpDeviation(raw), spread(tied), csdpDeviation(tied), tied[0].norm(), l2_opt, added);
     // How close the tie-broken laws must be: the tie-break makes the objective strongly convex in
     // v with modulus ~ w / lambda2, so a point at relative gap g is within
     // |v - v*| / |v*| <= sqrt(g / w) / (|v*| / lambda2) ~ sqrt(g / 1e-4) / 1.4 of the minimiser:

@@ -98,8 +98,8 @@ inline ProcResult scvbench(const std::vector<std::string>& args, const fs::path&
 // `scvbench run <scenario> --out <out> --domain <domain> --quiet <extra...>`; stderr in <out>.err.
 inline ProcResult runScenario(const fs::path& scenario, const fs::path& out, int domain,
                               const std::vector<std::string>& extra = {}) {
-  std::vector<std::string> args = {"run", scenario.string(), "--out", out.string(), "--domain", std::to_string(domain),
-                                   "--quiet"};
+  std::vector<std::string> args = {"run",      scenario.string(),      "--out",  out.string(),
+                                   "--domain", std::to_string(domain), "--quiet"};
   args.insert(args.end(), extra.begin(), extra.end());
   return scvbench(args, out.string() + ".err");
 }
@@ -249,8 +249,8 @@ inline std::set<std::string> devShm() {
 inline std::vector<std::string> newFastDdsShm(const std::set<std::string>& before) {
   std::vector<std::string> out;
   for (const auto& n : devShm())
-    if (!before.count(n) && (n.find("fastrtps") != std::string::npos || n.find("fast_datasharing") != std::string::npos ||
-                             n.find("sem.") == 0))
+    if (!before.count(n) && (n.find("fastrtps") != std::string::npos ||
+                             n.find("fast_datasharing") != std::string::npos || n.find("sem.") == 0))
       out.push_back(n);
   return out;
 }

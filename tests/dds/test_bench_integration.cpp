@@ -20,8 +20,8 @@ const fs::path kOutRoot = testRunsRoot("dds");
 
 fs::path freshDir(const std::string& name) { return scv::test::freshDir(kOutRoot, name); }
 
-const char* kDeterministicFiles[] = {"plant_truth.csv", "sensor_sample.csv", "control_command.csv",
-                                     "actuator_state.csv", "bench_clock.csv", "bench_event.csv"};
+const char* kDeterministicFiles[] = {"plant_truth.csv",    "sensor_sample.csv", "control_command.csv",
+                                     "actuator_state.csv", "bench_clock.csv",   "bench_event.csv"};
 
 }  // namespace
 
@@ -219,9 +219,9 @@ TEST(BenchFailure, CtrlCStopsTheRunAndKeepsWhatWasRecorded) {
 }
 
 // ---- golden check: a lockstep DDS run reproduces scv::hil::InProcessLoop exactly ----
+#include <yaml-cpp/yaml.h>
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/scenario.hpp"
-#include <yaml-cpp/yaml.h>
 
 namespace {
 void expectSameNumber(const std::string& cell, double ref, const std::string& what) {
@@ -271,7 +271,8 @@ std::vector<scv::hil::TickRecord> goldenCompare(const std::vector<std::string>& 
     EXPECT_EQ(tr[column(th, "tick")], std::to_string(rk.tick)) << "lost or reordered truth sample" << at;
     EXPECT_EQ(tr[column(th, "seq")], std::to_string(k)) << at;
     expectSameNumber(tr[column(th, "t_s")], rk.t, "t" + at);
-    for (int i = 0; i < 4; ++i) expectSameNumber(tr[column(th, xs[i])], rk.truth[i], std::string("truth ") + xs[i] + at);
+    for (int i = 0; i < 4; ++i)
+      expectSameNumber(tr[column(th, xs[i])], rk.truth[i], std::string("truth ") + xs[i] + at);
     expectSameNumber(tr[column(th, "planing_force_N")], rk.planing_force_N, "planing force" + at);
     const auto& sr = sensor[k + 1];
     EXPECT_EQ(sr[column(sh, "tick")], std::to_string(rk.tick)) << "lost or reordered sensor sample" << at;
@@ -325,11 +326,11 @@ TEST(BenchGolden, LmiFcvStepEqualsInProcessLoopAndSettles) {
 // benches apply the mpc's sample validator (docs/hil.md): the last good estimate is held for at most
 // bench.validation.hold_max_s, then the estimate is stale and the last command is held.
 TEST(BenchGolden, LockstepWithNoiseDropoutLimitsAndDecimationEqualsInProcessLoop) {
-  const auto ref = goldenCompare({"sensors.z.noise_std=0.002", "sensors.w.bias=0.01", "sensors.theta.quantum=0.0005",
-                                  "sensors.theta.dropout_probability=0.7", "actuator.fin.rate_limit=true",
-                                  "actuator.fin.rate_max_rad_s=2.0", "actuator.cavitator.time_constant_s=0.01",
-                                  "sensor_decimation=2", "seed=7"},
-                                 "golden-noisy", 218);
+  const auto ref = goldenCompare(
+      {"sensors.z.noise_std=0.002", "sensors.w.bias=0.01", "sensors.theta.quantum=0.0005",
+       "sensors.theta.dropout_probability=0.7", "actuator.fin.rate_limit=true", "actuator.fin.rate_max_rad_s=2.0",
+       "actuator.cavitator.time_constant_s=0.01", "sensor_decimation=2", "seed=7"},
+      "golden-noisy", 218);
   // the comparison covered held and stale estimates (the seed gives both)
   int held = 0, stale = 0;
   for (const auto& t : ref) {
@@ -375,4 +376,3 @@ TEST(BenchGolden, LockstepWithSensorActuatorAndPlantFaultsEqualsInProcessLoop) {
   }
   EXPECT_GE(detected, 3);  // the nan, the stuck fin and the pulse at least (docs/faults.md)
 }
-

@@ -45,8 +45,9 @@ std::vector<std::string> sortedLines(const fs::path& p) {
 // shows the gap in the sensor seq, the mpc holds its estimate and then its command, and the
 // ledger lists the fault as detected.
 TEST(CommFaults, SensorDropLeavesASeqGapTheMpcHoldsAndTheLedgerHasIt) {
-  auto p = scenarioWithFaults("sensor-drop", "  - {id: drop-sensor, kind: comm.drop, target: sensor, start_s: 0.4, "
-                                             "duration_s: 0.104, params: {probability: 1}}\n");
+  auto p = scenarioWithFaults("sensor-drop",
+                              "  - {id: drop-sensor, kind: comm.drop, target: sensor, start_s: 0.4, "
+                              "duration_s: 0.104, params: {probability: 1}}\n");
   const fs::path d = freshDir("sensor-drop");
   auto r = runScenario(p, d, 181);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -102,8 +103,9 @@ TEST(CommFaults, SensorDropLeavesASeqGapTheMpcHoldsAndTheLedgerHasIt) {
 // gateway holds the last command for two ticks (no fail-safe: exactly two periods), and when the
 // delay ends the queued commands arrive together and the newest one is applied.
 TEST(CommFaults, CommandDelayMakesTheActuatorLagByTheDelay) {
-  auto p = scenarioWithFaults("command-delay", "  - {id: delay-cmd, kind: comm.delay, target: command, start_s: 0.4, "
-                                               "duration_s: 0.2, params: {delay_s: 0.016}}\n");
+  auto p = scenarioWithFaults("command-delay",
+                              "  - {id: delay-cmd, kind: comm.delay, target: command, start_s: 0.4, "
+                              "duration_s: 0.2, params: {delay_s: 0.016}}\n");
   const fs::path d = freshDir("command-delay");
   auto r = runScenario(p, d, 182);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -138,9 +140,10 @@ TEST(CommFaults, CommandDelayMakesTheActuatorLagByTheDelay) {
 // max_age_s one tick): the first delayed sample arrives two ticks after the onset, 0.016 s old, and
 // is rejected as late; the ledger attributes the detection to the delay.
 TEST(CommFaults, SensorDelayIsDetectedByTheMpcAgeCheck) {
-  auto p = scenarioWithFaults("sensor-delay", "  - {id: delay-sensor, kind: comm.delay, target: sensor, start_s: 0.4, "
-                                              "duration_s: 0.2, params: {delay_s: 0.016}}\n"
-                                              "bench:\n  validation: {max_age_s: 0.008}\n");
+  auto p = scenarioWithFaults("sensor-delay",
+                              "  - {id: delay-sensor, kind: comm.delay, target: sensor, start_s: 0.4, "
+                              "duration_s: 0.2, params: {delay_s: 0.016}}\n"
+                              "bench:\n  validation: {max_age_s: 0.008}\n");
   const fs::path d = freshDir("sensor-delay");
   auto r = runScenario(p, d, 188, setArgs({"duration_s=0.8"}));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -158,11 +161,12 @@ TEST(CommFaults, SensorDelayIsDetectedByTheMpcAgeCheck) {
 // recording (repeated and decreasing seq), both are detected by the gateway's sequence check,
 // and the gateway never applies an older command than the newest it has.
 TEST(CommFaults, DuplicateAndReorderAreDetectedAndStaleCommandsIgnored) {
-  auto p = scenarioWithFaults("dup-reorder",
-                              "  - {id: dup-cmd, kind: comm.duplicate, target: command, start_s: 0.096, duration_s: 0.04, "
-                              "params: {probability: 1}}\n"
-                              "  - {id: reorder-cmd, kind: comm.reorder, target: command, start_s: 0.2, "
-                              "duration_s: 0.04, params: {probability: 1}}\n");
+  auto p =
+      scenarioWithFaults("dup-reorder",
+                         "  - {id: dup-cmd, kind: comm.duplicate, target: command, start_s: 0.096, duration_s: 0.04, "
+                         "params: {probability: 1}}\n"
+                         "  - {id: reorder-cmd, kind: comm.reorder, target: command, start_s: 0.2, "
+                         "duration_s: 0.04, params: {probability: 1}}\n");
   const fs::path d = freshDir("dup-reorder");
   auto r = runScenario(p, d, 183);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -206,8 +210,9 @@ TEST(CommFaults, DuplicateAndReorderAreDetectedAndStaleCommandsIgnored) {
 // sensor.latency on z (3 ticks) for 0.2 s: the sample of tick k reports the truth of tick k - 3
 // on z (exact: no noise), the other channels the truth of tick k.
 TEST(CommFaults, SensorLatencyReportsTheTruthOfDelayEarlier) {
-  auto p = scenarioWithFaults("latency", "  - {id: lat-z, kind: sensor.latency, target: z, start_s: 0.2, "
-                                         "duration_s: 0.2, params: {delay_s: 0.024}}\n");
+  auto p = scenarioWithFaults("latency",
+                              "  - {id: lat-z, kind: sensor.latency, target: z, start_s: 0.2, "
+                              "duration_s: 0.2, params: {delay_s: 0.024}}\n");
   const fs::path d = freshDir("latency");
   auto r = runScenario(p, d, 184, setArgs({"duration_s=0.6"}));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -231,13 +236,14 @@ TEST(CommFaults, SensorLatencyReportsTheTruthOfDelayEarlier) {
 // The same scenario with random communication faults (probability < 1) twice: byte-identical
 // recordings, faults included.
 TEST(CommFaults, LockstepRecordingsWithRandomCommFaultsAreByteIdentical) {
-  auto p = scenarioWithFaults("random-comm",
-                              "  - {id: drop-truth, kind: comm.drop, target: truth, start_s: 0.1, duration_s: 0.3, "
-                              "params: {probability: 0.3}}\n"
-                              "  - {id: dup-act, kind: comm.duplicate, target: actuator, start_s: 0.2, duration_s: 0.2, "
-                              "params: {probability: 0.4}}\n"
-                              "  - {id: reo-sensor, kind: comm.reorder, target: sensor, start_s: 0.3, duration_s: 0.2, "
-                              "params: {probability: 0.3}}\n");
+  auto p =
+      scenarioWithFaults("random-comm",
+                         "  - {id: drop-truth, kind: comm.drop, target: truth, start_s: 0.1, duration_s: 0.3, "
+                         "params: {probability: 0.3}}\n"
+                         "  - {id: dup-act, kind: comm.duplicate, target: actuator, start_s: 0.2, duration_s: 0.2, "
+                         "params: {probability: 0.4}}\n"
+                         "  - {id: reo-sensor, kind: comm.reorder, target: sensor, start_s: 0.3, duration_s: 0.2, "
+                         "params: {probability: 0.3}}\n");
   const fs::path a = freshDir("random-a"), b = freshDir("random-b");
   auto ra = runScenario(p, a, 185, setArgs({"duration_s=0.6"}));
   ASSERT_EQ(ra.code, 0) << ra.err;
@@ -248,8 +254,7 @@ TEST(CommFaults, LockstepRecordingsWithRandomCommFaultsAreByteIdentical) {
     EXPECT_TRUE(readFile(a / f) == readFile(b / f)) << f << " differs between two lockstep runs";
   }
   // written by several services: the same rows (arrival order between writers may differ)
-  for (const char* f : {"bench_event.csv", "topic_mark.csv"})
-    EXPECT_EQ(sortedLines(a / f), sortedLines(b / f)) << f;
+  for (const char* f : {"bench_event.csv", "topic_mark.csv"}) EXPECT_EQ(sortedLines(a / f), sortedLines(b / f)) << f;
   // the faults did act: truths were lost, actuator states duplicated
   EXPECT_LT(readCsv(a / "plant_truth.csv").size(), 76u);
   EXPECT_GT(readCsv(a / "actuator_state.csv").size(), 76u);
@@ -261,8 +266,9 @@ TEST(CommFaults, LockstepRecordingsWithRandomCommFaultsAreByteIdentical) {
 // Real time, vehicle at rest at trim: every command is dropped for 0.15 s; the gateway's watchdog
 // goes to its fail-safe (no command for more than two periods), and the ledger attributes it.
 TEST(CommFaultsRealtime, CommandDropTripsTheGatewayFailSafe) {
-  auto p = scenarioWithFaults("rt-drop", "  - {id: drop-cmd, kind: comm.drop, target: command, start_s: 0.2, "
-                                         "duration_s: 0.15, params: {probability: 1}}\n");
+  auto p = scenarioWithFaults("rt-drop",
+                              "  - {id: drop-cmd, kind: comm.drop, target: command, start_s: 0.2, "
+                              "duration_s: 0.15, params: {probability: 1}}\n");
   const fs::path d = freshDir("rt-drop");
   auto r = runScenario(p, d, 187, setArgs({"mode=realtime", "duration_s=0.5", "reference.amplitude_m=0"}));
   ASSERT_EQ(r.code, 0) << r.err;

@@ -86,7 +86,7 @@ TEST(TopicTickGate, TickIsCompleteWithItsMarkAndEverySampleItCounts) {
   TopicTickGate g("command");
   EXPECT_FALSE(g.complete(0));
   EXPECT_FALSE(g.missing(0).has_value());
-  g.onSample();                // the sample may arrive before its mark (another topic)
+  g.onSample();                 // the sample may arrive before its mark (another topic)
   EXPECT_FALSE(g.complete(0));  // no mark yet
   g.onMark(0, 1);
   EXPECT_TRUE(g.complete(0));

@@ -10,8 +10,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -183,8 +183,9 @@ TEST(DetectionLockstep, BadDetectorSettingsExitTwoNamingFileKeyAndLine) {
 // command frames fail, so the actuator keeps its last command for the fault's duration, and the
 // gateway reports the CAN transmit error.
 TEST(DetectionLockstep, CanTransmitFailureHoldsTheActuatorAndIsDetected) {
-  auto p = scenario("can-tx", "  - {id: can-tx, kind: actuator.can_tx_failure, target: can, start_s: 0.104, "
-                              "duration_s: 0.096}\n");
+  auto p = scenario("can-tx",
+                    "  - {id: can-tx, kind: actuator.can_tx_failure, target: can, start_s: 0.104, "
+                    "duration_s: 0.096}\n");
   const fs::path d = freshDir(kOutRoot, "can-tx");
   auto r = runScenario(p, d, 194, {"--set", "duration_s=0.6"});
   ASSERT_EQ(r.code, 0) << r.err;
@@ -227,10 +228,12 @@ TEST(DetectionLockstep, CanTransmitFailureHoldsTheActuatorAndIsDetected) {
 // within about two periods of the pause plus the deadline, attributed to the pause; a
 // deadline_recovered event when the commands return.
 TEST(DetectionRealtime, PausedMpcMissesTheCommandDeadline) {
-  auto p = scenario("pause-mpc", "  - {id: pause-mpc, kind: process.pause, target: mpc, start_s: 0.4, "
-                                 "duration_s: 0.2}\n");
+  auto p = scenario("pause-mpc",
+                    "  - {id: pause-mpc, kind: process.pause, target: mpc, start_s: 0.4, "
+                    "duration_s: 0.2}\n");
   const fs::path d = freshDir(kOutRoot, "pause-mpc");
-  auto r = runScenario(p, d, 195, {"--mode", "realtime", "--set", "duration_s=0.9", "--set", "reference.amplitude_m=0"});
+  auto r =
+      runScenario(p, d, 195, {"--mode", "realtime", "--set", "duration_s=0.9", "--set", "reference.amplitude_m=0"});
   ASSERT_EQ(r.code, 0) << r.err;
   const auto missed = detections(d, "deadline_missed");
   const std::string e = faultEntry(readFile(d / "summary.json"), "pause-mpc");
@@ -249,7 +252,8 @@ TEST(DetectionRealtime, PausedMpcMissesTheCommandDeadline) {
   EXPECT_NE(jsonField(e, "reacted").find("no sample on command within its DDS deadline"), std::string::npos) << e;
   bool recovered = false;
   for (const auto& ev : events(d))
-    if (ev.kind == "deadline_recovered" && ev.text.find("command") != std::string::npos && ev.t_s > m.t_s) recovered = true;
+    if (ev.kind == "deadline_recovered" && ev.text.find("command") != std::string::npos && ev.t_s > m.t_s)
+      recovered = true;
   EXPECT_TRUE(recovered) << describe(events(d));
 }
 
@@ -280,7 +284,8 @@ TEST(DetectionRealtime, DeadlineFollowsTheScenarioPeriods) {
 // 0.2 s lets a stuck fin of 0.1 s go unreported (with the default 0.05 s the same run reports it at
 // 0.08 s, error 0.84 rad).
 TEST(DetectionLockstep, ValidationAndTrackingSettingsFromTheScenarioAreApplied) {
-  auto p = scenario("settings-applied", "  - {id: stuck, kind: actuator.stuck, target: fin, start_s: 0.024, duration_s: 0.1}\n",
+  auto p = scenario("settings-applied",
+                    "  - {id: stuck, kind: actuator.stuck, target: fin, start_s: 0.024, duration_s: 0.1}\n",
                     "  validation: {bounds: {z: [-10, 0.5]}, hold_max_s: 0.016}\n"
                     "  tracking: {tolerance_rad: 0.01, persist_s: 0.2}\n");
   const fs::path d = freshDir(kOutRoot, "settings-applied");

@@ -62,8 +62,9 @@ TEST(FaultRunInput, UnknownKindTargetOrParameterExitsTwoListingTheValidNames) {
 // Sensor class: three NaN samples of theta. The mpc rejects them (detected at the first), holds its
 // last good estimate, keeps computing finite commands, and the step still settles.
 TEST(FaultLoop, SensorNanIsRejectedHeldAndReportedInTheSummary) {
-  auto p = scenarioWithFaults("sensor-nan", "  - {id: nan-theta, kind: sensor.nan, target: theta, start_s: 0.4, "
-                                            "duration_s: 0.024}\n");
+  auto p = scenarioWithFaults("sensor-nan",
+                              "  - {id: nan-theta, kind: sensor.nan, target: theta, start_s: 0.4, "
+                              "duration_s: 0.024}\n");
   const fs::path d = freshDir("sensor-nan");
   auto r = runScenario(p, d, 222);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -102,17 +103,18 @@ TEST(FaultLoop, SensorNanIsRejectedHeldAndReportedInTheSummary) {
 // Determinism: the same scenario and seed, with random sensor faults (spikes on z, noise on theta),
 // give byte-identical recordings, fault events included.
 TEST(FaultLoop, LockstepRecordingsWithRandomFaultsAreByteIdentical) {
-  auto p = scenarioWithFaults("random-faults",
-                              "  - {id: spikes-z, kind: sensor.spikes, target: z, start_s: 0.1, duration_s: 0.4, "
-                              "params: {probability: 0.3, amplitude: 200}}\n"
-                              "  - {id: noise-q, kind: sensor.noise_scale, target: q, start_s: 0.2, duration_s: 0.3}\n");
+  auto p =
+      scenarioWithFaults("random-faults",
+                         "  - {id: spikes-z, kind: sensor.spikes, target: z, start_s: 0.1, duration_s: 0.4, "
+                         "params: {probability: 0.3, amplitude: 200}}\n"
+                         "  - {id: noise-q, kind: sensor.noise_scale, target: q, start_s: 0.2, duration_s: 0.3}\n");
   const fs::path a = freshDir("random-a"), b = freshDir("random-b");
   auto ra = runScenario(p, a, 223, {"--set", "duration_s=0.6", "--set", "sensors.q.noise_std=0.01"});
   ASSERT_EQ(ra.code, 0) << ra.err;
   auto rb = runScenario(p, b, 224, {"--set", "duration_s=0.6", "--set", "sensors.q.noise_std=0.01"});
   ASSERT_EQ(rb.code, 0) << rb.err;
-  for (const char* f : {"plant_truth.csv", "sensor_sample.csv", "control_command.csv", "actuator_state.csv",
-                        "bench_event.csv"}) {
+  for (const char* f :
+       {"plant_truth.csv", "sensor_sample.csv", "control_command.csv", "actuator_state.csv", "bench_event.csv"}) {
     EXPECT_FALSE(readFile(a / f).empty()) << f;
     EXPECT_TRUE(readFile(a / f) == readFile(b / f)) << f << " differs between two lockstep runs";
   }
@@ -126,8 +128,9 @@ TEST(FaultLoop, LockstepRecordingsWithRandomFaultsAreByteIdentical) {
 // during the fault and follows the command again afterwards; the gateway's tracking monitor
 // reports it (|commanded - applied| > 0.01 rad for 0.05 s).
 TEST(FaultLoop, StuckFinHoldsItsAngleAndTheTrackingMonitorReportsIt) {
-  auto p = scenarioWithFaults("fin-stuck", "  - {id: fin-stuck, kind: actuator.stuck, target: fin, start_s: 0.3, "
-                                           "duration_s: 0.2, params: {angle_rad: 0.0}}\n");
+  auto p = scenarioWithFaults("fin-stuck",
+                              "  - {id: fin-stuck, kind: actuator.stuck, target: fin, start_s: 0.3, "
+                              "duration_s: 0.2, params: {angle_rad: 0.0}}\n");
   const fs::path d = freshDir("fin-stuck");
   auto r = runScenario(p, d, 225, {"--set", "duration_s=0.8"});
   ASSERT_EQ(r.code, 0) << r.err;
@@ -156,8 +159,9 @@ TEST(FaultLoop, StuckFinHoldsItsAngleAndTheTrackingMonitorReportsIt) {
 TEST(FaultLoop, PlantForcePulseMovesTheTruthAndIsLedgered) {
   const fs::path nominal = freshDir("plant-nominal"), d = freshDir("plant-pulse");
   ASSERT_EQ(runScenario(kScenarios / "step.yaml", nominal, 226, {"--set", "duration_s=0.6"}).code, 0);
-  auto p = scenarioWithFaults("plant-pulse", "  - {id: pulse, kind: plant.force_pulse, target: plant, start_s: 0.2, "
-                                             "duration_s: 0.048, params: {force_n: 500, moment_nm: 0}}\n");
+  auto p = scenarioWithFaults("plant-pulse",
+                              "  - {id: pulse, kind: plant.force_pulse, target: plant, start_s: 0.2, "
+                              "duration_s: 0.048, params: {force_n: 500, moment_nm: 0}}\n");
   auto r = runScenario(p, d, 227, {"--set", "duration_s=0.6"});
   ASSERT_EQ(r.code, 0) << r.err;
   auto a = readCsv(nominal / "plant_truth.csv"), b = readCsv(d / "plant_truth.csv");
@@ -167,8 +171,10 @@ TEST(FaultLoop, PlantForcePulseMovesTheTruthAndIsLedgered) {
   for (size_t i = 1; i < a.size(); ++i) {
     const double t = num(a[i][tc]);
     const double diff = std::abs(num(a[i][wc]) - num(b[i][wc]));
-    if (t <= 0.2 + 1e-9) EXPECT_EQ(diff, 0.0) << "t = " << t;  // truth(0.2) is before the pulse acts
-    else max_diff_after = std::max(max_diff_after, diff);
+    if (t <= 0.2 + 1e-9)
+      EXPECT_EQ(diff, 0.0) << "t = " << t;  // truth(0.2) is before the pulse acts
+    else
+      max_diff_after = std::max(max_diff_after, diff);
   }
   EXPECT_GT(max_diff_after, 1e-4);
   const std::string e = faultEntry(readFile(d / "summary.json"), "pulse");
@@ -244,11 +250,13 @@ TEST(LiveFaults, InjectAndClearOnABenchStartedWithUp) {
 // reports it (summary faults, detection by the gateway), plant, emulator and gateway keep running
 // through the gap, and the restarted mpc takes control back.
 TEST(FaultLoop, KilledMpcSendsTheGatewayToFailSafeAndARestartedMpcTakesBack) {
-  auto p = scenarioWithFaults("kill-mpc", "  - {id: kill-mpc, kind: process.kill, target: mpc, start_s: 0.6, "
-                                          "duration_s: 0.3, params: {signal: 9}}\n");
+  auto p = scenarioWithFaults("kill-mpc",
+                              "  - {id: kill-mpc, kind: process.kill, target: mpc, start_s: 0.6, "
+                              "duration_s: 0.3, params: {signal: 9}}\n");
   const fs::path d = freshDir("kill-mpc");
   // at rest at trim (reference 0): the real-time loop is not excited, so what changes is the fault's doing
-  auto r = runScenario(p, d, 229, {"--mode", "realtime", "--set", "duration_s=2.5", "--set", "reference.amplitude_m=0"});
+  auto r =
+      runScenario(p, d, 229, {"--mode", "realtime", "--set", "duration_s=2.5", "--set", "reference.amplitude_m=0"});
   ASSERT_EQ(r.code, 0) << r.err;
   const double T = 0.008;
   auto cmd = readCsv(d / "control_command.csv");
@@ -264,8 +272,8 @@ TEST(FaultLoop, KilledMpcSendsTheGatewayToFailSafeAndARestartedMpcTakesBack) {
   }
   ASSERT_GT(t_L, 0.55) << "no gap in the commands";
   EXPECT_LT(t_L, 0.62);
-  EXPECT_GT(t_R, 0.9);   // nothing from the mpc while it is down ...
-  EXPECT_LT(t_R, 2.3);   // ... and the restarted one publishes again
+  EXPECT_GT(t_R, 0.9);  // nothing from the mpc while it is down ...
+  EXPECT_LT(t_R, 2.3);  // ... and the restarted one publishes again
   size_t computed_after = 0;
   for (size_t i = 1; i < cmd.size(); ++i)
     if (num(cmd[i][ct]) >= t_R && cmd[i][cc] == "1") ++computed_after;
@@ -332,10 +340,12 @@ TEST(FaultLoop, KilledMpcSendsTheGatewayToFailSafeAndARestartedMpcTakesBack) {
 // The mpc's steps overrun their deadlines while the fault lasts (flagged in the commands) and its
 // period-overrun detector reports it.
 TEST(FaultLoop, MpcComputeDelayOverrunsTheControlPeriodAndIsDetected) {
-  auto p = scenarioWithFaults("compute-delay", "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, start_s: 0.5, "
-                                               "duration_s: 0.2, params: {delay_s: 0.012}}\n");
+  auto p = scenarioWithFaults("compute-delay",
+                              "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, start_s: 0.5, "
+                              "duration_s: 0.2, params: {delay_s: 0.012}}\n");
   const fs::path d = freshDir("compute-delay");
-  auto r = runScenario(p, d, 220, {"--mode", "realtime", "--set", "duration_s=1.2", "--set", "reference.amplitude_m=0"});
+  auto r =
+      runScenario(p, d, 220, {"--mode", "realtime", "--set", "duration_s=1.2", "--set", "reference.amplitude_m=0"});
   ASSERT_EQ(r.code, 0) << r.err;
   auto cmd = readCsv(d / "control_command.csv");
   const size_t ct = column(cmd[0], "t_s"), cm = column(cmd[0], "deadline_missed");
@@ -358,8 +368,9 @@ TEST(FaultLoop, MpcComputeDelayOverrunsTheControlPeriodAndIsDetected) {
 // deadline miss. Measured on this machine (2 cores, idle or with one core busy): 32-35 of the 35
 // commands in the window on time; without the wait 0 of 35 (each applied a tick late, 37 misses).
 TEST(FaultLoop, CommandJustAfterTheGatewaysWakeUpIsAppliedInItsTick) {
-  auto p = scenarioWithFaults("late-command", "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, start_s: 0.1, "
-                                              "duration_s: 0.3, params: {delay_s: 0.0039}}\n");
+  auto p = scenarioWithFaults("late-command",
+                              "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, start_s: 0.1, "
+                              "duration_s: 0.3, params: {delay_s: 0.0039}}\n");
   const fs::path d = freshDir("late-command");
   auto r = runScenario(p, d, 231, {"--mode", "realtime", "--set", "duration_s=0.6"});
   ASSERT_EQ(r.code, 0) << r.err;
@@ -387,10 +398,12 @@ TEST(FaultLoop, CommandJustAfterTheGatewaysWakeUpIsAppliedInItsTick) {
 // while it is stopped, the mpc's estimate goes stale after its hold time (the detection), the bench
 // is not failed for it, and after SIGCONT the samples come back.
 TEST(FaultLoop, PausedSensorEmulatorStalesTheEstimateAndResumes) {
-  auto p = scenarioWithFaults("pause-sensor", "  - {id: pause-sensor, kind: process.pause, target: sensor-emulator, "
-                                              "start_s: 0.4, duration_s: 0.3}\n");
+  auto p = scenarioWithFaults("pause-sensor",
+                              "  - {id: pause-sensor, kind: process.pause, target: sensor-emulator, "
+                              "start_s: 0.4, duration_s: 0.3}\n");
   const fs::path d = freshDir("pause-sensor");
-  auto r = runScenario(p, d, 230, {"--mode", "realtime", "--set", "duration_s=1.2", "--set", "reference.amplitude_m=0"});
+  auto r =
+      runScenario(p, d, 230, {"--mode", "realtime", "--set", "duration_s=1.2", "--set", "reference.amplitude_m=0"});
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string e = faultEntry(readFile(d / "summary.json"), "pause-sensor");
   ASSERT_FALSE(e.empty());

@@ -46,8 +46,9 @@ std::map<long, double> marksOf(const fs::path& run_dir, const std::string& topic
 // command for two ticks (exactly two periods: no fail-safe). The mpc reports the overrun at the
 // first late step, which the ledger attributes to the fault.
 TEST(LockstepComputeFaults, MpcDelayReleasesTheCommandTwoTicksLate) {
-  auto p = scenarioWithFaults("mpc-delay", "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, start_s: 0.4, "
-                                           "duration_s: 0.2, params: {delay_s: 0.016}}\n");
+  auto p = scenarioWithFaults("mpc-delay",
+                              "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, start_s: 0.4, "
+                              "duration_s: 0.2, params: {delay_s: 0.016}}\n");
   const fs::path d = freshDir("mpc-delay");
   auto r = runScenario(p, d, 161);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -93,8 +94,9 @@ TEST(LockstepComputeFaults, MpcDelayReleasesTheCommandTwoTicksLate) {
 // command for four ticks at the onset: its watchdog goes to fail-safe after two periods, and
 // recovers when the late commands arrive.
 TEST(LockstepComputeFaults, MpcDelayBeyondTwoPeriodsTripsTheGatewayWatchdog) {
-  auto p = scenarioWithFaults("mpc-delay-long", "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, "
-                                                "start_s: 0.4, duration_s: 0.2, params: {delay_s: 0.03}}\n");
+  auto p = scenarioWithFaults("mpc-delay-long",
+                              "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, "
+                              "start_s: 0.4, duration_s: 0.2, params: {delay_s: 0.03}}\n");
   const fs::path d = freshDir("mpc-delay-long");
   auto r = runScenario(p, d, 162, setArgs({"duration_s=0.8"}));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -117,8 +119,9 @@ TEST(LockstepComputeFaults, MpcDelayBeyondTwoPeriodsTripsTheGatewayWatchdog) {
 namespace {
 // step.yaml, killed mpc at 0.4 s for the rest of the run, gateway fail-safe: trim to a set value.
 fs::path killMpcScenario(const std::string& name) {
-  return scenarioWithFaults(name, "  - {id: kill-mpc, kind: process.kill, target: mpc, start_s: 0.4}\n"
-                                  "bench:\n  failsafe: {mode: trim, timeout_periods: 2, trim_rad: [0.0875, -0.0275]}\n");
+  return scenarioWithFaults(name,
+                            "  - {id: kill-mpc, kind: process.kill, target: mpc, start_s: 0.4}\n"
+                            "bench:\n  failsafe: {mode: trim, timeout_periods: 2, trim_rad: [0.0875, -0.0275]}\n");
 }
 }  // namespace
 
@@ -140,7 +143,8 @@ TEST(LockstepProcessFaults, KilledMpcTripsTheGatewayFailSafeAndTheRestRunsOn) {
   ASSERT_EQ(act.size(), 76u) << "the gateway answers every tick";
   const auto c = rowsByTick(cmd), a = rowsByTick(act);
   EXPECT_EQ(c.rbegin()->first, 49);
-  const size_t cf = column(cmd[0], "delta_f_rad"), af = column(act[0], "delta_f_rad"), ac = column(act[0], "delta_c_rad");
+  const size_t cf = column(cmd[0], "delta_f_rad"), af = column(act[0], "delta_f_rad"),
+               ac = column(act[0], "delta_c_rad");
   for (long k = 0; k < 50; ++k) EXPECT_EQ(num(a.at(k)[af]), num(c.at(k)[cf])) << k;
   for (long k = 50; k < 52; ++k) EXPECT_EQ(num(a.at(k)[af]), num(c.at(49)[cf])) << k << ": last command held";
   for (long k = 52; k < 75; ++k) {
@@ -187,10 +191,11 @@ TEST(LockstepProcessFaults, KilledMpcRunsAreByteIdentical) {
 // writer), not_ready for d = 3 steps (a fresh controller: no history), then ok; the gateway leaves
 // the fail-safe at once and applies each command at its tick again. Two runs are byte-identical.
 TEST(LockstepProcessFaults, KilledMpcWithARestartJoinsAtItsTickAndTakesBack) {
-  const fs::path p = scenarioWithFaults("kill-restart", "  - {id: kill-mpc, kind: process.kill, target: mpc, "
-                                                        "start_s: 0.2, duration_s: 0.1}\n"
-                                                        "bench:\n  failsafe: {mode: trim, timeout_periods: 2, "
-                                                        "trim_rad: [0.0875, -0.0275]}\n");
+  const fs::path p = scenarioWithFaults("kill-restart",
+                                        "  - {id: kill-mpc, kind: process.kill, target: mpc, "
+                                        "start_s: 0.2, duration_s: 0.1}\n"
+                                        "bench:\n  failsafe: {mode: trim, timeout_periods: 2, "
+                                        "trim_rad: [0.0875, -0.0275]}\n");
   const fs::path d = freshDir("kill-restart");
   auto r = runScenario(p, d, 169, setArgs({"duration_s=0.6"}));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -241,9 +246,11 @@ TEST(LockstepProcessFaults, RestartedSensorEmulatorOrGatewayIsReadAgainFromItsTi
     std::string target, topic_file;
     int domain;
   };
-  for (const Case& c : {Case{"sensor-emulator", "sensor_sample.csv", 205}, Case{"actuator-gateway", "actuator_state.csv", 206}}) {
-    const fs::path p = scenarioWithFaults("restart-" + c.target, "  - {id: kill, kind: process.kill, target: " + c.target +
-                                                                    ", start_s: 0.2, duration_s: 0.1}\n");
+  for (const Case& c :
+       {Case{"sensor-emulator", "sensor_sample.csv", 205}, Case{"actuator-gateway", "actuator_state.csv", 206}}) {
+    const fs::path p =
+        scenarioWithFaults("restart-" + c.target, "  - {id: kill, kind: process.kill, target: " + c.target +
+                                                      ", start_s: 0.2, duration_s: 0.1}\n");
     const fs::path d = freshDir("restart-" + c.target);
     auto r = runScenario(p, d, c.domain, setArgs({"duration_s=0.6"}));
     ASSERT_EQ(r.code, 0) << c.target << ": " << r.err;
@@ -296,8 +303,9 @@ TEST(LockstepProcessFaults, UnsupportedProcessFaultsAreRejectedNamingTheRule) {
 // invalid input); the plant holds the last actuator state. Both runs reach the end.
 TEST(LockstepProcessFaults, KilledSensorEmulatorOrGatewayLeavesItsReadersHolding) {
   {
-    const fs::path p = scenarioWithFaults("kill-sensor", "  - {id: kill-sensor, kind: process.kill, "
-                                                         "target: sensor-emulator, start_s: 0.4}\n");
+    const fs::path p = scenarioWithFaults("kill-sensor",
+                                          "  - {id: kill-sensor, kind: process.kill, "
+                                          "target: sensor-emulator, start_s: 0.4}\n");
     const fs::path d = freshDir("kill-sensor");
     auto r = runScenario(p, d, 167, setArgs({"duration_s=0.6"}));
     ASSERT_EQ(r.code, 0) << r.err;
@@ -314,8 +322,9 @@ TEST(LockstepProcessFaults, KilledSensorEmulatorOrGatewayLeavesItsReadersHolding
     EXPECT_NE(jsonField(e, "detected_at_s"), "null") << e;
   }
   {
-    const fs::path p = scenarioWithFaults("kill-gateway", "  - {id: kill-gw, kind: process.kill, "
-                                                          "target: actuator-gateway, start_s: 0.4}\n");
+    const fs::path p = scenarioWithFaults("kill-gateway",
+                                          "  - {id: kill-gw, kind: process.kill, "
+                                          "target: actuator-gateway, start_s: 0.4}\n");
     const fs::path d = freshDir("kill-gateway");
     auto r = runScenario(p, d, 168, setArgs({"duration_s=0.6"}));
     ASSERT_EQ(r.code, 0) << r.err;

@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include <csignal>
 #include <cmath>
+#include <csignal>
 
 #include "scv/faults/appliers.hpp"
 
@@ -43,7 +43,8 @@ TEST(ActuatorFaults, StuckWithoutAngleHoldsThePositionAtItsStart) {
 TEST(ActuatorFaults, ReducedRateAndTravelLimitTheMotion) {
   ActuatorFaultApplier a({spec("r", "actuator.rate_limit", "fin", 0.0, std::nullopt, {{"rate_rad_s", 1.0}}),
                           spec("t", "actuator.travel", "cavitator", 0.0, std::nullopt, {{"max_rad", 0.05}}),
-                          spec("t2", "actuator.travel", "cavitator", 0.0, std::nullopt, {{"max_rad", 0.08}})}, 1);
+                          spec("t2", "actuator.travel", "cavitator", 0.0, std::nullopt, {{"max_rad", 0.08}})},
+                         1);
   std::array<double, 2> pos{0.0, 0.0};
   pos = a.constrain(0.0, kT, {0.5, -0.2}, pos);
   EXPECT_DOUBLE_EQ(pos[0], 1.0 * kT);  // one step of the reduced rate
@@ -94,9 +95,10 @@ TEST(PlantFaults, RadiusStepAndRampChangeTheCavityRadiusFactor) {
 }
 
 TEST(PlantFaults, SpeedChangeAndForcePulse) {
-  PlantFaultApplier p({spec("v", "plant.speed", "plant", 1.0, std::nullopt, {{"speed_m_s", 60.0}, {"ramp_s", 1.0}}),
-                       spec("f", "plant.force_pulse", "plant", 0.5, std::nullopt, {{"force_n", 300.0}, {"moment_nm", -20.0}})},
-                      75.0);
+  PlantFaultApplier p(
+      {spec("v", "plant.speed", "plant", 1.0, std::nullopt, {{"speed_m_s", 60.0}, {"ramp_s", 1.0}}),
+       spec("f", "plant.force_pulse", "plant", 0.5, std::nullopt, {{"force_n", 300.0}, {"moment_nm", -20.0}})},
+      75.0);
   EXPECT_FALSE(p.at(0.9).speed_m_s);
   EXPECT_DOUBLE_EQ(*p.at(1.5).speed_m_s, 67.5);
   EXPECT_DOUBLE_EQ(*p.at(3.0).speed_m_s, 60.0);
@@ -107,8 +109,7 @@ TEST(PlantFaults, SpeedChangeAndForcePulse) {
 
 TEST(ProcessFaults, KillAndPauseBecomeSupervisorActionsAndEndWithRestartAndResume) {
   ProcessFaultApplier p({spec("k", "process.kill", "mpc", 1.0, 0.5),
-                         spec("p", "process.pause", "sensor-emulator", 2.0, 0.25),
-                         spec("x", "sensor.bias", "z", 0.0)});
+                         spec("p", "process.pause", "sensor-emulator", 2.0, 0.25), spec("x", "sensor.bias", "z", 0.0)});
   EXPECT_EQ(p.schedule().faults().size(), 2u);
   EXPECT_TRUE(p.step(0.9).empty());
   std::vector<FaultEvent> ev;

@@ -79,7 +79,8 @@ TEST(CommFaults, WritersOwnDelayDeliversLaterAndKeepsOrder) {
 }
 
 TEST(CommFaults, DuplicateDeliversTheSameSampleTwiceBackToBack) {
-  CommFaultQueue<int> q("actuator", {spec("d", "comm.duplicate", "actuator", 0.0, std::nullopt, {{"probability", 1.0}})}, 1);
+  CommFaultQueue<int> q("actuator",
+                        {spec("d", "comm.duplicate", "actuator", 0.0, std::nullopt, {{"probability", 1.0}})}, 1);
   const auto log = run(q, 10);
   ASSERT_EQ(log.size(), 20u);
   for (int k = 0; k < 10; ++k) {
@@ -127,8 +128,10 @@ TEST(CommFaults, ReorderIsAPairwiseSwapAndAHeldSampleIsReleasedWhenTheFaultEnds)
 
 TEST(CommFaults, DecisionsAreDeterministicGivenSeedAndTopic) {
   auto trace = [](uint64_t seed, const std::string& topic) {
-    CommFaultQueue<int> q(topic, {spec("d", "comm.drop", topic, 0.0, std::nullopt, {{"probability", 0.5}}),
-                                  spec("u", "comm.duplicate", topic, 0.0, std::nullopt, {{"probability", 0.5}})}, seed);
+    CommFaultQueue<int> q(topic,
+                          {spec("d", "comm.drop", topic, 0.0, std::nullopt, {{"probability", 0.5}}),
+                           spec("u", "comm.duplicate", topic, 0.0, std::nullopt, {{"probability", 0.5}})},
+                          seed);
     return run(q, 300);
   };
   EXPECT_EQ(trace(1, "sensor"), trace(1, "sensor"));

@@ -32,7 +32,8 @@ TEST(SampleValidator, AcceptsGoodSamplesAndRejectsNanInvalidAndOutOfRange) {
   ASSERT_TRUE(r.detection);
   EXPECT_EQ(r.detection->signal, DetectionSignal::kSampleRejected);
   EXPECT_EQ(r.detection->subject, "theta");
-  EXPECT_NE(r.detection->reaction.find("mpc: sample rejected (nan on theta), last good estimate held"), std::string::npos);
+  EXPECT_NE(r.detection->reaction.find("mpc: sample rejected (nan on theta), last good estimate held"),
+            std::string::npos);
   // the same problem again: rejected but not reported again within the episode
   r = v.onSample(2 * kT, 2 * kT, bad, kAllValid);
   EXPECT_FALSE(r.accepted);
@@ -69,9 +70,9 @@ TEST(SampleValidator, HoldsForABoundedTimeThenDeclaresStaleAndRecovers) {
       if (r.detection) stale = r.detection;
     }
   }
-  EXPECT_EQ(states, (std::vector<EstimateState>{EstimateState::kHolding, EstimateState::kHolding,
-                                                 EstimateState::kHolding, EstimateState::kStale,
-                                                 EstimateState::kStale}));
+  EXPECT_EQ(states,
+            (std::vector<EstimateState>{EstimateState::kHolding, EstimateState::kHolding, EstimateState::kHolding,
+                                        EstimateState::kStale, EstimateState::kStale}));
   ASSERT_TRUE(stale);
   EXPECT_EQ(stale->signal, DetectionSignal::kSampleStale);
   EXPECT_DOUBLE_EQ(stale->t_s, 4 * kT);
@@ -132,7 +133,7 @@ TEST(CommandWatchdog, FailSafeHoldAfterTwoMissedPeriodsAndRecovery) {
   }
   EXPECT_EQ(w.update(11 * kT).state, WatchdogState::kActive);  // one missing command: jitter
   EXPECT_EQ(w.update(12 * kT).state, WatchdogState::kActive);  // exactly two periods: not yet
-  out = w.update(13 * kT);                                      // within two periods after the deadline (11 T)
+  out = w.update(13 * kT);                                     // within two periods after the deadline (11 T)
   EXPECT_EQ(out.state, WatchdogState::kFailSafe);
   EXPECT_TRUE(out.entered_fail_safe);
   EXPECT_DOUBLE_EQ(out.u[0], 0.11);  // hold: the last command
@@ -257,14 +258,14 @@ TEST(DeadlineMonitor, OneDetectionPerRunOfMissesAndRecoveryWhenSamplesReturn) {
   EXPECT_NE(r.detection->reaction.find("actuator-gateway"), std::string::npos);
   EXPECT_TRUE(m.missing());
   EXPECT_FALSE(m.update(0.032, 3, 2).detection);  // the same run: not reported again
-  r = m.update(0.040, 4, 3);  // a sample but also a new miss: still missing
+  r = m.update(0.040, 4, 3);                      // a sample but also a new miss: still missing
   EXPECT_FALSE(r.detection);
   EXPECT_FALSE(r.recovered);
   r = m.update(0.048, 4, 4);
   EXPECT_TRUE(r.recovered);
   EXPECT_FALSE(m.missing());
   EXPECT_FALSE(m.update(0.056, 4, 4).recovered);  // reported once
-  r = m.update(0.064, 5, 4);  // a new run
+  r = m.update(0.064, 5, 4);                      // a new run
   ASSERT_TRUE(r.detection);
   EXPECT_EQ(r.detection->t_s, 0.064);
 }

@@ -17,7 +17,8 @@ std::string errorOf(const std::vector<std::string>& args, std::string* field = n
 }  // namespace
 
 TEST(InjectArgs, ParsesKindTargetDurationIdAndParametersInBothForms) {
-  auto c = parseInjectArgs({"spikes", "--target", "q", "--for", "2.5", "amplitude=0.3", "--probability", "0.1"}, "live-1");
+  auto c =
+      parseInjectArgs({"spikes", "--target", "q", "--for", "2.5", "amplitude=0.3", "--probability", "0.1"}, "live-1");
   EXPECT_EQ(c.action, FaultCommand::Action::kInject);
   EXPECT_EQ(c.spec.id, "live-1");
   EXPECT_EQ(c.spec.kind, "sensor.spikes");
@@ -37,16 +38,19 @@ TEST(InjectArgs, RejectsWithTheValidNamesListed) {
   std::string field;
   EXPECT_NE(errorOf({"wobble", "--target", "z"}, &field).find("valid kinds: sensor.bias"), std::string::npos);
   EXPECT_EQ(field, "kind");
-  EXPECT_NE(errorOf({"comm.drop", "--target", "sensors"}, &field).find("valid targets: truth, sensor, command, actuator"),
-            std::string::npos);
+  EXPECT_NE(
+      errorOf({"comm.drop", "--target", "sensors"}, &field).find("valid targets: truth, sensor, command, actuator"),
+      std::string::npos);
   EXPECT_NE(errorOf({"comm.drop", "--target", "sensor", "p=0.1"}, &field).find("valid parameters: probability"),
             std::string::npos);
   EXPECT_EQ(field, "params.p");
-  EXPECT_NE(errorOf({"comm.drop"}, &field).find("missing --target; valid targets for comm.drop: truth"), std::string::npos);
+  EXPECT_NE(errorOf({"comm.drop"}, &field).find("missing --target; valid targets for comm.drop: truth"),
+            std::string::npos);
   EXPECT_NE(errorOf({"--target", "z"}).find("missing fault kind"), std::string::npos);
   EXPECT_NE(errorOf({"bias", "--target", "z", "--for"}).find("--for needs a value"), std::string::npos);
   EXPECT_NE(errorOf({"bias", "--target", "z", "--for", "soon"}).find("--for must be a number"), std::string::npos);
-  EXPECT_NE(errorOf({"bias", "--target", "z", "--for", "-1"}, &field).find("duration_s must be > 0"), std::string::npos);
+  EXPECT_NE(errorOf({"bias", "--target", "z", "--for", "-1"}, &field).find("duration_s must be > 0"),
+            std::string::npos);
   EXPECT_NE(errorOf({"bias", "nan", "--target", "z"}).find("unexpected argument 'nan'"), std::string::npos);
 }
 

@@ -91,8 +91,8 @@ TEST(FaultSchedule, LiveFaultStartsWhenReceivedAndLastsItsDuration) {
 }
 
 TEST(FaultSchedule, ClearEndsActiveFaultsAndDropsPendingOnes) {
-  FaultSchedule s({spec("a", "sensor.bias", "z", 1.0), spec("b", "sensor.bias", "w", 5.0),
-                   spec("c", "sensor.bias", "q", 1.0)});
+  FaultSchedule s(
+      {spec("a", "sensor.bias", "z", 1.0), spec("b", "sensor.bias", "w", 5.0), spec("c", "sensor.bias", "q", 1.0)});
   s.advance(2.0);
   EXPECT_EQ(s.clear("a", 2.0), 1);
   EXPECT_EQ(ids(s.activeAt(2.0)), (std::vector<std::string>{"c"}));
@@ -175,7 +175,8 @@ faults:
     target: fin
     start_s: 1
   - {id: kill-mpc, kind: process.kill, target: mpc, start_s: 2, duration_s: 0.5}
-)")["faults"], "scn.yaml");
+)")["faults"],
+                                  "scn.yaml");
   ASSERT_EQ(faults.size(), 3u);
   EXPECT_EQ(faults[0].id, "f1");
   EXPECT_DOUBLE_EQ(faults[0].params.at("offset"), 0.2);
@@ -214,7 +215,8 @@ TEST(FaultYaml, ErrorsNameFileKeyAndLineAndListValidNames) {
   e = parseError("faults:\n  - {kind: comm.drop, target: sensor, duration_s: -1}\n");
   EXPECT_EQ(e.key, "faults[0].duration_s");
 
-  e = parseError("faults:\n  - {id: a, kind: comm.drop, target: sensor}\n  - {id: a, kind: comm.drop, target: truth}\n");
+  e = parseError(
+      "faults:\n  - {id: a, kind: comm.drop, target: sensor}\n  - {id: a, kind: comm.drop, target: truth}\n");
   EXPECT_EQ(e.key, "faults[1].id");
   EXPECT_NE(e.reason.find("duplicate"), std::string::npos);
 

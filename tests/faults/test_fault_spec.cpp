@@ -30,11 +30,12 @@ std::string errorOf(const FaultSpec& s, std::string* field = nullptr) {
 
 TEST(FaultRegistry, HasEveryKindOfTheIssueWithTargetsAndDocumentation) {
   const std::vector<std::string> expected{
-      "sensor.bias", "sensor.drift", "sensor.noise_scale", "sensor.stuck", "sensor.dropout", "sensor.spikes",
-      "sensor.nan", "sensor.latency", "comm.drop", "comm.delay", "comm.duplicate", "comm.reorder",
-      "actuator.stuck", "actuator.rate_limit", "actuator.travel", "actuator.can_tx_failure",
-      "plant.radius_step", "plant.radius_ramp", "plant.speed", "plant.force_pulse",
-      "process.kill", "process.pause", "compute.mpc_delay"};
+      "sensor.bias",       "sensor.drift",        "sensor.noise_scale", "sensor.stuck",
+      "sensor.dropout",    "sensor.spikes",       "sensor.nan",         "sensor.latency",
+      "comm.drop",         "comm.delay",          "comm.duplicate",     "comm.reorder",
+      "actuator.stuck",    "actuator.rate_limit", "actuator.travel",    "actuator.can_tx_failure",
+      "plant.radius_step", "plant.radius_ramp",   "plant.speed",        "plant.force_pulse",
+      "process.kill",      "process.pause",       "compute.mpc_delay"};
   EXPECT_EQ(kindNames(), expected);
   for (const auto& k : faultKinds()) {
     EXPECT_FALSE(k.targets.empty()) << k.name;
@@ -70,7 +71,8 @@ TEST(FaultValidation, UnknownTargetListsTheKindsTargets) {
   const std::string msg = errorOf(spec("sensor.bias", "depth"), &field);
   EXPECT_EQ(field, "target");
   EXPECT_NE(msg.find("invalid target 'depth' for fault kind sensor.bias; valid targets: z, w, theta, q"),
-            std::string::npos) << msg;
+            std::string::npos)
+      << msg;
   EXPECT_NE(errorOf(spec("comm.drop", "z")).find("valid targets: truth, sensor, command, actuator"), std::string::npos);
 }
 
@@ -79,7 +81,8 @@ TEST(FaultValidation, UnknownParameterListsTheValidOnes) {
   const std::string msg = errorOf(spec("sensor.spikes", "q", {{"amp", 1.0}}), &field);
   EXPECT_EQ(field, "params.amp");
   EXPECT_NE(msg.find("unknown parameter 'amp' for fault kind sensor.spikes; valid parameters: probability, amplitude"),
-            std::string::npos) << msg;
+            std::string::npos)
+      << msg;
   EXPECT_NE(errorOf(spec("process.pause", "mpc", {{"x", 1.0}})).find("takes no parameters"), std::string::npos);
 }
 
@@ -130,7 +133,9 @@ TEST(FaultValidation, ShortKindNamesResolveByTarget) {
   const std::string msg = errorOf(spec("stuck", "command"), &field);
   EXPECT_EQ(field, "target");
   EXPECT_NE(msg.find("invalid target 'command' for fault kind 'stuck'; valid targets: sensor.stuck: z, w, theta, q; "
-                     "actuator.stuck: fin, cavitator"), std::string::npos) << msg;
+                     "actuator.stuck: fin, cavitator"),
+            std::string::npos)
+      << msg;
 }
 
 TEST(FaultOwners, EachFaultIsAppliedByExactlyTheRightService) {

@@ -302,5 +302,5 @@ TEST(FaultsInTheLoop, DemoScenarioLoadsAndEachOfItsFaultsHasTheDocumentedOutcome
   ASSERT_TRUE(r.entry("kill-mpc")->detected_at_s);
   EXPECT_LE(*r.entry("kill-mpc")->detected_at_s, 3.0 + 2 * 0.008 + 1e-9);
   EXPECT_NEAR(*r.entry("kill-mpc")->cleared_at_s, 3.304, 1e-9);  // 3.3 is between ticks: the next one
-  EXPECT_LT(r.maxAbsDepthError(3.8, 4.0), 0.1);  // back on track after the restart
+  EXPECT_LT(r.maxAbsDepthError(3.8, 4.0), 0.1);                  // back on track after the restart
 }

@@ -85,13 +85,16 @@ TEST(FaultLedger, RecordsInjectionClearanceFirstDetectionAndDistinctReactions) {
 
   const std::string json = l.toJson().dump(0);
   EXPECT_EQ(json.substr(0, 1), "[");
-  EXPECT_NE(json.find(R"x({"id":"nan-theta","kind":"sensor.nan","target":"theta","origin":"scenario",)x"
-                      R"x("params":{"probability":1},"injected_at_s":0.4,"cleared_at_s":0.424,)x"
-                      R"x("detected_at_s":0.4,"detection_latency_s":0,"reacted":["mpc: sample rejected (nan on theta)"]})x"),
-            std::string::npos) << json;
+  EXPECT_NE(
+      json.find(R"x({"id":"nan-theta","kind":"sensor.nan","target":"theta","origin":"scenario",)x"
+                R"x("params":{"probability":1},"injected_at_s":0.4,"cleared_at_s":0.424,)x"
+                R"x("detected_at_s":0.4,"detection_latency_s":0,"reacted":["mpc: sample rejected (nan on theta)"]})x"),
+      std::string::npos)
+      << json;
   EXPECT_NE(json.find(R"("id":"bias-z")"), std::string::npos);
   EXPECT_NE(json.find(R"("cleared_at_s":1.5,"detected_at_s":null,"detection_latency_s":null,"reacted":[])"),
-            std::string::npos) << json;
+            std::string::npos)
+      << json;
   EXPECT_NE(json.find(R"("detected_at_s":3.024)"), std::string::npos) << json;
 }
 

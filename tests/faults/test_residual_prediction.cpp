@@ -11,8 +11,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "scv/faults/one_step_prediction.hpp"
 #include "scv/faults/detectors.hpp"
+#include "scv/faults/one_step_prediction.hpp"
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/scenario.hpp"
 #include "scv/model/lpv.hpp"
@@ -46,7 +46,8 @@ Envelope residualEnvelope(const std::string& scenario, const std::vector<std::st
   loop.run([&](const scv::hil::TickRecord& r) {
     if (!r.control_step) return;
     const scv::model::Vec4 x = scv::hil::stateFromReading(r.sensor);
-    if (auto p = trusted_only ? prediction.predictionFor(r.control_index) : prediction.anyPredictionFor(r.control_index)) {
+    if (auto p =
+            trusted_only ? prediction.predictionFor(r.control_index) : prediction.anyPredictionFor(r.control_index)) {
       ++e.predicted;
       for (int c = 0; c < 4; ++c) e.max_abs[c] = std::max(e.max_abs[c], std::abs(x[c] - (*p)[c]));
       if (auto d = monitor.update(r.t, toArray(x), toArray(*p))) e.detections.push_back(*d);

@@ -33,7 +33,8 @@ TEST(SensorFaults, NoFaultLeavesReadingsUntouched) {
 
 TEST(SensorFaults, BiasAndDriftOffsetOnlyTheirChannelWhileActive) {
   SensorFaultApplier a({spec("b", "sensor.bias", "z", 0.1, 0.1, {{"offset", 0.5}}),
-                        spec("d", "sensor.drift", "q", 0.1, std::nullopt, {{"rate", 2.0}})}, 1);
+                        spec("d", "sensor.drift", "q", 0.1, std::nullopt, {{"rate", 2.0}})},
+                       1);
   for (double t : {0.05, 0.1, 0.15, 0.25}) {
     Frame f = clean(t);
     a.apply(t, f.v, f.ok);
@@ -59,7 +60,8 @@ TEST(SensorFaults, NoiseScaleMultipliesTheNoiseComponentAndTheEmulatorsStd) {
 
 TEST(SensorFaults, StuckHoldsTheLastReadingBeforeTheFaultOrTheGivenValue) {
   SensorFaultApplier a({spec("s1", "sensor.stuck", "theta", 0.1, 0.1),
-                        spec("s2", "sensor.stuck", "w", 0.1, std::nullopt, {{"value", -7.0}})}, 1);
+                        spec("s2", "sensor.stuck", "w", 0.1, std::nullopt, {{"value", -7.0}})},
+                       1);
   double before = 0.0;
   for (int k = 0; k < 30; ++k) {
     const double t = k * kT;
@@ -93,7 +95,8 @@ TEST(SensorFaults, DropoutInvalidatesAndNanKeepsTheValidFlag) {
 }
 
 TEST(SensorFaults, SpikesHitAboutTheGivenFractionWithTheGivenAmplitude) {
-  SensorFaultApplier a({spec("sp", "sensor.spikes", "z", 0.0, std::nullopt, {{"probability", 0.2}, {"amplitude", 3.0}})}, 42);
+  SensorFaultApplier a(
+      {spec("sp", "sensor.spikes", "z", 0.0, std::nullopt, {{"probability", 0.2}, {"amplitude", 3.0}})}, 42);
   const int n = 5000;
   int hits = 0, up = 0;
   for (int k = 0; k < n; ++k) {
@@ -130,7 +133,8 @@ TEST(SensorFaults, LatencyReportsTheReadingOfDelayAgoAndNothingBeforeThereIsOne)
 TEST(SensorFaults, SameSeedSameOutputDifferentSeedDifferentOutput) {
   auto run = [](uint64_t seed) {
     SensorFaultApplier a({spec("sp", "sensor.spikes", "w", 0.0, std::nullopt, {{"probability", 0.3}}),
-                          spec("dr", "sensor.dropout", "q", 0.0, std::nullopt, {{"probability", 0.3}})}, seed);
+                          spec("dr", "sensor.dropout", "q", 0.0, std::nullopt, {{"probability", 0.3}})},
+                         seed);
     std::vector<double> out;
     for (int k = 0; k < 500; ++k) {
       Frame f = clean(k * kT);

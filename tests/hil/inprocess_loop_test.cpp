@@ -5,10 +5,10 @@
 #include <string>
 #include <vector>
 
-#include "scv/hil/inprocess_loop.hpp"
-#include "scv/hil/scenario.hpp"
 #include "scv/common/config.hpp"
 #include "scv/faults/detectors.hpp"
+#include "scv/hil/inprocess_loop.hpp"
+#include "scv/hil/scenario.hpp"
 
 using scv::hil::InProcessLoop;
 using scv::hil::loadScenario;
@@ -19,9 +19,17 @@ std::string scenarioPath(const std::string& name) { return std::string(SCV_CONFI
 
 // Every deterministic number of a tick (solve_time_ms is wall time and left out).
 std::vector<double> flatten(const TickRecord& r) {
-  std::vector<double> v = {static_cast<double>(r.tick), r.t, r.planing_force_N, double(r.contact), double(r.control_step),
-                           static_cast<double>(r.control_index), r.command.u[0], r.command.u[1],
-                           static_cast<double>(r.command.status), r.actuator.applied[0], r.actuator.applied[1]};
+  std::vector<double> v = {static_cast<double>(r.tick),
+                           r.t,
+                           r.planing_force_N,
+                           double(r.contact),
+                           double(r.control_step),
+                           static_cast<double>(r.control_index),
+                           r.command.u[0],
+                           r.command.u[1],
+                           static_cast<double>(r.command.status),
+                           r.actuator.applied[0],
+                           r.actuator.applied[1]};
   for (int i = 0; i < 4; ++i) {
     v.push_back(r.truth[i]);
     v.push_back(r.sensor.value[i]);
@@ -66,13 +74,14 @@ TEST(InProcessLoop, StepScenarioSettlesInTheTwoPercentBand) {
 
 TEST(InProcessLoop, TwoRunsAreIdentical) {
   // With sensor noise so that the seed matters.
-  const auto s = loadScenario(scenarioPath("step.yaml"), {"sensors.z.noise_std=0.002", "sensors.q.noise_std=0.01",
-                                                          "duration_s=0.4"});
+  const auto s = loadScenario(scenarioPath("step.yaml"),
+                              {"sensors.z.noise_std=0.002", "sensors.q.noise_std=0.01", "duration_s=0.4"});
   const auto a = record(s), b = record(s);
   ASSERT_EQ(a.size(), 50u);
   EXPECT_TRUE(bitEqual(a, b));
-  const auto c = record(loadScenario(scenarioPath("step.yaml"),
-                                     {"sensors.z.noise_std=0.002", "sensors.q.noise_std=0.01", "duration_s=0.4", "seed=2"}));
+  const auto c =
+      record(loadScenario(scenarioPath("step.yaml"),
+                          {"sensors.z.noise_std=0.002", "sensors.q.noise_std=0.01", "duration_s=0.4", "seed=2"}));
   EXPECT_FALSE(bitEqual(a, c));  // and the seed is really used
 }
 
@@ -88,7 +97,7 @@ TEST(InProcessLoop, OrderOfOperationsOfATick) {
   for (const auto& r : recs) {
     EXPECT_EQ(r.t, 0.008 * r.tick);
     for (int i = 0; i < 4; ++i) EXPECT_EQ(r.sensor.value[i], r.truth[i]);  // ideal sensors
-    EXPECT_EQ(r.actuator.applied, r.command.u);                           // ideal actuators
+    EXPECT_EQ(r.actuator.applied, r.command.u);                            // ideal actuators
     EXPECT_TRUE(r.control_step);
     EXPECT_EQ(r.control_index, r.tick);
   }
@@ -129,8 +138,8 @@ TEST(InProcessLoop, DeadDepthSensorHoldsTheCommand) {
 // re-derived here from the recorded readings and checked against the loop, and the commands are
 // checked against a second controller fed the estimates this test computes.
 TEST(InProcessLoop, DroppedChannelIsHeldThenStaleAsInTheMpcService) {
-  const auto s = loadScenario(scenarioPath("step.yaml"),
-                              {"sensors.theta.dropout_probability=0.6", "seed=5", "duration_s=0.6"});
+  const auto s =
+      loadScenario(scenarioPath("step.yaml"), {"sensors.theta.dropout_probability=0.6", "seed=5", "duration_s=0.6"});
   const double hold_max_s = scv::faults::SampleValidatorConfig{}.hold_max_s;
   ASSERT_EQ(scv::hil::sampleValidatorConfig(s).hold_max_s, hold_max_s);
   InProcessLoop loop(s);
@@ -206,7 +215,8 @@ TEST(InProcessLoop, BenchValidationBoundsApply) {
 }
 
 TEST(InProcessLoop, BadBenchValidationIsAConfigErrorNamingTheKey) {
-  for (const std::string& set : {std::string("bench.validation.hold_max_s=-1"), std::string("bench.validation.holdmax=1")}) {
+  for (const std::string& set :
+       {std::string("bench.validation.hold_max_s=-1"), std::string("bench.validation.holdmax=1")}) {
     const auto s = loadScenario(scenarioPath("step.yaml"), {set});
     try {
       InProcessLoop loop(s);
@@ -233,8 +243,9 @@ TEST(InProcessLoop, ControllersRunWithoutTheirWallClockBudgetInVirtualTime) {
     EXPECT_EQ(real_time->wallClockBudgetMs(), 3.5) << controller;
   }
   const auto s = loadScenario(scenarioPath("step.yaml"), {"duration_s=0.016"});  // baseline: no budget at all
-  EXPECT_EQ(scv::control::makeController(s.controllerName(), s.mpc, scv::hil::controllerContext(s))->wallClockBudgetMs(),
-            0.0);
+  EXPECT_EQ(
+      scv::control::makeController(s.controllerName(), s.mpc, scv::hil::controllerContext(s))->wallClockBudgetMs(),
+      0.0);
 }
 
 // The scenario's sensor faults act in the loop (SensorTick, as in the sensor-emulator service): a

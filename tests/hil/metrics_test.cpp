@@ -93,8 +93,8 @@ TEST(RunMetrics, ContactsForcesStatusesDeadlinesAndSolveTimes) {
   const bool contact[] = {true, true, false, false, true, false, true, true};
   const double force[] = {10, -250.5, 0, 0, 30, 0, 100, 5};
   for (int i = 0; i < 8; ++i)
-    m.add(at(0.008 * i, 0, 1, force[i], contact[i], i < 3 ? ControllerStatus::kNotReady : ControllerStatus::kOk,
-             0.0, i == 5));
+    m.add(at(0.008 * i, 0, 1, force[i], contact[i], i < 3 ? ControllerStatus::kNotReady : ControllerStatus::kOk, 0.0,
+             i == 5));
   for (int i = 0; i < 2; ++i) m.add(at(0.1 + i, 0, 1, 0, false, ControllerStatus::kInvalidInput));
   const RunSummary s = m.summary();
   EXPECT_EQ(s.wall_contacts, 3);  // entries at steps 0, 4, 6
@@ -109,7 +109,8 @@ TEST(RunMetrics, ContactsForcesStatusesDeadlinesAndSolveTimes) {
 TEST(RunMetrics, NearestRankPercentiles) {
   RunMetrics m(step());
   // 1..100 ms shuffled: p50 = 50, p99 = 99, max = 100
-  for (int i = 0; i < 100; ++i) m.add(at(i, 0, 1, 0, false, ControllerStatus::kOk, static_cast<double>((i * 37) % 100 + 1)));
+  for (int i = 0; i < 100; ++i)
+    m.add(at(i, 0, 1, 0, false, ControllerStatus::kOk, static_cast<double>((i * 37) % 100 + 1)));
   const RunSummary s = m.summary();
   EXPECT_EQ(*s.solve_time_ms.p50, 50.0);
   EXPECT_EQ(*s.solve_time_ms.p99, 99.0);
@@ -129,9 +130,10 @@ TEST(RunMetrics, JsonHasTheSummaryFieldsInOrderWithNulls) {
   RunMetrics m(step());
   m.add(at(0.0, 0.0, 1.0, 0, false, ControllerStatus::kOk, 0.25));
   const std::string j = scv::hil::summaryToJson(m.summary()).dump(0);
-  const char* keys[] = {"\"settling_time_s\":null", "\"overshoot_pct\":0", "\"peak_planing_force_N\":0",
-                        "\"wall_contacts\":0", "\"rms_depth_error_m\":1", "\"control_steps\":1",
-                        "\"deadline_misses\":0", "\"solve_time_ms\":{\"p50\":0.25,\"p99\":0.25,\"max\":0.25}",
+  const char* keys[] = {"\"settling_time_s\":null",        "\"overshoot_pct\":0",
+                        "\"peak_planing_force_N\":0",      "\"wall_contacts\":0",
+                        "\"rms_depth_error_m\":1",         "\"control_steps\":1",
+                        "\"deadline_misses\":0",           "\"solve_time_ms\":{\"p50\":0.25,\"p99\":0.25,\"max\":0.25}",
                         "\"controller_status\":{\"ok\":1,"};
   std::size_t pos = 0;
   for (const char* k : keys) {

@@ -60,8 +60,11 @@ Synthetic makeRun(const fs::path& dir, double a, double w, double force_scale, c
         "# Fully resolved scenario (synthetic)\nname: synthetic\nmode: lockstep\nreference:\n  type: step\n"
         "  offset_m: 0\n  start_s: 0\n  amplitude_m: 1\nmpc:\n  controller: lmi-fcv\n  horizon: 3\n");
   std::string truth = "t_s,tick,seq,source,z_m,w_mps,theta_rad,q_radps,planing_force_N,contact,h_prime,pi1,pi3\n";
-  std::string act = "t_s,tick,seq,source,delta_f_rad,delta_c_rad,fin_travel_sat,cav_travel_sat,fin_rate_sat,cav_rate_sat\n";
-  std::string cmd = "t_s,tick,seq,source,step,computed,delta_f_rad,delta_c_rad,z_ref_m,status,iterations,cost_bound,deadline_missed\n";
+  std::string act =
+      "t_s,tick,seq,source,delta_f_rad,delta_c_rad,fin_travel_sat,cav_travel_sat,fin_rate_sat,cav_rate_sat\n";
+  std::string cmd =
+      "t_s,tick,seq,source,step,computed,delta_f_rad,delta_c_rad,z_ref_m,status,iterations,cost_bound,deadline_"
+      "missed\n";
   for (int k = 0; k < s.ticks; ++k) {
     const double t = k * s.T;
     const double z = 1.0 - std::exp(-a * t) * std::cos(w * t);
@@ -74,11 +77,11 @@ Synthetic makeRun(const fs::path& dir, double a, double w, double force_scale, c
     s.contact.push_back(c);
     truth += num(t) + "," + std::to_string(k) + "," + std::to_string(k) + "," + source_text + "," + num(z) + ",0.1," +
              num(0.01 * std::sin(w * t)) + ",0," + num(f) + "," + std::to_string(c) + ",0,0,0\n";
-    act += num(t) + "," + std::to_string(k) + "," + std::to_string(k) + ",actuator-gateway," + num(0.1 * std::cos(w * t)) +
-           "," + num(-0.03 + 0.01 * t) + ",0,0,0,0\n";
+    act += num(t) + "," + std::to_string(k) + "," + std::to_string(k) + ",actuator-gateway," +
+           num(0.1 * std::cos(w * t)) + "," + num(-0.03 + 0.01 * t) + ",0,0,0,0\n";
     const bool computed = k % s.decimation == 0;
-    cmd += num(t) + "," + std::to_string(k) + "," + std::to_string(k) + ",mpc," + std::to_string(k / s.decimation) + "," +
-           (computed ? "1" : "0") + ",0.1,-0.03,1," + (k == 20 || k == 40 ? "1" : "0") + ",7,0.5,0\n";
+    cmd += num(t) + "," + std::to_string(k) + "," + std::to_string(k) + ",mpc," + std::to_string(k / s.decimation) +
+           "," + (computed ? "1" : "0") + ",0.1,-0.03,1," + (k == 20 || k == 40 ? "1" : "0") + ",7,0.5,0\n";
   }
   write(dir / "plant_truth.csv", truth);
   write(dir / "actuator_state.csv", act);
@@ -171,7 +174,9 @@ TEST(Report, TwoSyntheticRunsGiveFiguresAndATableMatchingIndependentMetrics) {
   std::getline(csv, header);
   std::getline(csv, row_fast);
   std::getline(csv, row_slow);
-  EXPECT_EQ(header, "run,scenario,controller,N,settling_time_s,overshoot_pct,peak_planing_force_N,wall_contacts,rms_depth_error_m,fallback_steps");
+  EXPECT_EQ(header,
+            "run,scenario,controller,N,settling_time_s,overshoot_pct,peak_planing_force_N,wall_contacts,rms_depth_"
+            "error_m,fallback_steps");
   const auto f = splitLine(row_fast), s = splitLine(row_slow);
   ASSERT_EQ(f.size(), 10u) << row_fast;
   ASSERT_EQ(s.size(), 10u) << row_slow;
@@ -277,7 +282,9 @@ TEST(Report, BadInputNamesTheFileAndLine) {
   }
   {
     const fs::path r = fresh("missing-column");
-    replaceLine(r / "control_command.csv", 1, "t_s,tick,seq,source,step,computed,delta_f_rad,delta_c_rad,z_ref_m,STATUS,iterations,cost_bound,deadline_missed");
+    replaceLine(r / "control_command.csv", 1,
+                "t_s,tick,seq,source,step,computed,delta_f_rad,delta_c_rad,z_ref_m,STATUS,iterations,cost_bound,"
+                "deadline_missed");
     expectError(r.string(), "control_command.csv", 1, "missing column 'status'");
   }
   {

@@ -99,7 +99,8 @@ TEST(Scenario, ControllerSectionsArePassedThrough) {
 }
 
 TEST(Scenario, DecimationSetsTheTick) {
-  const Scenario s = loadScenario(writeTemp("d.yaml", "control_period_s: 0.008\nsensor_decimation: 4\nduration_s: 0.1\n"));
+  const Scenario s =
+      loadScenario(writeTemp("d.yaml", "control_period_s: 0.008\nsensor_decimation: 4\nduration_s: 0.1\n"));
   EXPECT_DOUBLE_EQ(s.tickPeriod(), 0.002);
   EXPECT_EQ(s.ticks(), 50);
 }
@@ -133,7 +134,8 @@ TEST(Scenario, BadValuesAreReported) {
   expectError("reference:\n  type: sine\n  frequency_hz: -3\n", "reference.frequency_hz", 3);
   expectError("sensors:\n  w: {noise_std: -0.1}\n", "sensors.w.noise_std", 2);
   expectError("sensors:\n  w: {dropout_probability: 1.5}\n", "sensors.w.dropout_probability", 2);
-  expectError("actuator:\n  cavitator: {travel_min_rad: 0.2, travel_max_rad: 0.1}\n", "actuator.cavitator.travel_max_rad", 2);
+  expectError("actuator:\n  cavitator: {travel_min_rad: 0.2, travel_max_rad: 0.1}\n",
+              "actuator.cavitator.travel_max_rad", 2);
   expectError("mpc:\n  controller: pid\n", "mpc.controller", 2);
   expectError("mpc:\n  horizon: 0\n", "mpc.horizon", 2);
   expectError("mpc:\n  baseline: {r_weights: [1, 0]}\n", "mpc.baseline.r_weights", 2);
@@ -173,7 +175,8 @@ TEST(Scenario, DelayMustBeAWholeNumberOfControlPeriods) {
 }
 
 TEST(Scenario, TheResolvedConfigurationLoadsBackToItself) {
-  const Scenario a = loadScenario(scenarioPath("sine-6pi.yaml"), {"sensors.z.noise_std=0.003", "vehicle.cavity.radius_factor=0.8"});
+  const Scenario a =
+      loadScenario(scenarioPath("sine-6pi.yaml"), {"sensors.z.noise_std=0.003", "vehicle.cavity.radius_factor=0.8"});
   YAML::Node copy = YAML::Clone(a.resolved);
   copy.remove("file");  // provenance, not scenario keys
   copy.remove("vehicle_file");
@@ -182,7 +185,8 @@ TEST(Scenario, TheResolvedConfigurationLoadsBackToItself) {
   YAML::Node rb = YAML::Clone(b.resolved);
   rb.remove("file");
   rb.remove("vehicle_file");
-  EXPECT_EQ(scv::hil::yamlToJson(copy).dump(0), scv::hil::yamlToJson(rb).dump(0));  // same content (emitter styles may differ)
+  EXPECT_EQ(scv::hil::yamlToJson(copy).dump(0),
+            scv::hil::yamlToJson(rb).dump(0));  // same content (emitter styles may differ)
   EXPECT_EQ(b.sensors.channel[0].noise_std, 0.003);
   EXPECT_EQ(b.vehicle_params.radius_factor, 0.8);
 }

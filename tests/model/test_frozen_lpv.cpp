@@ -100,7 +100,8 @@ TEST(FrozenLpvPlant, HoldsAConstantDepthAtTrimAndReportsItsPlaningTerm) {
 
 TEST(FrozenLpvPlant, ConfigKeysAreValidated) {
   const auto dir = scv::test::scratchDir();
-  const auto ok = scv::test::writeFile(dir / "ok.yaml", "model:\n  plant: frozen-lpv\n  frozen_pi1: 865.625\n  frozen_pi3: 0\n");
+  const auto ok =
+      scv::test::writeFile(dir / "ok.yaml", "model:\n  plant: frozen-lpv\n  frozen_pi1: 865.625\n  frozen_pi3: 0\n");
   const VehicleParams p = loadVehicleParams(ok);
   EXPECT_EQ(p.plant, PlantModel::kFrozenLpv);
   EXPECT_EQ(p.frozen_pi1, 865.625);
@@ -116,7 +117,8 @@ TEST(FrozenLpvPlant, ConfigKeysAreValidated) {
   };
   const std::vector<Case> cases = {
       {"model:\n  plant: frozen\n", "model.plant", 2, "one of: nonlinear, frozen-lpv"},
-      {"model:\n  plant: frozen-lpv\n  frozen_pi3: 1\n", "model.frozen_pi1", 2, "required with model.plant: frozen-lpv"},
+      {"model:\n  plant: frozen-lpv\n  frozen_pi3: 1\n", "model.frozen_pi1", 2,
+       "required with model.plant: frozen-lpv"},
       {"model:\n  plant: frozen-lpv\n  frozen_pi1: 1\n", "model.frozen_pi3", 2, "required"},
       {"model:\n  plant: frozen-lpv\n  frozen_pi1: -1\n  frozen_pi3: 1\n", "model.frozen_pi1", 3, ">= 0"},
       {"model:\n  plant: frozen-lpv\n  frozen_pi1: 1\n  frozen_pi3: abc\n", "model.frozen_pi3", 4, "expected a number"},

@@ -125,7 +125,9 @@ TEST(DelayRk4, NonGridDelayStillConvergesAtHighOrder) {
   const double tau = 0.73, T = 2.0;
   const auto run = [&](int n) {
     DelayRk4<1> integ(T / n, tau, 0.0, Vec1(0.0), Vec1(0.0), 1.0);
-    const auto f = [&](double t, const Vec1&, const Vec1& xd) { return Vec1(std::sin(t) + smoothExact(t - tau) - xd(0)); };
+    const auto f = [&](double t, const Vec1&, const Vec1& xd) {
+      return Vec1(std::sin(t) + smoothExact(t - tau) - xd(0));
+    };
     for (int k = 0; k < n; ++k) integ.step(f);
     return std::abs(integ.state()(0) - smoothExact(T));
   };

@@ -57,8 +57,8 @@ TEST(RigidBody, ForceModelGivesA0B0) {
     const Eigen::Vector4d r = Eigen::Vector4d::Random();
     const double w = r(0), q = r(1), df = 0.1 * r(2), dc = 0.1 * r(3);
     const double Fcav = k * (dc + w / p.V), Ffin = -p.n * k * (df + (w + p.L * q) / p.V);
-    const Eigen::Vector2d ref = Eigen::Vector2d(Fcav + Ffin, p.L * Ffin) +
-                                p.V * q * Eigen::Vector2d(7.0 / 9.0, 17.0 * p.L / 36.0);
+    const Eigen::Vector2d ref =
+        Eigen::Vector2d(Fcav + Ffin, p.L * Ffin) + p.V * q * Eigen::Vector2d(7.0 / 9.0, 17.0 * p.L / 36.0);
     const Eigen::Vector2d got = rb.A0 * Eigen::Vector2d(w, q) + rb.B0 * Eigen::Vector2d(df, dc);
     EXPECT_LT((ref - got).norm(), 1e-9 * (1 + ref.norm()));
   }
@@ -118,7 +118,7 @@ TEST(LpvModel, PrintedDigitsAgreeWithCorrectedWherePaperIsRight) {
   EXPECT_TRUE(matchesPrinted(-m.B(3, 1), "752.08"));  // sign: the paper prints +752.08
   EXPECT_TRUE(matchesPrinted(m.Ad_pi1(1, 1), "0.0589"));
   EXPECT_TRUE(matchesPrinted(-m.Ad_pi1(3, 1), "0.0696"));  // = 5.217/75: the gain is 5.217, not the printed 5.52
-  EXPECT_TRUE(matchesPrinted(m.kp(0), "-4.42"));  // printed 4.41 (truncated)
+  EXPECT_TRUE(matchesPrinted(m.kp(0), "-4.42"));           // printed 4.41 (truncated)
   EXPECT_FALSE(matchesPrinted(m.kp(1), "5.52"));
 }
 

@@ -15,7 +15,7 @@ inline double printedTolerance(const std::string& printed) {
 inline ::testing::AssertionResult matchesPrinted(double value, const std::string& printed) {
   const double ref = std::stod(printed), tol = printedTolerance(printed);
   if (std::abs(value - ref) <= tol) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << value << " differs from the printed " << printed << " by "
-                                       << value - ref << " (tolerance " << tol << ")";
+  return ::testing::AssertionFailure() << value << " differs from the printed " << printed << " by " << value - ref
+                                       << " (tolerance " << tol << ")";
 }
 }  // namespace scv::test

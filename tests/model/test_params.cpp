@@ -62,7 +62,8 @@ TEST(VehicleConfig, LogvinovichReproducesTable1) {
   // Independent: dRc/dt is V times the slope of the cavity profile Rc(x) at x = L (the printed
   // dRc/dt formula is that derivative), checked by central differences in L.
   const double h = 1e-5;
-  const double slope = (logvinovichCavity(p.Rn, p.L + h, p.V, p.sigma).Rc - logvinovichCavity(p.Rn, p.L - h, p.V, p.sigma).Rc) / (2 * h);
+  const double slope =
+      (logvinovichCavity(p.Rn, p.L + h, p.V, p.sigma).Rc - logvinovichCavity(p.Rn, p.L - h, p.V, p.sigma).Rc) / (2 * h);
   EXPECT_NEAR(c.Rc_dot, p.V * slope, 1e-6);
   // Perturbation factors.
   VehicleParams q = p;
@@ -76,15 +77,15 @@ TEST(VehicleConfig, LogvinovichReproducesTable1) {
   EXPECT_EQ(cavityAtTransom(q).Rc, 0.0902);
   EXPECT_EQ(cavityAtTransom(q).Rc_dot, -3.2965);
   EXPECT_THROW(logvinovichCavity(p.Rn, p.L, p.V, 0.7), std::invalid_argument);
-  EXPECT_THROW(logvinovichCavity(p.Rn, 0.01, p.V, p.sigma), std::invalid_argument);   // K1 <= 0
-  EXPECT_THROW(logvinovichCavity(p.Rn, 10.0, p.V, p.sigma), std::invalid_argument);   // cavity closed
+  EXPECT_THROW(logvinovichCavity(p.Rn, 0.01, p.V, p.sigma), std::invalid_argument);  // K1 <= 0
+  EXPECT_THROW(logvinovichCavity(p.Rn, 10.0, p.V, p.sigma), std::invalid_argument);  // cavity closed
 }
 
 TEST(VehicleConfig, EmptyFileGivesDefaultsAndOverridesApply) {
   const auto dir = scv::test::scratchDir();
   const auto path = scv::test::writeFile(dir / "v.yaml", "");
-  const VehicleParams p = loadVehicleParams(path, {"vehicle.V=60", "model.variant=as-printed", "polytope.pi1=[0, 500]",
-                                                   "cavity.radius_factor=1.2"});
+  const VehicleParams p = loadVehicleParams(
+      path, {"vehicle.V=60", "model.variant=as-printed", "polytope.pi1=[0, 500]", "cavity.radius_factor=1.2"});
   EXPECT_EQ(p.V, 60.0);
   EXPECT_NEAR(p.tau(), 0.03, 1e-15);
   EXPECT_EQ(p.variant, ModelVariant::kAsPrinted);

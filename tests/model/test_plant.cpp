@@ -58,8 +58,8 @@ TEST(VehiclePlant, SpeedChangeMovesTheDelay) {
   EXPECT_NEAR(plant.tau(), 0.03, 1e-15);
   EXPECT_EQ(plant.params().V, 60.0);
   EXPECT_THROW(plant.setSpeed(0.0), std::invalid_argument);
-  EXPECT_THROW(plant.setSpeed(1.0), std::invalid_argument);     // tau 1.8 s > 1 s of history
-  EXPECT_THROW(plant.setSpeed(10000.0), std::invalid_argument); // tau < dt
+  EXPECT_THROW(plant.setSpeed(1.0), std::invalid_argument);      // tau 1.8 s > 1 s of history
+  EXPECT_THROW(plant.setSpeed(10000.0), std::invalid_argument);  // tau < dt
   EXPECT_EQ(plant.params().V, 60.0);
   EXPECT_NEAR(plant.tau(), 0.03, 1e-15);
   const Vec2 u = trimInput(buildLpvModel(plant.params()));

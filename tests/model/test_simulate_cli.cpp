@@ -1,10 +1,10 @@
 // `scvbench simulate` end to end (the binary in build/bin).
 #include <gtest/gtest.h>
 
-#include <cstdlib>
-#include <sstream>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <cstdlib>
+#include <sstream>
 
 #include "../common/test_util.hpp"
 #include "scv/common/csv.hpp"
@@ -17,7 +17,8 @@ struct CliRun {
 };
 CliRun simulate(const std::string& args) {
   const std::string errFile =
-      (std::filesystem::temp_directory_path() / ("scv_model_cli_stderr_" + std::to_string(::getpid()) + ".txt")).string();
+      (std::filesystem::temp_directory_path() / ("scv_model_cli_stderr_" + std::to_string(::getpid()) + ".txt"))
+          .string();
   const std::string cmd = std::string(SCV_BIN_DIR) + "/scvbench simulate " + args + " 2>" + errFile;
   const int st = std::system(cmd.c_str());
   return CliRun{WIFEXITED(st) ? WEXITSTATUS(st) : -1, scv::test::readFile(errFile)};
@@ -91,7 +92,7 @@ TEST(SimulateCli, BadConfigAndArgumentsAreExitTwo) {
   r = simulate("--input " + u + " --duration 0.1" + out + " --config " + cfg);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find(cfg + ":3: key 'vehicle.colour': unknown key"), std::string::npos) << r.err;
-  EXPECT_EQ(simulate("--input " + u + out).code, 2);                               // no duration
+  EXPECT_EQ(simulate("--input " + u + out).code, 2);  // no duration
   EXPECT_EQ(simulate("--input " + u + " --duration -1" + out).code, 2);
   EXPECT_EQ(simulate("--input " + u + " --duration 0.1 --dt 0.1" + out).code, 2);  // dt > tau
   EXPECT_EQ(simulate("--input " + u + " --duration 0.1 --bogus 1" + out).code, 2);

@@ -45,7 +45,8 @@ void expectCertifiedOptimum(const SdpProblem& original, const SolverResult& r, d
   // The dual residual of the original problem is the one the solver reported for the reduced one
   // (the congruence maps it exactly); near the optimum of the online problems it stalls near 1e-5.
   Eigen::VectorXd rd(original.numVariables());
-  for (int i = 1; i <= original.numVariables(); ++i) rd[i - 1] = original.c[i - 1] - innerProduct(original.matrix(i), r.Y);
+  for (int i = 1; i <= original.numVariables(); ++i)
+    rd[i - 1] = original.c[i - 1] - innerProduct(original.matrix(i), r.Y);
   const double rd_rel = rd.norm() / (1.0 + original.c.norm());
   EXPECT_LE(rd_rel, 1e-3) << what;
   EXPECT_NEAR(rd_rel, r.dual_infeasibility, 1e-9 + 1e-6 * r.dual_infeasibility) << what;

@@ -53,9 +53,9 @@ const scv::control::LmiOnlineProblem& n3Problem() {
   static const scv::control::LmiOnlineProblem prob(ctx.model, cfg, ctx.V);
   return prob;
 }
-const Eigen::Vector4d kTransientStates[] = {Eigen::Vector4d(-1.0, 0.0, 0.0, 0.0), Eigen::Vector4d(-0.9, 1.5, 0.01, -0.2),
-                                            Eigen::Vector4d(-0.6, 1.2, 0.015, -0.4),
-                                            Eigen::Vector4d(-0.05, 0.3, 0.004, 0.1)};
+const Eigen::Vector4d kTransientStates[] = {
+    Eigen::Vector4d(-1.0, 0.0, 0.0, 0.0), Eigen::Vector4d(-0.9, 1.5, 0.01, -0.2),
+    Eigen::Vector4d(-0.6, 1.2, 0.015, -0.4), Eigen::Vector4d(-0.05, 0.3, 0.004, 0.1)};
 
 }  // namespace
 
@@ -68,8 +68,8 @@ TEST(IpmCache, CachedSolveOfAChangedConstantIsExactlyTheFreshSolve) {
       const IpmSolver cached(controllerLikeOptions(compress));
       WarmStart warm;
       for (int step = 0; step < 4; ++step) {
-        const std::string what = "compress " + std::to_string(compress) + " seed " + std::to_string(seed) +
-                                 " step " + std::to_string(step);
+        const std::string what =
+            "compress " + std::to_string(compress) + " seed " + std::to_string(seed) + " step " + std::to_string(step);
         const WarmStart* w = step > 0 && warm.x.size() > 0 ? &warm : nullptr;
         const SolverResult a = cached.solve(p, w);
         const SolverResult b = IpmSolver(controllerLikeOptions(compress)).solve(p, w);
@@ -147,9 +147,9 @@ TEST(IpmCache, InvalidConstantAfterACachedSolveIsRejectedWithTheSameError) {
   std::vector<SdpProblem> bad(6, p);
   bad[0].F[0][0].value = std::nan("");
   bad[1].F[0][1].block = 7;
-  bad[2].F[0].push_back({0, 3, 1, 1.0});      // below the diagonal
+  bad[2].F[0].push_back({0, 3, 1, 1.0});       // below the diagonal
   bad[3].F[0].push_back(bad[3].F[0].front());  // duplicated
-  bad[4].F[0].push_back({1, 0, 1, 1.0});      // off the diagonal of the diagonal block
+  bad[4].F[0].push_back({1, 0, 1, 1.0});       // off the diagonal of the diagonal block
   bad[5].c[2] = std::numeric_limits<double>::infinity();
   for (size_t k = 0; k < bad.size(); ++k) {
     std::string expected;

@@ -109,7 +109,6 @@ SdpProblem vertexLikeSdp(unsigned seed, int m, int n, int copies, const std::vec
   return p;
 }
 
-
 }  // namespace
 
 // The machine the figures of docs/performance.md come from has AVX; kAuto must use it. A CPU
@@ -168,7 +167,8 @@ TEST(IpmLanes, ControllerLoopDoesNotDependOnTheLanes) {
   for (const char* mode : modes) {
     LmiControllerConfig cfg = scv::control::testgen::unbudgetedConfig();
     cfg.lanes = mode;
-    ctl.push_back(std::make_unique<LmiController>(LmiController::Kind::kFcv, scv::control::testgen::designContext(), cfg));
+    ctl.push_back(
+        std::make_unique<LmiController>(LmiController::Kind::kFcv, scv::control::testgen::designContext(), cfg));
   }
   int iterations = 0;
   for (int k = 0; k < 30; ++k) {

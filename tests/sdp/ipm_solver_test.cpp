@@ -114,7 +114,8 @@ TEST(IpmSolver, CheckpointIsAStrictlyInteriorIterateAtTheRequestedGap) {
   EXPECT_GT(minEigenvalue(cp.Z), 0.0);
   EXPECT_GT(minEigenvalue(cp.Y), 0.0);
   const double pobj = p.c.dot(cp.x), dobj = innerProduct(p.matrix(0), cp.Y);
-  const double gap = std::max(std::fabs(pobj - dobj), innerProduct(cp.Z, cp.Y)) / (1.0 + std::fabs(pobj) + std::fabs(dobj));
+  const double gap =
+      std::max(std::fabs(pobj - dobj), innerProduct(cp.Z, cp.Y)) / (1.0 + std::fabs(pobj) + std::fabs(dobj));
   EXPECT_LT(gap, 1e-2);
   EXPECT_GT(gap, o.gap_tolerance);  // an intermediate iterate, not the end point
   const auto slack = p.slack(cp.x);

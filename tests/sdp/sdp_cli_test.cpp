@@ -49,8 +49,8 @@ TEST(SdpCli, SolvePrintsOneJsonObjectWithTheContractKeys) {
   const std::string f = randomSdpFile("cli_random.dat-s", &p);
   const CliRun r = run("sdp solve " + f);
   ASSERT_EQ(r.code, 0) << r.out;
-  for (const char* key : {"\"status\": \"optimal\"", "\"primal_objective\": ", "\"dual_objective\": ",
-                          "\"iterations\": ", "\"solve_time_ms\": "})
+  for (const char* key : {"\"status\": \"optimal\"",
+                          "\"primal_objective\": ", "\"dual_objective\": ", "\"iterations\": ", "\"solve_time_ms\": "})
     EXPECT_NE(r.out.find(key), std::string::npos) << key << " in " << r.out;
   EXPECT_EQ(r.out.front(), '{');
   EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << "one line: " << r.out;
@@ -106,10 +106,10 @@ TEST(SdpCli, MalformedFileExitsTwoNamingTheLine) {
 // manual's optimum -41.9 (SDPA's objValPrimal) and to the library's objective on the plain file.
 TEST(SdpCli, SolvesAFileWithTheSdpaManualsAnnotatedHeader) {
   const std::string f = tmpPath("cli_sdpa_manual.dat-s");
-  const std::string entries =
-      "0 1 1 1 -11\n0 1 2 2 23\n1 1 1 1 10\n1 1 1 2 4\n2 1 2 2 -8\n3 1 1 2 -8\n3 1 2 2 -2\n";
+  const std::string entries = "0 1 1 1 -11\n0 1 2 2 23\n1 1 1 1 10\n1 1 1 2 4\n2 1 2 2 -8\n3 1 1 2 -8\n3 1 2 2 -2\n";
   std::ofstream(f) << "\"Example 1: mDim = 3, nBLOCK = 1, {2}\"\n   3  =  mDIM\n   1  =  nBOLCK\n"
-                   << "   2  = bLOCKsTRUCT\n{48, -8, 20}\n" << entries;
+                   << "   2  = bLOCKsTRUCT\n{48, -8, 20}\n"
+                   << entries;
   const CliRun r = run("sdp solve " + f);
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("\"status\": \"optimal\""), std::string::npos) << r.out;
@@ -123,7 +123,7 @@ TEST(SdpCli, SolvesAFileWithTheSdpaManualsAnnotatedHeader) {
 TEST(SdpCli, ExportWritesTheOnlineSdpOfAStep) {
   const std::string f = tmpPath("cli_step2.dat-s");
   const CliRun r = run("sdp export " + std::string(SCV_CONFIG_DIR) + "/scenarios/step.yaml --step 2 --out " + f +
-                    " --set mpc.controller=lmi-fcv --set mpc.horizon=3 --set mpc.lmi.time_budget_ms=0");
+                       " --set mpc.controller=lmi-fcv --set mpc.horizon=3 --set mpc.lmi.time_budget_ms=0");
   ASSERT_EQ(r.code, 0) << r.out;
   const scv::sdp::SdpProblem p = scv::sdp::readSdpaFile(f);
   EXPECT_EQ(p.numBlocks(), 12);
@@ -150,8 +150,7 @@ TEST(SdpCli, ExportWritesTheOnlineSdpOfAStep) {
                 .code,
             0);
   EXPECT_EQ(scv::sdp::readSdpaFile(g).numBlocks(), 6);
-  EXPECT_NE(header(g).find(", 6 LMIs (the paper's 5 and the min-norm tie-break block"), std::string::npos)
-      << header(g);
+  EXPECT_NE(header(g).find(", 6 LMIs (the paper's 5 and the min-norm tie-break block"), std::string::npos) << header(g);
   // baseline solves no SDP; a step beyond the run is bad input
   EXPECT_EQ(run("sdp export " + std::string(SCV_CONFIG_DIR) + "/scenarios/step.yaml --step 2 --out " + f).code, 2);
   EXPECT_EQ(run("sdp export " + std::string(SCV_CONFIG_DIR) + "/scenarios/step.yaml --step 100000 --out " + f +

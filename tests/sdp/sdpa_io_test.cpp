@@ -40,14 +40,14 @@ int errorLine(const std::string& text, std::string* what = nullptr) {
 }
 
 const char* kGood =
-    "\"a comment\n"   // 1
-    "* another\n"     // 2
-    "2\n"             // 3  m
-    "2\n"             // 4  blocks
-    "{2, -1}\n"       // 5  sizes
-    "1.0 2.0\n"       // 6  c
-    "0 1 1 1 1.0\n"   // 7
-    "1 1 1 2 0.5\n"   // 8
+    "\"a comment\n"       // 1
+    "* another\n"         // 2
+    "2\n"                 // 3  m
+    "2\n"                 // 4  blocks
+    "{2, -1}\n"           // 5  sizes
+    "1.0 2.0\n"           // 6  c
+    "0 1 1 1 1.0\n"       // 7
+    "1 1 1 2 0.5\n"       // 8
     "2 2 1 1 1.0D+00\n";  // 9
 
 }  // namespace
@@ -94,18 +94,18 @@ TEST(SdpaIo, MalformedFilesNameTheLine) {
   EXPECT_EQ(errorLine(withLine(8, "1 1 1 2 abc"), &what), 8);
   EXPECT_NE(what.find("bad.dat-s:8:"), std::string::npos) << what;
   EXPECT_NE(what.find("abc"), std::string::npos) << what;
-  EXPECT_EQ(errorLine(withLine(8, "1 1 1 2")), 8);          // 4 fields
-  EXPECT_EQ(errorLine(withLine(8, "3 1 1 2 1.0")), 8);      // matrix 3 > m
-  EXPECT_EQ(errorLine(withLine(8, "1 3 1 1 1.0")), 8);      // block 3 > 2
-  EXPECT_EQ(errorLine(withLine(8, "1 1 3 1 1.0")), 8);      // row 3 > size 2
-  EXPECT_EQ(errorLine(withLine(9, "2 2 1 2 1.0")), 9);      // size-1 diagonal block: col 2 out of range
+  EXPECT_EQ(errorLine(withLine(8, "1 1 1 2")), 8);             // 4 fields
+  EXPECT_EQ(errorLine(withLine(8, "3 1 1 2 1.0")), 8);         // matrix 3 > m
+  EXPECT_EQ(errorLine(withLine(8, "1 3 1 1 1.0")), 8);         // block 3 > 2
+  EXPECT_EQ(errorLine(withLine(8, "1 1 3 1 1.0")), 8);         // row 3 > size 2
+  EXPECT_EQ(errorLine(withLine(9, "2 2 1 2 1.0")), 9);         // size-1 diagonal block: col 2 out of range
   EXPECT_EQ(errorLine(withLine(9, "0 1 1 1 2.0"), &what), 9);  // duplicate of line 7
   EXPECT_NE(what.find("line 7"), std::string::npos) << what;
-  EXPECT_EQ(errorLine(withLine(5, "{2, x}")), 5);           // block size
-  EXPECT_EQ(errorLine(withLine(6, "1.0 nan")), 6);          // objective not finite
-  EXPECT_EQ(errorLine(withLine(3, "-2")), 3);               // m not positive
-  EXPECT_EQ(errorLine("2\n2\n3 3\n1.0\n"), 4);              // ends inside the header
-  EXPECT_EQ(errorLine(withLine(9, "2 2 1 1 1e999")), 9);    // overflow
+  EXPECT_EQ(errorLine(withLine(5, "{2, x}")), 5);         // block size
+  EXPECT_EQ(errorLine(withLine(6, "1.0 nan")), 6);        // objective not finite
+  EXPECT_EQ(errorLine(withLine(3, "-2")), 3);             // m not positive
+  EXPECT_EQ(errorLine("2\n2\n3 3\n1.0\n"), 4);            // ends inside the header
+  EXPECT_EQ(errorLine(withLine(9, "2 2 1 1 1e999")), 9);  // overflow
 }
 
 TEST(SdpaIo, OffDiagonalEntryInDiagonalBlockIsRejected) {
@@ -114,16 +114,13 @@ TEST(SdpaIo, OffDiagonalEntryInDiagonalBlockIsRejected) {
   EXPECT_NE(what.find("diagonal block"), std::string::npos) << what;
 }
 
-TEST(SdpaIo, MissingFileIsAnError) {
-  EXPECT_THROW(readSdpaFile("/nonexistent/x.dat-s"), SdpaParseError);
-}
+TEST(SdpaIo, MissingFileIsAnError) { EXPECT_THROW(readSdpaFile("/nonexistent/x.dat-s"), SdpaParseError); }
 
 // The header as SDPA's manual writes it (its example 1): each header line's numbers followed by
 // an annotation, the block structure and c in braces; CSDP reads it. The same problem as the file
 // without the annotations, entry for entry.
 TEST(SdpaIo, AcceptsTheSdpaManualsAnnotatedHeader) {
-  const std::string entries =
-      "0 1 1 1 -11\n0 1 2 2 23\n1 1 1 1 10\n1 1 1 2 4\n2 1 2 2 -8\n3 1 1 2 -8\n3 1 2 2 -2\n";
+  const std::string entries = "0 1 1 1 -11\n0 1 2 2 23\n1 1 1 1 10\n1 1 1 2 4\n2 1 2 2 -8\n3 1 1 2 -8\n3 1 2 2 -2\n";
   std::istringstream plain("3\n1\n2\n48 -8 20\n" + entries);
   const SdpProblem expect = readSdpa(plain, "plain");
   for (const std::string header : {

@@ -51,7 +51,8 @@ CanFrame parseFrame(const std::string& text, const std::string& where) {
   const std::string id = text.substr(0, hash);
   const std::string data = text.substr(hash + 1);
   CanFrame f;
-  if (id.size() != 3 && id.size() != 8) bad(where, "frame id '" + id + "' must have 3 (standard) or 8 (extended) hex digits");
+  if (id.size() != 3 && id.size() != 8)
+    bad(where, "frame id '" + id + "' must have 3 (standard) or 8 (extended) hex digits");
   uint32_t v = 0;
   for (char c : id) {
     const int h = hexValue(c);
@@ -68,8 +69,10 @@ CanFrame parseFrame(const std::string& text, const std::string& where) {
   if (!data.empty() && data[0] == '#') bad(where, "CAN FD frame ('##') is not supported (classic CAN only)");
   if (!data.empty() && (data[0] == 'R' || data[0] == 'r')) {
     f.rtr = true;
-    if (data.size() == 2 && data[1] >= '0' && data[1] <= '8') f.dlc = static_cast<uint8_t>(data[1] - '0');
-    else if (data.size() != 1) bad(where, "bad RTR frame '" + text + "'");
+    if (data.size() == 2 && data[1] >= '0' && data[1] <= '8')
+      f.dlc = static_cast<uint8_t>(data[1] - '0');
+    else if (data.size() != 1)
+      bad(where, "bad RTR frame '" + text + "'");
     return f;
   }
   std::string hex;
@@ -96,9 +99,11 @@ LogEntry parseLogLine(const std::string& line, const std::string& where) {
   if (close == std::string::npos) bad(where, "unterminated timestamp");
   const std::string ts = line.substr(i + 1, close - i - 1);
   const size_t dot = ts.find('.');
-  if (dot == std::string::npos || dot == 0 || ts.size() - dot - 1 != 6) bad(where, "timestamp '" + ts + "' must be seconds.microseconds (6 digits)");
+  if (dot == std::string::npos || dot == 0 || ts.size() - dot - 1 != 6)
+    bad(where, "timestamp '" + ts + "' must be seconds.microseconds (6 digits)");
   for (size_t k = 0; k < ts.size(); ++k)
-    if (k != dot && !std::isdigit(static_cast<unsigned char>(ts[k]))) bad(where, "timestamp '" + ts + "' is not a number");
+    if (k != dot && !std::isdigit(static_cast<unsigned char>(ts[k])))
+      bad(where, "timestamp '" + ts + "' is not a number");
   e.sec = std::stoll(ts.substr(0, dot));
   e.usec = std::stoll(ts.substr(dot + 1));
   size_t p = close + 1;

@@ -10,7 +10,8 @@ uint8_t crc8SaeJ1850(const uint8_t* data, size_t n) {
   uint8_t crc = 0xFF;
   for (size_t i = 0; i < n; ++i) {
     crc ^= data[i];
-    for (int b = 0; b < 8; ++b) crc = (crc & 0x80) ? static_cast<uint8_t>((crc << 1) ^ 0x1D) : static_cast<uint8_t>(crc << 1);
+    for (int b = 0; b < 8; ++b)
+      crc = (crc & 0x80) ? static_cast<uint8_t>((crc << 1) ^ 0x1D) : static_cast<uint8_t>(crc << 1);
   }
   return crc ^ 0xFF;
 }

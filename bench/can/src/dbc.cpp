@@ -81,15 +81,41 @@ const std::string kNum = R"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)";
 Dbc parseDbc(const std::string& text, const std::string& file) {
   Dbc dbc;
   dbc.file = file;
-  static const std::regex bo_re(R"(^BO_\s+(\d+)\s+([A-Za-z_][A-Za-z0-9_]*)\s*:\s*(\d+)\s+([A-Za-z_][A-Za-z0-9_]*)\s*$)");
-  static const std::regex sg_re("^SG_\\s+([A-Za-z_][A-Za-z0-9_]*)\\s*(\\S*)\\s*:\\s*(\\d+)\\s*\\|\\s*(\\d+)\\s*@\\s*([01])\\s*([-+])\\s*\\(\\s*(" +
-                                kNum + ")\\s*,\\s*(" + kNum + ")\\s*\\)\\s*\\[\\s*(" + kNum + ")\\s*\\|\\s*(" + kNum +
-                                ")\\s*\\]\\s*\"([^\"]*)\"\\s*(.*)$");
-  static const std::vector<std::string> skipped = {
-      "VERSION", "NS_", "BS_", "BU_", "CM_", "BA_DEF_", "BA_DEF_DEF_", "BA_", "VAL_", "VAL_TABLE_",
-      "SIG_VALTYPE_", "BO_TX_BU_", "EV_", "ENVVAR_DATA_", "SGTYPE_", "SIG_GROUP_", "BA_DEF_REL_",
-      "BA_REL_", "BA_DEF_DEF_REL_", "BU_SG_REL_", "BU_EV_REL_", "BU_BO_REL_", "SG_MUL_VAL_", "CAT_DEF_",
-      "CAT_", "FILTER", "SIG_TYPE_REF_", "SIGTYPE_VALTYPE_"};
+  static const std::regex bo_re(
+      R"(^BO_\s+(\d+)\s+([A-Za-z_][A-Za-z0-9_]*)\s*:\s*(\d+)\s+([A-Za-z_][A-Za-z0-9_]*)\s*$)");
+  static const std::regex sg_re(
+      "^SG_\\s+([A-Za-z_][A-Za-z0-9_]*)\\s*(\\S*)\\s*:\\s*(\\d+)\\s*\\|\\s*(\\d+)\\s*@\\s*([01])\\s*([-+])\\s*\\(\\s*"
+      "(" +
+      kNum + ")\\s*,\\s*(" + kNum + ")\\s*\\)\\s*\\[\\s*(" + kNum + ")\\s*\\|\\s*(" + kNum +
+      ")\\s*\\]\\s*\"([^\"]*)\"\\s*(.*)$");
+  static const std::vector<std::string> skipped = {"VERSION",
+                                                   "NS_",
+                                                   "BS_",
+                                                   "BU_",
+                                                   "CM_",
+                                                   "BA_DEF_",
+                                                   "BA_DEF_DEF_",
+                                                   "BA_",
+                                                   "VAL_",
+                                                   "VAL_TABLE_",
+                                                   "SIG_VALTYPE_",
+                                                   "BO_TX_BU_",
+                                                   "EV_",
+                                                   "ENVVAR_DATA_",
+                                                   "SGTYPE_",
+                                                   "SIG_GROUP_",
+                                                   "BA_DEF_REL_",
+                                                   "BA_REL_",
+                                                   "BA_DEF_DEF_REL_",
+                                                   "BU_SG_REL_",
+                                                   "BU_EV_REL_",
+                                                   "BU_BO_REL_",
+                                                   "SG_MUL_VAL_",
+                                                   "CAT_DEF_",
+                                                   "CAT_",
+                                                   "FILTER",
+                                                   "SIG_TYPE_REF_",
+                                                   "SIGTYPE_VALTYPE_"};
 
   std::istringstream in(text);
   std::string raw_line;
@@ -114,7 +140,8 @@ Dbc parseDbc(const std::string& text, const std::string& file) {
     }
     if (startsWithKeyword(line, "BO_")) {
       std::smatch m;
-      if (!std::regex_match(line, m, bo_re)) fail(file, line_no, "malformed BO_ line (expected 'BO_ <id> <name>: <dlc> <node>')");
+      if (!std::regex_match(line, m, bo_re))
+        fail(file, line_no, "malformed BO_ line (expected 'BO_ <id> <name>: <dlc> <node>')");
       MessageDef msg;
       const unsigned long long id_raw = std::stoull(m[1]);
       msg.extended = (id_raw & 0x80000000ULL) != 0;
@@ -123,13 +150,18 @@ Dbc parseDbc(const std::string& text, const std::string& file) {
         fail(file, line_no, "message id " + std::string(m[1]) + " out of range (11-bit, or bit 31 set for 29-bit)");
       msg.name = m[2];
       msg.dlc = std::stoi(m[3]);
-      if (msg.dlc < 0 || msg.dlc > 8) fail(file, line_no, "message " + msg.name + ": dlc " + std::string(m[3]) + " not in 0..8 (classic CAN)");
+      if (msg.dlc < 0 || msg.dlc > 8)
+        fail(file, line_no, "message " + msg.name + ": dlc " + std::string(m[3]) + " not in 0..8 (classic CAN)");
       msg.transmitter = m[4];
       msg.line = line_no;
       for (const auto& other : dbc.messages) {
-        if (other.name == msg.name) fail(file, line_no, "duplicate message name " + msg.name + " (first at line " + std::to_string(other.line) + ")");
+        if (other.name == msg.name)
+          fail(file, line_no,
+               "duplicate message name " + msg.name + " (first at line " + std::to_string(other.line) + ")");
         if (other.id == msg.id && other.extended == msg.extended)
-          fail(file, line_no, "duplicate message id " + std::to_string(msg.id) + " (" + other.name + " at line " + std::to_string(other.line) + ")");
+          fail(file, line_no,
+               "duplicate message id " + std::to_string(msg.id) + " (" + other.name + " at line " +
+                   std::to_string(other.line) + ")");
       }
       dbc.messages.push_back(msg);
       current = &dbc.messages.back();
@@ -139,10 +171,13 @@ Dbc parseDbc(const std::string& text, const std::string& file) {
       if (!current) fail(file, line_no, "SG_ outside a BO_ message");
       std::smatch m;
       if (!std::regex_match(line, m, sg_re))
-        fail(file, line_no, "malformed SG_ line (expected 'SG_ <name> : <start>|<len>@<0|1><+|-> (<factor>,<offset>) [<min>|<max>] \"<unit>\" <receivers>')");
+        fail(file, line_no,
+             "malformed SG_ line (expected 'SG_ <name> : <start>|<len>@<0|1><+|-> (<factor>,<offset>) [<min>|<max>] "
+             "\"<unit>\" <receivers>')");
       SignalDef s;
       s.name = m[1];
-      if (!std::string(m[2]).empty()) fail(file, line_no, "signal " + s.name + ": multiplexing ('" + std::string(m[2]) + "') is not supported");
+      if (!std::string(m[2]).empty())
+        fail(file, line_no, "signal " + s.name + ": multiplexing ('" + std::string(m[2]) + "') is not supported");
       s.start_bit = std::stoi(m[3]);
       s.length = std::stoi(m[4]);
       s.little_endian = m[5] == "1";
@@ -153,7 +188,8 @@ Dbc parseDbc(const std::string& text, const std::string& file) {
       s.maximum = parseNumber(m[10], file, line_no, "maximum");
       s.unit = m[11];
       s.line = line_no;
-      if (s.length < 1 || s.length > 64) fail(file, line_no, "signal " + s.name + ": length " + std::to_string(s.length) + " not in 1..64");
+      if (s.length < 1 || s.length > 64)
+        fail(file, line_no, "signal " + s.name + ": length " + std::to_string(s.length) + " not in 1..64");
       if (s.factor == 0.0) fail(file, line_no, "signal " + s.name + ": factor must not be 0");
       if (s.minimum > s.maximum) fail(file, line_no, "signal " + s.name + ": minimum > maximum");
       if (current->findSignal(s.name)) fail(file, line_no, "duplicate signal " + s.name + " in " + current->name);
@@ -163,8 +199,12 @@ Dbc parseDbc(const std::string& text, const std::string& file) {
         for (int b : signalBits(o)) used.insert(b);
       for (int b : signalBits(s)) {
         if (b < 0 || b >= frame_bits)
-          fail(file, line_no, "signal " + s.name + " does not fit the " + std::to_string(current->dlc) + "-byte frame of " + current->name);
-        if (used.count(b)) fail(file, line_no, "signal " + s.name + " overlaps another signal of " + current->name + " at bit " + std::to_string(b));
+          fail(file, line_no,
+               "signal " + s.name + " does not fit the " + std::to_string(current->dlc) + "-byte frame of " +
+                   current->name);
+        if (used.count(b))
+          fail(file, line_no,
+               "signal " + s.name + " overlaps another signal of " + current->name + " at bit " + std::to_string(b));
       }
       current->signals.push_back(s);
       continue;

@@ -17,10 +17,14 @@ bool isDownError(int e) { return e == ENETDOWN || e == ENODEV || e == ENXIO || e
 std::string describe(int e) {
   switch (e) {
     case ENODEV:
-    case ENXIO: return "no such interface";  // ENXIO: the socket's interface was deleted
-    case ENETDOWN: return "interface is down";
-    case EAFNOSUPPORT: return "kernel has no CAN support (AF_CAN)";
-    default: return std::strerror(e);
+    case ENXIO:
+      return "no such interface";  // ENXIO: the socket's interface was deleted
+    case ENETDOWN:
+      return "interface is down";
+    case EAFNOSUPPORT:
+      return "kernel has no CAN support (AF_CAN)";
+    default:
+      return std::strerror(e);
   }
 }
 
@@ -64,22 +68,28 @@ CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file,
       if (!v.IsScalar() || v.Scalar().empty()) fail(v, dotted, "expected a non-empty string");
       return v.Scalar();
     };
-    if (key == "enabled") c.enabled = boolean();
+    if (key == "enabled")
+      c.enabled = boolean();
     else if (key == "iface") {
       c.iface = string();
       if (c.iface.size() >= 16) fail(v, dotted, "interface name longer than 15 characters");
     } else if (key == "dbc") {
       const std::filesystem::path p(string());
       c.dbc_path = (p.is_absolute() ? p : std::filesystem::path(source_dir) / p).string();
-    } else if (key == "feedback_timeout_s") c.feedback_timeout_s = number(0.0);
+    } else if (key == "feedback_timeout_s")
+      c.feedback_timeout_s = number(0.0);
     else if (key == "max_tx_retries") {
       const double d = number(0.0);
       if (d != std::floor(d) || d > 100) fail(v, dotted, "must be an integer in 0..100");
       c.max_tx_retries = static_cast<int>(d);
-    } else if (key == "tx_retry_backoff_s") c.tx_retry_backoff_s = number(0.0);
-    else if (key == "reopen_period_s") c.reopen_period_s = number(0.0);
-    else if (key == "heartbeat_period_s") c.heartbeat_period_s = number(0.0);
-    else if (key == "log") c.log = boolean();
+    } else if (key == "tx_retry_backoff_s")
+      c.tx_retry_backoff_s = number(0.0);
+    else if (key == "reopen_period_s")
+      c.reopen_period_s = number(0.0);
+    else if (key == "heartbeat_period_s")
+      c.heartbeat_period_s = number(0.0);
+    else if (key == "log")
+      c.log = boolean();
     else if (key == "actuator_source") {
       c.actuator_source = string();
       if (c.actuator_source != "model" && c.actuator_source != "can")
@@ -92,7 +102,8 @@ CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file,
            "reopen_period_s, heartbeat_period_s, log, actuator_source, servo)");
     }
   }
-  if (c.actuator_source == "can" && !c.enabled) fail(can["actuator_source"], "can.actuator_source", "'can' needs can.enabled: true");
+  if (c.actuator_source == "can" && !c.enabled)
+    fail(can["actuator_source"], "can.actuator_source", "'can' needs can.enabled: true");
   if (c.max_tx_retries > 0 && c.max_tx_retries * c.tx_retry_backoff_s > 0.004)
     fail(can["max_tx_retries"] ? can["max_tx_retries"] : can["tx_retry_backoff_s"], "can.max_tx_retries",
          "times can.tx_retry_backoff_s exceeds 4 ms (half a control period)");
@@ -101,20 +112,21 @@ CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file,
 
 std::string statsJson(const CanLinkStats& s) {
   std::ostringstream os;
-  os << "{\"tx_frames\": " << s.tx_frames << ", \"tx_commands\": " << s.tx_commands << ", \"tx_heartbeats\": " << s.tx_heartbeats
-     << ", \"tx_dropped_enobufs\": " << s.tx_dropped_enobufs << ", \"tx_retries\": " << s.tx_retries
-     << ", \"tx_failed_down\": " << s.tx_failed_down << ", \"tx_failed_other\": " << s.tx_failed_other
-     << ", \"tx_failed_injected\": " << s.tx_failed_injected << ", \"commands_saturated\": " << s.commands_saturated
-     << ", \"commands_invalid\": " << s.commands_invalid << ", \"rx_frames\": " << s.rx_frames
-     << ", \"rx_feedback\": " << s.rx_feedback << ", \"rx_foreign\": " << s.rx_foreign << ", \"rx_malformed\": " << s.rx_malformed
+  os << "{\"tx_frames\": " << s.tx_frames << ", \"tx_commands\": " << s.tx_commands
+     << ", \"tx_heartbeats\": " << s.tx_heartbeats << ", \"tx_dropped_enobufs\": " << s.tx_dropped_enobufs
+     << ", \"tx_retries\": " << s.tx_retries << ", \"tx_failed_down\": " << s.tx_failed_down
+     << ", \"tx_failed_other\": " << s.tx_failed_other << ", \"tx_failed_injected\": " << s.tx_failed_injected
+     << ", \"commands_saturated\": " << s.commands_saturated << ", \"commands_invalid\": " << s.commands_invalid
+     << ", \"rx_frames\": " << s.rx_frames << ", \"rx_feedback\": " << s.rx_feedback
+     << ", \"rx_foreign\": " << s.rx_foreign << ", \"rx_malformed\": " << s.rx_malformed
      << ", \"rx_crc_errors\": " << s.rx_crc_errors << ", \"rx_counter_errors\": " << s.rx_counter_errors
      << ", \"rx_out_of_range\": " << s.rx_out_of_range << ", \"feedback_timeouts\": " << s.feedback_timeouts
      << ", \"iface_down_events\": " << s.iface_down_events << ", \"iface_recoveries\": " << s.iface_recoveries << "}";
   return os.str();
 }
 
-GatewayCanLink::GatewayCanLink(const CanLinkConfig& config, const std::string& log_path, std::unique_ptr<CanSocket> socket,
-                               Clock* clock)
+GatewayCanLink::GatewayCanLink(const CanLinkConfig& config, const std::string& log_path,
+                               std::unique_ptr<CanSocket> socket, Clock* clock)
     : cfg_(config),
       protocol_(loadDbc(config.dbc_path)),
       socket_(socket ? std::move(socket) : makeSocketCanSocket()),
@@ -316,8 +328,10 @@ CanPollResult GatewayCanLink::poll(double wait_s) {
       if (timeout_ms == 0) break;  // nothing more now, and no (more) waiting wanted
       continue;                    // poll timed out: the next pass computes left <= 0 and exits
     }
-    if (isDownError(err)) markDown(err, "receive");
-    else last_error_ = "CAN interface " + cfg_.iface + ": receive: " + describe(err);
+    if (isDownError(err))
+      markDown(err, "receive");
+    else
+      last_error_ = "CAN interface " + cfg_.iface + ": receive: " + describe(err);
     break;
   }
   if (wait_s > 0 && !got_feedback) ++stats_.feedback_timeouts;

@@ -25,7 +25,8 @@ void requireSignals(const Dbc& dbc, const MessageDef& m, const std::vector<const
                          ".Crc8 must be one whole unsigned byte (start multiple of 8, 8|@1+, factor 1, offset 0)");
   const SignalDef* ctr = m.findSignal("AliveCounter");
   if (ctr->length != 4 || ctr->is_signed || ctr->factor != 1.0 || ctr->offset != 0.0)
-    throw CanConfigError(dbc.file + ":" + std::to_string(ctr->line) + ": " + m.name + ".AliveCounter must be 4-bit unsigned, factor 1, offset 0");
+    throw CanConfigError(dbc.file + ":" + std::to_string(ctr->line) + ": " + m.name +
+                         ".AliveCounter must be 4-bit unsigned, factor 1, offset 0");
 }
 
 uint8_t crcOf(const MessageDef& m, const CanFrame& f) {
@@ -37,7 +38,9 @@ uint8_t crcOf(const MessageDef& m, const CanFrame& f) {
   return crc8SaeJ1850(buf, n);
 }
 
-double get(const MessageDef& m, const CanFrame& f, const char* name) { return decodeSignal(f.data.data(), *m.findSignal(name)); }
+double get(const MessageDef& m, const CanFrame& f, const char* name) {
+  return decodeSignal(f.data.data(), *m.findSignal(name));
+}
 
 // ---- the three messages as tables: each signal and the member of the values struct it carries.
 // One encoder and one decoder walk a table; the protocol's checks (length, CRC, range) and the
@@ -70,7 +73,9 @@ const std::vector<SignalField<FinCommand>>& finCommandFields() {
        [](FinCommand& v, double x, const SignalDef&) { v.deflection[1] = x; }, 1},
       // set when either deflection was saturated on encoding
       {"CmdSaturated",
-       [](const FinCommand&, const EncodeState& s) { return bit(s.deflection[0].saturated || s.deflection[1].saturated); },
+       [](const FinCommand&, const EncodeState& s) {
+         return bit(s.deflection[0].saturated || s.deflection[1].saturated);
+       },
        [](FinCommand& v, double x, const SignalDef&) { v.saturated_flag = x != 0.0; }},
       {"AliveCounter", [](const FinCommand& v, const EncodeState&) { return counter4(v.counter); },
        [](FinCommand& v, double x, const SignalDef&) { v.counter = static_cast<uint8_t>(x); }},
@@ -80,9 +85,11 @@ const std::vector<SignalField<FinCommand>>& finCommandFields() {
 
 // ACT_FB: ActuatorFeedbackValues. Out-of-range positions (a faulty sender) are saturated to the
 // DBC range on decoding, and flagged in the frame check.
-#define SCV_STATUS_BIT(SIGNAL, MEMBER)                                                          \
-  {SIGNAL, [](const ActuatorFeedbackValues& v, const EncodeState&) { return bit(v.status.MEMBER); }, \
-   [](ActuatorFeedbackValues& v, double x, const SignalDef&) { v.status.MEMBER = x != 0.0; }}
+#define SCV_STATUS_BIT(SIGNAL, MEMBER)                                                                \
+  {                                                                                                   \
+    SIGNAL, [](const ActuatorFeedbackValues& v, const EncodeState&) { return bit(v.status.MEMBER); }, \
+        [](ActuatorFeedbackValues& v, double x, const SignalDef&) { v.status.MEMBER = x != 0.0; }     \
+  }
 const std::vector<SignalField<ActuatorFeedbackValues>>& feedbackFields() {
   static const std::vector<SignalField<ActuatorFeedbackValues>> t = {
       {"FinPositionMeas", [](const ActuatorFeedbackValues& v, const EncodeState&) { return v.measured[0]; },
@@ -104,7 +111,8 @@ const std::vector<SignalField<ActuatorFeedbackValues>>& feedbackFields() {
       SCV_STATUS_BIT("CmdTimeout", cmd_timeout),
       SCV_STATUS_BIT("CmdRejected", cmd_rejected),
       SCV_STATUS_BIT("ServoFault", servo_fault),
-      {"CmdCounterEcho", [](const ActuatorFeedbackValues& v, const EncodeState&) { return counter4(v.cmd_counter_echo); },
+      {"CmdCounterEcho",
+       [](const ActuatorFeedbackValues& v, const EncodeState&) { return counter4(v.cmd_counter_echo); },
        [](ActuatorFeedbackValues& v, double x, const SignalDef&) { v.cmd_counter_echo = static_cast<uint8_t>(x); }},
       {"AliveCounter", [](const ActuatorFeedbackValues& v, const EncodeState&) { return counter4(v.counter); },
        [](ActuatorFeedbackValues& v, double x, const SignalDef&) { v.counter = static_cast<uint8_t>(x); }},
@@ -205,7 +213,8 @@ FrameCheck CanProtocol::check(const MessageCodec& codec, const CanFrame& frame) 
   for (const auto& s : m.signals) {
     const double v = decodeSignal(frame.data.data(), s);
     auto [lo, hi] = physicalRange(s);
-    if (v < lo - 1e-9 * std::max(1.0, std::abs(lo)) || v > hi + 1e-9 * std::max(1.0, std::abs(hi))) chk.in_range = false;
+    if (v < lo - 1e-9 * std::max(1.0, std::abs(lo)) || v > hi + 1e-9 * std::max(1.0, std::abs(hi)))
+      chk.in_range = false;
   }
   return chk;
 }

@@ -45,7 +45,8 @@ ReplayCommandLine parseReplayArgs(const std::vector<std::string>& args) {
     } else if (a == "--map") {
       const std::string v = value();
       const size_t eq = v.find('=');
-      if (eq == std::string::npos || eq == 0 || eq + 1 == v.size()) badArg("--map '" + v + "' must be from=to (logged interface = output interface)");
+      if (eq == std::string::npos || eq == 0 || eq + 1 == v.size())
+        badArg("--map '" + v + "' must be from=to (logged interface = output interface)");
       cl.options.iface_map[v.substr(0, eq)] = v.substr(eq + 1);
     } else if (a == "--ids") {
       std::string v = value();
@@ -112,9 +113,12 @@ ReplayStats Replayer::play(const std::vector<LogEntry>& log) {
       clock_.sleepFor(opt_.retry_backoff_s);
       err = sock.send(e.frame);
     }
-    if (err == 0) ++st.sent;
-    else if (err == ENOBUFS || err == EAGAIN) ++st.dropped;
-    else ++st.failed;
+    if (err == 0)
+      ++st.sent;
+    else if (err == ENOBUFS || err == EAGAIN)
+      ++st.dropped;
+    else
+      ++st.failed;
   }
   return st;
 }

@@ -45,12 +45,19 @@ ServoConfig parseServoConfig(const YAML::Node& servo, const std::string& file) {
     const std::string key = kv.first.as<std::string>();
     const std::string dotted = "can.servo." + key;
     double* field = nullptr;
-    if (key == "time_constant_s") field = &c.time_constant_s;
-    else if (key == "rate_limit_rad_s") field = &c.rate_limit_rad_s;
-    else if (key == "travel_rad") field = &c.travel_rad;
-    else if (key == "command_timeout_s") field = &c.command_timeout_s;
-    else if (key == "period_s") field = &c.period_s;
-    else fail(kv.first, dotted, "unknown key (valid: time_constant_s, rate_limit_rad_s, travel_rad, command_timeout_s, period_s)");
+    if (key == "time_constant_s")
+      field = &c.time_constant_s;
+    else if (key == "rate_limit_rad_s")
+      field = &c.rate_limit_rad_s;
+    else if (key == "travel_rad")
+      field = &c.travel_rad;
+    else if (key == "command_timeout_s")
+      field = &c.command_timeout_s;
+    else if (key == "period_s")
+      field = &c.period_s;
+    else
+      fail(kv.first, dotted,
+           "unknown key (valid: time_constant_s, rate_limit_rad_s, travel_rad, command_timeout_s, period_s)");
     double v = 0;
     try {
       v = kv.second.as<double>();

@@ -85,8 +85,7 @@ YAML::Node loadYamlFile(const std::string& path) {
 void applyOverride(YAML::Node& root, const std::string& assignment) {
   const std::string file = "--set";
   const auto eq = assignment.find('=');
-  if (eq == std::string::npos)
-    throw ConfigError(file, assignment, 0, "malformed override, expected key.path=value");
+  if (eq == std::string::npos) throw ConfigError(file, assignment, 0, "malformed override, expected key.path=value");
   const std::string key = trim(assignment.substr(0, eq));
   const std::string text = trim(assignment.substr(eq + 1));
   std::vector<std::string> segments;

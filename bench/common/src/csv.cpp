@@ -27,7 +27,8 @@ std::vector<std::string> splitCells(const std::string& line) {
   std::size_t start = 0;
   while (true) {
     const auto comma = line.find(',', start);
-    cells.push_back(trim(std::string_view(line).substr(start, comma == std::string::npos ? std::string::npos : comma - start)));
+    cells.push_back(
+        trim(std::string_view(line).substr(start, comma == std::string::npos ? std::string::npos : comma - start)));
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
@@ -131,8 +132,8 @@ CsvTable readCsv(const std::string& path, const std::vector<std::string>& requir
       continue;
     }
     if (cells.size() != t.header.size())
-      throw CsvError(path, lineNo, "expected " + std::to_string(t.header.size()) + " cells, got " +
-                                       std::to_string(cells.size()));
+      throw CsvError(path, lineNo,
+                     "expected " + std::to_string(t.header.size()) + " cells, got " + std::to_string(cells.size()));
     std::vector<double> row(cells.size());
     for (std::size_t i = 0; i < cells.size(); ++i) {
       const std::string& c = cells[i];

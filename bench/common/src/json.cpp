@@ -42,13 +42,27 @@ std::string jsonEscape(const std::string& s) {
   std::string out = "\"";
   for (unsigned char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
-      case '\b': out += "\\b"; break;
-      case '\f': out += "\\f"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\b':
+        out += "\\b";
+        break;
+      case '\f':
+        out += "\\f";
+        break;
       default:
         if (c < 0x20) {
           char buf[8];
@@ -79,7 +93,10 @@ void Json::write(std::string& out, int indent, int level) const {
   } else if (auto* s = std::get_if<std::string>(&v_)) {
     out += jsonEscape(*s);
   } else if (auto* a = std::get_if<Array>(&v_)) {
-    if (a->empty()) { out += "[]"; return; }
+    if (a->empty()) {
+      out += "[]";
+      return;
+    }
     out += '[';
     for (std::size_t i = 0; i < a->size(); ++i) {
       if (i) out += ',';
@@ -89,7 +106,10 @@ void Json::write(std::string& out, int indent, int level) const {
     newline(level);
     out += ']';
   } else if (auto* o = std::get_if<Object>(&v_)) {
-    if (o->empty()) { out += "{}"; return; }
+    if (o->empty()) {
+      out += "{}";
+      return;
+    }
     out += '{';
     for (std::size_t i = 0; i < o->size(); ++i) {
       if (i) out += ',';

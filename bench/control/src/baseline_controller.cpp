@@ -19,7 +19,8 @@ BaselineConfig parseBaselineConfig(const YAML::Node& mpc, const std::string& fil
   const std::vector<double> q = r.numbers("q_weights", std::vector<double>{1.0, 0.01, 1.0, 0.001}, 4);
   for (double v : q)
     if (v < 0.0) r.fail("q_weights", "weights must be >= 0");
-  if (q[0] <= 0.0) r.fail("q_weights", "the depth weight must be > 0 (depth tracking would be unobservable in the cost)");
+  if (q[0] <= 0.0)
+    r.fail("q_weights", "the depth weight must be > 0 (depth tracking would be unobservable in the cost)");
   const std::vector<double> rw = r.numbers("r_weights", std::vector<double>{1.0, 1.0}, 2);
   for (double v : rw)
     if (v <= 0.0) r.fail("r_weights", "weights must be > 0");
@@ -96,7 +97,8 @@ int findDesignVertex(const scv::model::DiscreteDelayModel& m, int requested) {
   for (std::size_t i = 0; i < m.vertices.size() && i < m.A.size(); ++i)
     if (m.vertices[i].pi1 == 0.0 && m.vertices[i].pi3 == 0.0) return static_cast<int>(i);
   if (m.vertices.empty() && m.A.size() == 1) return 0;  // a single, nominal model
-  throw std::invalid_argument("baseline: the discrete model has no pi1 = pi3 = 0 vertex; set mpc.baseline.design_vertex");
+  throw std::invalid_argument(
+      "baseline: the discrete model has no pi1 = pi3 = 0 vertex; set mpc.baseline.design_vertex");
 }
 }  // namespace
 

@@ -12,7 +12,7 @@ namespace scv::control {
 namespace {
 
 using Builder = std::function<std::unique_ptr<Controller>(const YAML::Node& mpc, const ControllerContext& ctx,
-                                                         const ControllerOptions& options)>;
+                                                          const ControllerOptions& options)>;
 
 // The mpc: section was validated with its file name by loadScenario; a node handed in directly
 // (tests, tools) is reported under this pseudo-file.
@@ -32,7 +32,8 @@ const std::vector<std::pair<std::string, Builder>>& builders() {
   static const std::vector<std::pair<std::string, Builder>> table = {
       {"baseline",
        // no budget: the same fixed computation in real and virtual time
-       [](const YAML::Node& mpc, const ControllerContext& ctx, const ControllerOptions&) -> std::unique_ptr<Controller> {
+       [](const YAML::Node& mpc, const ControllerContext& ctx,
+          const ControllerOptions&) -> std::unique_ptr<Controller> {
          return std::make_unique<BaselineController>(ctx, parseBaselineConfig(mpc, kMpcSource));
        }},
       {"lmi-fcv", lmi(LmiController::Kind::kFcv)},
@@ -50,8 +51,8 @@ std::vector<std::string> controllerNames() {
   return names;
 }
 
-std::unique_ptr<Controller> makeController(const std::string& name, const YAML::Node& mpc,
-                                           const ControllerContext& ctx, const ControllerOptions& options) {
+std::unique_ptr<Controller> makeController(const std::string& name, const YAML::Node& mpc, const ControllerContext& ctx,
+                                           const ControllerOptions& options) {
   for (const auto& [n, builder] : builders())
     if (n == name) return builder(mpc, ctx, options);
   std::string valid;

@@ -76,7 +76,8 @@ LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, 
                                    double V, Eq30Form eq30)
     : N_(cfg.horizon), d_(model.d), vertex_lyapunov_(cfg.lyapunov == "vertex"), split_(eq30 == Eq30Form::kSplit) {
   if (split_ && vertex_lyapunov_)
-    throw std::invalid_argument("LMI controller: the eq. 30 split needs lyapunov \"common\" (per-vertex S, W, D differ)");
+    throw std::invalid_argument(
+        "LMI controller: the eq. 30 split needs lyapunov \"common\" (per-vertex S, W, D differ)");
   if (N_ < 0) throw std::invalid_argument("LMI controller: horizon must be >= 0");
   if (d_ < 1) throw std::invalid_argument("LMI controller: delay d must be >= 1 (d = " + std::to_string(d_) + ")");
   if (model.A.empty() || model.A.size() != model.Ad.size())
@@ -144,7 +145,8 @@ LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, 
   std::vector<AffineMatrix> known;
   for (int j = 0; j <= d_; ++j) {
     AffineMatrix v(4, 1);
-    for (int s = 0; s < 4; ++s) v(s, 0) = AffineExpr::variable(lp.addScalar("e(k-" + std::to_string(j) + ")" + std::to_string(s)));
+    for (int s = 0; s < 4; ++s)
+      v(s, 0) = AffineExpr::variable(lp.addScalar("e(k-" + std::to_string(j) + ")" + std::to_string(s)));
     known.push_back(v);
   }
   m_par_ = lp.numVariables() - m_dec_;
@@ -163,8 +165,7 @@ LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, 
   for (int v = 0; v < nv; ++v) {
     std::map<int, AffineMatrix> x;  // time offset i -> e(k+i)
     for (int j = 0; j <= d_; ++j) x[-j] = known[j];
-    for (int i = 0; i < N_; ++i)
-      x[i + 1] = As[v] * x[i] + Ads[v] * x[i - d_] + Bs * uMove(i);
+    for (int i = 0; i < N_; ++i) x[i + 1] = As[v] * x[i] + Ads[v] * x[i - d_] + Bs * uMove(i);
     const int lq = vertex_lyapunov_ ? v : 0;
     if (N_ > 0) {
       const int size = 1 + 4 * (N_ - 1) + 2 * N_;
@@ -478,10 +479,10 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   const LmiOnlineProblem design(ctx_.model, off, ctx_.V);
   const std::vector<Eigen::Vector4d> past(design.delay(), cfg_.sfc_design_error);
   // With the tie-break (choice 16) the design is the tie-broken problem: one law, not the IPM's pick.
-  const scv::sdp::SdpProblem sdp = cfg_.tie_break == "min-norm"
-                                        ? design.buildTieBreak(design.build(cfg_.sfc_design_error, past),
-                                                               cfg_.tie_break_weight)
-                                        : design.build(cfg_.sfc_design_error, past);
+  const scv::sdp::SdpProblem sdp =
+      cfg_.tie_break == "min-norm"
+          ? design.buildTieBreak(design.build(cfg_.sfc_design_error, past), cfg_.tie_break_weight)
+          : design.build(cfg_.sfc_design_error, past);
   scv::sdp::IpmSolver offline(so);
   offline.options().max_iterations = std::max(cfg_.max_iterations, 100);
   const scv::sdp::SolverResult res = offline.solve(sdp);
@@ -517,9 +518,12 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
 
 std::string LmiController::name() const {
   switch (kind_) {
-    case Kind::kFcv: return "lmi-fcv";
-    case Kind::kOrdinary: return "lmi-ordinary";
-    case Kind::kSfc: return "sfc";
+    case Kind::kFcv:
+      return "lmi-fcv";
+    case Kind::kOrdinary:
+      return "lmi-ordinary";
+    case Kind::kSfc:
+      return "sfc";
   }
   return "lmi";
 }
@@ -557,7 +561,9 @@ Eigen::Vector2d LmiController::terminalLaw(const Eigen::Vector4d& e0, const Eige
 
 ControlOutput LmiController::step(const ControlInput& in) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&]() { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(); };
+  auto elapsed = [&]() {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  };
   ControlOutput out;
   if (!in.x.allFinite() || !in.x_ref.allFinite()) {
     out.u = last_u_;
@@ -645,7 +651,8 @@ ControlOutput LmiController::step(const ControlInput& in) {
       // back to the paper's scaling (x and objectives; Z, Y stay those of the normalised problem)
       last_result_.x = online.scaleSolution(last_result_.x, sigma);
       // a point of lastSdp(): the paper's variables come first in the split form
-      if (last_result_.x.size() > online.numPaperVariables()) last_result_.x.conservativeResize(online.numPaperVariables());
+      if (last_result_.x.size() > online.numPaperVariables())
+        last_result_.x.conservativeResize(online.numPaperVariables());
       last_result_.primal_objective *= sigma * sigma;
       last_result_.dual_objective *= sigma * sigma;
       out.iterations = last_result_.iterations;
@@ -673,7 +680,7 @@ ControlOutput LmiController::step(const ControlInput& in) {
       if (!keep_warm) have_warm_ = false;
       du = has_certified_ ? terminalLaw(e, ed) : Eigen::Vector2d::Zero();
       status = last_result_.status == scv::sdp::SolverStatus::kTimeBudgetExceeded ? ControllerStatus::kTimeout
-                                                                                 : ControllerStatus::kFallback;
+                                                                                  : ControllerStatus::kFallback;
     }
   }
   Eigen::Vector2d u = ctx_.model.u_trim + du;

@@ -77,15 +77,17 @@ void text(std::string& o, const std::string& s) {
 }
 }  // namespace
 
-#define SCV_HDR(T, cols) \
-  template <>            \
-  const char* csvHeader<T>() { return cols; }
+#define SCV_HDR(T, cols)       \
+  template <>                  \
+  const char* csvHeader<T>() { \
+    return cols;               \
+  }
 
 SCV_HDR(PlantTruth, "t_s,tick,seq,source,z_m,w_mps,theta_rad,q_radps,planing_force_N,contact,h_prime,pi1,pi3")
-SCV_HDR(SensorSample,
-        "t_s,tick,seq,source,z_m,w_mps,theta_rad,q_radps,z_valid,w_valid,theta_valid,q_valid")
-SCV_HDR(ControlCommand,
-        "t_s,tick,seq,source,step,computed,delta_f_rad,delta_c_rad,z_ref_m,status,iterations,cost_bound,deadline_missed")
+SCV_HDR(SensorSample, "t_s,tick,seq,source,z_m,w_mps,theta_rad,q_radps,z_valid,w_valid,theta_valid,q_valid")
+SCV_HDR(
+    ControlCommand,
+    "t_s,tick,seq,source,step,computed,delta_f_rad,delta_c_rad,z_ref_m,status,iterations,cost_bound,deadline_missed")
 SCV_HDR(ActuatorState,
         "t_s,tick,seq,source,delta_f_rad,delta_c_rad,fin_travel_sat,cav_travel_sat,fin_rate_sat,cav_rate_sat")
 SCV_HDR(BenchClock, "t_s,tick,seq,source,dt_s,phase")

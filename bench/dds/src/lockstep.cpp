@@ -10,8 +10,8 @@ TickBarrier::TickBarrier(std::vector<std::string> services) : services_(std::mov
 }
 
 void TickBarrier::begin(int64_t tick) {
-  if (tick_ >= 0 && tick != tick_ + 1) throw ProtocolError("TickBarrier: tick " + std::to_string(tick) +
-                                                           " does not follow " + std::to_string(tick_));
+  if (tick_ >= 0 && tick != tick_ + 1)
+    throw ProtocolError("TickBarrier: tick " + std::to_string(tick) + " does not follow " + std::to_string(tick_));
   if (tick_ >= 0 && !complete()) throw ProtocolError("TickBarrier: tick " + std::to_string(tick_) + " not complete");
   tick_ = tick;
   answered_ = std::move(early_);
@@ -59,9 +59,9 @@ std::vector<std::string> TickBarrier::missing() const {
 
 void TopicTickGate::onMark(int64_t tick, uint64_t published) {
   if (tick <= last_tick_ || published < last_count_)
-    throw ProtocolError("topic " + topic_ + ": mark of tick " + std::to_string(tick) + " (" + std::to_string(published) +
-                        " published) after the mark of tick " + std::to_string(last_tick_) + " (" +
-                        std::to_string(last_count_) + ")");
+    throw ProtocolError("topic " + topic_ + ": mark of tick " + std::to_string(tick) + " (" +
+                        std::to_string(published) + " published) after the mark of tick " + std::to_string(last_tick_) +
+                        " (" + std::to_string(last_count_) + ")");
   last_tick_ = tick;
   last_count_ = published;
   marks_[tick] = published;

@@ -26,7 +26,8 @@ ProcessGroup::~ProcessGroup() {
 
 pid_t ProcessGroup::spawn(const std::string& name, const std::vector<std::string>& argv, const std::string& log_path) {
   if (argv.empty()) throw std::invalid_argument("spawn: empty argv");
-  if (::access(argv[0].c_str(), X_OK) != 0) throw std::runtime_error("cannot execute " + argv[0] + ": " + std::strerror(errno));
+  if (::access(argv[0].c_str(), X_OK) != 0)
+    throw std::runtime_error("cannot execute " + argv[0] + ": " + std::strerror(errno));
   std::vector<char*> cargv;
   for (const auto& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
   cargv.push_back(nullptr);

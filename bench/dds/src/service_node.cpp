@@ -28,7 +28,8 @@ ServiceArgs parseServiceArgs(int argc, char** argv) {
       std::string v = value();
       char* end = nullptr;
       long d = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end || d < 0 || d > 232) throw std::invalid_argument("--domain must be 0..232, got '" + v + "'");
+      if (v.empty() || *end || d < 0 || d > 232)
+        throw std::invalid_argument("--domain must be 0..232, got '" + v + "'");
       a.domain = static_cast<int>(d);
     } else if (opt == "--mode")
       a.mode = parseMode(value());
@@ -40,7 +41,8 @@ ServiceArgs parseServiceArgs(int argc, char** argv) {
       std::string v = value();
       char* end = nullptr;
       long long e = std::strtoll(v.c_str(), &end, 10);
-      if (v.empty() || *end || e <= 0) throw std::invalid_argument("--epoch must be a positive integer (ns), got '" + v + "'");
+      if (v.empty() || *end || e <= 0)
+        throw std::invalid_argument("--epoch must be a positive integer (ns), got '" + v + "'");
       a.epoch_ns = e;
     } else if (opt == "--resume") {
       const std::string v = value();
@@ -54,8 +56,7 @@ ServiceArgs parseServiceArgs(int argc, char** argv) {
       a.resume_tick = tick;
       a.resume_input_count = in;
       a.resume_output_count = out;
-    }
-    else
+    } else
       throw std::invalid_argument("unknown option '" + opt + "'");
   }
   if (a.scenario.empty()) throw std::invalid_argument("--scenario is required");
@@ -78,7 +79,8 @@ void installShutdownHandlers() {
 bool shutdownRequested() { return g_shutdown != 0; }
 void requestShutdown() { g_shutdown = 1; }
 
-ServiceNode::ServiceNode(const std::string& name, const ServiceArgs& args, bool follows_clock, const DataPeriods& periods)
+ServiceNode::ServiceNode(const std::string& name, const ServiceArgs& args, bool follows_clock,
+                         const DataPeriods& periods)
     : name_(name), args_(args), follows_clock_(follows_clock) {
   participant_ = std::make_unique<Participant>(args.domain, name, args.qos);
   participant_->setDataPeriods(periods);

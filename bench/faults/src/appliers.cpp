@@ -1,7 +1,7 @@
 #include "scv/faults/appliers.hpp"
 
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <limits>
 
 #include "scv/faults/random.hpp"
@@ -71,7 +71,8 @@ void SensorFaultApplier::apply(double t, std::array<double, 4>& value, std::arra
       each("sensor.bias", [&](const FaultSpec& f) { v += f.params.at("offset"); });
       each("sensor.drift", [&](const FaultSpec& f) { v += f.params.at("rate") * (t - f.start_s); });
       each("sensor.spikes", [&](const FaultSpec& f) {
-        if (draw(f, 1, n) < f.params.at("probability")) v += (draw(f, 2, n) < 0.5 ? -1.0 : 1.0) * f.params.at("amplitude");
+        if (draw(f, 1, n) < f.params.at("probability"))
+          v += (draw(f, 2, n) < 0.5 ? -1.0 : 1.0) * f.params.at("amplitude");
       });
     }
     each("sensor.stuck", [&](const FaultSpec& f) {
@@ -83,9 +84,10 @@ void SensorFaultApplier::apply(double t, std::array<double, 4>& value, std::arra
       }
       ok = std::isfinite(v);
     });
-    if (ok) each("sensor.nan", [&](const FaultSpec& f) {
-      if (draw(f, 3, n) < f.params.at("probability")) v = kNaN;
-    });
+    if (ok)
+      each("sensor.nan", [&](const FaultSpec& f) {
+        if (draw(f, 3, n) < f.params.at("probability")) v = kNaN;
+      });
     each("sensor.dropout", [&](const FaultSpec& f) {
       if (draw(f, 4, n) < f.params.at("probability")) {
         v = kNaN;
@@ -140,7 +142,8 @@ bool ActuatorFaultApplier::canTransmitFails(double t) {
   const uint64_t n = frames_++;
   bool fails = false;
   for (const auto* f : schedule_.activeAt(t))
-    if (f->spec.kind == "actuator.can_tx_failure" && draw(f->spec, 5, n) < f->spec.params.at("probability")) fails = true;
+    if (f->spec.kind == "actuator.can_tx_failure" && draw(f->spec, 5, n) < f->spec.params.at("probability"))
+      fails = true;
   return fails;
 }
 
@@ -193,10 +196,14 @@ PlantPerturbation PlantFaultApplier::at(double t) const {
 // ------------------------------------------------------------------ process / compute
 const char* toString(ProcessAction a) {
   switch (a) {
-    case ProcessAction::kKill: return "kill";
-    case ProcessAction::kRestart: return "restart";
-    case ProcessAction::kPause: return "pause";
-    case ProcessAction::kResume: return "resume";
+    case ProcessAction::kKill:
+      return "kill";
+    case ProcessAction::kRestart:
+      return "restart";
+    case ProcessAction::kPause:
+      return "pause";
+    case ProcessAction::kResume:
+      return "resume";
   }
   return "?";
 }
@@ -210,7 +217,8 @@ std::vector<ProcessCommand> ProcessFaultApplier::actions(const std::vector<Fault
     const bool injected = e.type == FaultEvent::Type::kInjected;
     if (e.spec.kind == "process.kill") {
       if (injected) {
-        a.push_back({ProcessAction::kKill, e.spec.target, static_cast<int>(e.spec.params.at("signal")), e.spec.id, e.t_s});
+        a.push_back(
+            {ProcessAction::kKill, e.spec.target, static_cast<int>(e.spec.params.at("signal")), e.spec.id, e.t_s});
       } else {
         a.push_back({ProcessAction::kRestart, e.spec.target, 0, e.spec.id, e.t_s});
       }

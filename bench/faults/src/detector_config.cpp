@@ -17,7 +17,8 @@ SampleValidatorConfig readSampleValidatorConfig(scv::common::ConfigReader& r) {
   for (int ch = 0; ch < 4; ++ch) {
     const std::string& name = sensorChannels()[ch];
     const auto v = b.numbers(name, std::vector<double>{c.min[ch], c.max[ch]}, 2);
-    if (!(v[0] < v[1])) b.fail(name, "bounds must be [low, high] with low < high, got [" + fmt(v[0]) + ", " + fmt(v[1]) + "]");
+    if (!(v[0] < v[1]))
+      b.fail(name, "bounds must be [low, high] with low < high, got [" + fmt(v[0]) + ", " + fmt(v[1]) + "]");
     c.min[ch] = v[0];
     c.max[ch] = v[1];
   }
@@ -32,7 +33,8 @@ CommandWatchdogConfig readCommandWatchdogConfig(scv::common::ConfigReader& r, do
                                                 const std::array<double, 2>& default_trim) {
   CommandWatchdogConfig c;
   c.period_s = period_s;
-  c.mode = r.choice("mode", std::string("hold"), {"hold", "trim"}) == "hold" ? FailSafeMode::kHold : FailSafeMode::kTrim;
+  c.mode =
+      r.choice("mode", std::string("hold"), {"hold", "trim"}) == "hold" ? FailSafeMode::kHold : FailSafeMode::kTrim;
   c.timeout_periods = r.positive("timeout_periods", c.timeout_periods);
   const auto trim = r.numbers("trim_rad", std::vector<double>{default_trim[0], default_trim[1]}, 2);
   c.trim_rad = {trim[0], trim[1]};

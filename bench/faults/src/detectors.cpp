@@ -18,10 +18,14 @@ std::string fmt(double v) {
 
 const char* toString(EstimateState s) {
   switch (s) {
-    case EstimateState::kNoData: return "no_data";
-    case EstimateState::kValid: return "valid";
-    case EstimateState::kHolding: return "holding";
-    case EstimateState::kStale: return "stale";
+    case EstimateState::kNoData:
+      return "no_data";
+    case EstimateState::kValid:
+      return "valid";
+    case EstimateState::kHolding:
+      return "holding";
+    case EstimateState::kStale:
+      return "stale";
   }
   return "?";
 }
@@ -84,8 +88,7 @@ SampleVerdict SampleValidator::onSample(double t_now, double sample_t, const std
     if (!valid[c]) return reject(t_now, "invalid " + ch, DetectionSignal::kSampleRejected, ch);
     if (std::isnan(value[c])) return reject(t_now, "nan on " + ch, DetectionSignal::kSampleRejected, ch);
     if (!(value[c] >= cfg_.min[c] && value[c] <= cfg_.max[c]))
-      return reject(t_now,
-                    ch + "=" + fmt(value[c]) + " outside [" + fmt(cfg_.min[c]) + ", " + fmt(cfg_.max[c]) + "]",
+      return reject(t_now, ch + "=" + fmt(value[c]) + " outside [" + fmt(cfg_.min[c]) + ", " + fmt(cfg_.max[c]) + "]",
                     DetectionSignal::kSampleRejected, ch);
   }
   if (!frozen.empty())
@@ -131,9 +134,12 @@ SampleVerdict SampleValidator::onNoSample(double t_now) {
 const char* toString(FailSafeMode m) { return m == FailSafeMode::kHold ? "hold" : "trim"; }
 const char* toString(WatchdogState s) {
   switch (s) {
-    case WatchdogState::kWaiting: return "waiting";
-    case WatchdogState::kActive: return "active";
-    case WatchdogState::kFailSafe: return "fail_safe";
+    case WatchdogState::kWaiting:
+      return "waiting";
+    case WatchdogState::kActive:
+      return "active";
+    case WatchdogState::kFailSafe:
+      return "fail_safe";
   }
   return "?";
 }
@@ -145,7 +151,7 @@ CommandWatchdog::CommandWatchdog(CommandWatchdogConfig config) : cfg_(config) {
 }
 
 void CommandWatchdog::onCommand(double t_now, double command_t, const std::array<double, 2>& u) {
-  if (command_t <= newest_stamp_) return;  // not newer than what we have: duplicate or reordered
+  if (command_t <= newest_stamp_) return;                    // not newer than what we have: duplicate or reordered
   if (!std::isfinite(u[0]) || !std::isfinite(u[1])) return;  // never apply a non-finite command
   newest_stamp_ = command_t;
   last_u_ = u;
@@ -159,8 +165,7 @@ WatchdogOutput CommandWatchdog::update(double t_now) {
     if (state_ == WatchdogState::kFailSafe) out.recovered = true;
     state_ = WatchdogState::kActive;
     fresh_ = false;
-  } else if (state_ == WatchdogState::kActive &&
-             t_now - last_rx_t_ > cfg_.timeout_periods * cfg_.period_s + kTimeEps) {
+  } else if (state_ == WatchdogState::kActive && t_now - last_rx_t_ > cfg_.timeout_periods * cfg_.period_s + kTimeEps) {
     state_ = WatchdogState::kFailSafe;
     out.entered_fail_safe = true;
     ++entries_;
@@ -170,9 +175,15 @@ WatchdogOutput CommandWatchdog::update(double t_now) {
   }
   out.state = state_;
   switch (state_) {
-    case WatchdogState::kWaiting: out.u = cfg_.trim_rad; break;
-    case WatchdogState::kActive: out.u = last_u_; break;
-    case WatchdogState::kFailSafe: out.u = cfg_.mode == FailSafeMode::kHold ? last_u_ : cfg_.trim_rad; break;
+    case WatchdogState::kWaiting:
+      out.u = cfg_.trim_rad;
+      break;
+    case WatchdogState::kActive:
+      out.u = last_u_;
+      break;
+    case WatchdogState::kFailSafe:
+      out.u = cfg_.mode == FailSafeMode::kHold ? last_u_ : cfg_.trim_rad;
+      break;
   }
   return out;
 }

@@ -87,7 +87,8 @@ std::optional<FaultEvent> FaultEvent::fromBenchEvent(const std::string& bench_ki
   std::set<std::string> seen;
   while (is >> tok) {
     const auto eq = tok.find('=');
-    if (eq == std::string::npos) throw FaultError("event", "malformed fault event token '" + tok + "' in '" + text + "'");
+    if (eq == std::string::npos)
+      throw FaultError("event", "malformed fault event token '" + tok + "' in '" + text + "'");
     const std::string key = tok.substr(0, eq), val = tok.substr(eq + 1);
     seen.insert(key);
     if (key == "id") {
@@ -104,7 +105,10 @@ std::optional<FaultEvent> FaultEvent::fromBenchEvent(const std::string& bench_ki
     } else if (key == "start" || key == "duration") {
       auto d = parseNumber(val);
       if (!d) throw FaultError("event", "malformed " + key + " '" + val + "' in fault event '" + text + "'");
-      if (key == "start") e.spec.start_s = *d; else e.spec.duration_s = *d;
+      if (key == "start")
+        e.spec.start_s = *d;
+      else
+        e.spec.duration_s = *d;
     } else if (key == "params") {
       std::istringstream ps(val);
       std::string item;
@@ -119,7 +123,8 @@ std::optional<FaultEvent> FaultEvent::fromBenchEvent(const std::string& bench_ki
     }
   }
   for (const char* required : {"id", "kind", "target"})
-    if (!seen.count(required)) throw FaultError("event", std::string("fault event without ") + required + ": '" + text + "'");
+    if (!seen.count(required))
+      throw FaultError("event", std::string("fault event without ") + required + ": '" + text + "'");
   return e;
 }
 
@@ -208,7 +213,8 @@ std::vector<FaultEvent> FaultSchedule::advance(double t) {
   }
   std::sort(p.begin(), p.end(), [&](const Pending& a, const Pending& b) {
     if (a.change_s != b.change_s) return a.change_s < b.change_s;
-    if (faults_[a.index].spec.id != faults_[b.index].spec.id) return faults_[a.index].spec.id < faults_[b.index].spec.id;
+    if (faults_[a.index].spec.id != faults_[b.index].spec.id)
+      return faults_[a.index].spec.id < faults_[b.index].spec.id;
     return a.order < b.order;
   });
   std::vector<FaultEvent> events;

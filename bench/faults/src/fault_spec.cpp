@@ -25,135 +25,218 @@ std::vector<KindSpec> buildKinds() {
   const std::string cu = "channel unit";  // m, m/s, rad, rad/s for z, w, theta, q
   std::vector<KindSpec> k;
   // --- sensor, per channel ---
-  k.push_back({"sensor.bias", FaultClass::kSensor, ch,
+  k.push_back({"sensor.bias",
+               FaultClass::kSensor,
+               ch,
                {{"offset", cu, 0.1, -100.0, 100.0, {}, "added to the reading"}},
                "adds a constant offset to the channel's reading",
                "mpc sample validator, only once the biased value leaves the configured bounds",
-               {DS::kSampleRejected}, std::nullopt});
-  k.push_back({"sensor.drift", FaultClass::kSensor, ch,
+               {DS::kSampleRejected},
+               std::nullopt});
+  k.push_back({"sensor.drift",
+               FaultClass::kSensor,
+               ch,
                {{"rate", cu + "/s", 0.05, -100.0, 100.0, {}, "offset grows by rate * (t - start)"}},
                "adds an offset growing linearly from 0 at the fault's start",
                "mpc sample validator, once the drifted value leaves the configured bounds",
-               {DS::kSampleRejected}, std::nullopt});
-  k.push_back({"sensor.noise_scale", FaultClass::kSensor, ch,
+               {DS::kSampleRejected},
+               std::nullopt});
+  k.push_back({"sensor.noise_scale",
+               FaultClass::kSensor,
+               ch,
                {{"factor", "-", 10.0, 0.0, 1000.0, {}, "multiplies the emulator's noise standard deviation"}},
                "scales the sensor emulator's measurement noise",
                "mpc sample validator, only for samples that leave the configured bounds",
-               {DS::kSampleRejected}, std::nullopt});
-  k.push_back({"sensor.stuck", FaultClass::kSensor, ch,
-               {{"value", cu, std::nullopt, -1e6, 1e6, {},
-                 "the stuck-at value; absent: the last reading before the fault"}},
-               "the channel keeps reporting one value (stuck-at)",
-               "mpc sample validator's frozen-channel check (when enabled) or bounds",
-               {DS::kSampleRejected, DS::kSampleStale}, std::nullopt});
-  k.push_back({"sensor.dropout", FaultClass::kSensor, ch,
+               {DS::kSampleRejected},
+               std::nullopt});
+  k.push_back(
+      {"sensor.stuck",
+       FaultClass::kSensor,
+       ch,
+       {{"value", cu, std::nullopt, -1e6, 1e6, {}, "the stuck-at value; absent: the last reading before the fault"}},
+       "the channel keeps reporting one value (stuck-at)",
+       "mpc sample validator's frozen-channel check (when enabled) or bounds",
+       {DS::kSampleRejected, DS::kSampleStale},
+       std::nullopt});
+  k.push_back({"sensor.dropout",
+               FaultClass::kSensor,
+               ch,
                {{"probability", "-", 1.0, 0.0, 1.0, {}, "per sample"}},
                "samples of the channel are marked invalid (value NaN, valid false)",
                "mpc sample validator (invalid flag); stale after the hold time",
-               {DS::kSampleRejected, DS::kSampleStale}, std::nullopt});
-  k.push_back({"sensor.spikes", FaultClass::kSensor, ch,
+               {DS::kSampleRejected, DS::kSampleStale},
+               std::nullopt});
+  k.push_back({"sensor.spikes",
+               FaultClass::kSensor,
+               ch,
                {{"probability", "-", 0.05, 0.0, 1.0, {}, "per sample"},
                 {"amplitude", cu, 1.0, 0.0, 1e6, {}, "added with a random sign"}},
                "adds +/- amplitude to randomly chosen samples",
                "mpc sample validator, for spikes that leave the configured bounds",
-               {DS::kSampleRejected}, std::nullopt});
-  k.push_back({"sensor.nan", FaultClass::kSensor, ch,
+               {DS::kSampleRejected},
+               std::nullopt});
+  k.push_back({"sensor.nan",
+               FaultClass::kSensor,
+               ch,
                {{"probability", "-", 1.0, 0.0, 1.0, {}, "per sample"}},
                "the reading becomes NaN while still flagged valid",
                "mpc sample validator (NaN check); stale after the hold time",
-               {DS::kSampleRejected, DS::kSampleStale}, std::nullopt});
-  k.push_back({"sensor.latency", FaultClass::kSensor, ch,
+               {DS::kSampleRejected, DS::kSampleStale},
+               std::nullopt});
+  k.push_back({"sensor.latency",
+               FaultClass::kSensor,
+               ch,
                {{"delay_s", "s", 0.024, 0.0, 2.0, {}, "extra age of the reported value"}},
                "the channel reports the reading of delay_s earlier (time stamps unchanged, as a slow "
                "sensor would)",
                "mpc model residual only (a late value carries a current time stamp)",
-               {DS::kModelResidual}, std::nullopt});
+               {DS::kModelResidual},
+               std::nullopt});
   // --- communication, per topic (applied by the topic's writer) ---
-  k.push_back({"comm.drop", FaultClass::kComm, topics,
+  k.push_back({"comm.drop",
+               FaultClass::kComm,
+               topics,
                {{"probability", "-", 0.5, 0.0, 1.0, {}, "per sample"}},
                "samples of the topic are lost",
                "reader's sequence-gap check; DDS deadline; gateway watchdog for the command topic",
-               {DS::kSequenceGap, DS::kDeadlineMissed, DS::kCommandTimeout, DS::kSampleStale}, std::nullopt});
-  k.push_back({"comm.delay", FaultClass::kComm, topics,
+               {DS::kSequenceGap, DS::kDeadlineMissed, DS::kCommandTimeout, DS::kSampleStale},
+               std::nullopt});
+  k.push_back({"comm.delay",
+               FaultClass::kComm,
+               topics,
                {{"delay_s", "s", 0.016, 0.0, 2.0, {}, "added latency, bench time"}},
                "samples of the topic are delivered delay_s later (order kept)",
                "sample age check at the reader (mpc), gateway watchdog (command age), DDS deadline at onset",
-               {DS::kSampleLate, DS::kCommandTimeout, DS::kDeadlineMissed, DS::kSampleStale}, std::nullopt});
-  k.push_back({"comm.duplicate", FaultClass::kComm, topics,
+               {DS::kSampleLate, DS::kCommandTimeout, DS::kDeadlineMissed, DS::kSampleStale},
+               std::nullopt});
+  k.push_back({"comm.duplicate",
+               FaultClass::kComm,
+               topics,
                {{"probability", "-", 0.5, 0.0, 1.0, {}, "per sample"}},
                "samples of the topic are delivered twice",
                "reader's sequence check (duplicate)",
-               {DS::kDuplicate}, std::nullopt});
-  k.push_back({"comm.reorder", FaultClass::kComm, topics,
+               {DS::kDuplicate},
+               std::nullopt});
+  k.push_back({"comm.reorder",
+               FaultClass::kComm,
+               topics,
                {{"probability", "-", 0.2, 0.0, 1.0, {}, "per sample: held back and delivered after the next one"}},
                "samples of the topic are swapped with their successor",
                "reader's sequence check (out of order)",
-               {DS::kReordered, DS::kSequenceGap}, std::nullopt});
+               {DS::kReordered, DS::kSequenceGap},
+               std::nullopt});
   // --- actuator ---
-  k.push_back({"actuator.stuck", FaultClass::kActuator, act,
-               {{"angle_rad", "rad", std::nullopt, -1.0, 1.0, {},
+  k.push_back({"actuator.stuck",
+               FaultClass::kActuator,
+               act,
+               {{"angle_rad",
+                 "rad",
+                 std::nullopt,
+                 -1.0,
+                 1.0,
+                 {},
                  "the stuck angle; absent: the position at the fault's start"}},
                "the fin or cavitator is jammed at an angle",
                "gateway actuator tracking monitor (applied does not follow commanded)",
-               {DS::kActuatorTracking}, std::nullopt});
-  k.push_back({"actuator.rate_limit", FaultClass::kActuator, act,
-               {{"rate_rad_s", "rad/s", 0.5, 1e-3, 100.0, {}, "reduced rate limit (the smaller of this and the nominal)"}},
-               "the actuator slews at most rate_rad_s",
-               "gateway actuator tracking monitor",
-               {DS::kActuatorTracking}, std::nullopt});
-  k.push_back({"actuator.travel", FaultClass::kActuator, act,
-               {{"max_rad", "rad", 0.15, 0.0, 1.0, {}, "reduced travel: |deflection| <= max_rad (within the nominal travel)"}},
-               "the actuator's travel is reduced",
-               "gateway actuator tracking monitor (when the command exceeds the travel)",
-               {DS::kActuatorTracking}, std::nullopt});
-  k.push_back({"actuator.can_tx_failure", FaultClass::kActuator, {"can"},
+               {DS::kActuatorTracking},
+               std::nullopt});
+  k.push_back(
+      {"actuator.rate_limit",
+       FaultClass::kActuator,
+       act,
+       {{"rate_rad_s", "rad/s", 0.5, 1e-3, 100.0, {}, "reduced rate limit (the smaller of this and the nominal)"}},
+       "the actuator slews at most rate_rad_s",
+       "gateway actuator tracking monitor",
+       {DS::kActuatorTracking},
+       std::nullopt});
+  k.push_back(
+      {"actuator.travel",
+       FaultClass::kActuator,
+       act,
+       {{"max_rad", "rad", 0.15, 0.0, 1.0, {}, "reduced travel: |deflection| <= max_rad (within the nominal travel)"}},
+       "the actuator's travel is reduced",
+       "gateway actuator tracking monitor (when the command exceeds the travel)",
+       {DS::kActuatorTracking},
+       std::nullopt});
+  k.push_back({"actuator.can_tx_failure",
+               FaultClass::kActuator,
+               {"can"},
                {{"probability", "-", 1.0, 0.0, 1.0, {}, "per CAN frame"}},
                "the gateway's CAN transmissions fail",
                "gateway CAN transmit error, once per run of failed frames (the actuator keeps its last "
                "command); actuator tracking when the commands move meanwhile",
-               {DS::kCanTxError, DS::kActuatorTracking}, std::nullopt});
+               {DS::kCanTxError, DS::kActuatorTracking},
+               std::nullopt});
   // --- plant ---
-  k.push_back({"plant.radius_step", FaultClass::kPlant, plant,
+  k.push_back({"plant.radius_step",
+               FaultClass::kPlant,
+               plant,
                {{"factor", "-", 0.8, 0.1, 3.0, {}, "cavity radius factor (1 = nominal Rc)"}},
                "the cavity radius steps to factor * Rc",
                "mpc model residual, while the transom touches the changed cavity where the nominal one "
                "has no contact (a smaller cavity during a manoeuvre; at rest, or a larger cavity, nothing changes)",
-               {DS::kModelResidual}, std::nullopt});
-  k.push_back({"plant.radius_ramp", FaultClass::kPlant, plant,
+               {DS::kModelResidual},
+               std::nullopt});
+  k.push_back({"plant.radius_ramp",
+               FaultClass::kPlant,
+               plant,
                {{"factor", "-", 0.8, 0.1, 3.0, {}, "cavity radius factor reached at the end of the ramp"},
                 {"ramp_s", "s", 1.0, 0.0, 1000.0, {}, "ramp duration (0: step)"}},
                "the cavity radius ramps linearly from Rc to factor * Rc, then holds",
                "mpc model residual, as for plant.radius_step once the ramp has gone far enough",
-               {DS::kModelResidual}, std::nullopt});
-  k.push_back({"plant.speed", FaultClass::kPlant, plant,
+               {DS::kModelResidual},
+               std::nullopt});
+  k.push_back({"plant.speed",
+               FaultClass::kPlant,
+               plant,
                {{"speed_m_s", "m/s", 60.0, 1.0, 300.0, {}, "forward speed V (tau = L / V changes with it)"},
                 {"ramp_s", "s", 0.0, 0.0, 1000.0, {}, "ramp duration from the nominal speed (0: step)"}},
                "the forward speed changes, and with it the cavity delay tau = L/V",
                "mpc model residual, for a large change only (measured at rest: 75 -> 60 m/s detected after "
                "0.072 s, 75 -> 70 m/s not)",
-               {DS::kModelResidual}, std::nullopt});
-  k.push_back({"plant.force_pulse", FaultClass::kPlant, plant,
+               {DS::kModelResidual},
+               std::nullopt});
+  k.push_back({"plant.force_pulse",
+               FaultClass::kPlant,
+               plant,
                {{"force_n", "N", 200.0, -1e5, 1e5, {}, "external normal force at the centre of mass, positive down"},
-                {"moment_nm", "N m", 0.0, -1e5, 1e5, {}, "external pitch moment about the nose, positive nose-up (scv_model ExternalLoad)"}},
+                {"moment_nm",
+                 "N m",
+                 0.0,
+                 -1e5,
+                 1e5,
+                 {},
+                 "external pitch moment about the nose, positive nose-up (scv_model ExternalLoad)"}},
                "an external force/moment acts for the fault's duration (default 0.05 s)",
                "mpc model residual (the default 200 N gives 1.9x the w threshold, 3 steps after its start)",
-               {DS::kModelResidual}, 0.05});
+               {DS::kModelResidual},
+               0.05});
   // --- process (applied by the run supervisor) ---
-  k.push_back({"process.kill", FaultClass::kProcess, services,
+  k.push_back({"process.kill",
+               FaultClass::kProcess,
+               services,
                {{"signal", "-", 9.0, 9.0, 15.0, {9.0, 15.0}, "9 SIGKILL, 15 SIGTERM"}},
                "the service is killed; when the fault is cleared (duration or `scvbench clear`) it is restarted",
                "DDS liveliness lost; deadlines of its topics; gateway watchdog when the mpc (or upstream) stops",
-               {DS::kLivelinessLost, DS::kDeadlineMissed, DS::kCommandTimeout, DS::kSampleStale}, std::nullopt});
-  k.push_back({"process.pause", FaultClass::kProcess, services, {},
+               {DS::kLivelinessLost, DS::kDeadlineMissed, DS::kCommandTimeout, DS::kSampleStale},
+               std::nullopt});
+  k.push_back({"process.pause",
+               FaultClass::kProcess,
+               services,
+               {},
                "the service is stopped (SIGSTOP) and resumed (SIGCONT) when the fault is cleared",
                "DDS liveliness lost; deadlines of its topics; gateway watchdog when the mpc (or upstream) stops",
-               {DS::kLivelinessLost, DS::kDeadlineMissed, DS::kCommandTimeout, DS::kSampleStale}, std::nullopt});
+               {DS::kLivelinessLost, DS::kDeadlineMissed, DS::kCommandTimeout, DS::kSampleStale},
+               std::nullopt});
   // --- compute ---
-  k.push_back({"compute.mpc_delay", FaultClass::kCompute, {"mpc"},
+  k.push_back({"compute.mpc_delay",
+               FaultClass::kCompute,
+               {"mpc"},
                {{"delay_s", "s", 0.005, 0.0, 1.0, {}, "added to every control computation"}},
                "the mpc's control computation takes delay_s longer",
                "mpc period overrun; DDS deadline on the command topic; gateway watchdog when large",
-               {DS::kComputeOverrun, DS::kDeadlineMissed, DS::kCommandTimeout}, std::nullopt});
+               {DS::kComputeOverrun, DS::kDeadlineMissed, DS::kCommandTimeout},
+               std::nullopt});
   return k;
 }
 
@@ -165,35 +248,52 @@ bool contains(const std::vector<std::string>& v, const std::string& s) {
 
 const char* toString(FaultClass c) {
   switch (c) {
-    case FaultClass::kSensor: return "sensor";
-    case FaultClass::kComm: return "comm";
-    case FaultClass::kActuator: return "actuator";
-    case FaultClass::kPlant: return "plant";
-    case FaultClass::kProcess: return "process";
-    case FaultClass::kCompute: return "compute";
+    case FaultClass::kSensor:
+      return "sensor";
+    case FaultClass::kComm:
+      return "comm";
+    case FaultClass::kActuator:
+      return "actuator";
+    case FaultClass::kPlant:
+      return "plant";
+    case FaultClass::kProcess:
+      return "process";
+    case FaultClass::kCompute:
+      return "compute";
   }
   return "?";
 }
 
 const char* toString(FaultOwner o) {
   switch (o) {
-    case FaultOwner::kPlant: return "plant";
-    case FaultOwner::kSensorEmulator: return "sensor-emulator";
-    case FaultOwner::kMpc: return "mpc";
-    case FaultOwner::kActuatorGateway: return "actuator-gateway";
-    case FaultOwner::kSupervisor: return "supervisor";
+    case FaultOwner::kPlant:
+      return "plant";
+    case FaultOwner::kSensorEmulator:
+      return "sensor-emulator";
+    case FaultOwner::kMpc:
+      return "mpc";
+    case FaultOwner::kActuatorGateway:
+      return "actuator-gateway";
+    case FaultOwner::kSupervisor:
+      return "supervisor";
   }
   return "?";
 }
 
 namespace {
 constexpr std::pair<DetectionSignal, const char*> kSignalNames[] = {
-    {DS::kSampleRejected, "sample_rejected"}, {DS::kSampleLate, "sample_late"},
-    {DS::kSampleStale, "sample_stale"},       {DS::kSequenceGap, "sequence_gap"},
-    {DS::kDuplicate, "duplicate"},            {DS::kReordered, "reordered"},
-    {DS::kDeadlineMissed, "deadline_missed"}, {DS::kLivelinessLost, "liveliness_lost"},
-    {DS::kCommandTimeout, "command_timeout"}, {DS::kCanTxError, "can_tx_error"},
-    {DS::kActuatorTracking, "actuator_tracking"}, {DS::kModelResidual, "model_residual"},
+    {DS::kSampleRejected, "sample_rejected"},
+    {DS::kSampleLate, "sample_late"},
+    {DS::kSampleStale, "sample_stale"},
+    {DS::kSequenceGap, "sequence_gap"},
+    {DS::kDuplicate, "duplicate"},
+    {DS::kReordered, "reordered"},
+    {DS::kDeadlineMissed, "deadline_missed"},
+    {DS::kLivelinessLost, "liveliness_lost"},
+    {DS::kCommandTimeout, "command_timeout"},
+    {DS::kCanTxError, "can_tx_error"},
+    {DS::kActuatorTracking, "actuator_tracking"},
+    {DS::kModelResidual, "model_residual"},
     {DS::kComputeOverrun, "compute_overrun"},
 };
 }  // namespace
@@ -308,7 +408,8 @@ FaultSpec normalizeFault(FaultSpec spec) {
   std::vector<std::string> valid_params;
   for (const auto& p : kind->params) valid_params.push_back(p.name);
   for (const auto& [name, value] : spec.params) {
-    auto it = std::find_if(kind->params.begin(), kind->params.end(), [&](const ParamSpec& p) { return p.name == name; });
+    auto it =
+        std::find_if(kind->params.begin(), kind->params.end(), [&](const ParamSpec& p) { return p.name == name; });
     if (it == kind->params.end())
       throw FaultError("params." + name, "unknown parameter '" + name + "' for fault kind " + kind->name +
                                              (valid_params.empty() ? "; it takes no parameters"
@@ -346,12 +447,18 @@ FaultClass classOf(const FaultSpec& s) {
 
 FaultOwner ownerOf(const FaultSpec& s) {
   switch (classOf(s)) {
-    case FaultClass::kSensor: return FaultOwner::kSensorEmulator;
-    case FaultClass::kComm: return topicWriter(s.target);
-    case FaultClass::kActuator: return FaultOwner::kActuatorGateway;
-    case FaultClass::kPlant: return FaultOwner::kPlant;
-    case FaultClass::kProcess: return FaultOwner::kSupervisor;
-    case FaultClass::kCompute: return FaultOwner::kMpc;
+    case FaultClass::kSensor:
+      return FaultOwner::kSensorEmulator;
+    case FaultClass::kComm:
+      return topicWriter(s.target);
+    case FaultClass::kActuator:
+      return FaultOwner::kActuatorGateway;
+    case FaultClass::kPlant:
+      return FaultOwner::kPlant;
+    case FaultClass::kProcess:
+      return FaultOwner::kSupervisor;
+    case FaultClass::kCompute:
+      return FaultOwner::kMpc;
   }
   return FaultOwner::kSupervisor;
 }

@@ -12,7 +12,9 @@ namespace {
 // Topics (and, for the sensor path, channels) whose traffic stops when `service` stops.
 std::set<std::string> downstreamOf(const std::string& service) {
   std::set<std::string> s{service};
-  auto addChannels = [&] { for (const auto& c : sensorChannels()) s.insert(c); };
+  auto addChannels = [&] {
+    for (const auto& c : sensorChannels()) s.insert(c);
+  };
   if (service == "plant") {
     s.insert({"truth", "sensor", "command"});
     addChannels();
@@ -90,7 +92,8 @@ bool explains(const FaultSpec& f, const Detection& d) {
 }
 
 void FaultLedger::onEvent(const FaultEvent& e) {
-  auto it = std::find_if(entries_.begin(), entries_.end(), [&](const LedgerEntry& x) { return x.spec.id == e.spec.id; });
+  auto it =
+      std::find_if(entries_.begin(), entries_.end(), [&](const LedgerEntry& x) { return x.spec.id == e.spec.id; });
   if (e.type == FaultEvent::Type::kInjected) {
     if (it != entries_.end()) return;  // the same event seen twice (e.g. a re-delivered bench event)
     LedgerEntry le;

@@ -38,8 +38,8 @@ BenchSettings read(const YAML::Node& bench, const Scenario& s) {
   }
   if (r.has("test_crash")) {
     auto c = r.child("test_crash");
-    b.test_crash_service = c.choice("service", std::nullopt,
-                                    std::vector<std::string>(std::begin(kServiceNames), std::end(kServiceNames)));
+    b.test_crash_service =
+        c.choice("service", std::nullopt, std::vector<std::string>(std::begin(kServiceNames), std::end(kServiceNames)));
     b.test_crash_at_tick = c.integer("at_tick", 0);
     if (b.test_crash_at_tick < 0) c.fail("at_tick", "must be >= 0");
   }

@@ -55,10 +55,13 @@ ClosedLoopResult runClosedLoop(const Scenario& scenario, const std::string& out_
       << YAML::Dump(copy) << '\n';
     if (!y) throw std::runtime_error("cannot write " + (dir / "scenario.resolved.yaml").string());
   }
-  Csv truth(dir / "plant_truth.csv", "t_s,tick,seq,source,z_m,w_mps,theta_rad,q_radps,planing_force_N,contact,h_prime,pi1,pi3");
-  Csv sensor(dir / "sensor_sample.csv", "t_s,tick,seq,source,z_m,w_mps,theta_rad,q_radps,z_valid,w_valid,theta_valid,q_valid");
-  Csv command(dir / "control_command.csv",
-              "t_s,tick,seq,source,step,computed,delta_f_rad,delta_c_rad,z_ref_m,status,iterations,cost_bound,deadline_missed");
+  Csv truth(dir / "plant_truth.csv",
+            "t_s,tick,seq,source,z_m,w_mps,theta_rad,q_radps,planing_force_N,contact,h_prime,pi1,pi3");
+  Csv sensor(dir / "sensor_sample.csv",
+             "t_s,tick,seq,source,z_m,w_mps,theta_rad,q_radps,z_valid,w_valid,theta_valid,q_valid");
+  Csv command(
+      dir / "control_command.csv",
+      "t_s,tick,seq,source,step,computed,delta_f_rad,delta_c_rad,z_ref_m,status,iterations,cost_bound,deadline_missed");
   Csv actuator(dir / "actuator_state.csv",
                "t_s,tick,seq,source,delta_f_rad,delta_c_rad,fin_travel_sat,cav_travel_sat,fin_rate_sat,cav_rate_sat");
   Csv timing(dir / "timing.csv", "t_s,step,solve_time_ms");
@@ -70,7 +73,11 @@ ClosedLoopResult runClosedLoop(const Scenario& scenario, const std::string& out_
       auto head = [&](Csv& c, const char* source) { c.num(r.t).integer(r.tick).integer(r.tick).text(source); };
       head(truth, "plant");
       for (int i = 0; i < 4; ++i) truth.num(r.truth[i]);
-      truth.num(r.planing.force_N).integer(static_cast<int>(r.planing.contact)).num(r.planing.h).num(r.planing.pi1).num(r.planing.pi3);
+      truth.num(r.planing.force_N)
+          .integer(static_cast<int>(r.planing.contact))
+          .num(r.planing.h)
+          .num(r.planing.pi1)
+          .num(r.planing.pi3);
       truth.end();
       head(sensor, "sensor-emulator");
       for (double v : r.sensor.value) sensor.num(v);

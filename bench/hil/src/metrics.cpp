@@ -9,8 +9,8 @@ using scv::common::Json;
 using scv::control::ControllerStatus;
 
 namespace {
-constexpr ControllerStatus kAllStatuses[] = {ControllerStatus::kOk,       ControllerStatus::kFallback,
-                                             ControllerStatus::kInfeasible, ControllerStatus::kTimeout,
+constexpr ControllerStatus kAllStatuses[] = {ControllerStatus::kOk,           ControllerStatus::kFallback,
+                                             ControllerStatus::kInfeasible,   ControllerStatus::kTimeout,
                                              ControllerStatus::kInvalidInput, ControllerStatus::kNotReady};
 Json opt(const std::optional<double>& v) { return v ? Json(*v) : Json(); }
 }  // namespace

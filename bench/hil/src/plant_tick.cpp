@@ -14,8 +14,8 @@ PlantTick::PlantTick(const Scenario& s, const std::vector<scv::faults::FaultSpec
   const double n = T / plant_.dt();
   substeps_ = static_cast<int>(std::lround(n));
   if (substeps_ < 1 || std::abs(n - substeps_) > 1e-9)
-    throw std::invalid_argument("the bench tick (" + std::to_string(T) + " s) is not a multiple of the integrator step (" +
-                                std::to_string(plant_.dt()) + " s)");
+    throw std::invalid_argument("the bench tick (" + std::to_string(T) +
+                                " s) is not a multiple of the integrator step (" + std::to_string(plant_.dt()) + " s)");
 }
 
 void PlantTick::integrate(double t, const Vec2& u) {

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <sys/wait.h>
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -11,7 +12,6 @@
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <sys/wait.h>
 
 #include "scv/common/csv.hpp"
 
@@ -103,8 +103,8 @@ NumericCsv readNumericColumns(const fs::path& path, const std::vector<std::strin
       continue;
     }
     if (cells.size() != ncols)
-      throw ReportInputError(file, lineno, "expected " + std::to_string(ncols) + " cells, found " +
-                                               std::to_string(cells.size()));
+      throw ReportInputError(file, lineno,
+                             "expected " + std::to_string(ncols) + " cells, found " + std::to_string(cells.size()));
     std::vector<double> row;
     row.reserve(wanted.size());
     for (std::size_t k = 0; k < wanted.size(); ++k) {
@@ -161,7 +161,8 @@ void readResolvedScenario(const fs::path& path, RunRecording& r) {
   r.scenario = yamlString(root, "name", "");
   r.mode = yamlString(root, "mode", "lockstep");
   if (r.mode != "lockstep" && r.mode != "realtime")
-    throw ReportInputError(file, yamlLine(root["mode"]), "key 'mode': expected lockstep or realtime, got '" + r.mode + "'");
+    throw ReportInputError(file, yamlLine(root["mode"]),
+                           "key 'mode': expected lockstep or realtime, got '" + r.mode + "'");
   const YAML::Node ref = root["reference"];
   if (!ref.IsDefined() || !ref.IsMap()) throw ReportInputError(file, yamlLine(root), "missing map 'reference'");
   ReferenceSpec s;
@@ -212,8 +213,10 @@ int runCapture(const std::string& cmd, std::string& output) {
 std::string shellQuote(const std::string& s) {
   std::string o = "'";
   for (char c : s) {
-    if (c == '\'') o += "'\\''";
-    else o += c;
+    if (c == '\'')
+      o += "'\\''";
+    else
+      o += c;
   }
   return o + "'";
 }
@@ -235,8 +238,7 @@ RunRecording loadRunRecording(const std::string& dir_arg, const std::string& nam
   readResolvedScenario(dir / "scenario.resolved.yaml", r);
 
   const NumericCsv truth = readNumericColumns(
-      dir / "plant_truth.csv",
-      {"t_s", "tick", "z_m", "w_mps", "theta_rad", "q_radps", "planing_force_N", "contact"});
+      dir / "plant_truth.csv", {"t_s", "tick", "z_m", "w_mps", "theta_rad", "q_radps", "planing_force_N", "contact"});
   if (truth.rows.empty()) throw ReportInputError(truth.file, 0, "no rows (the run recorded nothing)");
   r.t = truth.col(0);
   r.z = truth.col(2);
@@ -253,8 +255,8 @@ RunRecording loadRunRecording(const std::string& dir_arg, const std::string& nam
   r.delta_f = act.col(1);
   r.delta_c = act.col(2);
 
-  const NumericCsv cmd = readNumericColumns(dir / "control_command.csv",
-                                            {"t_s", "tick", "computed", "status", "deadline_missed"});
+  const NumericCsv cmd =
+      readNumericColumns(dir / "control_command.csv", {"t_s", "tick", "computed", "status", "deadline_missed"});
   // Solve times (wall clock) live in timing.csv; optional for the table (not a Table-2 quantity).
   const fs::path timing = dir / "timing.csv";
   std::map<double, double> solve_ms_at_t;
@@ -348,15 +350,16 @@ std::string table2Markdown(const std::vector<RunRecording>& runs) {
   for (const auto& r : runs) {
     const TableRow t = tableRow(r);
     o << "| " << t.run << " | " << t.scenario << " | " << t.controller << " | " << t.horizon << " | "
-      << fmtOptional(t.settling, 3, "n/a") << " | " << fmtOptional(t.overshoot, 2, "n/a") << " | " << fixed(t.peak, 1) << " | "
-      << t.contacts << " | " << fmtOptional(t.rms, 4, "n/a") << " | " << t.fallbacks << " |\n";
+      << fmtOptional(t.settling, 3, "n/a") << " | " << fmtOptional(t.overshoot, 2, "n/a") << " | " << fixed(t.peak, 1)
+      << " | " << t.contacts << " | " << fmtOptional(t.rms, 4, "n/a") << " | " << t.fallbacks << " |\n";
   }
   return o.str();
 }
 
 std::string table2Csv(const std::vector<RunRecording>& runs) {
   std::ostringstream o;
-  o << "run,scenario,controller,N,settling_time_s,overshoot_pct,peak_planing_force_N,wall_contacts,rms_depth_error_m,fallback_steps\n";
+  o << "run,scenario,controller,N,settling_time_s,overshoot_pct,peak_planing_force_N,wall_contacts,rms_depth_error_m,"
+       "fallback_steps\n";
   for (const auto& r : runs) {
     const TableRow t = tableRow(r);
     // Full precision (shortest round trip) in the CSV: it is for tools, the Markdown for people.
@@ -391,7 +394,8 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
     const fs::path p = out / "data" / (std::to_string(k) + ".dat");
     std::ofstream f(p);
     if (!f) throw std::runtime_error("cannot write " + p.string());
-    f << "# " << r.name << " (" << r.dir << ")\n# t_s z_m theta_deg delta_f_deg delta_c_deg planing_force_N z_ref_m contact\n";
+    f << "# " << r.name << " (" << r.dir
+      << ")\n# t_s z_m theta_deg delta_f_deg delta_c_deg planing_force_N z_ref_m contact\n";
     ReferenceGenerator ref(r.reference);
     constexpr double kDeg = 180.0 / M_PI;
     std::size_t a = 0;
@@ -416,10 +420,10 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
   }
 
   struct Panel {
-    const char* file;   // PNG name without extension
+    const char* file;  // PNG name without extension
     const char* ylabel;
-    int column;         // in the data files
-    bool reference;     // overlay z_r
+    int column;      // in the data files
+    bool reference;  // overlay z_r
   };
   const std::vector<Panel> panels = {
       {"depth", "depth z (m)", 2, true},
@@ -429,7 +433,8 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
       {"planing_force", "planing force F_{plane} (N)", 6, false},
   };
   // Line styles: distinguishable in colour and in grey (solid, dashed, dash-dot, dotted, ...).
-  const std::vector<std::string> colours = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b"};
+  const std::vector<std::string> colours = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
+                                            "#ff7f0e", "#17becf", "#8c564b"};
   const std::vector<int> dashes = {1, 2, 4, 3, 5, 1, 2};
 
   const std::string term = gnuplotPngTerminal(opt.gnuplot);
@@ -465,7 +470,8 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
   std::replace(plain_title.begin(), plain_title.end(), '_', ' ');
   gp << "set multiplot layout 3,2 title " << gnuplotQuote(plain_title) << " font ',13'\n";
   for (const Panel& p : panels) {
-    gp << "set ylabel " << "'" << p.ylabel << "' enhanced\n";
+    gp << "set ylabel "
+       << "'" << p.ylabel << "' enhanced\n";
     gp << plotCommand(p) << "\n";
   }
   // Sixth panel: the Table-2 numbers as text.
@@ -481,12 +487,13 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
     for (std::size_t k = 0; k < runs.size() && label < 40; ++k) {
       y -= 0.08;
       const TableRow t = tableRow(runs[k]);
-      std::string text = runs[k].name + ":  " + fmtOptional(t.settling, 3, "n/a") + " / " + fmtOptional(t.overshoot, 2, "n/a") + " / " +
-                         fixed(t.peak, 1) + " / " + std::to_string(t.contacts) + " / " + fmtOptional(t.rms, 4, "n/a");
+      std::string text = runs[k].name + ":  " + fmtOptional(t.settling, 3, "n/a") + " / " +
+                         fmtOptional(t.overshoot, 2, "n/a") + " / " + fixed(t.peak, 1) + " / " +
+                         std::to_string(t.contacts) + " / " + fmtOptional(t.rms, 4, "n/a");
       std::string esc;
       for (char c : text) esc += c == '\'' ? std::string("''") : std::string(1, c);
-      gp << "set label " << label++ << " '" << esc << "' at 0.02," << y << " tc rgb '"
-         << colours[k % colours.size()] << "' font ',10' noenhanced\n";
+      gp << "set label " << label++ << " '" << esc << "' at 0.02," << y << " tc rgb '" << colours[k % colours.size()]
+         << "' font ',10' noenhanced\n";
     }
     gp << "plot NaN notitle\n";
     gp << "unset label\n";

@@ -78,8 +78,9 @@ ActuatorConfig readActuator(ConfigReader r) {
 YAML::Node rawSection(ConfigReader& r, const std::string& key, YAML::NodeType::value expected, const char* what) {
   YAML::Node n = r.node()[key];
   r.skip(key);
-  if (!n.IsDefined() || n.IsNull()) return expected == YAML::NodeType::Sequence ? YAML::Node(YAML::NodeType::Sequence)
-                                                                                 : YAML::Node(YAML::NodeType::Map);
+  if (!n.IsDefined() || n.IsNull())
+    return expected == YAML::NodeType::Sequence ? YAML::Node(YAML::NodeType::Sequence)
+                                                : YAML::Node(YAML::NodeType::Map);
   if (n.Type() != expected) r.fail(key, std::string("must be ") + what);
   // The node itself, not YAML::Clone (which drops the source marks): the libraries that validate
   // it later name the line of the scenario file. `root` is this load's own document.
@@ -170,7 +171,8 @@ scv::model::VehicleParams resolveVehicle(Scenario& s, const YAML::Node& section,
     source = vehicle_file;
     s.vehicle_file = vehicle_file;
   }
-  if (!merged.IsMap()) throw ConfigError(vehicle_file, "", scv::common::lineOf(merged), "a vehicle config must be a map");
+  if (!merged.IsMap())
+    throw ConfigError(vehicle_file, "", scv::common::lineOf(merged), "a vehicle config must be a map");
   if (section.IsDefined() && section.IsMap()) mergeInto(merged, section);
   // Cross-key errors can only show up here (base and overrides combined).
   return scv::model::vehicleParamsFromYaml(merged, source + " + " + s.file + " vehicle:");

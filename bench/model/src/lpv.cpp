@@ -52,7 +52,7 @@ LpvModel correctedLpv(const VehicleParams& p) {
 // The paper's eq. 10 exactly as printed (numbers for V = 75 m/s, L = 1.8 m), including its typos.
 LpvModel printedLpv(const VehicleParams& p) {
   LpvModel m;
-  m.A0 << 0, 1, -75, 0,  //
+  m.A0 << 0, 1, -75, 0,    //
       0, 15.30, 0, 79.94,  //
       0, 0, 0, 1,          //
       0, -13.27, 0, 0;     // printed A(4,4) = 0

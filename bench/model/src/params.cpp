@@ -26,18 +26,20 @@ std::string num(double v) {
 // and line while validateVehicleParams() reports a plain message.
 template <class Fail>
 void checkCrossKeys(const VehicleParams& p, Fail&& fail) {
-  if (!(p.Rn < p.R)) fail("vehicle.Rn", "cavitator radius Rn = " + num(p.Rn) + " must be < vehicle radius R = " + num(p.R));
+  if (!(p.Rn < p.R))
+    fail("vehicle.Rn", "cavitator radius Rn = " + num(p.Rn) + " must be < vehicle radius R = " + num(p.R));
   if (!(p.n <= 1.0)) fail("vehicle.n", "fin effectiveness must be in (0, 1] (got " + num(p.n) + ")");
   Cavity c;
   if (p.cavity_model == CavityModel::kLogvinovich) {
     try {
       c = cavityAtTransom(p);
     } catch (const std::invalid_argument& e) {
-      fail("vehicle.sigma", std::string(e.what()) + " (sigma = " + num(p.sigma) + ", L = " + num(p.L) +
-                                ", Rn = " + num(p.Rn) + ")");
+      fail("vehicle.sigma",
+           std::string(e.what()) + " (sigma = " + num(p.sigma) + ", L = " + num(p.L) + ", Rn = " + num(p.Rn) + ")");
     }
   } else {
-    if (!(p.Rc_dot_fixed < 0)) fail("cavity.Rc_dot", "must be < 0 (the cavity contracts at the transom), got " + num(p.Rc_dot_fixed));
+    if (!(p.Rc_dot_fixed < 0))
+      fail("cavity.Rc_dot", "must be < 0 (the cavity contracts at the transom), got " + num(p.Rc_dot_fixed));
     c = cavityAtTransom(p);
   }
   if (!(c.Rc > p.R)) {
@@ -111,10 +113,11 @@ VehicleParams vehicleParamsFromYaml(const YAML::Node& root, const std::string& f
   p.rate_factor = c.positive("rate_factor", p.rate_factor);
 
   auto mdl = r.child("model");
-  p.variant = mdl.choice("variant", "corrected", {"corrected", "as-printed"}) == "as-printed" ? ModelVariant::kAsPrinted
-                                                                                              : ModelVariant::kCorrected;
+  p.variant = mdl.choice("variant", "corrected", {"corrected", "as-printed"}) == "as-printed"
+                  ? ModelVariant::kAsPrinted
+                  : ModelVariant::kCorrected;
   p.plant = mdl.choice("plant", "nonlinear", {"nonlinear", "frozen-lpv"}) == "frozen-lpv" ? PlantModel::kFrozenLpv
-                                                                                         : PlantModel::kNonlinear;
+                                                                                          : PlantModel::kNonlinear;
   // The frozen parameters are required by, and only meaningful for, the frozen-LPV plant: a value
   // given for the nonlinear plant would be silently ignored, so it is an error.
   if (p.plant == PlantModel::kFrozenLpv) {
@@ -145,8 +148,8 @@ VehicleParams vehicleParamsFromYaml(const YAML::Node& root, const std::string& f
   // Cross-key checks, reported against the key (and line) they are about.
   auto fail = [&](const std::string& dotted, const std::string& reason) {
     const auto dot = dotted.find('.');
-    ConfigReader section = dotted.substr(0, dot) == "vehicle" ? v
-                           : dotted.substr(0, dot) == "cavity" ? c
+    ConfigReader section = dotted.substr(0, dot) == "vehicle"    ? v
+                           : dotted.substr(0, dot) == "cavity"   ? c
                            : dotted.substr(0, dot) == "polytope" ? poly
                                                                  : integ;
     section.fail(dotted.substr(dot + 1), reason);

@@ -30,7 +30,7 @@ void VehiclePlant::setExternalLoad(const ExternalLoad& load) {
 
 void VehiclePlant::rebuild(const VehicleParams& p) {
   const ExternalLoad load = dyn_.externalLoad();
-  VehicleDynamics d(p);  // validates (throws std::invalid_argument, plant unchanged)
+  VehicleDynamics d(p);      // validates (throws std::invalid_argument, plant unchanged)
   integ_.setDelay(p.tau());  // throws if outside [dt, span], before anything changed
   d.setExternalLoad(load);
   dyn_ = d;

@@ -68,7 +68,8 @@ void setConstantColumn(ArrowCompression::Compressed& c, const std::vector<SdpEnt
 // One matrix of the reduced problem: the compressed blocks' entries rewritten ((0, 0) kept, row 0's
 // tail -> its reduced row, the tail -> I_k for F_0), the other blocks' entries as they are.
 // reduced_rows[j]: the reduced row of blocks[j] (empty: the matrix does not touch its tail).
-std::vector<SdpEntry> rewriteMatrix(const std::vector<SdpEntry>& F, const std::vector<ArrowCompression::Compressed>& blocks,
+std::vector<SdpEntry> rewriteMatrix(const std::vector<SdpEntry>& F,
+                                    const std::vector<ArrowCompression::Compressed>& blocks,
                                     const std::vector<VectorXd>& reduced_rows, bool constant) {
   std::vector<SdpEntry> out = F;
   for (size_t j = 0; j < blocks.size(); ++j) {
@@ -101,7 +102,8 @@ ArrowCompression ArrowCompression::build(const SdpProblem& p) {
   std::vector<int> last_var(nb, 0);
   for (int i = 1; i <= m; ++i)
     for (const SdpEntry& e : p.F[i]) {
-      if (e.row != 0) out.row0_variables[e.block] = -1;
+      if (e.row != 0)
+        out.row0_variables[e.block] = -1;
       else if (e.col > 0 && e.value != 0.0 && out.row0_variables[e.block] >= 0 && last_var[e.block] != i) {
         ++out.row0_variables[e.block];
         last_var[e.block] = i;
@@ -154,8 +156,8 @@ ArrowCompression ArrowCompression::build(const SdpProblem& p) {
           wi(e.col - 1) = e.value;
           touches = true;
         }
-      rows[j] = touches && c.k_var > 0 ? VectorXd(c.T.block(1, 1, c.original_n - 1, c.k_var).transpose() * wi)
-                                       : VectorXd();
+      rows[j] =
+          touches && c.k_var > 0 ? VectorXd(c.T.block(1, 1, c.original_n - 1, c.k_var).transpose() * wi) : VectorXd();
     }
     out.reduced.F[i] = rewriteMatrix(p.F[i], out.blocks, rows, false);
   }

@@ -19,17 +19,28 @@ namespace scv::sdp {
 
 const char* csdpReturnCodeName(int code) {
   switch (code) {
-    case 0: return "success";
-    case 1: return "primal infeasible";
-    case 2: return "dual infeasible";
-    case 3: return "partial success (reduced accuracy)";
-    case 4: return "maximum iterations";
-    case 5: return "stuck at edge of primal feasibility";
-    case 6: return "stuck at edge of dual infeasibility";
-    case 7: return "lack of progress";
-    case 8: return "X, Z or O singular";
-    case 9: return "NaN or Inf detected";
-    default: return "unknown";
+    case 0:
+      return "success";
+    case 1:
+      return "primal infeasible";
+    case 2:
+      return "dual infeasible";
+    case 3:
+      return "partial success (reduced accuracy)";
+    case 4:
+      return "maximum iterations";
+    case 5:
+      return "stuck at edge of primal feasibility";
+    case 6:
+      return "stuck at edge of dual infeasibility";
+    case 7:
+      return "lack of progress";
+    case 8:
+      return "X, Z or O singular";
+    case 9:
+      return "NaN or Inf detected";
+    default:
+      return "unknown";
   }
 }
 
@@ -75,7 +86,8 @@ CsdpResult solveWithCsdp(const SdpProblem& p, bool quiet) {
     StdoutSilencer silence(quiet);
     const int rc = read_prob(path, &n, &k, &C, &a, &constraints, 0);
     std::remove(path);
-    if (rc != 0) throw std::runtime_error("solveWithCsdp: CSDP could not read the problem (code " + std::to_string(rc) + ")");
+    if (rc != 0)
+      throw std::runtime_error("solveWithCsdp: CSDP could not read the problem (code " + std::to_string(rc) + ")");
     const auto t0 = std::chrono::steady_clock::now();
     initsoln(n, k, C, a, constraints, &X, &y, &Z);
     double pobj = 0.0, dobj = 0.0;

@@ -57,8 +57,10 @@ void correctorRhs(const Prepared& P, IpmWork& W, const SolverOptions& o) {
     // 1e-7 stop moved by 2.5e-3 relative with it (LmiTieBreak.LawIsIndependentOfTheSolverPath).
     const Group& g = P.groups[q];
     groupMultiply(g, w.dYa.data(), w.dZa.data(), w.P1.data(), false);  // transposed, as above
-    if (W.rp_negligible) groupRightSolve(g, w.LZ.data(), w.UZ.data(), w.P1.data());
-    else yTimesSolve(g, w, w.Rp, true);
+    if (W.rp_negligible)
+      groupRightSolve(g, w.LZ.data(), w.UZ.data(), w.P1.data());
+    else
+      yTimesSolve(g, w, w.Rp, true);
     const double sm_mu = W.sigma * W.mu;
     const double *zi = w.Zinv.data(), *y = w.Y.data(), *p1 = w.P1.data();
     double* sm = w.S.data();

@@ -27,10 +27,10 @@ struct SchurPattern {
   int n = 0, nv = 0, lanes = 1;
   const int* rows_start = nullptr;  // nv + 1
   const int* rows = nullptr;
-  const int* ent_start = nullptr;   // nv + 1 (the flat entry lists below)
+  const int* ent_start = nullptr;  // nv + 1 (the flat entry lists below)
   const int* ent_r = nullptr;
   const int* ent_c = nullptr;
-  const int* pos_r = nullptr;       // position of ent_r / ent_c in the variable's rows
+  const int* pos_r = nullptr;  // position of ent_r / ent_c in the variable's rows
   const int* pos_c = nullptr;
   const double* ent_v = nullptr;    // lanes per entry
   const int* need_start = nullptr;  // nv + 1

@@ -28,9 +28,7 @@ inline V vsqrt(V x) {
 #endif
 }
 
-inline unsigned maskBits(VMask m) {
-  return (m[0] ? 1u : 0u) | (m[1] ? 2u : 0u) | (m[2] ? 4u : 0u) | (m[3] ? 8u : 0u);
-}
+inline unsigned maskBits(VMask m) { return (m[0] ? 1u : 0u) | (m[1] ? 2u : 0u) | (m[2] ? 4u : 0u) | (m[3] ? 8u : 0u); }
 
 // choleskyFixed of small_dense.cpp per lane. kAll: stop (false) at the first column where a lane
 // fails; otherwise run on (a failed lane's later columns become NaN and fail too) and return the
@@ -207,8 +205,10 @@ void schur(const SchurPattern& p, const double* Zinv_, const double* Y_, double*
   const int nv = p.nv;
   long pair = 0;
   for (int a = 0; a < nv; ++a) {
-    if (const int k = p.star_k[a]; k >= 0) starColumns<NC, T>(p, a, k, n, Zinv, Y, half_v, Tt, G);
-    else variableColumns<NC, T>(p, a, n, Zinv, Y, ent_v, Tt, G);
+    if (const int k = p.star_k[a]; k >= 0)
+      starColumns<NC, T>(p, a, k, n, Zinv, Y, half_v, Tt, G);
+    else
+      variableColumns<NC, T>(p, a, n, Zinv, Y, ent_v, Tt, G);
     // one sum per later variable (a chain of read-modify-writes of H per entry is latency-bound)
     for (int c = a; c < nv; ++c) {
       T sum = T{};
@@ -220,15 +220,14 @@ void schur(const SchurPattern& p, const double* Zinv_, const double* Y_, double*
 
 template <int n>
 constexpr LaneKernels makeLane() {
-  return LaneKernels{&cholesky<n>,           &positiveDefinite<n>, &rightSolve<n>,
-                     &multiply<n, false>,    &multiply<n, true>,   &schur<n, V>};
+  return LaneKernels{&cholesky<n>,        &positiveDefinite<n>, &rightSolve<n>,
+                     &multiply<n, false>, &multiply<n, true>,   &schur<n, V>};
 }
 
-constexpr LaneKernels kLaneTable[] = {
-    makeLane<1>(),  makeLane<2>(),  makeLane<3>(),  makeLane<4>(),  makeLane<5>(),
-    makeLane<6>(),  makeLane<7>(),  makeLane<8>(),  makeLane<9>(),  makeLane<10>(),
-    makeLane<11>(), makeLane<12>(), makeLane<13>(), makeLane<14>(), makeLane<15>(),
-    makeLane<16>(), makeLane<17>(), makeLane<18>(), makeLane<19>(), makeLane<20>()};
+constexpr LaneKernels kLaneTable[] = {makeLane<1>(),  makeLane<2>(),  makeLane<3>(),  makeLane<4>(),  makeLane<5>(),
+                                      makeLane<6>(),  makeLane<7>(),  makeLane<8>(),  makeLane<9>(),  makeLane<10>(),
+                                      makeLane<11>(), makeLane<12>(), makeLane<13>(), makeLane<14>(), makeLane<15>(),
+                                      makeLane<16>(), makeLane<17>(), makeLane<18>(), makeLane<19>(), makeLane<20>()};
 static_assert(sizeof(kLaneTable) / sizeof(kLaneTable[0]) == dense::kMaxFixed);
 
 inline const LaneKernels* laneKernelsFor(int n) {
@@ -245,4 +244,6 @@ constexpr ScalarSchurTable scalarSchurTable(std::integer_sequence<int, I...>) {
   return ScalarSchurTable{{&schur<0, double>, &schur<I + 1, double>...}};
 }
 constexpr ScalarSchurTable kScalarSchur = scalarSchurTable(std::make_integer_sequence<int, dense::kMaxFixed>{});
-inline SchurFn scalarSchurFor(int n) { return n >= 1 && n <= dense::kMaxFixed ? kScalarSchur.fn[n] : kScalarSchur.fn[0]; }
+inline SchurFn scalarSchurFor(int n) {
+  return n >= 1 && n <= dense::kMaxFixed ? kScalarSchur.fn[n] : kScalarSchur.fn[0];
+}

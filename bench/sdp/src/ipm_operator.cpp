@@ -70,8 +70,10 @@ void applyOperatorGroup(const Group& g, const VectorXd& x, double* __restrict o)
 void applyOperatorGroups(const Prepared& P, const VectorXd& x, IpmWork& W, Buf GroupWork::*out) {
   for (size_t q = 0; q < P.groups.size(); ++q) {
     const Group& g = P.groups[q];
-    if (g.L == 1) applyOperatorGroup<1>(g, x, (W.g[q].*out).data());
-    else applyOperatorGroup<lanes::kLanes>(g, x, (W.g[q].*out).data());
+    if (g.L == 1)
+      applyOperatorGroup<1>(g, x, (W.g[q].*out).data());
+    else
+      applyOperatorGroup<lanes::kLanes>(g, x, (W.g[q].*out).data());
   }
 }
 
@@ -100,8 +102,10 @@ void applyAdjointGroups(const Prepared& P, IpmWork& W, Buf GroupWork::*src, Vect
   for (size_t q = 0; q < P.groups.size(); ++q) {
     const Group& g = P.groups[q];
     GroupWork& w = W.g[q];
-    if (g.L == 1) adjointGroup<1>(g, (w.*src).data(), w.adj.data());
-    else adjointGroup<lanes::kLanes>(g, (w.*src).data(), w.adj.data());
+    if (g.L == 1)
+      adjointGroup<1>(g, (w.*src).data(), w.adj.data());
+    else
+      adjointGroup<lanes::kLanes>(g, (w.*src).data(), w.adj.data());
   }
   out.setZero(P.m);
   const int nb = static_cast<int>(P.blocks.size());

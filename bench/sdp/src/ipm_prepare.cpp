@@ -292,8 +292,8 @@ void IpmWork::resize(const Prepared& P) {
     const Group& G = P.groups[q];
     GroupWork& w = g[q];
     const size_t sz = G.flatSize();
-    for (Buf* v : {&w.Z, &w.Y, &w.AX, &w.Rp, &w.AdX, &w.dZ, &w.dY, &w.S, &w.Zinv, &w.dZa, &w.dYa, &w.P1, &w.LZ,
-                   &w.UZ, &w.LY, &w.UY, &w.probe, &w.best_Z, &w.best_Y, &w.G})
+    for (Buf* v : {&w.Z,   &w.Y,  &w.AX, &w.Rp, &w.AdX, &w.dZ, &w.dY,    &w.S,      &w.Zinv,   &w.dZa,
+                   &w.dYa, &w.P1, &w.LZ, &w.UZ, &w.LY,  &w.UY, &w.probe, &w.best_Z, &w.best_Y, &w.G})
       v->assign(sz, 0.0);
     w.Tt.assign(static_cast<size_t>(G.n) * G.max_rows * G.L, 0.0);
     w.stage.assign(G.pair_h.size() * G.L, 0.0);

@@ -14,7 +14,8 @@ bool factorize(const Prepared& P, IpmWork& W) {
   for (size_t q = 0; q < P.groups.size() && ok; ++q) {
     const Group& g = P.groups[q];
     GroupWork& w = W.g[q];
-    ok = groupCholesky(g, w.Z.data(), w.LZ.data(), w.UZ.data()) && groupCholesky(g, w.Y.data(), w.LY.data(), w.UY.data());
+    ok = groupCholesky(g, w.Z.data(), w.LZ.data(), w.UZ.data()) &&
+         groupCholesky(g, w.Y.data(), w.LY.data(), w.UY.data());
     if (ok) {
       setIdentityGroup(g, w.Zinv.data());
       groupRightSolve(g, w.LZ.data(), w.UZ.data(), w.Zinv.data());
@@ -35,8 +36,7 @@ void residuals(const Prepared& P, IpmWork& W, const SolverOptions& o, int iter, 
   // three sums over the blocks, each in block order
   for (int q = 0; q < ng; ++q) blockSums(P.groups[q], W, [&](size_t i) { return W.g[q].Rp[i] * W.g[q].Rp[i]; });
   const double rp2 = sumInBlockOrder(W);
-  for (int q = 0; q < ng; ++q)
-    blockSums(P.groups[q], W, [&](size_t i) { return P.groups[q].F0[i] * W.g[q].Y[i]; });
+  for (int q = 0; q < ng; ++q) blockSums(P.groups[q], W, [&](size_t i) { return P.groups[q].F0[i] * W.g[q].Y[i]; });
   const double dobj = W.dobj = sumInBlockOrder(W);
   for (int q = 0; q < ng; ++q) blockSums(P.groups[q], W, [&](size_t i) { return W.g[q].Z[i] * W.g[q].Y[i]; });
   const double zy = W.zy = sumInBlockOrder(W);
@@ -55,8 +55,8 @@ void residuals(const Prepared& P, IpmWork& W, const SolverOptions& o, int iter, 
   // Z^-1 Rp Y: it would change them at the rounding level only. dZ = F(dx) + Rp keeps it.
   W.rp_negligible = res.primal_infeasibility < 1e-14;
   if (o.verbose)
-    std::fprintf(stderr, "ipm %2d pobj %+.10e dobj %+.10e gap %.2e pinf %.2e dinf %.2e mu %.2e\n", iter, pobj,
-                 dobj, res.relative_gap, res.primal_infeasibility, res.dual_infeasibility, W.mu);
+    std::fprintf(stderr, "ipm %2d pobj %+.10e dobj %+.10e gap %.2e pinf %.2e dinf %.2e mu %.2e\n", iter, pobj, dobj,
+                 res.relative_gap, res.primal_infeasibility, res.dual_infeasibility, W.mu);
 }
 
 }  // namespace scv::sdp::ipm

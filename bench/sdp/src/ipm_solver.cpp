@@ -3,9 +3,9 @@
 // timings of the result.
 #include "scv/sdp/ipm_solver.hpp"
 
+#include "ipm_work.hpp"
 #include "scv/sdp/arrow_compression.hpp"
 #include "scv/sdp/ipm_validation.hpp"
-#include "ipm_work.hpp"
 
 #include <chrono>
 #include <cstring>
@@ -18,13 +18,20 @@ namespace scv::sdp {
 
 const char* toString(SolverStatus s) {
   switch (s) {
-    case SolverStatus::kOptimal: return "optimal";
-    case SolverStatus::kInfeasible: return "infeasible";
-    case SolverStatus::kUnbounded: return "unbounded";
-    case SolverStatus::kMaxIterations: return "max_iter";
-    case SolverStatus::kNumericalError: return "numerical_error";
-    case SolverStatus::kTimeBudgetExceeded: return "time_budget_exceeded";
-    case SolverStatus::kNearOptimal: return "near_optimal";
+    case SolverStatus::kOptimal:
+      return "optimal";
+    case SolverStatus::kInfeasible:
+      return "infeasible";
+    case SolverStatus::kUnbounded:
+      return "unbounded";
+    case SolverStatus::kMaxIterations:
+      return "max_iter";
+    case SolverStatus::kNumericalError:
+      return "numerical_error";
+    case SolverStatus::kTimeBudgetExceeded:
+      return "time_budget_exceeded";
+    case SolverStatus::kNearOptimal:
+      return "near_optimal";
   }
   return "unknown";
 }
@@ -35,10 +42,10 @@ double PhaseTimings::total() const {
 }
 
 PhaseTimings& PhaseTimings::operator+=(const PhaseTimings& o) {
-  for (auto f : {&PhaseTimings::prepare, &PhaseTimings::start, &PhaseTimings::factorize, &PhaseTimings::residuals,
-                 &PhaseTimings::termination, &PhaseTimings::schur, &PhaseTimings::schur_factorize,
-                 &PhaseTimings::predictor, &PhaseTimings::corrector, &PhaseTimings::step_lengths,
-                 &PhaseTimings::update, &PhaseTimings::finish})
+  for (auto f :
+       {&PhaseTimings::prepare, &PhaseTimings::start, &PhaseTimings::factorize, &PhaseTimings::residuals,
+        &PhaseTimings::termination, &PhaseTimings::schur, &PhaseTimings::schur_factorize, &PhaseTimings::predictor,
+        &PhaseTimings::corrector, &PhaseTimings::step_lengths, &PhaseTimings::update, &PhaseTimings::finish})
     this->*f += o.*f;
   iterations += o.iterations;
   solves += o.solves;
@@ -108,13 +115,13 @@ SolverResult solveDirect(const Prepared& P, IpmWork& W, const WarmStart* warm, c
 
 struct IpmSolver::Cache {
   bool valid = false;
-  bool compress = false;                    // options().compress_arrows when it was prepared
+  bool compress = false;                                     // options().compress_arrows when it was prepared
   SolverOptions::Lanes lanes = SolverOptions::Lanes::kAuto;  // options().lanes when it was prepared
-  std::vector<int> block_sizes;             // the input's pattern: block sizes and F_1..F_m
-  std::vector<std::vector<SdpEntry>> F;     // (F[0] is not kept)
-  ArrowCompression arrow;                   // compress: the presolve of the input
-  Prepared prepared;                        // of the problem solveDirect sees
-  IpmWork work;                             // sized for `prepared`
+  std::vector<int> block_sizes;                              // the input's pattern: block sizes and F_1..F_m
+  std::vector<std::vector<SdpEntry>> F;                      // (F[0] is not kept)
+  ArrowCompression arrow;                                    // compress: the presolve of the input
+  Prepared prepared;                                         // of the problem solveDirect sees
+  IpmWork work;                                              // sized for `prepared`
   int preparations = 0;
 
   // Same block sizes and F_i (i >= 1), entry by entry, values bitwise.
@@ -152,7 +159,6 @@ int IpmSolver::laneGroups() const {
 }
 bool IpmSolver::avxLanesAvailable() { return lanes::avxKernels(1) != nullptr; }
 
-
 SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) const {
   const auto t0 = Clock::now();
   if (!cache_) cache_ = std::make_unique<Cache>();
@@ -165,7 +171,8 @@ SolverResult IpmSolver::solve(const SdpProblem& problem, const WarmStart* warm) 
     if (warm->ray.size() != problem.numVariables() || !warm->ray.allFinite())
       throw std::invalid_argument("IpmSolver::solve: WarmStart::ray must have one finite entry per variable (" +
                                   std::to_string(problem.numVariables()) + "), got " +
-                                  std::to_string(warm->ray.size()) + (warm->ray.allFinite() ? "" : " with non-finite entries"));
+                                  std::to_string(warm->ray.size()) +
+                                  (warm->ray.allFinite() ? "" : " with non-finite entries"));
     if (!(warm->ray_margin > 0.0 && warm->ray_margin <= 1.0))
       throw std::invalid_argument("IpmSolver::solve: WarmStart::ray_margin must be in (0, 1], got " +
                                   std::to_string(warm->ray_margin));

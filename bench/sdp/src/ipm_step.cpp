@@ -19,7 +19,7 @@ namespace {
 // inside at every later, smaller limit too (the cone is convex), which is what its own probe
 // would find; the other lanes get the one-block computation at their turn.
 double scanBlocks(const Prepared& P, IpmWork& W, double max_needed, Buf GroupWork::*X, Buf GroupWork::*dX,
-            Buf GroupWork::*Lf, Buf GroupWork::*Uf, int& first) {
+                  Buf GroupWork::*Lf, Buf GroupWork::*Uf, int& first) {
   const int nb = static_cast<int>(P.blocks.size());
   double a = max_needed;
   int binding = first;

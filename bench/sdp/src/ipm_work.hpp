@@ -23,9 +23,9 @@
 #include <new>
 #include <vector>
 
+#include "ipm_lanes.hpp"
 #include "scv/sdp/ipm_solver.hpp"
 #include "scv/sdp/small_dense.hpp"
-#include "ipm_lanes.hpp"
 
 namespace scv::sdp::ipm {
 
@@ -40,8 +40,8 @@ struct Ent {
 // The part of one F_i that lies in one block.
 struct VarBlock {
   int var;
-  std::vector<Ent> ents;  // upper triangle
-  std::vector<int> rows;  // distinct row indices of the full symmetric pattern
+  std::vector<Ent> ents;          // upper triangle
+  std::vector<int> rows;          // distinct row indices of the full symmetric pattern
   std::vector<int> pos_r, pos_c;  // positions of each entry's row and column in `rows`
 };
 struct Block {
@@ -60,9 +60,13 @@ struct AlignedAllocator {
   T* allocate(size_t k) { return static_cast<T*>(::operator new(k * sizeof(T), std::align_val_t(64))); }
   void deallocate(T* q, size_t) { ::operator delete(q, std::align_val_t(64)); }
   template <class U>
-  bool operator==(const AlignedAllocator<U>&) const { return true; }
+  bool operator==(const AlignedAllocator<U>&) const {
+    return true;
+  }
   template <class U>
-  bool operator!=(const AlignedAllocator<U>&) const { return false; }
+  bool operator!=(const AlignedAllocator<U>&) const {
+    return false;
+  }
 };
 using Buf = std::vector<double, AlignedAllocator<double>>;
 
@@ -73,9 +77,9 @@ using Buf = std::vector<double, AlignedAllocator<double>>;
 // operations of its block alone, plus additions of exact zeros.
 struct Group {
   int n = 0, L = 1;
-  std::vector<int> blocks;  // lane -> block index (ascending)
-  const dense::Kernels* k = nullptr;        // one-block kernels of size n
-  const lanes::LaneKernels* lk = nullptr;   // L == 4
+  std::vector<int> blocks;                 // lane -> block index (ascending)
+  const dense::Kernels* k = nullptr;       // one-block kernels of size n
+  const lanes::LaneKernels* lk = nullptr;  // L == 4
   lanes::SchurFn schur = nullptr;
   std::vector<int> var_index, rows_start, rows, ent_start, ent_r, ent_c, pos_r, pos_c, need_start, need, off1, off2,
       star_k;
@@ -86,7 +90,7 @@ struct Group {
   // entries, its offsets r + c n and c + r n and its entries (ascending variable order: the order
   // in which variable by variable the entries were added to it); per entry its variable.
   std::vector<int> op_start, op_off1, op_off2, op_ent, ent_x;
-  Buf F0;                   // n x n x L, interleaved
+  Buf F0;  // n x n x L, interleaved
 
   lanes::SchurPattern pattern() const;
   size_t flatSize() const { return static_cast<size_t>(n) * n * L; }  // doubles per n x n x L matrix
@@ -98,7 +102,7 @@ struct Prepared {
   std::vector<Block> blocks;
   std::vector<Group> groups;                 // every block in exactly one group
   std::vector<int> block_group, block_lane;  // block -> its group and lane
-  std::vector<double> normFi;  // Frobenius norms of the F_i (the cold start's scaling)
+  std::vector<double> normFi;                // Frobenius norms of the F_i (the cold start's scaling)
   // The constant data, loaded per solve (setConstant).
   VectorXd c;
   double normF0 = 0.0, normC = 0.0;
@@ -140,12 +144,12 @@ struct IpmWork {
 
   // One solve's state.
   VectorXd x;
-  double n_total = 0.0;     // the total dimension (mu = Z.Y / n_total)
+  double n_total = 0.0;                               // the total dimension (mu = Z.Y / n_total)
   double pobj = 0.0, dobj = 0.0, zy = 0.0, mu = 0.0;  // the current iterate's (residuals)
-  bool rp_negligible = false;  // primal residual at the rounding level (predictorRhs)
-  bool refine_h = true;  // cleared by the predictor's solve when its first refinement was not needed
-  double ap = 0.0, ad = 0.0;  // the last step lengths (stepLengths), then the steps taken (update)
-  double sigma = 0.0;         // the corrector's centring
+  bool rp_negligible = false;                         // primal residual at the rounding level (predictorRhs)
+  bool refine_h = true;          // cleared by the predictor's solve when its first refinement was not needed
+  double ap = 0.0, ad = 0.0;     // the last step lengths (stepLengths), then the steps taken (update)
+  double sigma = 0.0;            // the corrector's centring
   int first_z = 0, first_y = 0;  // the blocks that bound the last steps (stepLengths)
   int stalled = 0;               // consecutive iterations with both steps < 1e-6
   // the best primal-feasible iterate (terminate); its matrices in the groups' best_Z, best_Y
@@ -260,8 +264,10 @@ inline void eigenOrderSum(int s, F elem, double* out) {
 template <class F>
 inline void blockSums(const Group& g, IpmWork& W, F f) {
   double v[lanes::kLanes];
-  if (g.L == 1) eigenOrderSum<1>(g.n * g.n, f, v);
-  else eigenOrderSum<lanes::kLanes>(g.n * g.n, f, v);
+  if (g.L == 1)
+    eigenOrderSum<1>(g.n * g.n, f, v);
+  else
+    eigenOrderSum<lanes::kLanes>(g.n * g.n, f, v);
   for (int l = 0; l < g.L; ++l) W.block_val[g.blocks[l]] = v[l];
 }
 
@@ -283,8 +289,10 @@ inline void symmetrizeLanes(int n, double* __restrict M) {
     }
 }
 inline void symmetrizeGroup(const Group& g, double* M) {
-  if (g.L == 1) symmetrizeLanes<1>(g.n, M);
-  else symmetrizeLanes<lanes::kLanes>(g.n, M);
+  if (g.L == 1)
+    symmetrizeLanes<1>(g.n, M);
+  else
+    symmetrizeLanes<lanes::kLanes>(g.n, M);
 }
 
 // The dense kernels on a group's storage: the one-block kernels (L = 1) or the lane kernels.
@@ -297,13 +305,17 @@ inline unsigned groupPositiveDefinite(const Group& g, const double* A, const dou
 }
 inline unsigned allLanes(const Group& g) { return (1u << g.L) - 1; }
 inline void groupRightSolve(const Group& g, const double* Lf, const double* U, double* T) {
-  if (g.L == 1) g.k->rightSolve(Lf, U, T, g.n);
-  else g.lk->rightSolve(Lf, U, T);
+  if (g.L == 1)
+    g.k->rightSolve(Lf, U, T, g.n);
+  else
+    g.lk->rightSolve(Lf, U, T);
 }
 // C = A B, or C += A B with add
 inline void groupMultiply(const Group& g, const double* A, const double* B, double* C, bool add) {
-  if (g.L == 1) (add ? g.k->multiplyAdd : g.k->multiply)(A, B, C, g.n);
-  else (add ? g.lk->multiplyAdd : g.lk->multiply)(A, B, C);
+  if (g.L == 1)
+    (add ? g.k->multiplyAdd : g.k->multiply)(A, B, C, g.n);
+  else
+    (add ? g.lk->multiplyAdd : g.lk->multiply)(A, B, C);
 }
 
 inline void setIdentityGroup(const Group& g, double* M) {

@@ -35,7 +35,8 @@ AffineExpr operator-(AffineExpr a, const AffineExpr& b) { return a -= b; }
 AffineExpr operator*(double s, AffineExpr a) { return a *= s; }
 
 AffineMatrix::AffineMatrix(int rows, int cols) : rows_(rows), cols_(cols), data_(static_cast<size_t>(rows) * cols) {}
-AffineMatrix::AffineMatrix(const Eigen::MatrixXd& m) : AffineMatrix(static_cast<int>(m.rows()), static_cast<int>(m.cols())) {
+AffineMatrix::AffineMatrix(const Eigen::MatrixXd& m)
+    : AffineMatrix(static_cast<int>(m.rows()), static_cast<int>(m.cols())) {
   for (int r = 0; r < rows_; ++r)
     for (int c = 0; c < cols_; ++c) (*this)(r, c).constant = m(r, c);
 }

@@ -20,8 +20,8 @@ namespace detail {
 void validateShape(const SdpProblem& p) {
   const int m = p.numVariables();
   if (static_cast<int>(p.F.size()) != m + 1)
-    throw std::invalid_argument("SDP: " + std::to_string(p.F.size()) + " matrices for " +
-                                std::to_string(m) + " variables (need m + 1)");
+    throw std::invalid_argument("SDP: " + std::to_string(p.F.size()) + " matrices for " + std::to_string(m) +
+                                " variables (need m + 1)");
   for (int b = 0; b < p.numBlocks(); ++b)
     if (p.block_sizes[b] == 0) throw std::invalid_argument("SDP: block " + std::to_string(b + 1) + " has size 0");
   for (int i = 0; i < m; ++i)

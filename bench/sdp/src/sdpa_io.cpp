@@ -93,8 +93,8 @@ SdpProblem readSdpa(std::istream& in, const std::string& src) {
     for (long i = 0; i < m; ++i) {
       const Token& t = header[2 + nblocks + i];
       if (!parseDouble(t.text, p.c[i]))
-        throw SdpaParseError(src, t.line, "objective entry c" + std::to_string(i + 1) + " '" + t.text +
-                                              "' is not a finite number");
+        throw SdpaParseError(src, t.line,
+                             "objective entry c" + std::to_string(i + 1) + " '" + t.text + "' is not a finite number");
     }
     p.F.assign(m + 1, {});
     header_done = true;
@@ -140,8 +140,8 @@ SdpProblem readSdpa(std::istream& in, const std::string& src) {
       continue;
     }
     if (toks.size() != 5)
-      throw SdpaParseError(src, lineno, "expected 5 fields 'matrix block row col value', found " +
-                                            std::to_string(toks.size()));
+      throw SdpaParseError(src, lineno,
+                           "expected 5 fields 'matrix block row col value', found " + std::to_string(toks.size()));
     long k, b, i, j;
     double v;
     if (!parseInt(toks[0], k) || k < 0 || k > m)
@@ -159,14 +159,16 @@ SdpProblem readSdpa(std::istream& in, const std::string& src) {
       throw SdpaParseError(src, lineno, "off-diagonal entry in diagonal block " + std::to_string(b));
     auto [it, fresh] = seen.emplace(std::make_tuple(k, b, i, j), lineno);
     if (!fresh)
-      throw SdpaParseError(src, lineno, "entry (" + std::to_string(i) + "," + std::to_string(j) + ") of F" +
-                                            std::to_string(k) + " block " + std::to_string(b) +
-                                            " already given on line " + std::to_string(it->second));
+      throw SdpaParseError(src, lineno,
+                           "entry (" + std::to_string(i) + "," + std::to_string(j) + ") of F" + std::to_string(k) +
+                               " block " + std::to_string(b) + " already given on line " + std::to_string(it->second));
     if (v != 0.0) p.F[k].push_back({static_cast<int>(b - 1), static_cast<int>(i - 1), static_cast<int>(j - 1), v});
   }
   if (!header_done) {
-    const char* what = m < 0 ? "the number of variables" : nblocks < 0 ? "the number of blocks"
-                       : header.size() < static_cast<size_t>(2 + nblocks) ? "block sizes" : "objective entries";
+    const char* what = m < 0                                              ? "the number of variables"
+                       : nblocks < 0                                      ? "the number of blocks"
+                       : header.size() < static_cast<size_t>(2 + nblocks) ? "block sizes"
+                                                                          : "objective entries";
     throw SdpaParseError(src, lineno, std::string("file ends before ") + what + " (header incomplete)");
   }
   return p;

@@ -470,17 +470,26 @@ struct KernelTable {
 template <int NC, class RuntimeSteps>
 constexpr Kernels makeKernels() {
   if constexpr (NC > 0) {
-    return Kernels{&cholesky<NC>,        &positiveDefinite<NC>, &rightSolveLt<NC>,
-                   &rightSolve<NC>,      &multiply<NC, false>,  &multiply<NC, true>,
-                   &stepToBoundary<NC, &stepFromOutsideFixed<NC>>, &stepFromOutsideFixed<NC>};
+    return Kernels{&cholesky<NC>,
+                   &positiveDefinite<NC>,
+                   &rightSolveLt<NC>,
+                   &rightSolve<NC>,
+                   &multiply<NC, false>,
+                   &multiply<NC, true>,
+                   &stepToBoundary<NC, &stepFromOutsideFixed<NC>>,
+                   &stepFromOutsideFixed<NC>};
   } else if constexpr (RuntimeSteps::from_outside != nullptr) {
-    return Kernels{&cholesky<0>,   &positiveDefinite<0>, &rightSolveLt<0>,
-                   &rightSolve<0>, &multiply<0, false>,  &multiply<0, true>,
-                   &stepToBoundary<0, RuntimeSteps::from_outside>, RuntimeSteps::from_outside};
+    return Kernels{&cholesky<0>,
+                   &positiveDefinite<0>,
+                   &rightSolveLt<0>,
+                   &rightSolve<0>,
+                   &multiply<0, false>,
+                   &multiply<0, true>,
+                   &stepToBoundary<0, RuntimeSteps::from_outside>,
+                   RuntimeSteps::from_outside};
   } else {
-    return Kernels{&cholesky<0>,   &positiveDefinite<0>, &rightSolveLt<0>,
-                   &rightSolve<0>, &multiply<0, false>,  &multiply<0, true>,
-                   nullptr,        nullptr};
+    return Kernels{&cholesky<0>,        &positiveDefinite<0>, &rightSolveLt<0>, &rightSolve<0>,
+                   &multiply<0, false>, &multiply<0, true>,   nullptr,          nullptr};
   }
 }
 template <class RuntimeSteps, int... I>

@@ -22,7 +22,8 @@ using namespace scv::dds;
 
 std::string liveStatePath() {
   if (const char* p = std::getenv("SCVBENCH_UP_STATE"); p && *p) return p;
-  if (const char* x = std::getenv("XDG_RUNTIME_DIR"); x && *x) return (fs::path(x) / "scvbench-up" / "current.json").string();
+  if (const char* x = std::getenv("XDG_RUNTIME_DIR"); x && *x)
+    return (fs::path(x) / "scvbench-up" / "current.json").string();
   return "/tmp/scvbench-up-" + std::to_string(::getuid()) + "/current.json";
 }
 
@@ -45,7 +46,8 @@ void writeLiveState(const LiveBenchState& s) {
 
 LiveBenchState readLiveState() {
   const std::string p = liveStatePath();
-  if (!fs::exists(p)) throw std::runtime_error("no bench is up (no " + p + "; start one with 'scvbench up SCENARIO.yaml')");
+  if (!fs::exists(p))
+    throw std::runtime_error("no bench is up (no " + p + "; start one with 'scvbench up SCENARIO.yaml')");
   LiveBenchState s;
   try {
     const YAML::Node n = YAML::LoadFile(p);  // JSON is YAML
@@ -58,8 +60,7 @@ LiveBenchState readLiveState() {
     throw std::runtime_error("no bench is up (" + p + " is unreadable: " + e.what() + ")");
   }
   if (s.pid <= 0 || (::kill(s.pid, 0) != 0 && errno == ESRCH))
-    throw std::runtime_error("no bench is up (" + p + " names process " + std::to_string(s.pid) +
-                             ", which has ended)");
+    throw std::runtime_error("no bench is up (" + p + " names process " + std::to_string(s.pid) + ", which has ended)");
   return s;
 }
 

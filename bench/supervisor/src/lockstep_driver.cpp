@@ -46,8 +46,8 @@ void LockstepDriver::applyProcessFaults(int64_t k) {
 bool LockstepDriver::restart(const std::string& service, int64_t k) {
   Recorder& rec = s_.recorder();
   const ServiceWiring& w = wiringOf(service);
-  const std::string resume =
-      std::to_string(k) + ":" + std::to_string(rec.markedCount(w.reads)) + ":" + std::to_string(rec.markedCount(w.publishes));
+  const std::string resume = std::to_string(k) + ":" + std::to_string(rec.markedCount(w.reads)) + ":" +
+                             std::to_string(rec.markedCount(w.publishes));
   rec.forgetStatus(service);
   if (!s_.restart(service, {"--resume", resume})) return false;
   const double timeout_s = s_.input().bench.startup_timeout_s;
@@ -121,8 +121,8 @@ void LockstepDriver::awaitTick(int64_t k) {
     if (Clock::now() > deadline) {
       std::string list;
       for (auto& m : barrier_.missing()) list += (list.empty() ? "" : ", ") + m;
-      s_.fail(1, "tick " + std::to_string(k) + " not answered within " + std::to_string(timeout_s) + " s by: " +
-                     (list.empty() ? "(recorder missing samples)" : list));
+      s_.fail(1, "tick " + std::to_string(k) + " not answered within " + std::to_string(timeout_s) +
+                     " s by: " + (list.empty() ? "(recorder missing samples)" : list));
       break;
     }
     s_.notifier().waitFor(std::chrono::milliseconds(10));

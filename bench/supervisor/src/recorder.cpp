@@ -84,7 +84,8 @@ Recorder::Recorder(Participant& p, const fs::path& dir, Notifier& notify, bool l
         // the one whose liveliness was lost)
         lost_since_.erase(s.service().to_string());
       },
-      false, [this](int alive_change, int not_alive_change, const Reader<ServiceStatus>::Handle& h) {
+      false,
+      [this](int alive_change, int not_alive_change, const Reader<ServiceStatus>::Handle& h) {
         std::lock_guard lk(m_);
         auto it = writer_service_.find(h);
         const std::string service = it != writer_service_.end() ? it->second : std::string("unknown service");
@@ -130,8 +131,7 @@ bool Recorder::allReady(std::vector<std::string>& not_ready) {
   not_ready.clear();
   for (const char* s : scv::hil::kServiceNames) {
     auto it = last_status_.find(s);
-    if (it == last_status_.end() || it->second.state() < static_cast<int>(ServiceState::kReady))
-      not_ready.push_back(s);
+    if (it == last_status_.end() || it->second.state() < static_cast<int>(ServiceState::kReady)) not_ready.push_back(s);
   }
   return not_ready.empty();
 }

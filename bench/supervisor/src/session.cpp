@@ -72,9 +72,17 @@ void Session::progress(double t, bool final_line) {
 }
 
 std::vector<std::string> Session::serviceArgv(const std::string& name) const {
-  return {(fs::path(opt_.bin_dir) / ("scv-" + name)).string(), "--scenario", site_.resolved_scenario.string(),
-          "--domain", std::to_string(site_.domain), "--mode", toString(in_.mode), "--run-dir", site_.dir.string(),
-          "--qos", site_.qos};
+  return {(fs::path(opt_.bin_dir) / ("scv-" + name)).string(),
+          "--scenario",
+          site_.resolved_scenario.string(),
+          "--domain",
+          std::to_string(site_.domain),
+          "--mode",
+          toString(in_.mode),
+          "--run-dir",
+          site_.dir.string(),
+          "--qos",
+          site_.qos};
 }
 
 void Session::killByFault(const std::string& service, int signal) {

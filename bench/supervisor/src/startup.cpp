@@ -51,9 +51,10 @@ RunInput loadRunInput(const RunOptions& opt) {
       const std::string key = "faults[" + std::to_string(i) + "]";
       if (f.kind != "process.kill")
         throw scv::common::ConfigError(in.scenario.file, key + ".kind", 0,
-                                       f.kind + " needs mode: realtime (lockstep: a resumed service would have to "
-                                       "skip the ticks it missed, not supported; use process.kill, or "
-                                       "mode: realtime)");
+                                       f.kind +
+                                           " needs mode: realtime (lockstep: a resumed service would have to "
+                                           "skip the ticks it missed, not supported; use process.kill, or "
+                                           "mode: realtime)");
       if (f.target == "plant")
         throw scv::common::ConfigError(in.scenario.file, key + ".target", 0,
                                        "process.kill of the plant needs mode: realtime (in lockstep the plant "
@@ -75,9 +76,8 @@ void writeResolvedScenario(const fs::path& path, const scv::hil::Scenario& s) {
   YAML::Emitter e;
   e << copy;
   std::ofstream f(path);
-  f << "# Fully resolved scenario written by scvbench run from " << s.file
-    << " (vehicle base " << (s.vehicle_file.empty() ? "built-in defaults" : s.vehicle_file)
-    << "); the services are started with it.\n"
+  f << "# Fully resolved scenario written by scvbench run from " << s.file << " (vehicle base "
+    << (s.vehicle_file.empty() ? "built-in defaults" : s.vehicle_file) << "); the services are started with it.\n"
     << e.c_str() << "\n";
   if (!f) throw std::runtime_error("cannot write " + path.string());
 }

@@ -110,8 +110,9 @@ TEST(GuestRx, CansendFramesAreDecodedOrRejectedAsSpecified) {
   v2.counter = 1;
   CanFrame bad_crc = p.encodeFeedback(v2);
   bad_crc.data[7] ^= 0x5A;
-  const std::vector<std::string> frames = {formatFrame(p.encodeFeedback(v1)), formatFrame(bad_crc), "123#1122",
-                                           "210#0011" /* short */, "210#R" /* RTR */, formatFrame(p.encodeFeedback(v2))};
+  const std::vector<std::string> frames = {
+      formatFrame(p.encodeFeedback(v1)), formatFrame(bad_crc), "123#1122", "210#0011" /* short */, "210#R" /* RTR */,
+      formatFrame(p.encodeFeedback(v2))};
   for (const auto& f : frames) ASSERT_EQ(sh("cansend vcan0 " + f), 0) << f;
   std::vector<ActuatorFeedback> got;
   const double until = monotonic() + 3.0;
@@ -204,7 +205,7 @@ TimingError compareTiming(const std::vector<LogEntry>& rec, const std::vector<Lo
 // margin for a loaded host: 95 % of the intervals within 20 ms (2.5 control periods), mean 5 ms,
 // span 20 ms over 1.1 s (< 2 %). The maximum is printed, not asserted: a vCPU thread descheduled by
 // the host for tens of ms says nothing about the replayer.
-constexpr double kP95IntervalError = 0.020;  // s, 95th percentile of |interval error|
+constexpr double kP95IntervalError = 0.020;   // s, 95th percentile of |interval error|
 constexpr double kMeanIntervalError = 0.005;  // s
 constexpr double kSpanError = 0.020;          // s, first to last frame
 
@@ -240,8 +241,9 @@ TEST(GuestReplay, ReplayReproducesIdsDataOrderAndTiming) {
       ASSERT_EQ(formatFrame(rep[i].frame), formatFrame(rec[i].frame)) << "frame " << i << " speed " << speed;
     }
     const TimingError te = compareTiming(rec, rep, speed);
-    std::printf("replay timing x%.0f: |dt error| mean %.3f ms, p95 %.3f ms, max %.3f ms, span error %.3f ms over %zu frames\n",
-                speed, te.mean_abs * 1e3, te.p95_abs * 1e3, te.max_abs * 1e3, te.span_error * 1e3, rec.size());
+    std::printf(
+        "replay timing x%.0f: |dt error| mean %.3f ms, p95 %.3f ms, max %.3f ms, span error %.3f ms over %zu frames\n",
+        speed, te.mean_abs * 1e3, te.p95_abs * 1e3, te.max_abs * 1e3, te.span_error * 1e3, rec.size());
     EXPECT_LT(te.p95_abs, kP95IntervalError);
     EXPECT_LT(te.mean_abs, kMeanIntervalError);
     EXPECT_LT(te.span_error, kSpanError);
@@ -351,7 +353,8 @@ TEST(GuestServo, FinServoAnswersEachCommandLikeTheServoModel) {
   sc.rate_limit_rad_s = 3.0;
   sc.travel_rad = 0.4;
   sc.period_s = 0.008;
-  Background servo("scv-fin-servo --iface vcan0 --tau 0.02 --rate 3 --travel 0.4 --period 0.008 --log servo.log 2> servo.err");
+  Background servo(
+      "scv-fin-servo --iface vcan0 --tau 0.02 --rate 3 --travel 0.4 --period 0.008 --log servo.log 2> servo.err");
   GatewayCanLink link(linkConfig(), "gw.log");
   ASSERT_TRUE(link.ifaceUp()) << link.lastError();
   // Wait until the servo answers (process start-up under TCG), commanding neutral.

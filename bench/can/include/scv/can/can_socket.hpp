@@ -34,8 +34,8 @@ std::unique_ptr<CanSocket> makeSocketCanSocket();
 class Clock {
  public:
   virtual ~Clock() = default;
-  virtual double now() const = 0;                // s, monotonic
-  virtual void sleepUntil(double t) = 0;         // absolute, monotonic
+  virtual double now() const = 0;         // s, monotonic
+  virtual void sleepUntil(double t) = 0;  // absolute, monotonic
   void sleepFor(double dt) { sleepUntil(now() + dt); }
 };
 // CLOCK_MONOTONIC with clock_nanosleep(TIMER_ABSTIME).

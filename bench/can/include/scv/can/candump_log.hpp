@@ -19,8 +19,8 @@ struct LogEntry {
   int64_t timeUs() const { return sec * 1000000 + usec; }
 };
 
-std::string formatFrame(const CanFrame& f);            // "110#0102..." (candump's ID#DATA)
-std::string formatLogLine(const LogEntry& e);          // "(sec.usec) iface ID#DATA"
+std::string formatFrame(const CanFrame& f);    // "110#0102..." (candump's ID#DATA)
+std::string formatLogLine(const LogEntry& e);  // "(sec.usec) iface ID#DATA"
 // Throws CanConfigError "FILE:LINE: ..." for a malformed line (CAN FD "##" frames are rejected too).
 CanFrame parseFrame(const std::string& text, const std::string& where);
 LogEntry parseLogLine(const std::string& line, const std::string& where);

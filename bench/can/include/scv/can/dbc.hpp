@@ -2,7 +2,8 @@
 // Parser for the subset of the DBC format the bench uses, so that config/can/*.dbc is the single
 // source of truth for frame ids, layouts and scaling:
 //   BO_ <id> <name>: <dlc> <transmitter>
-//    SG_ <name> : <start>|<length>@<1 = Intel little endian | 0 = Motorola big endian><+|-> (<factor>,<offset>) [<min>|<max>] "<unit>" <receivers>
+//    SG_ <name> : <start>|<length>@<1 = Intel little endian | 0 = Motorola big endian><+|-> (<factor>,<offset>)
+//    [<min>|<max>] "<unit>" <receivers>
 // Other sections (VERSION, NS_, BS_, BU_, CM_, BA_DEF_, BA_, VAL_, ...) are recognised and skipped.
 // Multiplexed signals and signals that do not fit the frame are rejected with file:line.
 #include <cstdint>
@@ -13,21 +14,21 @@ namespace scv::can {
 
 struct SignalDef {
   std::string name;
-  int start_bit = 0;        // DBC start bit: LSB position (Intel) or MSB position (Motorola)
-  int length = 1;           // bits, 1..64
+  int start_bit = 0;          // DBC start bit: LSB position (Intel) or MSB position (Motorola)
+  int length = 1;             // bits, 1..64
   bool little_endian = true;  // @1 (Intel) when true, @0 (Motorola) when false
-  bool is_signed = false;   // '-' : two's complement
+  bool is_signed = false;     // '-' : two's complement
   double factor = 1.0;
   double offset = 0.0;
-  double minimum = 0.0;     // physical range; minimum == maximum == 0 means "the raw range"
+  double minimum = 0.0;  // physical range; minimum == maximum == 0 means "the raw range"
   double maximum = 0.0;
   std::string unit;
-  int line = 0;             // line in the DBC file (for error messages)
+  int line = 0;  // line in the DBC file (for error messages)
 };
 
 struct MessageDef {
-  uint32_t id = 0;          // without the extended flag
-  bool extended = false;    // DBC ids with bit 31 set are 29-bit identifiers
+  uint32_t id = 0;        // without the extended flag
+  bool extended = false;  // DBC ids with bit 31 set are 29-bit identifiers
   std::string name;
   int dlc = 8;
   std::string transmitter;

@@ -31,7 +31,10 @@ class CanConfigError : public std::invalid_argument {
   // A scenario key: what() = "FILE:LINE: KEY: REASON" ("FILE: KEY: REASON" when line is 0, unknown).
   CanConfigError(std::string file_, int line_, std::string key_, std::string reason_)
       : std::invalid_argument(format(file_, line_, key_, reason_)),
-        file(std::move(file_)), key(std::move(key_)), reason(std::move(reason_)), line(line_) {}
+        file(std::move(file_)),
+        key(std::move(key_)),
+        reason(std::move(reason_)),
+        line(line_) {}
   std::string file, key, reason;  // empty for free-form errors
   int line = 0;
 

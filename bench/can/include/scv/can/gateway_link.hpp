@@ -19,20 +19,22 @@
 #include "scv/can/candump_log.hpp"
 #include "scv/can/protocol.hpp"
 
-namespace YAML { class Node; }
+namespace YAML {
+class Node;
+}
 
 namespace scv::can {
 
 struct CanLinkConfig {
   bool enabled = false;
   std::string iface = "vcan0";
-  std::string dbc_path;                   // resolved path of the DBC
-  double feedback_timeout_s = 0.05;       // how long poll(wait) waits for feedback; staleness bound
-  int max_tx_retries = 3;                 // on ENOBUFS/EAGAIN, per frame
+  std::string dbc_path;              // resolved path of the DBC
+  double feedback_timeout_s = 0.05;  // how long poll(wait) waits for feedback; staleness bound
+  int max_tx_retries = 3;            // on ENOBUFS/EAGAIN, per frame
   double tx_retry_backoff_s = 0.0002;
-  double reopen_period_s = 0.2;           // how often a down/missing interface is retried
-  double heartbeat_period_s = 0.1;        // bench time between GW_HEARTBEAT frames (0: none)
-  bool log = true;                        // frame log to <run dir>/can.log
+  double reopen_period_s = 0.2;     // how often a down/missing interface is retried
+  double heartbeat_period_s = 0.1;  // bench time between GW_HEARTBEAT frames (0: none)
+  bool log = true;                  // frame log to <run dir>/can.log
   // Where the plant's actuator state comes from: "model" (the gateway's own ActuatorModel; the
   // frames still go out on the bus) or "can" (the servo's ACT_FB feedback frames). In can:, not
   // actuator:, because the actuator section describes the modelled actuator (see docs/can.md).
@@ -57,26 +59,26 @@ struct ActuatorFeedback {
 };
 
 struct CanLinkStats {
-  uint64_t tx_frames = 0;            // frames accepted by the kernel (commands + heartbeats)
+  uint64_t tx_frames = 0;  // frames accepted by the kernel (commands + heartbeats)
   uint64_t tx_commands = 0;
   uint64_t tx_heartbeats = 0;
-  uint64_t tx_dropped_enobufs = 0;   // dropped after the bounded retry (ENOBUFS/EAGAIN)
+  uint64_t tx_dropped_enobufs = 0;  // dropped after the bounded retry (ENOBUFS/EAGAIN)
   uint64_t tx_retries = 0;
-  uint64_t tx_failed_down = 0;       // not sent: interface down/missing
+  uint64_t tx_failed_down = 0;  // not sent: interface down/missing
   uint64_t tx_failed_other = 0;
-  uint64_t tx_failed_injected = 0;   // not sent: transmit-failure switch on (fault injection)
-  uint64_t commands_saturated = 0;   // a deflection clamped to the signal range
-  uint64_t commands_invalid = 0;     // NaN/Inf command: last valid command re-sent instead
+  uint64_t tx_failed_injected = 0;  // not sent: transmit-failure switch on (fault injection)
+  uint64_t commands_saturated = 0;  // a deflection clamped to the signal range
+  uint64_t commands_invalid = 0;    // NaN/Inf command: last valid command re-sent instead
   uint64_t rx_frames = 0;
-  uint64_t rx_feedback = 0;          // ACT_FB frames decoded (including CRC/counter errors)
-  uint64_t rx_foreign = 0;           // ids the gateway does not consume
-  uint64_t rx_malformed = 0;         // ACT_FB with wrong dlc/RTR, or a frame of bad size
+  uint64_t rx_feedback = 0;   // ACT_FB frames decoded (including CRC/counter errors)
+  uint64_t rx_foreign = 0;    // ids the gateway does not consume
+  uint64_t rx_malformed = 0;  // ACT_FB with wrong dlc/RTR, or a frame of bad size
   uint64_t rx_crc_errors = 0;
   uint64_t rx_counter_errors = 0;
   uint64_t rx_out_of_range = 0;
-  uint64_t feedback_timeouts = 0;    // poll(wait > 0) returned without feedback
-  uint64_t iface_down_events = 0;    // transitions up -> down/missing (and a missing one at start)
-  uint64_t iface_recoveries = 0;     // transitions down -> up
+  uint64_t feedback_timeouts = 0;  // poll(wait > 0) returned without feedback
+  uint64_t iface_down_events = 0;  // transitions up -> down/missing (and a missing one at start)
+  uint64_t iface_recoveries = 0;   // transitions down -> up
 };
 
 // The counters as one JSON object (for DIR/can_stats.json and logs).

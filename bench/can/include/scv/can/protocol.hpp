@@ -20,8 +20,8 @@ inline constexpr const char* kFeedbackMessage = "ACT_FB";
 inline constexpr const char* kHeartbeatMessage = "GW_HEARTBEAT";
 
 struct FinCommand {
-  Vec2 deflection = Vec2::Zero();   // rad, as encoded (after saturation and quantisation)
-  bool saturated_flag = false;      // CmdSaturated signal
+  Vec2 deflection = Vec2::Zero();  // rad, as encoded (after saturation and quantisation)
+  bool saturated_flag = false;     // CmdSaturated signal
   uint8_t counter = 0;
 };
 
@@ -49,7 +49,7 @@ struct Heartbeat {
 struct FrameCheck {
   bool length_ok = true;  // dlc equals the DBC's and the frame is not RTR
   bool crc_ok = true;
-  bool in_range = true;   // every decoded value inside the DBC's [min, max]
+  bool in_range = true;  // every decoded value inside the DBC's [min, max]
   bool ok() const { return length_ok && crc_ok && in_range; }
 };
 

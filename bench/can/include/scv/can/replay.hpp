@@ -16,11 +16,11 @@
 namespace scv::can {
 
 struct ReplayOptions {
-  std::string default_iface;                       // --iface: where frames of unmapped interfaces go
-  std::map<std::string, std::string> iface_map;    // --map from=to: logged interface -> output interface
-  double speed = 1.0;                              // --speed: > 0; 2 plays twice as fast
-  std::set<uint32_t> only_ids;                     // --ids: replay only these ids (empty: all)
-  int max_retries = 20;                            // per frame on ENOBUFS/EAGAIN
+  std::string default_iface;                     // --iface: where frames of unmapped interfaces go
+  std::map<std::string, std::string> iface_map;  // --map from=to: logged interface -> output interface
+  double speed = 1.0;                            // --speed: > 0; 2 plays twice as fast
+  std::set<uint32_t> only_ids;                   // --ids: replay only these ids (empty: all)
+  int max_retries = 20;                          // per frame on ENOBUFS/EAGAIN
   double retry_backoff_s = 0.0005;
 };
 
@@ -34,11 +34,11 @@ ReplayCommandLine parseReplayArgs(const std::vector<std::string>& args);
 
 struct ReplayStats {
   uint64_t sent = 0;
-  uint64_t skipped = 0;      // filtered out by --ids
-  uint64_t dropped = 0;      // ENOBUFS/EAGAIN after the retries
+  uint64_t skipped = 0;  // filtered out by --ids
+  uint64_t dropped = 0;  // ENOBUFS/EAGAIN after the retries
   uint64_t retries = 0;
-  uint64_t late = 0;         // sent more than 1 ms after their scheduled time
-  uint64_t failed = 0;       // other send errors
+  uint64_t late = 0;    // sent more than 1 ms after their scheduled time
+  uint64_t failed = 0;  // other send errors
   double max_lateness_s = 0.0;
 };
 

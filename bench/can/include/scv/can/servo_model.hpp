@@ -7,16 +7,18 @@
 #include <Eigen/Dense>
 #include <array>
 
-namespace YAML { class Node; }
+namespace YAML {
+class Node;
+}
 
 namespace scv::can {
 
 struct ServoConfig {
-  double time_constant_s = 0.02;     // lag tau per channel
-  double rate_limit_rad_s = 6.0;     // |dp/dt| max (0: none)
-  double travel_rad = 0.5;           // |p| max (0: none)
-  double command_timeout_s = 0.1;    // no valid command for this long: CmdTimeout, position held
-  double period_s = 0.008;           // real-time mode: step and feedback period; lockstep: dt per command
+  double time_constant_s = 0.02;   // lag tau per channel
+  double rate_limit_rad_s = 6.0;   // |dp/dt| max (0: none)
+  double travel_rad = 0.5;         // |p| max (0: none)
+  double command_timeout_s = 0.1;  // no valid command for this long: CmdTimeout, position held
+  double period_s = 0.008;         // real-time mode: step and feedback period; lockstep: dt per command
 };
 // The scenario's can.servo: section (keys as the fields above). Throws CanConfigError
 // "FILE:LINE: can.servo.KEY: ..." for unknown/ill-typed/negative values.

@@ -42,8 +42,8 @@ class ConfigReader {
   // node may be null/undefined (treated as an empty map); anything else but a map is an error.
   ConfigReader(const YAML::Node& node, std::string file, std::string prefix = "");
 
-  double number(const std::string& key, std::optional<double> def = std::nullopt);    // finite
-  double positive(const std::string& key, std::optional<double> def = std::nullopt);  // > 0
+  double number(const std::string& key, std::optional<double> def = std::nullopt);       // finite
+  double positive(const std::string& key, std::optional<double> def = std::nullopt);     // > 0
   double nonNegative(const std::string& key, std::optional<double> def = std::nullopt);  // >= 0
   // lo < value < hi (open interval), e.g. 0 < sigma < 1.
   double inOpenInterval(const std::string& key, double lo, double hi, std::optional<double> def = std::nullopt);

@@ -28,8 +28,16 @@ class Json {
   Json(std::string s) : v_(std::move(s)) {}
   Json(Array a) : v_(std::move(a)) {}
 
-  static Json object() { Json j; j.v_ = Object{}; return j; }
-  static Json array() { Json j; j.v_ = Array{}; return j; }
+  static Json object() {
+    Json j;
+    j.v_ = Object{};
+    return j;
+  }
+  static Json array() {
+    Json j;
+    j.v_ = Array{};
+    return j;
+  }
 
   bool isNull() const { return std::holds_alternative<std::monostate>(v_); }
   bool isObject() const { return std::holds_alternative<Object>(v_); }

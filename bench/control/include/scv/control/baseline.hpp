@@ -17,14 +17,16 @@
 
 #include "scv/control/controller.hpp"
 
-namespace YAML { class Node; }
+namespace YAML {
+class Node;
+}
 
 namespace scv::control {
 
 struct BaselineConfig {
   Eigen::Vector4d q_weights{1.0, 0.01, 1.0, 0.001};  // diag Q on [z, w, theta, q]
   Eigen::Vector2d r_weights{1.0, 1.0};               // diag R on [delta_f, delta_c]
-  int design_vertex = -1;        // index into model.vertices; -1 = the vertex with pi1 = pi3 = 0
+  int design_vertex = -1;                            // index into model.vertices; -1 = the vertex with pi1 = pi3 = 0
   int riccati_max_iterations = 200000;
   double riccati_tolerance = 1e-11;  // relative change of P between iterations
 };
@@ -41,13 +43,11 @@ struct RiccatiSolution {
 };
 // Discrete algebraic Riccati equation P = Q + A'PA - A'PB (R + B'PB)^-1 B'PA by fixed-point
 // iteration from P = Q; throws std::runtime_error naming the iteration count if it does not converge.
-RiccatiSolution solveDiscreteRiccati(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                                     const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
-                                     int max_iterations = 200000, double tolerance = 1e-11);
+RiccatiSolution solveDiscreteRiccati(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                                     const Eigen::MatrixXd& R, int max_iterations = 200000, double tolerance = 1e-11);
 
 // The delay-augmented pair (Aa, Ba) of one vertex of the model (see above).
-void delayAugmentedModel(const scv::model::DiscreteDelayModel& m, int vertex, Eigen::MatrixXd& Aa,
-                         Eigen::MatrixXd& Ba);
+void delayAugmentedModel(const scv::model::DiscreteDelayModel& m, int vertex, Eigen::MatrixXd& Aa, Eigen::MatrixXd& Ba);
 
 class BaselineController : public Controller {
  public:
@@ -56,7 +56,7 @@ class BaselineController : public Controller {
   ControlOutput step(const ControlInput& in) override;
   void reset() override;
 
-  const Eigen::MatrixXd& gain() const { return K_; }           // 2 x 4 (d + 1)
+  const Eigen::MatrixXd& gain() const { return K_; }  // 2 x 4 (d + 1)
   const Eigen::MatrixXd& augmentedA() const { return Aa_; }
   const Eigen::MatrixXd& augmentedB() const { return Ba_; }
   const RiccatiSolution& riccati() const { return ric_; }

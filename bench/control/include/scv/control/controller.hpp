@@ -8,7 +8,9 @@
 
 #include "scv/model/discrete_model.hpp"
 
-namespace YAML { class Node; }
+namespace YAML {
+class Node;
+}
 
 namespace scv::control {
 
@@ -25,8 +27,8 @@ enum class ControllerStatus : int {
 const char* toString(ControllerStatus s);
 
 struct ControlInput {
-  long step = 0;                        // control step index k
-  double t = 0.0;                       // bench time, s
+  long step = 0;                                      // control step index k
+  double t = 0.0;                                     // bench time, s
   scv::model::Vec4 x = scv::model::Vec4::Zero();      // state estimate [z, w, theta, q]
   scv::model::Vec4 x_ref = scv::model::Vec4::Zero();  // reference state
   // Real time: wall-clock ms left until the command must be out (the mpc service's window before
@@ -73,8 +75,8 @@ struct ControllerContext {
 // Builds the controller named by mpc.controller ("baseline", "lmi-fcv", "lmi-ordinary", "sfc").
 // `mpc` is the scenario's mpc: section (already validated). Throws std::invalid_argument with the
 // list of valid names for an unknown one.
-std::unique_ptr<Controller> makeController(const std::string& name, const YAML::Node& mpc,
-                                           const ControllerContext& ctx, const ControllerOptions& options = {});
+std::unique_ptr<Controller> makeController(const std::string& name, const YAML::Node& mpc, const ControllerContext& ctx,
+                                           const ControllerOptions& options = {});
 std::vector<std::string> controllerNames();
 
 }  // namespace scv::control

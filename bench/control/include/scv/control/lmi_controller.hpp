@@ -23,7 +23,9 @@
 #include "scv/sdp/lmi_problem.hpp"
 #include "scv/sdp/sdp_problem.hpp"
 
-namespace YAML { class Node; }
+namespace YAML {
+class Node;
+}
 
 namespace scv::control {
 
@@ -36,12 +38,12 @@ struct LmiControllerConfig {
   // "vertex": P_i, Pd~_i per vertex with slack E1, E2, as printed in the paper (decrease certified
   // for a parameter frozen at any point of the polytope).
   std::string lyapunov = "common";
-  double time_budget_ms = 6.0;   // per solve; <= 0 disables (deterministic lockstep runs)
+  double time_budget_ms = 6.0;  // per solve; <= 0 disables (deterministic lockstep runs)
   // lmi-fcv: start the IPM from the previous step's checkpoint (and the first step from the online
   // problem solved at construction for sfc_design_error); a failed warm solve is retried cold.
   // Ignored by lmi-ordinary (its recovered law is not unique at the optimum) and sfc.
   bool warm_start = true;
-  double gap_tolerance = 1e-7;   // IPM relative gap and feasibility tolerances
+  double gap_tolerance = 1e-7;  // IPM relative gap and feasibility tolerances
   int max_iterations = 50;
   // Coordinates of the LMIs: e~ = diag(state_scale) e (an equivalent problem; balances P for the IPM).
   Eigen::Vector4d state_scale{1.0, 1.0, 1.0, 1.0};
@@ -70,12 +72,12 @@ LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::s
 
 // The terminal law and certificate data recovered from one SDP solution.
 struct LmiSolution {
-  Eigen::VectorXd U;          // 2N stacked du(k+i)
+  Eigen::VectorXd U;  // 2N stacked du(k+i)
   double lambda1 = 0.0, lambda2 = 0.0;
-  std::vector<Eigen::Matrix4d> Q;    // one (common) or one per vertex
-  std::vector<Eigen::MatrixXd> Kd;   // r x r, r = rows of the delay map (2 with the Cd reduction)
-  std::vector<Eigen::Matrix4d> P;    // lambda2 Q^-1
-  std::vector<Eigen::MatrixXd> Pd;   // lambda2 Kd^-1 (reduced, r x r)
+  std::vector<Eigen::Matrix4d> Q;   // one (common) or one per vertex
+  std::vector<Eigen::MatrixXd> Kd;  // r x r, r = rows of the delay map (2 with the Cd reduction)
+  std::vector<Eigen::Matrix4d> P;   // lambda2 Q^-1
+  std::vector<Eigen::MatrixXd> Pd;  // lambda2 Kd^-1 (reduced, r x r)
   Eigen::Matrix<double, 2, 4> K1 = Eigen::Matrix<double, 2, 4>::Zero();
   Eigen::Matrix<double, 2, 4> K2 = Eigen::Matrix<double, 2, 4>::Zero();  // K2~ Cd
   bool finite() const;
@@ -142,10 +144,10 @@ class LmiOnlineProblem {
 
   // Independent a posteriori checks by direct matrix computation (not from the solver's slack):
   struct Certificate {
-    double stage_cost_margin = 0.0;     // min over vertices of lambda1 - predicted stage cost
-    double terminal_margin = 0.0;       // min over vertices of lambda2 - V(k+N)
-    double decrease_max_eig = 0.0;      // max over vertices of lambda_max(Delta V + stage cost form)
-    double decrease_scale = 0.0;        // |P| + |Pd| + |Qbar| + |K|^2|Rbar|, for relative tolerances
+    double stage_cost_margin = 0.0;  // min over vertices of lambda1 - predicted stage cost
+    double terminal_margin = 0.0;    // min over vertices of lambda2 - V(k+N)
+    double decrease_max_eig = 0.0;   // max over vertices of lambda_max(Delta V + stage cost form)
+    double decrease_scale = 0.0;     // |P| + |Pd| + |Qbar| + |K|^2|Rbar|, for relative tolerances
   };
   Certificate certify(const LmiSolution& s, const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past) const;
 

@@ -29,26 +29,46 @@ const char* csvHeader();
 template <class T>
 void csvRow(std::string& out, const T& s);
 
-template <> const char* csvHeader<PlantTruth>();
-template <> const char* csvHeader<SensorSample>();
-template <> const char* csvHeader<ControlCommand>();
-template <> const char* csvHeader<ActuatorState>();
-template <> const char* csvHeader<BenchClock>();
-template <> const char* csvHeader<TickAck>();
-template <> const char* csvHeader<TopicMark>();
-template <> const char* csvHeader<ServiceStatus>();
-template <> const char* csvHeader<BenchEvent>();
-template <> const char* csvHeader<FaultCommand>();
-template <> void csvRow(std::string&, const PlantTruth&);
-template <> void csvRow(std::string&, const SensorSample&);
-template <> void csvRow(std::string&, const ControlCommand&);
-template <> void csvRow(std::string&, const ActuatorState&);
-template <> void csvRow(std::string&, const BenchClock&);
-template <> void csvRow(std::string&, const TickAck&);
-template <> void csvRow(std::string&, const TopicMark&);
-template <> void csvRow(std::string&, const ServiceStatus&);
-template <> void csvRow(std::string&, const BenchEvent&);
-template <> void csvRow(std::string&, const FaultCommand&);
+template <>
+const char* csvHeader<PlantTruth>();
+template <>
+const char* csvHeader<SensorSample>();
+template <>
+const char* csvHeader<ControlCommand>();
+template <>
+const char* csvHeader<ActuatorState>();
+template <>
+const char* csvHeader<BenchClock>();
+template <>
+const char* csvHeader<TickAck>();
+template <>
+const char* csvHeader<TopicMark>();
+template <>
+const char* csvHeader<ServiceStatus>();
+template <>
+const char* csvHeader<BenchEvent>();
+template <>
+const char* csvHeader<FaultCommand>();
+template <>
+void csvRow(std::string&, const PlantTruth&);
+template <>
+void csvRow(std::string&, const SensorSample&);
+template <>
+void csvRow(std::string&, const ControlCommand&);
+template <>
+void csvRow(std::string&, const ActuatorState&);
+template <>
+void csvRow(std::string&, const BenchClock&);
+template <>
+void csvRow(std::string&, const TickAck&);
+template <>
+void csvRow(std::string&, const TopicMark&);
+template <>
+void csvRow(std::string&, const ServiceStatus&);
+template <>
+void csvRow(std::string&, const BenchEvent&);
+template <>
+void csvRow(std::string&, const FaultCommand&);
 
 // timing.csv: the wall-clock part of each control command.
 const char* timingCsvHeader();

@@ -49,7 +49,7 @@ template <class T>
 struct DeadlineInput {
   static constexpr bool kWatched = false;
 };
-#define SCV_DEADLINE_INPUT(Type, fault_topic, writer)    \
+#define SCV_DEADLINE_INPUT(Type, fault_topic, writer)  \
   template <>                                          \
   struct DeadlineInput<Type> {                         \
     static constexpr bool kWatched = true;             \
@@ -68,12 +68,12 @@ SCV_DEADLINE_INPUT(ActuatorState, "actuator", "actuator-gateway");
 // it and is reported after the lease.
 struct InputDeadlineStatus {
   InputDeadlineStatus(std::string t, std::string w) : topic(std::move(t)), writer(std::move(w)) {}
-  const std::string topic;                // truth, sensor, command, actuator
-  const std::string writer;               // the service that writes it
-  std::atomic<uint64_t> missed{0};        // total requested deadlines missed (DDS total_count)
-  std::atomic<uint64_t> received{0};      // samples received
-  std::atomic<uint64_t> writers_lost{0};  // sum of positive not_alive_count changes
-  std::atomic<uint64_t> writers_alive{0}; // sum of positive alive_count changes
+  const std::string topic;                 // truth, sensor, command, actuator
+  const std::string writer;                // the service that writes it
+  std::atomic<uint64_t> missed{0};         // total requested deadlines missed (DDS total_count)
+  std::atomic<uint64_t> received{0};       // samples received
+  std::atomic<uint64_t> writers_lost{0};   // sum of positive not_alive_count changes
+  std::atomic<uint64_t> writers_alive{0};  // sum of positive alive_count changes
 };
 
 }  // namespace scv::dds

@@ -149,7 +149,8 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     if (deadline_s > 0.0) {
       // the profile's QoS with the scenario's DEADLINE (input_deadline.hpp, kDeadlinePeriods)
       eprosima::fastdds::dds::DataWriterQos qos;
-      if (p.publisher()->get_datawriter_qos_from_profile(profile, qos) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      if (p.publisher()->get_datawriter_qos_from_profile(profile, qos) !=
+          eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
         throw DdsError(std::string("QoS profile ") + profile + " not found");
       qos.deadline().period = deadlineDuration(deadline_s);
       writer_ = p.publisher()->create_datawriter(p.template topic<T>(topic_name), qos, this, mask);
@@ -254,8 +255,8 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
       qos.deadline().period = deadlineDuration(deadline_s);
       reader_ = participant_.subscriber()->create_datareader(participant_.template topic<T>(topic_name_), qos, this);
     } else {
-      reader_ = participant_.subscriber()->create_datareader_with_profile(
-          participant_.template topic<T>(topic_name_), profile, this);
+      reader_ = participant_.subscriber()->create_datareader_with_profile(participant_.template topic<T>(topic_name_),
+                                                                          profile, this);
     }
     if (!reader_) throw DdsError(std::string("cannot create reader for ") + TopicTraits<T>::kName);
   }

@@ -89,7 +89,8 @@ class PeriodicTimer {
 // The timer of a service's real-time loop: period `period_s` from the run's common epoch, shifted
 // by the service's phase (a RealtimePhase fraction of the bench tick).
 inline PeriodicTimer realtimeTimer(double period_s, int64_t epoch_ns, double tick_period_s, double phase) {
-  return PeriodicTimer(static_cast<int64_t>(std::llround(period_s * 1e9)), phasedEpochNs(epoch_ns, tick_period_s, phase));
+  return PeriodicTimer(static_cast<int64_t>(std::llround(period_s * 1e9)),
+                       phasedEpochNs(epoch_ns, tick_period_s, phase));
 }
 
 }  // namespace scv::dds

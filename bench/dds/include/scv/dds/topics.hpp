@@ -56,7 +56,9 @@ SCV_DDS_TOPIC(FaultCommand, "scv_fault_command", "fault_command.csv", profiles::
 
 // The DDS topic of the marks of data topic `topic` (fault-target name: truth, sensor, command,
 // actuator), e.g. scv_topic_mark_command.
-inline std::string topicMarkName(const std::string& topic) { return std::string(TopicTraits<TopicMark>::kName) + "_" + topic; }
+inline std::string topicMarkName(const std::string& topic) {
+  return std::string(TopicTraits<TopicMark>::kName) + "_" + topic;
+}
 
 // One bench event (BenchEvent), kind and text cut to the IDL bounds (string<32>, string<256>):
 // services and the supervisor publish them alike.

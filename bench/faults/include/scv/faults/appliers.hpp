@@ -104,9 +104,18 @@ class CommFaultQueue : public ScheduledApplier {
     for (const auto* f : schedule_.activeAt(t)) {
       const auto& k = f->spec.kind;
       if (k == "comm.delay") delay += f->spec.params.at("delay_s");
-      if (k == "comm.drop" && f->spec.params.at("probability") > p_drop) { p_drop = f->spec.params.at("probability"); drop = &f->spec; }
-      if (k == "comm.duplicate" && f->spec.params.at("probability") > p_dup) { p_dup = f->spec.params.at("probability"); dup = &f->spec; }
-      if (k == "comm.reorder" && f->spec.params.at("probability") > p_reorder) { p_reorder = f->spec.params.at("probability"); reo = &f->spec; }
+      if (k == "comm.drop" && f->spec.params.at("probability") > p_drop) {
+        p_drop = f->spec.params.at("probability");
+        drop = &f->spec;
+      }
+      if (k == "comm.duplicate" && f->spec.params.at("probability") > p_dup) {
+        p_dup = f->spec.params.at("probability");
+        dup = &f->spec;
+      }
+      if (k == "comm.reorder" && f->spec.params.at("probability") > p_reorder) {
+        p_reorder = f->spec.params.at("probability");
+        reo = &f->spec;
+      }
     }
     if (drop && draw(*drop, 1, n) < p_drop) {
       ++dropped_;
@@ -204,10 +213,10 @@ class ActuatorFaultApplier : public ScheduledApplier {
 
 // ------------------------------------------------------------------ plant
 struct PlantPerturbation {
-  double radius_factor = 1.0;        // cavity radius = factor * nominal Rc
-  std::optional<double> speed_m_s;   // nullopt: nominal speed
-  double force_n = 0.0;              // external normal force, N, positive down
-  double moment_nm = 0.0;            // external pitch moment, N m, positive nose-up
+  double radius_factor = 1.0;       // cavity radius = factor * nominal Rc
+  std::optional<double> speed_m_s;  // nullopt: nominal speed
+  double force_n = 0.0;             // external normal force, N, positive down
+  double moment_nm = 0.0;           // external pitch moment, N m, positive nose-up
 };
 
 class PlantFaultApplier : public ScheduledApplier {
@@ -226,8 +235,8 @@ enum class ProcessAction { kKill, kRestart, kPause, kResume };
 const char* toString(ProcessAction a);
 struct ProcessCommand {
   ProcessAction action;
-  std::string service;   // "plant", "sensor-emulator", "mpc", "actuator-gateway"
-  int signal = 0;        // kKill: 9 or 15; kPause: SIGSTOP; kResume: SIGCONT; kRestart: 0
+  std::string service;  // "plant", "sensor-emulator", "mpc", "actuator-gateway"
+  int signal = 0;       // kKill: 9 or 15; kPause: SIGSTOP; kResume: SIGCONT; kRestart: 0
   std::string fault_id;
   double t_s = 0.0;
 };

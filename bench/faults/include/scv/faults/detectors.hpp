@@ -34,10 +34,10 @@ enum class EstimateState { kNoData, kValid, kHolding, kStale };
 const char* toString(EstimateState s);
 
 struct SampleVerdict {
-  bool accepted = false;            // this sample is the estimate
+  bool accepted = false;  // this sample is the estimate
   EstimateState state = EstimateState::kNoData;
-  std::array<double, 4> x{};        // the estimate to use: the sample, the held last good one, or NaN (stale/no data)
-  std::string reason;               // why the sample was rejected ("nan on z", ...); empty if accepted
+  std::array<double, 4> x{};  // the estimate to use: the sample, the held last good one, or NaN (stale/no data)
+  std::string reason;         // why the sample was rejected ("nan on z", ...); empty if accepted
   std::optional<Detection> detection;
   bool usable() const { return state == EstimateState::kValid || state == EstimateState::kHolding; }
 };
@@ -77,8 +77,8 @@ enum class FailSafeMode { kHold, kTrim };
 const char* toString(FailSafeMode m);  // "hold", "trim"
 
 struct CommandWatchdogConfig {
-  double period_s = 0.008;        // control period
-  double timeout_periods = 2.0;   // commands missing for more than this many periods -> fail-safe
+  double period_s = 0.008;       // control period
+  double timeout_periods = 2.0;  // commands missing for more than this many periods -> fail-safe
   FailSafeMode mode = FailSafeMode::kHold;
   std::array<double, 2> trim_rad{0.099326, -0.032135};  // [delta_f, delta_c]; u* of docs/model-notes.md
 };
@@ -232,7 +232,8 @@ struct ResidualMonitorConfig {
 class ResidualMonitor {
  public:
   explicit ResidualMonitor(ResidualMonitorConfig config = {});
-  std::optional<Detection> update(double t, const std::array<double, 4>& measured, const std::array<double, 4>& predicted);
+  std::optional<Detection> update(double t, const std::array<double, 4>& measured,
+                                  const std::array<double, 4>& predicted);
 
  private:
   ResidualMonitorConfig cfg_;

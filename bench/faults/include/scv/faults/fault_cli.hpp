@@ -16,7 +16,7 @@ namespace scv::faults {
 FaultCommand parseInjectArgs(const std::vector<std::string>& args, const std::string& default_id);
 FaultCommand parseClearArgs(const std::vector<std::string>& args);
 bool wantsHelp(const std::vector<std::string>& args);  // -h / --help anywhere
-std::string injectUsage();  // every kind with its targets and parameters
+std::string injectUsage();                             // every kind with its targets and parameters
 std::string clearUsage();
 
 }  // namespace scv::faults

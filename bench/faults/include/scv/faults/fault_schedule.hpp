@@ -17,7 +17,9 @@
 
 #include "scv/faults/fault_spec.hpp"
 
-namespace YAML { class Node; }
+namespace YAML {
+class Node;
+}
 
 namespace scv::faults {
 
@@ -39,10 +41,10 @@ inline std::optional<double> durationFromIdl(double d) { return d > 0.0 ? std::o
 struct FaultEvent {
   enum class Type { kInjected, kCleared };
   Type type = Type::kInjected;
-  double t_s = 0.0;       // bench time the service applied the change
-  FaultSpec spec;         // the (normalized) fault
-  std::string origin;     // "scenario" or "live"
-  std::string reason;     // kCleared: "duration elapsed", "cleared by command"
+  double t_s = 0.0;    // bench time the service applied the change
+  FaultSpec spec;      // the (normalized) fault
+  std::string origin;  // "scenario" or "live"
+  std::string reason;  // kCleared: "duration elapsed", "cleared by command"
   // BenchEvent.kind: "fault_injected" / "fault_cleared".
   const char* benchKind() const { return type == Type::kInjected ? "fault_injected" : "fault_cleared"; }
   // BenchEvent.text: "id=f1 kind=sensor.bias target=z origin=scenario start=1 duration=2 params=offset:0.1"

@@ -13,11 +13,11 @@ namespace scv::faults {
 
 // A fault as written in a scenario's `faults:` list or sent by `scvbench inject`.
 struct FaultSpec {
-  std::string id;                     // unique within a run ("f1", "live-...")
-  std::string kind;                   // canonical "<class>.<name>", e.g. "sensor.bias"
-  std::string target;                 // e.g. "z", "command", "fin", "plant", "mpc"
-  double start_s = 0.0;               // bench time the fault begins
-  std::optional<double> duration_s;   // absent: until cleared (or the end of the run)
+  std::string id;                    // unique within a run ("f1", "live-...")
+  std::string kind;                  // canonical "<class>.<name>", e.g. "sensor.bias"
+  std::string target;                // e.g. "z", "command", "fin", "plant", "mpc"
+  double start_s = 0.0;              // bench time the fault begins
+  std::optional<double> duration_s;  // absent: until cleared (or the end of the run)
   std::map<std::string, double> params;
 };
 
@@ -26,7 +26,8 @@ const char* toString(FaultClass c);  // "sensor", "comm", "actuator", "plant", "
 
 // Which part of the bench applies a fault (the one that must hold it in its schedule).
 enum class FaultOwner { kPlant, kSensorEmulator, kMpc, kActuatorGateway, kSupervisor };
-const char* toString(FaultOwner o);  // service names: "plant", "sensor-emulator", "mpc", "actuator-gateway", "supervisor"
+const char* toString(
+    FaultOwner o);  // service names: "plant", "sensor-emulator", "mpc", "actuator-gateway", "supervisor"
 
 // What noticed a fault (see detection.hpp); listed per kind so the ledger can attribute a
 // detection to the faults that can cause it.
@@ -54,7 +55,7 @@ struct ParamSpec {
   std::optional<double> default_value;  // nullopt: optional, absence has a documented meaning
   double min = 0.0;                     // inclusive range
   double max = 0.0;
-  std::vector<double> allowed;          // if not empty: the only accepted values
+  std::vector<double> allowed;  // if not empty: the only accepted values
   std::string description;
 };
 
@@ -76,12 +77,12 @@ const KindSpec* findKind(const std::string& canonical_name);
 std::vector<std::string> kindNames();  // canonical names
 
 // Target names by class.
-const std::vector<std::string>& sensorChannels();  // z, w, theta, q (channel order)
-const std::vector<std::string>& commTopics();      // truth, sensor, command, actuator
+const std::vector<std::string>& sensorChannels();    // z, w, theta, q (channel order)
+const std::vector<std::string>& commTopics();        // truth, sensor, command, actuator
 const std::vector<std::string>& actuatorChannels();  // fin, cavitator (channel order)
-const std::vector<std::string>& serviceNames();    // plant, sensor-emulator, mpc, actuator-gateway
-int sensorChannelIndex(const std::string& name);    // -1 if not a channel
-int actuatorChannelIndex(const std::string& name);  // -1 if not fin/cavitator
+const std::vector<std::string>& serviceNames();      // plant, sensor-emulator, mpc, actuator-gateway
+int sensorChannelIndex(const std::string& name);     // -1 if not a channel
+int actuatorChannelIndex(const std::string& name);   // -1 if not fin/cavitator
 // The service that writes a topic (it applies the topic's communication faults).
 FaultOwner topicWriter(const std::string& topic);
 
@@ -89,8 +90,7 @@ FaultOwner topicWriter(const std::string& topic);
 // what() names the bad value and lists the valid ones.
 class FaultError : public std::invalid_argument {
  public:
-  FaultError(std::string field, const std::string& message)
-      : std::invalid_argument(message), field(std::move(field)) {}
+  FaultError(std::string field, const std::string& message) : std::invalid_argument(message), field(std::move(field)) {}
   std::string field;
 };
 

@@ -13,11 +13,11 @@ namespace scv::faults {
 
 // Something a service noticed.
 struct Detection {
-  double t_s = 0.0;                 // bench time it was noticed
+  double t_s = 0.0;  // bench time it was noticed
   DetectionSignal signal = DetectionSignal::kSampleRejected;
-  std::string subject;              // channel ("z"), topic ("command"), service ("mpc"), actuator
-                                    // ("fin"), "can"; empty: unspecified (matches any fault)
-  std::string reaction;             // what reacted, e.g. "mpc: sample rejected (nan on z)"
+  std::string subject;   // channel ("z"), topic ("command"), service ("mpc"), actuator
+                         // ("fin"), "can"; empty: unspecified (matches any fault)
+  std::string reaction;  // what reacted, e.g. "mpc: sample rejected (nan on z)"
   // BenchEvent.kind "fault_detected"; text "signal=sample_rejected subject=z | mpc: sample rejected ..."
   static constexpr const char* kBenchKind = "fault_detected";
   std::string benchText() const;

@@ -20,9 +20,9 @@ struct ActuatorChannelConfig {
   double travel_min_rad = -0.5;
   double travel_max_rad = 0.5;
   bool rate_limit = false;
-  double rate_max_rad_s = 10.0;   // > 0
-  double time_constant_s = 0.0;   // first-order lag; 0 = none
-  bool stuck = false;             // fault: the channel does not move
+  double rate_max_rad_s = 10.0;  // > 0
+  double time_constant_s = 0.0;  // first-order lag; 0 = none
+  bool stuck = false;            // fault: the channel does not move
 };
 
 struct ActuatorConfig {
@@ -30,9 +30,9 @@ struct ActuatorConfig {
 };
 
 struct ActuatorOutput {
-  Vec2 applied = Vec2::Zero();                  // rad, absolute
-  std::array<bool, 2> travel_saturated{};       // command outside travel (or not finite)
-  std::array<bool, 2> rate_saturated{};         // rate limit active in this step
+  Vec2 applied = Vec2::Zero();             // rad, absolute
+  std::array<bool, 2> travel_saturated{};  // command outside travel (or not finite)
+  std::array<bool, 2> rate_saturated{};    // rate limit active in this step
 };
 
 class ActuatorModel {

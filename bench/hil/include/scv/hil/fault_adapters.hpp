@@ -9,9 +9,9 @@
 #include <cmath>
 
 #include "scv/faults/appliers.hpp"
-#include "scv/hil/types.hpp"
 #include "scv/hil/actuator_model.hpp"
 #include "scv/hil/sensor_emulator.hpp"
+#include "scv/hil/types.hpp"
 #include "scv/model/plant.hpp"
 
 namespace scv::hil {
@@ -20,8 +20,7 @@ namespace scv::hil {
 // untouched: it draws the same numbers whatever the std); every other sensor fault transforms the
 // reading afterwards.
 inline SensorReading sampleWithFaults(scv::faults::SensorFaultApplier& faults, SensorEmulator& emulator,
-                                                const SensorConfig& nominal, double t,
-                                                const Vec4& truth) {
+                                      const SensorConfig& nominal, double t, const Vec4& truth) {
   for (int c = 0; c < 4; ++c) {
     SensorChannelConfig cfg = nominal.channel[c];
     cfg.noise_std *= faults.noiseScale(c, t);
@@ -35,8 +34,7 @@ inline SensorReading sampleWithFaults(scv::faults::SensorFaultApplier& faults, S
 // The actuator model's limits for this step: nominal ones tightened by the active faults. A stuck
 // channel keeps its position (the model's stuck flag); stuck at an angle moves it there first.
 inline ActuatorOutput stepWithFaults(scv::faults::ActuatorFaultApplier& faults, ActuatorModel& model,
-                                               const ActuatorConfig& nominal, double t, double dt,
-                                               const Vec2& commanded) {
+                                     const ActuatorConfig& nominal, double t, double dt, const Vec2& commanded) {
   Vec2 position = model.applied();
   bool moved = false;
   for (int c = 0; c < 2; ++c) {

@@ -24,9 +24,9 @@ class Actuator {
  public:
   struct Demand {
     double t = 0.0;
-    double dt = 0.0;       // the bench tick
-    Vec2 commanded;        // this tick's command, after the watchdog
-    Vec2 delivered;        // the last command that reached the actuator: commanded unless tx_failed
+    double dt = 0.0;         // the bench tick
+    Vec2 commanded;          // this tick's command, after the watchdog
+    Vec2 delivered;          // the last command that reached the actuator: commanded unless tx_failed
     bool tx_failed = false;  // actuator.can_tx_failure fails this tick's frame
   };
   virtual ~Actuator() = default;

@@ -48,8 +48,8 @@ struct TickRecord {
   scv::model::PlaningState planing;  // of truth(k): contact side, h', pi1, pi3, force
   SensorReading sensor;
   Vec4 reference = Vec4::Zero();
-  bool control_step = false;         // the controller ran in this tick
-  long control_index = -1;           // its step index (the last one when !control_step)
+  bool control_step = false;            // the controller ran in this tick
+  long control_index = -1;              // its step index (the last one when !control_step)
   scv::control::ControlOutput command;  // this tick's (or the held) command
   // The sample validator's verdict on this control tick's sample: what the controller was given
   // (estimate.x) and why (estimate.state, estimate.reason). Default (kNoData) on other ticks.

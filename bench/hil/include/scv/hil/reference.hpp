@@ -8,11 +8,11 @@
 namespace scv::hil {
 
 struct ReferenceSpec {
-  std::string type = "step";   // "step" | "sine" | "constant"
-  double amplitude_m = 1.0;    // step height, or sine amplitude A (m)
-  double frequency_hz = 1.0;   // sine only: f in z_r = A sin(2 pi f (t - start_s))
-  double start_s = 0.0;        // step time t0 / sine start; before it z_r = offset_m
-  double offset_m = 0.0;       // depth before the step / sine centre / the constant depth
+  std::string type = "step";  // "step" | "sine" | "constant"
+  double amplitude_m = 1.0;   // step height, or sine amplitude A (m)
+  double frequency_hz = 1.0;  // sine only: f in z_r = A sin(2 pi f (t - start_s))
+  double start_s = 0.0;       // step time t0 / sine start; before it z_r = offset_m
+  double offset_m = 0.0;      // depth before the step / sine centre / the constant depth
 };
 
 class ReferenceGenerator {

@@ -32,7 +32,7 @@ class ReportInputError : public std::runtime_error {
 
 // One recorded run, as plotted and tabulated.
 struct RunRecording {
-  std::string name;        // legend / table label (default: the directory's name)
+  std::string name;  // legend / table label (default: the directory's name)
   std::string dir;
   std::string scenario;    // scenario name from scenario.resolved.yaml
   std::string mode;        // lockstep | realtime
@@ -51,8 +51,8 @@ RunRecording loadRunRecording(const std::string& dir, const std::string& name = 
 
 // The Table-2 rows: run, scenario, controller, N, settling time (s), overshoot (%), peak planing
 // force (N), wall contacts, RMS depth error (m), fallback steps (controller steps with status
-// fallback / infeasible / timeout: the last certified law was applied). Absent values ("null" in summary.json): "n/a" in
-// Markdown, an empty cell in CSV.
+// fallback / infeasible / timeout: the last certified law was applied). Absent values ("null" in summary.json): "n/a"
+// in Markdown, an empty cell in CSV.
 std::string table2Markdown(const std::vector<RunRecording>& runs);
 std::string table2Csv(const std::vector<RunRecording>& runs);
 
@@ -64,10 +64,10 @@ struct ReportOptions {
 };
 
 struct ReportFiles {
-  std::string overview_png;            // the paper-like figure: 6 panels, every run overlaid
-  std::vector<std::string> panel_pngs; // depth, pitch, fin, cavitator, planing force (one each)
+  std::string overview_png;             // the paper-like figure: 6 panels, every run overlaid
+  std::vector<std::string> panel_pngs;  // depth, pitch, fin, cavitator, planing force (one each)
   std::string table_md, table_csv;
-  std::string gnuplot_script;          // kept for reruns / restyling
+  std::string gnuplot_script;  // kept for reruns / restyling
 };
 
 // Writes OUT/: data/<k>.dat (the plotted columns of run k), report.gp, overview.png, depth.png,

@@ -18,25 +18,25 @@
 namespace scv::hil {
 
 struct Scenario {
-  std::string name;                    // `name:`, default: the file's stem
-  std::string file;                    // path it was loaded from
-  std::string description;             // free text
-  double duration_s = 1.0;             // simulated time; the run has round(duration / tick) ticks
-  std::string mode = "lockstep";       // "lockstep" | "realtime"
-  uint64_t seed = 1;                   // sensor noise (and any other randomness) seed
-  double control_period_s = 0.008;     // T
+  std::string name;                 // `name:`, default: the file's stem
+  std::string file;                 // path it was loaded from
+  std::string description;          // free text
+  double duration_s = 1.0;          // simulated time; the run has round(duration / tick) ticks
+  std::string mode = "lockstep";    // "lockstep" | "realtime"
+  uint64_t seed = 1;                // sensor noise (and any other randomness) seed
+  double control_period_s = 0.008;  // T
   // Bench ticks per control step: the bench (plant, sensor, actuator) runs at
   // control_period_s / sensor_decimation and the controller every sensor_decimation-th tick.
   int sensor_decimation = 1;
-  Vec4 initial_state = Vec4::Zero();   // plant state at t = 0 (the delayed history is held at it)
+  Vec4 initial_state = Vec4::Zero();  // plant state at t = 0 (the delayed history is held at it)
   ReferenceSpec reference;
   SensorConfig sensors;
   ActuatorConfig actuator;
   // vehicle: overrides of config/vehicle.yaml with the same layout (sections vehicle, cavity, model,
   // polytope, integrator), deep-merged over it and validated by scv_model's loader.
   YAML::Node vehicle;
-  std::string vehicle_file;                 // the base file (config/vehicle.yaml; none: built-in defaults)
-  scv::model::VehicleParams vehicle_params; // the resolved parameters (base file + overrides)
+  std::string vehicle_file;                  // the base file (config/vehicle.yaml; none: built-in defaults)
+  scv::model::VehicleParams vehicle_params;  // the resolved parameters (base file + overrides)
   YAML::Node mpc;       // mpc.controller and mpc.horizon validated; the rest goes to makeController
   YAML::Node can;       // raw; validated by the CAN library
   YAML::Node faults;    // raw list; validated by the faults library

@@ -30,8 +30,8 @@ struct SensorConfig {
 };
 
 struct SensorReading {
-  double t = 0.0;                    // bench time of the sample, s
-  std::array<double, 4> value{};     // z, w, theta, q (NaN where !valid)
+  double t = 0.0;                 // bench time of the sample, s
+  std::array<double, 4> value{};  // z, w, theta, q (NaN where !valid)
   std::array<bool, 4> valid{};
 };
 

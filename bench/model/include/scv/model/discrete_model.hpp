@@ -22,21 +22,21 @@ struct PolytopeVertex {
 };
 
 struct DiscreteDelayModel {
-  double T = 0.008;                       // sample time, s
-  int d = 3;                              // delay in samples, tau / T
-  std::string method = "zoh";             // "zoh" or "euler"
-  std::vector<PolytopeVertex> vertices;   // (pi1, pi3) of each vertex
-  std::vector<Mat4> A;                    // one per vertex
-  std::vector<Mat4> Ad;                   // one per vertex (rank 1: kp [pi3 pi1] Cd, mapped by ZOH)
+  double T = 0.008;                      // sample time, s
+  int d = 3;                             // delay in samples, tau / T
+  std::string method = "zoh";            // "zoh" or "euler"
+  std::vector<PolytopeVertex> vertices;  // (pi1, pi3) of each vertex
+  std::vector<Mat4> A;                   // one per vertex
+  std::vector<Mat4> Ad;                  // one per vertex (rank 1: kp [pi3 pi1] Cd, mapped by ZOH)
   Mat42 B = Mat42::Zero();
-  Vec4 G = Vec4::Zero();                  // gravity, per sample
-  Vec2 u_trim = Vec2::Zero();             // holds constant depth inside the cavity
+  Vec4 G = Vec4::Zero();       // gravity, per sample
+  Vec2 u_trim = Vec2::Zero();  // holds constant depth inside the cavity
   // Ad_i = Ad_i * Cd^+ * Cd: the delay acts only through Cd x(k-d) =
   // [z(k-d), theta(k-d) - w(k-d)/V]. Controllers use it to reduce the delay variables.
   Mat24 Cd = Mat24::Zero();
   // Added by the model library (append-only):
-  double tau = 0.024;                     // continuous delay L/V, s (d*T up to rounding)
-  std::string variant = "corrected";      // "corrected" or "as-printed" (model.variant)
+  double tau = 0.024;                 // continuous delay L/V, s (d*T up to rounding)
+  std::string variant = "corrected";  // "corrected" or "as-printed" (model.variant)
   // true when Ad_i = Ad_i Cd^+ Cd holds exactly (corrected variant); the printed Ad of the
   // "as-printed" variant also acts on w(k-d) and theta(k-d) in another ratio, so it does not.
   bool delay_factored = true;

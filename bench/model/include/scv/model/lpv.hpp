@@ -20,7 +20,7 @@ struct LpvModel {
   Mat4 Ad_pi1 = Mat4::Zero(), Ad_pi3 = Mat4::Zero();
   Mat42 B = Mat42::Zero();
   Vec4 G = Vec4::Zero();
-  Vec2 kp = Vec2::Zero();  // M0^-1 [1; L]: how a normalised planing force enters (dw/dt, dq/dt)
+  Vec2 kp = Vec2::Zero();    // M0^-1 [1; L]: how a normalised planing force enters (dw/dt, dq/dt)
   Mat24 Cd = Mat24::Zero();  // [1, 0, 0, 0; 0, -1/V, 1, 0]
   // true when Ad(pi) = kp [pi3, pi1] Cd exactly (corrected variant); the printed Ad is not rank-1
   // in that way (its w and theta columns are not in the ratio -1/V : 1).

@@ -4,7 +4,9 @@
 #include <string>
 #include <vector>
 
-namespace YAML { class Node; }
+namespace YAML {
+class Node;
+}
 
 namespace scv::model {
 
@@ -31,16 +33,16 @@ enum class CavityModel {
 
 struct VehicleParams {
   // Table 1.
-  double g = 9.81;       // m/s^2
-  double m = 2.0;        // density ratio vehicle/water
-  double n = 0.5;        // fin effectiveness
-  double Rn = 0.0191;    // cavitator radius, m
-  double R = 0.0508;     // vehicle radius, m
-  double L = 1.8;        // vehicle length, m
-  double V = 75.0;       // forward speed, m/s
-  double sigma = 0.03;   // cavitation number
-  double Cx0 = 0.82;     // cavitator drag coefficient at zero incidence
-  double rho = 1000.0;   // water density, kg/m^3
+  double g = 9.81;      // m/s^2
+  double m = 2.0;       // density ratio vehicle/water
+  double n = 0.5;       // fin effectiveness
+  double Rn = 0.0191;   // cavitator radius, m
+  double R = 0.0508;    // vehicle radius, m
+  double L = 1.8;       // vehicle length, m
+  double V = 75.0;      // forward speed, m/s
+  double sigma = 0.03;  // cavitation number
+  double Cx0 = 0.82;    // cavitator drag coefficient at zero incidence
+  double rho = 1000.0;  // water density, kg/m^3
 
   // Cavity at the transom.
   CavityModel cavity_model = CavityModel::kLogvinovich;

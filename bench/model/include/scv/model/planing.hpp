@@ -11,15 +11,15 @@ enum class Contact : int { kInside = 0, kBottom = 1, kTop = -1 };
 
 struct PlaningState {
   Contact contact = Contact::kInside;
-  double gamma3 = 0.0;   // z + L theta - z(t - tau), m (transom offset from the delayed cavity centre)
-  double h = 0.0;        // immersion depth h' (normalised by R), 0 inside
-  double alpha = 0.0;    // immersion angle alpha_p, rad, 0 inside
-  double gamma1 = 0.0;   // (1+h')/(1+2h') (1 - (R'/(R'+h'))^2)
-  double force_N = 0.0;  // planing force, N (positive down)
+  double gamma3 = 0.0;     // z + L theta - z(t - tau), m (transom offset from the delayed cavity centre)
+  double h = 0.0;          // immersion depth h' (normalised by R), 0 inside
+  double alpha = 0.0;      // immersion angle alpha_p, rad, 0 inside
+  double gamma1 = 0.0;     // (1+h')/(1+2h') (1 - (R'/(R'+h'))^2)
+  double force_N = 0.0;    // planing force, N (positive down)
   double force_hat = 0.0;  // force_N / (pi rho m R^2 L): what enters M0 [dw/dt; dq/dt] as [1; L]
-  double pi1 = 0.0;      // V^2 gamma1 / (mL)
-  double pi2 = 0.0;      // gamma2 / gamma3
-  double pi3 = 0.0;      // pi1 pi2
+  double pi1 = 0.0;        // V^2 gamma1 / (mL)
+  double pi2 = 0.0;        // gamma2 / gamma3
+  double pi3 = 0.0;        // pi1 pi2
 };
 
 struct PlaningGeometry {

@@ -11,10 +11,10 @@
 namespace scv::model {
 
 struct TrimRequest {
-  double depth_rate = 0.0;       // dz/dt, m/s (positive down)
-  std::optional<double> pitch;   // theta, rad; when absent it is free and |u|^2 is minimised
-  double max_deflection = 0.5;   // |delta_f|, |delta_c| <= this, rad
-  double max_pitch = 0.2;        // |theta| <= this when free, rad
+  double depth_rate = 0.0;      // dz/dt, m/s (positive down)
+  std::optional<double> pitch;  // theta, rad; when absent it is free and |u|^2 is minimised
+  double max_deflection = 0.5;  // |delta_f|, |delta_c| <= this, rad
+  double max_pitch = 0.2;       // |theta| <= this when free, rad
 };
 
 struct TrimResult {

@@ -31,8 +31,8 @@ struct ArrowCompression {
     int k_var = 0;
     bool has_constant = false;
   };
-  SdpProblem reduced;               // the problem with the compressed blocks
-  std::vector<Compressed> blocks;   // empty: nothing to compress (reduced == the input)
+  SdpProblem reduced;              // the problem with the compressed blocks
+  std::vector<Compressed> blocks;  // empty: nothing to compress (reduced == the input)
 
   // Detects the blocks and builds the reduced problem. Blocks are compressed only when k + 1 < n.
   // In a compressed block the variables' reduced coefficients Q' w_i have no entry on the

@@ -16,9 +16,9 @@
 namespace scv::sdp {
 
 enum class SolverStatus {
-  kOptimal,             // gap and both residuals below tolerance
-  kInfeasible,          // primal (LMI) infeasible: a dual ray Y with F_i.Y = 0, F_0.Y > 0 was found
-  kUnbounded,           // dual infeasible: c'x -> -inf along a feasible ray
+  kOptimal,     // gap and both residuals below tolerance
+  kInfeasible,  // primal (LMI) infeasible: a dual ray Y with F_i.Y = 0, F_0.Y > 0 was found
+  kUnbounded,   // dual infeasible: c'x -> -inf along a feasible ray
   kMaxIterations,
   kNumericalError,      // Schur complement not positive definite, or no progress
   kTimeBudgetExceeded,  // stopped at the caller's wall-time budget
@@ -33,22 +33,22 @@ const char* toString(SolverStatus s);  // "optimal", "infeasible", ... (used in 
 
 struct SolverOptions {
   int max_iterations = 60;
-  double gap_tolerance = 1e-9;          // (c'x - F0.Y) / (gap_offset + |c'x| + |F0.Y|)
+  double gap_tolerance = 1e-9;  // (c'x - F0.Y) / (gap_offset + |c'x| + |F0.Y|)
   // The constant of the relative gap's denominator. A caller that solves a scaled copy of its
   // problem (objective multiplied by s) keeps the original problem's criterion with gap_offset = s.
   double gap_offset = 1.0;
-  double feasibility_tolerance = 1e-9;       // relative primal residual
+  double feasibility_tolerance = 1e-9;  // relative primal residual
   // Relative dual residual. Near the optimum of badly scaled problems the Schur complement is
   // ill-conditioned (cond ~ 1e16) and the dual residual stalls around 1e-6 while the primal point
   // is feasible to 1e-12; callers that only use x may relax this.
   double dual_feasibility_tolerance = 1e-9;
-  double near_optimal_gap = 1e-5;       // see SolverStatus::kNearOptimal
+  double near_optimal_gap = 1e-5;  // see SolverStatus::kNearOptimal
   // false: SolverResult::Z and Y are left empty (x, the objectives and the checkpoint are
   // returned as usual). Storing them per block and expanding the arrow presolve's blocks back
   // cost ~6 % of the LMI controller's step, which uses x and the checkpoint only.
   bool result_matrices = true;
-  double time_budget_ms = 0.0;          // <= 0: no budget
-  double step_fraction = 0.95;          // fraction of the distance to the boundary
+  double time_budget_ms = 0.0;  // <= 0: no budget
+  double step_fraction = 0.95;  // fraction of the distance to the boundary
   // > step_fraction: the fraction grows with the step, clamp(0.9 + 0.09 min(ap, ad), step_fraction,
   // max_step_fraction) (SDPT3's rule): fewer iterations near the optimum, same end point.
   double max_step_fraction = 0.0;
@@ -64,7 +64,7 @@ struct SolverOptions {
   // typically grows while the gap stagnates, and the iteration otherwise runs on until a
   // factorisation fails or max_iterations. 0: off.
   int stall_iterations = 0;
-  bool verbose = false;                 // one line per iteration on stderr
+  bool verbose = false;  // one line per iteration on stderr
   // > 0: SolverResult::checkpoint keeps the first iterate whose relative gap is below this and
   // whose primal residual is below checkpoint_gap too: a well-centred interior point near the
   // optimum, the starting point for the next, nearby problem (see WarmStart).

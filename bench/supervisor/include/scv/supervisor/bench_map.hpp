@@ -23,8 +23,8 @@ inline constexpr std::array<const char*, 4> kDataTopics = {topic::kTruth, topic:
 
 struct ServiceWiring {
   const char* service;
-  const char* publishes;  // its one data topic
-  const char* reads;      // the data topic it steps on
+  const char* publishes;      // its one data topic
+  const char* reads;          // the data topic it steps on
   bool every_control_period;  // real time: its period is control_period_s, else the bench tick
 };
 // In scv::hil::kServiceNames order (data-flow order), which the services also use.

@@ -40,7 +40,7 @@ struct Recording {
   std::vector<scv::dds::ControlCommand> commands;
   std::vector<scv::dds::BenchEvent> events;
   std::map<std::string, scv::dds::ServiceStatus> final_status;  // each service's last heartbeat
-  std::vector<std::pair<std::string, uint64_t>> rows;            // rows written per file
+  std::vector<std::pair<std::string, uint64_t>> rows;           // rows written per file
 };
 
 class Recorder {
