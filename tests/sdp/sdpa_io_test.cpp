@@ -133,7 +133,7 @@ TEST(SdpaIo, AcceptsTheSdpaManualsAnnotatedHeader) {
     SCOPED_TRACE(header);
     expectSameProblem(expect, readSdpa(in, "annotated"));
   }
-  // the three-block structure of the example, with its annotation
+  // a three-block structure written with braces and its annotation, as in SDPA's manual
   std::istringstream three("2 = mDIM\n3 = nBLOCK\n{2, 3, -2} = bLOCKsTRUCT\n{1.0, 2.0}\n1 3 2 2 1.0\n");
   const SdpProblem p = readSdpa(three, "three");
   EXPECT_EQ(p.block_sizes, (std::vector<int>{2, 3, -2}));
