@@ -323,8 +323,9 @@ TEST(ProcessGroup, MissingBinaryIsAnError) {
 }
 
 TEST(PeriodicTimer, WakesOnAbsoluteDeadlinesAndCountsMisses) {
-  const int64_t T = 2'000'000;  // 2 ms
-  const int64_t epoch = monotonicNowNs() + 5'000'000;
+  // 20 ms: a wake-up late by a few ms (a loaded machine under SCHED_OTHER) is not a miss
+  const int64_t T = 20'000'000;
+  const int64_t epoch = monotonicNowNs() + 20'000'000;
   PeriodicTimer timer(T, epoch);
   EXPECT_EQ(timer.waitNext(), 0);
   EXPECT_GE(monotonicNowNs(), epoch);

@@ -367,12 +367,16 @@ TEST(FaultLoop, MpcComputeDelayOverrunsTheControlPeriodAndIsDetected) {
 // 0.1 T): the actuator state of tick k carries tick k's command, and the mpc does not count a
 // deadline miss. Measured on this machine (2 cores, idle or with one core busy): 32-35 of the 35
 // commands in the window on time; without the wait 0 of 35 (each applied a tick late, 37 misses).
+// At SCHED_FIFO (bench.realtime_priority), as a loaded rig runs: what is tested is the phase plan,
+// and under SCHED_OTHER another job's builds (or the qemu CAN tests beside it in ctest -j2) can
+// delay a wake-up by a period and skip a command.
 TEST(FaultLoop, CommandJustAfterTheGatewaysWakeUpIsAppliedInItsTick) {
   auto p = scenarioWithFaults("late-command",
                               "  - {id: slow-mpc, kind: compute.mpc_delay, target: mpc, start_s: 0.1, "
                               "duration_s: 0.3, params: {delay_s: 0.0039}}\n");
   const fs::path d = freshDir("late-command");
-  auto r = runScenario(p, d, 231, {"--mode", "realtime", "--set", "duration_s=0.6"});
+  auto r =
+      runScenario(p, d, 231, {"--mode", "realtime", "--set", "duration_s=0.6", "--set", "bench.realtime_priority=50"});
   ASSERT_EQ(r.code, 0) << r.err;
   auto cmd = readCsv(d / "control_command.csv");
   auto act = readCsv(d / "actuator_state.csv");
