@@ -25,11 +25,13 @@ namespace {
 
 const char* kUsage =
     "usage: scvbench sdp solve FILE.dat-s [--tolerance T] [--max-iter N] [--time-budget-ms MS]\n"
+    "                          [--max-memory-mb MB]\n"
     "         Solves an SDP in SDPA sparse format (min c'x s.t. sum F_i x_i - F_0 >= 0) with the\n"
     "         production interior-point solver and prints one JSON object: status, primal_objective,\n"
     "         dual_objective, iterations, solve_time_ms (plus the residuals) and unmet_tolerances:\n"
     "         the tolerances the returned point misses ({name, value, tolerance} for gap,\n"
-    "         primal_infeasibility, dual_infeasibility; empty when optimal).\n"
+    "         primal_infeasibility, dual_infeasibility; empty when optimal). A problem whose solve\n"
+    "         would need more than --max-memory-mb (default 4096) is refused before it is read.\n"
     "         Exit: 0 optimal/near_optimal/infeasible/unbounded, 1 no answer (max_iter, numerical_error,\n"
     "         time_budget_exceeded), 2 bad input (a malformed file names its line).\n"
     "       scvbench sdp export SCENARIO.yaml --step K --out FILE.dat-s [--set key=value ...]\n"
@@ -47,6 +49,7 @@ std::string jsonNumber(double v) {
 int runSolve(const std::vector<std::string>& args) {
   std::optional<std::string> file;
   scv::sdp::SolverOptions o;
+  scv::sdp::SdpaLimits limits;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](double& out) {
@@ -68,6 +71,10 @@ int runSolve(const std::vector<std::string>& args) {
     } else if (a == "--time-budget-ms") {
       value(v);
       o.time_budget_ms = v;
+    } else if (a == "--max-memory-mb") {
+      value(v);
+      if (v <= 0.0) throw std::invalid_argument("--max-memory-mb must be > 0");
+      limits.max_solve_bytes = v * 1024.0 * 1024.0;
     } else if (!a.empty() && a[0] != '-' && !file) {
       file = a;
     } else {
@@ -77,7 +84,7 @@ int runSolve(const std::vector<std::string>& args) {
   if (!file) throw std::invalid_argument("no input file");
   scv::sdp::SdpProblem p;
   try {
-    p = scv::sdp::readSdpaFile(*file);
+    p = scv::sdp::readSdpaFile(*file, limits);
     p.validate();
   } catch (const std::exception& e) {
     std::cerr << "scvbench sdp solve: " << e.what() << "\n";

@@ -158,3 +158,31 @@ TEST(SdpaIo, AnnotationsDoNotHideMalformedHeaders) {
   // comment lines are header lines only: among the entries they are malformed entries
   EXPECT_EQ(errorLine("1\n1\n2\n1.0\n1 1 1 1 1.0\n* late comment\n"), 6);
 }
+
+// Bounded reads: a stream without newlines (/dev/zero, a binary file) stops at the line cap, and a
+// short file declaring a block whose solve would need more than the memory limit is refused at its
+// block structure, before an entry is read; a raised limit lets the same header through.
+TEST(SdpaIo, LongLinesAndOversizedProblemsAreRefusedBeforeTheyAreRead) {
+  SdpaLimits small;
+  small.max_line_bytes = 4096;
+  std::istringstream endless(std::string(8192, '\0'));
+  try {
+    readSdpa(endless, "zeros", small);
+    ADD_FAILURE() << "an 8 KiB line accepted with a 4 KiB cap";
+  } catch (const SdpaParseError& e) {
+    EXPECT_EQ(e.line(), 1);
+    EXPECT_NE(std::string(e.what()).find("longer than 4096 bytes"), std::string::npos) << e.what();
+  }
+  const std::string huge = "1\n1\n20000\n1.0\n";  // one 20000 x 20000 block: ~90 GiB to solve
+  std::string what;
+  EXPECT_EQ(errorLine(huge, &what), 3);
+  EXPECT_NE(what.find("needs about"), std::string::npos) << what;
+  EXPECT_NE(what.find("limit of 4096 MiB"), std::string::npos) << what;
+  SdpaLimits raised;
+  raised.max_solve_bytes = 1e12;
+  std::istringstream in(huge);
+  EXPECT_EQ(readSdpa(in, "huge", raised).block_sizes, (std::vector<int>{20000}));
+  // the estimate follows the measured peak (~30 block-sized matrices) and the Schur complement
+  EXPECT_DOUBLE_EQ(estimatedSolveBytes({1000}, 1), 8.0 * (30.0 * 1e6 + 3.0));
+  EXPECT_DOUBLE_EQ(estimatedSolveBytes({-5, 2}, 10), 8.0 * (30.0 * 9 + 300.0));
+}

@@ -15,6 +15,13 @@ int SdpProblem::totalDim() const {
   return n;
 }
 
+double estimatedSolveBytes(const std::vector<int>& block_sizes, long m) {
+  constexpr double kMatricesPerBlock = 30.0;
+  double entries = 0.0;
+  for (int s : block_sizes) entries += s < 0 ? -static_cast<double>(s) : static_cast<double>(s) * s;
+  return 8.0 * (kMatricesPerBlock * entries + 3.0 * static_cast<double>(m) * static_cast<double>(m));
+}
+
 namespace detail {
 
 void validateShape(const SdpProblem& p) {

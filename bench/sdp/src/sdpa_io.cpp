@@ -67,7 +67,36 @@ bool parseInt(const std::string& t, long& v) {
 
 }  // namespace
 
-SdpProblem readSdpa(std::istream& in, const std::string& src) {
+namespace {
+// std::getline with a cap: false at the end of the stream; throws past max_bytes (a stream with no
+// newline would otherwise be read into memory whole).
+bool readLine(std::istream& in, std::string& line, std::size_t max_bytes, const std::string& src, int lineno) {
+  line.clear();
+  std::istream::sentry ok(in, true);
+  if (!ok) return false;
+  std::streambuf* sb = in.rdbuf();
+  for (;;) {
+    const int c = sb->sbumpc();
+    if (c == std::char_traits<char>::eof()) {
+      in.setstate(std::ios::eofbit);
+      return !line.empty();
+    }
+    if (c == '\n') return true;
+    if (line.size() >= max_bytes)
+      throw SdpaParseError(src, lineno,
+                           "line is longer than " + std::to_string(max_bytes) + " bytes (not an SDPA file?)");
+    line.push_back(static_cast<char>(c));
+  }
+}
+
+std::string mebibytes(double bytes) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(0) << bytes / (1024.0 * 1024.0) << " MiB";
+  return os.str();
+}
+}  // namespace
+
+SdpProblem readSdpa(std::istream& in, const std::string& src, const SdpaLimits& limits) {
   std::string line;
   int lineno = 0;
   // Header tokens (m, nblocks, block sizes, c) may be spread over lines; entries are one per line.
@@ -89,6 +118,12 @@ SdpProblem readSdpa(std::istream& in, const std::string& src) {
       if (std::labs(s) > 100000) throw SdpaParseError(src, t.line, "block size " + t.text + " is too large");
       p.block_sizes.push_back(static_cast<int>(s));
     }
+    const double need = estimatedSolveBytes(p.block_sizes, m);
+    if (need > limits.max_solve_bytes)
+      throw SdpaParseError(src, header[2 + nblocks - 1].line,
+                           "solving this problem needs about " + mebibytes(need) +
+                               " (blocks and Schur complement), more " + "than the limit of " +
+                               mebibytes(limits.max_solve_bytes) + " (--max-memory-mb raises it)");
     p.c.resize(m);
     for (long i = 0; i < m; ++i) {
       const Token& t = header[2 + nblocks + i];
@@ -107,7 +142,7 @@ SdpProblem readSdpa(std::istream& in, const std::string& src) {
     const size_t h = header.size();
     return h == 1 || h == 2 || (h > 2 && (h == static_cast<size_t>(2 + nblocks) || h == needed_header));
   };
-  while (std::getline(in, line)) {
+  while (readLine(in, line, limits.max_line_bytes, src, lineno + 1)) {
     ++lineno;
     if (!header_done) {
       const size_t k = line.find_first_not_of(" \t");
@@ -174,10 +209,10 @@ SdpProblem readSdpa(std::istream& in, const std::string& src) {
   return p;
 }
 
-SdpProblem readSdpaFile(const std::string& path) {
+SdpProblem readSdpaFile(const std::string& path, const SdpaLimits& limits) {
   std::ifstream f(path);
   if (!f) throw SdpaParseError(path, 0, "cannot open file");
-  return readSdpa(f, path);
+  return readSdpa(f, path, limits);
 }
 
 void writeSdpa(std::ostream& out, const SdpProblem& p, const std::string& comment) {
