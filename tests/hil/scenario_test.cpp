@@ -212,3 +212,16 @@ TEST(Scenario, PassedThroughSectionsKeepTheirLinesForLaterErrors) {
     EXPECT_EQ(e.line, 6) << e.what();
   }
 }
+
+// A duration whose recordings would pass bench.max_recording_mb (default 1024 MiB, ~1 KiB per
+// bench tick) is bad input at load time, naming duration_s and its line; the limit can be raised.
+TEST(Scenario, DurationBeyondTheRecordingLimitIsRefused) {
+  expectError("name: long\nduration_s: 1e9\n", "duration_s", 2);
+  expectError("name: long\nduration_s: 2147483647\n", "duration_s", 2);
+  // 1024 MiB at 1 KiB per 8 ms tick: 1048576 ticks = 8388.6 s
+  EXPECT_NO_THROW(loadScenario(writeTemp("ok.yaml", "name: ok\nduration_s: 8000\n")));
+  expectError("name: long\nduration_s: 9000\n", "duration_s", 2);
+  EXPECT_NO_THROW(
+      loadScenario(writeTemp("raised.yaml", "name: r\nduration_s: 9000\nbench: {max_recording_mb: 2048}\n")));
+  expectError("name: r\nduration_s: 1\nbench:\n  max_recording_mb: -1\n", "bench.max_recording_mb", 4);
+}

@@ -30,6 +30,7 @@ BenchSettings read(const YAML::Node& bench, const Scenario& s) {
   b.tick_timeout_s = r.positive("tick_timeout_s", b.tick_timeout_s);
   b.shutdown_grace_s = r.positive("shutdown_grace_s", b.shutdown_grace_s);
   b.liveliness_timeout_s = r.positive("liveliness_timeout_s", b.liveliness_timeout_s);
+  b.max_recording_mb = r.positive("max_recording_mb", b.max_recording_mb);
   if (r.has("realtime_priority")) {
     b.realtime_priority = r.integer("realtime_priority");
     // 99 is left to the kernel's own threads (watchdogs, migration)

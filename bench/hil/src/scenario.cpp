@@ -4,10 +4,12 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 
 #include "scv/common/config.hpp"
 #include "scv/control/baseline.hpp"
 #include "scv/control/controller.hpp"
+#include "scv/hil/bench_settings.hpp"
 #include "scv/model/params.hpp"
 
 namespace scv::hil {
@@ -241,6 +243,31 @@ std::string Scenario::controllerName() const { return mpc["controller"].as<std::
 
 std::string defaultVehicleFile() { return std::string(SCV_CONFIG_DIR) + "/vehicle.yaml"; }
 
+namespace {
+// What a run records grows with its ticks: about 0.85 KiB per bench tick over DDS (the topic CSVs,
+// heartbeats, acks; 104.6 KB for step.yaml's 125 ticks), 0.4 KiB in process. A duration whose
+// recording would pass bench.max_recording_mb (default BenchSettings::max_recording_mb) is bad
+// input, refused before anything runs or is written; --set bench.max_recording_mb=N raises it.
+void checkRecordingSize(ConfigReader& r, const Scenario& s) {
+  constexpr double kBytesPerTick = 1024.0;
+  double limit_mb = BenchSettings{}.max_recording_mb;
+  // the bench: section is validated whole by readBenchSettings; only this key is read here
+  if (const YAML::Node b = r.node()["bench"]; b && b.IsMap() && b["max_recording_mb"]) {
+    ConfigReader bench(b, s.file, "bench");
+    limit_mb = bench.positive("max_recording_mb");
+  }
+  const double ticks = s.duration_s / s.tickPeriod();
+  const double mb = ticks * kBytesPerTick / (1024.0 * 1024.0);
+  if (mb > limit_mb) {
+    std::ostringstream why;
+    why << s.duration_s << " s is " << std::llround(ticks) << " bench ticks, about " << std::llround(mb)
+        << " MiB of recordings at ~1 KiB per tick, more than bench.max_recording_mb = " << limit_mb
+        << " (--set bench.max_recording_mb=N raises it)";
+    r.fail("duration_s", why.str());
+  }
+}
+}  // namespace
+
 Scenario loadScenario(const std::string& path, const std::vector<std::string>& set_overrides,
                       const std::string& vehicle_file_arg) {
   YAML::Node root = scv::common::loadYamlFile(path);
@@ -263,6 +290,7 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& s
   s.sensor_decimation = r.integer("sensor_decimation", 1);
   if (s.sensor_decimation < 1) r.fail("sensor_decimation", "must be >= 1");
   if (s.ticks() < 1) r.fail("duration_s", "shorter than one bench tick");
+  checkRecordingSize(r, s);
   {
     ConfigReader init = r.child("initial_state");
     for (int i = 0; i < 4; ++i) s.initial_state[i] = init.number(kSensorChannelNames[i], 0.0);

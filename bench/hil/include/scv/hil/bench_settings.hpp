@@ -9,6 +9,7 @@
 //     liveliness_timeout_s: 2  # a heartbeat not alive this long fails the run (hung service)
 //     realtime_priority: 0     # real time: > 0 runs the supervisor and every service at SCHED_FIFO
 //                              # with this priority (1..98); 0: ordinary scheduling (SCHED_OTHER)
+//     max_recording_mb: 1024   # a duration_s whose recordings would be larger is refused
 //     test_crash: {service: mpc, at_tick: 40}   # TEST ONLY: that service SIGKILLs itself there
 //   and the detectors' settings (scv/faults/detector_config.hpp, docs/faults.md), applied by the mpc
 //   (validation, residual) and the actuator gateway (failsafe, tracking):
@@ -35,6 +36,9 @@ struct BenchSettings {
   // service processes (and their threads) inherit it: on a loaded machine their wake-ups and DDS
   // hops then preempt ordinary processes (docs/performance.md "Bench (DDS)"). 0: off.
   int realtime_priority = 0;
+  // Bounds the run's recordings: a duration whose CSVs would pass it (about 1 KiB per bench tick)
+  // is refused when the scenario is loaded (loadScenario), before anything runs.
+  double max_recording_mb = 1024.0;
   std::string test_crash_service;  // empty: none
   long test_crash_at_tick = -1;
   // detectors (defaults: their config structs)
