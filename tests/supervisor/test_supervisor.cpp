@@ -77,3 +77,40 @@ TEST(Summary, DuplicatedAndReorderedSamplesCountOnce) {
   EXPECT_EQ(sup::computeSummary(scenario, Mode::kLockstep, truths, cmds).control_steps, 10);
   EXPECT_EQ(sup::computeSummary(scenario, Mode::kLockstep, faulty_truths, faulty_cmds).deadline_misses, 1);
 }
+
+// A detection no injected fault explains is kept, not dropped: summary.json's
+// unattributed_detections. Here a stale-estimate detection with no fault at all, and a rejected
+// sample on z while only a fin fault is active; the detection the fin fault explains is its.
+TEST(Summary, DetectionsNoFaultExplainsAreKeptAsUnattributed) {
+  scv::faults::FaultSpec fin;
+  fin.id = "stuck";
+  fin.kind = "actuator.stuck";
+  fin.target = "fin";
+  fin.start_s = 0.5;
+  scv::faults::FaultEvent injected;
+  injected.spec = fin;
+  injected.origin = "scenario";
+  injected.t_s = 0.5;
+  auto detection = [](double t, scv::faults::DetectionSignal s, const std::string& subject) {
+    scv::faults::Detection d;
+    d.t_s = t;
+    d.signal = s;
+    d.subject = subject;
+    d.reaction = "test";
+    return scv::dds::makeBenchEvent(1, scv::faults::Detection::kBenchKind, d.benchText(), t, 0);
+  };
+  std::vector<scv::dds::BenchEvent> events = {
+      detection(0.2, scv::faults::DetectionSignal::kSampleStale, "z"),
+      scv::dds::makeBenchEvent(1, injected.benchKind(), injected.benchText(), 0.5, 0),
+      detection(0.6, scv::faults::DetectionSignal::kSampleRejected, "z"),
+      detection(0.6, scv::faults::DetectionSignal::kActuatorTracking, "fin")};
+  const scv::faults::FaultLedger ledger = sup::faultLedgerOf(events);
+  ASSERT_EQ(ledger.unattributed().size(), 2u);
+  EXPECT_EQ(ledger.unattributed()[0].t_s, 0.2);
+  EXPECT_EQ(ledger.unattributed()[1].signal, scv::faults::DetectionSignal::kSampleRejected);
+  ASSERT_EQ(ledger.entries().size(), 1u);
+  EXPECT_EQ(ledger.entries()[0].detected_at_s, 0.6);
+  const std::string json = ledger.unattributedJson().dump();
+  EXPECT_NE(json.find("\"signal\": \"sample_stale\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"subject\": \"z\""), std::string::npos) << json;
+}

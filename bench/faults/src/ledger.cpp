@@ -162,4 +162,18 @@ scv::common::Json FaultLedger::toJson() const {
   return arr;
 }
 
+scv::common::Json FaultLedger::unattributedJson() const {
+  using scv::common::Json;
+  Json arr = Json::array();
+  for (const Detection& d : unattributed_) {
+    Json o = Json::object();
+    o.set("t_s", d.t_s);
+    o.set("signal", toString(d.signal));
+    o.set("subject", d.subject);
+    o.set("reaction", d.reaction);
+    arr.push(o);
+  }
+  return arr;
+}
+
 }  // namespace scv::faults

@@ -112,6 +112,7 @@ ClosedLoopResult runClosedLoop(const Scenario& scenario, const std::string& out_
   summary.set("ticks", scenario.ticks());
   summary.set("ticks_done", loop.ticksDone());
   summary.set("faults", loop.faultLedger().toJson());
+  summary.set("unattributed_detections", loop.faultLedger().unattributedJson());
   summary.set("config", scv::hil::yamlToJson(scenario.resolved));
   scv::common::writeJsonFile((dir / "summary.json").string(), summary);
   ClosedLoopResult r;

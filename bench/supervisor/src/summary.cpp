@@ -52,7 +52,7 @@ scv::hil::RunSummary computeSummary(const scv::hil::Scenario& s, Mode mode, std:
 // Events from different services arrive in any order; they are replayed in bench-time order, and
 // at equal times injections before detections before removals (a fault detected at the tick it
 // was injected or cleared is attributed to it).
-scv::common::Json faultLedgerJson(std::vector<BenchEvent> events) {
+scv::faults::FaultLedger faultLedgerOf(std::vector<BenchEvent> events) {
   auto rank = [](const BenchEvent& e) {
     const std::string k = e.kind().to_string();
     return k == "fault_injected" ? 0 : k == "fault_detected" ? 1 : 2;
@@ -69,7 +69,7 @@ scv::common::Json faultLedgerJson(std::vector<BenchEvent> events) {
       // a malformed fault event text (not written by scv_faults) is left out of the ledger
     }
   }
-  return ledger.toJson();
+  return ledger;
 }
 
 void writeSummary(const std::filesystem::path& path, const RunFacts& f, const Recording& rec) {
@@ -104,7 +104,9 @@ void writeSummary(const std::filesystem::path& path, const RunFacts& f, const Re
   Json rec_rows = Json::object();
   for (const auto& [file, n] : rec.rows) rec_rows.set(file, static_cast<unsigned long long>(n));
   j.set("recorded_rows", rec_rows);
-  j.set("faults", faultLedgerJson(rec.events));
+  const scv::faults::FaultLedger ledger = faultLedgerOf(rec.events);
+  j.set("faults", ledger.toJson());
+  j.set("unattributed_detections", ledger.unattributedJson());
   j.set("config", scv::hil::yamlToJson(scenario.resolved));
   scv::common::writeJsonFile(path.string(), j);
 }

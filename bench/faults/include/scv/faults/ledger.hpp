@@ -56,6 +56,10 @@ class FaultLedger {
   // summary.json's "faults": [{id, kind, target, origin, params, injected_at_s, cleared_at_s,
   // detected_at_s, detection_latency_s, reacted: [...]}], in injection order; nulls where absent.
   scv::common::Json toJson() const;
+  // summary.json's "unattributed_detections": [{t_s, signal, subject, reaction}] in the order
+  // seen: what the detectors noticed that no injected fault explains (a real anomaly of the run,
+  // e.g. a service that stalled, or a fault the bench did not inject).
+  scv::common::Json unattributedJson() const;
 
  private:
   double grace_s_;

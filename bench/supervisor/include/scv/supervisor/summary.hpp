@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "scv/common/json.hpp"
+#include "scv/faults/ledger.hpp"
 #include "scv/hil/metrics.hpp"
 #include "scv/supervisor/recorder.hpp"
 #include "scv/supervisor/run_bench.hpp"
@@ -21,8 +22,9 @@ scv::hil::RunSummary computeSummary(const scv::hil::Scenario& s, scv::dds::Mode 
                                     std::vector<scv::dds::PlantTruth> truths,
                                     std::vector<scv::dds::ControlCommand> cmds);
 
-// summary.json "faults": every fault and detection bench event into one FaultLedger.
-scv::common::Json faultLedgerJson(std::vector<scv::dds::BenchEvent> events);
+// Every fault and detection bench event into one FaultLedger (summary.json "faults" and
+// "unattributed_detections").
+scv::faults::FaultLedger faultLedgerOf(std::vector<scv::dds::BenchEvent> events);
 
 // What the summary says beyond the recording.
 struct RunFacts {
