@@ -2,13 +2,17 @@
 
 #include <array>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
 #include "scv/common/config.hpp"
 #include "scv/faults/detectors.hpp"
+#include "scv/hil/closed_loop_run.hpp"
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/scenario.hpp"
+#include "scv/hil/verdict.hpp"
 
 using scv::hil::InProcessLoop;
 using scv::hil::loadScenario;
@@ -299,4 +303,53 @@ TEST(InProcessLoop, CommProcessAndComputeFaultsAreRefusedNamingTheKey) {
       EXPECT_NE(std::string(e.what()).find("needs the DDS bench"), std::string::npos) << e.what();
     }
   }
+}
+
+// The verdict rule (scv/hil/verdict.hpp) that both summaries apply.
+TEST(RunVerdict, OkDegradedAndFailed) {
+  scv::hil::RunOutcome o;
+  o.completed = true;
+  o.control_steps = o.expected_control_steps = 125;
+  EXPECT_EQ(scv::hil::judgeRun(o).verdict, "ok");
+  EXPECT_TRUE(scv::hil::judgeRun(o).reasons.empty());
+  o.deadline_misses = 88;
+  o.control_steps = 17;
+  scv::faults::Detection d;
+  d.t_s = 0.5;
+  d.signal = scv::faults::DetectionSignal::kLivelinessLost;
+  d.subject = "mpc";
+  o.unattributed = {d};
+  const auto degraded = scv::hil::judgeRun(o);
+  EXPECT_EQ(degraded.verdict, "degraded");
+  ASSERT_EQ(degraded.reasons.size(), 3u);
+  EXPECT_EQ(degraded.reasons[0], "88 deadline misses");
+  EXPECT_EQ(degraded.reasons[1], "only 17 of 125 control steps computed");
+  EXPECT_NE(degraded.reasons[2].find("liveliness_lost on mpc at 0.5 s"), std::string::npos) << degraded.reasons[2];
+  EXPECT_TRUE(degraded.failure.empty());
+  o.max_deadline_misses = 88;  // at the budget: still degraded
+  EXPECT_EQ(scv::hil::judgeRun(o).verdict, "degraded");
+  o.max_deadline_misses = 10;
+  const auto over = scv::hil::judgeRun(o);
+  EXPECT_EQ(over.verdict, "failed");
+  EXPECT_EQ(over.failure, "88 deadline misses exceed bench.max_deadline_misses = 10");
+  o.completed = false;
+  o.failure = "service mpc exited with code 1";
+  EXPECT_EQ(scv::hil::judgeRun(o).failure, "service mpc exited with code 1");
+}
+
+// closed-loop's summary carries the verdict: ok for the step, degraded where the validator rejects
+// samples that no fault explains (bounds tighter than the step's own depth).
+TEST(RunVerdict, ClosedLoopSummaryCarriesIt) {
+  const std::string dir = ::testing::TempDir() + "/verdict-ok";
+  const auto ok = scv::hil::runClosedLoop(loadScenario(scenarioPath("step.yaml")), dir);
+  ASSERT_TRUE(ok.completed);
+  std::ifstream f(dir + "/summary.json");
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"verdict\": \"ok\""), std::string::npos);
+  const std::string dir2 = ::testing::TempDir() + "/verdict-degraded";
+  scv::hil::runClosedLoop(loadScenario(scenarioPath("step.yaml"), {"bench.validation.bounds.z=[-0.5,0.5]"}), dir2);
+  std::ifstream g(dir2 + "/summary.json");
+  const std::string text2((std::istreambuf_iterator<char>(g)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text2.find("\"verdict\": \"degraded\""), std::string::npos) << text2.substr(0, 600);
+  EXPECT_NE(text2.find("no injected fault explains (first: sample_rejected on z"), std::string::npos);
 }

@@ -31,6 +31,11 @@ BenchSettings read(const YAML::Node& bench, const Scenario& s) {
   b.shutdown_grace_s = r.positive("shutdown_grace_s", b.shutdown_grace_s);
   b.liveliness_timeout_s = r.positive("liveliness_timeout_s", b.liveliness_timeout_s);
   b.max_recording_mb = r.positive("max_recording_mb", b.max_recording_mb);
+  if (r.has("max_deadline_misses")) {
+    const int n = r.integer("max_deadline_misses");
+    if (n < 0) r.fail("max_deadline_misses", "must be >= 0");
+    b.max_deadline_misses = n;
+  }
   if (r.has("realtime_priority")) {
     b.realtime_priority = r.integer("realtime_priority");
     // 99 is left to the kernel's own threads (watchdogs, migration)

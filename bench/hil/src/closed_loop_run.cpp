@@ -7,6 +7,7 @@
 #include "scv/common/csv.hpp"
 #include "scv/common/json.hpp"
 #include "scv/hil/inprocess_loop.hpp"
+#include "scv/hil/verdict.hpp"
 
 namespace scv::hil {
 namespace {
@@ -104,8 +105,19 @@ ClosedLoopResult runClosedLoop(const Scenario& scenario, const std::string& out_
 
   // The metric fields first, then the run's, as `scvbench run` writes them.
   scv::common::Json summary = scv::hil::summaryToJson(loop.summary());
+  scv::hil::RunOutcome outcome;
+  outcome.completed = error.empty();
+  outcome.failure = error;
+  outcome.control_steps = loop.summary().control_steps;
+  outcome.expected_control_steps = (loop.ticksDone() + scenario.sensor_decimation - 1) / scenario.sensor_decimation;
+  outcome.unattributed = loop.faultLedger().unattributed();
+  const scv::hil::RunVerdict verdict = scv::hil::judgeRun(outcome);
   summary.set("completed", error.empty());
   summary.set("failure", error.empty() ? scv::common::Json() : scv::common::Json(error));
+  summary.set("verdict", verdict.verdict);
+  scv::common::Json reasons = scv::common::Json::array();
+  for (const auto& why : verdict.reasons) reasons.push(why);
+  summary.set("degraded_reasons", reasons);
   summary.set("scenario", scenario.name);
   summary.set("mode", "inprocess");
   summary.set("controller", scenario.controllerName());

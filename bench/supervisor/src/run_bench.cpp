@@ -124,16 +124,21 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
   result.exit_code = code;
   result.error = error;
 
+  scv::hil::RunVerdict verdict;
   try {
-    writeSummary(site.dir / run_file::kSummary, {in, site.domain, rt_sched.has_value(), result}, recording);
+    verdict = writeSummary(site.dir / run_file::kSummary, {in, site.domain, rt_sched.has_value(), result}, recording);
   } catch (const std::exception& e) {
     log << "scvbench run: cannot write summary.json: " << e.what() << "\n";
     if (result.exit_code == 0) result.exit_code = 1, result.error = e.what();
   }
+  if (result.exit_code == 0 && verdict.verdict == "failed") result.exit_code = 1, result.error = verdict.failure;
 
+  std::string degraded;
+  for (const auto& why : verdict.reasons) degraded += (degraded.empty() ? " (degraded: " : "; ") + why;
+  if (!degraded.empty()) degraded += ")";
   if (result.exit_code == 0)
     log << "scvbench run: completed " << result.ticks_done << " ticks in " << std::setprecision(3) << result.wall_s
-        << " s; results in " << site.dir.string() << "\n";
+        << " s" << degraded << "; results in " << site.dir.string() << "\n";
   else
     log << "scvbench run: FAILED: " << result.error << " (after " << result.ticks_done
         << " ticks); what was recorded is in " << site.dir.string() << "\n";

@@ -72,12 +72,13 @@ scv::faults::FaultLedger faultLedgerOf(std::vector<BenchEvent> events) {
   return ledger;
 }
 
-void writeSummary(const std::filesystem::path& path, const RunFacts& f, const Recording& rec) {
+scv::hil::RunVerdict writeSummary(const std::filesystem::path& path, const RunFacts& f, const Recording& rec) {
   using scv::common::Json;
   const scv::hil::Scenario& scenario = f.in.scenario;
   const double dt = scenario.tickPeriod();
   const RunResult& r = f.result;
-  Json j = scv::hil::summaryToJson(computeSummary(scenario, f.in.mode, rec.truths, rec.commands));
+  const scv::hil::RunSummary metrics = computeSummary(scenario, f.in.mode, rec.truths, rec.commands);
+  Json j = scv::hil::summaryToJson(metrics);
   long misses = 0;
   Json by_service = Json::object();
   for (const char* s : scv::hil::kServiceNames) {
@@ -89,8 +90,23 @@ void writeSummary(const std::filesystem::path& path, const RunFacts& f, const Re
   // Every service's periods whose work ended past their deadline (real time; 0 in lockstep).
   j.set("deadline_misses", misses);
   j.set("deadline_misses_by_service", by_service);
+  const scv::faults::FaultLedger ledger = faultLedgerOf(rec.events);
+  scv::hil::RunOutcome outcome;
+  outcome.completed = r.exit_code == 0;
+  outcome.failure = r.error;
+  outcome.deadline_misses = misses;
+  outcome.max_deadline_misses = f.in.bench.max_deadline_misses;
+  outcome.control_steps = metrics.control_steps;
+  outcome.expected_control_steps =
+      static_cast<long>((r.ticks_done + scenario.sensor_decimation - 1) / scenario.sensor_decimation);
+  outcome.unattributed = ledger.unattributed();
+  const scv::hil::RunVerdict verdict = scv::hil::judgeRun(outcome);
   j.set("completed", r.exit_code == 0);
-  j.set("failure", r.error.empty() ? Json() : Json(r.error));
+  j.set("failure", verdict.failure.empty() ? Json() : Json(verdict.failure));
+  j.set("verdict", verdict.verdict);
+  Json reasons = Json::array();
+  for (const auto& why : verdict.reasons) reasons.push(why);
+  j.set("degraded_reasons", reasons);
   j.set("scenario", scenario.name);
   j.set("mode", toString(f.in.mode));
   j.set("realtime_priority", f.realtime_scheduled ? f.in.bench.realtime_priority : 0);  // SCHED_FIFO priority, 0: off
@@ -104,11 +120,11 @@ void writeSummary(const std::filesystem::path& path, const RunFacts& f, const Re
   Json rec_rows = Json::object();
   for (const auto& [file, n] : rec.rows) rec_rows.set(file, static_cast<unsigned long long>(n));
   j.set("recorded_rows", rec_rows);
-  const scv::faults::FaultLedger ledger = faultLedgerOf(rec.events);
   j.set("faults", ledger.toJson());
   j.set("unattributed_detections", ledger.unattributedJson());
   j.set("config", scv::hil::yamlToJson(scenario.resolved));
   scv::common::writeJsonFile(path.string(), j);
+  return verdict;
 }
 
 }  // namespace scv::supervisor

@@ -10,6 +10,7 @@
 //     realtime_priority: 0     # real time: > 0 runs the supervisor and every service at SCHED_FIFO
 //                              # with this priority (1..98); 0: ordinary scheduling (SCHED_OTHER)
 //     max_recording_mb: 1024   # a duration_s whose recordings would be larger is refused
+//     max_deadline_misses: 10  # more real-time deadline misses fail the run (default: no budget)
 //     test_crash: {service: mpc, at_tick: 40}   # TEST ONLY: that service SIGKILLs itself there
 //   and the detectors' settings (scv/faults/detector_config.hpp, docs/faults.md), applied by the mpc
 //   (validation, residual) and the actuator gateway (failsafe, tracking):
@@ -39,6 +40,9 @@ struct BenchSettings {
   // Bounds the run's recordings: a duration whose CSVs would pass it (about 1 KiB per bench tick)
   // is refused when the scenario is loaded (loadScenario), before anything runs.
   double max_recording_mb = 1024.0;
+  // The run's deadline-miss budget: more misses fail it (summary.json verdict "failed", exit 1);
+  // nullopt (the default): misses only make it "degraded".
+  std::optional<long> max_deadline_misses;
   std::string test_crash_service;  // empty: none
   long test_crash_at_tick = -1;
   // detectors (defaults: their config structs)

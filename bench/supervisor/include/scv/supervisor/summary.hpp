@@ -9,6 +9,7 @@
 #include "scv/common/json.hpp"
 #include "scv/faults/ledger.hpp"
 #include "scv/hil/metrics.hpp"
+#include "scv/hil/verdict.hpp"
 #include "scv/supervisor/recorder.hpp"
 #include "scv/supervisor/run_bench.hpp"
 #include "scv/supervisor/startup.hpp"
@@ -33,7 +34,9 @@ struct RunFacts {
   bool realtime_scheduled;  // SCHED_FIFO was on
   const RunResult& result;  // exit code, error, ticks done, wall times
 };
+// Writes summary.json and returns the run's verdict (scv/hil/verdict.hpp): a "failed" verdict of a
+// run that exited 0 (its deadline-miss budget exceeded) is the caller's to turn into exit 1.
 // Throws on a failure to compute or write it.
-void writeSummary(const std::filesystem::path& path, const RunFacts& facts, const Recording& rec);
+scv::hil::RunVerdict writeSummary(const std::filesystem::path& path, const RunFacts& facts, const Recording& rec);
 
 }  // namespace scv::supervisor
