@@ -2,6 +2,7 @@
 // Controller seam: the mpc service feeds a Controller one validated state per control period and
 // publishes what it returns. Controllers know nothing of DDS.
 #include <Eigen/Dense>
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -66,13 +67,28 @@ struct ControllerOptions {
   bool virtual_time = false;
 };
 
+// The actuators' limits as the scenario's actuator: section states them (absolute deflections, the
+// trim included), per channel [delta_f, delta_c]. A controller that respects limits reads them here,
+// so that the scenario stays their one source of truth; a limit that is off does not constrain.
+struct ActuatorLimits {
+  struct Channel {
+    bool travel_limit = false;
+    double travel_min_rad = -0.5;
+    double travel_max_rad = 0.5;
+    bool rate_limit = false;
+    double rate_max_rad_s = 10.0;  // > 0; bounds |u(k) - u(k-1)| / T of the commanded input
+  };
+  std::array<Channel, 2> channel;
+};
+
 // Everything a controller may be designed from.
 struct ControllerContext {
   scv::model::DiscreteDelayModel model;  // discretised at the control period
   double V = 75.0;                       // forward speed, m/s (for Cd and references)
+  ActuatorLimits limits;                 // default: no limits (a model-only context)
 };
 
-// Builds the controller named by mpc.controller ("baseline", "lmi-fcv", "lmi-ordinary", "sfc").
+// Builds the controller named by mpc.controller ("baseline", "lmi-fcv", "lmi-ordinary", "sfc", "lmpc").
 // `mpc` is the scenario's mpc: section (already validated). Throws std::invalid_argument with the
 // list of valid names for an unknown one.
 std::unique_ptr<Controller> makeController(const std::string& name, const YAML::Node& mpc, const ControllerContext& ctx,
