@@ -86,25 +86,56 @@ void delayAugmentedModel(const scv::model::DiscreteDelayModel& m, int vertex, Ma
   Ba.topRows(4) = vertex < static_cast<int>(m.B_vertex.size()) ? m.B_vertex[vertex] : m.B;
 }
 
-namespace {
-int findDesignVertex(const scv::model::DiscreteDelayModel& m, int requested) {
+int designVertexIndex(const scv::model::DiscreteDelayModel& m, int requested, const std::string& who) {
   if (requested >= 0) {
     if (requested >= static_cast<int>(m.A.size()))
-      throw std::invalid_argument("baseline: design_vertex " + std::to_string(requested) + " out of range (model has " +
+      throw std::invalid_argument(who + ": design_vertex " + std::to_string(requested) + " out of range (model has " +
                                   std::to_string(m.A.size()) + " vertices)");
     return requested;
   }
   for (std::size_t i = 0; i < m.vertices.size() && i < m.A.size(); ++i)
     if (m.vertices[i].pi1 == 0.0 && m.vertices[i].pi3 == 0.0) return static_cast<int>(i);
   if (m.vertices.empty() && m.A.size() == 1) return 0;  // a single, nominal model
-  throw std::invalid_argument(
-      "baseline: the discrete model has no pi1 = pi3 = 0 vertex; set mpc.baseline.design_vertex");
+  throw std::invalid_argument(who + ": the discrete model has no pi1 = pi3 = 0 vertex; set mpc." + who +
+                              ".design_vertex");
 }
-}  // namespace
+
+void DelayHistory::clear() {
+  x_.clear();
+  r_.clear();
+  pushed_ = 0;
+}
+
+void DelayHistory::push(const Eigen::Vector4d& x, const Eigen::Vector4d& r) {
+  if (x_.empty()) {
+    x_.assign(slots_, x);
+    r_.assign(slots_, r);
+  } else {
+    x_.push_front(x);
+    r_.push_front(r);
+    x_.pop_back();
+    r_.pop_back();
+  }
+  ++pushed_;
+}
+
+void DelayHistory::repeatLast() {
+  if (x_.empty()) return;
+  x_.push_front(x_.front());
+  r_.push_front(r_.front());
+  x_.pop_back();
+  r_.pop_back();
+}
+
+Eigen::VectorXd DelayHistory::error() const {
+  Eigen::VectorXd e(4 * static_cast<Eigen::Index>(slots_));
+  for (std::size_t i = 0; i < slots_; ++i) e.segment<4>(4 * static_cast<Eigen::Index>(i)) = x_[i] - r_[i];
+  return e;
+}
 
 BaselineController::BaselineController(const ControllerContext& ctx, const BaselineConfig& cfg)
-    : model_(ctx.model), cfg_(cfg) {
-  vertex_ = findDesignVertex(model_, cfg_.design_vertex);
+    : model_(ctx.model), cfg_(cfg), hist_(ctx.model.d) {
+  vertex_ = designVertexIndex(model_, cfg_.design_vertex, "baseline");
   delayAugmentedModel(model_, vertex_, Aa_, Ba_);
   MatrixXd Q = MatrixXd::Zero(Aa_.rows(), Aa_.rows());
   Q.topLeftCorner(4, 4) = cfg_.q_weights.asDiagonal();
@@ -116,44 +147,25 @@ BaselineController::BaselineController(const ControllerContext& ctx, const Basel
 }
 
 void BaselineController::reset() {
-  x_hist_.clear();
-  r_hist_.clear();
-  valid_steps_ = 0;
+  hist_.clear();
   last_u_ = model_.u_trim;
 }
 
 ControlOutput BaselineController::step(const ControlInput& in) {
   const auto t0 = std::chrono::steady_clock::now();
   ControlOutput out;
-  const std::size_t slots = static_cast<std::size_t>(model_.d) + 1;
   auto finish = [&](ControlOutput& o) {
     o.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return o;
   };
   if (!in.x.allFinite() || !in.x_ref.allFinite()) {
-    // Keep the delay line aligned with time: the rejected sample is replaced by the last valid one.
-    if (!x_hist_.empty()) {
-      x_hist_.push_front(x_hist_.front());
-      r_hist_.push_front(r_hist_.front());
-      x_hist_.pop_back();
-      r_hist_.pop_back();
-    }
+    hist_.repeatLast();  // keeps the delay line aligned with time
     out.u = last_u_;
     out.status = ControllerStatus::kInvalidInput;
     return finish(out);
   }
-  if (x_hist_.empty()) {
-    x_hist_.assign(slots, in.x);
-    r_hist_.assign(slots, in.x_ref);
-  } else {
-    x_hist_.push_front(in.x);
-    r_hist_.push_front(in.x_ref);
-    x_hist_.pop_back();
-    r_hist_.pop_back();
-  }
-  ++valid_steps_;
-  Eigen::VectorXd e(4 * slots);
-  for (std::size_t i = 0; i < slots; ++i) e.segment<4>(4 * static_cast<Eigen::Index>(i)) = x_hist_[i] - r_hist_[i];
+  hist_.push(in.x, in.x_ref);
+  const Eigen::VectorXd e = hist_.error();
   const Eigen::Vector2d u = model_.u_trim - K_ * e;
   if (!u.allFinite()) {
     out.u = last_u_;
@@ -162,7 +174,7 @@ ControlOutput BaselineController::step(const ControlInput& in) {
   }
   last_u_ = u;
   out.u = u;
-  out.status = valid_steps_ < static_cast<long>(slots) ? ControllerStatus::kNotReady : ControllerStatus::kOk;
+  out.status = hist_.padded() ? ControllerStatus::kNotReady : ControllerStatus::kOk;
   return finish(out);
 }
 

@@ -49,6 +49,29 @@ RiccatiSolution solveDiscreteRiccati(const Eigen::MatrixXd& A, const Eigen::Matr
 // The delay-augmented pair (Aa, Ba) of one vertex of the model (see above).
 void delayAugmentedModel(const scv::model::DiscreteDelayModel& m, int vertex, Eigen::MatrixXd& Aa, Eigen::MatrixXd& Ba);
 
+// The vertex a single-model design uses: `requested` if >= 0 (std::invalid_argument if out of
+// range), else the pi1 = pi3 = 0 one. `who` names the controller and its key in the messages.
+int designVertexIndex(const scv::model::DiscreteDelayModel& m, int requested, const std::string& who);
+
+// The augmented state's history X(k) - X_ref(k) = [x(k) - r(k); ...; x(k-d) - r(k-d)], newest first.
+// The first state pads the history (exact when the plant's history is held at its initial state);
+// a rejected sample repeats the last valid one, so that the delay alignment stays intact.
+class DelayHistory {
+ public:
+  explicit DelayHistory(int d) : slots_(static_cast<std::size_t>(d) + 1) {}
+  void clear();
+  void push(const Eigen::Vector4d& x, const Eigen::Vector4d& r);
+  void repeatLast();              // no-op before the first push
+  Eigen::VectorXd error() const;  // 4 (d + 1)
+  // Fewer than d + 1 states seen (the history is still padded).
+  bool padded() const { return pushed_ < static_cast<long>(slots_); }
+
+ private:
+  std::size_t slots_;
+  std::deque<Eigen::Vector4d> x_, r_;
+  long pushed_ = 0;
+};
+
 class BaselineController : public Controller {
  public:
   BaselineController(const ControllerContext& ctx, const BaselineConfig& cfg = {});
@@ -68,8 +91,7 @@ class BaselineController : public Controller {
   int vertex_ = 0;
   Eigen::MatrixXd Aa_, Ba_, K_;
   RiccatiSolution ric_;
-  std::deque<Eigen::Vector4d> x_hist_, r_hist_;  // front = newest; size d + 1 once started
-  long valid_steps_ = 0;
+  DelayHistory hist_;
   Eigen::Vector2d last_u_;
 };
 
