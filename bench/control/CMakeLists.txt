@@ -13,3 +13,10 @@ if(TARGET scv_sdp_csdp)
   target_link_libraries(bench_sdp_lmi_step PRIVATE scv_control scv_model scv_common scv_sdp_csdp)
   target_compile_definitions(bench_sdp_lmi_step PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
 endif()
+
+# Ipopt on the lmpc controller's QPs (dense_qp.hpp): the independent reference of the tests and the
+# benchmark only; scv_control itself does not link it.
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+add_library(scv_qp_ipopt STATIC qp_ipopt/src/qp_ipopt.cpp)
+target_include_directories(scv_qp_ipopt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/qp_ipopt/include)
+target_link_libraries(scv_qp_ipopt PUBLIC scv_control PRIVATE PkgConfig::IPOPT)
