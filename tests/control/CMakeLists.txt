@@ -19,3 +19,10 @@ if(TARGET scv_sdp_csdp)
     LIBS scv_control scv_model scv_common scv_sdp_csdp)
   target_include_directories(sdp_lmi_eq30_split_tests PRIVATE ${SCV_SOURCE_DIR}/tests/sdp)
 endif()
+
+# lmpc: its QP solver against Ipopt, its configuration and reactions, and the closed loop with the
+# scenario's actuator limits (the in-process loop of scv_hil).
+scv_add_gtest(control_lmpc_qp_tests SOURCES dense_qp_test.cpp LIBS scv_qp_ipopt scv_control scv_model scv_common)
+if(TARGET scv_hil)
+  scv_add_gtest(control_lmpc_tests SOURCES lmpc_test.cpp lmpc_closed_loop_test.cpp LIBS scv_control scv_hil)
+endif()

@@ -7,6 +7,7 @@
 #include "scv/control/baseline.hpp"
 #include "scv/control/controller.hpp"
 #include "scv/control/lmi_controller.hpp"
+#include "scv/control/lmpc.hpp"
 
 namespace scv::control {
 namespace {
@@ -39,6 +40,14 @@ const std::vector<std::pair<std::string, Builder>>& builders() {
       {"lmi-fcv", lmi(LmiController::Kind::kFcv)},
       {"lmi-ordinary", lmi(LmiController::Kind::kOrdinary)},
       {"sfc", lmi(LmiController::Kind::kSfc)},
+      // the constrained linear MPC (lmpc.hpp); mpc.lmpc.time_budget_ms is wall clock: off in virtual time
+      {"lmpc",
+       [](const YAML::Node& mpc, const ControllerContext& ctx,
+          const ControllerOptions& options) -> std::unique_ptr<Controller> {
+         LmpcConfig cfg = parseLmpcConfig(mpc, kMpcSource);
+         if (options.virtual_time) cfg.time_budget_ms = 0.0;
+         return std::make_unique<LmpcController>(ctx, cfg);
+       }},
   };
   return table;
 }

@@ -8,6 +8,7 @@
 #include "scv/common/config.hpp"
 #include "scv/control/baseline.hpp"
 #include "scv/control/controller.hpp"
+#include "scv/control/lmpc.hpp"
 #include "scv/model/params.hpp"
 
 namespace scv::hil {
@@ -18,8 +19,9 @@ using scv::common::Json;
 
 namespace {
 
-// mpc: sections read by the controllers (baseline: mpc.baseline; lmi-fcv, lmi-ordinary, sfc: mpc.lmi).
-constexpr const char* kMpcSections[] = {"baseline", "lmi"};
+// mpc: sections read by the controllers (baseline: mpc.baseline; lmi-fcv, lmi-ordinary, sfc: mpc.lmi;
+// lmpc: mpc.lmpc).
+constexpr const char* kMpcSections[] = {"baseline", "lmi", "lmpc"};
 
 ReferenceSpec readReference(ConfigReader r) {
   ReferenceSpec s;
@@ -284,6 +286,7 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& s
     const int horizon = m.integer("horizon", 3);
     if (horizon < 1) m.fail("horizon", "must be >= 1");
     if (m.has("baseline") || controller == "baseline") (void)scv::control::parseBaselineConfig(mpc, path);
+    if (m.has("lmpc") || controller == "lmpc") (void)scv::control::parseLmpcConfig(mpc, path);
     YAML::Node out = (mpc.IsDefined() && !mpc.IsNull()) ? YAML::Clone(mpc) : YAML::Node(YAML::NodeType::Map);
     // The controllers' own sections are validated by the factory; any other key is a typo (e.g.
     // `contoller:` would otherwise silently run the default controller). A new controller section
