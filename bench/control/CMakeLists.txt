@@ -20,3 +20,8 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 add_library(scv_qp_ipopt STATIC qp_ipopt/src/qp_ipopt.cpp)
 target_include_directories(scv_qp_ipopt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/qp_ipopt/include)
 target_link_libraries(scv_qp_ipopt PUBLIC scv_control PRIVATE PkgConfig::IPOPT)
+
+# Benchmark: lmpc's per-step solve time over the 1 m step, ours vs Ipopt on the same QPs.
+add_executable(bench_lmpc_step bench_lmpc_step.cpp)
+target_link_libraries(bench_lmpc_step PRIVATE scv_qp_ipopt scv_control scv_model scv_common)
+target_compile_definitions(bench_lmpc_step PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
