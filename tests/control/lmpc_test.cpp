@@ -56,29 +56,29 @@ TEST(LmpcConfig, DefaultsAreTheDocumentedOnes) {
   EXPECT_TRUE(c.warm_start);
 }
 
-TEST(LmpcConfig, UnknownKeyNamesFileKeyAndLine) {
-  const std::string path = writeScenario("unknown.yaml", "mpc:\n  controller: lmpc\n  lmpc:\n    horizn: 20\n");
+namespace {
+// loadScenario(path) fails with a ConfigError naming the file, `key` and a source line.
+void expectConfigErrorAt(const std::string& path, const std::string& key) {
   try {
     (void)scv::hil::loadScenario(path);
-    FAIL() << "no error";
+    ADD_FAILURE() << "no error for " << key;
   } catch (const scv::common::ConfigError& e) {
     EXPECT_EQ(e.file, path);
-    EXPECT_EQ(e.key, "mpc.lmpc.horizn");
+    EXPECT_EQ(e.key, key);
     EXPECT_GT(e.line, 0);
-    EXPECT_NE(std::string(e.what()).find("mpc.lmpc.horizn"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
   }
+}
+}  // namespace
+
+TEST(LmpcConfig, UnknownKeyNamesFileKeyAndLine) {
+  expectConfigErrorAt(writeScenario("unknown.yaml", "mpc:\n  controller: lmpc\n  lmpc:\n    horizn: 20\n"),
+                      "mpc.lmpc.horizn");
 }
 
 TEST(LmpcConfig, IllTypedValueNamesFileKeyAndLine) {
-  const std::string path = writeScenario("badtype.yaml", "mpc:\n  controller: lmpc\n  lmpc:\n    horizon: ten\n");
-  try {
-    (void)scv::hil::loadScenario(path);
-    FAIL() << "no error";
-  } catch (const scv::common::ConfigError& e) {
-    EXPECT_EQ(e.file, path);
-    EXPECT_EQ(e.key, "mpc.lmpc.horizon");
-    EXPECT_GT(e.line, 0);
-  }
+  expectConfigErrorAt(writeScenario("badtype.yaml", "mpc:\n  controller: lmpc\n  lmpc:\n    horizon: ten\n"),
+                      "mpc.lmpc.horizon");
   const std::string bad_weight =
       writeScenario("badweight.yaml", "mpc:\n  controller: lmpc\n  lmpc:\n    r_weights: [0.1, 0]\n");
   EXPECT_THROW((void)scv::hil::loadScenario(bad_weight), scv::common::ConfigError);

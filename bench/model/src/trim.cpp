@@ -107,8 +107,10 @@ class TrimNlp : public Ipopt::TNLP {
   TrimRequest req_;
 };
 
-const char* statusName(Ipopt::ApplicationReturnStatus s) {
-  switch (s) {
+}  // namespace
+
+const char* ipoptStatusName(int status) {
+  switch (static_cast<Ipopt::ApplicationReturnStatus>(status)) {
     case Ipopt::Solve_Succeeded:
       return "Solve_Succeeded";
     case Ipopt::Solved_To_Acceptable_Level:
@@ -125,7 +127,6 @@ const char* statusName(Ipopt::ApplicationReturnStatus s) {
       return "Ipopt_Error";
   }
 }
-}  // namespace
 
 TrimResult solveTrim(const VehicleDynamics& dynamics, const TrimRequest& request) {
   if (!std::isfinite(request.depth_rate) || (request.pitch && !std::isfinite(*request.pitch)) ||
@@ -149,7 +150,7 @@ TrimResult solveTrim(const VehicleDynamics& dynamics, const TrimRequest& request
     return r;
   }
   const Ipopt::ApplicationReturnStatus st = app->OptimizeTNLP(nlp);
-  r.status = statusName(st);
+  r.status = ipoptStatusName(static_cast<int>(st));
   if (IsValid(app->Statistics())) r.iterations = app->Statistics()->IterationCount();
   Vec4 xd;
   nlp->states(nlp->sol_, r.x, xd, r.u);

@@ -6,6 +6,8 @@
 #include <coin/IpSolveStatistics.hpp>
 #include <coin/IpTNLP.hpp>
 
+#include "scv/model/trim.hpp"
+
 namespace scv::control::qp {
 namespace {
 
@@ -101,23 +103,6 @@ class QpNlp : public Ipopt::TNLP {
   const Problem& p_;
 };
 
-const char* statusName(Ipopt::ApplicationReturnStatus s) {
-  switch (s) {
-    case Ipopt::Solve_Succeeded:
-      return "Solve_Succeeded";
-    case Ipopt::Solved_To_Acceptable_Level:
-      return "Solved_To_Acceptable_Level";
-    case Ipopt::Infeasible_Problem_Detected:
-      return "Infeasible_Problem_Detected";
-    case Ipopt::Maximum_Iterations_Exceeded:
-      return "Maximum_Iterations_Exceeded";
-    case Ipopt::Restoration_Failed:
-      return "Restoration_Failed";
-    default:
-      return "Ipopt_Error";
-  }
-}
-
 }  // namespace
 
 struct IpoptQpSolver::Impl {
@@ -148,7 +133,7 @@ IpoptResult IpoptQpSolver::solve(const Problem& p) {
   const Ipopt::ApplicationReturnStatus st = impl_->app->OptimizeTNLP(nlp);
   IpoptResult r;
   r.wall_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-  r.status = statusName(st);
+  r.status = scv::model::ipoptStatusName(static_cast<int>(st));
   r.solved = st == Ipopt::Solve_Succeeded;
   r.infeasible = st == Ipopt::Infeasible_Problem_Detected;
   r.z = nlp->sol;

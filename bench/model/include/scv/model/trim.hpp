@@ -31,4 +31,8 @@ struct TrimResult {
 // converged = false and status say why.
 TrimResult solveTrim(const VehicleDynamics& dynamics, const TrimRequest& request);
 
+// The name of an Ipopt::ApplicationReturnStatus (passed as its int value), e.g. "Solve_Succeeded";
+// "Ipopt_Error" for the statuses not named here.
+const char* ipoptStatusName(int status);
+
 }  // namespace scv::model
