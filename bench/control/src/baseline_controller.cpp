@@ -127,6 +127,17 @@ void DelayHistory::repeatLast() {
   r_.pop_back();
 }
 
+bool DelayHistory::accept(const ControlInput& in, const Eigen::Vector2d& last_u, ControlOutput& out) {
+  if (in.x.allFinite() && in.x_ref.allFinite()) {
+    push(in.x, in.x_ref);
+    return true;
+  }
+  repeatLast();  // keeps the delay line aligned with time
+  out.u = last_u;
+  out.status = ControllerStatus::kInvalidInput;
+  return false;
+}
+
 Eigen::VectorXd DelayHistory::error() const {
   Eigen::VectorXd e(4 * static_cast<Eigen::Index>(slots_));
   for (std::size_t i = 0; i < slots_; ++i) e.segment<4>(4 * static_cast<Eigen::Index>(i)) = x_[i] - r_[i];
@@ -158,13 +169,7 @@ ControlOutput BaselineController::step(const ControlInput& in) {
     o.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return o;
   };
-  if (!in.x.allFinite() || !in.x_ref.allFinite()) {
-    hist_.repeatLast();  // keeps the delay line aligned with time
-    out.u = last_u_;
-    out.status = ControllerStatus::kInvalidInput;
-    return finish(out);
-  }
-  hist_.push(in.x, in.x_ref);
+  if (!hist_.accept(in, last_u_, out)) return finish(out);
   const Eigen::VectorXd e = hist_.error();
   const Eigen::Vector2d u = model_.u_trim - K_ * e;
   if (!u.allFinite()) {

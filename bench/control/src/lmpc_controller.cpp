@@ -152,13 +152,7 @@ ControlOutput LmpcController::step(const ControlInput& in) {
     o.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return o;
   };
-  if (!in.x.allFinite() || !in.x_ref.allFinite()) {
-    hist_.repeatLast();
-    out.u = last_u_;
-    out.status = ControllerStatus::kInvalidInput;
-    return finish(out);
-  }
-  hist_.push(in.x, in.x_ref);
+  if (!hist_.accept(in, last_u_, out)) return finish(out);
   qp_.g.noalias() = F_ * hist_.error();
   setConstraints();
 

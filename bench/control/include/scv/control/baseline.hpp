@@ -61,7 +61,10 @@ class DelayHistory {
   explicit DelayHistory(int d) : slots_(static_cast<std::size_t>(d) + 1) {}
   void clear();
   void push(const Eigen::Vector4d& x, const Eigen::Vector4d& r);
-  void repeatLast();              // no-op before the first push
+  void repeatLast();  // no-op before the first push
+  // A controller's step input: pushed if its state and reference are finite (true); otherwise
+  // rejected (false): the last sample repeated, out.u = last_u, status kInvalidInput.
+  bool accept(const ControlInput& in, const Eigen::Vector2d& last_u, ControlOutput& out);
   Eigen::VectorXd error() const;  // 4 (d + 1)
   // Fewer than d + 1 states seen (the history is still padded).
   bool padded() const { return pushed_ < static_cast<long>(slots_); }
