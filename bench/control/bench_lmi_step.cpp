@@ -40,6 +40,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_stats.hpp"
 #include "scv/control/lmi_controller.hpp"
 #include "scv/model/lpv.hpp"
 #include "scv/model/params.hpp"
@@ -49,20 +50,8 @@
 
 namespace {
 
-// CPU time of this thread, ms: on a machine shared with other jobs the wall time of a solve includes
-// time slices given to other processes; the thread CPU time does not.
-double threadCpuMs() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
-double percentile(std::vector<double> v, double p) {  // nearest rank
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const size_t k = static_cast<size_t>(std::ceil(p / 100.0 * v.size()));
-  return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
-}
+using scv::bench::percentile;
+using scv::bench::threadCpuMs;
 
 // --phases: the solver's phase profile of the summed timings t.
 void printPhases(const scv::sdp::PhaseTimings& t) {

@@ -7,7 +7,6 @@
 // LmpcController::step (history, linear term, bounds, QP, command); "qp" the solver's own total
 // (Result::timings); Ipopt's is OptimizeTNLP on the same problem (application reused).
 #include <sched.h>
-#include <time.h>
 
 #include <algorithm>
 #include <cmath>
@@ -16,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_stats.hpp"
 #include "scv/control/lmpc.hpp"
 #include "scv/control/qp_ipopt.hpp"
 #include "scv/model/lpv.hpp"
@@ -24,20 +24,7 @@
 
 namespace {
 
-// CPU time of this thread, us: on a machine shared with other jobs the wall time of a step includes
-// time slices given to other processes; the thread CPU time does not.
-double threadCpuUs() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
-}
-
-double percentile(std::vector<double> v, double p) {  // nearest rank
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(v.size())));
-  return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
-}
+using scv::bench::percentile;
 
 void row(const char* name, const std::vector<double>& v) {
   std::printf("%-22s p50 %8.1f us  p99 %8.1f us  max %8.1f us  (n = %zu)\n", name, percentile(v, 50), percentile(v, 99),
@@ -89,6 +76,7 @@ int main(int argc, char** argv) {
   std::vector<double> step_us, step_cpu_us, qp_us, ipopt_us, ratio;
   std::vector<double> iters, ipopt_iters;
   double worst_obj_rel = 0.0, worst_z = 0.0;
+  double setup_sum = 0.0, factor_sum = 0.0, dir_sum = 0.0, total_sum = 0.0;  // the QP's phases
   long not_ok = 0, ipopt_failed = 0;
   scv::control::qp::IpoptQpSolver ipopt_solver(1e-8);
   for (int r = 0; r < repeat; ++r) {
@@ -103,11 +91,15 @@ int main(int argc, char** argv) {
       in.t = 0.008 * k;
       in.x = plant.state();
       in.x_ref << 1.0, 0.0, 0.0, 0.0;
-      const double c0 = threadCpuUs();
+      const double c0 = 1e3 * scv::bench::threadCpuMs();
       const auto out = c.step(in);
-      step_cpu_us.push_back(threadCpuUs() - c0);
+      step_cpu_us.push_back(1e3 * scv::bench::threadCpuMs() - c0);
       step_us.push_back(1e3 * out.solve_time_ms);
       qp_us.push_back(c.lastResult().timings.total_us);
+      setup_sum += c.lastResult().timings.setup_us;
+      factor_sum += c.lastResult().timings.factor_us;
+      dir_sum += c.lastResult().timings.solve_us;
+      total_sum += c.lastResult().timings.total_us;
       iters.push_back(c.lastResult().iterations);
       if (out.status != scv::control::ControllerStatus::kOk && out.status != scv::control::ControllerStatus::kNotReady)
         ++not_ok;
@@ -139,6 +131,10 @@ int main(int argc, char** argv) {
   std::printf("%-22s mean %.1f  max %.0f   steps not ok: %ld\n", "iterations (ours)",
               iters.empty() ? 0.0 : [&] { double s = 0; for (double v : iters) s += v; return s / iters.size(); }(),
               iters.empty() ? 0.0 : *std::max_element(iters.begin(), iters.end()), not_ok);
+  const double n_steps = static_cast<double>(qp_us.size());
+  std::printf("%-22s setup %.1f  factor %.1f  directions %.1f  other %.1f us per solve (mean)\n", "qp phases (ours)",
+              setup_sum / n_steps, factor_sum / n_steps, dir_sum / n_steps,
+              (total_sum - setup_sum - factor_sum - dir_sum) / n_steps);
   if (ipopt) {
     row("qp (Ipopt), wall", ipopt_us);
     double s = 0;
