@@ -26,3 +26,12 @@ scv_add_gtest(control_lmpc_qp_tests SOURCES dense_qp_test.cpp LIBS scv_qp_ipopt 
 if(TARGET scv_hil)
   scv_add_gtest(control_lmpc_tests SOURCES lmpc_test.cpp lmpc_closed_loop_test.cpp LIBS scv_control scv_hil)
 endif()
+
+# A mistyped mpc.lmpc key stops scvbench with exit 2, naming the file, the key and the line.
+if("cli" IN_LIST SCV_COMPONENTS AND TARGET scv_hil)
+  add_test(NAME control_cli_lmpc_unknown_key
+    COMMAND sh -c "mkdir -p $1 && printf 'duration_s: 0.1\\nmpc:\\n  controller: lmpc\\n  lmpc:\\n    horizn: 20\\n' > $1/bad.yaml && $0 closed-loop $1/bad.yaml --out $1/run 2>&1; echo rc=$?"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/lmpc-bad)
+  set_tests_properties(control_cli_lmpc_unknown_key PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "lmpc-bad/bad.yaml:5: key 'mpc.lmpc.horizn': unknown key\nrc=2")
+endif()
