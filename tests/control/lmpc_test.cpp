@@ -167,3 +167,33 @@ TEST(LmpcController, NonFiniteStateHoldsTheLastCommand) {
   EXPECT_EQ(b.status, ControllerStatus::kInvalidInput);
   EXPECT_EQ(b.u, a.u);
 }
+
+// The iteration cap is a solve failure: the shifted plan (trim at the first step), clipped to the
+// bounds, status fallback.
+TEST(LmpcController, IterationCapFallsBackWithinTheBounds) {
+  const auto s = scv::hil::loadScenario(stepScenario(), kLimitsOn);
+  const ControllerContext ctx = scv::hil::controllerContext(s);
+  LmpcController c(ctx, LmpcConfig{.time_budget_ms = 0.0, .max_iterations = 1});
+  Eigen::Vector2d prev = ctx.model.u_trim;
+  for (long k = 0; k < 5; ++k) {
+    const ControlOutput o = c.step(input(k, Eigen::Vector4d::Zero()));
+    EXPECT_EQ(o.status, ControllerStatus::kFallback) << "step " << k;
+    EXPECT_LE(o.u.cwiseAbs().maxCoeff(), 0.5);
+    EXPECT_LE((o.u - prev).cwiseAbs().maxCoeff(), 10.0 * ctx.model.T + 1e-12);
+    prev = o.u;
+  }
+}
+
+// With every limit off (the paper scenario's actuators) the QP has no rows: one Newton step, the
+// unconstrained optimum -H^-1 g.
+TEST(LmpcController, WithoutLimitsTheQpIsUnconstrained) {
+  const auto s = scv::hil::loadScenario(stepScenario(), {"mpc.controller=lmpc"});
+  LmpcController c(scv::hil::controllerContext(s), LmpcConfig{.time_budget_ms = 0.0});
+  (void)c.step(input(0, Eigen::Vector4d::Zero()));
+  const qp::Problem& p = c.lastProblem();
+  EXPECT_TRUE(p.D.empty());
+  EXPECT_TRUE(qp::rows(p).a.empty());
+  EXPECT_EQ(c.lastResult().iterations, 1);
+  const Eigen::VectorXd z = p.H.ldlt().solve(-p.g);
+  EXPECT_LT((c.lastResult().z - z).lpNorm<Eigen::Infinity>(), 1e-10);
+}
