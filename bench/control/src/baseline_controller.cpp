@@ -163,24 +163,20 @@ void BaselineController::reset() {
 }
 
 ControlOutput BaselineController::step(const ControlInput& in) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const StepTimer timer;
   ControlOutput out;
-  auto finish = [&](ControlOutput& o) {
-    o.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    return o;
-  };
-  if (!hist_.accept(in, last_u_, out)) return finish(out);
+  if (!hist_.accept(in, last_u_, out)) return timer.done(out);
   const Eigen::VectorXd e = hist_.error();
   const Eigen::Vector2d u = model_.u_trim - K_ * e;
   if (!u.allFinite()) {
     out.u = last_u_;
     out.status = ControllerStatus::kInvalidInput;
-    return finish(out);
+    return timer.done(out);
   }
   last_u_ = u;
   out.u = u;
   out.status = hist_.padded() ? ControllerStatus::kNotReady : ControllerStatus::kOk;
-  return finish(out);
+  return timer.done(out);
 }
 
 }  // namespace scv::control

@@ -146,13 +146,9 @@ Eigen::Vector2d LmpcController::fallbackMove() const {
 }
 
 ControlOutput LmpcController::step(const ControlInput& in) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const StepTimer timer;
   ControlOutput out;
-  auto finish = [&](ControlOutput& o) {
-    o.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    return o;
-  };
-  if (!hist_.accept(in, last_u_, out)) return finish(out);
+  if (!hist_.accept(in, last_u_, out)) return timer.done(out);
   qp_.g.noalias() = F_ * hist_.error();
   setConstraints();
 
@@ -194,7 +190,7 @@ ControlOutput LmpcController::step(const ControlInput& in) {
   const Eigen::Vector2d u = model_.u_trim + du;
   out.u = u.allFinite() ? u : last_u_;
   last_u_ = out.u;
-  return finish(out);
+  return timer.done(out);
 }
 
 }  // namespace scv::control

@@ -12,6 +12,7 @@
 // A state with a non-finite entry is rejected: the last command is held, status kInvalidInput, and
 // the history repeats the last valid state so that the delay alignment stays intact.
 #include <Eigen/Dense>
+#include <chrono>
 #include <deque>
 #include <string>
 
@@ -52,6 +53,18 @@ void delayAugmentedModel(const scv::model::DiscreteDelayModel& m, int vertex, Ei
 // The vertex a single-model design uses: `requested` if >= 0 (std::invalid_argument if out of
 // range), else the pi1 = pi3 = 0 one. `who` names the controller and its key in the messages.
 int designVertexIndex(const scv::model::DiscreteDelayModel& m, int requested, const std::string& who);
+
+// The wall time of one step() from construction to done(out), stored in out.solve_time_ms.
+class StepTimer {
+ public:
+  ControlOutput& done(ControlOutput& out) const {
+    out.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count();
+    return out;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+};
 
 // The augmented state's history X(k) - X_ref(k) = [x(k) - r(k); ...; x(k-d) - r(k-d)], newest first.
 // The first state pads the history (exact when the plant's history is held at its initial state);
