@@ -59,8 +59,8 @@ struct Result {
 };
 
 // A warm start: a primal point near the solution (e.g. the previous plan shifted). The solver
-// pushes its slacks into the interior itself; the multipliers are not reused (an interior point
-// restarted at a previous multiplier set close to the boundary converges more slowly).
+// pushes its slacks into the interior itself; the multipliers restart at 1 (reusing previous ones
+// was not tried).
 struct WarmStart {
   Eigen::VectorXd z;
 };
