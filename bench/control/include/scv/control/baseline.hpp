@@ -12,6 +12,7 @@
 // A state with a non-finite entry is rejected: the last command is held, status kInvalidInput, and
 // the history repeats the last valid state so that the delay alignment stays intact.
 #include <Eigen/Dense>
+#include <chrono>
 #include <deque>
 #include <string>
 
@@ -49,6 +50,44 @@ RiccatiSolution solveDiscreteRiccati(const Eigen::MatrixXd& A, const Eigen::Matr
 // The delay-augmented pair (Aa, Ba) of one vertex of the model (see above).
 void delayAugmentedModel(const scv::model::DiscreteDelayModel& m, int vertex, Eigen::MatrixXd& Aa, Eigen::MatrixXd& Ba);
 
+// The vertex a single-model design uses: `requested` if >= 0 (std::invalid_argument if out of
+// range), else the pi1 = pi3 = 0 one. `who` names the controller and its key in the messages.
+int designVertexIndex(const scv::model::DiscreteDelayModel& m, int requested, const std::string& who);
+
+// The wall time of one step() from construction to done(out), stored in out.solve_time_ms.
+class StepTimer {
+ public:
+  ControlOutput& done(ControlOutput& out) const {
+    out.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count();
+    return out;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+};
+
+// The augmented state's history X(k) - X_ref(k) = [x(k) - r(k); ...; x(k-d) - r(k-d)], newest first.
+// The first state pads the history (exact when the plant's history is held at its initial state);
+// a rejected sample repeats the last valid one, so that the delay alignment stays intact.
+class DelayHistory {
+ public:
+  explicit DelayHistory(int d) : slots_(static_cast<std::size_t>(d) + 1) {}
+  void clear();
+  void push(const Eigen::Vector4d& x, const Eigen::Vector4d& r);
+  void repeatLast();  // no-op before the first push
+  // A controller's step input: pushed if its state and reference are finite (true); otherwise
+  // rejected (false): the last sample repeated, out.u = last_u, status kInvalidInput.
+  bool accept(const ControlInput& in, const Eigen::Vector2d& last_u, ControlOutput& out);
+  Eigen::VectorXd error() const;  // 4 (d + 1)
+  // Fewer than d + 1 states seen (the history is still padded).
+  bool padded() const { return pushed_ < static_cast<long>(slots_); }
+
+ private:
+  std::size_t slots_;
+  std::deque<Eigen::Vector4d> x_, r_;
+  long pushed_ = 0;
+};
+
 class BaselineController : public Controller {
  public:
   BaselineController(const ControllerContext& ctx, const BaselineConfig& cfg = {});
@@ -68,8 +107,7 @@ class BaselineController : public Controller {
   int vertex_ = 0;
   Eigen::MatrixXd Aa_, Ba_, K_;
   RiccatiSolution ric_;
-  std::deque<Eigen::Vector4d> x_hist_, r_hist_;  // front = newest; size d + 1 once started
-  long valid_steps_ = 0;
+  DelayHistory hist_;
   Eigen::Vector2d last_u_;
 };
 
