@@ -64,6 +64,24 @@ TEST(LoadYamlFile, SyntaxErrorReportsLine) {
   EXPECT_NE(e.reason.find("syntax"), std::string::npos);
 }
 
+TEST(LoadYamlFile, DirectoryIsConfigErrorNamingIt) {
+  auto dir = scv::test::scratchDir();
+  auto e = expectConfigError([&] { loadYamlFile(dir.string()); });
+  EXPECT_EQ(e.file, dir.string());
+  EXPECT_NE(e.reason.find("not a regular file"), std::string::npos);
+}
+
+TEST(LoadYamlFile, DuplicateKeyNamesKeyLineAndFirstLine) {
+  auto dir = scv::test::scratchDir();
+  auto p = scv::test::writeFile(dir / "dup.yaml", "name: d\nduration_s: 0.1\nduration_s: 0.2\n");
+  auto e = expectConfigError([&] { loadYamlFile(p); });
+  EXPECT_EQ(e.key, "duration_s");
+  EXPECT_EQ(e.line, 3);
+  EXPECT_NE(e.reason.find("duplicate key (first at line 2)"), std::string::npos);
+  auto nested = scv::test::writeFile(dir / "nested.yaml", "a:\n  - {x: 1, x: 2}\n");
+  EXPECT_EQ(expectConfigError([&] { loadYamlFile(nested); }).key, "a[0].x");
+}
+
 TEST(ApplyOverride, SetsExistingAndCreatesMissingMaps) {
   auto root = parse("a:\n  b: 1\n  keep: 5\n");
   applyOverride(root, "a.b=2.5");

@@ -2,6 +2,8 @@
 
 #include <cctype>
 #include <cmath>
+#include <filesystem>
+#include <map>
 #include <sstream>
 
 namespace scv::common {
@@ -49,6 +51,28 @@ bool validSegment(const std::string& s) {
   return true;
 }
 
+// yaml-cpp keeps the first of two equal keys of a map and drops the other without a word, so a
+// scenario with `duration_s` twice would run with a value its author may not have meant.
+void rejectDuplicateKeys(const YAML::Node& n, const std::string& file, const std::string& prefix) {
+  if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i) rejectDuplicateKeys(n[i], file, prefix + "[" + std::to_string(i) + "]");
+    return;
+  }
+  if (!n.IsMap()) return;
+  std::map<std::string, int> seen;  // key -> line of its first occurrence
+  for (const auto& kv : n) {
+    const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : std::string();
+    const std::string path = prefix.empty() ? k : prefix + "." + k;
+    const int line = lineOf(kv.first);
+    if (kv.first.IsScalar()) {
+      const auto [it, fresh] = seen.emplace(k, line);
+      if (!fresh)
+        throw ConfigError(file, path, line, "duplicate key (first at line " + std::to_string(it->second) + ")");
+    }
+    rejectDuplicateKeys(kv.second, file, path);
+  }
+}
+
 std::string trim(const std::string& s) {
   std::size_t b = 0, e = s.size();
   while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
@@ -71,8 +95,16 @@ int lineOf(const YAML::Node& n) {
 }
 
 YAML::Node loadYamlFile(const std::string& path) {
+  // A directory opens as a stream and only fails on the first read, with the C++ library's words
+  // instead of a file name; anything that is not a regular file is refused here.
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+    throw ConfigError(path, "", 0, "not a regular file");
   try {
-    return YAML::LoadFile(path);
+    YAML::Node root = YAML::LoadFile(path);
+    rejectDuplicateKeys(root, path, "");
+    return root;
   } catch (const YAML::BadFile&) {
     throw ConfigError(path, "", 0, "cannot open file");
   } catch (const YAML::ParserException& e) {
