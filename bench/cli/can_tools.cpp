@@ -1,7 +1,9 @@
 // scvbench can decode LOG [--dbc FILE]      decodes every frame of a candump log with the DBC
 // scvbench can encode MESSAGE SIG=VALUE...  [--dbc FILE] [--counter N]   prints ID#DATA (CRC sealed)
+#include <cmath>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 #include "command.hpp"
@@ -59,7 +61,8 @@ int encode(const std::vector<std::string>& rest, const scv::can::Dbc& dbc, int c
     if (eq == std::string::npos) throw scv::can::CanConfigError("encode: '" + rest[i] + "' must be SIGNAL=VALUE");
     const std::string v = rest[i].substr(eq + 1);
     const std::optional<double> d = scv::can::parseNumber(v);
-    if (!d) throw scv::can::CanConfigError("encode: '" + v + "' is not a number");
+    // nan and inf would be encoded as some raw value (0 for nan) as if they were one
+    if (!d || !std::isfinite(*d)) throw scv::can::CanConfigError("encode: '" + v + "' is not a finite number");
     values[rest[i].substr(0, eq)] = *d;
   }
   if (m->findSignal("AliveCounter") && !values.count("AliveCounter")) values["AliveCounter"] = counter;
@@ -83,9 +86,12 @@ int runCan(const std::vector<std::string>& args) {
     for (size_t i = 1; i < args.size(); ++i) {
       if (args[i] == "--dbc" && i + 1 < args.size())
         dbc_path = args[++i];
-      else if (args[i] == "--counter" && i + 1 < args.size())
-        counter = std::stoi(args[++i]);
-      else
+      else if (args[i] == "--counter" && i + 1 < args.size()) {
+        const std::string v = args[++i];
+        const std::optional<long long> c = scv::can::parseInteger(v, 0, std::numeric_limits<int>::max());
+        if (!c) throw scv::can::CanConfigError("--counter '" + v + "' must be an integer >= 0");
+        counter = static_cast<int>(*c);
+      } else
         rest.push_back(args[i]);
     }
     const scv::can::Dbc dbc = scv::can::loadDbc(dbc_path);

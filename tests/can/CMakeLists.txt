@@ -33,4 +33,25 @@ if("cli" IN_LIST SCV_COMPONENTS)
   set_tests_properties(can_cli_replay_bad_input can_cli_replay_malformed_log PROPERTIES LABELS "unit;can")
   set_tests_properties(can_cli_replay_malformed_log PROPERTIES
     PASS_REGULAR_EXPRESSION "malformed.log:1: frame data '0' has an odd number of hex digits.*rc=2")
+  # Numbers out of range are bad input naming the field (and file and line), not a bare "stoi".
+  add_test(NAME can_cli_replay_timestamp_out_of_range
+    COMMAND sh -c "printf '(100000000000000000000.000000) vcan0 110#00\\n' > $1 && $0 replay $1 --iface vcan0 2>&1; echo rc=$?"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/huge_time.log)
+  set_tests_properties(can_cli_replay_timestamp_out_of_range PROPERTIES
+    PASS_REGULAR_EXPRESSION "huge_time.log:1: timestamp '100000000000000000000.000000' out of range.*rc=2")
+  add_test(NAME can_cli_decode_dbc_length_out_of_range
+    COMMAND sh -c "printf 'BO_ 16 A: 8 N\\n SG_ S : 0|99999999999@1+ (1,0) [0|1] \\\"\\\" N\\n' > $1 && $0 can decode /dev/null --dbc $1 2>&1; echo rc=$?"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/huge_length.dbc)
+  set_tests_properties(can_cli_decode_dbc_length_out_of_range PROPERTIES
+    PASS_REGULAR_EXPRESSION "huge_length.dbc:2: signal S: length 99999999999 not in 1..64.*rc=2")
+  add_test(NAME can_cli_encode_counter_out_of_range
+    COMMAND sh -c "$0 can encode FIN_CMD FinDeflectionCmd=0.1 --counter 99999999999 2>&1; echo rc=$?" $<TARGET_FILE:scvbench>)
+  set_tests_properties(can_cli_encode_counter_out_of_range PROPERTIES
+    PASS_REGULAR_EXPRESSION "--counter '99999999999' must be an integer >= 0.*rc=2")
+  add_test(NAME can_cli_encode_nan
+    COMMAND sh -c "$0 can encode FIN_CMD FinDeflectionCmd=nan 2>&1; echo rc=$?" $<TARGET_FILE:scvbench>)
+  set_tests_properties(can_cli_encode_nan PROPERTIES
+    PASS_REGULAR_EXPRESSION "encode: 'nan' is not a finite number.*rc=2")
+  set_tests_properties(can_cli_replay_timestamp_out_of_range can_cli_decode_dbc_length_out_of_range
+    can_cli_encode_counter_out_of_range can_cli_encode_nan PROPERTIES LABELS "unit;can")
 endif()

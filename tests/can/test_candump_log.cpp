@@ -59,8 +59,14 @@ TEST(CandumpLog, MalformedLinesNameFileAndLine) {
   for (const std::string bad :
        {"1.000000 vcan0 110#00", "(1.0) vcan0 110#00", "(1.000000) vcan0 110", "(1.000000) vcan0 800#00",
         "(1.000000) vcan0 110#000102030405060708", "(1.000000) vcan0 110##1122", "(1.000000) vcan0 11#00",
-        "(1.000000) vcan0 1G0#00", "(1.000000) vcan0"}) {
+        "(1.000000) vcan0 1G0#00", "(1.000000) vcan0", "(100000000000000000000.000000) vcan0 110#00"}) {
     EXPECT_THROW(parseLogLine(bad, "x"), CanConfigError) << bad;
+  }
+  try {
+    parseLogLine("(100000000000000000000.000000) vcan0 110#00", "x:4");
+    FAIL();
+  } catch (const CanConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "x:4: timestamp '100000000000000000000.000000' out of range (seconds 0..10^12)");
   }
   unlink(path.c_str());
 }

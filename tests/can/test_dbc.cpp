@@ -81,6 +81,14 @@ TEST(Dbc, ErrorsNameFileAndLine) {
   EXPECT_EQ(errorOf("BO_ 16 A: 8 N\nBO_ 17 A: 8 N\n"), "t.dbc:2: duplicate message name A (first at line 1)");
   EXPECT_EQ(errorOf("BO_ 2048 A: 8 N\n"), "t.dbc:1: message id 2048 out of range (11-bit, or bit 31 set for 29-bit)");
   EXPECT_EQ(errorOf("BO_ 16 A: 9 N\n"), "t.dbc:1: message A: dlc 9 not in 0..8 (classic CAN)");
+  // numbers beyond int/long long name the field and line, not the C++ library's "stoi"
+  EXPECT_EQ(errorOf("BO_ 16 A: 99999999999 N\n"), "t.dbc:1: message A: dlc 99999999999 not in 0..8 (classic CAN)");
+  EXPECT_EQ(errorOf("BO_ 99999999999999999999 A: 8 N\n"),
+            "t.dbc:1: message id 99999999999999999999 out of range (11-bit, or bit 31 set for 29-bit)");
+  EXPECT_EQ(errorOf("BO_ 16 A: 8 N\n SG_ S : 0|99999999999@1+ (1,0) [0|1] \"\" N\n"),
+            "t.dbc:2: signal S: length 99999999999 not in 1..64");
+  EXPECT_EQ(errorOf("BO_ 16 A: 8 N\n SG_ S : 99999999999|8@1+ (1,0) [0|1] \"\" N\n"),
+            "t.dbc:2: signal S: start bit 99999999999 not in 0..63");
   EXPECT_EQ(errorOf("BO_ 16 A: 8 N\n SG_ S : 0|8@1+ (0,0) [0|1] \"\" N\n"), "t.dbc:2: signal S: factor must not be 0");
   EXPECT_EQ(errorOf("BO_ 16 A: 8 N\n SG_ S : 0|8@1+ (1,0) [2|1] \"\" N\n"), "t.dbc:2: signal S: minimum > maximum");
   EXPECT_EQ(errorOf(" SG_ S : 0|8@1+ (1,0) [0|1] \"\" N\n"), "t.dbc:1: SG_ outside a BO_ message");

@@ -5,6 +5,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "scv/can/parse_number.hpp"
+
 namespace scv::can {
 
 namespace {
@@ -104,8 +106,12 @@ LogEntry parseLogLine(const std::string& line, const std::string& where) {
   for (size_t k = 0; k < ts.size(); ++k)
     if (k != dot && !std::isdigit(static_cast<unsigned char>(ts[k])))
       bad(where, "timestamp '" + ts + "' is not a number");
-  e.sec = std::stoll(ts.substr(0, dot));
-  e.usec = std::stoll(ts.substr(dot + 1));
+  // Seconds up to 10^12 (year 33658): a larger value is no candump time and would overflow the
+  // replay's arithmetic in microseconds.
+  const std::optional<long long> sec = parseInteger(ts.substr(0, dot), 0, 1000000000000LL);
+  if (!sec) bad(where, "timestamp '" + ts + "' out of range (seconds 0..10^12)");
+  e.sec = *sec;
+  e.usec = *parseInteger(ts.substr(dot + 1), 0, 999999);  // six digits, checked above
   size_t p = close + 1;
   auto token = [&](std::string& out) {
     while (p < line.size() && std::isspace(static_cast<unsigned char>(line[p]))) ++p;

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "scv/can/frame.hpp"
+#include "scv/can/parse_number.hpp"
 
 namespace scv::can {
 
@@ -56,6 +57,13 @@ double parseNumber(const std::string& text, const std::string& file, int line, c
   } catch (const std::exception&) {
     fail(file, line, std::string("bad ") + what + " '" + text + "'");
   }
+}
+
+long long parseInt(const std::string& text, long long lo, long long hi, const std::string& file, int line,
+                   const std::string& what) {
+  const std::optional<long long> v = scv::can::parseInteger(text, lo, hi);
+  if (!v) fail(file, line, what + " " + text + " not in " + std::to_string(lo) + ".." + std::to_string(hi));
+  return *v;
 }
 
 // Bits a signal occupies, as (byte * 8 + bit) positions.
@@ -143,15 +151,17 @@ Dbc parseDbc(const std::string& text, const std::string& file) {
       if (!std::regex_match(line, m, bo_re))
         fail(file, line_no, "malformed BO_ line (expected 'BO_ <id> <name>: <dlc> <node>')");
       MessageDef msg;
-      const unsigned long long id_raw = std::stoull(m[1]);
+      const std::optional<long long> id_parsed = scv::can::parseInteger(m[1], 0, 0xFFFFFFFFLL);
+      const unsigned long long id_raw = id_parsed ? static_cast<unsigned long long>(*id_parsed) : 0;
       msg.extended = (id_raw & 0x80000000ULL) != 0;
       msg.id = static_cast<uint32_t>(id_raw & 0x1FFFFFFFULL);
-      if (id_raw > 0xFFFFFFFFULL || (!msg.extended && msg.id > 0x7FF))
+      if (!id_parsed || (!msg.extended && msg.id > 0x7FF))
         fail(file, line_no, "message id " + std::string(m[1]) + " out of range (11-bit, or bit 31 set for 29-bit)");
       msg.name = m[2];
-      msg.dlc = std::stoi(m[3]);
-      if (msg.dlc < 0 || msg.dlc > 8)
+      const std::optional<long long> dlc = scv::can::parseInteger(m[3], 0, 8);
+      if (!dlc)
         fail(file, line_no, "message " + msg.name + ": dlc " + std::string(m[3]) + " not in 0..8 (classic CAN)");
+      msg.dlc = static_cast<int>(*dlc);
       msg.transmitter = m[4];
       msg.line = line_no;
       for (const auto& other : dbc.messages) {
@@ -178,8 +188,8 @@ Dbc parseDbc(const std::string& text, const std::string& file) {
       s.name = m[1];
       if (!std::string(m[2]).empty())
         fail(file, line_no, "signal " + s.name + ": multiplexing ('" + std::string(m[2]) + "') is not supported");
-      s.start_bit = std::stoi(m[3]);
-      s.length = std::stoi(m[4]);
+      s.start_bit = static_cast<int>(parseInt(m[3], 0, 63, file, line_no, "signal " + s.name + ": start bit"));
+      s.length = static_cast<int>(parseInt(m[4], 1, 64, file, line_no, "signal " + s.name + ": length"));
       s.little_endian = m[5] == "1";
       s.is_signed = m[6] == "-";
       s.factor = parseNumber(m[7], file, line_no, "factor");
