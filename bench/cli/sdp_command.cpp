@@ -2,8 +2,10 @@
 // scvbench sdp export SCENARIO.yaml --step K --out F.dat-s [--set k=v ...]
 //                                     run the scenario's closed loop in-process to control step K and
 //                                     write that step's online SDP (lmi-fcv / lmi-ordinary)
+#include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -25,6 +27,7 @@ namespace {
 
 const char* kUsage =
     "usage: scvbench sdp solve FILE.dat-s [--tolerance T] [--max-iter N] [--time-budget-ms MS]\n"
+    "         (--max-iter 1..2147483647, default 60; --time-budget-ms >= 0, 0 = none, the default)\n"
     "         Solves an SDP in SDPA sparse format (min c'x s.t. sum F_i x_i - F_0 >= 0) with the\n"
     "         production interior-point solver and prints one JSON object: status, primal_objective,\n"
     "         dual_objective, iterations, solve_time_ms (plus the residuals) and unmet_tolerances:\n"
@@ -63,10 +66,15 @@ int runSolve(const std::vector<std::string>& args) {
       o.gap_tolerance = o.feasibility_tolerance = o.dual_feasibility_tolerance = v;
     } else if (a == "--max-iter") {
       value(v);
-      if (v < 1) throw std::invalid_argument("--max-iter must be >= 1");
+      // checked as a double before the conversion: 1e14 would wrap to a negative int
+      if (v < 1 || v > std::numeric_limits<int>::max() || v != std::floor(v))
+        throw std::invalid_argument("--max-iter must be an integer in 1.." +
+                                    std::to_string(std::numeric_limits<int>::max()));
       o.max_iterations = static_cast<int>(v);
     } else if (a == "--time-budget-ms") {
       value(v);
+      // the solver reads <= 0 as "no budget": a negative one is a typo, not a request for none
+      if (v < 0) throw std::invalid_argument("--time-budget-ms must be >= 0 (0: no budget)");
       o.time_budget_ms = v;
     } else if (!a.empty() && a[0] != '-' && !file) {
       file = a;

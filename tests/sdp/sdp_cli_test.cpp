@@ -92,6 +92,18 @@ TEST(SdpCli, SolveReportsTheTolerancesTheResultMisses) {
   expectUnmet(early.out, "gap", 1e-9);
 }
 
+// Option values out of range are bad input, before anything is solved.
+TEST(SdpCli, OptionsOutOfRangeExitTwo) {
+  const std::string f = randomSdpFile("cli_random_options.dat-s");
+  const CliRun huge = run("sdp solve " + f + " --max-iter 99999999999999");
+  EXPECT_EQ(huge.code, 2) << huge.out;
+  EXPECT_NE(huge.out.find("--max-iter must be an integer in 1..2147483647"), std::string::npos) << huge.out;
+  EXPECT_EQ(run("sdp solve " + f + " --max-iter 2.5").code, 2);
+  const CliRun negative = run("sdp solve " + f + " --time-budget-ms -5");
+  EXPECT_EQ(negative.code, 2) << negative.out;
+  EXPECT_NE(negative.out.find("--time-budget-ms must be >= 0"), std::string::npos) << negative.out;
+}
+
 TEST(SdpCli, MalformedFileExitsTwoNamingTheLine) {
   const std::string f = tmpPath("cli_bad.dat-s");
   std::ofstream(f) << "1\n1\n2\n1.0\n1 1 1 1 1.0\n1 1 1 2 oops\n";
