@@ -217,8 +217,9 @@ TEST(InProcessLoop, BenchValidationBoundsApply) {
 TEST(InProcessLoop, BadBenchValidationIsAConfigErrorNamingTheKey) {
   for (const std::string& set :
        {std::string("bench.validation.hold_max_s=-1"), std::string("bench.validation.holdmax=1")}) {
-    const auto s = loadScenario(scenarioPath("step.yaml"), {set});
     try {
+      // loading reads bench.validation already (initial_state must be within its bounds)
+      const auto s = loadScenario(scenarioPath("step.yaml"), {set});
       InProcessLoop loop(s);
       ADD_FAILURE() << set << " accepted";
     } catch (const scv::common::ConfigError& e) {

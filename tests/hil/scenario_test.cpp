@@ -126,6 +126,12 @@ TEST(Scenario, IllTypedValuesAreReported) {
 
 TEST(Scenario, BadValuesAreReported) {
   expectError("duration_s: -1\n", "duration_s", 1);
+  expectError("duration_s: 0.1\nduration_s: 0.2\n", "duration_s", 2);  // duplicate key
+  // a start the sample validator rejects, against its default bounds or the scenario's own
+  expectError("initial_state:\n  z: 1e308\n", "initial_state.z", 2);
+  expectError("initial_state:\n  theta: 2\n", "initial_state.theta", 2);
+  expectError("initial_state:\n  z: 5\nbench:\n  validation: {bounds: {z: [-1, 1]}}\n", "initial_state.z", 2);
+  expectError("vehicle:\n  integrator: {dt: 1e-12}\n", "vehicle.integrator.dt", 2);
   expectError("mode: fast\n", "mode", 1);
   expectError("\ncontrol_period_s: 0\n", "control_period_s", 2);
   expectError("sensor_decimation: 0\n", "sensor_decimation", 1);

@@ -122,6 +122,7 @@ TEST(VehicleConfig, BadValuesNameFileKeyLineAndReason) {
       {"polytope:\n  pi1: [0, 1, 2]\n", "polytope.pi1", 2, "expected 2 numbers"},
       {"integrator:\n  dt: 0.03\n", "integrator.dt", 2, "<= the delay tau"},
       {"integrator:\n  dt: -1\n", "integrator.dt", 2, "> 0"},
+      {"integrator:\n  dt: 1e-12\n", "integrator.dt", 2, "is too small"},
       {"integrator: 5\n", "integrator", 1, "expected a map"},
   };
   for (const auto& c : cases) {

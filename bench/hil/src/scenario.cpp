@@ -8,6 +8,7 @@
 #include "scv/common/config.hpp"
 #include "scv/control/baseline.hpp"
 #include "scv/control/controller.hpp"
+#include "scv/faults/detector_config.hpp"
 #include "scv/model/params.hpp"
 
 namespace scv::hil {
@@ -263,10 +264,8 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& s
   s.sensor_decimation = r.integer("sensor_decimation", 1);
   if (s.sensor_decimation < 1) r.fail("sensor_decimation", "must be >= 1");
   if (s.ticks() < 1) r.fail("duration_s", "shorter than one bench tick");
-  {
-    ConfigReader init = r.child("initial_state");
-    for (int i = 0; i < 4; ++i) s.initial_state[i] = init.number(kSensorChannelNames[i], 0.0);
-  }
+  ConfigReader init = r.child("initial_state");
+  for (int i = 0; i < 4; ++i) s.initial_state[i] = init.number(kSensorChannelNames[i], 0.0);
   s.reference = readReference(r.child("reference"));
   s.sensors = readSensors(r.child("sensors"));
   s.actuator = readActuator(r.child("actuator"));
@@ -275,6 +274,19 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& s
   s.can = rawSection(r, "can", YAML::NodeType::Map, "a map");
   s.faults = rawSection(r, "faults", YAML::NodeType::Sequence, "a list of faults");
   s.bench = rawSection(r, "bench", YAML::NodeType::Map, "a map");
+  {
+    // A start outside the sample validator's sanity bounds would make the mpc reject every
+    // sample: a run of nothing but invalid_input steps that still "completes". The bounds are
+    // the run's own (bench.validation.bounds); the rest of bench: is read by readBenchSettings.
+    ConfigReader bench(s.bench, path, "bench");
+    ConfigReader validation = bench.child("validation");
+    const scv::faults::SampleValidatorConfig v = scv::faults::readSampleValidatorConfig(validation);
+    for (int i = 0; i < 4; ++i)
+      if (!(s.initial_state[i] >= v.min[i] && s.initial_state[i] <= v.max[i]))
+        init.fail(kSensorChannelNames[i], "must be within the sample validator's bounds [" + fmt(v.min[i]) + ", " +
+                                              fmt(v.max[i]) + "] (bench.validation.bounds." + kSensorChannelNames[i] +
+                                              ")");
+  }
 
   // mpc: controller and horizon are checked here; the controller's own keys by the factory.
   {

@@ -15,6 +15,8 @@ const char* toString(ModelVariant v) { return v == ModelVariant::kCorrected ? "c
 const char* toString(PlantModel v) { return v == PlantModel::kNonlinear ? "nonlinear" : "frozen-lpv"; }
 
 namespace {
+constexpr double kMaxDelaySteps = 1e6;
+
 std::string num(double v) {
   std::ostringstream os;
   os.precision(9);
@@ -54,6 +56,11 @@ void checkCrossKeys(const VehicleParams& p, Fail&& fail) {
   if (!(p.dt <= p.tau()))
     fail("integrator.dt", "step " + num(p.dt) + " s must be <= the delay tau = L/V = " + num(p.tau()) +
                               " s (delayed stage values are interpolated from past steps)");
+  // The integrator keeps the state of every step over the delay: a step far below tau would ask for
+  // more memory than the machine has (std::bad_alloc with no key to blame) or run for days.
+  if (p.tau() / p.dt > kMaxDelaySteps)
+    fail("integrator.dt", "step " + num(p.dt) + " s is too small: the delay tau = L/V = " + num(p.tau()) +
+                              " s would span more than " + num(kMaxDelaySteps) + " integrator steps");
 }
 }  // namespace
 
