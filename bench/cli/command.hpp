@@ -2,6 +2,7 @@
 // scvbench subcommands register themselves here; one file per subcommand (bench/cli/<component>_<name>.cpp),
 // compiled in only when its component's library is built.
 #include <functional>
+#include <iostream>
 #include <map>
 #include <string>
 #include <vector>
@@ -12,6 +13,14 @@ namespace scv::cli {
 constexpr int kExitOk = 0;
 constexpr int kExitFailed = 1;    // the run/command failed (e.g. a service died)
 constexpr int kExitBadInput = 2;  // bad arguments, config, scenario or input file
+
+// `--out ''` is refused rather than read as "no --out" (which would write into runs/).
+// Prints the message and returns true when `dir` is empty.
+inline bool emptyOutDir(const char* command, const std::string& dir) {
+  if (!dir.empty()) return false;
+  std::cerr << "scvbench " << command << ": --out needs a directory, got ''\n";
+  return true;
+}
 
 struct Command {
   std::string summary;                                           // one line for `scvbench help`

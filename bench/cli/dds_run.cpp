@@ -15,7 +15,9 @@ const char* kUsage =
     "                    [--domain N] [--quiet]\n"
     "  Starts scv-plant, scv-sensor-emulator, scv-mpc and scv-actuator-gateway on a DDS domain of\n"
     "  their own, records every topic to DIR (one CSV per topic) and writes DIR/summary.json.\n"
-    "  --out DIR     run directory (default runs/<scenario>-<UTC time>)\n"
+    "  --out DIR     run directory (default runs/<scenario>-<UTC time>): new, empty, or an earlier\n"
+    "                run's (its *.csv, logs/*.log, can.log, summary.json, scenario.resolved.yaml\n"
+    "                are removed first; other files are kept); any other directory is refused\n"
     "  --mode M      lockstep (deterministic, as fast as possible) or realtime (125 Hz wall clock)\n"
     "  --set k=v     override a scenario key (repeatable), e.g. --set reference.amplitude_m=0.5\n"
     "  --domain N    DDS domain id 0..232 (default: a free one of 1..99, claimed by a lock in /tmp)\n"
@@ -39,7 +41,7 @@ int runCommand(const std::vector<std::string>& args) {
       return scv::cli::kExitOk;
     } else if (a == "--out") {
       auto v = value();
-      if (!v) return scv::cli::kExitBadInput;
+      if (!v || scv::cli::emptyOutDir("run", *v)) return scv::cli::kExitBadInput;
       opt.out_dir = *v;
     } else if (a == "--mode") {
       auto v = value();

@@ -41,6 +41,7 @@ int upCommand(const std::vector<std::string>& args) {
       auto v = value();
       if (!v) return scv::cli::kExitBadInput;
       if (a == "--set") user_sets.push_back(*v);
+      if (a == "--out" && scv::cli::emptyOutDir("up", *v)) return scv::cli::kExitBadInput;
       if (a == "--out") opt.out_dir = *v;
       if (a == "--max-s") max_s = *v;
       if (a == "--domain") {

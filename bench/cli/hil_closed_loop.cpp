@@ -17,7 +17,9 @@ const char* kUsage =
     "  Runs the scenario's closed loop in-process (no DDS) and writes to DIR (default\n"
     "  runs/<name>-closed-loop): plant_truth.csv, sensor_sample.csv, control_command.csv,\n"
     "  actuator_state.csv (the lockstep recording's columns), timing.csv (solve times: wall clock,\n"
-    "  not deterministic), scenario.resolved.yaml and summary.json.\n"
+    "  not deterministic), scenario.resolved.yaml and summary.json. DIR is new, empty, or an earlier\n"
+    "  run's (its *.csv, summary.json and scenario.resolved.yaml are removed first); any other\n"
+    "  directory is refused.\n"
     "  Exit: 0 completed, 1 the run failed, 2 bad input (scenario errors name file, key and line).\n";
 
 int runClosedLoopCommand(const std::vector<std::string>& args) {
@@ -34,6 +36,7 @@ int runClosedLoopCommand(const std::vector<std::string>& args) {
         std::cerr << "scvbench closed-loop: missing value after " << a << "\n" << kUsage;
         return scv::cli::kExitBadInput;
       }
+      if (a == "--out" && scv::cli::emptyOutDir("closed-loop", args[i + 1])) return scv::cli::kExitBadInput;
       if (a == "--out")
         out_dir = args[++i];
       else

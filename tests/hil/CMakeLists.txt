@@ -17,4 +17,38 @@ if("cli" IN_LIST SCV_COMPONENTS)
             $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/summary-bad)
   set_tests_properties(hil_cli_summary_bad_input PROPERTIES LABELS unit
     PASS_REGULAR_EXPRESSION "summary-bad/summary.json:[0-9]+: not JSON: .*rc=2")
+  # Bad input exits 2 naming file, key and line, before anything is written.
+  add_test(NAME hil_cli_closed_loop_directory_as_scenario
+    COMMAND sh -c "$0 closed-loop ${SCV_CONFIG_DIR}/scenarios --out $1 2>&1; echo rc=$?"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/cl-dir-scenario)
+  set_tests_properties(hil_cli_closed_loop_directory_as_scenario PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "scenarios: not a regular file
+rc=2")
+  add_test(NAME hil_cli_closed_loop_initial_state_out_of_bounds
+    COMMAND sh -c "printf 'duration_s: 0.1\\ninitial_state:\\n  z: 1e308\\n' > $1.yaml && $0 closed-loop $1.yaml --out $1 2>&1; echo rc=$?; test ! -e $1"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/cl-z)
+  set_tests_properties(hil_cli_closed_loop_initial_state_out_of_bounds PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "cl-z.yaml:3: key 'initial_state.z': must be within the sample validator's bounds \\[-100, 100\\].*rc=2")
+  add_test(NAME hil_cli_closed_loop_empty_out
+    COMMAND sh -c "$0 closed-loop ${SCV_CONFIG_DIR}/scenarios/step.yaml --out '' 2>&1; echo rc=$?" $<TARGET_FILE:scvbench>)
+  set_tests_properties(hil_cli_closed_loop_empty_out PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "--out needs a directory, got ''
+rc=2")
+  # --out: an earlier run's directory is reused without its stale files, a foreign one refused.
+  add_test(NAME hil_cli_closed_loop_out_reuse
+    COMMAND sh -c "rm -rf $1 && mkdir -p $1 && touch $1/mine.txt && $0 closed-loop ${SCV_CONFIG_DIR}/scenarios/step.yaml --out $1 2>&1; echo rc=$?; rm $1/mine.txt; $0 closed-loop ${SCV_CONFIG_DIR}/scenarios/step.yaml --out $1 >/dev/null 2>&1; touch $1/rt_plant.csv $1/keep.txt && $0 closed-loop ${SCV_CONFIG_DIR}/scenarios/step.yaml --out $1 >/dev/null 2>&1; echo rc=$?; ls $1"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/cl-reuse)
+  set_tests_properties(hil_cli_closed_loop_out_reuse PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "not a run directory of the bench.*
+rc=2
+rc=0
+actuator_state.csv
+control_command.csv
+keep.txt
+plant_truth.csv
+scenario.resolved.yaml
+sensor_sample.csv
+summary.json
+timing.csv
+$")
 endif()

@@ -6,6 +6,7 @@
 
 #include "scv/common/csv.hpp"
 #include "scv/common/json.hpp"
+#include "scv/common/run_dir.hpp"
 #include "scv/hil/inprocess_loop.hpp"
 
 namespace scv::hil {
@@ -42,7 +43,7 @@ class Csv {
 ClosedLoopResult runClosedLoop(const Scenario& scenario, const std::string& out_dir) {
   InProcessLoop loop(scenario);  // configuration errors surface here, before anything is written
   const std::filesystem::path dir(out_dir);
-  std::filesystem::create_directories(dir);
+  scv::common::prepareRunDir(dir);
   {
     // As `scvbench run` writes it: `file` and `vehicle_file` are not scenario keys, so they go in a
     // comment and the file can be loaded again as a scenario.

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "scv/common/config.hpp"
+#include "scv/common/run_dir.hpp"
 #include "scv/dds/domain_lease.hpp"
 #include "scv/dds/lockstep.hpp"
 #include "scv/supervisor/bench_map.hpp"
@@ -76,6 +77,11 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
   RunSite site;
   site.domain = lease->id();
   site.dir = runDirFor(opt, in.scenario);
+  try {
+    scv::common::prepareRunDir(site.dir);
+  } catch (const scv::common::ConfigError& e) {
+    return refused(log, 2, e.what(), e.what());
+  }
   std::error_code ec;
   fs::create_directories(site.dir / run_file::kLogs, ec);
   if (ec) {
