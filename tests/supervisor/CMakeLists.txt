@@ -1,6 +1,6 @@
 # Unit tests of the supervisor's parts that need no running bench: the bench map, the fault
 # command on the wire, the summary's metrics of a recording.
-scv_add_gtest(supervisor_unit_tests SOURCES test_supervisor.cpp LIBS scv_supervisor)
+scv_add_gtest(supervisor_unit_tests SOURCES test_supervisor.cpp test_live_state.cpp LIBS scv_supervisor)
 
 # scvbench run's --out: '' and a directory that is not a run's are bad input, refused before any
 # service starts (cli is configured after this directory: the target by generator expression).
@@ -14,4 +14,14 @@ if("cli" IN_LIST SCV_COMPONENTS)
             $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/run-foreign-out)
   set_tests_properties(supervisor_cli_run_foreign_out PROPERTIES LABELS unit
     PASS_REGULAR_EXPRESSION "run-foreign-out: --out is a non-empty directory that is not a run directory of the bench.*\nrc=2\nmine.txt\n$")
+endif()
+
+# scvbench down with a forged state file naming a live process that is not a supervisor: refused
+# (exit 1) and the process not signalled.
+if("cli" IN_LIST SCV_COMPONENTS)
+  add_test(NAME supervisor_cli_down_forged_state
+    COMMAND sh -c "sleep 30 & p=$!; mkdir -p $1; printf '{\"pid\": %d, \"domain\": 5, \"run_dir\": \"x\", \"scenario\": \"s\", \"qos\": \"\", \"exe\": \"%s\", \"start_time\": 0}' $p $0 > $1/current.json; SCVBENCH_UP_STATE=$1/current.json $0 down 2>&1; echo rc=$?; sleep 0.2; kill -0 $p && echo alive; kill $p"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/down-forged)
+  set_tests_properties(supervisor_cli_down_forged_state PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "scvbench down: no bench is up \\(refusing .*current.json: process [0-9]+ is not the bench's supervisor.*\nrc=1\nalive\n")
 endif()

@@ -4,7 +4,12 @@
 //
 // State file: $SCVBENCH_UP_STATE if set, else $XDG_RUNTIME_DIR/scvbench-up/current.json, else
 // /tmp/scvbench-up-<uid>/current.json. JSON: {"pid": N, "domain": N, "run_dir": "...",
-// "scenario": "...", "qos": "..."}. Written once the bench runs, removed when `up` ends.
+// "scenario": "...", "qos": "...", "exe": "...", "start_time": N}. Written once the bench runs
+// (mode 0600), removed when `up` ends. The two default directories are the user's own, mode 0700
+// (created so, an existing one of the user's tightened to it, anyone else's refused); a state
+// file not owned by the user is refused; and the file's pid counts as the bench only while that
+// process runs the recorded executable and has the recorded start time (a forged or stale file
+// naming another process never gets it signalled).
 #include <sys/types.h>
 
 #include <chrono>
@@ -22,12 +27,24 @@ struct LiveBenchState {
   std::string run_dir;
   std::string scenario;
   std::string qos;
+  std::string exe;            // /proc/<pid>/exe of the supervisor when it wrote the file
+  long long start_time = -1;  // its start time, clock ticks after boot (/proc/<pid>/stat field 22)
 };
+
+// The start time of process `pid` (/proc/<pid>/stat field 22), -1 if it has none (ended, no access).
+long long processStartTime(pid_t pid);
+// /proc/<pid>/exe, "" if unreadable.
+std::string processExe(pid_t pid);
+// `dir` made the user's private directory: created with mode 0700 if absent; if it exists it must
+// be a directory (not a symlink) owned by the user, and its mode is tightened to 0700. Throws
+// std::runtime_error naming the directory otherwise.
+void ensurePrivateDir(const std::string& dir);
 
 std::string liveStatePath();
 void writeLiveState(const LiveBenchState& s);  // throws std::runtime_error
-// Throws std::runtime_error "no bench is up (...)" when the file is missing, unreadable or names a
-// process that no longer exists.
+// Throws std::runtime_error "no bench is up (...)" when the file is missing, unreadable, not the
+// user's, or names a process that is not that bench's supervisor (ended, or another executable or
+// start time: its pid reused, or a forged file).
 LiveBenchState readLiveState();
 void removeLiveState(pid_t owner);  // only if the file is still the owner's
 
