@@ -3,7 +3,7 @@
 scv_add_gtest(test_dds_lib SOURCES test_dds_lib.cpp LIBS scv_dds)
 
 if(TARGET scv_hil)
-  scv_add_gtest(test_bench_integration SOURCES test_bench_integration.cpp LIBS scv_hil Threads::Threads
+  scv_add_gtest(test_bench_integration SOURCES test_bench_integration.cpp LIBS scv_hil scv_dds Threads::Threads
                 LABELS integration)
   # scvbench and the services are defined after this directory (components services, cli come
   # later), so the build order is added once the whole tree is configured.

@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "bench_test_support.hpp"
+#include "scv/dds/domain_lease.hpp"
 
 namespace fs = std::filesystem;
 using namespace scv::test;
@@ -201,6 +202,42 @@ TEST(BenchFailure, ServiceKilledWithSigkillIsDetectedAndEverythingStops) {
   EXPECT_TRUE(processesOf(d).empty());
   EXPECT_GT(readCsv(d / "plant_truth.csv").size(), 20u);
   EXPECT_EQ(jsonField(readFile(d / "summary.json"), "completed"), "false");
+}
+
+// kill -9 of the supervisor: its services die with it (PR_SET_PDEATHSIG) but not at once; they
+// hold the domain's lock too, so no new run can take the domain while any of them still lives.
+TEST(BenchFailure, DomainStaysLockedWhileAServiceOfAKilledSupervisorLives) {
+  fs::path d = freshDir("kill9-supervisor");
+  pid_t sup = startScvbench({"run", (kScenarios / "step.yaml").string(), "--out", d.string(), "--domain", "214",
+                             "--mode", "realtime", "--set", "duration_s=30"},
+                            kOutRoot / "kill9-supervisor.err");
+  ASSERT_TRUE(waitRows(d / "plant_truth.csv", 20, std::chrono::seconds(30)));
+  // every service holds the lock's descriptor (how quickly they die after the supervisor is up
+  // to the kernel: on an idle machine often before the loop below looks)
+  for (const char* service : {"scv-plant", "scv-sensor-emulator", "scv-mpc", "scv-actuator-gateway"}) {
+    const pid_t pid = pidOfService(d, service);
+    ASSERT_GT(pid, 0) << service;
+    bool holds = false;
+    for (const auto& fd : fs::directory_iterator("/proc/" + std::to_string(pid) + "/fd")) {
+      std::error_code ec;
+      holds = holds || fs::read_symlink(fd.path(), ec) == "/tmp/scvbench-domain-214.lock";
+    }
+    EXPECT_TRUE(holds) << service << " does not hold the domain lock";
+  }
+  kill(sup, SIGKILL);
+  EXPECT_EQ(waitExit(sup), 128 + SIGKILL);
+  bool taken = false;
+  for (int i = 0; i < 1000 && !taken; ++i) {
+    try {
+      auto lease = scv::dds::DomainLease::acquire(214);
+      taken = true;
+      // the lock is free: then no process of the run may be left
+      EXPECT_EQ(processesOf(d), std::vector<std::string>{}) << "domain 214 free while services of the run live";
+    } catch (const scv::dds::DomainBusy&) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  EXPECT_TRUE(taken) << "domain 214 still locked 5 s after the supervisor was killed";
 }
 
 TEST(BenchFailure, CtrlCStopsTheRunAndKeepsWhatWasRecorded) {

@@ -1,7 +1,10 @@
 // Unit tests of the DDS helper library: lockstep barrier, tick arithmetic, CSV format, domain
 // leases, process supervision, the periodic timer, and one typed round trip over DDS.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -10,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -267,6 +271,62 @@ TEST(ProcessGroup, ReportsExitCodesAndSignals) {
   EXPECT_FALSE(rest[0].exited);
   EXPECT_EQ(rest[0].signal, SIGKILL);
   EXPECT_NE(rest[0].describe().find("signal 9"), std::string::npos);
+}
+
+// A child gets stdin, its log and what inheritFd() names; nothing else the parent has open, not a
+// file opened without O_CLOEXEC nor a socket (Fast DDS opens its sockets so).
+TEST(ProcessGroup, ChildInheritsOnlyTheDescriptorsPassedOnPurpose) {
+  auto dir = tempDir("fds");
+  const int leaked_file = ::open((dir / "leaked.txt").c_str(), O_WRONLY | O_CREAT, 0644);
+  const int leaked_socket = ::socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(leaked_file, 0);
+  ASSERT_GE(leaked_socket, 0);
+  auto lease = DomainLease::acquire(161, dir.string());
+  ProcessGroup g;
+  g.inheritFd(lease.fd());
+  // ls lists its own descriptors ("N -> target"), the directory it reads among them
+  g.spawn("lister", {"/bin/ls", "-l", "/proc/self/fd/"}, (dir / "fds.log").string());
+  for (int i = 0; i < 300 && !g.running().empty(); ++i) {
+    g.poll();
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::ifstream in(dir / "fds.log");
+  std::set<int> fds;
+  std::string lock_target;
+  for (std::string line; std::getline(in, line);) {
+    const size_t arrow = line.find(" -> ");
+    if (arrow == std::string::npos) continue;  // "total 0"
+    const size_t name = line.rfind(' ', arrow - 1) + 1;
+    const int fd = std::stoi(line.substr(name, arrow - name));
+    const std::string target = line.substr(arrow + 4);
+    EXPECT_EQ(target.find("leaked.txt"), std::string::npos) << line;
+    EXPECT_EQ(target.find("socket:"), std::string::npos) << line;
+    if (fd == lease.fd()) lock_target = target;
+    if (fd > 2 && fd != lease.fd() && target.find("/proc/") == std::string::npos)  // the glob's own directory
+      ADD_FAILURE() << "inherited: " << line;
+    fds.insert(fd);
+  }
+  EXPECT_TRUE(fds.count(1) && fds.count(2));
+  EXPECT_NE(lock_target.find("scvbench-domain-161.lock"), std::string::npos) << lock_target;
+  ::close(leaked_file);
+  ::close(leaked_socket);
+  fs::remove_all(dir);
+}
+
+// The lock is the open file description's: a child holding the lease's descriptor keeps the id
+// taken after the lease's owner has closed it, until the child ends.
+TEST(DomainLease, ChildHoldingTheDescriptorKeepsTheIdTaken) {
+  auto dir = tempDir("lease-child");
+  ProcessGroup g;
+  {
+    auto lease = DomainLease::acquire(162, dir.string());
+    g.inheritFd(lease.fd());
+    g.spawn("holder", {"/bin/sleep", "30"});
+  }
+  EXPECT_THROW(DomainLease::acquire(162, dir.string()), DomainBusy);
+  g.stop(std::chrono::milliseconds(100));
+  EXPECT_NO_THROW(DomainLease::acquire(162, dir.string()));
+  fs::remove_all(dir);
 }
 
 TEST(ProcessGroup, StopEscalatesToSigkillAndChildrenShareOneGroup) {

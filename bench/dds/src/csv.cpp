@@ -198,7 +198,7 @@ void timingCsvRow(std::string& o, const ControlCommand& c) {
 
 CsvFile::CsvFile(const std::string& path, const std::string& header, std::chrono::milliseconds flush_interval)
     : path_(path), flush_interval_(flush_interval), last_flush_(std::chrono::steady_clock::now()) {
-  f_ = std::fopen(path.c_str(), "w");
+  f_ = std::fopen(path.c_str(), "we");  // e: O_CLOEXEC, not inherited by the services
   if (!f_) throw std::runtime_error("cannot write " + path);
   std::fputs(header.c_str(), f_);
   std::fputc('\n', f_);

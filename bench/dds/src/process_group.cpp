@@ -3,15 +3,33 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
 #include <thread>
 
 namespace scv::dds {
+
+namespace {
+// Closes descriptors lo..hi (async-signal-safe: used between fork and exec).
+void closeRange(unsigned lo, unsigned hi) {
+  if (lo > hi) return;
+  if (::syscall(SYS_close_range, lo, hi, 0) == 0) return;
+  // kernels before 5.9: one by one, up to the descriptor limit
+  struct rlimit rl {};
+  unsigned top = (::getrlimit(RLIMIT_NOFILE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY)
+                     ? static_cast<unsigned>(rl.rlim_cur) - 1
+                     : 65535u;
+  if (hi < top) top = hi;
+  for (unsigned fd = lo; fd <= top; ++fd) ::close(static_cast<int>(fd));
+}
+}  // namespace
 
 std::string ChildExit::describe() const {
   if (exited) return "exited with code " + std::to_string(code);
@@ -38,6 +56,8 @@ pid_t ProcessGroup::spawn(const std::string& name, const std::vector<std::string
   }
   const pid_t parent = ::getpid();
   const pid_t group = pgid_;
+  std::vector<int> keep = inherited_;  // sorted here: the child may not allocate
+  std::sort(keep.begin(), keep.end());
   pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
   if (pid == 0) {
@@ -55,6 +75,16 @@ pid_t ProcessGroup::spawn(const std::string& name, const std::vector<std::string
       ::dup2(log_fd, STDOUT_FILENO);
       ::dup2(log_fd, STDERR_FILENO);
     }
+    // Nothing else of the supervisor's: descriptors opened without O_CLOEXEC by libraries (Fast
+    // DDS's sockets) would otherwise live on in every service.
+    unsigned next = 3;
+    for (int fd : keep) {
+      if (fd < static_cast<int>(next)) continue;
+      closeRange(next, static_cast<unsigned>(fd) - 1);
+      ::fcntl(fd, F_SETFD, 0);  // passed on purpose: survives the exec
+      next = static_cast<unsigned>(fd) + 1;
+    }
+    closeRange(next, ~0u);
     ::execv(cargv[0], cargv.data());
     ::_exit(127);
   }

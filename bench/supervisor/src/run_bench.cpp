@@ -76,6 +76,7 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
 
   RunSite site;
   site.domain = lease->id();
+  site.lease_fd = lease->fd();
   site.dir = runDirFor(opt, in.scenario);
   try {
     scv::common::prepareRunDir(site.dir);

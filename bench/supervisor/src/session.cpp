@@ -21,7 +21,10 @@ Session::Session(const RunInput& in, const RunOptions& opt, const RunSite& site,
       participant_(site.domain, "supervisor", site.qos),
       rec_(participant_, site.dir, notify_, in.mode == Mode::kLockstep),
       clock_(participant_.makeWriter<BenchClock>()),
-      events_(participant_.makeWriter<BenchEvent>()) {}
+      events_(participant_.makeWriter<BenchEvent>()) {
+  // the services hold the domain's lock too: it is free only once the last of them has ended
+  if (site.lease_fd >= 0) services_.inheritFd(site.lease_fd);
+}
 
 void Session::fail(int code, const std::string& error) {
   if (code_ == 0) {

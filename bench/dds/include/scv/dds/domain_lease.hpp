@@ -2,6 +2,9 @@
 // A DDS domain id held for the lifetime of one run, so that parallel runs never share a domain.
 // Each id is claimed by an exclusive flock() on <lock_dir>/scvbench-domain-<id>.lock; the kernel
 // releases the lock when the holder exits, even on SIGKILL, so stale files never block an id.
+// The lock belongs to the open file description, not to a process: a run passes fd() to its
+// services (ProcessGroup::inheritFd), so the id stays taken until the last process of the run is
+// gone, even when the supervisor is killed first and its services take a moment to die.
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -30,6 +33,7 @@ class DomainLease {
   DomainLease& operator=(const DomainLease&) = delete;
   ~DomainLease();
   int id() const { return id_; }
+  int fd() const { return fd_; }  // the locked descriptor (close-on-exec)
 
  private:
   DomainLease(int id, int fd) : id_(id), fd_(fd) {}

@@ -2,6 +2,9 @@
 // The bench's child processes: started in one process group of their own, each with
 // PR_SET_PDEATHSIG = SIGKILL so that none outlives the supervisor (not even when the supervisor
 // itself is killed with SIGKILL). stop() ends them politely (SIGTERM), then SIGKILLs the group.
+// A child inherits no descriptor but stdin, its log as stdout/stderr, and those given to
+// inheritFd(): every other one above 2 is closed before exec, whoever opened it and whether or not
+// it is close-on-exec (the supervisor's recorder files, Fast DDS's sockets).
 #include <sys/types.h>
 
 #include <chrono>
@@ -32,6 +35,10 @@ class ProcessGroup {
   // Throws std::runtime_error if it cannot be started (e.g. the binary does not exist).
   pid_t spawn(const std::string& name, const std::vector<std::string>& argv, const std::string& log_path = "");
 
+  // `fd` is passed to every child started from now on, open under the same number (its
+  // close-on-exec flag cleared in the child only). The caller keeps it open.
+  void inheritFd(int fd) { inherited_.push_back(fd); }
+
   // Reaps children that ended since the last call (non-blocking).
   std::vector<ChildExit> poll();
   // Sends SIGTERM to every running child, waits up to `grace` for them to end, then SIGKILLs the
@@ -53,6 +60,7 @@ class ProcessGroup {
   std::optional<ChildExit> reap(Child& c, int options);
   pid_t pgid_ = 0;
   std::vector<Child> children_;
+  std::vector<int> inherited_;
 };
 
 }  // namespace scv::dds

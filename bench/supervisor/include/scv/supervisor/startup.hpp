@@ -34,6 +34,7 @@ struct RunSite {
   std::string qos;  // QoS XML file
   std::filesystem::path dir;
   std::filesystem::path resolved_scenario;  // in dir, what the services are started with
+  int lease_fd = -1;                        // the DomainLease's locked descriptor, inherited by every service
 };
 // --out, else runs/<scenario>-<UTC time>.
 std::filesystem::path runDirFor(const RunOptions& opt, const scv::hil::Scenario& s);
