@@ -40,7 +40,7 @@ if("cli" IN_LIST SCV_COMPONENTS)
   set_tests_properties(can_cli_replay_timestamp_out_of_range PROPERTIES
     PASS_REGULAR_EXPRESSION "huge_time.log:1: timestamp '100000000000000000000.000000' out of range.*rc=2")
   add_test(NAME can_cli_decode_dbc_length_out_of_range
-    COMMAND sh -c "printf 'BO_ 16 A: 8 N\\n SG_ S : 0|99999999999@1+ (1,0) [0|1] \\\"\\\" N\\n' > $1 && $0 can decode /dev/null --dbc $1 2>&1; echo rc=$?"
+    COMMAND sh -c "printf 'BO_ 16 A: 8 N\\n SG_ S : 0|99999999999@1+ (1,0) [0|1] \"\" N\\n' > $1 && $0 can decode /dev/null --dbc $1 2>&1; echo rc=$?"
             $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/huge_length.dbc)
   set_tests_properties(can_cli_decode_dbc_length_out_of_range PROPERTIES
     PASS_REGULAR_EXPRESSION "huge_length.dbc:2: signal S: length 99999999999 not in 1..64.*rc=2")
