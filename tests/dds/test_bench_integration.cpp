@@ -413,3 +413,17 @@ TEST(BenchGolden, LockstepWithSensorActuatorAndPlantFaultsEqualsInProcessLoop) {
   }
   EXPECT_GE(detected, 3);  // the nan, the stuck fin and the pulse at least (docs/faults.md)
 }
+
+// lmpc with the actuator limits on, through the four processes: number for number the in-process
+// loop (its wall-clock budget is off in lockstep), and every applied deflection within travel.
+TEST(BenchGolden, LmpcWithActuatorLimitsEqualsInProcessLoop) {
+  const auto ref =
+      goldenCompare({"mpc.controller=lmpc", "actuator.fin.travel_limit=true", "actuator.cavitator.travel_limit=true",
+                     "actuator.fin.rate_limit=true", "actuator.cavitator.rate_limit=true"},
+                    "golden-lmpc", 207);
+  ASSERT_FALSE(ref.empty());
+  for (const auto& t : ref) {
+    EXPECT_FALSE(t.actuator.travel_saturated[0] || t.actuator.travel_saturated[1]) << "t = " << t.t;
+    EXPECT_FALSE(t.actuator.rate_saturated[0] || t.actuator.rate_saturated[1]) << "t = " << t.t;
+  }
+}
