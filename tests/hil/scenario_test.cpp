@@ -231,3 +231,16 @@ TEST(Scenario, DurationBeyondTheRecordingLimitIsRefused) {
       loadScenario(writeTemp("raised.yaml", "name: r\nduration_s: 9000\nbench: {max_recording_mb: 2048}\n")));
   expectError("name: r\nduration_s: 1\nbench:\n  max_recording_mb: -1\n", "bench.max_recording_mb", 4);
 }
+
+// lmi-fcv's horizon past mpc.lmi.max_horizon (default 10) is refused at load, naming mpc.horizon
+// and its line, before the online problem (~3.3x memory per step of N) is built; the limit can be
+// raised, and the other controllers, which do not use N that way, are not limited.
+TEST(Scenario, LmiFcvHorizonBeyondItsLimitIsRefused) {
+  expectError("name: h\nmpc:\n  controller: lmi-fcv\n  horizon: 1000\n", "mpc.horizon", 4);
+  expectError("name: h\nmpc:\n  controller: lmi-fcv\n  horizon: 11\n", "mpc.horizon", 4);
+  EXPECT_NO_THROW(loadScenario(writeTemp("h10.yaml", "name: h\nmpc: {controller: lmi-fcv, horizon: 10}\n")));
+  EXPECT_NO_THROW(loadScenario(
+      writeTemp("h12.yaml", "name: h\nmpc: {controller: lmi-fcv, horizon: 12, lmi: {max_horizon: 12}}\n")));
+  EXPECT_NO_THROW(loadScenario(writeTemp("base.yaml", "name: h\nmpc: {controller: baseline, horizon: 1000}\n")));
+  expectError("name: h\nmpc:\n  controller: lmi-fcv\n  lmi:\n    max_horizon: 0\n", "mpc.lmi.max_horizon", 5);
+}

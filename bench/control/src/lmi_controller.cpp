@@ -43,6 +43,8 @@ LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::s
   c.q_weights = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
   c.r_weights = Eigen::Vector2d(rw[0], rw[1]);
   c.lyapunov = r.choice("lyapunov", std::string("common"), {"common", "vertex"});
+  c.max_horizon = r.integer("max_horizon", c.max_horizon);
+  if (c.max_horizon < 1) r.fail("max_horizon", "must be >= 1");
   c.time_budget_ms = r.nonNegative("time_budget_ms", c.time_budget_ms);
   c.warm_start = r.boolean("warm_start", c.warm_start);
   c.gap_tolerance = r.positive("gap_tolerance", c.gap_tolerance);

@@ -9,6 +9,7 @@
 #include "scv/common/config.hpp"
 #include "scv/control/baseline.hpp"
 #include "scv/control/controller.hpp"
+#include "scv/control/lmi_controller.hpp"
 #include "scv/control/lmpc.hpp"
 #include "scv/faults/detector_config.hpp"
 #include "scv/hil/bench_settings.hpp"
@@ -325,6 +326,22 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& s
     const std::string controller = m.choice("controller", std::string("baseline"), scv::control::controllerNames());
     const int horizon = m.integer("horizon", 3);
     if (horizon < 1) m.fail("horizon", "must be >= 1");
+    if (controller == "lmi-fcv") {
+      // lmi-fcv's online problem (its predictions over the horizon) takes memory and time that grow
+      // about 3.3x per step of N (one construction measured: N = 8 91 MB / 1.2 s, 10 993 MB / 17 s,
+      // 12 more than 7.6 GB): a horizon past mpc.lmi.max_horizon is refused before anything is built.
+      int max_horizon = scv::control::LmiControllerConfig{}.max_horizon;
+      if (const YAML::Node lmi = mpc["lmi"]; lmi && lmi.IsMap() && lmi["max_horizon"]) {
+        ConfigReader l(lmi, path, "mpc.lmi");
+        max_horizon = l.integer("max_horizon");
+        if (max_horizon < 1) l.fail("max_horizon", "must be >= 1");
+      }
+      if (horizon > max_horizon)
+        m.fail("horizon", "N = " + std::to_string(horizon) +
+                              " is more than mpc.lmi.max_horizon = " + std::to_string(max_horizon) +
+                              " (lmi-fcv's online problem grows about 3.3x in memory and time per step of N: "
+                              "N = 10 takes ~1 GB and 17 s to build; --set mpc.lmi.max_horizon=N raises the limit)");
+    }
     if (m.has("baseline") || controller == "baseline") (void)scv::control::parseBaselineConfig(mpc, path);
     if (m.has("lmpc") || controller == "lmpc") (void)scv::control::parseLmpcConfig(mpc, path);
     YAML::Node out = (mpc.IsDefined() && !mpc.IsNull()) ? YAML::Clone(mpc) : YAML::Node(YAML::NodeType::Map);

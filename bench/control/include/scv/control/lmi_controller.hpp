@@ -30,7 +30,10 @@ class Node;
 namespace scv::control {
 
 struct LmiControllerConfig {
-  int horizon = 3;                                   // N; forced to 0 by lmi-ordinary and sfc
+  int horizon = 3;  // N; forced to 0 by lmi-ordinary and sfc
+  // lmi-fcv: the largest horizon a scenario may ask for (checked when the scenario loads): the
+  // online problem's memory and construction time grow about 3.3x per step of N.
+  int max_horizon = 10;
   Eigen::Vector4d q_weights{1.0, 0.01, 1.0, 0.001};  // Qbar = diag, on [z, w, theta, q]
   Eigen::Vector2d r_weights{1.0, 1.0};               // Rbar = diag, on [delta_f, delta_c]
   // "common": one P, Pd~ for all vertices (decrease certified for any time variation of the
