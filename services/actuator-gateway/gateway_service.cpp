@@ -37,7 +37,7 @@ void ActuatorGatewayService::tick(long k, double t, std::vector<Received<Control
   std::vector<scv::hil::GatewayCommand> commands;
   for (const ControlCommand& cmd : command_seq_.screen(std::move(received), t, k, faults_))  // in arrival order
     commands.push_back({cmd.header().t_s(), {cmd.delta_f_rad(), cmd.delta_c_rad()}});
-  publish(k, t, gateway_.step(k, t, tick_period_s_, commands, faults_));
+  publish(k, t, gateway_.step(k, t, commands, faults_));
 }
 
 void ActuatorGatewayService::publish(long tick, double t, const scv::hil::ActuatorOutput& out) {

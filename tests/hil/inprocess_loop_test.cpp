@@ -310,7 +310,7 @@ TEST(InProcessLoop, CommProcessAndComputeFaultsAreRefusedNamingTheKey) {
 TEST(RunVerdict, OkDegradedAndFailed) {
   scv::hil::RunOutcome o;
   o.completed = true;
-  o.control_steps = o.expected_control_steps = 125;
+  o.control_steps = o.ticks_done = 125;
   EXPECT_EQ(scv::hil::judgeRun(o).verdict, "ok");
   EXPECT_TRUE(scv::hil::judgeRun(o).reasons.empty());
   o.deadline_misses = 88;

@@ -110,15 +110,13 @@ ClosedLoopResult runClosedLoop(const Scenario& scenario, const std::string& out_
   outcome.completed = error.empty();
   outcome.failure = error;
   outcome.control_steps = loop.summary().control_steps;
-  outcome.expected_control_steps = (loop.ticksDone() + scenario.sensor_decimation - 1) / scenario.sensor_decimation;
+  outcome.ticks_done = loop.ticksDone();
+  outcome.sensor_decimation = scenario.sensor_decimation;
   outcome.unattributed = loop.faultLedger().unattributed();
   const scv::hil::RunVerdict verdict = scv::hil::judgeRun(outcome);
   summary.set("completed", error.empty());
   summary.set("failure", error.empty() ? scv::common::Json() : scv::common::Json(error));
-  summary.set("verdict", verdict.verdict);
-  scv::common::Json reasons = scv::common::Json::array();
-  for (const auto& why : verdict.reasons) reasons.push(why);
-  summary.set("degraded_reasons", reasons);
+  scv::hil::setVerdict(summary, verdict);
   summary.set("scenario", scenario.name);
   summary.set("mode", "inprocess");
   summary.set("controller", scenario.controllerName());

@@ -19,20 +19,20 @@ scv::faults::CommandWatchdogConfig watchdogConfig(const BenchSettings& b, const 
 GatewayTick::GatewayTick(const Scenario& s, const BenchSettings& b, const std::vector<scv::faults::FaultSpec>& faults,
                          const Vec2& trim, std::unique_ptr<Actuator> actuator)
     : actuator_(std::move(actuator)),
+      tick_s_(s.tickPeriod()),
       faults_(faults, s.seed),
       watchdog_(watchdogConfig(b, trim)),
       tracking_(b.tracking),
       delivered_(trim) {}
 
-ActuatorOutput GatewayTick::step(long tick, double t, double dt, const std::vector<GatewayCommand>& commands,
-                                 TickReport& report) {
+ActuatorOutput GatewayTick::step(long tick, double t, const std::vector<GatewayCommand>& commands, TickReport& report) {
   for (const GatewayCommand& c : commands) watchdog_.onCommand(t, c.stamp_s, c.u);
   const scv::faults::WatchdogOutput w = watchdog_.update(t);
   if (w.detection) report.detection(*w.detection, tick);
   if (w.recovered) report.event(0, "failsafe_recovered", "gateway: commands are back, fail-safe left", t, tick);
   Actuator::Demand d;
   d.t = t;
-  d.dt = dt;
+  d.dt = tick_s_;
   d.commanded = Vec2(w.u[0], w.u[1]);
   // actuator.can_tx_failure: this tick's command frame fails (on the CAN path the link's transmit
   // switch keeps it off the bus); the actuator keeps the last command it got

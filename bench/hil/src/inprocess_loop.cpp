@@ -93,7 +93,7 @@ struct InProcessLoop::Impl {
         ctx(controllerContext(s)),
         plant(s, faults),
         sensor(s, faults),
-        mpc(s, bench, kVirtualTimeController, faults),
+        mpc(s, bench, kVirtualTimeController, faults, ctx),
         gateway(s, bench, faults, ctx.model.u_trim, std::make_unique<ModelActuator>(s.actuator, ctx.model.u_trim)),
         metrics(s.reference) {
     n_ticks = s.ticks();
@@ -135,7 +135,7 @@ bool InProcessLoop::tick(TickRecord* out) {
   const scv::control::ControlOutput& command = m.mpc.command();
   // 4. actuator(k): the mpc publishes its command (held between control steps) every tick
   m.report.faultEvents(m.gateway.faults().advance(t));
-  const ActuatorOutput act = m.gateway.step(m.k, t, m.tick_s, {{t, {command.u[0], command.u[1]}}}, m.report);
+  const ActuatorOutput act = m.gateway.step(m.k, t, {{t, {command.u[0], command.u[1]}}}, m.report);
   if (out) {
     out->tick = m.k;
     out->t = t;

@@ -11,7 +11,6 @@
 #include "scv/control/controller.hpp"
 #include "scv/control/lmi_controller.hpp"
 #include "scv/control/lmpc.hpp"
-#include "scv/faults/detector_config.hpp"
 #include "scv/hil/bench_settings.hpp"
 #include "scv/model/params.hpp"
 
@@ -250,16 +249,10 @@ std::string defaultVehicleFile() { return std::string(SCV_CONFIG_DIR) + "/vehicl
 namespace {
 // What a run records grows with its ticks: about 0.85 KiB per bench tick over DDS (the topic CSVs,
 // heartbeats, acks; 104.6 KB for step.yaml's 125 ticks), 0.4 KiB in process. A duration whose
-// recording would pass bench.max_recording_mb (default BenchSettings::max_recording_mb) is bad
-// input, refused before anything runs or is written; --set bench.max_recording_mb=N raises it.
-void checkRecordingSize(ConfigReader& r, const Scenario& s) {
+// recording would pass bench.max_recording_mb is bad input, refused before anything runs or is
+// written; --set bench.max_recording_mb=N raises it.
+void checkRecordingSize(ConfigReader& r, const Scenario& s, double limit_mb) {
   constexpr double kBytesPerTick = 1024.0;
-  double limit_mb = BenchSettings{}.max_recording_mb;
-  // the bench: section is validated whole by readBenchSettings; only this key is read here
-  if (const YAML::Node b = r.node()["bench"]; b && b.IsMap() && b["max_recording_mb"]) {
-    ConfigReader bench(b, s.file, "bench");
-    limit_mb = bench.positive("max_recording_mb");
-  }
   const double ticks = s.duration_s / s.tickPeriod();
   const double mb = ticks * kBytesPerTick / (1024.0 * 1024.0);
   if (mb > limit_mb) {
@@ -294,7 +287,6 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& s
   s.sensor_decimation = r.integer("sensor_decimation", 1);
   if (s.sensor_decimation < 1) r.fail("sensor_decimation", "must be >= 1");
   if (s.ticks() < 1) r.fail("duration_s", "shorter than one bench tick");
-  checkRecordingSize(r, s);
   ConfigReader init = r.child("initial_state");
   for (int i = 0; i < 4; ++i) s.initial_state[i] = init.number(kSensorChannelNames[i], 0.0);
   s.reference = readReference(r.child("reference"));
@@ -306,12 +298,13 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& s
   s.faults = rawSection(r, "faults", YAML::NodeType::Sequence, "a list of faults");
   s.bench = rawSection(r, "bench", YAML::NodeType::Map, "a map");
   {
-    // A start outside the sample validator's sanity bounds would make the mpc reject every
-    // sample: a run of nothing but invalid_input steps that still "completes". The bounds are
-    // the run's own (bench.validation.bounds); the rest of bench: is read by readBenchSettings.
-    ConfigReader bench(s.bench, path, "bench");
-    ConfigReader validation = bench.child("validation");
-    const scv::faults::SampleValidatorConfig v = scv::faults::readSampleValidatorConfig(validation);
+    // The bench: section whole (the services and the supervisor read it again for their parts),
+    // for what must be refused before anything runs: a recording beyond max_recording_mb, and a
+    // start outside the sample validator's sanity bounds, which would make the mpc reject every
+    // sample: a run of nothing but invalid_input steps that still "completes".
+    const BenchSettings bench = readBenchSettings(s);
+    checkRecordingSize(r, s, bench.max_recording_mb);
+    const scv::faults::SampleValidatorConfig& v = bench.validation;
     for (int i = 0; i < 4; ++i)
       if (!(s.initial_state[i] >= v.min[i] && s.initial_state[i] <= v.max[i]))
         init.fail(kSensorChannelNames[i], "must be within the sample validator's bounds [" + fmt(v.min[i]) + ", " +

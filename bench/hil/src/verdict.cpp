@@ -7,8 +7,9 @@ namespace scv::hil {
 RunVerdict judgeRun(const RunOutcome& o) {
   RunVerdict v;
   if (o.deadline_misses > 0) v.reasons.push_back(std::to_string(o.deadline_misses) + " deadline misses");
-  if (o.control_steps < o.expected_control_steps)
-    v.reasons.push_back("only " + std::to_string(o.control_steps) + " of " + std::to_string(o.expected_control_steps) +
+  const long expected_steps = (o.ticks_done + o.sensor_decimation - 1) / o.sensor_decimation;
+  if (o.control_steps < expected_steps)
+    v.reasons.push_back("only " + std::to_string(o.control_steps) + " of " + std::to_string(expected_steps) +
                         " control steps computed");
   if (!o.unattributed.empty()) {
     const scv::faults::Detection& d = o.unattributed.front();
@@ -29,6 +30,13 @@ RunVerdict judgeRun(const RunOutcome& o) {
     v.verdict = v.reasons.empty() ? "ok" : "degraded";
   }
   return v;
+}
+
+void setVerdict(scv::common::Json& summary, const RunVerdict& v) {
+  summary.set("verdict", v.verdict);
+  scv::common::Json reasons = scv::common::Json::array();
+  for (const auto& why : v.reasons) reasons.push(why);
+  summary.set("degraded_reasons", reasons);
 }
 
 }  // namespace scv::hil

@@ -97,16 +97,13 @@ scv::hil::RunVerdict writeSummary(const std::filesystem::path& path, const RunFa
   outcome.deadline_misses = misses;
   outcome.max_deadline_misses = f.in.bench.max_deadline_misses;
   outcome.control_steps = metrics.control_steps;
-  outcome.expected_control_steps =
-      static_cast<long>((r.ticks_done + scenario.sensor_decimation - 1) / scenario.sensor_decimation);
+  outcome.ticks_done = static_cast<long>(r.ticks_done);
+  outcome.sensor_decimation = scenario.sensor_decimation;
   outcome.unattributed = ledger.unattributed();
   const scv::hil::RunVerdict verdict = scv::hil::judgeRun(outcome);
   j.set("completed", r.exit_code == 0);
   j.set("failure", verdict.failure.empty() ? Json() : Json(verdict.failure));
-  j.set("verdict", verdict.verdict);
-  Json reasons = Json::array();
-  for (const auto& why : verdict.reasons) reasons.push(why);
-  j.set("degraded_reasons", reasons);
+  scv::hil::setVerdict(j, verdict);
   j.set("scenario", scenario.name);
   j.set("mode", toString(f.in.mode));
   j.set("realtime_priority", f.realtime_scheduled ? f.in.bench.realtime_priority : 0);  // SCHED_FIFO priority, 0: off

@@ -61,13 +61,14 @@ class GatewayTick {
   // One bench tick with the commands received in it (0, 1 or several, in arrival order; the
   // watchdog ignores one stamped older than the newest it has). The faults' schedule must have
   // been advanced to t.
-  ActuatorOutput step(long tick, double t, double dt, const std::vector<GatewayCommand>& commands, TickReport& report);
+  ActuatorOutput step(long tick, double t, const std::vector<GatewayCommand>& commands, TickReport& report);
 
   scv::faults::ActuatorFaultApplier& faults() { return faults_; }
   Actuator& actuator() { return *actuator_; }
 
  private:
   std::unique_ptr<Actuator> actuator_;
+  double tick_s_;  // the bench tick: one actuator step
   scv::faults::ActuatorFaultApplier faults_;
   scv::faults::CommandWatchdog watchdog_;
   scv::faults::ActuatorTrackingMonitor tracking_;

@@ -32,6 +32,10 @@ class MpcTick {
   // step the command is the model's trim with status kNotReady.
   MpcTick(const Scenario& s, const BenchSettings& b, scv::control::ControllerOptions options,
           const std::vector<scv::faults::FaultSpec>& faults);
+  // The same with the design context already built (controllerContext(s)), for a caller that
+  // needs it too.
+  MpcTick(const Scenario& s, const BenchSettings& b, scv::control::ControllerOptions options,
+          const std::vector<scv::faults::FaultSpec>& faults, const scv::control::ControllerContext& design);
 
   // Control step `step` at bench time t on the sample that arrived for it (nullptr: none).
   // time_left_ms: the wall-clock window for the command (ControlInput), 0 in virtual time.
@@ -45,9 +49,6 @@ class MpcTick {
   scv::faults::ComputeFaultApplier& faults() { return faults_; }
 
  private:
-  MpcTick(const Scenario& s, const BenchSettings& b, scv::control::ControllerOptions options,
-          const std::vector<scv::faults::FaultSpec>& faults, const scv::control::ControllerContext& design);
-
   std::unique_ptr<scv::control::Controller> controller_;
   ReferenceGenerator reference_;
   scv::faults::SampleValidator validator_;

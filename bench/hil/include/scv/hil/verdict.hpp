@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "scv/common/json.hpp"
 #include "scv/faults/ledger.hpp"
 
 namespace scv::hil {
@@ -21,7 +22,8 @@ struct RunOutcome {
   long deadline_misses = 0;
   std::optional<long> max_deadline_misses;  // bench.max_deadline_misses; nullopt: no budget
   long control_steps = 0;
-  long expected_control_steps = 0;  // of the ticks done
+  long ticks_done = 0;  // the scenario's control steps of these are expected
+  int sensor_decimation = 1;
   std::vector<scv::faults::Detection> unattributed;
 };
 
@@ -32,5 +34,7 @@ struct RunVerdict {
 };
 
 RunVerdict judgeRun(const RunOutcome& o);
+// summary.json's "verdict" and "degraded_reasons" (its "failure" stays the caller's).
+void setVerdict(scv::common::Json& summary, const RunVerdict& v);
 
 }  // namespace scv::hil
