@@ -49,14 +49,9 @@ bool startsWithKeyword(const std::string& s, const std::string& kw) {
 }
 
 double parseNumber(const std::string& text, const std::string& file, int line, const char* what) {
-  try {
-    size_t used = 0;
-    double v = std::stod(text, &used);
-    if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument(text);
-    return v;
-  } catch (const std::exception&) {
-    fail(file, line, std::string("bad ") + what + " '" + text + "'");
-  }
+  const std::optional<double> v = scv::can::parseNumber(text);
+  if (!v || !std::isfinite(*v)) fail(file, line, std::string("bad ") + what + " '" + text + "'");
+  return *v;
 }
 
 long long parseInt(const std::string& text, long long lo, long long hi, const std::string& file, int line,
