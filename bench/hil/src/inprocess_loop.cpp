@@ -18,6 +18,7 @@ scv::control::ControllerContext controllerContext(const Scenario& s) {
   scv::control::ControllerContext ctx;
   ctx.model = scv::model::discretize(scv::model::buildLpvModel(s.vehicle_params), s.control_period_s, "zoh");
   ctx.V = s.vehicle_params.V;
+  ctx.params = s.vehicle_params;
   for (int c = 0; c < 2; ++c) {
     const ActuatorChannelConfig& a = s.actuator.channel[static_cast<std::size_t>(c)];
     auto& l = ctx.limits.channel[static_cast<std::size_t>(c)];
@@ -26,6 +27,7 @@ scv::control::ControllerContext controllerContext(const Scenario& s) {
     l.travel_max_rad = a.travel_max_rad;
     l.rate_limit = a.rate_limit;
     l.rate_max_rad_s = a.rate_max_rad_s;
+    l.time_constant_s = a.time_constant_s;
   }
   return ctx;
 }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "scv/model/discrete_model.hpp"
+#include "scv/model/params.hpp"
 
 namespace YAML {
 class Node;
@@ -77,6 +78,7 @@ struct ActuatorLimits {
     double travel_max_rad = 0.5;
     bool rate_limit = false;
     double rate_max_rad_s = 10.0;  // > 0; bounds |u(k) - u(k-1)| / T of the commanded input
+    double time_constant_s = 0.0;  // the servo's first-order lag (0: none); informs, does not bound
   };
   std::array<Channel, 2> channel;
 };
@@ -86,6 +88,9 @@ struct ControllerContext {
   scv::model::DiscreteDelayModel model;  // discretised at the control period
   double V = 75.0;                       // forward speed, m/s (for Cd and references)
   ActuatorLimits limits;                 // default: no limits (a model-only context)
+  // The vehicle the plant integrates (a controller built on the nonlinear model reads it; the
+  // linear ones use `model`, discretised from it).
+  scv::model::VehicleParams params;
 };
 
 // Builds the controller named by mpc.controller ("baseline", "lmi-fcv", "lmi-ordinary", "sfc", "lmpc").
