@@ -35,3 +35,10 @@ if("cli" IN_LIST SCV_COMPONENTS AND TARGET scv_hil)
   set_tests_properties(control_cli_lmpc_unknown_key PROPERTIES LABELS unit
     PASS_REGULAR_EXPRESSION "lmpc-bad/bad.yaml:5: key 'mpc.lmpc.horizn': unknown key\nrc=2")
 endif()
+
+# The constrained LMI problems (docs/constrained.md): certificates, CSDP, the closed loop.
+if(TARGET scv_sdp_csdp AND TARGET scv_hil)
+  scv_add_gtest(control_lmi_constrained_tests SOURCES lmi_constrained_test.cpp
+    LIBS scv_control scv_model scv_common scv_sdp_csdp scv_hil)
+  target_include_directories(control_lmi_constrained_tests PRIVATE ${SCV_SOURCE_DIR}/tests/sdp)
+endif()

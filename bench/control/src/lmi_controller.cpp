@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "scv/common/config.hpp"
+#include "scv/control/lmi_rate_problem.hpp"
 
 namespace scv::control {
 
@@ -59,8 +60,48 @@ LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::s
   c.eq30_split = r.boolean("eq30_split", c.eq30_split);
   c.lanes = r.choice("lanes", c.lanes, {"auto", "portable", "off"});
   if (c.tie_break_weight > 1e-1) r.fail("tie_break_weight", "must be <= 1e-1 (the cost it adds grows with it)");
+  c.constraints = r.choice("constraints", c.constraints, {"auto", "on", "off"});
+  c.slack_weight = r.positive("slack_weight", c.slack_weight);
+  if (c.slack_weight > 1e8) r.fail("slack_weight", "must be <= 1e8 (the IPM's conditioning)");
+  const std::vector<double> rv = r.numbers("rate_weights", std::vector<double>{0.1, 0.1}, 2);
+  for (double v : rv)
+    if (v <= 0.0) r.fail("rate_weights", "weights must be > 0");
+  c.rate_weights = Eigen::Vector2d(rv[0], rv[1]);
   r.rejectUnknown();
   return c;
+}
+
+double LmiInputBounds::Channel::terminal() const {
+  double b = std::numeric_limits<double>::infinity();
+  if (travel) b = std::min(-lo, hi);
+  if (rate) b = std::min(b, 0.5 * step);
+  return b;
+}
+
+LmiInputBounds lmiInputBounds(const ControllerContext& ctx) {
+  LmiInputBounds b;
+  const double T = ctx.model.T;
+  for (int c = 0; c < 2; ++c) {
+    const auto& l = ctx.limits.channel[static_cast<std::size_t>(c)];
+    auto& o = b.channel[static_cast<std::size_t>(c)];
+    const char* name = c == 0 ? "fin" : "cavitator";
+    if (l.travel_limit) {
+      o.travel = true;
+      o.lo = l.travel_min_rad - ctx.model.u_trim[c];
+      o.hi = l.travel_max_rad - ctx.model.u_trim[c];
+      if (!(o.lo < 0.0 && o.hi > 0.0))
+        throw std::invalid_argument(std::string("LMI controller: the ") + name + " trim " +
+                                    std::to_string(ctx.model.u_trim[c]) + " rad is not inside its travel range [" +
+                                    std::to_string(l.travel_min_rad) + ", " + std::to_string(l.travel_max_rad) + "]");
+    }
+    if (l.rate_limit) {
+      o.rate = true;
+      o.step = l.rate_max_rad_s * T;
+      if (!(o.step > 0.0))
+        throw std::invalid_argument(std::string("LMI controller: the ") + name + " rate bound must be > 0");
+    }
+  }
+  return b;
 }
 
 bool LmiSolution::finite() const {
@@ -75,8 +116,12 @@ bool LmiSolution::finite() const {
 
 // ---------------------------------------------------------------------------------------------
 LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, const LmiControllerConfig& cfg,
-                                   double V, Eq30Form eq30)
-    : N_(cfg.horizon), d_(model.d), vertex_lyapunov_(cfg.lyapunov == "vertex"), split_(eq30 == Eq30Form::kSplit) {
+                                   double V, Eq30Form eq30, const LmiInputBounds& bounds)
+    : N_(cfg.horizon),
+      d_(model.d),
+      vertex_lyapunov_(cfg.lyapunov == "vertex"),
+      split_(eq30 == Eq30Form::kSplit),
+      bounds_(bounds) {
   if (split_ && vertex_lyapunov_)
     throw std::invalid_argument(
         "LMI controller: the eq. 30 split needs lyapunov \"common\" (per-vertex S, W, D differ)");
@@ -140,6 +185,9 @@ LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, 
     E1_ = lp.addMatrix(4, 4, "E1");
     E2_ = lp.addMatrix(r, r, "E2");
   }
+  // the terminal bounds' slacks (before M: the split form keeps the paper's indices)
+  for (int c = 0; c < 2; ++c)
+    if (bounds_.channel[c].travel || bounds_.channel[c].rate) slack_[c] = lp.addScalar("s" + std::to_string(c));
   m_paper_ = lp.numVariables();
   if (split_) Mv_ = lp.addSymmetricMatrix(4 + r, "M");  // after the paper's variables: extract() is unchanged
   m_dec_ = lp.numVariables();
@@ -150,6 +198,20 @@ LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, 
     for (int s = 0; s < 4; ++s)
       v(s, 0) = AffineExpr::variable(lp.addScalar("e(k-" + std::to_string(j) + ")" + std::to_string(s)));
     known.push_back(v);
+  }
+  // The bounds' constants as parameters (build() divides them by the normalisation).
+  for (int c = 0; c < 2; ++c) {
+    const auto& b = bounds_.channel[c];
+    const std::string ch = std::to_string(c);
+    if (b.travel && N_ > 0) {
+      p_travel_h_[c] = lp.addScalar("travel_half" + ch);
+      p_travel_m_[c] = lp.addScalar("travel_mid" + ch);
+    }
+    if (b.rate && N_ > 0) {
+      p_rate_h_[c] = lp.addScalar("rate_step" + ch);
+      p_prev_[c] = lp.addScalar("du_prev" + ch);
+    }
+    if (slack_[c] >= 0) p_term_[c] = lp.addScalar("terminal_bound_sq" + ch);
   }
   m_par_ = lp.numVariables() - m_dec_;
 
@@ -246,6 +308,43 @@ LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, 
     b.setSub(o6, o1, Cds * E1);
     b.setSub(o6, o6, Kd);
   }
+  // Actuator bounds (docs/constrained.md). |a| <= h as [h, a; a, h] >= 0, for every free move: travel
+  // |du_j - mid| <= half, rate |du_j - du_{j-1}| <= step with du_{-1} the previous command.
+  for (int c = 0; c < 2; ++c) {
+    const std::string ch = c == 0 ? "fin" : "cavitator";
+    for (int j = 0; j < N_; ++j) {
+      const AffineExpr du = lp.scalar(u_first_ + 2 * j + c);
+      if (p_travel_h_[c] >= 0) {
+        LmiBlock& b = lp.addLmi(2, "travel " + ch + ", move " + std::to_string(j));
+        b.set(0, 0, lp.scalar(p_travel_h_[c]));
+        b.set(1, 1, lp.scalar(p_travel_h_[c]));
+        b.set(0, 1, du - lp.scalar(p_travel_m_[c]));
+      }
+      if (p_rate_h_[c] >= 0) {
+        LmiBlock& b = lp.addLmi(2, "rate " + ch + ", move " + std::to_string(j));
+        b.set(0, 0, lp.scalar(p_rate_h_[c]));
+        b.set(1, 1, lp.scalar(p_rate_h_[c]));
+        b.set(0, 1, du - (j == 0 ? lp.scalar(p_prev_[c]) : lp.scalar(u_first_ + 2 * (j - 1) + c)));
+      }
+    }
+    if (slack_[c] < 0) continue;
+    // The terminal law's bound on the terminal set {zeta' S^-1 zeta <= 1}, S = blkdiag(Q, Kd~),
+    // zeta = (e, Cd e(-d)): max |c' [K1 K2~] zeta| = sqrt(c' [Y1 Y2] S^-1 [Y1 Y2]' c) <= b, relaxed by s.
+    const int lq = 0;  // common Lyapunov (vertex: the first vertex's set, see docs/constrained.md)
+    const AffineMatrix Q = Qv_[lq].expr(), Kd = Kdv_[lq].expr();
+    const AffineMatrix E1 = has_slack_ ? E1_.expr() : Q;
+    (void)E1;
+    LmiBlock& b = lp.addLmi(1 + 4 + r, "terminal law bound " + ch);
+    b.set(0, 0, lp.scalar(p_term_[c]) + lp.scalar(slack_[c]));
+    const AffineMatrix Y1 = Y1_.expr(), Y2 = Y2_.expr();
+    for (int k = 0; k < 4; ++k) b.set(0, 1 + k, Y1(c, k));
+    for (int k = 0; k < r; ++k) b.set(0, 5 + k, Y2(c, k));
+    b.setSub(1, 1, Q);
+    b.setSub(5, 5, Kd);
+    LmiBlock& nonneg = lp.addLmi(1, "slack " + ch + " >= 0");
+    nonneg.set(0, 0, lp.scalar(slack_[c]));
+    lp.addObjective(cfg.slack_weight * lp.scalar(slack_[c]));
+  }
   if (N_ > 0) lp.addObjective(lp.scalar(lambda1_));
   lp.addObjective(l2);
   tmpl_ = lp.toSdp();
@@ -262,11 +361,29 @@ LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, 
     for (const SdpEntry& e : tmpl_.F[m_dec_ + 1 + s]) f0_coefs_.push_back({position(e), s, e.value});
 }
 
-SdpProblem LmiOnlineProblem::build(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past) const {
+SdpProblem LmiOnlineProblem::build(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past,
+                                   const Eigen::Vector2d& du_prev, double scale) const {
   if (static_cast<int>(past.size()) < d_) throw std::invalid_argument("LmiOnlineProblem::build: need d past states");
+  if (!(scale > 0.0) || !std::isfinite(scale))
+    throw std::invalid_argument("LmiOnlineProblem::build: scale must be > 0");
   VectorXd theta(m_par_);
   theta.segment<4>(0) = S_.cwiseProduct(e0);
   for (int j = 1; j <= d_; ++j) theta.segment<4>(4 * j) = S_.cwiseProduct(past[j - 1]);
+  for (int c = 0; c < 2; ++c) {
+    const auto& b = bounds_.channel[c];
+    if (p_travel_h_[c] >= 0) {
+      theta[p_travel_h_[c] - m_dec_] = 0.5 * (b.hi - b.lo) / scale;
+      theta[p_travel_m_[c] - m_dec_] = 0.5 * (b.hi + b.lo) / scale;
+    }
+    if (p_rate_h_[c] >= 0) {
+      theta[p_rate_h_[c] - m_dec_] = b.step / scale;
+      theta[p_prev_[c] - m_dec_] = du_prev[c] / scale;
+    }
+    if (p_term_[c] >= 0) {
+      const double t = b.terminal() / scale;
+      theta[p_term_[c] - m_dec_] = t * t;
+    }
+  }
   std::vector<double> vals(f0_pattern_.size());
   for (size_t k = 0; k < f0_pattern_.size(); ++k) vals[k] = f0_pattern_[k].value;
   for (const ParamCoef& pc : f0_coefs_) vals[pc.position] -= theta[pc.param] * pc.value;
@@ -320,7 +437,44 @@ VectorXd LmiOnlineProblem::recessionDirection(const VectorXd& x) const {
                                 " entries, the problem " + std::to_string(m_dec_));
   VectorXd d = x;
   if (N_ > 0) d.segment(u_first_, 2 * N_).setZero();
+  // The terminal bound [b^2 + s, c'Y; Y'c, S] is not homogeneous (b^2 is data): its share of d is
+  // PSD when d_s >= c' Y S^-1 Y' c, so the slack's direction gets that much (1 % more) on top of s.
+  for (int c = 0; c < 2; ++c) {
+    if (slack_[c] < 0) continue;
+    const int r = static_cast<int>(Cd_.rows());
+    MatrixXd S = MatrixXd::Zero(4 + r, 4 + r);
+    S.topLeftCorner(4, 4) = Qv_[0].value(x);
+    S.bottomRightCorner(r, r) = Kdv_[0].value(x);
+    VectorXd y(4 + r);
+    y << Y1_.value(x).row(c).transpose(), Y2_.value(x).row(c).transpose();
+    const Eigen::LDLT<MatrixXd> ldlt(S);
+    const double q = ldlt.info() == Eigen::Success ? y.dot(ldlt.solve(y)) : 0.0;
+    d[slack_[c]] = std::max(0.0, x[slack_[c]]) + 1.01 * std::max(0.0, q);
+  }
   return d;
+}
+
+Eigen::Vector2d LmiOnlineProblem::slack(const VectorXd& x) const {
+  Eigen::Vector2d s = Eigen::Vector2d::Zero();
+  for (int c = 0; c < 2; ++c)
+    if (slack_[c] >= 0) s[c] = x[slack_[c]];
+  return s;
+}
+
+VectorXd LmiOnlineProblem::interiorMoves(const Eigen::Vector2d& du_prev, double scale) const {
+  VectorXd U = VectorXd::Zero(2 * N_);
+  for (int c = 0; c < 2; ++c) {
+    const auto& b = bounds_.channel[c];
+    double v = du_prev[c];
+    if (b.travel) {
+      // a margin that keeps the first move inside its rate box too
+      double margin = 0.1 * (b.hi - b.lo);
+      if (b.rate) margin = std::min(margin, 0.5 * b.step);
+      v = std::clamp(v, b.lo + margin, b.hi - margin);
+    }
+    for (int j = 0; j < N_; ++j) U[2 * j + c] = v / scale;
+  }
+  return U;
 }
 
 SdpProblem LmiOnlineProblem::buildTieBreak(const SdpProblem& online, double weight) const {
@@ -377,7 +531,8 @@ std::vector<Eigen::Vector4d> LmiOnlineProblem::predict(int v, const VectorXd& U,
 }
 
 LmiOnlineProblem::Certificate LmiOnlineProblem::certify(const LmiSolution& s, const Eigen::Vector4d& e0,
-                                                        const std::vector<Eigen::Vector4d>& past) const {
+                                                        const std::vector<Eigen::Vector4d>& past,
+                                                        const Eigen::Vector2d& du_prev) const {
   Certificate c;
   c.stage_cost_margin = c.terminal_margin = std::numeric_limits<double>::infinity();
   c.decrease_max_eig = -std::numeric_limits<double>::infinity();
@@ -420,6 +575,23 @@ LmiOnlineProblem::Certificate LmiOnlineProblem::certify(const LmiSolution& s, co
     c.decrease_scale = std::max(c.decrease_scale, P.norm() + Pd.norm() + Qbar_.norm() + K.squaredNorm() * Rbar_.norm());
   }
   if (N_ == 0) c.stage_cost_margin = 0.0;
+  // The bounds, from the moves and the recovered law alone.
+  for (int ch = 0; ch < 2; ++ch) {
+    const auto& b = bounds_.channel[ch];
+    for (int j = 0; j < N_; ++j) {
+      const double du = s.U[2 * j + ch], prev = j == 0 ? du_prev[ch] : s.U[2 * (j - 1) + ch];
+      if (b.travel) c.move_bound_margin = std::min({c.move_bound_margin, du - b.lo, b.hi - du});
+      if (b.rate) c.move_bound_margin = std::min(c.move_bound_margin, b.step - std::fabs(du - prev));
+    }
+    if (!(b.travel || b.rate)) continue;
+    // max over zeta' blkdiag(Q, Kd~)^-1 zeta <= 1 of |c' [K1 K2~] zeta| = |blkdiag(Q, Kd~)^1/2 [K1 K2~]' c|
+    MatrixXd S = MatrixXd::Zero(4 + r, 4 + r);
+    S.topLeftCorner(4, 4) = s.Q[0];
+    S.bottomRightCorner(r, r) = s.Kd[0];
+    VectorXd k(4 + r);
+    k << s.K1.row(ch).transpose(), K2r.row(ch).transpose();
+    c.terminal_bound_margin = std::min(c.terminal_bound_margin, b.terminal() - std::sqrt(std::max(0.0, k.dot(S * k))));
+  }
   return c;
 }
 
@@ -435,10 +607,16 @@ bool tieBroken(LmiController::Kind kind, const LmiControllerConfig& cfg) {
 LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiControllerConfig& cfg)
     : kind_(kind), ctx_(ctx), cfg_(cfg) {
   if (kind_ != Kind::kFcv) cfg_.horizon = 0;
-  problem_ = std::make_unique<LmiOnlineProblem>(ctx_.model, cfg_, ctx_.V);
+  // The actuator bounds of the scenario (ctx.limits), in the LMIs unless switched off.
+  if (cfg_.constraints != "off") bounds_ = lmiInputBounds(ctx_);
+  // With a rate limit the bounds are certified in rate form (lmi_rate_problem.hpp).
+  if (bounds_.channel[0].rate || bounds_.channel[1].rate)
+    rate_problem_ = std::make_unique<LmiRateProblem>(ctx_.model, cfg_, ctx_.V, bounds_, cfg_.rate_weights);
+  problem_ = std::make_unique<LmiOnlineProblem>(ctx_.model, cfg_, ctx_.V, LmiOnlineProblem::Eq30Form::kPaper, bounds_);
   // The online solve of lmi-fcv may use the exact eq. 30 split (choice 18); lastSdp() stays the paper's.
   if (kind_ == Kind::kFcv && cfg_.eq30_split && cfg_.lyapunov == "common")
-    split_problem_ = std::make_unique<LmiOnlineProblem>(ctx_.model, cfg_, ctx_.V, LmiOnlineProblem::Eq30Form::kSplit);
+    split_problem_ =
+        std::make_unique<LmiOnlineProblem>(ctx_.model, cfg_, ctx_.V, LmiOnlineProblem::Eq30Form::kSplit, bounds_);
   const LmiOnlineProblem& solved = solvedProblem();
   scv::sdp::SolverOptions so;
   so.max_iterations = cfg_.max_iterations;
@@ -478,7 +656,7 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   // sfc its fixed law and every controller a certified fallback law before its first online solve.
   LmiControllerConfig off = cfg_;
   off.horizon = 0;
-  const LmiOnlineProblem design(ctx_.model, off, ctx_.V);
+  const LmiOnlineProblem design(ctx_.model, off, ctx_.V, LmiOnlineProblem::Eq30Form::kPaper, bounds_);
   const std::vector<Eigen::Vector4d> past(design.delay(), cfg_.sfc_design_error);
   // With the tie-break (choice 16) the design is the tie-broken problem: one law, not the IPM's pick.
   const scv::sdp::SdpProblem sdp =
@@ -494,12 +672,14 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
       has_offline_ = true;
       K1o_ = s.K1;
       K2o_ = s.K2;
+      offline_relaxed_ = relaxed(design, res.x);
     }
   }
   if (kind_ == Kind::kSfc) last_result_ = res;
   // The first online step starts from the online problem solved here for the design error history
   // (normalised like every step): the 1 m step's initial state by default.
-  if (warm_enabled_) {
+  if (rate_problem_) designRate();
+  if (warm_enabled_ && !rate_problem_) {
     const double sigma = solved.normalization(cfg_.sfc_design_error, past);
     const std::vector<Eigen::Vector4d> past_n(solved.delay(), cfg_.sfc_design_error / sigma);
     // Solved by the online solver itself: its cache (the prepared structure, the workspace) is
@@ -508,7 +688,8 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
     // results are bitwise those of a fresh solver, so nothing else changes.
     const int max_iterations = solver_.options().max_iterations;
     solver_.options().max_iterations = std::max(cfg_.max_iterations, 100);
-    const scv::sdp::SolverResult r0 = solver_.solve(solved.build(cfg_.sfc_design_error / sigma, past_n));
+    const scv::sdp::SolverResult r0 =
+        solver_.solve(solved.build(cfg_.sfc_design_error / sigma, past_n, Eigen::Vector2d::Zero(), sigma));
     solver_.options().max_iterations = max_iterations;
     if (r0.checkpoint.x.size() > 0) {
       initial_warm_ = r0.checkpoint;
@@ -516,6 +697,147 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
     }
   }
   reset();
+}
+
+LmiController::~LmiController() = default;
+
+// The rate form's offline design (the N = 0 problem at the design error history, the previous
+// input at trim) and its first online problem, solved here for the warm start and the solver's
+// cache as in the paper's form.
+void LmiController::designRate() {
+  LmiControllerConfig off = cfg_;
+  off.horizon = 0;
+  const LmiRateProblem design(ctx_.model, off, ctx_.V, bounds_, cfg_.rate_weights);
+  const std::vector<Eigen::Vector4d> past(design.delay(), cfg_.sfc_design_error);
+  scv::sdp::IpmSolver offline(solver_.options());
+  offline.options().max_iterations = std::max(cfg_.max_iterations, 100);
+  offline.options().checkpoint_gap = 0.0;
+  has_offline_ = false;
+  offline_relaxed_ = false;
+  const scv::sdp::SolverResult res = offline.solve(design.build(cfg_.sfc_design_error, past, Eigen::Vector2d::Zero()));
+  if (res.status == scv::sdp::SolverStatus::kOptimal || res.status == scv::sdp::SolverStatus::kNearOptimal) {
+    const RateSolution s = design.extract(res.x);
+    if (s.finite()) {
+      has_offline_ = true;
+      Kao_ = s.law.Ka;
+      K2o_ = s.law.K2;
+      offline_relaxed_ = rateRelaxed(s.slack);
+    }
+  }
+  if (kind_ == Kind::kSfc) last_result_ = res;
+  have_initial_warm_ = false;
+  if (warm_enabled_) {
+    const LmiRateProblem& rp = *rate_problem_;
+    const double sigma = rp.normalization(cfg_.sfc_design_error, past, Eigen::Vector2d::Zero());
+    const std::vector<Eigen::Vector4d> past_n(rp.delay(), cfg_.sfc_design_error / sigma);
+    const int max_iterations = solver_.options().max_iterations;
+    solver_.options().max_iterations = std::max(cfg_.max_iterations, 100);
+    const scv::sdp::SolverResult r0 =
+        solver_.solve(rp.build(cfg_.sfc_design_error / sigma, past_n, Eigen::Vector2d::Zero(), sigma));
+    solver_.options().max_iterations = max_iterations;
+    if (r0.checkpoint.x.size() > 0) {
+      initial_warm_ = r0.checkpoint;
+      have_initial_warm_ = true;
+    }
+  }
+}
+
+bool LmiController::rateRelaxed(double slack) const {
+  double b2 = std::numeric_limits<double>::infinity();
+  for (const auto& c : bounds_.channel) {
+    if (c.rate) b2 = std::min(b2, c.step * c.step);
+    if (c.travel) b2 = std::min(b2, std::min(-c.lo, c.hi) * std::min(-c.lo, c.hi));
+  }
+  return std::isfinite(b2) && slack > 2e-3 * b2;
+}
+
+Eigen::Vector2d LmiController::stepRate(const Eigen::Vector4d& e, const std::vector<Eigen::Vector4d>& past,
+                                        double budget_ms, const std::function<double()>& elapsed, ControlOutput& out,
+                                        ControllerStatus& status) {
+  const LmiRateProblem& rp = *rate_problem_;
+  const Eigen::Vector4d& ed = past.back();
+  const Eigen::Vector2d du_prev = last_u_ - ctx_.model.u_trim;
+  Vec6 xa;
+  xa << e, du_prev;
+  if (kind_ == Kind::kSfc) {
+    if (!has_offline_) {
+      status = ControllerStatus::kFallback;
+      return du_prev;
+    }
+    if (offline_relaxed_) status = ControllerStatus::kRelaxed;
+    return du_prev + Kao_ * xa + K2o_ * ed;
+  }
+  bool solved = false, keep_warm = false;
+  Eigen::Vector2d du = du_prev;
+  try {
+    const double sigma = rp.normalization(e, past, du_prev);
+    std::vector<Eigen::Vector4d> past_n = past;
+    for (auto& p : past_n) p /= sigma;
+    const scv::sdp::SdpProblem normalised = rp.build(e / sigma, past_n, du_prev / sigma, sigma);
+    scv::sdp::SolverOptions& so = solver_.options();
+    auto budgetLeft = [&]() { return budget_ms > 0.0 ? std::max(1e-3, budget_ms - elapsed()) : 0.0; };
+    auto usable = [](const scv::sdp::SolverResult& r) {
+      return r.status == scv::sdp::SolverStatus::kOptimal || r.status == scv::sdp::SolverStatus::kNearOptimal;
+    };
+    so.time_budget_ms = budgetLeft();
+    so.gap_offset = 1.0 / (sigma * sigma);
+    const bool warm = warm_enabled_ && have_warm_ && warm_.x.size() == rp.numDecisionVariables();
+    if (warm) {
+      if (rp.horizon() > 0) warm_.x.segment(rp.firstMoveIndex(), 2 * rp.horizon()) = rp.interiorMoves(du_prev, sigma);
+      warm_.ray = rp.recessionDirection(warm_.x);
+    }
+    last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
+    int iterations = last_result_.iterations;
+    scv::sdp::PhaseTimings timings = last_result_.timings;
+    const bool warm_failed =
+        warm && !usable(last_result_) && last_result_.status != scv::sdp::SolverStatus::kTimeBudgetExceeded;
+    if (warm_failed) {
+      so.time_budget_ms = budgetLeft();
+      last_result_ = solver_.solve(normalised);
+      iterations += last_result_.iterations;
+      timings += last_result_.timings;
+    }
+    last_result_.iterations = iterations;
+    last_result_.timings = timings;
+    keep_warm = last_result_.status == scv::sdp::SolverStatus::kTimeBudgetExceeded && !warm_failed;
+    if (warm_enabled_) {
+      if (last_result_.checkpoint.x.size() > 0) {
+        warm_ = last_result_.checkpoint;
+        have_warm_ = true;
+      } else if (!keep_warm) {
+        have_warm_ = false;
+      }
+    }
+    last_result_.x = rp.scaleSolution(last_result_.x, sigma);
+    last_result_.primal_objective *= sigma * sigma;
+    last_result_.dual_objective *= sigma * sigma;
+    out.iterations = last_result_.iterations;
+    if (usable(last_result_)) {
+      const RateSolution s = rp.extract(last_result_.x);
+      const Eigen::Vector2d v = kind_ == Kind::kFcv ? Eigen::Vector2d(s.V.head<2>()) : s.law.move(e, du_prev, ed);
+      if (s.finite() && v.allFinite()) {
+        solved = true;
+        du = du_prev + v;
+        out.cost_bound = s.lambda1 + s.lambda2;
+        if (rateRelaxed(s.slack)) {
+          status = ControllerStatus::kRelaxed;
+        } else {
+          Kac_ = s.law.Ka;
+          K2c_ = s.law.K2;
+          has_certified_ = true;
+        }
+      }
+    }
+  } catch (const std::exception&) {
+    solved = false;
+  }
+  if (!solved) {
+    if (!keep_warm) have_warm_ = false;
+    du = has_certified_ ? Eigen::Vector2d(du_prev + Kac_ * xa + K2c_ * ed) : du_prev;
+    status = last_result_.status == scv::sdp::SolverStatus::kTimeBudgetExceeded ? ControllerStatus::kTimeout
+                                                                                : ControllerStatus::kFallback;
+  }
+  return du;
 }
 
 std::string LmiController::name() const {
@@ -537,6 +859,7 @@ void LmiController::reset() {
   has_certified_ = has_offline_;
   K1c_ = K1o_;
   K2c_ = K2o_;
+  Kac_ = Kao_;
   last_sdp_.reset();
   last_sdp_pending_ = false;
   last_solution_.reset();
@@ -555,6 +878,35 @@ const std::optional<scv::sdp::SdpProblem>& LmiController::lastSdp() const {
     }
   }
   return last_sdp_;
+}
+
+bool LmiController::relaxed(const LmiOnlineProblem& p, const VectorXd& x) const {
+  if (!p.constrained()) return false;
+  const Eigen::Vector2d sl = p.slack(x);
+  for (int c = 0; c < 2; ++c) {
+    const double b = p.bounds().channel[c].terminal();
+    // the interior point's slack is never exactly 0: relaxed when the bound grows by > 0.1 %
+    if (std::isfinite(b) && sl[c] > 2e-3 * b * b) return true;
+  }
+  return false;
+}
+
+Eigen::Vector2d LmiController::clipToBounds(const Eigen::Vector2d& u) const {
+  Eigen::Vector2d v = u;
+  for (int c = 0; c < 2; ++c) {
+    const auto& l = ctx_.limits.channel[static_cast<std::size_t>(c)];
+    double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
+    if (bounds_.channel[c].travel) {
+      lo = l.travel_min_rad;
+      hi = l.travel_max_rad;
+    }
+    if (bounds_.channel[c].rate) {
+      lo = std::max(lo, last_u_[c] - bounds_.channel[c].step);
+      hi = std::min(hi, last_u_[c] + bounds_.channel[c].step);
+    }
+    if (lo <= hi) v[c] = std::clamp(v[c], lo, hi);
+  }
+  return v;
 }
 
 Eigen::Vector2d LmiController::terminalLaw(const Eigen::Vector4d& e0, const Eigen::Vector4d& ed) const {
@@ -587,9 +939,17 @@ ControlOutput LmiController::step(const ControlInput& in) {
 
   Eigen::Vector2d du = Eigen::Vector2d::Zero();
   ControllerStatus status = ControllerStatus::kOk;
-  if (kind_ == Kind::kSfc) {
+  if (rate_problem_) {
+    const double budget_ms = cfg_.time_budget_ms > 0.0 && in.time_left_ms > 0.0
+                                 ? std::min(cfg_.time_budget_ms, in.time_left_ms)
+                                 : cfg_.time_budget_ms;
+    du = stepRate(e, past, budget_ms, elapsed, out, status);
+  } else if (kind_ == Kind::kSfc) {
     du = has_offline_ ? Eigen::Vector2d(K1o_ * e + K2o_ * ed) : Eigen::Vector2d::Zero();
-    if (!has_offline_) status = ControllerStatus::kFallback;
+    if (!has_offline_)
+      status = ControllerStatus::kFallback;
+    else if (offline_relaxed_)
+      status = ControllerStatus::kRelaxed;
   } else {
     bool solved = false, keep_warm = false;
     try {
@@ -604,9 +964,10 @@ ControlOutput LmiController::step(const ControlInput& in) {
       const double sigma = online.normalization(e, past);
       std::vector<Eigen::Vector4d> past_n = past;
       for (auto& p : past_n) p /= sigma;
+      const Eigen::Vector2d du_prev = last_u_ - ctx_.model.u_trim;
       const scv::sdp::SdpProblem normalised =
-          tie_break ? online.buildTieBreak(online.build(e / sigma, past_n), cfg_.tie_break_weight)
-                    : online.build(e / sigma, past_n);
+          tie_break ? online.buildTieBreak(online.build(e / sigma, past_n, du_prev, sigma), cfg_.tie_break_weight)
+                    : online.build(e / sigma, past_n, du_prev, sigma);
       scv::sdp::SolverOptions& so = solver_.options();
       // the configured budget, cut to the caller's window (ControlInput::time_left_ms) in real time
       const double budget_ms = cfg_.time_budget_ms > 0.0 && in.time_left_ms > 0.0
@@ -621,7 +982,13 @@ ControlOutput LmiController::step(const ControlInput& in) {
       const bool warm = warm_enabled_ && have_warm_;
       // The warm point is restored to feasibility for the new data along the direction that
       // scales every variable but the moves (recessionDirection, choice 15).
-      if (warm) warm_.ray = online.recessionDirection(warm_.x);
+      if (warm) {
+        // The move boxes follow the data and the ray does not move them: the warm moves are
+        // replaced by a point strictly inside the new boxes (the restoration does the rest).
+        if (online.constrained() && online.horizon() > 0)
+          warm_.x.segment(online.firstMoveIndex(), 2 * online.horizon()) = online.interiorMoves(du_prev, sigma);
+        warm_.ray = online.recessionDirection(warm_.x);
+      }
       last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
       int iterations = last_result_.iterations;
       scv::sdp::PhaseTimings timings = last_result_.timings;
@@ -667,9 +1034,15 @@ ControlOutput LmiController::step(const ControlInput& in) {
           du = kind_ == Kind::kFcv ? Eigen::Vector2d(s.U.head<2>()) : Eigen::Vector2d(s.K1 * e + s.K2 * ed);
           if (du.allFinite()) {
             solved = true;
-            K1c_ = s.K1;
-            K2c_ = s.K2;
-            has_certified_ = true;
+            // the slack of the normalised solution, in the paper's scaling (s^2)
+            // A relaxed law is not kept as the fallback: its terminal set breaks the bounds.
+            if (relaxed(*problem_, last_result_.x)) {
+              status = ControllerStatus::kRelaxed;
+            } else {
+              K1c_ = s.K1;
+              K2c_ = s.K2;
+              has_certified_ = true;
+            }
             out.cost_bound = s.lambda1 + s.lambda2;
           }
         }
@@ -689,6 +1062,17 @@ ControlOutput LmiController::step(const ControlInput& in) {
   if (!u.allFinite()) {  // never publish NaN/Inf
     u = last_u_.allFinite() ? last_u_ : ctx_.model.u_trim;
     status = ControllerStatus::kFallback;
+  }
+  // Every command inside the actuator bounds, so that the actuator never has to clip: the free
+  // moves are there up to the IPM's tolerance; a terminal law (lmi-ordinary, sfc, the fallback)
+  // only on its terminal set, and the clip of more than that tolerance is reported.
+  if (bounds_.any()) {
+    const Eigen::Vector2d clipped = clipToBounds(u);
+    if ((clipped - u).cwiseAbs().maxCoeff() > 1e-6 &&
+        (status == ControllerStatus::kOk || status == ControllerStatus::kNotReady ||
+         status == ControllerStatus::kRelaxed))
+      status = ControllerStatus::kClipped;
+    u = clipped;
   }
   if (!ready && status == ControllerStatus::kOk) status = ControllerStatus::kNotReady;
   last_u_ = u;

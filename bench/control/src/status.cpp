@@ -17,6 +17,10 @@ const char* toString(ControllerStatus s) {
       return "invalid_input";
     case ControllerStatus::kNotReady:
       return "not_ready";
+    case ControllerStatus::kRelaxed:
+      return "relaxed";
+    case ControllerStatus::kClipped:
+      return "clipped";
   }
   return "unknown";
 }

@@ -11,7 +11,8 @@ using scv::control::ControllerStatus;
 namespace {
 constexpr ControllerStatus kAllStatuses[] = {ControllerStatus::kOk,           ControllerStatus::kFallback,
                                              ControllerStatus::kInfeasible,   ControllerStatus::kTimeout,
-                                             ControllerStatus::kInvalidInput, ControllerStatus::kNotReady};
+                                             ControllerStatus::kInvalidInput, ControllerStatus::kNotReady,
+                                             ControllerStatus::kRelaxed,      ControllerStatus::kClipped};
 Json opt(const std::optional<double>& v) { return v ? Json(*v) : Json(); }
 }  // namespace
 

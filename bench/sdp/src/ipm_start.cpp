@@ -32,8 +32,15 @@ void restoreFeasibility(const Prepared& P, IpmWork& W, const VectorXd& d, double
   loadGroups(P, Z, &GroupWork::Z, W);
   for (int q = 0; q < ng; ++q) {
     GroupWork& w = W.g[q];
-    const double *ax = w.AX.data(), *f0 = P.groups[q].F0.data(), *z = w.Z.data();
-    for (size_t i = 0, e = P.groups[q].flatSize(); i < e; ++i) w.S[i] = ax[i] - f0[i] - margin * z[i];
+    const double *ax = w.AX.data(), *f0 = P.groups[q].F0.data(), *z = w.Z.data(), *ad = w.AdX.data();
+    const size_t e = P.groups[q].flatSize();
+    // A block d does not move keeps its slack whatever a is: it needs to be strictly feasible,
+    // not a margin over the warm Z (e.g. bound blocks in the moves alone, whose warm moves the
+    // caller has replaced by an interior point).
+    bool moved = false;
+    for (size_t i = 0; i < e && !moved; ++i) moved = ad[i] != 0.0;
+    const double mg = moved ? margin : 0.0;
+    for (size_t i = 0; i < e; ++i) w.S[i] = ax[i] - f0[i] - mg * z[i];
   }
   auto inside = [&](double a) {
     for (int q = 0; q < ng; ++q) {

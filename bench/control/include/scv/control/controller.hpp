@@ -25,6 +25,13 @@ enum class ControllerStatus : int {
   kTimeout = 3,       // solve exceeded its time budget (fallback applied)
   kInvalidInput = 4,  // state rejected (NaN/out of range): last good command held
   kNotReady = 5,      // not enough history yet (first d steps): trim + terminal law
+  // The constrained LMI problem had no point with the terminal law inside the actuator bounds at
+  // this state: those bounds were relaxed by a penalised slack. The applied move is still inside
+  // the bounds (they are hard on the free moves); the step's certificate does not cover them.
+  kRelaxed = 6,
+  // The law's command was outside the actuator bounds and was clipped to them (the controller
+  // clips, so the actuator never has to): the step's certificate does not cover the bounds.
+  kClipped = 7,
 };
 const char* toString(ControllerStatus s);
 

@@ -12,7 +12,10 @@
 // minimising lambda1 + lambda2. Predictions inside eqs. 27/28 use one vertex for the whole horizon
 // (l = 4 vertices -> 12 LMIs for N = 3, as in the paper).
 #include <Eigen/Dense>
+#include <array>
 #include <deque>
+#include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -28,6 +31,8 @@ class Node;
 }
 
 namespace scv::control {
+
+class LmiRateProblem;
 
 struct LmiControllerConfig {
   int horizon = 3;  // N; forced to 0 by lmi-ordinary and sfc
@@ -67,7 +72,34 @@ struct LmiControllerConfig {
   // "portable" (their baseline build) or "off" (one block at a time). All three give
   // bitwise the same solves; only the speed differs (docs/controller.md, solver tolerances).
   std::string lanes = "auto";
+  // Actuator bounds in the LMIs (docs/constrained.md): "auto" (on whenever the scenario's actuator
+  // section has a travel or rate limit on), "on", "off" (the paper's unconstrained problem).
+  std::string constraints = "auto";
+  // Weight of the slack that relaxes the terminal law's bound when no point keeps it (per rad^2 of
+  // relaxed squared bound; the cost lambda1 + lambda2 is ~1-30 on the 1 m step).
+  double slack_weight = 1e4;
+  // With a rate limit the constrained problem is in rate form (lmi_rate_problem.hpp): the weight
+  // Rv of the moves v = du(k) - du(k-1), per channel [delta_f, delta_c].
+  Eigen::Vector2d rate_weights{0.1, 0.1};
 };
+
+// The actuator bounds the constrained LMIs impose, on du = u - u_trim, per channel [delta_f, delta_c].
+struct LmiInputBounds {
+  struct Channel {
+    bool travel = false;
+    double lo = 0.0, hi = 0.0;  // travel_min - u_trim <= du <= travel_max - u_trim (lo < 0 < hi)
+    bool rate = false;
+    double step = 0.0;  // rate_max T: |du(k) - du(k-1)| <= step
+    // The terminal law's bound |du| <= terminal: min(-lo, hi) with travel, step / 2 with rate (so
+    // that two successive terminal-law moves differ by <= step), the smaller when both are on.
+    double terminal() const;
+  };
+  std::array<Channel, 2> channel;
+  bool any() const { return channel[0].travel || channel[0].rate || channel[1].travel || channel[1].rate; }
+};
+// The bounds of ctx.limits (the scenario's actuator section) around u_trim; std::invalid_argument
+// when the trim is not strictly inside a travel range (no move keeps it).
+LmiInputBounds lmiInputBounds(const ControllerContext& ctx);
 
 // Reads mpc.horizon and the mpc.lmi section (all keys optional; documented in docs/controller.md)
 // with scv::common::ConfigReader: unknown keys / bad values -> ConfigError naming file, key, line.
@@ -98,8 +130,12 @@ class LmiOnlineProblem {
   // with the paper's variables first (same indices) and M last. Its projection on the paper's
   // variables is the paper's feasible set, so the optimum and extract() are the same.
   enum class Eq30Form { kPaper, kSplit };
+  // bounds: the actuator bounds (none: the paper's problem). With bounds, per channel: travel and
+  // rate of every free move as 2x2 blocks [h, du - m; du - m, h] >= 0 (|du - m| <= h), and the
+  // terminal law's bound [b^2 + s, c'[Y1 Y2]; *, blkdiag(Q, Kd~)] >= 0 (|du| <= b on the terminal
+  // set while s = 0), with a slack s >= 0 of weight cfg.slack_weight (docs/constrained.md).
   LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, const LmiControllerConfig& cfg, double V,
-                   Eq30Form eq30 = Eq30Form::kPaper);
+                   Eq30Form eq30 = Eq30Form::kPaper, const LmiInputBounds& bounds = {});
 
   int horizon() const { return N_; }
   int delay() const { return d_; }
@@ -113,8 +149,20 @@ class LmiOnlineProblem {
   // Cd actually used (the model's, or I4 when some Ad_i does not factor through it).
   const Eigen::MatrixXd& delayMap() const { return Cd_; }
 
-  // e0 = e(k); past[j-1] = e(k-j), j = 1..d.
-  scv::sdp::SdpProblem build(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past) const;
+  // e0 = e(k); past[j-1] = e(k-j), j = 1..d. With bounds: du_prev = the previously commanded
+  // u - u_trim, and the problem is for the history divided by `scale` (normalization()): the
+  // bounds' constants are divided by scale (the moves) and scale^2 (the terminal bound).
+  scv::sdp::SdpProblem build(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past,
+                             const Eigen::Vector2d& du_prev = Eigen::Vector2d::Zero(), double scale = 1.0) const;
+  bool constrained() const { return bounds_.any(); }
+  const LmiInputBounds& bounds() const { return bounds_; }
+  // The terminal-bound slacks s_c of a solution x (0 where the channel has no bound).
+  Eigen::Vector2d slack(const Eigen::VectorXd& x) const;
+  // A point strictly inside every move box for du_prev (normalised like build()): every move
+  // du_prev clamped to the travel range, shrunk 10 % toward its centre. The warm start's moves are
+  // replaced by it (the boxes move with the data and the restoration ray does not move them).
+  Eigen::VectorXd interiorMoves(const Eigen::Vector2d& du_prev, double scale) const;
+  int firstMoveIndex() const { return u_first_; }
   LmiSolution extract(const Eigen::VectorXd& x) const;
 
   // The problem is homogeneous in the error history: for (e(k), ..., e(k-d)) -> s (e(k), ...) the
@@ -151,8 +199,14 @@ class LmiOnlineProblem {
     double terminal_margin = 0.0;    // min over vertices of lambda2 - V(k+N)
     double decrease_max_eig = 0.0;   // max over vertices of lambda_max(Delta V + stage cost form)
     double decrease_scale = 0.0;     // |P| + |Pd| + |Qbar| + |K|^2|Rbar|, for relative tolerances
+    // With bounds (inf without): min over channels, moves and vertices of the distance of each
+    // move to its travel and rate bounds (< 0: violated), and of b - max |c' K zeta| over the
+    // terminal set {zeta' blkdiag(Q, Kd~)^-1 zeta <= 1} (the terminal law's bound, < 0: violated).
+    double move_bound_margin = std::numeric_limits<double>::infinity();
+    double terminal_bound_margin = std::numeric_limits<double>::infinity();
   };
-  Certificate certify(const LmiSolution& s, const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past) const;
+  Certificate certify(const LmiSolution& s, const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past,
+                      const Eigen::Vector2d& du_prev = Eigen::Vector2d::Zero()) const;
 
   // Predicted errors e(k+1..k+N) at one vertex for the moves U (for tests and certificates).
   std::vector<Eigen::Vector4d> predict(int vertex, const Eigen::VectorXd& U, const Eigen::Vector4d& e0,
@@ -184,12 +238,18 @@ class LmiOnlineProblem {
     double value;
   };
   std::vector<ParamCoef> f0_coefs_;
+  // bounds: their parameters (after the known states), per channel
+  LmiInputBounds bounds_;
+  int p_travel_h_[2] = {-1, -1}, p_travel_m_[2] = {-1, -1}, p_rate_h_[2] = {-1, -1}, p_prev_[2] = {-1, -1};
+  int p_term_[2] = {-1, -1};
+  int slack_[2] = {-1, -1};
 };
 
 class LmiController : public Controller {
  public:
   enum class Kind { kFcv, kOrdinary, kSfc };
   LmiController(Kind kind, const ControllerContext& ctx, const LmiControllerConfig& cfg);
+  ~LmiController() override;
   std::string name() const override;
   ControlOutput step(const ControlInput& in) override;
   void reset() override;
@@ -208,6 +268,9 @@ class LmiController : public Controller {
   // iterations and timings: of the step's solves (a failed warm solve and its cold retry summed).
   const scv::sdp::SolverResult& lastResult() const { return last_result_; }
   const std::optional<LmiSolution>& lastSolution() const { return last_solution_; }
+  const LmiInputBounds& bounds() const { return bounds_; }
+  // The rate form's problem (when a rate limit is on), else nullptr.
+  const LmiRateProblem* rateProblem() const { return rate_problem_.get(); }
   bool hasCertifiedLaw() const { return has_certified_; }
   const Eigen::Matrix<double, 2, 4>& certifiedK1() const { return K1c_; }
   const Eigen::Matrix<double, 2, 4>& certifiedK2() const { return K2c_; }
@@ -216,10 +279,24 @@ class LmiController : public Controller {
 
  private:
   Eigen::Vector2d terminalLaw(const Eigen::Vector4d& e0, const Eigen::Vector4d& ed) const;
+  // The solution x of p relaxes a terminal bound (its slack is above the interior point's).
+  bool relaxed(const LmiOnlineProblem& p, const Eigen::VectorXd& x) const;
+  // u clipped to the travel range and to the rate bound around the previous command.
+  Eigen::Vector2d clipToBounds(const Eigen::Vector2d& u) const;
 
   Kind kind_;
   ControllerContext ctx_;
   LmiControllerConfig cfg_;
+  LmiInputBounds bounds_;  // empty with constraints "off" or no limits
+  bool offline_relaxed_ = false;
+  // Rate form (a rate limit is on): the problem, its fallback law v = Ka [e; du(k-1)] + K2 e(k-d)
+  // (the offline design, then the last unrelaxed online law) and one step of it.
+  std::unique_ptr<LmiRateProblem> rate_problem_;
+  Eigen::Matrix<double, 2, 6> Kac_ = Eigen::Matrix<double, 2, 6>::Zero(), Kao_ = Eigen::Matrix<double, 2, 6>::Zero();
+  Eigen::Vector2d stepRate(const Eigen::Vector4d& e, const std::vector<Eigen::Vector4d>& past, double budget_ms,
+                           const std::function<double()>& elapsed, ControlOutput& out, ControllerStatus& status);
+  void designRate();
+  bool rateRelaxed(double slack) const;
   std::unique_ptr<LmiOnlineProblem> problem_;
   std::unique_ptr<LmiOnlineProblem> split_problem_;  // Eq30Form::kSplit (lmi-fcv, common, eq30_split)
   scv::sdp::IpmSolver solver_;

@@ -1,0 +1,115 @@
+#pragma once
+// The constrained LMI predictive problem in rate form (docs/constrained.md): the paper's problem
+// (lmi_controller.hpp) written for the augmented state xa(k) = [e(k); du(k-1)] with the move
+// v(k) = du(k) - du(k-1) as its input,
+//   xa(k+1) = Aa_i xa(k) + Ada_i xa(k-d) + Ba v(k),
+//   Aa_i = [A_i, B; 0, I],  Ada_i = [Ad_i, 0; 0, 0] = [Adr_i; 0] Cda,  Ba = [B; I],  Cda = [Cd, 0],
+// so that a rate bound is a bound on the input and a travel bound a bound on the state, both
+// certified on the terminal set {xa' Q^-1 xa + sum_j xi_j' Kd~^-1 xi_j <= 1} by Kothare-style
+// LMIs (Kothare, Balakrishnan & Morari 1996), which the Lyapunov-Krasovskii decrease keeps
+// invariant under the terminal law v = K1 xa + K2~ Cd e(k-d):
+//   rate    |c' v| <= r:      [r^2 + s, c'[Y1 Y2]; *, blkdiag(Q, Kd~)] >= 0
+//   travel  |c' du| <= b:     b^2 + s - Q(4 + c, 4 + c) >= 0
+// with one slack s >= 0 (weight slack_weight) that relaxes them where no point keeps them (the
+// state is outside the region the LMIs certify). The N free moves carry hard bounds:
+//   |v_j| <= r  and  lo <= du(k-1) + v_0 + ... + v_j <= hi.
+// Stage cost |e|^2_Qbar + |du|^2_Rbar (on xa: blkdiag(Qbar, Rbar)) + |v|^2_Rv.
+// Common Lyapunov matrices (E1 = Q, E2 = Kd~), eq. 30 as printed (four blocks per vertex).
+#include <Eigen/Dense>
+#include <vector>
+
+#include "scv/control/lmi_controller.hpp"
+#include "scv/sdp/lmi_problem.hpp"
+#include "scv/sdp/sdp_problem.hpp"
+
+namespace scv::control {
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat26 = Eigen::Matrix<double, 2, 6>;
+
+// The terminal law of the rate form: v = Ka [e; du(k-1)] + K2 e(k-d), du(k) = du(k-1) + v.
+struct RateLaw {
+  Mat26 Ka = Mat26::Zero();
+  Eigen::Matrix<double, 2, 4> K2 = Eigen::Matrix<double, 2, 4>::Zero();  // K2~ Cd
+  Eigen::Vector2d move(const Eigen::Vector4d& e, const Eigen::Vector2d& du_prev, const Eigen::Vector4d& ed) const {
+    Vec6 xa;
+    xa << e, du_prev;
+    return Ka * xa + K2 * ed;
+  }
+};
+
+struct RateSolution {
+  Eigen::VectorXd V;  // 2N stacked moves v(k+j)
+  double lambda1 = 0.0, lambda2 = 0.0, slack = 0.0;
+  Eigen::MatrixXd Q;   // 6 x 6
+  Eigen::MatrixXd Kd;  // r x r
+  RateLaw law;
+  bool finite() const;
+};
+
+class LmiRateProblem {
+ public:
+  // bounds: on du = u - u_trim; `rate_weight` the Rv diagonal on the moves v.
+  LmiRateProblem(const scv::model::DiscreteDelayModel& model, const LmiControllerConfig& cfg, double V,
+                 const LmiInputBounds& bounds, const Eigen::Vector2d& rate_weight);
+
+  int horizon() const { return N_; }
+  int delay() const { return d_; }
+  int numVertices() const { return static_cast<int>(Aa_.size()); }
+  int numDecisionVariables() const { return m_dec_; }
+  const LmiInputBounds& bounds() const { return bounds_; }
+
+  // The history divided by `scale` (normalization()), the bounds' constants with it.
+  scv::sdp::SdpProblem build(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past,
+                             const Eigen::Vector2d& du_prev, double scale = 1.0) const;
+  double normalization(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past,
+                       const Eigen::Vector2d& du_prev) const;
+  // U -> s U, all others -> s^2 (the problem is homogeneous in the data, bounds included).
+  Eigen::VectorXd scaleSolution(const Eigen::VectorXd& x, double s) const;
+  RateSolution extract(const Eigen::VectorXd& x) const;
+  // A recession direction at x (the moves 0, the slack raised so that the bound blocks' share is
+  // PSD) and a point strictly inside the move boxes: the warm start's restoration.
+  Eigen::VectorXd recessionDirection(const Eigen::VectorXd& x) const;
+  Eigen::VectorXd interiorMoves(const Eigen::Vector2d& du_prev, double scale) const;
+  int firstMoveIndex() const { return u_first_; }
+
+  // Independent a posteriori checks from the recovered solution, by direct matrix computation.
+  struct Certificate {
+    double move_margin = 0.0;      // min distance of the moves to their rate and travel bounds
+    double rate_margin = 0.0;      // min over channels of r - max |c' v| on the terminal set
+    double travel_margin = 0.0;    // min over channels of b - max |c' du| on the terminal set
+    double terminal_margin = 0.0;  // min over vertices of 1 - (the predicted terminal point's level)
+    double decrease_max_eig = 0.0;  // max over vertices of lambda_max(Delta V + stage cost form) / lambda2
+    double decrease_scale = 0.0;
+  };
+  Certificate certify(const RateSolution& s, const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past,
+                      const Eigen::Vector2d& du_prev) const;
+  // Predicted augmented states xa(k+1..k+N) at one vertex.
+  std::vector<Vec6> predict(int vertex, const Eigen::VectorXd& V, const Eigen::Vector4d& e0,
+                            const std::vector<Eigen::Vector4d>& past, const Eigen::Vector2d& du_prev) const;
+
+ private:
+  int N_, d_, r_;
+  LmiInputBounds bounds_;
+  Eigen::Matrix<double, 6, 6> Qa_;
+  Eigen::Matrix2d Rv_;
+  std::vector<Eigen::Matrix<double, 6, 6>> Aa_;
+  std::vector<Eigen::MatrixXd> Adra_;  // 6 x r: Ada_i = Adra_i Cda
+  Eigen::Matrix<double, 6, 2> Ba_;
+  Eigen::MatrixXd Cda_;  // r x 6
+  int m_dec_ = 0, m_par_ = 0;
+  int u_first_ = -1, lambda1_ = -1, lambda2_ = -1, slack_ = -1;
+  scv::sdp::SymMatrixVar Qv_, Kdv_;
+  scv::sdp::MatrixVar Y1_, Y2_;
+  int p_travel_h_[2] = {-1, -1}, p_travel_m_[2] = {-1, -1}, p_rate_[2] = {-1, -1}, p_prev_[2] = {-1, -1};
+  int p_term_rate_[2] = {-1, -1}, p_term_travel_[2] = {-1, -1};
+  scv::sdp::SdpProblem tmpl_;
+  std::vector<scv::sdp::SdpEntry> f0_pattern_;
+  struct ParamCoef {
+    int position, param;
+    double value;
+  };
+  std::vector<ParamCoef> f0_coefs_;
+};
+
+}  // namespace scv::control
