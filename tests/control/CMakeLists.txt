@@ -1,6 +1,14 @@
-scv_add_gtest(control_baseline_tests
-  SOURCES riccati_test.cpp baseline_test.cpp factory_test.cpp
-  LIBS scv_control scv_common)
+# The baseline's design and laws; with scv_hil also its closed loop with the actuator limits.
+if(TARGET scv_hil)
+  scv_add_gtest(control_baseline_tests
+    SOURCES riccati_test.cpp baseline_test.cpp factory_test.cpp baseline_saturation_test.cpp
+            baseline_closed_loop_test.cpp
+    LIBS scv_control scv_common scv_hil)
+else()
+  scv_add_gtest(control_baseline_tests
+    SOURCES riccati_test.cpp baseline_test.cpp factory_test.cpp baseline_saturation_test.cpp
+    LIBS scv_control scv_common)
+endif()
 
 # The LMI controllers against CSDP and in closed loop on scv_model's plant (the executables keep
 # the names they had under tests/sdp). Their model and solver helper, lmi_test_model.hpp, is in

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "scv/common/config.hpp"
 #include "scv/faults/fault_schedule.hpp"
@@ -63,6 +64,40 @@ TEST(Scenario, SineFilesHaveThePaperFrequencies) {
   EXPECT_EQ(a.reference.amplitude_m, 1.0);
   const Scenario b = loadScenario(scenarioPath("sine-2pi.yaml"));
   EXPECT_EQ(b.reference.frequency_hz, 1.0);
+}
+
+// The constrained scenarios (issue #16): the actuator model's default limits and an 8 ms servo lag
+// on both channels, and their .variants files name existing keys (each variant loads).
+TEST(Scenario, HilFilesLoadWithTheRealisticServo) {
+  for (const char* name : {"hil-step", "hil-sine-2pi"}) {
+    const Scenario s = loadScenario(scenarioPath(std::string(name) + ".yaml"));
+    EXPECT_EQ(s.name, name);
+    for (const auto& c : s.actuator.channel) {
+      EXPECT_TRUE(c.travel_limit);
+      EXPECT_TRUE(c.rate_limit);
+      EXPECT_EQ(c.travel_min_rad, -0.5);
+      EXPECT_EQ(c.travel_max_rad, 0.5);
+      EXPECT_EQ(c.rate_max_rad_s, 10.0);
+      EXPECT_EQ(c.time_constant_s, 0.008);
+    }
+    std::ifstream variants(scenarioPath(std::string(name) + ".variants"));
+    ASSERT_TRUE(variants) << name;
+    int n = 0;
+    for (std::string line; std::getline(variants, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      const auto colon = line.find(':');
+      ASSERT_NE(colon, std::string::npos) << line;
+      std::vector<std::string> sets;
+      std::istringstream words(line.substr(colon + 1));
+      for (std::string w; words >> w;)
+        if (w != "--set") sets.push_back(w);
+      EXPECT_NO_THROW(loadScenario(scenarioPath(std::string(name) + ".yaml"), sets)) << line;
+      ++n;
+    }
+    EXPECT_EQ(n, 3) << name;  // nominal and the +/-20 % cavity
+  }
+  EXPECT_EQ(loadScenario(scenarioPath("hil-step.yaml")).duration_s, 1.5);
+  EXPECT_EQ(loadScenario(scenarioPath("hil-sine-2pi.yaml")).reference.type, "sine");
 }
 
 TEST(Scenario, DefaultsApplyToAnEmptyFileAndAreResolved) {

@@ -1,8 +1,10 @@
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "scv/common/config.hpp"
 #include "scv/control/baseline.hpp"
@@ -25,12 +27,26 @@ BaselineConfig parseBaselineConfig(const YAML::Node& mpc, const std::string& fil
   for (double v : rw)
     if (v <= 0.0) r.fail("r_weights", "weights must be > 0");
   c.q_weights = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
+  const std::vector<double> sq = r.numbers("saturation_q_weights", std::vector<double>{1.0, 0.1, 10.0, 0.01}, 4);
+  for (double v : sq)
+    if (v < 0.0) r.fail("saturation_q_weights", "weights must be >= 0");
+  if (sq[0] <= 0.0) r.fail("saturation_q_weights", "the depth weight must be > 0");
+  c.saturation_q_weights = Eigen::Vector4d(sq[0], sq[1], sq[2], sq[3]);
   c.r_weights = Eigen::Vector2d(rw[0], rw[1]);
   c.design_vertex = r.integer("design_vertex", -1);
   if (c.design_vertex < -1) r.fail("design_vertex", "must be -1 (the pi = 0 vertex) or a vertex index");
   c.riccati_max_iterations = r.integer("riccati_max_iterations", c.riccati_max_iterations);
   if (c.riccati_max_iterations < 1) r.fail("riccati_max_iterations", "must be >= 1");
   c.riccati_tolerance = r.positive("riccati_tolerance", c.riccati_tolerance);
+  const std::string sat = r.choice("saturation", std::string("auto"), std::vector<std::string>{"auto", "on", "off"});
+  c.saturation = sat == "on"    ? BaselineConfig::Saturation::kOn
+                 : sat == "off" ? BaselineConfig::Saturation::kOff
+                                : BaselineConfig::Saturation::kAuto;
+  const std::vector<double> sw =
+      r.numbers("rate_weights", std::vector<double>{c.rate_weights[0], c.rate_weights[1]}, 2);
+  for (double v : sw)
+    if (v <= 0.0) r.fail("rate_weights", "weights must be > 0");
+  c.rate_weights = Eigen::Vector2d(sw[0], sw[1]);
   r.rejectUnknown();
   return c;
 }
@@ -145,12 +161,49 @@ Eigen::VectorXd DelayHistory::error() const {
 }
 
 BaselineController::BaselineController(const ControllerContext& ctx, const BaselineConfig& cfg)
-    : model_(ctx.model), cfg_(cfg), hist_(ctx.model.d) {
+    : model_(ctx.model), cfg_(cfg), hist_(ctx.model.d), limits_(ctx.limits) {
+  bool any_limit = false;
+  for (const auto& l : limits_.channel) any_limit = any_limit || l.travel_limit || l.rate_limit;
+  saturation_aware_ = cfg_.saturation == BaselineConfig::Saturation::kOn ||
+                      (cfg_.saturation == BaselineConfig::Saturation::kAuto && any_limit);
   vertex_ = designVertexIndex(model_, cfg_.design_vertex, "baseline");
   delayAugmentedModel(model_, vertex_, Aa_, Ba_);
-  MatrixXd Q = MatrixXd::Zero(Aa_.rows(), Aa_.rows());
-  Q.topLeftCorner(4, 4) = cfg_.q_weights.asDiagonal();
-  const MatrixXd R = cfg_.r_weights.asDiagonal();
+  const auto n = Aa_.rows();
+  MatrixXd Q = MatrixXd::Zero(n, n);
+  Q.topLeftCorner(4, 4) = (saturation_aware_ ? cfg_.saturation_q_weights : cfg_.q_weights).asDiagonal();
+  MatrixXd R = cfg_.r_weights.asDiagonal();
+  if (saturation_aware_) {
+    // The design state gains the actuator's position y(k-1) and the previous command c(k-1) (both
+    // minus trim), the input is the increment v = c(k) - c(k-1):
+    //   y(k) = a y(k-1) + (1 - a) c(k)   (the servo's first-order lag over one period, a = e^(-T/tc))
+    //   x(k+1) = ... + B y(k),  c(k) = c(k-1) + v
+    // with the cost x'Qx + c(k-1)'R c(k-1) + v'Sv: the rate weight S slows the command down to what a
+    // rate-limited servo can follow, and the lag is in the prediction.
+    for (int i = 0; i < 2; ++i) {
+      const double tc = limits_.channel[static_cast<std::size_t>(i)].time_constant_s;
+      lag_pole_[i] = tc > 0.0 ? std::exp(-model_.T / tc) : 0.0;
+    }
+    const Eigen::Matrix2d Aq = lag_pole_.asDiagonal();
+    const Eigen::Matrix2d Bq = (Eigen::Vector2d::Ones() - lag_pole_).asDiagonal();
+    const MatrixXd Bx = Ba_.topRows(4);
+    MatrixXd A2 = MatrixXd::Zero(n + 4, n + 4), B2 = MatrixXd::Zero(n + 4, 2);
+    A2.topLeftCorner(n, n) = Aa_;
+    A2.block(0, n, 4, 2) = Bx * Aq;              // x(k+1) <- y(k-1)
+    A2.block(0, n + 2, 4, 2) = Bx * Bq;          // x(k+1) <- c(k-1)
+    A2.block(n, n, 2, 2) = Aq;                   // y(k) <- y(k-1)
+    A2.block(n, n + 2, 2, 2) = Bq;               // y(k) <- c(k-1)
+    A2.block(n + 2, n + 2, 2, 2).setIdentity();  // c(k) <- c(k-1)
+    B2.topRows(4) = Bx * Bq;
+    B2.block(n, 0, 2, 2) = Bq;
+    B2.block(n + 2, 0, 2, 2).setIdentity();
+    MatrixXd Q2 = MatrixXd::Zero(n + 4, n + 4);
+    Q2.topLeftCorner(n, n) = Q;
+    Q2.block(n + 2, n + 2, 2, 2) = R;
+    Aa_ = std::move(A2);
+    Ba_ = std::move(B2);
+    Q = std::move(Q2);
+    R = cfg_.rate_weights.asDiagonal();
+  }
   ric_ = solveDiscreteRiccati(Aa_, Ba_, Q, R, cfg_.riccati_max_iterations, cfg_.riccati_tolerance);
   K_ = ric_.K;
   if (!K_.allFinite()) throw std::runtime_error("baseline: LQR gain is not finite");
@@ -160,22 +213,50 @@ BaselineController::BaselineController(const ControllerContext& ctx, const Basel
 void BaselineController::reset() {
   hist_.clear();
   last_u_ = model_.u_trim;
+  applied_ = model_.u_trim;
+}
+
+Eigen::Vector2d BaselineController::clipToLimits(const Eigen::Vector2d& u) const {
+  Eigen::Vector2d c = u;
+  for (int i = 0; i < 2; ++i) {
+    const ActuatorLimits::Channel& l = limits_.channel[static_cast<std::size_t>(i)];
+    if (l.rate_limit) {
+      const double step = l.rate_max_rad_s * model_.T;
+      c[i] = std::clamp(c[i], last_u_[i] - step, last_u_[i] + step);
+    }
+    // The previous command is inside the travel range (it was clipped too), so the two ranges
+    // overlap and the travel clamp keeps the rate bound (except from a trim outside the range).
+    if (l.travel_limit) c[i] = std::clamp(c[i], l.travel_min_rad, l.travel_max_rad);
+  }
+  return c;
 }
 
 ControlOutput BaselineController::step(const ControlInput& in) {
   const StepTimer timer;
   ControlOutput out;
-  if (!hist_.accept(in, last_u_, out)) return timer.done(out);
-  const Eigen::VectorXd e = hist_.error();
-  const Eigen::Vector2d u = model_.u_trim - K_ * e;
-  if (!u.allFinite()) {
-    out.u = last_u_;
-    out.status = ControllerStatus::kInvalidInput;
-    return timer.done(out);
+  const bool accepted = hist_.accept(in, last_u_, out);
+  Eigen::Vector2d u = last_u_;
+  if (accepted) {
+    const Eigen::VectorXd e = hist_.error();
+    if (saturation_aware_) {
+      Eigen::VectorXd ea(e.size() + 4);
+      ea << e, applied_ - model_.u_trim, last_u_ - model_.u_trim;
+      u = clipToLimits(last_u_ - K_ * ea);
+    } else {
+      u = model_.u_trim - K_ * e;
+    }
+    if (!u.allFinite()) {
+      u = last_u_;
+      out.status = ControllerStatus::kInvalidInput;
+    } else {
+      out.status = hist_.padded() ? ControllerStatus::kNotReady : ControllerStatus::kOk;
+    }
   }
+  // What the servo does with the command over this period (the design's prediction of it).
+  if (saturation_aware_)
+    applied_ = lag_pole_.cwiseProduct(applied_) + (Eigen::Vector2d::Ones() - lag_pole_).cwiseProduct(u);
   last_u_ = u;
   out.u = u;
-  out.status = hist_.padded() ? ControllerStatus::kNotReady : ControllerStatus::kOk;
   return timer.done(out);
 }
 

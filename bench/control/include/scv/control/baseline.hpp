@@ -11,6 +11,17 @@
 // Until d past states have been seen the history is padded with the first one (status kNotReady).
 // A state with a non-finite entry is rejected: the last command is held, status kInvalidInput, and
 // the history repeats the last valid state so that the delay alignment stays intact.
+//
+// Saturation-aware design (mpc.baseline.saturation; on by default when the scenario's actuator
+// section limits travel or rate): the design state is extended by the servo's position y(k-1) and
+// the previous command c(k-1) (minus trim), the input is the increment v(k) = c(k) - c(k-1):
+//   y(k) = a y(k-1) + (1 - a) c(k)  (a = e^(-T / time_constant_s), 0 without a lag),
+//   x(k+1) = A x(k) + Ad x(k-d) + B y(k),   cost x'Qx + c(k-1)'R c(k-1) + v'Sv,
+//   c(k) = clip(c(k-1) - K [X(k) - X_ref(k); y(k-1) - u_trim; c(k-1) - u_trim]),
+// clip: rate first (|c(k) - c(k-1)| <= rate_max T), then travel. The clipped command is what the
+// controller remembers as c(k) and feeds its servo prediction y(k) with (the anti-windup of a law
+// with input memory). A first-order lag keeps |y(k) - y(k-1)| <= max |c(j) - c(j-1)|, so the
+// actuator model never has to clip a command of this controller (from trim, inside the travel).
 #include <Eigen/Dense>
 #include <chrono>
 #include <deque>
@@ -30,6 +41,18 @@ struct BaselineConfig {
   int design_vertex = -1;                            // index into model.vertices; -1 = the vertex with pi1 = pi3 = 0
   int riccati_max_iterations = 200000;
   double riccati_tolerance = 1e-11;  // relative change of P between iterations
+  // Saturation awareness (mpc.baseline.saturation): kAuto = on when the context's actuator limits
+  // have a travel or rate limit on any channel, kOn / kOff force it. On: the command is clipped to
+  // the travel range and to |u(k) - u(k-1)| <= rate_max T against the previous (clipped) command,
+  // and the clipped command is what the controller remembers. Off: the unconstrained LQR law.
+  enum class Saturation { kAuto, kOn, kOff };
+  Saturation saturation = Saturation::kAuto;
+  // The saturation-aware design's weights: diag Q on x(k) (q_weights is the unconstrained design's;
+  // pitch is weighted more so that the slower, rate-limited response keeps the tail off the cavity
+  // wall) and diag S on the command's increment u(k) - u(k-1) (> 0); r_weights weighs u - u_trim
+  // in both designs.
+  Eigen::Vector4d saturation_q_weights{1.0, 0.1, 10.0, 0.01};
+  Eigen::Vector2d rate_weights{30.0, 30.0};
 };
 
 // Reads mpc.baseline (all keys optional) with scv::common::ConfigReader: unknown keys and bad
@@ -100,6 +123,11 @@ class BaselineController : public Controller {
   const Eigen::MatrixXd& augmentedB() const { return Ba_; }
   const RiccatiSolution& riccati() const { return ric_; }
   int designVertex() const { return vertex_; }
+  // The command is clipped to the actuator limits (the saturation setting resolved against them).
+  bool saturationAware() const { return saturation_aware_; }
+  // u clipped per channel to [last - rate_max T, last + rate_max T] (rate limit on) and then to
+  // the travel range (travel limit on), last being the previous command (trim before the first).
+  Eigen::Vector2d clipToLimits(const Eigen::Vector2d& u) const;
 
  private:
   scv::model::DiscreteDelayModel model_;
@@ -109,6 +137,10 @@ class BaselineController : public Controller {
   RiccatiSolution ric_;
   DelayHistory hist_;
   Eigen::Vector2d last_u_;
+  ActuatorLimits limits_;
+  bool saturation_aware_ = false;
+  Eigen::Vector2d lag_pole_ = Eigen::Vector2d::Zero();  // per channel exp(-T / time_constant_s), 0 without a lag
+  Eigen::Vector2d applied_;                             // the actuator position the design predicts, y(k-1)
 };
 
 }  // namespace scv::control
