@@ -341,6 +341,15 @@ std::vector<scv::hil::TickRecord> goldenCompare(const std::vector<std::string>& 
     EXPECT_EQ(num(jsonField(summary, "rms_depth_error_m")), *sum.rms_depth_error_m);
   }
   EXPECT_EQ(num(jsonField(summary, "peak_planing_force_N")), sum.peak_planing_force_N);
+  // the commanded deflections' size and rate, and the actuator's clips (from ActuatorState's flags)
+  const YAML::Node js = YAML::LoadFile((d / "summary.json").string());
+  EXPECT_EQ(js["actuator_clipped_steps"].as<long>(), sum.actuator_clipped_steps);
+  if (sum.max_abs_delta_rad && sum.max_abs_delta_rate_rad_s) {
+    for (int c = 0; c < 2; ++c) {
+      EXPECT_EQ(js["max_abs_delta_rad"][c].as<double>(), (*sum.max_abs_delta_rad)[c]) << c;
+      EXPECT_EQ(js["max_abs_delta_rate_rad_s"][c].as<double>(), (*sum.max_abs_delta_rate_rad_s)[c]) << c;
+    }
+  }
   return ref;
 }
 }  // namespace

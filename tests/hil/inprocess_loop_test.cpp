@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -353,4 +354,44 @@ TEST(RunVerdict, ClosedLoopSummaryCarriesIt) {
   const std::string text2((std::istreambuf_iterator<char>(g)), std::istreambuf_iterator<char>());
   EXPECT_NE(text2.find("\"verdict\": \"degraded\""), std::string::npos) << text2.substr(0, 600);
   EXPECT_NE(text2.find("no injected fault explains (first: sample_rejected on z"), std::string::npos);
+}
+
+// summary.json's command and actuator fields agree with what the ticks recorded: max |u| and
+// max |u(k) - u(k-1)| / T of the commands (from trim), and the control steps with an actuator clip
+// (the old baseline law against the limits of hil-step.yaml clips often; decimation 2: a control
+// step counts once whichever of its ticks clipped).
+TEST(InProcessLoop, CommandAndActuatorClipMetricsAgreeWithTheTicks) {
+  for (const char* decimation : {"sensor_decimation=1", "sensor_decimation=2"}) {
+    const auto s =
+        loadScenario(scenarioPath("hil-step.yaml"), {"mpc.baseline.saturation=off", "duration_s=0.4", decimation});
+    scv::hil::InProcessLoop loop(s);
+    std::array<double, 2> max_u{}, max_rate{};
+    Eigen::Vector2d prev = scv::hil::controllerContext(s).model.u_trim;
+    std::set<long> clipped;
+    loop.run([&](const scv::hil::TickRecord& r) {
+      if (r.actuator.travel_saturated[0] || r.actuator.travel_saturated[1] || r.actuator.rate_saturated[0] ||
+          r.actuator.rate_saturated[1])
+        clipped.insert(r.tick / s.sensor_decimation);
+      if (!r.control_step) return;
+      for (int c = 0; c < 2; ++c) {
+        max_u[c] = std::max(max_u[c], std::abs(r.command.u[c]));
+        max_rate[c] = std::max(max_rate[c], std::abs(r.command.u[c] - prev[c]) / s.control_period_s);
+      }
+      prev = r.command.u;
+    });
+    const auto sum = loop.summary();
+    ASSERT_TRUE(sum.max_abs_delta_rad && sum.max_abs_delta_rate_rad_s);
+    for (int c = 0; c < 2; ++c) {
+      EXPECT_EQ((*sum.max_abs_delta_rad)[c], max_u[c]);
+      EXPECT_EQ((*sum.max_abs_delta_rate_rad_s)[c], max_rate[c]);
+    }
+    EXPECT_GT(max_u[0], 0.5);  // past the travel: the actuator had to clip
+    EXPECT_GT(static_cast<long>(clipped.size()), 5);
+    EXPECT_EQ(sum.actuator_clipped_steps, static_cast<long>(clipped.size())) << decimation;
+  }
+  // the saturation-aware baseline never makes the actuator clip
+  scv::hil::InProcessLoop aware(loadScenario(scenarioPath("hil-step.yaml")));
+  aware.run();
+  EXPECT_EQ(aware.summary().actuator_clipped_steps, 0);
+  EXPECT_LE((*aware.summary().max_abs_delta_rate_rad_s)[0], 10.0 * (1 + 1e-9));
 }

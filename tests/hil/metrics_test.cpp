@@ -130,11 +130,18 @@ TEST(RunMetrics, JsonHasTheSummaryFieldsInOrderWithNulls) {
   RunMetrics m(step());
   m.add(at(0.0, 0.0, 1.0, 0, false, ControllerStatus::kOk, 0.25));
   const std::string j = scv::hil::summaryToJson(m.summary()).dump(0);
-  const char* keys[] = {"\"settling_time_s\":null",        "\"overshoot_pct\":0",
-                        "\"peak_planing_force_N\":0",      "\"wall_contacts\":0",
-                        "\"rms_depth_error_m\":1",         "\"control_steps\":1",
-                        "\"deadline_misses\":0",           "\"solve_time_ms\":{\"p50\":0.25,\"p99\":0.25,\"max\":0.25}",
-                        "\"controller_status\":{\"ok\":1,"};
+  const char* keys[] = {"\"settling_time_s\":null",
+                        "\"overshoot_pct\":0",
+                        "\"peak_planing_force_N\":0",
+                        "\"wall_contacts\":0",
+                        "\"rms_depth_error_m\":1",
+                        "\"control_steps\":1",
+                        "\"deadline_misses\":0",
+                        "\"solve_time_ms\":{\"p50\":0.25,\"p99\":0.25,\"max\":0.25}",
+                        "\"controller_status\":{\"ok\":1,",
+                        "\"max_abs_delta_rad\":[0,0]",
+                        "\"max_abs_delta_rate_rad_s\":[0,0]",
+                        "\"actuator_clipped_steps\":0"};
   std::size_t pos = 0;
   for (const char* k : keys) {
     const std::size_t p = j.find(k);
@@ -142,4 +149,46 @@ TEST(RunMetrics, JsonHasTheSummaryFieldsInOrderWithNulls) {
     EXPECT_GE(p, pos) << k;
     pos = p;
   }
+}
+
+// The command's size and rate and the actuator's clips, by hand: commands (fin, cavitator)
+// (0.1, -0.2), (0.3, -0.2), (0.25, 0.4) at T = 0.01 s from the initial command (0, -0.1):
+// |u| max 0.3 / 0.4; rates |0.1|/T, |0.2|/T, |0.05|/T -> 20 rad/s (fin, the second step) and
+// |-0.1|, 0, |0.6| -> 60 rad/s (cavitator, the third step).
+TEST(RunMetrics, CommandSizeRateAndActuatorClips) {
+  RunMetrics m(step(), 0.01, scv::hil::Vec2(0.0, -0.1));
+  const double u[3][2] = {{0.1, -0.2}, {0.3, -0.2}, {0.25, 0.4}};
+  for (int i = 0; i < 3; ++i) {
+    MetricsSample s = at(0.01 * i, 0.0, 1.0);
+    s.command = scv::hil::Vec2(u[i][0], u[i][1]);
+    m.add(s);
+  }
+  // control step 0 clipped on two ticks (counts once), 1 not, 2 clipped
+  m.addActuator(0, true);
+  m.addActuator(0, true);
+  m.addActuator(1, false);
+  m.addActuator(2, true);
+  const RunSummary r = m.summary();
+  ASSERT_TRUE(r.max_abs_delta_rad && r.max_abs_delta_rate_rad_s);
+  EXPECT_DOUBLE_EQ((*r.max_abs_delta_rad)[0], 0.3);
+  EXPECT_DOUBLE_EQ((*r.max_abs_delta_rad)[1], 0.4);
+  EXPECT_NEAR((*r.max_abs_delta_rate_rad_s)[0], 20.0, 1e-12);
+  EXPECT_NEAR((*r.max_abs_delta_rate_rad_s)[1], 60.0, 1e-12);
+  EXPECT_EQ(r.actuator_clipped_steps, 2);
+  const std::string j = scv::hil::summaryToJson(r).dump(0);
+  EXPECT_NE(j.find("\"actuator_clipped_steps\":2"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"max_abs_delta_rad\":[0.3,0.4]"), std::string::npos) << j;
+  // Without the initial command the rate starts at the second step, and without T it is taken
+  // from the samples' times: steps 0 and 2 only, 0.02 s apart.
+  RunMetrics n(step());
+  for (int i = 0; i < 3; i += 2) {
+    MetricsSample s = at(0.01 * i, 0.0, 1.0);
+    s.command = scv::hil::Vec2(u[i][0], u[i][1]);
+    n.add(s);
+  }
+  const RunSummary q = n.summary();
+  EXPECT_NEAR((*q.max_abs_delta_rate_rad_s)[0], 7.5, 1e-12);  // |0.25 - 0.1| / 0.02
+  EXPECT_NEAR((*q.max_abs_delta_rate_rad_s)[1], 30.0, 1e-12);
+  EXPECT_EQ(q.actuator_clipped_steps, 0);
+  EXPECT_FALSE(RunMetrics(step()).summary().max_abs_delta_rad.has_value());  // null with no step
 }

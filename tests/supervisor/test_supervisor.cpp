@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 #include <string>
 
+#include "scv/hil/inprocess_loop.hpp"
 #include "scv/supervisor/bench_map.hpp"
 #include "scv/supervisor/live_bench.hpp"
 #include "scv/supervisor/summary.hpp"
@@ -76,6 +79,49 @@ TEST(Summary, DuplicatedAndReorderedSamplesCountOnce) {
   EXPECT_EQ(faulty.dump(), clean.dump());
   EXPECT_EQ(sup::computeSummary(scenario, Mode::kLockstep, truths, cmds).control_steps, 10);
   EXPECT_EQ(sup::computeSummary(scenario, Mode::kLockstep, faulty_truths, faulty_cmds).deadline_misses, 1);
+}
+
+// The actuator states' saturation flags reach the summary: the control steps (tick / decimation)
+// with a travel or rate clip on any channel, each counted once (a duplicated sample too); the
+// commanded deflections give max |u| and the rate from the trim.
+TEST(Summary, ActuatorClipsAndCommandRatesFromTheRecording) {
+  const auto scenario =
+      scv::hil::loadScenario(std::string(SCV_CONFIG_DIR) + "/scenarios/step.yaml", {"sensor_decimation=2"});
+  const auto trim = scv::hil::controllerContext(scenario).model.u_trim;
+  std::vector<scv::dds::PlantTruth> truths;
+  std::vector<scv::dds::ControlCommand> cmds;
+  std::vector<scv::dds::ActuatorState> acts;
+  for (int k = 0; k < 12; ++k) {
+    scv::dds::PlantTruth t;
+    t.header().seq(k);
+    t.header().tick(k);
+    t.header().t_s(k * scenario.tickPeriod());
+    truths.push_back(t);
+    scv::dds::ControlCommand c;
+    c.header().seq(k);
+    c.header().tick(k);
+    c.header().t_s(k * scenario.tickPeriod());
+    c.computed(k % 2 == 0);
+    c.delta_f_rad(trim[0] + 0.01 * (k / 2));  // +0.01 rad per control step
+    c.delta_c_rad(k == 6 ? -0.7 : trim[1]);
+    cmds.push_back(c);
+    scv::dds::ActuatorState a;
+    a.header().seq(k);
+    a.header().tick(k);
+    if (k == 3) a.rate_saturated()[0] = true;    // control step 1 (its second tick)
+    if (k == 6) a.travel_saturated()[1] = true;  // control step 3
+    if (k == 7) a.rate_saturated()[1] = true;    // control step 3 again
+    acts.push_back(a);
+  }
+  acts.push_back(acts[3]);  // a duplicate
+  const auto s = sup::computeSummary(scenario, scv::dds::Mode::kLockstep, truths, cmds, acts);
+  EXPECT_EQ(s.actuator_clipped_steps, 2);
+  ASSERT_TRUE(s.max_abs_delta_rad && s.max_abs_delta_rate_rad_s);
+  EXPECT_DOUBLE_EQ((*s.max_abs_delta_rad)[1], 0.7);
+  EXPECT_NEAR((*s.max_abs_delta_rad)[0], std::max(std::abs(trim[0]), std::abs(trim[0] + 0.05)), 1e-15);
+  EXPECT_NEAR((*s.max_abs_delta_rate_rad_s)[0], 0.01 / scenario.control_period_s, 1e-9);
+  EXPECT_NEAR((*s.max_abs_delta_rate_rad_s)[1], std::abs(-0.7 - trim[1]) / scenario.control_period_s, 1e-9);
+  EXPECT_EQ(sup::computeSummary(scenario, scv::dds::Mode::kLockstep, truths, cmds).actuator_clipped_steps, 0);
 }
 
 // A detection no injected fault explains is kept, not dropped: summary.json's

@@ -97,7 +97,7 @@ struct InProcessLoop::Impl {
         sensor(s, faults),
         mpc(s, bench, kVirtualTimeController, faults, ctx),
         gateway(s, bench, faults, ctx.model.u_trim, std::make_unique<ModelActuator>(s.actuator, ctx.model.u_trim)),
-        metrics(s.reference) {
+        metrics(s.reference, s.control_period_s, ctx.model.u_trim) {
     n_ticks = s.ticks();
     tick_s = s.tickPeriod();
   }
@@ -132,12 +132,15 @@ bool InProcessLoop::tick(TickRecord* out) {
     ms.contact = contact;
     ms.status = c.status;
     ms.solve_time_ms = c.solve_time_ms;
+    ms.command = c.u;
     m.metrics.add(ms);
   }
   const scv::control::ControlOutput& command = m.mpc.command();
   // 4. actuator(k): the mpc publishes its command (held between control steps) every tick
   m.report.faultEvents(m.gateway.faults().advance(t));
   const ActuatorOutput act = m.gateway.step(m.k, t, {{t, {command.u[0], command.u[1]}}}, m.report);
+  m.metrics.addActuator(m.k / m.scenario.sensor_decimation, act.travel_saturated[0] || act.travel_saturated[1] ||
+                                                                act.rate_saturated[0] || act.rate_saturated[1]);
   if (out) {
     out->tick = m.k;
     out->t = t;

@@ -24,7 +24,12 @@ std::optional<double> percentile(std::vector<double> values, double p) {
   return values[idx];
 }
 
-RunMetrics::RunMetrics(ReferenceSpec reference) : ref_(std::move(reference)) {}
+RunMetrics::RunMetrics(ReferenceSpec reference, double control_period_s, std::optional<Vec2> initial_command)
+    : ref_(std::move(reference)), period_s_(control_period_s), prev_command_(initial_command) {}
+
+void RunMetrics::addActuator(long control_step, bool clipped) {
+  if (clipped) clipped_steps_.insert(control_step);
+}
 
 void RunMetrics::add(const MetricsSample& s) {
   t_.push_back(s.t);
@@ -37,6 +42,15 @@ void RunMetrics::add(const MetricsSample& s) {
   in_contact_ = s.contact;
   if (s.deadline_miss) ++deadline_misses_;
   ++status_[static_cast<int>(s.status)];
+  for (int c = 0; c < 2; ++c) max_abs_u_[c] = std::max(max_abs_u_[c], std::abs(s.command[c]));
+  if (prev_command_) {
+    const double dt = period_s_ > 0.0 ? period_s_ : s.t - prev_t_;
+    if (dt > 0.0)
+      for (int c = 0; c < 2; ++c)
+        max_rate_[c] = std::max(max_rate_[c], std::abs(s.command[c] - (*prev_command_)[c]) / dt);
+  }
+  prev_command_ = s.command;
+  prev_t_ = s.t;
 }
 
 RunSummary RunMetrics::summary() const {
@@ -47,6 +61,11 @@ RunSummary RunMetrics::summary() const {
   r.peak_planing_force_N = peak_force_;
   r.wall_contacts = contacts_;
   if (n > 0) r.rms_depth_error_m = std::sqrt(sq_err_sum_ / static_cast<double>(n));
+  if (n > 0) {
+    r.max_abs_delta_rad = max_abs_u_;
+    r.max_abs_delta_rate_rad_s = max_rate_;
+  }
+  r.actuator_clipped_steps = static_cast<long>(clipped_steps_.size());
   r.solve_time_ms.p50 = percentile(solve_ms_, 50.0);
   r.solve_time_ms.p99 = percentile(solve_ms_, 99.0);
   r.solve_time_ms.max = percentile(solve_ms_, 100.0);
@@ -97,6 +116,16 @@ Json summaryToJson(const RunSummary& s) {
     counts.set(scv::control::toString(c), it == s.status_counts.end() ? 0L : it->second);
   }
   j.set("controller_status", counts);
+  auto pair = [](const std::optional<std::array<double, 2>>& v) {
+    if (!v) return Json();
+    Json a = Json::array();
+    a.push((*v)[0]);
+    a.push((*v)[1]);
+    return a;
+  };
+  j.set("max_abs_delta_rad", pair(s.max_abs_delta_rad));
+  j.set("max_abs_delta_rate_rad_s", pair(s.max_abs_delta_rate_rad_s));
+  j.set("actuator_clipped_steps", s.actuator_clipped_steps);
   return j;
 }
 

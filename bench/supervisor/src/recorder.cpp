@@ -52,6 +52,7 @@ Recorder::Recorder(Participant& p, const fs::path& dir, Notifier& notify, bool l
   actuator_ = record<ActuatorState>([this](const ActuatorState& a) {
     arrival(rx_actuator_, a.header().tick());
     std::lock_guard lk(m_);
+    actuators_.push_back(a);
     onDataSample(topic::kActuator, a.header());
   });
   // Lockstep: the writers' marks tell how many samples of each data topic a tick brought (one
@@ -96,7 +97,7 @@ Recorder::Recorder(Participant& p, const fs::path& dir, Notifier& notify, bool l
 
 Recording Recorder::recording() {
   std::lock_guard lk(m_);
-  return {truths_, commands_, events_, last_status_, rowCounts()};
+  return {truths_, commands_, events_, last_status_, rowCounts(), actuators_};
 }
 
 std::vector<FaultCommand> Recorder::takeFaultCommands() {

@@ -5,13 +5,14 @@
 
 #include "scv/dds/lockstep.hpp"
 #include "scv/faults/ledger.hpp"
+#include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/reference.hpp"
 
 namespace scv::supervisor {
 using namespace scv::dds;
 
 scv::hil::RunSummary computeSummary(const scv::hil::Scenario& s, Mode mode, std::vector<PlantTruth> truths,
-                                    std::vector<ControlCommand> cmds) {
+                                    std::vector<ControlCommand> cmds, const std::vector<ActuatorState>& actuators) {
   std::sort(truths.begin(), truths.end(),
             [](const PlantTruth& a, const PlantTruth& b) { return a.header().seq() < b.header().seq(); });
   std::sort(cmds.begin(), cmds.end(),
@@ -22,7 +23,11 @@ scv::hil::RunSummary computeSummary(const scv::hil::Scenario& s, Mode mode, std:
   cmds.erase(std::unique(cmds.begin(), cmds.end(), sameSeq), cmds.end());
   std::map<int64_t, const PlantTruth*> truth_of_tick;
   for (const auto& t : truths) truth_of_tick.emplace(t.header().tick(), &t);
-  scv::hil::RunMetrics metrics(s.reference);
+  scv::hil::RunMetrics metrics(s.reference, s.control_period_s, scv::hil::controllerContext(s).model.u_trim);
+  for (const auto& a : actuators)
+    metrics.addActuator(
+        static_cast<long>(a.header().tick()) / s.sensor_decimation,
+        a.travel_saturated()[0] || a.travel_saturated()[1] || a.rate_saturated()[0] || a.rate_saturated()[1]);
   scv::hil::ReferenceGenerator ref(s.reference);
   size_t ti = 0;
   for (const auto& c : cmds) {
@@ -44,6 +49,7 @@ scv::hil::RunSummary computeSummary(const scv::hil::Scenario& s, Mode mode, std:
     m.status = static_cast<scv::control::ControllerStatus>(c.status());
     m.solve_time_ms = c.solve_time_ms();
     m.deadline_miss = c.deadline_missed();
+    m.command = scv::hil::Vec2(c.delta_f_rad(), c.delta_c_rad());
     metrics.add(m);
   }
   return metrics.summary();
@@ -77,7 +83,7 @@ scv::hil::RunVerdict writeSummary(const std::filesystem::path& path, const RunFa
   const scv::hil::Scenario& scenario = f.in.scenario;
   const double dt = scenario.tickPeriod();
   const RunResult& r = f.result;
-  const scv::hil::RunSummary metrics = computeSummary(scenario, f.in.mode, rec.truths, rec.commands);
+  const scv::hil::RunSummary metrics = computeSummary(scenario, f.in.mode, rec.truths, rec.commands, rec.actuators);
   Json j = scv::hil::summaryToJson(metrics);
   long misses = 0;
   Json by_service = Json::object();

@@ -12,9 +12,19 @@
 //   rms_depth_error_m sqrt(mean (z - z_r)^2) over all control steps.
 //   control_steps, deadline_misses, solve_time_ms {p50, p99, max} (nearest-rank percentiles; null
 //                     when no step was recorded), controller status counts (by toString name).
+//   max_abs_delta_rad [fin, cavitator] max |u| of the commanded (absolute) deflections over the
+//                     control steps; null with no control step.
+//   max_abs_delta_rate_rad_s  [fin, cavitator] max |u(k) - u(k-1)| / T over consecutive control
+//                     steps of the commanded input (u(-1): the initial command, the trim the
+//                     actuator starts at, when given; T: the control period, when given, else the
+//                     time between the two steps); null with no control step.
+//   actuator_clipped_steps  control steps in which the actuator model clipped travel or rate on any
+//                     channel (its travel_saturated / rate_saturated flags, on any bench tick of
+//                     the step), fed by addActuator().
 #include <array>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -34,6 +44,7 @@ struct MetricsSample {
   scv::control::ControllerStatus status = scv::control::ControllerStatus::kOk;
   double solve_time_ms = 0.0;
   bool deadline_miss = false;
+  Vec2 command = Vec2::Zero();  // the commanded [delta_f, delta_c], rad (absolute)
 };
 
 struct SolveTimeStats {
@@ -49,13 +60,23 @@ struct RunSummary {
   long control_steps = 0;
   long deadline_misses = 0;
   SolveTimeStats solve_time_ms;
-  std::map<std::string, long> status_counts;  // every ControllerStatus name, 0 if never seen
+  std::map<std::string, long> status_counts;                      // every ControllerStatus name, 0 if never seen
+  std::optional<std::array<double, 2>> max_abs_delta_rad;         // [fin, cavitator]; null with no step
+  std::optional<std::array<double, 2>> max_abs_delta_rate_rad_s;  // [fin, cavitator]; null with no step
+  long actuator_clipped_steps = 0;
 };
 
 class RunMetrics {
  public:
-  explicit RunMetrics(ReferenceSpec reference);
+  // control_period_s > 0: the T of the command rate (else the time between consecutive samples);
+  // initial_command: u(-1), the command before the first control step (else the rate starts at
+  // the second step).
+  explicit RunMetrics(ReferenceSpec reference, double control_period_s = 0.0,
+                      std::optional<Vec2> initial_command = std::nullopt);
   void add(const MetricsSample& s);
+  // One actuator step of the control step `control_step` (= bench tick / sensor_decimation): clipped
+  // = the actuator's travel_saturated or rate_saturated on any channel. A control step counts once.
+  void addActuator(long control_step, bool clipped);
   RunSummary summary() const;
   long steps() const { return static_cast<long>(t_.size()); }
 
@@ -69,11 +90,17 @@ class RunMetrics {
   bool in_contact_ = false;
   long deadline_misses_ = 0;
   std::map<int, long> status_;
+  double period_s_ = 0.0;
+  std::optional<Vec2> prev_command_;
+  double prev_t_ = 0.0;
+  std::array<double, 2> max_abs_u_{}, max_rate_{};
+  std::set<long> clipped_steps_;
 };
 
 // The metric fields of summary.json, in this order: settling_time_s, overshoot_pct,
 // peak_planing_force_N, wall_contacts, rms_depth_error_m, control_steps, deadline_misses,
-// solve_time_ms {p50, p99, max}, controller_status {name: count}. Nulls for absent values.
+// solve_time_ms {p50, p99, max}, controller_status {name: count}, max_abs_delta_rad [f, c],
+// max_abs_delta_rate_rad_s [f, c], actuator_clipped_steps. Nulls for absent values.
 // The caller adds its own fields (e.g. "scenario", "mode", "config") to the returned object.
 scv::common::Json summaryToJson(const RunSummary& s);
 

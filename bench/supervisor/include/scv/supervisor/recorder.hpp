@@ -41,6 +41,7 @@ struct Recording {
   std::vector<scv::dds::BenchEvent> events;
   std::map<std::string, scv::dds::ServiceStatus> final_status;  // each service's last heartbeat
   std::vector<std::pair<std::string, uint64_t>> rows;           // rows written per file
+  std::vector<scv::dds::ActuatorState> actuators;               // applied deflections, saturation flags
 };
 
 class Recorder {
@@ -112,6 +113,7 @@ class Recorder {
   std::unique_ptr<scv::dds::CsvFile> timing_;
   std::vector<scv::dds::PlantTruth> truths_;
   std::vector<scv::dds::ControlCommand> commands_;
+  std::vector<scv::dds::ActuatorState> actuators_;
   std::vector<scv::dds::BenchEvent> events_;
   std::vector<scv::dds::FaultCommand> fault_commands_;
   std::map<std::string, scv::dds::ServiceStatus> last_status_;

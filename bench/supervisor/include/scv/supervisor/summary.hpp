@@ -18,10 +18,13 @@ namespace scv::supervisor {
 
 // Pairs each computed command with the plant truth it was computed for (lockstep: of its tick;
 // real time: the newest published at or before it) and feeds the metrics exactly as
-// scv::hil::InProcessLoop does (truth(k), reference(t_k), command(k)).
+// scv::hil::InProcessLoop does (truth(k), reference(t_k), command(k)); the command rate starts from
+// the trim the actuator starts at. The actuator states' saturation flags count the control steps
+// (header tick / sensor_decimation) in which the actuator clipped (actuator_clipped_steps).
 scv::hil::RunSummary computeSummary(const scv::hil::Scenario& s, scv::dds::Mode mode,
                                     std::vector<scv::dds::PlantTruth> truths,
-                                    std::vector<scv::dds::ControlCommand> cmds);
+                                    std::vector<scv::dds::ControlCommand> cmds,
+                                    const std::vector<scv::dds::ActuatorState>& actuators = {});
 
 // Every fault and detection bench event into one FaultLedger (summary.json "faults" and
 // "unattributed_detections").
