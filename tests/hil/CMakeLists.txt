@@ -2,7 +2,7 @@ scv_add_gtest(hil_unit_tests
   SOURCES reference_test.cpp sensor_emulator_test.cpp actuator_model_test.cpp metrics_test.cpp scenario_test.cpp
   LIBS scv_hil)
 # Closed loop with the nonlinear plant (a few seconds of simulated time in total).
-scv_add_gtest(hil_loop_tests SOURCES inprocess_loop_test.cpp closed_loop_run_test.cpp LIBS scv_hil)
+scv_add_gtest(hil_loop_tests SOURCES inprocess_loop_test.cpp closed_loop_run_test.cpp roa_test.cpp LIBS scv_hil)
 scv_add_gtest(scv_report_tests SOURCES report_test.cpp LIBS scv_hil)
 
 # scvbench summary on a closed-loop run directory, and its bad-input contract.
@@ -17,6 +17,24 @@ if("cli" IN_LIST SCV_COMPONENTS)
             $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/summary-bad)
   set_tests_properties(hil_cli_summary_bad_input PROPERTIES LABELS unit
     PASS_REGULAR_EXPRESSION "summary-bad/summary.json:[0-9]+: not JSON: .*rc=2")
+  # scvbench roa: a coarse real search writes roa.json and roa.md and prints the table; bad flags
+  # exit 2 naming the flag.
+  add_test(NAME hil_cli_roa_baseline_coarse
+    COMMAND sh -c "rm -rf $1 && $0 roa ${SCV_CONFIG_DIR}/scenarios/hil-step.yaml --controllers baseline --resolution 0.5 --quiet --out $1 && test -s $1/roa.json && test -s $1/roa.md && echo files-ok"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/roa-run)
+  set_tests_properties(hil_cli_roa_baseline_coarse PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "\\| baseline \\| [1-4]\\.[0-9]+ \\| [1-4]\\.[0-9]+ \\|.*files-ok")
+  add_test(NAME hil_cli_roa_bad_flags
+    COMMAND sh -c "$0 roa ${SCV_CONFIG_DIR}/scenarios/hil-step.yaml --resolution x 2>&1; echo rc=$?; $0 roa ${SCV_CONFIG_DIR}/scenarios/hil-step.yaml --controllers pid --out $1 2>&1; echo rc=$?; $0 roa ${SCV_CONFIG_DIR}/scenarios/hil-sine-2pi.yaml --out $1 2>&1; echo rc=$?"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/roa-bad)
+  set_tests_properties(hil_cli_roa_bad_flags PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION
+    "--resolution: expected a number > 0, got 'x'
+rc=2
+.*--controllers: unknown controller 'pid'.*
+rc=2
+.*hil-sine-2pi.yaml:[0-9]+: key 'reference.type': .*
+rc=2
+$")
   # Bad input exits 2 naming file, key and line, before anything is written.
   add_test(NAME hil_cli_closed_loop_directory_as_scenario
     COMMAND sh -c "$0 closed-loop ${SCV_CONFIG_DIR}/scenarios --out $1 2>&1; echo rc=$?"
