@@ -40,6 +40,13 @@ actuator:
     {travel_limit: true, travel_min_rad: -0.5, travel_max_rad: 0.5, rate_limit: true, rate_max_rad_s: 10.0,
      time_constant_s: 0.008}
 
+# The gateway's tracking monitor (docs/faults.md) flags an applied deflection more than
+# tolerance_rad off its command for persist_s. A lagging servo following a command at the rate
+# limit trails it by rate_max * time_constant = 10 * 0.008 = 0.08 rad by design, not as a fault:
+# the tolerance is above that (the default 0.01 rad is for the paper's lag-free actuators).
+bench:
+  tracking: {tolerance_rad: 0.1, persist_s: 0.05}
+
 vehicle: {}                # overrides of config/vehicle.yaml, e.g. {cavity: {radius_factor: 0.8}}
 
 mpc:

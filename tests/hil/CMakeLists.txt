@@ -35,6 +35,18 @@ rc=2
 .*hil-sine-2pi.yaml:[0-9]+: key 'reference.type': .*
 rc=2
 $")
+  # deploy/constrained-table.sh: one controller over hil-step's three variants gives a row each,
+  # with every column filled (python3 reads summary.json); an unknown flag is bad usage.
+  add_test(NAME hil_constrained_table_script
+    COMMAND sh -c "$0/deploy/constrained-table.sh --build $1/.. --controllers baseline --scenarios hil-step --out $2 2>/dev/null; echo rc=$?; $0/deploy/constrained-table.sh --bogus 2>&1; echo rc=$?"
+            ${SCV_SOURCE_DIR} $<TARGET_FILE_DIR:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/constrained-table)
+  set_tests_properties(hil_constrained_table_script PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION
+    "\\| hil-step \\| nominal \\| baseline \\| [0-9.]+ \\| [0-9.]+ \\| [0-9.]+ \\| [0-9.]+ \\| [0-9.]+ / [0-9.]+ \\| [0-9.]+ / [0-9.]+ \\| [0-9]+ \\| [0-9.]+ / [0-9.]+ \\| [^|]+ \\| 0 \\|
+\\| hil-step \\| cavity-0.8 \\| baseline .*
+\\| hil-step \\| cavity-1.2 \\| baseline .*
+rc=0
+constrained-table.sh: unknown argument '--bogus'
+rc=2")
   # Bad input exits 2 naming file, key and line, before anything is written.
   add_test(NAME hil_cli_closed_loop_directory_as_scenario
     COMMAND sh -c "$0 closed-loop ${SCV_CONFIG_DIR}/scenarios --out $1 2>&1; echo rc=$?"
