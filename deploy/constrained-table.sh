@@ -57,7 +57,7 @@ rows="$out/rows.tsv"
 for scen in "${scen_list[@]}"; do
   scenario="$here/config/scenarios/$scen.yaml"
   variants="$here/config/scenarios/$scen.variants"
-  [ -f "$scenario" ] && [ -f "$variants" ] || { echo "constrained-table.sh: missing $scenario or $variants" >&2; exit 2; }
+  if [ ! -f "$scenario" ] || [ ! -f "$variants" ]; then echo "constrained-table.sh: missing $scenario or $variants" >&2; exit 2; fi
   lineno=0
   while IFS= read -r line || [ -n "$line" ]; do
     lineno=$((lineno + 1))

@@ -12,6 +12,7 @@ namespace {
 
 const char* kUsage =
     "usage: scvbench report RUN_DIR... [--out DIR] [--title TEXT] [--tmax S] [--label NAME=RUN_DIR ...]\n"
+    "                       [--constrained]\n"
     "  Reads each run directory written by `scvbench run` or `scvbench closed-loop`\n"
     "  (plant_truth.csv, actuator_state.csv, control_command.csv, scenario.resolved.yaml) and writes\n"
     "  to DIR (default: report): overview.png (depth, pitch, fin, cavitator, planing force against\n"
@@ -21,18 +22,26 @@ const char* kUsage =
     "  the bench's metrics), data/*.dat and report.gp (the gnuplot script, for restyling).\n"
     "  A run's name is its directory's name; NAME=RUN_DIR names it explicitly. --tmax S plots\n"
     "  0 <= t <= S only (the table always covers the whole run).\n"
+    "  --constrained adds constrained.png (depth, applied fin and cavitator deflections with the\n"
+    "  travel limits of the first run's scenario) and constrained_rate.png (commanded rates\n"
+    "  |u(k) - u(k-1)| / T with the rate limits); the other files are the same as without it.\n"
     "  Exit: 0 ok, 1 gnuplot failed / cannot write, 2 bad input (missing dir/file, malformed row:\n"
     "  the message names the file and line).\n";
 
 int runReport(const std::vector<std::string>& args) {
   std::string out = "report", title;
   std::optional<double> t_max;
+  bool constrained = false;
   std::vector<std::pair<std::string, std::string>> runs;  // (name, dir)
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "--help" || a == "-h") {
       std::cout << kUsage;
       return scv::cli::kExitOk;
+    }
+    if (a == "--constrained") {
+      constrained = true;
+      continue;
     }
     if (a == "--out" || a == "--title" || a == "--label" || a == "--tmax") {
       if (i + 1 >= args.size()) {
@@ -83,10 +92,13 @@ int runReport(const std::vector<std::string>& args) {
     opt.out_dir = out;
     opt.title = title;
     opt.t_max = t_max;
+    opt.constrained = constrained;
     const scv::hil::ReportFiles f = scv::hil::writeReport(recs, opt);
     std::cout << scv::hil::table2Markdown(recs);
     std::cout << "report: " << f.overview_png << ", " << f.panel_pngs.size() << " panel PNGs, " << f.table_md << ", "
-              << f.table_csv << "\n";
+              << f.table_csv;
+    for (const auto& png : f.constrained_pngs) std::cout << ", " << png;
+    std::cout << "\n";
     return scv::cli::kExitOk;
   } catch (const std::exception& e) {
     std::cerr << "scvbench report: " << e.what() << "\n";

@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "scv/hil/closed_loop_run.hpp"
@@ -29,6 +31,10 @@ fs::path scratch() {
 }
 
 void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+std::string readAll(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
 
 std::string num(double v) {
   std::ostringstream o;
@@ -313,4 +319,56 @@ TEST(Report, GnuplotFailureIsReported) {
   opt.out_dir = (d / "out").string();
   opt.gnuplot = "false";  // a program that exists and fails
   EXPECT_THROW(scv::hil::writeReport({scv::hil::loadRunRecording((d / "a").string())}, opt), std::runtime_error);
+}
+
+// The constrained figure set: two more PNGs and the commands' data, with the scenario's travel and
+// rate limits drawn (0.5 rad = 28.6479 deg, 10 rad/s = 572.958 deg/s); every other file is the same
+// as in a report without it (the figures byte for byte).
+TEST(Report, ConstrainedFigureSetIsAddedWithoutChangingTheOthers) {
+  const fs::path d = scratch();
+  const std::string hil = std::string(SCV_CONFIG_DIR) + "/scenarios/hil-step.yaml";
+  std::vector<scv::hil::RunRecording> runs;
+  for (const char* sat : {"on", "off"}) {
+    const auto sc = scv::hil::loadScenario(hil, {"duration_s=0.5", std::string("mpc.baseline.saturation=") + sat});
+    const fs::path dir = d / (std::string("baseline-") + sat);
+    ASSERT_TRUE(scv::hil::runClosedLoop(sc, dir.string()).completed);
+    runs.push_back(scv::hil::loadRunRecording(dir.string()));
+  }
+  EXPECT_TRUE(runs[0].limits[0].travel_limit && runs[0].limits[1].rate_limit);
+  EXPECT_EQ(runs[0].limits[1].travel_max_rad, 0.5);
+  EXPECT_EQ(runs[0].limits[0].rate_max_rad_s, 10.0);
+  EXPECT_EQ(runs[0].control_period_s, 0.008);
+  scv::hil::ReportOptions plain;
+  plain.out_dir = (d / "plain").string();
+  const auto a = scv::hil::writeReport(runs, plain);
+  scv::hil::ReportOptions con = plain;
+  con.out_dir = (d / "constrained").string();
+  con.constrained = true;
+  const auto b = scv::hil::writeReport(runs, con);
+  EXPECT_TRUE(a.constrained_pngs.empty());
+  ASSERT_EQ(b.constrained_pngs.size(), 2u);
+  for (const auto& png : b.constrained_pngs) EXPECT_GT(fs::file_size(png), 1000u) << png;
+  for (const char* f : {"overview.png", "depth.png", "pitch.png", "fin.png", "cavitator.png", "planing_force.png",
+                        "table2.md", "table2.csv", "data/0.dat", "data/1.dat"})
+    EXPECT_EQ(readAll(d / "plain" / f), readAll(d / "constrained" / f)) << f;
+  const std::string gp = readAll(d / "constrained" / "report.gp");
+  EXPECT_NE(gp.find("28.64788975654116 with lines ls 101 title 'travel limits'"), std::string::npos);
+  EXPECT_NE(gp.find("-28.64788975654116 with lines ls 101 notitle"), std::string::npos);
+  EXPECT_NE(gp.find("572.9577951308232 with lines ls 101 title 'rate limit'"), std::string::npos);
+  // the commands' rates: the saturation-aware run never exceeds 10 rad/s, the old law does
+  for (int k = 0; k < 2; ++k) {
+    std::ifstream f(d / "constrained" / "data" / (std::to_string(k) + "-cmd.dat"));
+    double max_rate = 0.0;
+    for (std::string line; std::getline(f, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream is(line);
+      std::string t, uf, uc, rf, rc;
+      is >> t >> uf >> uc >> rf >> rc;
+      if (rf != "NaN") max_rate = std::max({max_rate, std::stod(rf), std::stod(rc)});
+    }
+    if (k == 0)
+      EXPECT_LE(max_rate, 572.9577951308232 * (1 + 1e-9));
+    else
+      EXPECT_GT(max_rate, 1000.0);
+  }
 }

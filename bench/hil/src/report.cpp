@@ -177,6 +177,20 @@ void readResolvedScenario(const fs::path& path, RunRecording& r) {
   const YAML::Node mpc = root["mpc"];
   r.controller = mpc.IsMap() ? yamlString(mpc, "controller", "?") : "?";
   r.horizon = mpc.IsMap() ? static_cast<int>(yamlNumber(mpc, "horizon", 0.0, file, "mpc")) : 0;
+  r.control_period_s = yamlNumber(root, "control_period_s", 0.008, file, "");
+  const YAML::Node act = root["actuator"];
+  for (int c = 0; c < 2; ++c) {
+    const char* name = c == 0 ? "fin" : "cavitator";
+    const YAML::Node ch = act.IsMap() ? act[name] : YAML::Node();
+    if (!ch.IsDefined() || !ch.IsMap()) continue;
+    auto& l = r.limits[static_cast<std::size_t>(c)];
+    const std::string where = std::string("actuator.") + name;
+    l.travel_limit = yamlString(ch, "travel_limit", "false") == "true";
+    l.rate_limit = yamlString(ch, "rate_limit", "false") == "true";
+    l.travel_min_rad = yamlNumber(ch, "travel_min_rad", l.travel_min_rad, file, where.c_str());
+    l.travel_max_rad = yamlNumber(ch, "travel_max_rad", l.travel_max_rad, file, where.c_str());
+    l.rate_max_rad_s = yamlNumber(ch, "rate_max_rad_s", l.rate_max_rad_s, file, where.c_str());
+  }
 }
 
 // ---- formatting -----------------------------------------------------------------------------------
@@ -377,6 +391,86 @@ std::string gnuplotPngTerminal(const std::string& gnuplot) {
   return "png";
 }
 
+namespace {
+// The constrained figure set (ReportOptions::constrained): appended to the script after every
+// other figure, so that those stay as they are without it.
+void writeConstrainedFigures(const std::vector<RunRecording>& runs, const ReportOptions& opt, const fs::path& out,
+                             const std::string& title, const std::string& term, const std::string& font, bool cairo,
+                             const std::vector<std::string>& data_files, std::ostringstream& gp, ReportFiles& files) {
+  constexpr double kDeg = 180.0 / M_PI;
+  std::vector<std::string> cmd_files;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const RunRecording& r = runs[k];
+    const NumericCsv cmd =
+        readNumericColumns(fs::path(r.dir) / "control_command.csv", {"t_s", "computed", "delta_f_rad", "delta_c_rad"});
+    const fs::path p = out / "data" / (std::to_string(k) + "-cmd.dat");
+    std::ofstream f(p);
+    if (!f) throw std::runtime_error("cannot write " + p.string());
+    f << "# " << r.name << " (" << r.dir
+      << "): computed commands\n# t_s delta_f_cmd_deg delta_c_cmd_deg rate_f_deg_s rate_c_deg_s (|u(k) - u(k-1)| / "
+         "T)\n";
+    std::optional<std::array<double, 2>> prev;
+    for (const auto& row : cmd.rows) {
+      if (row[1] == 0.0) continue;
+      f << shortest(row[0]) << ' ' << shortest(row[2] * kDeg) << ' ' << shortest(row[3] * kDeg);
+      for (int c = 0; c < 2; ++c)
+        f << ' ' << (prev ? shortest(std::abs(row[2 + c] - (*prev)[c]) / r.control_period_s * kDeg) : "NaN");
+      f << '\n';
+      prev = std::array<double, 2>{row[2], row[3]};
+    }
+    if (!f) throw std::runtime_error("write error on " + p.string());
+    cmd_files.push_back("data/" + std::to_string(k) + "-cmd.dat");
+  }
+  // The limits drawn are the first run's (the runs of one scenario share them).
+  const auto& lim = runs[0].limits;
+  auto runs_plot = [&](const std::vector<std::string>& files_k, int column) {
+    std::ostringstream c;
+    for (std::size_t k = 0; k < runs.size(); ++k)
+      c << (k ? ", " : "") << "'" << files_k[k] << "' using 1:" << column << " with lines ls " << k + 1 << " title "
+        << gnuplotQuote(runs[k].name) << " noenhanced";
+    return c.str();
+  };
+  auto limit_lines = [&](bool on, std::optional<double> lo, double hi, const char* what) {
+    if (!on) return std::string();
+    std::string l = ", " + shortest(hi * kDeg) + " with lines ls 101 title '" + what + "'";
+    if (lo) l += ", " + shortest(*lo * kDeg) + " with lines ls 101 notitle";
+    return l;
+  };
+  gp << "# ---- constrained figure set: deflections and rates with the actuator limits ----\n";
+  gp << "set style line 101 lc rgb '#555555' lw 1.5 dt 3\n";
+  gp << "unset title\nset key top center horizontal box opaque font ',9' samplen 3\nset offsets 0, 0, graph 0.25, 0\n";
+  gp << "set terminal " << term << " size 1000,1200 " << font << (cairo ? " enhanced" : "") << "\n";
+  gp << "set output 'constrained.png'\n";
+  std::string plain_title = title + " (constrained: applied deflections, travel limits)";
+  std::replace(plain_title.begin(), plain_title.end(), '_', ' ');
+  gp << "set multiplot layout 3,1 title " << gnuplotQuote(plain_title) << " font ',13'\n";
+  gp << "set ylabel 'depth z (m)'\n";
+  gp << "plot " << runs_plot(data_files, 2) << ", '" << data_files[0]
+     << "' using 1:7 with lines ls 100 title 'reference' noenhanced\n";
+  gp << "set ylabel 'fin deflection {/Symbol d}_f (deg)'\n";
+  gp << "plot " << runs_plot(data_files, 4)
+     << limit_lines(lim[0].travel_limit, lim[0].travel_min_rad, lim[0].travel_max_rad, "travel limits") << "\n";
+  gp << "set ylabel 'cavitator deflection {/Symbol d}_c (deg)'\n";
+  gp << "plot " << runs_plot(data_files, 5)
+     << limit_lines(lim[1].travel_limit, lim[1].travel_min_rad, lim[1].travel_max_rad, "travel limits") << "\n";
+  gp << "unset multiplot\nset output\n";
+  gp << "set terminal " << term << " size 1000,850 " << font << (cairo ? " enhanced" : "") << "\n";
+  gp << "set output 'constrained_rate.png'\n";
+  plain_title = title + " (constrained: commanded rates |u(k) - u(k-1)| / T, rate limits)";
+  std::replace(plain_title.begin(), plain_title.end(), '_', ' ');
+  gp << "set multiplot layout 2,1 title " << gnuplotQuote(plain_title) << " font ',13'\n";
+  gp << "set ylabel 'fin rate |d{/Symbol d}_f/dt| (deg/s)'\n";
+  gp << "plot " << runs_plot(cmd_files, 4)
+     << limit_lines(lim[0].rate_limit, std::nullopt, lim[0].rate_max_rad_s, "rate limit") << "\n";
+  gp << "set ylabel 'cavitator rate |d{/Symbol d}_c/dt| (deg/s)'\n";
+  gp << "plot " << runs_plot(cmd_files, 5)
+     << limit_lines(lim[1].rate_limit, std::nullopt, lim[1].rate_max_rad_s, "rate limit") << "\n";
+  gp << "unset multiplot\nset output\n";
+  (void)opt;
+  files.constrained_pngs = {(out / "constrained.png").string(), (out / "constrained_rate.png").string()};
+}
+}  // namespace
+
 ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptions& opt) {
   if (runs.empty()) throw std::invalid_argument("writeReport: no runs");
   if (opt.t_max && !(std::isfinite(*opt.t_max) && *opt.t_max > 0))
@@ -510,6 +604,7 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
     gp << plotCommand(p) << "\nset output\n";
     files.panel_pngs.push_back((out / (std::string(p.file) + ".png")).string());
   }
+  if (opt.constrained) writeConstrainedFigures(runs, opt, out, title, term, font, cairo, data_files, gp, files);
   files.gnuplot_script = (out / "report.gp").string();
   {
     std::ofstream f(files.gnuplot_script);
@@ -532,6 +627,8 @@ ReportFiles writeReport(const std::vector<RunRecording>& runs, const ReportOptio
     throw std::runtime_error("gnuplot failed (exit " + std::to_string(rc) + ") on " + files.gnuplot_script +
                              (output.empty() ? std::string() : ":\n" + output));
   for (const std::string& png : files.panel_pngs)
+    if (!fs::exists(png) || fs::file_size(png) == 0) throw std::runtime_error("gnuplot wrote no " + png);
+  for (const std::string& png : files.constrained_pngs)
     if (!fs::exists(png) || fs::file_size(png) == 0) throw std::runtime_error("gnuplot wrote no " + png);
   if (!fs::exists(files.overview_png) || fs::file_size(files.overview_png) == 0)
     throw std::runtime_error("gnuplot wrote no " + files.overview_png);

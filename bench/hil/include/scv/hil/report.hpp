@@ -10,6 +10,7 @@
 // computed command with the plant truth it was computed for exactly as the bench does for
 // summary.json (same tick in lockstep; the newest truth at or before the command in realtime), so
 // that summary.json and the report cannot disagree (one implementation of the metrics).
+#include <array>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -44,6 +45,16 @@ struct RunRecording {
   // actuator_state.csv: applied deflections, rad
   std::vector<double> act_t, delta_f, delta_c;
   RunSummary summary;  // RunMetrics over the computed commands (see above)
+  // The scenario's actuator limits (scenario.resolved.yaml actuator.fin / actuator.cavitator) and
+  // control period, drawn by the constrained figure set.
+  struct ChannelLimits {
+    bool travel_limit = false;
+    double travel_min_rad = -0.5, travel_max_rad = 0.5;
+    bool rate_limit = false;
+    double rate_max_rad_s = 10.0;
+  };
+  std::array<ChannelLimits, 2> limits;
+  double control_period_s = 0.008;
 };
 
 // Reads DIR (throws ReportInputError). name: the label; empty -> DIR's last path component.
@@ -61,13 +72,19 @@ struct ReportOptions {
   std::string title;                // figure title; empty -> the runs' scenario names
   std::string gnuplot = "gnuplot";  // the plotting program (Debian gnuplot-nox)
   std::optional<double> t_max;      // plot t in [0, t_max] only (the table always uses the whole run)
+  // Also the constrained figure set (appended; the other files are the same as without it):
+  // constrained.png (depth with the reference, the applied fin and cavitator deflections with the
+  // travel limits) and constrained_rate.png (the commanded deflection rates |u(k) - u(k-1)| / T with
+  // the rate limits), from control_command.csv's computed commands; data/<k>-cmd.dat.
+  bool constrained = false;
 };
 
 struct ReportFiles {
   std::string overview_png;             // the paper-like figure: 6 panels, every run overlaid
   std::vector<std::string> panel_pngs;  // depth, pitch, fin, cavitator, planing force (one each)
   std::string table_md, table_csv;
-  std::string gnuplot_script;  // kept for reruns / restyling
+  std::string gnuplot_script;                 // kept for reruns / restyling
+  std::vector<std::string> constrained_pngs;  // constrained.png, constrained_rate.png (opt.constrained)
 };
 
 // Writes OUT/: data/<k>.dat (the plotted columns of run k), report.gp, overview.png, depth.png,
