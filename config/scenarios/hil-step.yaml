@@ -51,3 +51,8 @@ vehicle: {}                # overrides of config/vehicle.yaml, e.g. {cavity: {ra
 mpc:
   controller: baseline     # one of scvbench's controllers (the baseline is saturation-aware here)
   horizon: 3               # N, control steps
+  # The LMI controllers (and nmpc's fallback law): the bounds above are in their LMIs, designed on
+  # 1 % of the planing polytope (mpc.lmi.polytope_scale auto); the pitch weight 10 (paper: 1)
+  # keeps the transom off the wall of the 0.8 cavity (docs/constrained.md).
+  lmi:
+    q_weights: [1.0, 0.1, 10.0, 0.01]

@@ -112,19 +112,20 @@ TEST(LmiConstrained, RateFormCertificates) {
     EXPECT_GE(c.terminal_margin, -1e-6) << a;
     EXPECT_LE(c.decrease_max_eig, 1e-6 * c.decrease_scale) << a;
     if (a < 0.01) {
-      EXPECT_LT(s.slack, 1e-8) << "1 mm is inside the certified region";
+      EXPECT_LT(std::max(s.slack, s.slack_travel), 1e-8) << "1 mm is inside the certified region";
       EXPECT_GE(c.rate_margin, -1e-4 * bounds.channel[0].step);
       EXPECT_GE(c.travel_margin, -1e-4 * 0.4);
     } else {
-      EXPECT_GT(s.slack, 1e-4);
+      EXPECT_GT(std::max(s.slack, s.slack_travel), 1e-6);
       EXPECT_LT(std::min(c.rate_margin, c.travel_margin), 0.0);
     }
   }
 }
 
-// The constrained SDPs against CSDP: the same optimum to 5e-5 relative. Measured 1e-7-2e-5 (ours
-// above CSDP's): tightOptions() stops our dual residual at 1e-5, which bounds how far its gap
-// certifies the objective; the slack term (weight 1e4) dominates these objectives.
+// The constrained SDPs against CSDP: the same optimum to 5e-4 relative. Measured 1e-7-2e-4, ours
+// above CSDP's: tightOptions() stops our dual residual at 1e-5 of |c|, and the rate form's slack
+// weights (1e4 / (0.08 rad)^2 = 1.6e6) make |c| large, so the gap certifies the objective only to
+// about that. Our point is checked feasible on its own.
 TEST(LmiConstrained, AgreeWithCsdp) {
   const ControllerContext ctx = limitedContext(true, true);
   LmiControllerConfig cfg;
@@ -142,7 +143,7 @@ TEST(LmiConstrained, AgreeWithCsdp) {
       const CsdpResult ref = solveWithCsdp(sdp);
       ASSERT_EQ(ref.return_code, 0) << a << " CSDP: " << csdpReturnCodeName(ref.return_code);
       ASSERT_TRUE(testgen::usable(ours)) << a << ": " << toString(ours.status);
-      EXPECT_LE(std::fabs(ours.primal_objective - ref.primal_objective), 5e-5 * std::fabs(ref.primal_objective))
+      EXPECT_LE(std::fabs(ours.primal_objective - ref.primal_objective), 5e-4 * std::fabs(ref.primal_objective))
           << a << ": ours " << ours.primal_objective << " CSDP " << ref.primal_objective;
       EXPECT_GE(minEigenvalue(sdp.slack(ours.x)), -1e-9 * testgen::dataScale(sdp)) << a;
     }
@@ -175,8 +176,12 @@ TEST(LmiConstrained, ConfigKeysAreChecked) {
   EXPECT_EQ(parse("lmi: {constraints: on}").constraints, "on");
   EXPECT_DOUBLE_EQ(parse("lmi: {slack_weight: 10}").slack_weight, 10.0);
   EXPECT_EQ(parse("lmi: {rate_weights: [0.5, 2]}").rate_weights, Eigen::Vector2d(0.5, 2));
+  EXPECT_EQ(parse("lmi: {polytope_scale: auto}").polytope_scale, 0.0);
+  EXPECT_EQ(parse("lmi: {}").polytope_scale, 0.0);
+  EXPECT_EQ(parse("lmi: {polytope_scale: 0.5}").polytope_scale, 0.5);
   for (const std::string bad : {"lmi: {constraints: maybe}", "lmi: {slack_weight: -1}", "lmi: {slack_weight: 1e9}",
-                                "lmi: {rate_weights: [0, 1]}"}) {
+                                "lmi: {rate_weights: [0, 1]}", "lmi: {polytope_scale: 2}", "lmi: {polytope_scale: 0}",
+                                "lmi: {polytope_scale: big}"}) {
     try {
       parse(bad);
       ADD_FAILURE() << bad;
@@ -238,20 +243,53 @@ TEST(LmiConstrainedClosedLoop, LmiFcvSettlesTheOneMetreStepWithinTravel) {
   EXPECT_LE(*f.summary.settling_time_s, 0.6);
 }
 
-// Travel and rate 10 rad/s: inside the region it settles with every command within both bounds;
-// the 1 m step is outside what N = 3 with these bounds can steer (documented in docs/constrained.md):
-// the commands stay within the bounds all the same, and the steps are reported relaxed.
+// hil-step.yaml (travel +/-0.5 rad, 10 rad/s, 8 ms servo lag) with the scenario's LMI settings (the
+// bounds in rate form on 1 % of the polytope): the 1 m step settles within 0.6 s on the nominal
+// and the +/-20 % cavities, every step certified (no relaxed, clipped or fallback step), every
+// command within the bounds.
+TEST(LmiConstrainedClosedLoop, LmiFcvSettlesHilStepOnEveryCavityVariant) {
+  for (const std::string rf : {"1.0", "0.8", "1.2"}) {
+    const auto s = scv::hil::loadScenario(std::string(SCV_CONFIG_DIR) + "/scenarios/hil-step.yaml",
+                                          {"mpc.controller=lmi-fcv", "vehicle.cavity.radius_factor=" + rf});
+    scv::hil::InProcessLoop loop(s);
+    Eigen::Vector2d prev = scv::hil::controllerContext(s).model.u_trim;
+    bool within = true;
+    long uncertified = 0;
+    loop.run([&](const scv::hil::TickRecord& r) {
+      if (!r.control_step) return;
+      const ControllerStatus st = r.command.status;
+      if (st != ControllerStatus::kOk && st != ControllerStatus::kNotReady) ++uncertified;
+      for (int c = 0; c < 2; ++c) {
+        const auto& a = s.actuator.channel[static_cast<std::size_t>(c)];
+        const double u = r.command.u[c];
+        within = within && u >= a.travel_min_rad && u <= a.travel_max_rad &&
+                 std::fabs(u - prev[c]) <= a.rate_max_rad_s * s.control_period_s * (1.0 + 1e-9);
+      }
+      prev = r.command.u;
+    });
+    const auto m = loop.summary();
+    EXPECT_TRUE(within) << rf;
+    EXPECT_EQ(uncertified, 0) << rf;
+    ASSERT_TRUE(m.settling_time_s.has_value()) << rf;
+    EXPECT_LE(*m.settling_time_s, 0.6) << rf;
+  }
+}
+
+// The paper's whole polytope with travel and rate 10 rad/s: a 5 cm step settles with every
+// command within both bounds (the 1 m step does not: docs/constrained.md).
 TEST(LmiConstrainedClosedLoop, RateFormSettlesASmallStepWithinTravelAndRate) {
-  const LoopFigures f =
-      run(with(with(kTravel, kRate), {"mpc.controller=lmi-fcv", "reference.amplitude_m=0.05", "duration_s=1.0"}));
+  const LoopFigures f = run(with(with(kTravel, kRate), {"mpc.controller=lmi-fcv", "reference.amplitude_m=0.05",
+                                                        "duration_s=1.0", "mpc.lmi.polytope_scale=1"}));
   EXPECT_TRUE(f.within) << f.first_violation;
   ASSERT_TRUE(f.summary.settling_time_s.has_value());
   EXPECT_LE(*f.summary.settling_time_s, 0.6);
 }
 
 TEST(LmiConstrainedClosedLoop, EveryCommandWithinTheBoundsEvenWhenRelaxed) {
+  // designed on the paper's whole polytope, whose certified region is millimetres
   for (const std::string c : {"lmi-fcv", "lmi-ordinary", "sfc"}) {
-    const LoopFigures f = run(with(with(kTravel, kRate), {"mpc.controller=" + c, "duration_s=0.3"}));
+    const LoopFigures f =
+        run(with(with(kTravel, kRate), {"mpc.controller=" + c, "duration_s=0.3", "mpc.lmi.polytope_scale=1"}));
     EXPECT_TRUE(f.within) << c << ": " << f.first_violation;
     EXPECT_GT(f.relaxed + f.clipped, 0) << c << ": the 1 m step is outside the certified region, and says so";
   }

@@ -20,6 +20,7 @@ inline ControllerContext designContext(const std::vector<std::string>& overrides
   ControllerContext ctx;
   ctx.model = scv::model::discretize(scv::model::buildLpvModel(p), 0.008);
   ctx.V = p.V;
+  ctx.params = p;
   return ctx;
 }
 

@@ -10,6 +10,7 @@
 
 #include "scv/common/config.hpp"
 #include "scv/control/lmi_rate_problem.hpp"
+#include "scv/model/lpv.hpp"
 
 namespace scv::control {
 
@@ -67,6 +68,16 @@ LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::s
   for (double v : rv)
     if (v <= 0.0) r.fail("rate_weights", "weights must be > 0");
   c.rate_weights = Eigen::Vector2d(rv[0], rv[1]);
+  // "auto" (the default): 1 for the paper's unconstrained problem, kBoundedPolytopeScale with
+  // actuator bounds in the LMIs (resolved by the controller, which knows the bounds).
+  if (r.has("polytope_scale") &&
+      !(section["polytope_scale"].IsScalar() && section["polytope_scale"].as<std::string>() == "auto")) {
+    c.polytope_scale = r.positive("polytope_scale");
+    if (c.polytope_scale > 1.0) r.fail("polytope_scale", "must be in (0, 1] (a sub-polytope of the model's) or auto");
+  } else {
+    if (r.has("polytope_scale")) r.skip("polytope_scale");
+    c.polytope_scale = 0.0;
+  }
   r.rejectUnknown();
   return c;
 }
@@ -76,6 +87,14 @@ double LmiInputBounds::Channel::terminal() const {
   if (travel) b = std::min(-lo, hi);
   if (rate) b = std::min(b, 0.5 * step);
   return b;
+}
+
+LmiInputBounds::Channel LmiInputBounds::Channel::normalised(double scale) const {
+  Channel n = *this;
+  n.lo = std::max(lo / scale, -kMaxNormalised);
+  n.hi = std::min(hi / scale, kMaxNormalised);
+  n.step = std::min(step / scale, kMaxNormalised);
+  return n;
 }
 
 LmiInputBounds lmiInputBounds(const ControllerContext& ctx) {
@@ -370,17 +389,17 @@ SdpProblem LmiOnlineProblem::build(const Eigen::Vector4d& e0, const std::vector<
   theta.segment<4>(0) = S_.cwiseProduct(e0);
   for (int j = 1; j <= d_; ++j) theta.segment<4>(4 * j) = S_.cwiseProduct(past[j - 1]);
   for (int c = 0; c < 2; ++c) {
-    const auto& b = bounds_.channel[c];
+    const auto b = bounds_.channel[c].normalised(scale);
     if (p_travel_h_[c] >= 0) {
-      theta[p_travel_h_[c] - m_dec_] = 0.5 * (b.hi - b.lo) / scale;
-      theta[p_travel_m_[c] - m_dec_] = 0.5 * (b.hi + b.lo) / scale;
+      theta[p_travel_h_[c] - m_dec_] = 0.5 * (b.hi - b.lo);
+      theta[p_travel_m_[c] - m_dec_] = 0.5 * (b.hi + b.lo);
     }
     if (p_rate_h_[c] >= 0) {
-      theta[p_rate_h_[c] - m_dec_] = b.step / scale;
+      theta[p_rate_h_[c] - m_dec_] = b.step;
       theta[p_prev_[c] - m_dec_] = du_prev[c] / scale;
     }
     if (p_term_[c] >= 0) {
-      const double t = b.terminal() / scale;
+      const double t = b.terminal();
       theta[p_term_[c] - m_dec_] = t * t;
     }
   }
@@ -464,15 +483,15 @@ Eigen::Vector2d LmiOnlineProblem::slack(const VectorXd& x) const {
 VectorXd LmiOnlineProblem::interiorMoves(const Eigen::Vector2d& du_prev, double scale) const {
   VectorXd U = VectorXd::Zero(2 * N_);
   for (int c = 0; c < 2; ++c) {
-    const auto& b = bounds_.channel[c];
-    double v = du_prev[c];
+    const auto b = bounds_.channel[c].normalised(scale);
+    double v = du_prev[c] / scale;
     if (b.travel) {
       // a margin that keeps the first move inside its rate box too
       double margin = 0.1 * (b.hi - b.lo);
       if (b.rate) margin = std::min(margin, 0.5 * b.step);
       v = std::clamp(v, b.lo + margin, b.hi - margin);
     }
-    for (int j = 0; j < N_; ++j) U[2 * j + c] = v / scale;
+    for (int j = 0; j < N_; ++j) U[2 * j + c] = v;
   }
   return U;
 }
@@ -607,6 +626,20 @@ bool tieBroken(LmiController::Kind kind, const LmiControllerConfig& cfg) {
 LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiControllerConfig& cfg)
     : kind_(kind), ctx_(ctx), cfg_(cfg) {
   if (kind_ != Kind::kFcv) cfg_.horizon = 0;
+  if (cfg_.polytope_scale <= 0.0)  // auto
+    cfg_.polytope_scale =
+        cfg_.constraints != "off" && lmiInputBounds(ctx_).any() ? LmiControllerConfig::kBoundedPolytopeScale : 1.0;
+  if (cfg_.polytope_scale != 1.0) {
+    // the design polytope: the model's ranges scaled (the plant and the bench keep theirs)
+    scv::model::VehicleParams p = ctx_.params;
+    p.pi1_min *= cfg_.polytope_scale;
+    p.pi1_max *= cfg_.polytope_scale;
+    p.pi3_min *= cfg_.polytope_scale;
+    p.pi3_max *= cfg_.polytope_scale;
+    const scv::model::Vec2 trim = ctx_.model.u_trim;
+    ctx_.model = scv::model::discretize(scv::model::buildLpvModel(p), ctx_.model.T, ctx_.model.method);
+    ctx_.model.u_trim = trim;
+  }
   // The actuator bounds of the scenario (ctx.limits), in the LMIs unless switched off.
   if (cfg_.constraints != "off") bounds_ = lmiInputBounds(ctx_);
   // With a rate limit the bounds are certified in rate form (lmi_rate_problem.hpp).
@@ -721,7 +754,7 @@ void LmiController::designRate() {
       has_offline_ = true;
       Kao_ = s.law.Ka;
       K2o_ = s.law.K2;
-      offline_relaxed_ = rateRelaxed(s.slack);
+      offline_relaxed_ = rateRelaxed(s);
     }
   }
   if (kind_ == Kind::kSfc) last_result_ = res;
@@ -742,13 +775,15 @@ void LmiController::designRate() {
   }
 }
 
-bool LmiController::rateRelaxed(double slack) const {
-  double b2 = std::numeric_limits<double>::infinity();
+bool LmiController::rateRelaxed(const RateSolution& s) const {
+  double step2 = std::numeric_limits<double>::infinity(), travel2 = step2;
   for (const auto& c : bounds_.channel) {
-    if (c.rate) b2 = std::min(b2, c.step * c.step);
-    if (c.travel) b2 = std::min(b2, std::min(-c.lo, c.hi) * std::min(-c.lo, c.hi));
+    if (c.rate) step2 = std::min(step2, c.step * c.step);
+    if (c.travel) travel2 = std::min(travel2, std::min(-c.lo, c.hi) * std::min(-c.lo, c.hi));
   }
-  return std::isfinite(b2) && slack > 2e-3 * b2;
+  // the interior point's slack is never exactly 0: relaxed when a bound grows by > 0.1 %
+  return (std::isfinite(step2) && s.slack > 2e-3 * step2) ||
+         (std::isfinite(travel2) && s.slack_travel > 2e-3 * travel2);
 }
 
 Eigen::Vector2d LmiController::stepRate(const Eigen::Vector4d& e, const std::vector<Eigen::Vector4d>& past,
@@ -819,7 +854,7 @@ Eigen::Vector2d LmiController::stepRate(const Eigen::Vector4d& e, const std::vec
         solved = true;
         du = du_prev + v;
         out.cost_bound = s.lambda1 + s.lambda2;
-        if (rateRelaxed(s.slack)) {
+        if (rateRelaxed(s)) {
           status = ControllerStatus::kRelaxed;
         } else {
           Kac_ = s.law.Ka;

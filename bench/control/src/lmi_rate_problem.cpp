@@ -22,7 +22,7 @@ using Mat6 = Eigen::Matrix<double, 6, 6>;
 
 bool RateSolution::finite() const {
   return V.allFinite() && std::isfinite(lambda1) && std::isfinite(lambda2) && std::isfinite(slack) &&
-         Q.allFinite() && Kd.allFinite() && law.Ka.allFinite() && law.K2.allFinite();
+         std::isfinite(slack_travel) && Q.allFinite() && Kd.allFinite() && law.Ka.allFinite() && law.K2.allFinite();
 }
 
 LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, const LmiControllerConfig& cfg, double V,
@@ -81,7 +81,8 @@ LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, cons
   Kdv_ = lp.addSymmetricMatrix(r_, "Kd");
   Y1_ = lp.addMatrix(2, 6, "Y1");
   Y2_ = lp.addMatrix(2, r_, "Y2");
-  slack_ = lp.addScalar("s");
+  slack_ = lp.addScalar("s_rate");
+  slack_travel_ = lp.addScalar("s_travel");
   m_dec_ = lp.numVariables();
   // Known data as parameters: xa(k) = [e(k); du(k-1)], then e(k-1), ..., e(k-d), then the bounds.
   std::vector<AffineMatrix> known;
@@ -190,11 +191,20 @@ LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, cons
     }
     if (p_term_travel_[c] >= 0) {  // max |du_c| on the terminal set = sqrt(Q(4 + c, 4 + c))
       LmiBlock& b = lp.addLmi(1, "terminal travel bound " + ch);
-      b.set(0, 0, lp.scalar(p_term_travel_[c]) + lp.scalar(slack_) - Q(4 + c, 4 + c));
+      b.set(0, 0, lp.scalar(p_term_travel_[c]) + lp.scalar(slack_travel_) - Q(4 + c, 4 + c));
     }
   }
-  lp.addLmi(1, "slack >= 0").set(0, 0, lp.scalar(slack_));
-  lp.addObjective(cfg.slack_weight * lp.scalar(slack_));
+  // Each slack weighted relative to its smallest squared bound: relaxing the rate bound (0.08 rad
+  // per step) by as much as the travel bound (0.4 rad) would let the terminal law jump.
+  double step2 = std::numeric_limits<double>::infinity(), travel2 = step2;
+  for (const auto& b : bounds_.channel) {
+    if (b.rate) step2 = std::min(step2, b.step * b.step);
+    if (b.travel) travel2 = std::min(travel2, std::min(-b.lo, b.hi) * std::min(-b.lo, b.hi));
+  }
+  lp.addLmi(1, "rate slack >= 0").set(0, 0, lp.scalar(slack_));
+  lp.addLmi(1, "travel slack >= 0").set(0, 0, lp.scalar(slack_travel_));
+  lp.addObjective((cfg.slack_weight / (std::isfinite(step2) ? step2 : 1.0)) * lp.scalar(slack_));
+  lp.addObjective((cfg.slack_weight / (std::isfinite(travel2) ? travel2 : 1.0)) * lp.scalar(slack_travel_));
   if (N_ > 0) lp.addObjective(lp.scalar(lambda1_));
   lp.addObjective(l2);
   tmpl_ = lp.toSdp();
@@ -219,15 +229,15 @@ SdpProblem LmiRateProblem::build(const Eigen::Vector4d& e0, const std::vector<Ei
   theta.segment<2>(4) = du_prev;
   for (int j = 1; j <= d_; ++j) theta.segment<4>(6 + 4 * (j - 1)) = past[j - 1];
   for (int c = 0; c < 2; ++c) {
-    const auto& b = bounds_.channel[c];
+    const auto b = bounds_.channel[c].normalised(scale);  // clamped at 100x the history's norm
     if (p_travel_h_[c] >= 0) {
-      theta[p_travel_h_[c] - m_dec_] = 0.5 * (b.hi - b.lo) / scale;
-      theta[p_travel_m_[c] - m_dec_] = 0.5 * (b.hi + b.lo) / scale;
+      theta[p_travel_h_[c] - m_dec_] = 0.5 * (b.hi - b.lo);
+      theta[p_travel_m_[c] - m_dec_] = 0.5 * (b.hi + b.lo);
     }
-    if (p_rate_[c] >= 0) theta[p_rate_[c] - m_dec_] = b.step / scale;
-    if (p_term_rate_[c] >= 0) theta[p_term_rate_[c] - m_dec_] = (b.step / scale) * (b.step / scale);
+    if (p_rate_[c] >= 0) theta[p_rate_[c] - m_dec_] = b.step;
+    if (p_term_rate_[c] >= 0) theta[p_term_rate_[c] - m_dec_] = b.step * b.step;
     if (p_term_travel_[c] >= 0) {
-      const double t = std::min(-b.lo, b.hi) / scale;
+      const double t = std::min(-b.lo, b.hi);
       theta[p_term_travel_[c] - m_dec_] = t * t;
     }
   }
@@ -263,6 +273,7 @@ RateSolution LmiRateProblem::extract(const VectorXd& x) const {
   s.lambda1 = N_ > 0 ? x[lambda1_] : 0.0;
   s.lambda2 = x[lambda2_];
   s.slack = x[slack_];
+  s.slack_travel = x[slack_travel_];
   s.Q = Qv_.value(x);
   s.Kd = Kdv_.value(x);
   s.law.Ka = Y1_.value(x) * s.Q.inverse();
@@ -281,31 +292,32 @@ VectorXd LmiRateProblem::recessionDirection(const VectorXd& x) const {
   S.topLeftCorner(6, 6) = Q;
   S.bottomRightCorner(r_, r_) = Kd;
   const Eigen::LDLT<MatrixXd> ldlt(S);
-  double need = 0.0;
+  double need = 0.0, need_travel = 0.0;
   for (int c = 0; c < 2; ++c) {
     if (p_term_rate_[c] >= 0 && ldlt.info() == Eigen::Success) {
       VectorXd y(6 + r_);
       y << Y1.row(c).transpose(), Y2.row(c).transpose();
       need = std::max(need, y.dot(ldlt.solve(y)));
     }
-    if (p_term_travel_[c] >= 0) need = std::max(need, Q(4 + c, 4 + c));
+    if (p_term_travel_[c] >= 0) need_travel = std::max(need_travel, Q(4 + c, 4 + c));
   }
   d[slack_] = std::max(0.0, x[slack_]) + 1.01 * need;
+  d[slack_travel_] = std::max(0.0, x[slack_travel_]) + 1.01 * need_travel;
   return d;
 }
 
 VectorXd LmiRateProblem::interiorMoves(const Eigen::Vector2d& du_prev, double scale) const {
   VectorXd U = VectorXd::Zero(2 * N_);
   for (int c = 0; c < 2; ++c) {
-    const auto& b = bounds_.channel[c];
+    const auto b = bounds_.channel[c].normalised(scale);  // as build() states them
     const double step = b.rate ? 0.5 * b.step : std::numeric_limits<double>::infinity();
-    double du = du_prev[c];
+    double du = du_prev[c] / scale;
     // toward a point 10 % inside the travel range, at half the rate bound
     const double target = b.travel ? std::clamp(du, b.lo + 0.1 * (b.hi - b.lo), b.hi - 0.1 * (b.hi - b.lo)) : du;
     for (int j = 0; j < N_; ++j) {
       const double v = std::clamp(target - du, -step, step);
       du += v;
-      U[2 * j + c] = v / scale;
+      U[2 * j + c] = v;
     }
   }
   return U;
@@ -359,7 +371,8 @@ LmiRateProblem::Certificate LmiRateProblem::certify(const RateSolution& s, const
       c.rate_margin = std::min(c.rate_margin, b.step - std::sqrt(std::max(0.0, k.dot(S * k))));
     }
     if (b.travel)
-      c.travel_margin = std::min(c.travel_margin, std::min(-b.lo, b.hi) - std::sqrt(std::max(0.0, s.Q(4 + ch, 4 + ch))));
+      c.travel_margin =
+          std::min(c.travel_margin, std::min(-b.lo, b.hi) - std::sqrt(std::max(0.0, s.Q(4 + ch, 4 + ch))));
   }
   const MatrixXd P = s.lambda2 * Qinv, Pd = s.lambda2 * Kdinv;
   for (int v = 0; v < numVertices(); ++v) {

@@ -33,6 +33,7 @@ class Node;
 namespace scv::control {
 
 class LmiRateProblem;
+struct RateSolution;
 
 struct LmiControllerConfig {
   int horizon = 3;  // N; forced to 0 by lmi-ordinary and sfc
@@ -76,11 +77,18 @@ struct LmiControllerConfig {
   // section has a travel or rate limit on), "on", "off" (the paper's unconstrained problem).
   std::string constraints = "auto";
   // Weight of the slack that relaxes the terminal law's bound when no point keeps it (per rad^2 of
-  // relaxed squared bound; the cost lambda1 + lambda2 is ~1-30 on the 1 m step).
+  // relaxed squared bound; the rate form divides it by the smallest squared bound of each kind).
   double slack_weight = 1e4;
   // With a rate limit the constrained problem is in rate form (lmi_rate_problem.hpp): the weight
   // Rv of the moves v = du(k) - du(k-1), per channel [delta_f, delta_c].
   Eigen::Vector2d rate_weights{0.1, 0.1};
+  // The polytope the LMIs are designed on: the model's (pi1, pi3) ranges times this factor, in
+  // (0, 1]. 1: the paper's (the decrease certified wherever the transom planes); smaller: the
+  // certificate covers light planing only, and hard wall contacts are outside it. 0 (the key's
+  // "auto", the default): 1 without actuator bounds in the LMIs, kBoundedPolytopeScale with them
+  // (docs/constrained.md: with +/-0.5 rad and 10 rad/s the full polytope certifies millimetres).
+  double polytope_scale = 0.0;
+  static constexpr double kBoundedPolytopeScale = 0.01;
 };
 
 // The actuator bounds the constrained LMIs impose, on du = u - u_trim, per channel [delta_f, delta_c].
@@ -93,7 +101,14 @@ struct LmiInputBounds {
     // The terminal law's bound |du| <= terminal: min(-lo, hi) with travel, step / 2 with rate (so
     // that two successive terminal-law moves differ by <= step), the smaller when both are on.
     double terminal() const;
+    // The bounds for the history divided by `scale` (the normalised online problem): lo, hi and
+    // step divided by scale, each clamped to at most kMaxNormalised in size. A bound 100 times the
+    // history's norm does not bind, and as the error goes to 0 the unclamped ones grow without
+    // limit (F_0 entries of 1e8 and more cost the IPM 40-50 iterations); the clamped bounds are
+    // inside the real ones, so what they certify the real bounds keep.
+    Channel normalised(double scale) const;
   };
+  static constexpr double kMaxNormalised = 100.0;
   std::array<Channel, 2> channel;
   bool any() const { return channel[0].travel || channel[0].rate || channel[1].travel || channel[1].rate; }
 };
@@ -296,7 +311,7 @@ class LmiController : public Controller {
   Eigen::Vector2d stepRate(const Eigen::Vector4d& e, const std::vector<Eigen::Vector4d>& past, double budget_ms,
                            const std::function<double()>& elapsed, ControlOutput& out, ControllerStatus& status);
   void designRate();
-  bool rateRelaxed(double slack) const;
+  bool rateRelaxed(const RateSolution& s) const;
   std::unique_ptr<LmiOnlineProblem> problem_;
   std::unique_ptr<LmiOnlineProblem> split_problem_;  // Eq30Form::kSplit (lmi-fcv, common, eq30_split)
   scv::sdp::IpmSolver solver_;

@@ -10,7 +10,8 @@
 // invariant under the terminal law v = K1 xa + K2~ Cd e(k-d):
 //   rate    |c' v| <= r:      [r^2 + s, c'[Y1 Y2]; *, blkdiag(Q, Kd~)] >= 0
 //   travel  |c' du| <= b:     b^2 + s - Q(4 + c, 4 + c) >= 0
-// with one slack s >= 0 (weight slack_weight) that relaxes them where no point keeps them (the
+// with slacks s >= 0 (one for the rate bounds, one for the travel bounds, each weighted
+// slack_weight / its smallest squared bound) that relax them where no point keeps them (the
 // state is outside the region the LMIs certify). The N free moves carry hard bounds:
 //   |v_j| <= r  and  lo <= du(k-1) + v_0 + ... + v_j <= hi.
 // Stage cost |e|^2_Qbar + |du|^2_Rbar (on xa: blkdiag(Qbar, Rbar)) + |v|^2_Rv.
@@ -40,9 +41,10 @@ struct RateLaw {
 
 struct RateSolution {
   Eigen::VectorXd V;  // 2N stacked moves v(k+j)
-  double lambda1 = 0.0, lambda2 = 0.0, slack = 0.0;
-  Eigen::MatrixXd Q;   // 6 x 6
-  Eigen::MatrixXd Kd;  // r x r
+  double lambda1 = 0.0, lambda2 = 0.0;
+  double slack = 0.0, slack_travel = 0.0;  // of the terminal rate bounds, of the terminal travel bounds
+  Eigen::MatrixXd Q;                       // 6 x 6
+  Eigen::MatrixXd Kd;                      // r x r
   RateLaw law;
   bool finite() const;
 };
@@ -75,10 +77,10 @@ class LmiRateProblem {
 
   // Independent a posteriori checks from the recovered solution, by direct matrix computation.
   struct Certificate {
-    double move_margin = 0.0;      // min distance of the moves to their rate and travel bounds
-    double rate_margin = 0.0;      // min over channels of r - max |c' v| on the terminal set
-    double travel_margin = 0.0;    // min over channels of b - max |c' du| on the terminal set
-    double terminal_margin = 0.0;  // min over vertices of 1 - (the predicted terminal point's level)
+    double move_margin = 0.0;       // min distance of the moves to their rate and travel bounds
+    double rate_margin = 0.0;       // min over channels of r - max |c' v| on the terminal set
+    double travel_margin = 0.0;     // min over channels of b - max |c' du| on the terminal set
+    double terminal_margin = 0.0;   // min over vertices of 1 - (the predicted terminal point's level)
     double decrease_max_eig = 0.0;  // max over vertices of lambda_max(Delta V + stage cost form) / lambda2
     double decrease_scale = 0.0;
   };
@@ -98,7 +100,7 @@ class LmiRateProblem {
   Eigen::Matrix<double, 6, 2> Ba_;
   Eigen::MatrixXd Cda_;  // r x 6
   int m_dec_ = 0, m_par_ = 0;
-  int u_first_ = -1, lambda1_ = -1, lambda2_ = -1, slack_ = -1;
+  int u_first_ = -1, lambda1_ = -1, lambda2_ = -1, slack_ = -1, slack_travel_ = -1;
   scv::sdp::SymMatrixVar Qv_, Kdv_;
   scv::sdp::MatrixVar Y1_, Y2_;
   int p_travel_h_[2] = {-1, -1}, p_travel_m_[2] = {-1, -1}, p_rate_[2] = {-1, -1}, p_prev_[2] = {-1, -1};
