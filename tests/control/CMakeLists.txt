@@ -35,3 +35,9 @@ if("cli" IN_LIST SCV_COMPONENTS AND TARGET scv_hil)
   set_tests_properties(control_cli_lmpc_unknown_key PROPERTIES LABELS unit
     PASS_REGULAR_EXPRESSION "lmpc-bad/bad.yaml:5: key 'mpc.lmpc.horizn': unknown key\nrc=2")
 endif()
+
+# nmpc: its model and derivatives, the NLP's optimality, the linear case, configuration, reactions,
+# and the closed loop with the scenario's actuator limits (the in-process loop of scv_hil).
+if(TARGET scv_hil)
+  scv_add_gtest(control_nmpc_tests SOURCES nmpc_test.cpp LIBS scv_control scv_hil scv_model)
+endif()

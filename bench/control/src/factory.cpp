@@ -8,6 +8,7 @@
 #include "scv/control/controller.hpp"
 #include "scv/control/lmi_controller.hpp"
 #include "scv/control/lmpc.hpp"
+#include "scv/control/nmpc.hpp"
 
 namespace scv::control {
 namespace {
@@ -47,6 +48,17 @@ const std::vector<std::pair<std::string, Builder>>& builders() {
          LmpcConfig cfg = parseLmpcConfig(mpc, kMpcSource);
          if (options.virtual_time) cfg.time_budget_ms = 0.0;
          return std::make_unique<LmpcController>(ctx, cfg);
+       }},
+      // the nonlinear MPC (nmpc.hpp), Ipopt on the plant's own delay model; its fallback is the sfc law
+      // (mpc.lmi.*). mpc.nmpc.time_budget_ms is wall clock: off in virtual time
+      {"nmpc",
+       [](const YAML::Node& mpc, const ControllerContext& ctx,
+          const ControllerOptions& options) -> std::unique_ptr<Controller> {
+         NmpcConfig cfg = parseNmpcConfig(mpc, kMpcSource);
+         if (options.virtual_time) cfg.time_budget_ms = 0.0;
+         LmiControllerConfig fallback = parseLmiControllerConfig(mpc, kMpcSource);
+         fallback.time_budget_ms = 0.0;
+         return std::make_unique<NmpcController>(ctx, cfg, fallback);
        }},
   };
   return table;

@@ -11,6 +11,7 @@
 #include "scv/control/controller.hpp"
 #include "scv/control/lmi_controller.hpp"
 #include "scv/control/lmpc.hpp"
+#include "scv/control/nmpc.hpp"
 #include "scv/hil/bench_settings.hpp"
 #include "scv/model/params.hpp"
 
@@ -23,8 +24,8 @@ using scv::common::Json;
 namespace {
 
 // mpc: sections read by the controllers (baseline: mpc.baseline; lmi-fcv, lmi-ordinary, sfc: mpc.lmi;
-// lmpc: mpc.lmpc).
-constexpr const char* kMpcSections[] = {"baseline", "lmi", "lmpc"};
+// lmpc: mpc.lmpc; nmpc: mpc.nmpc, and mpc.lmi for its fallback law).
+constexpr const char* kMpcSections[] = {"baseline", "lmi", "lmpc", "nmpc"};
 
 ReferenceSpec readReference(ConfigReader r) {
   ReferenceSpec s;
@@ -337,6 +338,8 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& s
     }
     if (m.has("baseline") || controller == "baseline") (void)scv::control::parseBaselineConfig(mpc, path);
     if (m.has("lmpc") || controller == "lmpc") (void)scv::control::parseLmpcConfig(mpc, path);
+    if (m.has("nmpc") || controller == "nmpc") (void)scv::control::parseNmpcConfig(mpc, path);
+    if (controller == "nmpc") (void)scv::control::parseLmiControllerConfig(mpc, path);  // its fallback law
     YAML::Node out = (mpc.IsDefined() && !mpc.IsNull()) ? YAML::Clone(mpc) : YAML::Node(YAML::NodeType::Map);
     // The controllers' own sections are validated by the factory; any other key is a typo (e.g.
     // `contoller:` would otherwise silently run the default controller). A new controller section

@@ -93,7 +93,7 @@ struct ControllerContext {
   scv::model::VehicleParams params;
 };
 
-// Builds the controller named by mpc.controller ("baseline", "lmi-fcv", "lmi-ordinary", "sfc", "lmpc").
+// Builds the controller named by mpc.controller ("baseline", "lmi-fcv", "lmi-ordinary", "sfc", "lmpc", "nmpc").
 // `mpc` is the scenario's mpc: section (already validated). Throws std::invalid_argument with the
 // list of valid names for an unknown one.
 std::unique_ptr<Controller> makeController(const std::string& name, const YAML::Node& mpc, const ControllerContext& ctx,
