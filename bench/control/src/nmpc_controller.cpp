@@ -522,7 +522,18 @@ ControlOutput NmpcController::step(const ControlInput& in) {
     plan_zu_.resize(0);
     plan_lambda_.resize(0);
   }
-  const Eigen::Vector2d u = u_trim_ + du;
+  Eigen::Vector2d u = u_trim_ + du;
+  // The bounds hold on the absolute command as the actuator checks them, |u(k) - u(k-1)| <= rate T
+  // (the move is kept 1e-12 relative inside: u_trim + du rounds, and a bound met in du could
+  // otherwise be exceeded by one ulp).
+  for (int c = 0; c < 2; ++c) {
+    const auto& l = ctx_.limits.channel[static_cast<std::size_t>(c)];
+    if (l.travel_limit && !infeasible) u[c] = std::clamp(u[c], l.travel_min_rad, l.travel_max_rad);
+    if (l.rate_limit) {
+      const double stp = l.rate_max_rad_s * T_ * (1.0 - 1e-12);
+      u[c] = std::clamp(u[c], last_u_[c] - stp, last_u_[c] + stp);
+    }
+  }
   out.u = u.allFinite() ? u : last_u_;
   last_u_ = out.u;
   prev_x_ = x_;

@@ -41,8 +41,8 @@ struct NmpcConfig {
   std::string hessian = "gauss-newton";              // "gauss-newton" (eval_h) or "limited-memory" (Ipopt L-BFGS)
   double tolerance = 1e-8;                           // Ipopt tol
   double acceptable_tolerance = 1e-4;                // Ipopt acceptable_tol (one such iterate ends the solve)
-  std::string mu_strategy = "monotone";              // Ipopt mu_strategy: "monotone" or "adaptive"
-  int max_iterations = 50;                           // Ipopt max_iter; over it: fallback
+  std::string mu_strategy = "adaptive";              // Ipopt mu_strategy: "adaptive" or "monotone"
+  int max_iterations = 200;                          // Ipopt max_iter; over it: fallback
   double time_budget_ms = 3.0;                       // wall clock per step; 0: none (off in virtual time)
   bool warm_start = true;                            // previous plan shifted (primal) + its multipliers
 };
