@@ -8,8 +8,17 @@
 #include <random>
 #include <string>
 
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <fstream>
+
 #include "scv/common/config.hpp"
+#include "scv/control/baseline.hpp"
+#include "scv/control/lmpc.hpp"
 #include "scv/control/nmpc.hpp"
+#include "scv/hil/inprocess_loop.hpp"
+#include "scv/hil/scenario.hpp"
 #include "scv/model/lpv.hpp"
 #include "scv/model/plant.hpp"
 
@@ -31,6 +40,25 @@ ControllerContext context(bool limits) {
     for (auto& c : ctx.limits.channel) c.travel_limit = c.rate_limit = true;
   return ctx;
 }
+ControlInput input(long k, const Vec4& x, double z_ref = 1.0) {
+  ControlInput in;
+  in.step = k;
+  in.t = 0.008 * static_cast<double>(k);
+  in.x = x;
+  in.x_ref << z_ref, 0.0, 0.0, 0.0;
+  return in;
+}
+// Runs the controller on the plant (in process, commands applied as they are) for `steps` steps.
+void runOnPlant(NmpcController& c, scv::model::VehiclePlant& plant, int steps, double z_ref = 1.0) {
+  for (int k = 0; k < steps; ++k) {
+    const auto out = c.step(input(k, plant.state(), z_ref));
+    for (int s = 0; s < 16; ++s) plant.step(out.u);
+  }
+}
+std::string stepScenario() { return std::string(SCV_CONFIG_DIR) + "/scenarios/step.yaml"; }
+const std::vector<std::string> kLimitsOn = {"actuator.fin.travel_limit=true", "actuator.fin.rate_limit=true",
+                                            "actuator.cavitator.travel_limit=true",
+                                            "actuator.cavitator.rate_limit=true", "mpc.controller=nmpc"};
 // States inside the cavity and on either wall (gamma3 = z + L theta - z_d beyond +-0.039 m).
 std::vector<std::pair<Vec4, Vec4>> samplePairs() {
   std::mt19937 rng(7);
@@ -183,4 +211,353 @@ TEST(NmpcCost, GradientMatchesCentralDifferences) {
   }
   std::printf("worst relative gradient error %.2e, |g| %.2e\n", worst, g.lpNorm<Eigen::Infinity>());
   EXPECT_LT(worst, 1e-5);
+}
+
+// First-order optimality of the returned point, checked independently of Ipopt's own measure: the
+// Lagrangian's gradient grad f + A' lambda - z_L + z_U with grad f by central differences of the
+// value-only cost (not the sensitivities Ipopt used), the rate rows A built here from the limits,
+// the multipliers from finalize_solution; complementarity, signs and feasibility. A transient step
+// of the 1 m step with limits, solved tightly (tol = acceptable_tol = 1e-10), with bounds active.
+// Tolerances: central differences of a cost of size ~10 with h = 1e-6 are good to ~1e-8 (round-off
+// 1e-16 * 10 / 1e-6, plus h^2 times the third derivative; measured 3e-9 against the exact
+// gradient); Ipopt solves with the bounds relaxed by 1e-8 (bound_relax_factor) and returns the point
+// moved back into the original bounds, which moves the gradient by up to |H| 1e-8 (|H| ~5e3 here:
+// measured stationarity 8e-6) and z_L (x - x_L) by up to 1e-8 z. Stationarity is required below
+// 1e-6 max(1, |grad f|) + 2e-8 |H|_inf, complementarity below 1e-6 (margins >= 10).
+TEST(NmpcKkt, ReturnedPointIsFirstOrderOptimal) {
+  const auto ctx = context(true);
+  NmpcConfig cfg;
+  cfg.time_budget_ms = 0.0;
+  cfg.tolerance = 1e-10;
+  cfg.acceptable_tolerance = 1e-10;
+  cfg.max_iterations = 1000;
+  NmpcController c(ctx, cfg);
+  scv::model::VehiclePlant plant(params());
+  runOnPlant(c, plant, 8);
+  const NmpcSolution& s = c.lastSolution();
+  ASSERT_EQ(s.ipopt_status, 0) << "Ipopt SUCCESS";
+  const int N = cfg.horizon, n = 2 * N;
+  ASSERT_EQ(s.du.size(), n);
+  // The rate rows: du(j) - du(j-1) per channel, j = 1..N-1 (both channels limited), in the NLP's order.
+  const auto& rows = c.rateRows();
+  ASSERT_EQ(static_cast<int>(rows.size()), 2 * (N - 1));
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows.size()), n);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    A(static_cast<Eigen::Index>(k), 2 * rows[k][1] + rows[k][0]) = 1.0;
+    A(static_cast<Eigen::Index>(k), 2 * (rows[k][1] - 1) + rows[k][0]) = -1.0;
+  }
+  Eigen::VectorXd g(n);
+  for (int i = 0; i < n; ++i) {
+    const double h = 1e-6;
+    Eigen::VectorXd a = s.du, b = s.du;
+    a(i) += h;
+    b(i) -= h;
+    g(i) = (c.cost(a) - c.cost(b)) / (2 * h);
+  }
+  const Eigen::VectorXd r = g + A.transpose() * s.lambda - s.z_L + s.z_U;
+  // The Hessian's size enters the tolerance: Ipopt solves with the bounds relaxed by 1e-8
+  // (bound_relax_factor) and then moves the point back inside the original bounds
+  // (honor_original_bounds), which changes the gradient by up to |H| 1e-8 max(1, |bound|).
+  Eigen::VectorXd g_ad;
+  Eigen::MatrixXd H;
+  c.cost(s.du, &g_ad, &H);
+  const double Hnorm = H.cwiseAbs().rowwise().sum().maxCoeff();
+  const double step = 10.0 * 0.008;
+  double compl_ = 0.0, infeas = 0.0;
+  for (int i = 0; i < n; ++i) {
+    EXPECT_GE(s.z_L(i), 0.0);
+    EXPECT_GE(s.z_U(i), 0.0);
+    compl_ = std::max({compl_, s.z_L(i) * (s.du(i) - s.lb(i)), s.z_U(i) * (s.ub(i) - s.du(i))});
+    infeas = std::max({infeas, s.lb(i) - s.du(i), s.du(i) - s.ub(i)});
+  }
+  const Eigen::VectorXd Ax = A * s.du;
+  for (Eigen::Index k = 0; k < Ax.size(); ++k) {
+    infeas = std::max({infeas, Ax(k) - step, -step - Ax(k)});
+    compl_ = std::max(compl_, s.lambda(k) > 0 ? s.lambda(k) * (step - Ax(k)) : -s.lambda(k) * (Ax(k) + step));
+  }
+  const double active = std::max({s.z_L.maxCoeff(), s.z_U.maxCoeff(), s.lambda.cwiseAbs().maxCoeff()});
+  std::printf(
+      "stationarity %.2e (|grad f| %.2e, |H| %.2e, |grad f - exact| %.2e), complementarity %.2e, infeasibility %.2e, "
+      "largest multiplier %.2e\n",
+      r.lpNorm<Eigen::Infinity>(), g.lpNorm<Eigen::Infinity>(), Hnorm, (g - g_ad).lpNorm<Eigen::Infinity>(), compl_,
+      infeas, active);
+  EXPECT_GT(active, 1e-2);  // some bound or rate row is active: the test exercises the multipliers
+  EXPECT_LT(r.lpNorm<Eigen::Infinity>(), 1e-6 * std::max(1.0, g.lpNorm<Eigen::Infinity>()) + 2e-8 * Hnorm);
+  EXPECT_LT((g - g_ad).lpNorm<Eigen::Infinity>(), 1e-6);  // the two gradients agree
+  EXPECT_LT(compl_, 1e-6);
+  EXPECT_LT(infeas, 1e-7);
+}
+
+namespace {
+// The cost of nmpc on an affine prediction map X(U) = X0 + G U (stacked e(0..N)), minimised in
+// closed form: (G'WG + R) U = -G'W X0.
+Eigen::VectorXd batchLeastSquares(NmpcController& c, const NmpcConfig& cfg, int d) {
+  const int N = cfg.horizon, n = 2 * N;
+  auto& pr = c.predictor();
+  const Eigen::Vector2d trim = context(false).model.u_trim;
+  auto stacked = [&](const Eigen::VectorXd& du) {
+    pr.predict(c.lastState(), c.past(), du, trim, false);
+    Eigen::VectorXd X(4 * (N + 1));
+    for (int j = 0; j <= N; ++j) X.segment<4>(4 * j) = pr.state(j) - c.reference();
+    return X;
+  };
+  const Eigen::VectorXd X0 = stacked(Eigen::VectorXd::Zero(n));
+  Eigen::MatrixXd G(4 * (N + 1), n);
+  for (int i = 0; i < n; ++i) {
+    const double h = 1e-4;  // the map is affine inside the cavity: differences are exact to round-off
+    Eigen::VectorXd a = Eigen::VectorXd::Zero(n), b = a;
+    a(i) = h;
+    b(i) = -h;
+    G.col(i) = (stacked(a) - stacked(b)) / (2 * h);
+  }
+  // W: Q on e(1..N-1), P on [e(N); ...; e(N-d)].
+  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(4 * (N + 1), 4 * (N + 1));
+  for (int j = 1; j < N; ++j) W.block<4, 4>(4 * j, 4 * j) = cfg.q_weights.asDiagonal();
+  const Eigen::MatrixXd& P = c.terminalWeight();
+  for (int a = 0; a <= d; ++a)
+    for (int b = 0; b <= d; ++b) W.block<4, 4>(4 * (N - a), 4 * (N - b)) += P.block<4, 4>(4 * a, 4 * b);
+  Eigen::MatrixXd R = Eigen::MatrixXd::Zero(n, n);
+  for (int j = 0; j < N; ++j) R.block<2, 2>(2 * j, 2 * j) = cfg.r_weights.asDiagonal();
+  const Eigen::MatrixXd H = G.transpose() * W * G + R;
+  return H.ldlt().solve(-G.transpose() * W * X0);
+}
+}  // namespace
+
+// The in-cavity linear case: from trim, a 1 cm step, no limits. The whole predicted trajectory
+// stays inside the cavity (asserted), where the right-hand side is affine, so the NLP is a QP on
+// nmpc's own discretisation. (a) Against the closed-form least-squares solution on that map
+// (linearised by differences, not by nmpc's sensitivities; no Ipopt): the first move agrees to
+// 1e-6 rad (Ipopt's tolerance 1e-8 on a Hessian of norm ~1e2 bounds the error ~1e-8; the 2 mm wall
+// smoothing adds ~1e-12 at 3.9 cm from the wall). (b) Against lmpc (the ZOH model with the delayed
+// state held over the sample) with the same cost: the first move agrees to 1e-4 of its size
+// (measured 5e-7): the two discretise the same linear plant, RK4 at h = 2 ms leaves a relative
+// truncation error ~(h |lambda|)^5 / 120 ~ 1e-8 per step (|lambda| = 31/s), and over the first d
+// periods the delayed state (the padded history) is constant, as ZOH holds it.
+TEST(NmpcLinearCase, FirstMoveAgreesWithTheIndependentLqSolution) {
+  const auto ctx = context(false);
+  NmpcConfig cfg;
+  cfg.time_budget_ms = 0.0;
+  NmpcController c(ctx, cfg);
+  const ControlOutput out = c.step(input(0, Vec4::Zero(), 0.01));
+  ASSERT_EQ(out.status, ControllerStatus::kNotReady);
+  c.predictor().predict(c.lastState(), c.past(), c.lastSolution().du, ctx.model.u_trim, false);
+  EXPECT_FALSE(c.predictor().anyContact());
+  const Eigen::VectorXd ls = batchLeastSquares(c, cfg, ctx.model.d);
+  const Eigen::Vector2d nm = out.u - ctx.model.u_trim;
+  std::printf("first move nmpc [%.6e, %.6e], least squares [%.6e, %.6e]\n", nm(0), nm(1), ls(0), ls(1));
+  EXPECT_LT((nm - ls.head<2>()).lpNorm<Eigen::Infinity>(), 1e-6);
+  EXPECT_GT(nm.lpNorm<Eigen::Infinity>(), 1e-3);  // a real move, not trim
+
+  LmpcConfig lc;
+  lc.horizon = cfg.horizon;
+  lc.q_weights = cfg.q_weights;
+  lc.r_weights = cfg.r_weights;
+  lc.time_budget_ms = 0.0;
+  LmpcController l(ctx, lc);
+  const Eigen::Vector2d lm = l.step(input(0, Vec4::Zero(), 0.01)).u - ctx.model.u_trim;
+  const double rel = (nm - lm).lpNorm<Eigen::Infinity>() / lm.lpNorm<Eigen::Infinity>();
+  std::printf("first move lmpc [%.6e, %.6e]: relative difference %.2e\n", lm(0), lm(1), rel);
+  EXPECT_LT(rel, 1e-4);
+}
+
+TEST(NmpcConfig, DefaultsAreTheDocumentedOnes) {
+  const NmpcConfig c = parseNmpcConfig(YAML::Node(), "x.yaml");
+  EXPECT_EQ(c.horizon, 20);
+  EXPECT_EQ(c.q_weights, Eigen::Vector4d(1.0, 0.01, 1.0, 0.001));
+  EXPECT_EQ(c.r_weights, Eigen::Vector2d(0.01, 0.01));
+  EXPECT_EQ(c.rate_weight, 0.0);
+  EXPECT_EQ(c.terminal_weight, "riccati");
+  EXPECT_EQ(c.substeps, 4);
+  EXPECT_EQ(c.contact_smoothing, 0.002);
+  EXPECT_EQ(c.hessian, "gauss-newton");
+  EXPECT_EQ(c.tolerance, 1e-8);
+  EXPECT_EQ(c.acceptable_tolerance, 1e-4);
+  EXPECT_EQ(c.mu_strategy, "adaptive");
+  EXPECT_EQ(c.max_iterations, 200);
+  EXPECT_EQ(c.time_budget_ms, 3.0);
+  EXPECT_TRUE(c.warm_start);
+}
+
+namespace {
+std::string writeScenario(const std::string& name, const std::string& mpc_section) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "scv_nmpc_test";
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path p = dir / name;
+  std::ifstream in(stepScenario());
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  text = text.substr(0, text.find("mpc:\n")) + mpc_section;
+  std::ofstream(p) << text;
+  return p.string();
+}
+void expectConfigErrorAt(const std::string& path, const std::string& key) {
+  try {
+    (void)scv::hil::loadScenario(path);
+    ADD_FAILURE() << "no error for " << key;
+  } catch (const scv::common::ConfigError& e) {
+    EXPECT_EQ(e.file, path);
+    EXPECT_EQ(e.key, key);
+    EXPECT_GT(e.line, 0);
+    EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+  }
+}
+}  // namespace
+
+TEST(NmpcConfig, UnknownKeysAndBadValuesNameFileKeyAndLine) {
+  expectConfigErrorAt(writeScenario("unknown.yaml", "mpc:\n  controller: nmpc\n  nmpc:\n    horizn: 20\n"),
+                      "mpc.nmpc.horizn");
+  expectConfigErrorAt(writeScenario("badtype.yaml", "mpc:\n  controller: nmpc\n  nmpc:\n    horizon: ten\n"),
+                      "mpc.nmpc.horizon");
+  expectConfigErrorAt(writeScenario("badrange.yaml", "mpc:\n  controller: nmpc\n  nmpc:\n    substeps: 0\n"),
+                      "mpc.nmpc.substeps");
+  expectConfigErrorAt(writeScenario("badr.yaml", "mpc:\n  controller: nmpc\n  nmpc:\n    r_weights: [0.01, 0]\n"),
+                      "mpc.nmpc.r_weights");
+  expectConfigErrorAt(writeScenario("badhess.yaml", "mpc:\n  controller: nmpc\n  nmpc:\n    hessian: exact\n"),
+                      "mpc.nmpc.hessian");
+  expectConfigErrorAt(
+      writeScenario("badacc.yaml",
+                    "mpc:\n  controller: nmpc\n  nmpc:\n    tolerance: 1e-3\n    acceptable_tolerance: 1e-5\n"),
+      "mpc.nmpc.acceptable_tolerance");
+  // The section is accepted (and checked) by the scenario loader; its fallback's mpc.lmi too.
+  EXPECT_NO_THROW((void)scv::hil::loadScenario(
+      writeScenario("good.yaml", "mpc:\n  controller: nmpc\n  nmpc:\n    horizon: 15\n    rate_weight: 0.1\n")));
+  expectConfigErrorAt(writeScenario("badlmi.yaml", "mpc:\n  controller: nmpc\n  lmi:\n    q_weight: 1\n"),
+                      "mpc.lmi.q_weight");
+}
+
+TEST(NmpcController, FactoryBuildsItAndVirtualTimeSwitchesTheBudgetOff) {
+  const auto s = scv::hil::loadScenario(stepScenario(), kLimitsOn);
+  const ControllerContext ctx = scv::hil::controllerContext(s);
+  const auto names = controllerNames();
+  EXPECT_NE(std::find(names.begin(), names.end(), "nmpc"), names.end());
+  const auto real = makeController("nmpc", s.mpc, ctx, ControllerOptions{.virtual_time = false});
+  EXPECT_EQ(real->name(), "nmpc");
+  EXPECT_EQ(real->wallClockBudgetMs(), 3.0);
+  const auto virt = makeController("nmpc", s.mpc, ctx, ControllerOptions{.virtual_time = true});
+  EXPECT_EQ(virt->wallClockBudgetMs(), 0.0);
+}
+
+// Real time with a budget no solve can meet: Ipopt is stopped at its first iteration, the command is
+// the LMI terminal law (an sfc LmiController run on the same inputs) clipped to travel and rate,
+// status timeout.
+TEST(NmpcController, TimeoutAppliesTheLmiTerminalLawWithinTheBounds) {
+  const auto ctx = context(true);
+  NmpcConfig cfg;
+  cfg.time_budget_ms = 1e-6;
+  NmpcController c(ctx, cfg);
+  LmiControllerConfig lcfg;
+  lcfg.time_budget_ms = 0.0;
+  LmiController sfc(LmiController::Kind::kSfc, ctx, lcfg);
+  scv::model::VehiclePlant plant(params());
+  Eigen::Vector2d prev = ctx.model.u_trim;
+  const double step = 10.0 * ctx.model.T;
+  int clipped = 0;
+  for (int k = 0; k < 30; ++k) {
+    const ControlInput in = input(k, plant.state());
+    const ControlOutput o = c.step(in);
+    const Eigen::Vector2d law = sfc.step(in).u;
+    EXPECT_EQ(o.status, ControllerStatus::kTimeout) << "step " << k;
+    for (int ch = 0; ch < 2; ++ch) {
+      const double want = std::clamp(std::clamp(law[ch], -0.5, 0.5), prev[ch] - step, prev[ch] + step);
+      EXPECT_NEAR(o.u[ch], want, 1e-12) << "step " << k << " channel " << ch;
+      clipped += std::fabs(want - law[ch]) > 1e-9;
+    }
+    EXPECT_LE(o.u.cwiseAbs().maxCoeff(), 0.5);
+    EXPECT_LE((o.u - prev).cwiseAbs().maxCoeff(), step);
+    prev = o.u;
+    for (int s = 0; s < 16; ++s) plant.step(o.u);
+  }
+  EXPECT_GT(clipped, 0);  // the clip was exercised
+}
+
+TEST(NmpcController, NonFiniteStateHoldsTheLastCommand) {
+  NmpcConfig cfg;
+  cfg.time_budget_ms = 0.0;
+  NmpcController c(context(true), cfg);
+  const ControlOutput a = c.step(input(0, Vec4::Zero()));
+  Vec4 bad = Vec4::Zero();
+  bad[2] = std::nan("");
+  const ControlOutput b = c.step(input(1, bad));
+  EXPECT_EQ(b.status, ControllerStatus::kInvalidInput);
+  EXPECT_EQ(b.u, a.u);
+  const ControlOutput d = c.step(input(2, Vec4::Zero()));
+  EXPECT_TRUE(d.u.allFinite());
+  EXPECT_NE(d.status, ControllerStatus::kInvalidInput);
+}
+
+namespace {
+struct LoopFigures {
+  scv::hil::RunSummary summary;
+  bool within = true;
+  std::string first_violation;
+  std::vector<Eigen::Vector2d> commands;
+};
+LoopFigures runLoop(std::vector<std::string> sets, const std::string& scenario = stepScenario()) {
+  const auto s = scv::hil::loadScenario(scenario, sets);
+  scv::hil::InProcessLoop loop(s);
+  const double T = s.control_period_s;
+  LoopFigures f;
+  Eigen::Vector2d prev = scv::hil::controllerContext(s).model.u_trim;
+  loop.run([&](const scv::hil::TickRecord& r) {
+    if (!r.control_step) return;
+    const Eigen::Vector2d u = r.command.u;
+    f.commands.push_back(u);
+    for (int c = 0; c < 2; ++c) {
+      const auto& a = s.actuator.channel[static_cast<std::size_t>(c)];
+      // The actuator's own test: |u(k) - u(k-1)| > rate T flags a saturation (no tolerance).
+      const bool ok = std::isfinite(u[c]) &&
+                      (!a.travel_limit || (u[c] >= a.travel_min_rad && u[c] <= a.travel_max_rad)) &&
+                      (!a.rate_limit || std::fabs(u[c] - prev[c]) <= a.rate_max_rad_s * T);
+      if (!ok && f.within) {
+        f.within = false;
+        f.first_violation =
+            "t = " + std::to_string(r.t) + " channel " + std::to_string(c) + " u = " + std::to_string(u[c]);
+      }
+      EXPECT_FALSE(r.actuator.travel_saturated[static_cast<std::size_t>(c)]) << "t = " << r.t;
+      EXPECT_FALSE(r.actuator.rate_saturated[static_cast<std::size_t>(c)]) << "t = " << r.t;
+    }
+    prev = u;
+  });
+  f.summary = loop.summary();
+  const auto& m = f.summary;
+  std::printf("settling %.3f s, overshoot %.2f %%, peak planing force %.0f N, %ld wall contacts, fallback %ld\n",
+              m.settling_time_s.value_or(-1.0), m.overshoot_pct.value_or(-1.0), m.peak_planing_force_N, m.wall_contacts,
+              m.status_counts.at("fallback"));
+  return f;
+}
+}  // namespace
+
+// The lockstep (in-process) closed loop on the nonlinear plant with the documented limits (+-0.5 rad,
+// 10 rad/s on both channels): every command within travel and rate as the actuator checks them (no
+// saturation flagged), and the 1 m step settles within the 0.6 s target.
+TEST(NmpcClosedLoop, StaysWithinTravelAndRateAndSettlesTheStep) {
+  const LoopFigures f = runLoop(kLimitsOn);
+  EXPECT_TRUE(f.within) << f.first_violation;
+  ASSERT_TRUE(f.summary.settling_time_s.has_value());
+  EXPECT_LT(*f.summary.settling_time_s, 0.6);
+  EXPECT_EQ(f.summary.status_counts.at("timeout"), 0);  // virtual time: no budget
+  EXPECT_LE(f.summary.status_counts.at("fallback"), 2);
+  EXPECT_EQ(f.summary.status_counts.at("infeasible"), 0);
+}
+
+// The cavity radius +-20 % (the plant and nmpc's model both read the scenario's vehicle): stable,
+// within the bounds, settled within the target.
+TEST(NmpcClosedLoop, SettlesWithTheCavityRadiusOff20Percent) {
+  for (const char* rf : {"vehicle.cavity.radius_factor=0.8", "vehicle.cavity.radius_factor=1.2"}) {
+    std::vector<std::string> sets = kLimitsOn;
+    sets.push_back(rf);
+    const LoopFigures f = runLoop(sets);
+    EXPECT_TRUE(f.within) << rf << ": " << f.first_violation;
+    ASSERT_TRUE(f.summary.settling_time_s.has_value()) << rf;
+    EXPECT_LT(*f.summary.settling_time_s, 0.6) << rf;
+  }
+}
+
+// Budget off: the same run twice gives bitwise the same commands.
+TEST(NmpcClosedLoop, IsDeterministicInVirtualTime) {
+  std::vector<std::string> sets = kLimitsOn;
+  sets.push_back("duration_s=0.3");
+  const LoopFigures a = runLoop(sets), b = runLoop(sets);
+  ASSERT_EQ(a.commands.size(), b.commands.size());
+  ASSERT_GT(a.commands.size(), 30u);
+  for (std::size_t k = 0; k < a.commands.size(); ++k) EXPECT_EQ(a.commands[k], b.commands[k]) << "step " << k;
 }

@@ -148,6 +148,7 @@ class NmpcController : public Controller {
   NmpcPredictor& predictor() { return pred_; }
   const std::vector<NmpcPredictor::Period>& past() const { return past_; }
   const scv::model::Vec4& reference() const { return xref_; }
+  const scv::model::Vec4& lastState() const { return x_; }
 
  private:
   friend class NmpcNlp;
