@@ -5,8 +5,10 @@
 // and the predicted states are compared with the plant's.
 //   build/bin/bench_nmpc_step [--cpu K] [--repeat R] [--horizon N] [--substeps S] [--steps K]
 //                             [--hessian gauss-newton|limited-memory] [--cold] [--no-limits]
+//                             [--smoothing M] [--amplitude M] [--budget MS] [--no-pred-error]
 // --cpu K pins the process to CPU K; the figures are pooled over R runs. "step" is
-// NmpcController::step (history, fallback law, NLP, command). No time budget (the whole solve).
+// NmpcController::step (history, fallback law, NLP, command). No time budget (the whole solve)
+// unless --budget MS (the real-time reaction: timeout -> the LMI law).
 #include <sched.h>
 
 #include <algorithm>
@@ -41,7 +43,7 @@ double mean(const std::vector<double>& v) {
 
 int main(int argc, char** argv) {
   int cpu = -1, repeat = 3, steps = 125;
-  double amplitude = 1.0;
+  double amplitude = 1.0, budget_ms = 0.0;
   bool limits = true, pred_error = true;
   scv::control::NmpcConfig cfg;
   for (int i = 1; i < argc; ++i) {
@@ -61,6 +63,8 @@ int main(int argc, char** argv) {
       cfg.hessian = argv[++i];
     else if (a == "--smoothing" && i + 1 < argc)
       cfg.contact_smoothing = std::atof(argv[++i]);
+    else if (a == "--budget" && i + 1 < argc)
+      budget_ms = std::atof(argv[++i]);
     else if (a == "--amplitude" && i + 1 < argc)
       amplitude = std::atof(argv[++i]);
     else if (a == "--cold")
@@ -72,7 +76,8 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr,
                    "usage: %s [--cpu K] [--repeat R] [--horizon N] [--substeps S] [--steps K] [--hessian "
-                   "gauss-newton|limited-memory] [--cold] [--no-limits] [--no-pred-error]\n",
+                   "gauss-newton|limited-memory] [--cold] [--no-limits] [--smoothing M] [--amplitude M] [--budget MS] "
+                   "[--no-pred-error]\n",
                    argv[0]);
       return 2;
     }
@@ -90,10 +95,10 @@ int main(int argc, char** argv) {
   ctx.params = params;
   if (limits)
     for (auto& c : ctx.limits.channel) c.travel_limit = c.rate_limit = true;
-  cfg.time_budget_ms = 0.0;  // measure the whole solve
+  cfg.time_budget_ms = budget_ms;  // default 0: measure the whole solve
 
   std::vector<double> step_us, step_cpu_us, iters, err_z, err_x;
-  long not_ok = 0, contact_steps = 0;
+  long not_ok = 0, contact_steps = 0, timeouts = 0;
   double settle = -1.0;
   for (int r = 0; r < repeat; ++r) {
     scv::control::NmpcController c(ctx, cfg);
@@ -114,6 +119,7 @@ int main(int argc, char** argv) {
       iters.push_back(out.iterations);
       if (out.status != scv::control::ControllerStatus::kOk && out.status != scv::control::ControllerStatus::kNotReady)
         ++not_ok;
+      if (out.status == scv::control::ControllerStatus::kTimeout) ++timeouts;
       if (pred_error && r == 0 && c.lastSolution().du.size() == 2 * cfg.horizon) {
         // The returned plan, open loop on a copy of the plant, against the prediction of it.
         auto& p = c.predictor();
@@ -144,8 +150,9 @@ int main(int argc, char** argv) {
               steps, repeat, cpu);
   row("step, wall", step_us);
   row("step, CPU", step_cpu_us);
-  std::printf("%-22s mean %.1f  p50 %.0f  p99 %.0f  max %.0f   steps not ok: %ld\n", "Ipopt iterations", mean(iters),
-              percentile(iters, 50), percentile(iters, 99), *std::max_element(iters.begin(), iters.end()), not_ok);
+  std::printf("%-22s mean %.1f  p50 %.0f  p99 %.0f  max %.0f   steps not ok: %ld (timeout %ld; budget %.1f ms)\n",
+              "Ipopt iterations", mean(iters), percentile(iters, 50), percentile(iters, 99),
+              *std::max_element(iters.begin(), iters.end()), not_ok, timeouts, budget_ms);
   std::printf("%-22s %.3f s (last time |z - 1| > 5 cm, + T)\n", "settling (5 %)", settle);
   if (pred_error && !err_z.empty()) {
     std::printf("%-22s z: max %.2e m  p50 %.2e m;  state (q / 10): max %.2e  (%ld of %zu plans touch a wall)\n",

@@ -513,14 +513,28 @@ ControlOutput NmpcController::step(const ControlInput& in) {
       du = clipFirstMove(dfb);
       out.status = timed_out ? ControllerStatus::kTimeout : ControllerStatus::kFallback;
     }
-    // The next warm start shifts this plan again (its first move the one applied); the duals are dropped.
-    if (plan_.size() == n) {
-      plan_.head(n - 2) = plan_.tail(n - 2).eval();
-      plan_.head<2>() = du;
+    // The next warm start: Ipopt's last iterate when it returned one (a timeout or the iteration cap
+    // stops it part-way, usually closer to this step's optimum than the last plan), else the last
+    // plan shifted again; its first move the one applied, the multipliers kept with it.
+    const int m = static_cast<int>(rate_rows_.size());
+    const bool iterate = !infeasible && sol_.du.size() == n && sol_.du.allFinite() && sol_.z_L.allFinite() &&
+                         sol_.z_U.allFinite() && sol_.lambda.size() == m && sol_.lambda.allFinite();
+    if (iterate) {
+      plan_ = sol_.du;
+      plan_zl_ = sol_.z_L;
+      plan_zu_ = sol_.z_U;
+      plan_lambda_ = sol_.lambda;
+    } else if (plan_.size() == n) {
+      auto shift = [](VectorXd& v, int blk) {
+        if (v.size() > blk) v.head(v.size() - blk) = v.tail(v.size() - blk).eval();
+      };
+      const int nch = m / std::max(1, cfg_.horizon - 1);
+      shift(plan_, 2);
+      shift(plan_zl_, 2);
+      shift(plan_zu_, 2);
+      shift(plan_lambda_, nch);
     }
-    plan_zl_.resize(0);
-    plan_zu_.resize(0);
-    plan_lambda_.resize(0);
+    if (plan_.size() == n) plan_.head<2>() = du;
   }
   Eigen::Vector2d u = u_trim_ + du;
   // The bounds hold on the absolute command as the actuator checks them, |u(k) - u(k-1)| <= rate T
