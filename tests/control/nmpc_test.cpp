@@ -371,7 +371,7 @@ TEST(NmpcConfig, DefaultsAreTheDocumentedOnes) {
   EXPECT_EQ(c.contact_smoothing, 0.002);
   EXPECT_EQ(c.hessian, "gauss-newton");
   EXPECT_EQ(c.tolerance, 1e-8);
-  EXPECT_EQ(c.acceptable_tolerance, 1e-4);
+  EXPECT_EQ(c.acceptable_tolerance, 1e-3);
   EXPECT_EQ(c.mu_strategy, "adaptive");
   EXPECT_EQ(c.max_iterations, 200);
   EXPECT_EQ(c.time_budget_ms, 3.0);

@@ -40,7 +40,7 @@ struct NmpcConfig {
   double contact_smoothing = 0.002;                  // m; > 0 smooths the planing force's wall switch (0: exact)
   std::string hessian = "gauss-newton";              // "gauss-newton" (eval_h) or "limited-memory" (Ipopt L-BFGS)
   double tolerance = 1e-8;                           // Ipopt tol
-  double acceptable_tolerance = 1e-4;                // Ipopt acceptable_tol (one such iterate ends the solve)
+  double acceptable_tolerance = 1e-3;                // Ipopt acceptable_tol (one such iterate ends the solve)
   std::string mu_strategy = "adaptive";              // Ipopt mu_strategy: "adaptive" or "monotone"
   int max_iterations = 200;                          // Ipopt max_iter; over it: fallback
   double time_budget_ms = 3.0;                       // wall clock per step; 0: none (off in virtual time)
