@@ -5,7 +5,8 @@
 // and the predicted states are compared with the plant's.
 //   build/bin/bench_nmpc_step [--cpu K] [--repeat R] [--horizon N] [--substeps S] [--steps K]
 //                             [--hessian gauss-newton|limited-memory] [--cold] [--no-limits]
-//                             [--smoothing M] [--amplitude M] [--budget MS] [--no-pred-error]
+//                             [--smoothing M] [--amplitude M] [--budget MS] [--iterate-on-timeout]
+//                             [--no-pred-error]
 // --cpu K pins the process to CPU K; the figures are pooled over R runs. "step" is
 // NmpcController::step (history, fallback law, NLP, command). No time budget (the whole solve)
 // unless --budget MS (the real-time reaction: timeout -> the LMI law).
@@ -67,6 +68,8 @@ int main(int argc, char** argv) {
       budget_ms = std::atof(argv[++i]);
     else if (a == "--amplitude" && i + 1 < argc)
       amplitude = std::atof(argv[++i]);
+    else if (a == "--iterate-on-timeout")
+      cfg.timeout_reaction = "iterate";
     else if (a == "--cold")
       cfg.warm_start = false;
     else if (a == "--no-limits")
@@ -77,7 +80,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: %s [--cpu K] [--repeat R] [--horizon N] [--substeps S] [--steps K] [--hessian "
                    "gauss-newton|limited-memory] [--cold] [--no-limits] [--smoothing M] [--amplitude M] [--budget MS] "
-                   "[--no-pred-error]\n",
+                   "[--iterate-on-timeout] [--no-pred-error]\n",
                    argv[0]);
       return 2;
     }

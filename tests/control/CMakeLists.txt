@@ -41,3 +41,12 @@ endif()
 if(TARGET scv_hil)
   scv_add_gtest(control_nmpc_tests SOURCES nmpc_test.cpp LIBS scv_control scv_hil scv_model)
 endif()
+
+# A mistyped mpc.nmpc key stops scvbench with exit 2, naming the file, the key and the line.
+if("cli" IN_LIST SCV_COMPONENTS AND TARGET scv_hil)
+  add_test(NAME control_cli_nmpc_unknown_key
+    COMMAND sh -c "mkdir -p $1 && printf 'duration_s: 0.1\\nmpc:\\n  controller: nmpc\\n  nmpc:\\n    horizn: 20\\n' > $1/bad.yaml && $0 closed-loop $1/bad.yaml --out $1/run 2>&1; echo rc=$?"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/nmpc-bad)
+  set_tests_properties(control_cli_nmpc_unknown_key PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "nmpc-bad/bad.yaml:5: key 'mpc.nmpc.horizn': unknown key\nrc=2")
+endif()

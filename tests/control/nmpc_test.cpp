@@ -376,6 +376,7 @@ TEST(NmpcConfig, DefaultsAreTheDocumentedOnes) {
   EXPECT_EQ(c.max_iterations, 200);
   EXPECT_EQ(c.time_budget_ms, 3.0);
   EXPECT_TRUE(c.warm_start);
+  EXPECT_EQ(c.timeout_reaction, "lmi");
 }
 
 namespace {
@@ -560,4 +561,33 @@ TEST(NmpcClosedLoop, IsDeterministicInVirtualTime) {
   ASSERT_EQ(a.commands.size(), b.commands.size());
   ASSERT_GT(a.commands.size(), 30u);
   for (std::size_t k = 0; k < a.commands.size(); ++k) EXPECT_EQ(a.commands[k], b.commands[k]) << "step " << k;
+}
+
+// `timeout_reaction: iterate`: a budget stop applies Ipopt's last iterate (its first move clipped to
+// travel and rate) instead of the LMI law; still reported as timeout.
+TEST(NmpcController, TimeoutReactionIterateAppliesTheClippedIterate) {
+  const auto ctx = context(true);
+  NmpcConfig cfg;
+  cfg.time_budget_ms = 1e-6;
+  cfg.timeout_reaction = "iterate";
+  NmpcController c(ctx, cfg);
+  scv::model::VehiclePlant plant(params());
+  Eigen::Vector2d prev = ctx.model.u_trim;
+  const double step = 10.0 * ctx.model.T;
+  for (int k = 0; k < 20; ++k) {
+    const ControlOutput o = c.step(input(k, plant.state()));
+    EXPECT_EQ(o.status, ControllerStatus::kTimeout) << "step " << k;
+    const Eigen::VectorXd& du = c.lastSolution().du;
+    ASSERT_EQ(du.size(), 2 * cfg.horizon);
+    for (int ch = 0; ch < 2; ++ch) {
+      const double want =
+          std::clamp(std::clamp(ctx.model.u_trim[ch] + du(ch), -0.5, 0.5), prev[ch] - step, prev[ch] + step);
+      EXPECT_NEAR(o.u[ch], want, 1e-12) << "step " << k << " channel " << ch;
+    }
+    EXPECT_LE(o.u.cwiseAbs().maxCoeff(), 0.5);
+    EXPECT_LE((o.u - prev).cwiseAbs().maxCoeff(), step);
+    prev = o.u;
+    for (int s = 0; s < 16; ++s) plant.step(o.u);
+  }
+  EXPECT_THROW((void)parseNmpcConfig(YAML::Load("nmpc: {timeout_reaction: hold}"), "x.yaml"), scv::common::ConfigError);
 }

@@ -51,6 +51,7 @@ NmpcConfig parseNmpcConfig(const YAML::Node& mpc, const std::string& file) {
   if (c.max_iterations < 1) r.fail("max_iterations", "must be >= 1");
   c.time_budget_ms = r.nonNegative("time_budget_ms", c.time_budget_ms);
   c.warm_start = r.boolean("warm_start", c.warm_start);
+  c.timeout_reaction = r.choice("timeout_reaction", c.timeout_reaction, {"lmi", "iterate"});
   r.rejectUnknown();
   return c;
 }
@@ -508,9 +509,13 @@ ControlOutput NmpcController::step(const ControlInput& in) {
       }
       out.status = ControllerStatus::kInfeasible;
     } else {
-      // The LMI terminal law, clipped to this step's travel and rate bounds.
+      // The LMI terminal law, clipped to this step's travel and rate bounds; with `timeout_reaction:
+      // iterate` a budget stop applies Ipopt's last iterate instead (feasible: inside the box, and
+      // clipped like a solution), when it is finite.
       const Eigen::Vector2d dfb = fb.u.allFinite() ? Eigen::Vector2d(fb.u - u_trim_) : Eigen::Vector2d::Zero();
       du = clipFirstMove(dfb);
+      if (timed_out && cfg_.timeout_reaction == "iterate" && sol_.du.size() == n && sol_.du.allFinite())
+        du = clipFirstMove(sol_.du.head<2>());
       out.status = timed_out ? ControllerStatus::kTimeout : ControllerStatus::kFallback;
     }
     // The next warm start: Ipopt's last iterate when it returned one (a timeout or the iteration cap
