@@ -6,7 +6,7 @@
 //   build/bin/bench_nmpc_step [--cpu K] [--repeat R] [--horizon N] [--substeps S] [--steps K]
 //                             [--hessian gauss-newton|limited-memory] [--cold] [--no-limits]
 //                             [--smoothing M] [--amplitude M] [--budget MS] [--iterate-on-timeout]
-//                             [--no-pred-error]
+//                             [--no-pred-error] [--trace]
 // --cpu K pins the process to CPU K; the figures are pooled over R runs. "step" is
 // NmpcController::step (history, fallback law, NLP, command). No time budget (the whole solve)
 // unless --budget MS (the real-time reaction: timeout -> the LMI law).
@@ -45,7 +45,7 @@ double mean(const std::vector<double>& v) {
 int main(int argc, char** argv) {
   int cpu = -1, repeat = 3, steps = 125;
   double amplitude = 1.0, budget_ms = 0.0;
-  bool limits = true, pred_error = true;
+  bool limits = true, pred_error = true, trace = false;
   scv::control::NmpcConfig cfg;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -68,6 +68,8 @@ int main(int argc, char** argv) {
       budget_ms = std::atof(argv[++i]);
     else if (a == "--amplitude" && i + 1 < argc)
       amplitude = std::atof(argv[++i]);
+    else if (a == "--trace")
+      trace = true;
     else if (a == "--iterate-on-timeout")
       cfg.timeout_reaction = "iterate";
     else if (a == "--cold")
@@ -80,7 +82,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: %s [--cpu K] [--repeat R] [--horizon N] [--substeps S] [--steps K] [--hessian "
                    "gauss-newton|limited-memory] [--cold] [--no-limits] [--smoothing M] [--amplitude M] [--budget MS] "
-                   "[--iterate-on-timeout] [--no-pred-error]\n",
+                   "[--iterate-on-timeout] [--no-pred-error] [--trace]\n",
                    argv[0]);
       return 2;
     }
@@ -138,7 +140,7 @@ int main(int argc, char** argv) {
           ex = std::max(ex, (e.cwiseQuotient(scv::model::Vec4(1.0, 1.0, 1.0, 10.0))).lpNorm<Eigen::Infinity>());
         }
         err_z.push_back(ez);
-        if (std::getenv("NMPC_TRACE"))
+        if (trace)
           std::printf("k %d status %s it %d ez %.3e z %.3f ipopt %d du0 %.3f %.3f\n", k,
                       scv::control::toString(out.status), out.iterations, ez, in.x(0), c.lastSolution().ipopt_status,
                       c.lastSolution().du(0), c.lastSolution().du(1));

@@ -5,7 +5,8 @@
 // scv::model::VehicleDynamics::rhs, planing force on the state delayed by exactly d periods) by RK4
 // with `substeps` steps per control period; the delayed state at substep s of period j is the
 // (recorded or predicted) state at substep s of period j - d, and at a substep's midpoint the cubic
-// Hermite value of that substep (the plant's own scheme). Cost
+// Hermite value of that substep (the plant's own scheme); the planing force's wall switch is smoothed
+// over `contact_smoothing` of penetration (docs/nmpc.md). Cost
 //   sum_{j=1..N-1} e(k+j)'Q e(k+j) + E(k+N)'P E(k+N) + sum_j du(k+j)'R du(k+j) + rho sum_j |u(k+j) - u(k+j-1)|^2
 // with e = x - x_ref, E(k+N) = [e(k+N); ...; e(k+N-d)] and P the DARE solution of the in-cavity
 // delay-augmented model (or Q on e(k+N)). Hard bounds from ControllerContext::limits where a limit is on:
