@@ -376,7 +376,7 @@ TEST(NmpcConfig, DefaultsAreTheDocumentedOnes) {
   EXPECT_EQ(c.max_iterations, 200);
   EXPECT_EQ(c.time_budget_ms, 3.0);
   EXPECT_TRUE(c.warm_start);
-  EXPECT_EQ(c.timeout_reaction, "lmi");
+  EXPECT_EQ(c.timeout_reaction, "iterate");
 }
 
 namespace {
@@ -444,6 +444,7 @@ TEST(NmpcController, TimeoutAppliesTheLmiTerminalLawWithinTheBounds) {
   const auto ctx = context(true);
   NmpcConfig cfg;
   cfg.time_budget_ms = 1e-6;
+  cfg.timeout_reaction = "lmi";
   NmpcController c(ctx, cfg);
   LmiControllerConfig lcfg;
   lcfg.time_budget_ms = 0.0;
@@ -467,7 +468,9 @@ TEST(NmpcController, TimeoutAppliesTheLmiTerminalLawWithinTheBounds) {
     prev = o.u;
     for (int s = 0; s < 16; ++s) plant.step(o.u);
   }
-  EXPECT_GT(clipped, 0);  // the clip was exercised
+  // The fallback is the constrained LMI law (its bounds in its LMIs, its command clipped by the
+  // LMI controller itself, docs/constrained.md): nmpc's own clip has nothing left to remove.
+  EXPECT_EQ(clipped, 0);
 }
 
 TEST(NmpcController, NonFiniteStateHoldsTheLastCommand) {

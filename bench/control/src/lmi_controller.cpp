@@ -456,20 +456,6 @@ VectorXd LmiOnlineProblem::recessionDirection(const VectorXd& x) const {
                                 " entries, the problem " + std::to_string(m_dec_));
   VectorXd d = x;
   if (N_ > 0) d.segment(u_first_, 2 * N_).setZero();
-  // The terminal bound [b^2 + s, c'Y; Y'c, S] is not homogeneous (b^2 is data): its share of d is
-  // PSD when d_s >= c' Y S^-1 Y' c, so the slack's direction gets that much (1 % more) on top of s.
-  for (int c = 0; c < 2; ++c) {
-    if (slack_[c] < 0) continue;
-    const int r = static_cast<int>(Cd_.rows());
-    MatrixXd S = MatrixXd::Zero(4 + r, 4 + r);
-    S.topLeftCorner(4, 4) = Qv_[0].value(x);
-    S.bottomRightCorner(r, r) = Kdv_[0].value(x);
-    VectorXd y(4 + r);
-    y << Y1_.value(x).row(c).transpose(), Y2_.value(x).row(c).transpose();
-    const Eigen::LDLT<MatrixXd> ldlt(S);
-    const double q = ldlt.info() == Eigen::Success ? y.dot(ldlt.solve(y)) : 0.0;
-    d[slack_[c]] = std::max(0.0, x[slack_[c]]) + 1.01 * std::max(0.0, q);
-  }
   return d;
 }
 
@@ -478,22 +464,6 @@ Eigen::Vector2d LmiOnlineProblem::slack(const VectorXd& x) const {
   for (int c = 0; c < 2; ++c)
     if (slack_[c] >= 0) s[c] = x[slack_[c]];
   return s;
-}
-
-VectorXd LmiOnlineProblem::interiorMoves(const Eigen::Vector2d& du_prev, double scale) const {
-  VectorXd U = VectorXd::Zero(2 * N_);
-  for (int c = 0; c < 2; ++c) {
-    const auto b = bounds_.channel[c].normalised(scale);
-    double v = du_prev[c] / scale;
-    if (b.travel) {
-      // a margin that keeps the first move inside its rate box too
-      double margin = 0.1 * (b.hi - b.lo);
-      if (b.rate) margin = std::min(margin, 0.5 * b.step);
-      v = std::clamp(v, b.lo + margin, b.hi - margin);
-    }
-    for (int j = 0; j < N_; ++j) U[2 * j + c] = v;
-  }
-  return U;
 }
 
 SdpProblem LmiOnlineProblem::buildTieBreak(const SdpProblem& online, double weight) const {
@@ -816,11 +786,9 @@ Eigen::Vector2d LmiController::stepRate(const Eigen::Vector4d& e, const std::vec
     };
     so.time_budget_ms = budgetLeft();
     so.gap_offset = 1.0 / (sigma * sigma);
+    // the warm point as it is (no restoration ray: see the paper form's step above)
     const bool warm = warm_enabled_ && have_warm_ && warm_.x.size() == rp.numDecisionVariables();
-    if (warm) {
-      if (rp.horizon() > 0) warm_.x.segment(rp.firstMoveIndex(), 2 * rp.horizon()) = rp.interiorMoves(du_prev, sigma);
-      warm_.ray = rp.recessionDirection(warm_.x);
-    }
+    if (warm) warm_.ray = Eigen::VectorXd();
     last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
     int iterations = last_result_.iterations;
     scv::sdp::PhaseTimings timings = last_result_.timings;
@@ -1017,13 +985,11 @@ ControlOutput LmiController::step(const ControlInput& in) {
       const bool warm = warm_enabled_ && have_warm_;
       // The warm point is restored to feasibility for the new data along the direction that
       // scales every variable but the moves (recessionDirection, choice 15).
-      if (warm) {
-        // The move boxes follow the data and the ray does not move them: the warm moves are
-        // replaced by a point strictly inside the new boxes (the restoration does the rest).
-        if (online.constrained() && online.horizon() > 0)
-          warm_.x.segment(online.firstMoveIndex(), 2 * online.horizon()) = online.interiorMoves(du_prev, sigma);
-        warm_.ray = online.recessionDirection(warm_.x);
-      }
+      // With bounds the ray is no recession direction (the bounds' constants are data, and the
+      // moves' boxes do not move along it): the warm point starts as it is, infeasible for the new
+      // data, which costs fewer iterations than a restoration that inflates the slack (measured:
+      // p50 / p99 0.70 / 2.5 ms with it, 0.17 / 1.5 ms without, docs/constrained.md).
+      if (warm) warm_.ray = online.constrained() ? Eigen::VectorXd() : online.recessionDirection(warm_.x);
       last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
       int iterations = last_result_.iterations;
       scv::sdp::PhaseTimings timings = last_result_.timings;

@@ -281,48 +281,6 @@ RateSolution LmiRateProblem::extract(const VectorXd& x) const {
   return s;
 }
 
-VectorXd LmiRateProblem::recessionDirection(const VectorXd& x) const {
-  if (x.size() != m_dec_) throw std::invalid_argument("LmiRateProblem::recessionDirection: wrong size");
-  VectorXd d = x;
-  if (N_ > 0) d.segment(u_first_, 2 * N_).setZero();
-  // The bound blocks' constants are data: their share of d is PSD when d_s covers what Y and Q
-  // put in them (1 % more).
-  const MatrixXd Q = Qv_.value(x), Kd = Kdv_.value(x), Y1 = Y1_.value(x), Y2 = Y2_.value(x);
-  MatrixXd S = MatrixXd::Zero(6 + r_, 6 + r_);
-  S.topLeftCorner(6, 6) = Q;
-  S.bottomRightCorner(r_, r_) = Kd;
-  const Eigen::LDLT<MatrixXd> ldlt(S);
-  double need = 0.0, need_travel = 0.0;
-  for (int c = 0; c < 2; ++c) {
-    if (p_term_rate_[c] >= 0 && ldlt.info() == Eigen::Success) {
-      VectorXd y(6 + r_);
-      y << Y1.row(c).transpose(), Y2.row(c).transpose();
-      need = std::max(need, y.dot(ldlt.solve(y)));
-    }
-    if (p_term_travel_[c] >= 0) need_travel = std::max(need_travel, Q(4 + c, 4 + c));
-  }
-  d[slack_] = std::max(0.0, x[slack_]) + 1.01 * need;
-  d[slack_travel_] = std::max(0.0, x[slack_travel_]) + 1.01 * need_travel;
-  return d;
-}
-
-VectorXd LmiRateProblem::interiorMoves(const Eigen::Vector2d& du_prev, double scale) const {
-  VectorXd U = VectorXd::Zero(2 * N_);
-  for (int c = 0; c < 2; ++c) {
-    const auto b = bounds_.channel[c].normalised(scale);  // as build() states them
-    const double step = b.rate ? 0.5 * b.step : std::numeric_limits<double>::infinity();
-    double du = du_prev[c] / scale;
-    // toward a point 10 % inside the travel range, at half the rate bound
-    const double target = b.travel ? std::clamp(du, b.lo + 0.1 * (b.hi - b.lo), b.hi - 0.1 * (b.hi - b.lo)) : du;
-    for (int j = 0; j < N_; ++j) {
-      const double v = std::clamp(target - du, -step, step);
-      du += v;
-      U[2 * j + c] = v;
-    }
-  }
-  return U;
-}
-
 std::vector<Vec6> LmiRateProblem::predict(int v, const VectorXd& V, const Eigen::Vector4d& e0,
                                           const std::vector<Eigen::Vector4d>& past,
                                           const Eigen::Vector2d& du_prev) const {

@@ -173,11 +173,7 @@ class LmiOnlineProblem {
   const LmiInputBounds& bounds() const { return bounds_; }
   // The terminal-bound slacks s_c of a solution x (0 where the channel has no bound).
   Eigen::Vector2d slack(const Eigen::VectorXd& x) const;
-  // A point strictly inside every move box for du_prev (normalised like build()): every move
-  // du_prev clamped to the travel range, shrunk 10 % toward its centre. The warm start's moves are
-  // replaced by it (the boxes move with the data and the restoration ray does not move them).
-  Eigen::VectorXd interiorMoves(const Eigen::Vector2d& du_prev, double scale) const;
-  int firstMoveIndex() const { return u_first_; }
+
   LmiSolution extract(const Eigen::VectorXd& x) const;
 
   // The problem is homogeneous in the error history: for (e(k), ..., e(k-d)) -> s (e(k), ...) the
@@ -197,7 +193,8 @@ class LmiOnlineProblem {
   // and eq. 30 (and its split) is homogeneous in them (its share is its own slack at x, > 0). So
   // x + a d stays feasible for a >= 0 and becomes feasible for the next step's data for a large
   // enough: the IPM's feasibility restoration of the warm start (scv::sdp::WarmStart::ray,
-  // choice 15). Not for buildTieBreak()'s problems (the extra t is not covered).
+  // choice 15). Not for buildTieBreak()'s problems (the extra t is not covered), nor with bounds
+  // (their constants are data).
   Eigen::VectorXd recessionDirection(const Eigen::VectorXd& x) const;
 
   // The tie-broken problem of `online` (a problem built by build()): the same LMIs and objective

@@ -69,11 +69,6 @@ class LmiRateProblem {
   // U -> s U, all others -> s^2 (the problem is homogeneous in the data, bounds included).
   Eigen::VectorXd scaleSolution(const Eigen::VectorXd& x, double s) const;
   RateSolution extract(const Eigen::VectorXd& x) const;
-  // A recession direction at x (the moves 0, the slack raised so that the bound blocks' share is
-  // PSD) and a point strictly inside the move boxes: the warm start's restoration.
-  Eigen::VectorXd recessionDirection(const Eigen::VectorXd& x) const;
-  Eigen::VectorXd interiorMoves(const Eigen::Vector2d& du_prev, double scale) const;
-  int firstMoveIndex() const { return u_first_; }
 
   // Independent a posteriori checks from the recovered solution, by direct matrix computation.
   struct Certificate {

@@ -46,7 +46,7 @@ struct NmpcConfig {
   int max_iterations = 200;                          // Ipopt max_iter; over it: fallback
   double time_budget_ms = 3.0;                       // wall clock per step; 0: none (off in virtual time)
   bool warm_start = true;                            // previous plan shifted (primal) + its multipliers
-  std::string timeout_reaction = "lmi";              // on a budget stop: "lmi" (the fallback law) or "iterate"
+  std::string timeout_reaction = "iterate";          // on a budget stop: "lmi" (the fallback law) or "iterate"
 };
 
 // Reads mpc.nmpc (all keys optional) with scv::common::ConfigReader: unknown keys and bad values ->
