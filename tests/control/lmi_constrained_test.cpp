@@ -294,3 +294,35 @@ TEST(LmiConstrainedClosedLoop, EveryCommandWithinTheBoundsEvenWhenRelaxed) {
     EXPECT_GT(f.relaxed + f.clipped, 0) << c << ": the 1 m step is outside the certified region, and says so";
   }
 }
+
+// Rate form, a solve over its budget: the last solved plan's next moves while they last (each
+// within the bounds, as the plan was), then the terminal law; the status is `timeout` throughout.
+TEST(LmiConstrained, RateFormTimeoutAppliesTheShiftedPlan) {
+  const ControllerContext ctx = limitedContext(true, true);
+  LmiControllerConfig cfg = testgen::unbudgetedConfig();
+  cfg.time_budget_ms = 1000.0;  // a budget that the window below can cut (real time)
+  LmiController c(LmiController::Kind::kFcv, ctx, cfg);
+  ControlInput in;
+  in.x_ref << 0.05, 0, 0, 0;
+  ControlOutput out;
+  for (int k = 0; k < 5; ++k) {
+    in.step = k;
+    out = c.step(in);
+  }
+  ASSERT_EQ(out.status, ControllerStatus::kOk);
+  const Eigen::VectorXd V = c.rateProblem()->extract(c.lastResult().x).V;  // v(4), v(5), v(6)
+  ASSERT_EQ(V.size(), 6);
+  Eigen::Vector2d u = out.u;
+  in.time_left_ms = 1e-9;  // no solve fits: every step times out
+  for (int j = 1; j <= 3; ++j) {
+    in.step = 4 + j;
+    const ControlOutput o = c.step(in);
+    EXPECT_EQ(o.status, ControllerStatus::kTimeout) << j;
+    if (j < 3) EXPECT_LE((o.u - (u + V.segment<2>(2 * j))).cwiseAbs().maxCoeff(), 1e-9) << j;
+    for (int ch = 0; ch < 2; ++ch) {
+      EXPECT_LE(std::fabs(o.u[ch] - u[ch]), 10.0 * 0.008 * (1.0 + 1e-12)) << j;
+      EXPECT_LE(std::fabs(o.u[ch]), 0.5) << j;
+    }
+    u = o.u;
+  }
+}

@@ -821,6 +821,8 @@ Eigen::Vector2d LmiController::stepRate(const Eigen::Vector4d& e, const std::vec
       if (s.finite() && v.allFinite()) {
         solved = true;
         du = du_prev + v;
+        plan_ = s.V;
+        plan_next_ = 1;
         out.cost_bound = s.lambda1 + s.lambda2;
         if (rateRelaxed(s)) {
           status = ControllerStatus::kRelaxed;
@@ -836,7 +838,14 @@ Eigen::Vector2d LmiController::stepRate(const Eigen::Vector4d& e, const std::vec
   }
   if (!solved) {
     if (!keep_warm) have_warm_ = false;
-    du = has_certified_ ? Eigen::Vector2d(du_prev + Kac_ * xa + K2c_ * ed) : du_prev;
+    // The last solved plan's next move while it lasts (within the bounds: its moves were, from the
+    // command it started at, which is the one applied), then the terminal law.
+    if (plan_next_ < rp.horizon()) {
+      du = du_prev + plan_.segment<2>(2 * plan_next_);
+      ++plan_next_;
+    } else {
+      du = has_certified_ ? Eigen::Vector2d(du_prev + Kac_ * xa + K2c_ * ed) : du_prev;
+    }
     status = last_result_.status == scv::sdp::SolverStatus::kTimeBudgetExceeded ? ControllerStatus::kTimeout
                                                                                 : ControllerStatus::kFallback;
   }
@@ -863,6 +872,7 @@ void LmiController::reset() {
   K1c_ = K1o_;
   K2c_ = K2o_;
   Kac_ = Kao_;
+  plan_next_ = std::numeric_limits<int>::max();
   last_sdp_.reset();
   last_sdp_pending_ = false;
   last_solution_.reset();

@@ -308,6 +308,8 @@ class LmiController : public Controller {
   Eigen::Vector2d stepRate(const Eigen::Vector4d& e, const std::vector<Eigen::Vector4d>& past, double budget_ms,
                            const std::function<double()>& elapsed, ControlOutput& out, ControllerStatus& status);
   void designRate();
+  Eigen::VectorXd plan_;  // rate form: the last solved plan's moves v(k..k+N-1)
+  int plan_next_ = std::numeric_limits<int>::max();
   bool rateRelaxed(const RateSolution& s) const;
   std::unique_ptr<LmiOnlineProblem> problem_;
   std::unique_ptr<LmiOnlineProblem> split_problem_;  // Eq30Form::kSplit (lmi-fcv, common, eq30_split)
