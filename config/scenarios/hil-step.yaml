@@ -43,8 +43,13 @@ actuator:
 # tolerance_rad off its command for persist_s. A lagging servo following a command at the rate
 # limit trails it by rate_max * time_constant = 10 * 0.008 = 0.08 rad by design, not as a fault:
 # the tolerance is above that (the default 0.01 rad is for the paper's lag-free actuators).
+# The mpc's model residual (docs/faults.md) predicts with the commanded deflection; the lagging
+# servo applies up to rate_max * time_constant = 0.08 rad less in a move at the rate limit, which
+# the one-step prediction sees as a w residual of up to ~0.05 m/s (fault-free lmi-fcv at the rate
+# limit: 1.17x the default 0.04 m/s): thresholds 2.5x the defaults on w and q.
 bench:
   tracking: {tolerance_rad: 0.1, persist_s: 0.05}
+  residual: {threshold: {z: 0.002, w: 0.1, theta: 0.002, q: 0.25}, persist_samples: 3}
 
 vehicle: {}                # overrides of config/vehicle.yaml, e.g. {cavity: {radius_factor: 0.8}}
 
