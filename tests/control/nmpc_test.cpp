@@ -17,6 +17,7 @@
 #include "scv/control/baseline.hpp"
 #include "scv/control/lmpc.hpp"
 #include "scv/control/nmpc.hpp"
+#include "scv/hil/actuator_model.hpp"
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/scenario.hpp"
 #include "scv/model/lpv.hpp"
@@ -143,6 +144,94 @@ TEST(NmpcPredictor, FollowsThePlantOverAHorizon) {
     }
     std::printf("S = %d: max state error over the horizon %.3e (max |z| %.3f m, contact %d)\n", S, err, zmax, contact);
   }
+}
+
+// The servo lag (hil-step's servo: 8 ms, +-0.5 rad, 10 rad/s) in the prediction against the bench's
+// actuator model (scv::hil::ActuatorModel at the bench tick T) driving the plant (dt = 0.5 ms), over
+// one horizon of commands within travel and rate from trim: the applied deflections agree to
+// round-off (the same update; its rate and travel clamps stay inactive, none flagged), so the state
+// error is the RK4 discretisation error alone -- the same as that of the lag-free prediction fed the
+// actuator's applied sequence (within 1e-9) -- and far below the error of ignoring the lag.
+TEST(NmpcPredictor, ServoLagFollowsTheActuatorModelAndThePlant) {
+  const auto p = params();
+  const auto ctx = context(false);
+  const int N = 20, S = 4;
+  const double T = 0.008, tau = 0.008;
+  NmpcPredictor lag(p, T, ctx.model.d, N, S), plain(p, T, ctx.model.d, N, S);
+  lag.setActuatorLag(Vec2(tau, tau));
+  ASSERT_TRUE(lag.hasLag());
+  EXPECT_NEAR(lag.lagGain()[0], 1.0 - std::exp(-1.0), 1e-15);
+  scv::hil::ActuatorConfig ac;
+  for (auto& c : ac.channel) {
+    c.travel_limit = c.rate_limit = true;
+    c.time_constant_s = tau;
+  }
+  scv::hil::ActuatorModel act(ac, ctx.model.u_trim);
+  // Commands from trim with moves up to 0.075 rad per period (rate 10 rad/s: 0.08).
+  Eigen::VectorXd du(2 * N), dapplied(2 * N);
+  for (int j = 0; j < N; ++j) du.segment<2>(2 * j) << 0.3 * std::sin(0.25 * j), -0.2 * std::sin(0.3 * j);
+  const Vec4 x0 = Vec4::Zero();
+  std::vector<NmpcPredictor::Period> past(static_cast<std::size_t>(ctx.model.d), lag.constantPeriod(x0));
+  lag.predict(x0, past, du, ctx.model.u_trim, false, ctx.model.u_trim);
+  scv::model::VehiclePlant plant(p);
+  double yerr = 0.0;
+  std::vector<Vec4> xs;
+  for (int j = 0; j < N; ++j) {
+    const scv::hil::ActuatorOutput o = act.step(T, Vec2(ctx.model.u_trim + du.segment<2>(2 * j)));
+    for (int c = 0; c < 2; ++c) {
+      EXPECT_FALSE(o.rate_saturated[static_cast<std::size_t>(c)]) << "period " << j;
+      EXPECT_FALSE(o.travel_saturated[static_cast<std::size_t>(c)]) << "period " << j;
+    }
+    yerr = std::max(yerr, (o.applied - lag.applied(j)).lpNorm<Eigen::Infinity>());
+    dapplied.segment<2>(2 * j) = o.applied - ctx.model.u_trim;
+    for (int s = 0; s < 16; ++s) plant.step(o.applied);
+    xs.push_back(plant.state());
+  }
+  plain.predict(x0, past, dapplied, ctx.model.u_trim, false);
+  double err = 0.0, err_applied = 0.0, err_nolag = 0.0;
+  for (int j = 0; j < N; ++j) {
+    err = std::max(err, (xs[static_cast<std::size_t>(j)] - lag.state(j + 1)).lpNorm<Eigen::Infinity>());
+    err_applied =
+        std::max(err_applied, (xs[static_cast<std::size_t>(j)] - plain.state(j + 1)).lpNorm<Eigen::Infinity>());
+  }
+  plain.predict(x0, past, du, ctx.model.u_trim, false);  // the lag ignored
+  for (int j = 0; j < N; ++j)
+    err_nolag = std::max(err_nolag, (xs[static_cast<std::size_t>(j)] - plain.state(j + 1)).lpNorm<Eigen::Infinity>());
+  std::printf("applied error %.2e rad; state error: lag model %.3e, lag-free fed the applied %.3e, lag ignored %.3e\n",
+              yerr, err, err_applied, err_nolag);
+  EXPECT_LT(yerr, 1e-14);
+  EXPECT_NEAR(err, err_applied, 1e-9);
+  EXPECT_LT(err, 0.05 * err_nolag);
+
+  // d x / d U through the lag state against central differences (in contact, as the lag-free test).
+  const Vec2 y_prev = ctx.model.u_trim + Vec2(0.05, -0.02);
+  Eigen::VectorXd dv(2 * N);
+  for (int j = 0; j < N; ++j) dv.segment<2>(2 * j) << -0.3 + 0.02 * j, 0.2 - 0.01 * j;
+  const Vec4 x1(0.02, 0.5, 0.01, 0.3);
+  std::vector<NmpcPredictor::Period> past1;
+  for (int i = 0; i < ctx.model.d; ++i) past1.push_back(lag.constantPeriod(Vec4(0.01 * i, 0.1, 0.0, 0.0)));
+  lag.predict(x1, past1, dv, ctx.model.u_trim, true, y_prev);
+  std::vector<Eigen::MatrixXd> sens;
+  for (int j = 0; j <= N; ++j) sens.push_back(lag.sensitivity(j));
+  double worst = 0.0;
+  for (int i = 0; i < 2 * N; ++i) {
+    const double h = 1e-6;
+    Eigen::VectorXd a = dv, b = dv;
+    a(i) += h;
+    b(i) -= h;
+    std::vector<Vec4> sa, sb;
+    lag.predict(x1, past1, a, ctx.model.u_trim, false, y_prev);
+    for (int j = 0; j <= N; ++j) sa.push_back(lag.state(j));
+    lag.predict(x1, past1, b, ctx.model.u_trim, false, y_prev);
+    for (int j = 0; j <= N; ++j) sb.push_back(lag.state(j));
+    for (int j = 0; j <= N; ++j) {
+      const Vec4 fd = (sa[static_cast<std::size_t>(j)] - sb[static_cast<std::size_t>(j)]) / (2 * h);
+      worst = std::max(worst, (fd - sens[static_cast<std::size_t>(j)].col(i)).lpNorm<Eigen::Infinity>() /
+                                  (1.0 + fd.lpNorm<Eigen::Infinity>()));
+    }
+  }
+  std::printf("with the lag: worst relative sensitivity error %.2e\n", worst);
+  EXPECT_LT(worst, 1e-5);
 }
 
 // d x(j) / d U of the prediction (forward sensitivities through RK4, the Hermite midpoints and the
@@ -554,6 +643,17 @@ TEST(NmpcClosedLoop, SettlesWithTheCavityRadiusOff20Percent) {
     ASSERT_TRUE(f.summary.settling_time_s.has_value()) << rf;
     EXPECT_LT(*f.summary.settling_time_s, 0.6) << rf;
   }
+}
+
+// hil-step (the realistic servo, 8 ms lag) with the 0.8 cavity: with the lag in the model nmpc
+// settles the 1 m step within the 0.6 s target, no actuator saturation flagged (runLoop).
+TEST(NmpcClosedLoop, SettlesHilStepWithTheServoLagOnThe08Cavity) {
+  const std::string hil = std::string(SCV_CONFIG_DIR) + "/scenarios/hil-step.yaml";
+  const LoopFigures f = runLoop({"mpc.controller=nmpc", "vehicle.cavity.radius_factor=0.8"}, hil);
+  EXPECT_TRUE(f.within) << f.first_violation;
+  ASSERT_TRUE(f.summary.settling_time_s.has_value());
+  EXPECT_LE(*f.summary.settling_time_s, 0.6);
+  EXPECT_EQ(f.summary.status_counts.at("infeasible"), 0);
 }
 
 // Budget off: the same run twice gives bitwise the same commands.

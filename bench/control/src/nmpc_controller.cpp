@@ -78,7 +78,7 @@ class NmpcNlp : public Ipopt::TNLP {
   double evaluate(const VectorXd& du, VectorXd* grad, MatrixXd* hess) {
     const bool need_sens = grad != nullptr || hess != nullptr;
     if (!(cached_ && du.size() == cache_du_.size() && du == cache_du_ && (cache_sens_ || !need_sens))) {
-      c_.pred_.predict(c_.x_, c_.past_, du, c_.u_trim_, need_sens);
+      c_.pred_.predict(c_.x_, c_.past_, du, c_.u_trim_, need_sens, c_.last_y_);
       cache_du_ = du;
       cache_sens_ = need_sens;
       cached_ = true;
@@ -280,13 +280,16 @@ NmpcController::NmpcController(const ControllerContext& ctx, const NmpcConfig& c
                                 " (the terminal weight is on e(k+N), ..., e(k+N-d))");
   if (std::fabs(ctx.params.tau() - d_ * T_) > 1e-9 * T_)
     throw std::invalid_argument("nmpc: the delay tau = L/V must be d control periods");
+  Vec2 tau;
   for (int c = 0; c < 2; ++c) {
     const auto& l = ctx_.limits.channel[static_cast<std::size_t>(c)];
+    tau[c] = l.time_constant_s;
     if (l.travel_limit && !(l.travel_min_rad < l.travel_max_rad))
       throw std::invalid_argument("nmpc: travel range of channel " + std::to_string(c) + " is empty");
     if (l.rate_limit && !(l.rate_max_rad_s > 0.0))
       throw std::invalid_argument("nmpc: rate limit of channel " + std::to_string(c) + " must be > 0");
   }
+  pred_.setActuatorLag(tau);  // throws on a negative or non-finite lag
   // Terminal weight: the DARE of the in-cavity delay-augmented model (lmpc's `riccati`), or Q on e(k+N).
   const int na = 4 * (d_ + 1);
   MatrixXd Q = MatrixXd::Zero(na, na);
@@ -341,6 +344,7 @@ void NmpcController::reset() {
   has_prev_ = false;
   steps_ = 0;
   last_u_ = u_trim_;
+  last_y_ = u_trim_;  // the actuator starts at trim
   plan_.resize(0);
   plan_zl_.resize(0);
   plan_zu_.resize(0);
@@ -372,6 +376,27 @@ void NmpcController::setBounds() {
   }
 }
 
+// The bench's actuator model (scv::hil::ActuatorModel::step) at the bench tick T, on the estimate:
+// travel clamp of the target, first-order lag, rate clamp, travel clamp, in that order.
+Vec2 NmpcController::actuatorStep(const Vec2& y0, const Vec2& u) const {
+  if (!pred_.hasLag()) return u;
+  Vec2 y = y0;
+  for (int c = 0; c < 2; ++c) {
+    const auto& l = ctx_.limits.channel[static_cast<std::size_t>(c)];
+    if (!std::isfinite(u[c])) continue;  // the actuator holds its position
+    double target = u[c];
+    if (l.travel_limit) target = std::clamp(target, l.travel_min_rad, l.travel_max_rad);
+    double next = l.time_constant_s > 0.0 ? y[c] - std::expm1(-T_ / l.time_constant_s) * (target - y[c]) : target;
+    if (l.rate_limit) {
+      const double max_delta = l.rate_max_rad_s * T_;
+      if (std::abs(next - y[c]) > max_delta) next = y[c] + std::copysign(max_delta, next - y[c]);
+    }
+    if (l.travel_limit) next = std::clamp(next, l.travel_min_rad, l.travel_max_rad);
+    y[c] = next;
+  }
+  return y;
+}
+
 Eigen::Vector2d NmpcController::clipFirstMove(Eigen::Vector2d du) const {
   for (int c = 0; c < 2; ++c) du[c] = std::clamp(du[c], lo0_[c], hi0_[c]);
   return du;
@@ -397,10 +422,11 @@ ControlOutput NmpcController::step(const ControlInput& in) {
     out.status = ControllerStatus::kInvalidInput;
     if (!has_prev_) return timer.done(out);
     // Keep the delay alignment: the rejected sample is replaced by the prediction of the last period.
-    const NmpcPredictor::Period rec = pred_.simulatePeriod(prev_x_, last_u_, past_.front());
+    const NmpcPredictor::Period rec = pred_.simulatePeriod(prev_x_, last_y_, past_.front());
     past_.erase(past_.begin());
     past_.push_back(rec);
     prev_x_ = rec.x.back();
+    last_y_ = actuatorStep(last_y_, out.u);  // the bench applies the held command
     ++steps_;
     return timer.done(out);
   }
@@ -409,7 +435,7 @@ ControlOutput NmpcController::step(const ControlInput& in) {
   if (!has_prev_) {
     past_.assign(static_cast<std::size_t>(d_), pred_.constantPeriod(x));
   } else {
-    NmpcPredictor::Period rec = pred_.simulatePeriod(prev_x_, last_u_, past_.front());
+    NmpcPredictor::Period rec = pred_.simulatePeriod(prev_x_, last_y_, past_.front());
     past_.erase(past_.begin());
     past_.push_back(std::move(rec));
   }
@@ -555,6 +581,7 @@ ControlOutput NmpcController::step(const ControlInput& in) {
   }
   out.u = u.allFinite() ? u : last_u_;
   last_u_ = out.u;
+  last_y_ = actuatorStep(last_y_, out.u);
   prev_x_ = x_;
   has_prev_ = true;
   ++steps_;

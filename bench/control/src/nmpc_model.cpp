@@ -130,6 +130,19 @@ NmpcPredictor::NmpcPredictor(const scv::model::VehicleParams& p, double T, int d
   sf_ = sx_;
   zero_ = sm_ = sst_ = Sens::Zero(4, n);
   for (auto& s : sk_) s = Sens::Zero(4, n);
+  ua_.assign(static_cast<std::size_t>(N_), Vec2::Zero());
+}
+
+void NmpcPredictor::setActuatorLag(const Vec2& tau) {
+  lag_ = false;
+  for (int c = 0; c < 2; ++c) {
+    if (!(tau[c] >= 0.0) || !std::isfinite(tau[c]))
+      throw std::invalid_argument("NmpcPredictor: time_constant_s must be finite and >= 0");
+    // The actuator model's update y - expm1(-dt/tau) (target - y): the same a, the same rounding.
+    lag_a_[c] = tau[c] > 0.0 ? -std::expm1(-h_ * S_ / tau[c]) : 1.0;
+    lag_ = lag_ || tau[c] > 0.0;
+  }
+  sy_.assign(lag_ ? static_cast<std::size_t>(N_) : 0u, Eigen::Matrix<double, 2, Eigen::Dynamic>::Zero(2, 2 * N_));
 }
 
 NmpcPredictor::Period NmpcPredictor::constantPeriod(const Vec4& x) const {
@@ -162,9 +175,32 @@ NmpcPredictor::Period NmpcPredictor::simulatePeriod(const Vec4& x0, const Vec2& 
 }
 
 void NmpcPredictor::predict(const Vec4& x0, const std::vector<Period>& past, const Eigen::VectorXd& du,
-                            const Vec2& u_trim, bool sens) {
+                            const Vec2& u_trim, bool sens, const Vec2& y_prev) {
   if (static_cast<int>(past.size()) != d_ || du.size() != 2 * N_)
     throw std::invalid_argument("NmpcPredictor::predict: wrong sizes");
+  // The applied inputs: the commands, or with a lag y(j) = y(j-1) + a (u(j) - y(j-1)) (the actuator
+  // model's step; its travel and rate clamps are inactive for bounded commands, docs/nmpc.md) and
+  // d y(j) / d U = (1 - a) d y(j-1) / d U + a d u(j) / d U.
+  for (int j = 0; j < N_; ++j) {
+    const Vec2 uc = u_trim + du.segment<2>(2 * j);
+    if (!lag_) {
+      ua_[static_cast<std::size_t>(j)] = uc;
+      continue;
+    }
+    const Vec2 y0 = j == 0 ? y_prev : ua_[static_cast<std::size_t>(j - 1)];
+    Vec2 y;
+    for (int c = 0; c < 2; ++c) y[c] = y0[c] + lag_a_[c] * (uc[c] - y0[c]);
+    ua_[static_cast<std::size_t>(j)] = y;
+    if (sens) {
+      auto& Sy = sy_[static_cast<std::size_t>(j)];
+      if (j == 0)
+        Sy.setZero();
+      else
+        Sy.leftCols(2 * j) =
+            (Vec2::Ones() - lag_a_).asDiagonal() * sy_[static_cast<std::size_t>(j - 1)].leftCols(2 * j);
+      Sy.middleCols(2 * j, 2) = lag_a_.asDiagonal();
+    }
+  }
   for (int p = 0; p < d_; ++p) per_[static_cast<std::size_t>(p)] = past[static_cast<std::size_t>(p)];
   const double h = h_;
   const std::size_t S1 = static_cast<std::size_t>(S_ + 1);
@@ -174,7 +210,7 @@ void NmpcPredictor::predict(const Vec4& x0, const std::vector<Period>& past, con
     if (!sens) {
       per_[static_cast<std::size_t>(d_ + j)] =
           simulatePeriod(j == 0 ? x0 : per_[static_cast<std::size_t>(d_ + j - 1)].x[S1 - 1],
-                         Vec2(u_trim + du.segment<2>(2 * j)), per_[static_cast<std::size_t>(j)]);
+                         ua_[static_cast<std::size_t>(j)], per_[static_cast<std::size_t>(j)]);
       continue;
     }
     Period& P = per_[static_cast<std::size_t>(d_ + j)];
@@ -182,7 +218,7 @@ void NmpcPredictor::predict(const Vec4& x0, const std::vector<Period>& past, con
     const bool dsens = j >= d_;  // the delayed period is predicted (depends on U)
     const std::size_t base = static_cast<std::size_t>(j) * S1, dbase = dsens ? (base - d_ * S1) : 0;
     const Eigen::Index nc = 2 * (j + 1), cu = 2 * j;  // columns of U this period depends on; u(j)'s
-    const Vec2 u = u_trim + du.segment<2>(2 * j);
+    const Vec2 u = ua_[static_cast<std::size_t>(j)];
     P.x[0] = j == 0 ? x0 : per_[static_cast<std::size_t>(d_ + j - 1)].x[S1 - 1];
     if (j == 0)
       sx_[base].setZero();
@@ -196,7 +232,10 @@ void NmpcPredictor::predict(const Vec4& x0, const std::vector<Period>& past, con
       else
         Sk.leftCols(nc).setZero();
       if (Sd) Sk.leftCols(nc).noalias() += J.middleCols<4>(4) * Sd->leftCols(nc);
-      Sk.middleCols(cu, 2) += J.rightCols<2>();
+      if (lag_)
+        Sk.leftCols(nc).noalias() += J.rightCols<2>() * sy_[static_cast<std::size_t>(j)].leftCols(nc);
+      else
+        Sk.middleCols(cu, 2) += J.rightCols<2>();
     };
     for (int s = 0; s < S_; ++s) {
       const auto i = static_cast<std::size_t>(s);

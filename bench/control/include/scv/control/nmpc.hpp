@@ -11,6 +11,12 @@
 // with e = x - x_ref, E(k+N) = [e(k+N); ...; e(k+N-d)] and P the DARE solution of the in-cavity
 // delay-augmented model (or Q on e(k+N)). Hard bounds from ControllerContext::limits where a limit is on:
 //   travel  travel_min <= u(j) <= travel_max,   rate  |u(j) - u(j-1)| <= rate_max T  (u(-1): the last command)
+// With a servo lag (ControllerContext::limits.channel[c].time_constant_s = tau > 0) the input the
+// plant sees over period j is the applied deflection y(j) = y(j-1) + a (u(j) - y(j-1)),
+// a = 1 - exp(-T/tau): the actuator model's exact update at the bench tick (= T), its travel and rate
+// clamps provably inactive for commands within the bounds below (docs/nmpc.md, "Servo lag"); y(-1)
+// is the controller's own estimate of the applied deflection (the actuator model run on its past
+// commands from trim). tau = 0: y = u, the prediction bit-identical to the lag-free one.
 // Fallback (Ipopt failed, over budget, non-finite or out-of-bounds result): the LMI terminal law
 // (an internal sfc LmiController) clipped to this step's first-move bounds.
 #include <Eigen/Dense>
@@ -98,10 +104,21 @@ class NmpcPredictor {
   // A period of constant state x (the bench's history before t = 0: the initial state held, f = 0).
   Period constantPeriod(const scv::model::Vec4& x) const;
 
+  // The servo lag per channel (s; 0: none, the default): the applied deflection becomes a state of
+  // the prediction, updated once per period (T) by the actuator model's exact first-order step.
+  void setActuatorLag(const scv::model::Vec2& time_constant_s);
+  bool hasLag() const { return lag_; }
+  // a = 1 - exp(-T / tau) per channel (1 without a lag).
+  const scv::model::Vec2& lagGain() const { return lag_a_; }
+
   // Predicts from x0 (the state at step k) over the horizon with absolute inputs u(j) = u_trim + du(j),
   // the past periods `past` (k-d..k-1, size d). With sensitivities, dx/dU at every substep too.
+  // With a lag, y_prev is the deflection applied over the last period (k-1); ignored without one.
   void predict(const scv::model::Vec4& x0, const std::vector<Period>& past, const Eigen::VectorXd& du,
-               const scv::model::Vec2& u_trim, bool sensitivities);
+               const scv::model::Vec2& u_trim, bool sensitivities,
+               const scv::model::Vec2& y_prev = scv::model::Vec2::Zero());
+  // After predict(): the deflection applied over predicted period j (= u(j) without a lag).
+  const scv::model::Vec2& applied(int j) const { return ua_[static_cast<std::size_t>(j)]; }
   // After predict(): the state at the start of predicted period j (j = 0..N) and its d/dU (4 x 2N).
   const scv::model::Vec4& state(int j) const;
   const Eigen::Matrix<double, 4, Eigen::Dynamic>& sensitivity(int j) const;
@@ -117,6 +134,10 @@ class NmpcPredictor {
   // Sensitivities of x and f at predicted period j, substep s: index j (S + 1) + s.
   std::vector<Sens> sx_, sf_;
   Sens zero_, sm_, sst_, sk_[4];
+  bool lag_ = false;
+  scv::model::Vec2 lag_a_{1.0, 1.0};
+  std::vector<scv::model::Vec2> ua_;                          // applied input per predicted period
+  std::vector<Eigen::Matrix<double, 2, Eigen::Dynamic>> sy_;  // d y(j) / d U (with a lag)
 };
 
 class NmpcNlp;  // the Ipopt TNLP (nmpc_controller.cpp)
@@ -151,6 +172,9 @@ class NmpcController : public Controller {
   const std::vector<NmpcPredictor::Period>& past() const { return past_; }
   const scv::model::Vec4& reference() const { return xref_; }
   const scv::model::Vec4& lastState() const { return x_; }
+  // The controller's estimate of the deflection applied over the last period (the actuator model on
+  // its own commands from trim; the last command itself without a lag).
+  const scv::model::Vec2& appliedEstimate() const { return last_y_; }
 
  private:
   friend class NmpcNlp;
@@ -175,6 +199,8 @@ class NmpcController : public Controller {
   scv::model::Vec4 x_, xref_;                // this step's state and reference
   scv::model::Vec4 prev_x_;                  // the last step's state (history) ...
   scv::model::Vec2 last_u_;                  // ... and the command applied after it
+  scv::model::Vec2 last_y_;                  // the deflection the servo applied over it (estimate)
+  scv::model::Vec2 actuatorStep(const scv::model::Vec2& y, const scv::model::Vec2& u) const;
   bool has_prev_ = false;
   long steps_ = 0;
   Eigen::VectorXd lb_, ub_;  // bounds on du this step (+-inf: none)
