@@ -56,3 +56,9 @@ mpc:
   # keeps the transom off the wall of the 0.8 cavity (docs/constrained.md).
   lmi:
     q_weights: [1.0, 0.1, 10.0, 0.01]
+  # nmpc (its model has the servo's 8 ms lag, docs/nmpc.md "Servo lag"): the same pitch weight 10
+  # and a move weight rho = 20 on |u(j) - u(j-1)|^2; without rho the lag-aware plan chatters between
+  # the walls of the 0.8 cavity and diverges (with its defaults even the nominal does).
+  nmpc:
+    q_weights: [1.0, 0.1, 10.0, 0.01]
+    rate_weight: 20.0
