@@ -11,3 +11,11 @@ target_compile_definitions(scv_hil PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
 add_executable(scv_bench_hil bench_hil.cpp)
 target_link_libraries(scv_bench_hil PRIVATE scv_hil benchmark::benchmark)
 target_compile_definitions(scv_bench_hil PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
+
+# Benchmark: the constrained lmi-fcv's per-step solve over hil-step.yaml, ours vs CSDP on the same
+# SDPs (docs/performance.md, "Constrained LMI").
+if(TARGET scv_sdp_csdp)
+  add_executable(bench_lmi_constrained bench_lmi_constrained.cpp)
+  target_link_libraries(bench_lmi_constrained PRIVATE scv_hil scv_control scv_sdp_csdp)
+  target_compile_definitions(bench_lmi_constrained PRIVATE SCV_CONFIG_DIR="${SCV_CONFIG_DIR}")
+endif()
