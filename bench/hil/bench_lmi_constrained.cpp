@@ -33,9 +33,12 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets = {"mpc.controller=lmi-fcv"};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--scenario" && i + 1 < argc) scenario = argv[++i];
-    else if (a == "--csdp-every" && i + 1 < argc) csdp_every = std::max(1, std::atoi(argv[++i]));
-    else if (a == "--set" && i + 1 < argc) sets.push_back(argv[++i]);
+    if (a == "--scenario" && i + 1 < argc)
+      scenario = argv[++i];
+    else if (a == "--csdp-every" && i + 1 < argc)
+      csdp_every = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--set" && i + 1 < argc)
+      sets.push_back(argv[++i]);
     else {
       std::fprintf(stderr, "usage: %s [--scenario FILE] [--csdp-every K] [--set key=value ...]\n", argv[0]);
       return 2;
