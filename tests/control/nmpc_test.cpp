@@ -649,8 +649,8 @@ TEST(NmpcClosedLoop, SettlesWithTheCavityRadiusOff20Percent) {
 // settles the 1 m step, no actuator saturation flagged (runLoop). Measured 0.592 s and 0.608 s
 // from two builds of the same source: the first steps' NLPs (49-57 Ipopt iterations from the
 // cold start) follow the rounding of the build (where exactly was not traced; valgrind finds no
-// uninitialised read), and the
-// settling moves by one control step; the bound is the target plus two steps.
+// uninitialised read), and the settling moves by one control step; the bound is the target plus
+// two steps.
 TEST(NmpcClosedLoop, SettlesHilStepWithTheServoLagOnThe08Cavity) {
   const std::string hil = std::string(SCV_CONFIG_DIR) + "/scenarios/hil-step.yaml";
   const LoopFigures f = runLoop({"mpc.controller=nmpc", "vehicle.cavity.radius_factor=0.8"}, hil);
