@@ -133,6 +133,25 @@ bool LmiSolution::finite() const {
   return true;
 }
 
+DelayReduction delayReduction(const scv::model::DiscreteDelayModel& model, double V) {
+  // The delay reduction Pd = Cd' Pd~ Cd, K2 = K2~ Cd needs every Ad_i = Adr_i Cd.
+  MatrixXd Cd = model.Cd;
+  if (Cd.isZero(0.0)) {
+    Cd = MatrixXd::Zero(2, 4);
+    Cd(0, 0) = 1.0;
+    Cd(1, 1) = -1.0 / V;
+    Cd(1, 2) = 1.0;
+  }
+  const MatrixXd Cd_pinv = Cd.completeOrthogonalDecomposition().pseudoInverse();
+  bool factors = true;
+  for (const auto& Ad : model.Ad)
+    if ((Ad - Ad * Cd_pinv * Cd).norm() > 1e-6 * (1.0 + Ad.norm())) factors = false;  // printed data has ~6 digits
+  DelayReduction red;
+  red.Cd = factors ? Cd : MatrixXd(MatrixXd::Identity(4, 4));  // full 4x4 delay variables otherwise
+  for (const auto& Ad : model.Ad) red.Adr.push_back(factors ? MatrixXd(Ad * Cd_pinv) : MatrixXd(Ad));
+  return red;
+}
+
 // ---------------------------------------------------------------------------------------------
 LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, const LmiControllerConfig& cfg,
                                    double V, Eq30Form eq30, const LmiInputBounds& bounds)
@@ -153,21 +172,10 @@ LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, 
   A_ = model.A;
   Ad_ = model.Ad;
   B_ = model.B;
-  // The delay reduction Pd = Cd' Pd~ Cd, K2 = K2~ Cd needs every Ad_i = Adr_i Cd.
-  MatrixXd Cd = model.Cd;
-  if (Cd.isZero(0.0)) {
-    Cd = MatrixXd::Zero(2, 4);
-    Cd(0, 0) = 1.0;
-    Cd(1, 1) = -1.0 / V;
-    Cd(1, 2) = 1.0;
-  }
-  const MatrixXd Cd_pinv = Cd.completeOrthogonalDecomposition().pseudoInverse();
-  bool factors = true;
-  for (const auto& Ad : Ad_)
-    if ((Ad - Ad * Cd_pinv * Cd).norm() > 1e-6 * (1.0 + Ad.norm())) factors = false;  // printed data has ~6 digits
-  Cd_ = factors ? Cd : MatrixXd(MatrixXd::Identity(4, 4));  // full 4x4 delay variables otherwise
+  const DelayReduction red = delayReduction(model, V);
+  Cd_ = red.Cd;
+  Adr_ = red.Adr;
   const int r = static_cast<int>(Cd_.rows());
-  for (const auto& Ad : Ad_) Adr_.push_back(factors ? MatrixXd(Ad * Cd_pinv) : MatrixXd(Ad));
 
   // The LMIs are written in scaled coordinates e~ = S e (S = diag(state_scale)): an equivalent
   // problem whose P~ = S^-1 P S^-1 has balanced entries, which the IPM needs (see docs/controller.md).
@@ -366,18 +374,7 @@ LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, 
   }
   if (N_ > 0) lp.addObjective(lp.scalar(lambda1_));
   lp.addObjective(l2);
-  tmpl_ = lp.toSdp();
-
-  // F_0 pattern: union of F_0's entries and the parameters' entries.
-  std::map<std::tuple<int, int, int>, int> pos;
-  auto position = [&](const SdpEntry& e) {
-    auto [it, fresh] = pos.emplace(std::make_tuple(e.block, e.row, e.col), static_cast<int>(f0_pattern_.size()));
-    if (fresh) f0_pattern_.push_back({e.block, e.row, e.col, 0.0});
-    return it->second;
-  };
-  for (const SdpEntry& e : tmpl_.F[0]) f0_pattern_[position(e)].value = e.value;
-  for (int s = 0; s < m_par_; ++s)
-    for (const SdpEntry& e : tmpl_.F[m_dec_ + 1 + s]) f0_coefs_.push_back({position(e), s, e.value});
+  sdp_ = scv::sdp::ParametricSdp(lp.toSdp(), m_dec_);
 }
 
 SdpProblem LmiOnlineProblem::build(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past,
@@ -403,17 +400,7 @@ SdpProblem LmiOnlineProblem::build(const Eigen::Vector4d& e0, const std::vector<
       theta[p_term_[c] - m_dec_] = t * t;
     }
   }
-  std::vector<double> vals(f0_pattern_.size());
-  for (size_t k = 0; k < f0_pattern_.size(); ++k) vals[k] = f0_pattern_[k].value;
-  for (const ParamCoef& pc : f0_coefs_) vals[pc.position] -= theta[pc.param] * pc.value;
-  SdpProblem p;
-  p.block_sizes = tmpl_.block_sizes;
-  p.c = tmpl_.c.head(m_dec_);
-  p.F.assign(tmpl_.F.begin(), tmpl_.F.begin() + m_dec_ + 1);
-  p.F[0].clear();
-  for (size_t k = 0; k < f0_pattern_.size(); ++k)
-    if (vals[k] != 0.0) p.F[0].push_back({f0_pattern_[k].block, f0_pattern_[k].row, f0_pattern_[k].col, vals[k]});
-  return p;
+  return sdp_.build(theta);
 }
 
 LmiSolution LmiOnlineProblem::extract(const VectorXd& x) const {
@@ -756,6 +743,44 @@ bool LmiController::rateRelaxed(const RateSolution& s) const {
          (std::isfinite(travel2) && s.slack_travel > 2e-3 * travel2);
 }
 
+bool LmiController::solveWarm(const scv::sdp::SdpProblem& normalised, bool warm,
+                              const std::function<double()>& budget_left) {
+  auto usable = [](const scv::sdp::SolverResult& r) {
+    return r.status == scv::sdp::SolverStatus::kOptimal || r.status == scv::sdp::SolverStatus::kNearOptimal;
+  };
+  scv::sdp::SolverOptions& so = solver_.options();
+  so.time_budget_ms = budget_left();
+  last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
+  int iterations = last_result_.iterations;
+  scv::sdp::PhaseTimings timings = last_result_.timings;
+  // A warm start that fails (the state jumped) is retried from the cold start, time permitting.
+  const bool warm_failed =
+      warm && !usable(last_result_) && last_result_.status != scv::sdp::SolverStatus::kTimeBudgetExceeded;
+  if (warm_failed) {
+    so.time_budget_ms = budget_left();
+    last_result_ = solver_.solve(normalised);
+    iterations += last_result_.iterations;
+    timings += last_result_.timings;
+  }
+  last_result_.iterations = iterations;
+  last_result_.timings = timings;
+  // A solve cut by the time budget before its checkpoint keeps the previous one (unless that
+  // one has just failed): the restoration (recessionDirection) makes it a feasible start for
+  // later data too, while a cold start needs ~20 iterations and times out again, step after
+  // step (measured: docs/performance.md "Timeouts keep the warm start"). After a failure
+  // without a checkpoint the warm start is dropped.
+  const bool keep_warm = last_result_.status == scv::sdp::SolverStatus::kTimeBudgetExceeded && !warm_failed;
+  if (warm_enabled_) {
+    if (last_result_.checkpoint.x.size() > 0) {
+      warm_ = last_result_.checkpoint;
+      have_warm_ = true;
+    } else if (!keep_warm) {
+      have_warm_ = false;
+    }
+  }
+  return keep_warm;
+}
+
 Eigen::Vector2d LmiController::stepRate(const Eigen::Vector4d& e, const std::vector<Eigen::Vector4d>& past,
                                         double budget_ms, const std::function<double()>& elapsed, ControlOutput& out,
                                         ControllerStatus& status) {
@@ -784,33 +809,11 @@ Eigen::Vector2d LmiController::stepRate(const Eigen::Vector4d& e, const std::vec
     auto usable = [](const scv::sdp::SolverResult& r) {
       return r.status == scv::sdp::SolverStatus::kOptimal || r.status == scv::sdp::SolverStatus::kNearOptimal;
     };
-    so.time_budget_ms = budgetLeft();
     so.gap_offset = 1.0 / (sigma * sigma);
     // the warm point as it is (no restoration ray: see the paper form's step above)
     const bool warm = warm_enabled_ && have_warm_ && warm_.x.size() == rp.numDecisionVariables();
     if (warm) warm_.ray = Eigen::VectorXd();
-    last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
-    int iterations = last_result_.iterations;
-    scv::sdp::PhaseTimings timings = last_result_.timings;
-    const bool warm_failed =
-        warm && !usable(last_result_) && last_result_.status != scv::sdp::SolverStatus::kTimeBudgetExceeded;
-    if (warm_failed) {
-      so.time_budget_ms = budgetLeft();
-      last_result_ = solver_.solve(normalised);
-      iterations += last_result_.iterations;
-      timings += last_result_.timings;
-    }
-    last_result_.iterations = iterations;
-    last_result_.timings = timings;
-    keep_warm = last_result_.status == scv::sdp::SolverStatus::kTimeBudgetExceeded && !warm_failed;
-    if (warm_enabled_) {
-      if (last_result_.checkpoint.x.size() > 0) {
-        warm_ = last_result_.checkpoint;
-        have_warm_ = true;
-      } else if (!keep_warm) {
-        have_warm_ = false;
-      }
-    }
+    keep_warm = solveWarm(normalised, warm, budgetLeft);
     last_result_.x = rp.scaleSolution(last_result_.x, sigma);
     last_result_.primal_objective *= sigma * sigma;
     last_result_.dual_objective *= sigma * sigma;
@@ -987,10 +990,6 @@ ControlOutput LmiController::step(const ControlInput& in) {
                                    ? std::min(cfg_.time_budget_ms, in.time_left_ms)
                                    : cfg_.time_budget_ms;
       auto budgetLeft = [&]() { return budget_ms > 0.0 ? std::max(1e-3, budget_ms - elapsed()) : 0.0; };
-      auto usable = [](const scv::sdp::SolverResult& r) {
-        return r.status == scv::sdp::SolverStatus::kOptimal || r.status == scv::sdp::SolverStatus::kNearOptimal;
-      };
-      so.time_budget_ms = budgetLeft();
       so.gap_offset = 1.0 / (sigma * sigma);  // the gap criterion of the paper's scaling (choice 15)
       const bool warm = warm_enabled_ && have_warm_;
       // The warm point is restored to feasibility for the new data along the direction that
@@ -1000,34 +999,7 @@ ControlOutput LmiController::step(const ControlInput& in) {
       // data, which costs fewer iterations than a restoration that inflates the slack (measured:
       // p50 / p99 0.70 / 2.5 ms with it, 0.17 / 1.5 ms without, docs/constrained.md).
       if (warm) warm_.ray = online.constrained() ? Eigen::VectorXd() : online.recessionDirection(warm_.x);
-      last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
-      int iterations = last_result_.iterations;
-      scv::sdp::PhaseTimings timings = last_result_.timings;
-      // A warm start that fails (the state jumped) is retried from the cold start, time permitting.
-      const bool warm_failed =
-          warm && !usable(last_result_) && last_result_.status != scv::sdp::SolverStatus::kTimeBudgetExceeded;
-      if (warm_failed) {
-        so.time_budget_ms = budgetLeft();
-        last_result_ = solver_.solve(normalised);
-        iterations += last_result_.iterations;
-        timings += last_result_.timings;
-      }
-      last_result_.iterations = iterations;
-      last_result_.timings = timings;
-      // A solve cut by the time budget before its checkpoint keeps the previous one (unless that
-      // one has just failed): the restoration (recessionDirection) makes it a feasible start for
-      // later data too, while a cold start needs ~20 iterations and times out again, step after
-      // step (measured: docs/performance.md "Timeouts keep the warm start"). After a failure
-      // without a checkpoint the warm start is dropped.
-      keep_warm = last_result_.status == scv::sdp::SolverStatus::kTimeBudgetExceeded && !warm_failed;
-      if (warm_enabled_) {
-        if (last_result_.checkpoint.x.size() > 0) {
-          warm_ = last_result_.checkpoint;
-          have_warm_ = true;
-        } else if (!keep_warm) {
-          have_warm_ = false;
-        }
-      }
+      keep_warm = solveWarm(normalised, warm, budgetLeft);
       // back to the paper's scaling (x and objectives; Z, Y stay those of the normalised problem)
       last_result_.x = online.scaleSolution(last_result_.x, sigma);
       // a point of lastSdp(): the paper's variables come first in the split form

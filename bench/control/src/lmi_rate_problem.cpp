@@ -33,19 +33,9 @@ LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, cons
   if (model.A.empty() || model.A.size() != model.Ad.size())
     throw std::invalid_argument("LMI rate problem: the model has no polytope vertices");
   if (!(rate_weight.minCoeff() > 0.0)) throw std::invalid_argument("LMI rate problem: rate weights must be > 0");
-  // The delay map as in LmiOnlineProblem (Ad_i = Adr_i Cd, choice 8), or I4 where it does not factor.
-  MatrixXd Cd = model.Cd;
-  if (Cd.isZero(0.0)) {
-    Cd = MatrixXd::Zero(2, 4);
-    Cd(0, 0) = 1.0;
-    Cd(1, 1) = -1.0 / V;
-    Cd(1, 2) = 1.0;
-  }
-  const MatrixXd Cd_pinv = Cd.completeOrthogonalDecomposition().pseudoInverse();
-  bool factors = true;
-  for (const auto& Ad : model.Ad)
-    if ((Ad - Ad * Cd_pinv * Cd).norm() > 1e-6 * (1.0 + Ad.norm())) factors = false;
-  if (!factors) Cd = MatrixXd::Identity(4, 4);
+  // The delay map as in LmiOnlineProblem (choice 8).
+  const DelayReduction red = delayReduction(model, V);
+  const MatrixXd& Cd = red.Cd;
   r_ = static_cast<int>(Cd.rows());
   Cda_ = MatrixXd::Zero(r_, 6);
   Cda_.leftCols(4) = Cd;
@@ -63,7 +53,7 @@ LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, cons
     A.bottomRightCorner<2, 2>().setIdentity();
     Aa_.push_back(A);
     MatrixXd Adr = MatrixXd::Zero(6, r_);
-    Adr.topRows(4) = factors ? MatrixXd(model.Ad[v] * Cd_pinv) : MatrixXd(model.Ad[v]);
+    Adr.topRows(4) = red.Adr[v];
     Adra_.push_back(Adr);
   }
 
@@ -207,17 +197,7 @@ LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, cons
   lp.addObjective((cfg.slack_weight / (std::isfinite(travel2) ? travel2 : 1.0)) * lp.scalar(slack_travel_));
   if (N_ > 0) lp.addObjective(lp.scalar(lambda1_));
   lp.addObjective(l2);
-  tmpl_ = lp.toSdp();
-
-  std::map<std::tuple<int, int, int>, int> pos;
-  auto position = [&](const SdpEntry& e) {
-    auto [it, fresh] = pos.emplace(std::make_tuple(e.block, e.row, e.col), static_cast<int>(f0_pattern_.size()));
-    if (fresh) f0_pattern_.push_back({e.block, e.row, e.col, 0.0});
-    return it->second;
-  };
-  for (const SdpEntry& e : tmpl_.F[0]) f0_pattern_[position(e)].value = e.value;
-  for (int s = 0; s < m_par_; ++s)
-    for (const SdpEntry& e : tmpl_.F[m_dec_ + 1 + s]) f0_coefs_.push_back({position(e), s, e.value});
+  sdp_ = scv::sdp::ParametricSdp(lp.toSdp(), m_dec_);
 }
 
 SdpProblem LmiRateProblem::build(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past,
@@ -241,17 +221,7 @@ SdpProblem LmiRateProblem::build(const Eigen::Vector4d& e0, const std::vector<Ei
       theta[p_term_travel_[c] - m_dec_] = t * t;
     }
   }
-  std::vector<double> vals(f0_pattern_.size());
-  for (size_t k = 0; k < f0_pattern_.size(); ++k) vals[k] = f0_pattern_[k].value;
-  for (const ParamCoef& pc : f0_coefs_) vals[pc.position] -= theta[pc.param] * pc.value;
-  SdpProblem p;
-  p.block_sizes = tmpl_.block_sizes;
-  p.c = tmpl_.c.head(m_dec_);
-  p.F.assign(tmpl_.F.begin(), tmpl_.F.begin() + m_dec_ + 1);
-  p.F[0].clear();
-  for (size_t k = 0; k < f0_pattern_.size(); ++k)
-    if (vals[k] != 0.0) p.F[0].push_back({f0_pattern_[k].block, f0_pattern_[k].row, f0_pattern_[k].col, vals[k]});
-  return p;
+  return sdp_.build(theta);
 }
 
 double LmiRateProblem::normalization(const Eigen::Vector4d& e0, const std::vector<Eigen::Vector4d>& past,

@@ -1,7 +1,11 @@
 #include "scv/sdp/lmi_problem.hpp"
 
 #include <cmath>
+#include <map>
 #include <stdexcept>
+#include <string>
+#include <tuple>
+#include <utility>
 
 namespace scv::sdp {
 
@@ -208,6 +212,37 @@ SdpProblem LmiProblem::toSdp() const {
         if (c != 0.0) p.F[v + 1].push_back({static_cast<int>(b), rc.first, rc.second, c});
     }
   }
+  return p;
+}
+
+ParametricSdp::ParametricSdp(SdpProblem tmpl, int num_decided)
+    : tmpl_(std::move(tmpl)), m_dec_(num_decided), m_par_(tmpl_.numVariables() - num_decided) {
+  if (m_dec_ < 0 || m_par_ < 0) throw std::invalid_argument("ParametricSdp: more decided variables than variables");
+  std::map<std::tuple<int, int, int>, int> pos;
+  auto position = [&](const SdpEntry& e) {
+    auto [it, fresh] = pos.emplace(std::make_tuple(e.block, e.row, e.col), static_cast<int>(f0_pattern_.size()));
+    if (fresh) f0_pattern_.push_back({e.block, e.row, e.col, 0.0});
+    return it->second;
+  };
+  for (const SdpEntry& e : tmpl_.F[0]) f0_pattern_[position(e)].value = e.value;
+  for (int s = 0; s < m_par_; ++s)
+    for (const SdpEntry& e : tmpl_.F[m_dec_ + 1 + s]) f0_coefs_.push_back({position(e), s, e.value});
+}
+
+SdpProblem ParametricSdp::build(const Eigen::VectorXd& theta) const {
+  if (theta.size() != m_par_)
+    throw std::invalid_argument("ParametricSdp::build: " + std::to_string(theta.size()) + " parameters, expected " +
+                                std::to_string(m_par_));
+  std::vector<double> vals(f0_pattern_.size());
+  for (size_t k = 0; k < f0_pattern_.size(); ++k) vals[k] = f0_pattern_[k].value;
+  for (const ParamCoef& pc : f0_coefs_) vals[pc.position] -= theta[pc.param] * pc.value;
+  SdpProblem p;
+  p.block_sizes = tmpl_.block_sizes;
+  p.c = tmpl_.c.head(m_dec_);
+  p.F.assign(tmpl_.F.begin(), tmpl_.F.begin() + m_dec_ + 1);
+  p.F[0].clear();
+  for (size_t k = 0; k < f0_pattern_.size(); ++k)
+    if (vals[k] != 0.0) p.F[0].push_back({f0_pattern_[k].block, f0_pattern_[k].row, f0_pattern_[k].col, vals[k]});
   return p;
 }
 

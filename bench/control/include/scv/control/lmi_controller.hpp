@@ -120,6 +120,15 @@ LmiInputBounds lmiInputBounds(const ControllerContext& ctx);
 // with scv::common::ConfigReader: unknown keys / bad values -> ConfigError naming file, key, line.
 LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::string& file);
 
+// The delay reduction (docs/controller.md, choice 8): Cd (the model's, or [1 0 0 0; 0 -1/V 1 0])
+// with every Ad_i = Adr_i Cd, or Cd = I4 and Adr_i = Ad_i when some Ad_i does not factor through it
+// to 1e-6 relative (the as-printed variant).
+struct DelayReduction {
+  Eigen::MatrixXd Cd;
+  std::vector<Eigen::MatrixXd> Adr;
+};
+DelayReduction delayReduction(const scv::model::DiscreteDelayModel& model, double V);
+
 // The terminal law and certificate data recovered from one SDP solution.
 struct LmiSolution {
   Eigen::VectorXd U;  // 2N stacked du(k+i)
@@ -155,7 +164,7 @@ class LmiOnlineProblem {
   int horizon() const { return N_; }
   int delay() const { return d_; }
   int numVertices() const { return static_cast<int>(A_.size()); }
-  int numLmis() const { return static_cast<int>(tmpl_.block_sizes.size()); }
+  int numLmis() const { return static_cast<int>(sdp_.blockSizes().size()); }
   int numDecisionVariables() const { return m_dec_; }
   // Eq30Form::kSplit: the variables are the paper's (numPaperVariables(), same indices) followed
   // by the symmetric (4 + r) x (4 + r) M; kPaper: numPaperVariables() == numDecisionVariables().
@@ -242,14 +251,7 @@ class LmiOnlineProblem {
   std::vector<scv::sdp::SymMatrixVar> Qv_, Kdv_;
   scv::sdp::MatrixVar Y1_, Y2_, E1_, E2_;
   bool has_slack_ = false;
-  scv::sdp::SdpProblem tmpl_;
-  // F_0 = base - sum_s theta_s * coeff at each position of the union pattern
-  std::vector<scv::sdp::SdpEntry> f0_pattern_;
-  struct ParamCoef {
-    int position, param;
-    double value;
-  };
-  std::vector<ParamCoef> f0_coefs_;
+  scv::sdp::ParametricSdp sdp_;  // the structure; build() sets the data
   // bounds: their parameters (after the known states), per channel
   LmiInputBounds bounds_;
   int p_travel_h_[2] = {-1, -1}, p_travel_m_[2] = {-1, -1}, p_rate_h_[2] = {-1, -1}, p_prev_[2] = {-1, -1};
@@ -308,6 +310,11 @@ class LmiController : public Controller {
   Eigen::Vector2d stepRate(const Eigen::Vector4d& e, const std::vector<Eigen::Vector4d>& past, double budget_ms,
                            const std::function<double()>& elapsed, ControlOutput& out, ControllerStatus& status);
   void designRate();
+  // One step's solve of `normalised` into last_result_: from warm_ when `warm` (its ray set by the
+  // caller), retried cold when the warm solve fails within the budget, iterations and timings
+  // summed; keeps the checkpoint as the next warm start. Returns whether a solve cut by the budget
+  // keeps the previous warm start.
+  bool solveWarm(const scv::sdp::SdpProblem& normalised, bool warm, const std::function<double()>& budget_left);
   Eigen::VectorXd plan_;  // rate form: the last solved plan's moves v(k..k+N-1)
   int plan_next_ = std::numeric_limits<int>::max();
   bool rateRelaxed(const RateSolution& s) const;

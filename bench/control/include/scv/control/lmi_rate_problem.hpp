@@ -100,13 +100,7 @@ class LmiRateProblem {
   scv::sdp::MatrixVar Y1_, Y2_;
   int p_travel_h_[2] = {-1, -1}, p_travel_m_[2] = {-1, -1}, p_rate_[2] = {-1, -1}, p_prev_[2] = {-1, -1};
   int p_term_rate_[2] = {-1, -1}, p_term_travel_[2] = {-1, -1};
-  scv::sdp::SdpProblem tmpl_;
-  std::vector<scv::sdp::SdpEntry> f0_pattern_;
-  struct ParamCoef {
-    int position, param;
-    double value;
-  };
-  std::vector<ParamCoef> f0_coefs_;
+  scv::sdp::ParametricSdp sdp_;  // the structure; build() sets the data
 };
 
 }  // namespace scv::control

@@ -132,4 +132,29 @@ class LmiProblem {
   std::vector<LmiBlock> blocks_;
 };
 
+// An SDP whose data are parameters: an LmiProblem's last variables stand for data (e.g. the known
+// states of an online problem), so F_0 is affine in them and the structure is built once:
+//   ParametricSdp ps(lp.toSdp(), m);   // variables 0..m-1 decided, m.. the parameters theta
+//   SdpProblem p = ps.build(theta);    // F_0 = F_0 - sum_s theta_s F_{m+s}, the m decided ones kept
+class ParametricSdp {
+ public:
+  ParametricSdp() = default;
+  ParametricSdp(SdpProblem tmpl, int num_decided);
+  SdpProblem build(const Eigen::VectorXd& theta) const;
+  int numDecided() const { return m_dec_; }
+  int numParameters() const { return m_par_; }
+  const std::vector<int>& blockSizes() const { return tmpl_.block_sizes; }
+
+ private:
+  SdpProblem tmpl_;
+  int m_dec_ = 0, m_par_ = 0;
+  // F_0 = base - sum_s theta_s * coeff at each position of the union pattern
+  std::vector<SdpEntry> f0_pattern_;
+  struct ParamCoef {
+    int position, param;
+    double value;
+  };
+  std::vector<ParamCoef> f0_coefs_;
+};
+
 }  // namespace scv::sdp
