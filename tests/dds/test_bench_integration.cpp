@@ -272,8 +272,8 @@ void expectSameNumber(const std::string& cell, double ref, const std::string& wh
 // Runs the scenario through the DDS lockstep bench and InProcessLoop, compares every recorded number;
 // returns the in-process ticks (for checks of what the scenario exercised).
 std::vector<scv::hil::TickRecord> goldenCompare(const std::vector<std::string>& sets, const std::string& name,
-                                                int domain) {
-  const fs::path scenario = kScenarios / "step.yaml";
+                                                int domain, const std::string& scenario_file = "step.yaml") {
+  const fs::path scenario = kScenarios / scenario_file;
   fs::path d = freshDir(name);
   auto r = runScenario(scenario, d, domain, setArgs(sets));
   scv::hil::InProcessLoop loop(scv::hil::loadScenario(scenario.string(), sets));
@@ -434,5 +434,20 @@ TEST(BenchGolden, LmpcWithActuatorLimitsEqualsInProcessLoop) {
   for (const auto& t : ref) {
     EXPECT_FALSE(t.actuator.travel_saturated[0] || t.actuator.travel_saturated[1]) << "t = " << t.t;
     EXPECT_FALSE(t.actuator.rate_saturated[0] || t.actuator.rate_saturated[1]) << "t = " << t.t;
+  }
+}
+
+// The controllers on real actuators (docs/constrained.md) through the four processes, on
+// hil-step.yaml (travel, rate and the servo lag): the constrained lmi-fcv (rate form) and nmpc
+// (Ipopt) are the in-process loop number for number, and the actuator never clips a command.
+TEST(BenchGolden, ConstrainedControllersOnHilStepEqualInProcessLoop) {
+  for (const auto& [controller, domain] : {std::pair<std::string, int>{"lmi-fcv", 171}, {"nmpc", 172}}) {
+    const auto ref =
+        goldenCompare({"mpc.controller=" + controller}, "golden-hil-" + controller, domain, "hil-step.yaml");
+    ASSERT_FALSE(ref.empty()) << controller;
+    for (const auto& t : ref) {
+      EXPECT_FALSE(t.actuator.travel_saturated[0] || t.actuator.travel_saturated[1]) << controller << " t = " << t.t;
+      EXPECT_FALSE(t.actuator.rate_saturated[0] || t.actuator.rate_saturated[1]) << controller << " t = " << t.t;
+    }
   }
 }
