@@ -326,3 +326,24 @@ TEST(LmiConstrained, RateFormTimeoutAppliesTheShiftedPlan) {
     u = o.u;
   }
 }
+
+// Every controller on hil-step.yaml (nominal cavity), in-process lockstep: the actuator never has
+// to clip a command (every controller keeps them within travel and rate), and which of them settle
+// the 1 m step is what docs/constrained.md's table says: a change here is a change to document.
+TEST(HilStep, EveryControllerWithinTheBoundsAndTheDocumentedOnesSettle) {
+  const std::vector<std::string> settle = {"baseline", "lmi-fcv", "nmpc"};
+  for (const std::string& c : controllerNames()) {
+    const auto s =
+        scv::hil::loadScenario(std::string(SCV_CONFIG_DIR) + "/scenarios/hil-step.yaml", {"mpc.controller=" + c});
+    scv::hil::InProcessLoop loop(s);
+    long clipped = 0;
+    loop.run([&](const scv::hil::TickRecord& r) {
+      for (int ch = 0; ch < 2; ++ch) clipped += r.actuator.travel_saturated[ch] || r.actuator.rate_saturated[ch];
+    });
+    const auto m = loop.summary();
+    EXPECT_EQ(clipped, 0) << c;
+    const bool settles = std::find(settle.begin(), settle.end(), c) != settle.end();
+    EXPECT_EQ(m.settling_time_s.has_value(), settles) << c;
+    if (settles) EXPECT_LE(*m.settling_time_s, 0.65) << c;
+  }
+}
