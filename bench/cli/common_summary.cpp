@@ -16,7 +16,8 @@ const char* kUsage =
     "usage: scvbench summary RUN_DIR...\n"
     "  Prints each run's summary.json (written by `scvbench run` or `scvbench closed-loop`) as text:\n"
     "  scenario, controller, mode, ticks done, completed or failed, settling time, overshoot, peak\n"
-    "  planing force and wall contacts, RMS depth error, solve time p50/p99/max, deadline misses.\n"
+    "  planing force and wall contacts, RMS depth error, solve time p50/p99/max, deadline misses, the\n"
+    "  largest commanded deflection and rate, the steps the actuator clipped, the statuses other than ok.\n"
     "  Exit: 0 ok, 2 bad input (no summary.json, or one that is not JSON: the message names the file\n"
     "  and line).\n";
 
@@ -61,6 +62,21 @@ void print(const std::string& dir, const YAML::Node& s) {
     std::cout << ")";
   }
   std::cout << "\n";
+  // the actuators: the largest commanded deflection and rate per channel, and the control steps in
+  // which the actuator model had to clip (0 for a controller that respects the limits)
+  auto pair = [&](const YAML::Node& n, const char* fmt) {
+    return n && n.IsSequence() && n.size() == 2 ? number(n[0], fmt) + " / " + number(n[1], fmt) : std::string("n/a");
+  };
+  std::cout << "  max |delta| f / c   " << pair(s["max_abs_delta_rad"], "%.3f") << " rad, rate "
+            << pair(s["max_abs_delta_rate_rad_s"], "%.2f") << " rad/s, " << text(s["actuator_clipped_steps"])
+            << " clipped steps\n";
+  if (const YAML::Node st = s["controller_status"]; st && st.IsMap()) {
+    std::string line;
+    for (const auto& kv : st)
+      if (kv.first.as<std::string>() != "ok" && kv.second.as<long>(0) > 0)
+        line += (line.empty() ? "" : ", ") + kv.first.as<std::string>() + " " + kv.second.as<std::string>();
+    std::cout << "  statuses (not ok)   " << (line.empty() ? std::string("none") : line) << "\n";
+  }
 }
 
 int runSummary(const std::vector<std::string>& args) {

@@ -11,7 +11,7 @@ if("cli" IN_LIST SCV_COMPONENTS)
     COMMAND sh -c "$0 closed-loop ${SCV_CONFIG_DIR}/scenarios/step.yaml --out $1 >/dev/null && $0 summary $1"
             $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/summary-run)
   set_tests_properties(hil_cli_summary_of_a_run PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION
-    "summary-run: step, baseline, inprocess, 125 of 125 ticks, completed\n  settling time +[0-9.]+ s\n  overshoot +[0-9.]+ %\n  peak planing force +[0-9.]+ N \\([0-9]+ wall contacts\\)\n  RMS depth error +[0-9.]+ m\n  solve time +p50 [0-9.]+ ms, p99 [0-9.]+ ms, max [0-9.]+ ms\n  deadline misses +0\n")
+    "summary-run: step, baseline, inprocess, 125 of 125 ticks, completed\n  settling time +[0-9.]+ s\n  overshoot +[0-9.]+ %\n  peak planing force +[0-9.]+ N \\([0-9]+ wall contacts\\)\n  RMS depth error +[0-9.]+ m\n  solve time +p50 [0-9.]+ ms, p99 [0-9.]+ ms, max [0-9.]+ ms\n  deadline misses +0\n  max \\|delta\\| f / c +[0-9.]+ / [0-9.]+ rad, rate [0-9.]+ / [0-9.]+ rad/s, 0 clipped steps\n  statuses \\(not ok\\) +not_ready 3\n")
   add_test(NAME hil_cli_summary_bad_input
     COMMAND sh -c "mkdir -p $1 && printf '{\\n  \"a\": [1,\\n' > $1/summary.json && $0 summary $1 2>&1; echo rc=$?"
             $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/summary-bad)
