@@ -214,7 +214,7 @@ TEST(IpmLanes, VertexLikeCopiesAreBitwiseTheOneBlockSolves) {
 
 // The grouping rules: five copies make one group of four and one block alone; copies whose entries
 // are not in increasing (row, col) order, or whose patterns have too little in common, stay alone;
-// blocks above the compile-time sizes (dense::kMaxFixed = 20) stay alone. The results are the
+// blocks above the compile-time sizes (dense::kMaxFixed = 24) stay alone. The results are the
 // one-block path's in every case.
 TEST(IpmLanes, OnlyCompatibleBlocksAreGrouped) {
   struct Case {
@@ -226,7 +226,7 @@ TEST(IpmLanes, OnlyCompatibleBlocksAreGrouped) {
   cases.push_back({"five copies", vertexLikeSdp(11, 10, 5, 5, {4}, 0.1), 1});
   cases.push_back({"unsorted entries in one copy", vertexLikeSdp(12, 10, 5, 4, {4}, 0.0, true), 0});
   cases.push_back({"unrelated patterns", vertexLikeSdp(13, 10, 6, 4, {4}, 0.0, false, true), 0});
-  cases.push_back({"blocks of 21", vertexLikeSdp(14, 6, 21, 4, {}, 0.1), 0});
+  cases.push_back({"blocks of 25", vertexLikeSdp(14, 6, 25, 4, {}, 0.1), 0});
   for (const Case& c : cases) {
     SolverOptions o;
     o.lanes = SolverOptions::Lanes::kOff;

@@ -227,7 +227,8 @@ constexpr LaneKernels makeLane() {
 constexpr LaneKernels kLaneTable[] = {makeLane<1>(),  makeLane<2>(),  makeLane<3>(),  makeLane<4>(),  makeLane<5>(),
                                       makeLane<6>(),  makeLane<7>(),  makeLane<8>(),  makeLane<9>(),  makeLane<10>(),
                                       makeLane<11>(), makeLane<12>(), makeLane<13>(), makeLane<14>(), makeLane<15>(),
-                                      makeLane<16>(), makeLane<17>(), makeLane<18>(), makeLane<19>(), makeLane<20>()};
+                                      makeLane<16>(), makeLane<17>(), makeLane<18>(), makeLane<19>(), makeLane<20>(),
+                                      makeLane<21>(), makeLane<22>(), makeLane<23>(), makeLane<24>()};
 static_assert(sizeof(kLaneTable) / sizeof(kLaneTable[0]) == dense::kMaxFixed);
 
 inline const LaneKernels* laneKernelsFor(int n) {

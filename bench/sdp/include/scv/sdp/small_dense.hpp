@@ -12,7 +12,8 @@
 // U = L' (upper, col-major), so that both triangular solves run down contiguous columns.
 namespace scv::sdp::dense {
 
-constexpr int kMaxFixed = 20;  // the online problems' blocks: <= 14 at N = 3, <= 18 at N = 8
+constexpr int kMaxFixed =
+    24;  // the online problems' blocks: <= 14 at N = 3, <= 18 at N = 8; the rate form's decrease blocks 24
 
 struct Kernels {
   // A -> L with L L' = A, from A's lower triangle, into L (lower; the strict upper part is zeroed)
