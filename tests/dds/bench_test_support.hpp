@@ -224,7 +224,15 @@ inline std::vector<std::string> processesOf(const fs::path& run_dir) {
     std::replace(cmd.begin(), cmd.end(), '\0', ' ');
     const std::string stat = readFile(e.path() / "stat");
     const bool zombie = stat.find(") Z ") != std::string::npos;
-    if (!zombie && cmd.find(run_dir.string()) != std::string::npos) found.push_back(pid + ": " + cmd);
+    // the run directory as a whole path component: "out/realtime" must not match a concurrent
+    // test's "out/realtime-priority"
+    const std::string dir = run_dir.string();
+    bool mentions = false;
+    for (auto at = cmd.find(dir); at != std::string::npos && !mentions; at = cmd.find(dir, at + 1)) {
+      const std::size_t end = at + dir.size();
+      mentions = end == cmd.size() || cmd[end] == '/' || cmd[end] == ' ';
+    }
+    if (!zombie && mentions) found.push_back(pid + ": " + cmd);
   }
   return found;
 }
