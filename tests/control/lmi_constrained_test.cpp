@@ -318,7 +318,9 @@ TEST(LmiConstrained, RateFormTimeoutAppliesTheShiftedPlan) {
     in.step = 4 + j;
     const ControlOutput o = c.step(in);
     EXPECT_EQ(o.status, ControllerStatus::kTimeout) << j;
-    if (j < 3) EXPECT_LE((o.u - (u + V.segment<2>(2 * j))).cwiseAbs().maxCoeff(), 1e-9) << j;
+    if (j < 3) {
+      EXPECT_LE((o.u - (u + V.segment<2>(2 * j))).cwiseAbs().maxCoeff(), 1e-9) << j;
+    }
     for (int ch = 0; ch < 2; ++ch) {
       EXPECT_LE(std::fabs(o.u[ch] - u[ch]), 10.0 * 0.008 * (1.0 + 1e-12)) << j;
       EXPECT_LE(std::fabs(o.u[ch]), 0.5) << j;
@@ -344,6 +346,8 @@ TEST(HilStep, EveryControllerWithinTheBoundsAndTheDocumentedOnesSettle) {
     EXPECT_EQ(clipped, 0) << c;
     const bool settles = std::find(settle.begin(), settle.end(), c) != settle.end();
     EXPECT_EQ(m.settling_time_s.has_value(), settles) << c;
-    if (settles) EXPECT_LE(*m.settling_time_s, 0.65) << c;
+    if (settles) {
+      EXPECT_LE(*m.settling_time_s, 0.65) << c;
+    }
   }
 }

@@ -97,6 +97,20 @@ LmiInputBounds::Channel LmiInputBounds::Channel::normalised(double scale) const 
   return n;
 }
 
+double LmiInputBounds::minStep() const {
+  double b = std::numeric_limits<double>::infinity();
+  for (const auto& c : channel)
+    if (c.rate) b = std::min(b, c.step);
+  return b;
+}
+
+double LmiInputBounds::minTravel() const {
+  double b = std::numeric_limits<double>::infinity();
+  for (const auto& c : channel)
+    if (c.travel) b = std::min(b, std::min(-c.lo, c.hi));
+  return b;
+}
+
 LmiInputBounds lmiInputBounds(const ControllerContext& ctx) {
   LmiInputBounds b;
   const double T = ctx.model.T;
@@ -359,8 +373,6 @@ LmiOnlineProblem::LmiOnlineProblem(const scv::model::DiscreteDelayModel& model, 
     // zeta = (e, Cd e(-d)): max |c' [K1 K2~] zeta| = sqrt(c' [Y1 Y2] S^-1 [Y1 Y2]' c) <= b, relaxed by s.
     const int lq = 0;  // common Lyapunov (vertex: the first vertex's set, see docs/constrained.md)
     const AffineMatrix Q = Qv_[lq].expr(), Kd = Kdv_[lq].expr();
-    const AffineMatrix E1 = has_slack_ ? E1_.expr() : Q;
-    (void)E1;
     LmiBlock& b = lp.addLmi(1 + 4 + r, "terminal law bound " + ch);
     b.set(0, 0, lp.scalar(p_term_[c]) + lp.scalar(slack_[c]));
     const AffineMatrix Y1 = Y1_.expr(), Y2 = Y2_.expr();
@@ -578,14 +590,25 @@ bool tieBroken(LmiController::Kind kind, const LmiControllerConfig& cfg) {
   return kind != LmiController::Kind::kFcv && cfg.tie_break == "min-norm";
 }
 
+// A result whose point the controller applies: near_optimal points are primal feasible (the
+// certificates hold); only their cost is approximate.
+bool usable(const scv::sdp::SolverResult& r) {
+  return r.status == scv::sdp::SolverStatus::kOptimal || r.status == scv::sdp::SolverStatus::kNearOptimal;
+}
+
+// A terminal bound b relaxed by the slack s (b^2 + s): the interior point's slack is never exactly
+// 0, so relaxed when the bound grows by more than 0.1 %.
+bool boundRelaxed(double s, double b) { return std::isfinite(b) && s > 2e-3 * b * b; }
+
 }  // namespace
 
 LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiControllerConfig& cfg)
     : kind_(kind), ctx_(ctx), cfg_(cfg) {
   if (kind_ != Kind::kFcv) cfg_.horizon = 0;
+  // The actuator bounds of the scenario (ctx.limits), in the LMIs unless switched off.
+  if (cfg_.constraints != "off") bounds_ = lmiInputBounds(ctx_);
   if (cfg_.polytope_scale <= 0.0)  // auto
-    cfg_.polytope_scale =
-        cfg_.constraints != "off" && lmiInputBounds(ctx_).any() ? LmiControllerConfig::kBoundedPolytopeScale : 1.0;
+    cfg_.polytope_scale = bounds_.any() ? LmiControllerConfig::kBoundedPolytopeScale : 1.0;
   if (cfg_.polytope_scale != 1.0) {
     // the design polytope: the model's ranges scaled (the plant and the bench keep theirs)
     scv::model::VehicleParams p = ctx_.params;
@@ -597,17 +620,15 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
     ctx_.model = scv::model::discretize(scv::model::buildLpvModel(p), ctx_.model.T, ctx_.model.method);
     ctx_.model.u_trim = trim;
   }
-  // The actuator bounds of the scenario (ctx.limits), in the LMIs unless switched off.
-  if (cfg_.constraints != "off") bounds_ = lmiInputBounds(ctx_);
   // With a rate limit the bounds are certified in rate form (lmi_rate_problem.hpp).
   if (bounds_.channel[0].rate || bounds_.channel[1].rate)
     rate_problem_ = std::make_unique<LmiRateProblem>(ctx_.model, cfg_, ctx_.V, bounds_, cfg_.rate_weights);
   problem_ = std::make_unique<LmiOnlineProblem>(ctx_.model, cfg_, ctx_.V, LmiOnlineProblem::Eq30Form::kPaper, bounds_);
-  // The online solve of lmi-fcv may use the exact eq. 30 split (choice 18); lastSdp() stays the paper's.
-  if (kind_ == Kind::kFcv && cfg_.eq30_split && cfg_.lyapunov == "common")
+  // The online solve of lmi-fcv may use the exact eq. 30 split (choice 18); lastSdp() stays the
+  // paper's. The rate form solves its own problem.
+  if (kind_ == Kind::kFcv && cfg_.eq30_split && cfg_.lyapunov == "common" && !rate_problem_)
     split_problem_ =
         std::make_unique<LmiOnlineProblem>(ctx_.model, cfg_, ctx_.V, LmiOnlineProblem::Eq30Form::kSplit, bounds_);
-  const LmiOnlineProblem& solved = solvedProblem();
   scv::sdp::SolverOptions so;
   so.max_iterations = cfg_.max_iterations;
   so.gap_tolerance = cfg_.gap_tolerance;
@@ -642,6 +663,18 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
              : cfg_.lanes == "portable" ? scv::sdp::SolverOptions::Lanes::kPortable
                                         : scv::sdp::SolverOptions::Lanes::kAuto;
   solver_ = scv::sdp::IpmSolver(so);
+  // The offline design and the first online problem of the form that is solved.
+  if (rate_problem_)
+    designRate();
+  else
+    designPaper();
+  reset();
+}
+
+LmiController::~LmiController() = default;
+
+void LmiController::designPaper() {
+  const LmiOnlineProblem& solved = solvedProblem();
   // Offline design: the N = 0 problem at a constant error history e = sfc_design_error. It gives
   // sfc its fixed law and every controller a certified fallback law before its first online solve.
   LmiControllerConfig off = cfg_;
@@ -653,10 +686,10 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
       cfg_.tie_break == "min-norm"
           ? design.buildTieBreak(design.build(cfg_.sfc_design_error, past), cfg_.tie_break_weight)
           : design.build(cfg_.sfc_design_error, past);
-  scv::sdp::IpmSolver offline(so);
+  scv::sdp::IpmSolver offline(solver_.options());
   offline.options().max_iterations = std::max(cfg_.max_iterations, 100);
   const scv::sdp::SolverResult res = offline.solve(sdp);
-  if (res.status == scv::sdp::SolverStatus::kOptimal || res.status == scv::sdp::SolverStatus::kNearOptimal) {
+  if (usable(res)) {
     const LmiSolution s = design.extract(res.x);
     if (s.finite()) {
       has_offline_ = true;
@@ -668,8 +701,7 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
   if (kind_ == Kind::kSfc) last_result_ = res;
   // The first online step starts from the online problem solved here for the design error history
   // (normalised like every step): the 1 m step's initial state by default.
-  if (rate_problem_) designRate();
-  if (warm_enabled_ && !rate_problem_) {
+  if (warm_enabled_) {
     const double sigma = solved.normalization(cfg_.sfc_design_error, past);
     const std::vector<Eigen::Vector4d> past_n(solved.delay(), cfg_.sfc_design_error / sigma);
     // Solved by the online solver itself: its cache (the prepared structure, the workspace) is
@@ -686,10 +718,7 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
       have_initial_warm_ = true;
     }
   }
-  reset();
 }
-
-LmiController::~LmiController() = default;
 
 // The rate form's offline design (the N = 0 problem at the design error history, the previous
 // input at trim) and its first online problem, solved here for the warm start and the solver's
@@ -705,7 +734,7 @@ void LmiController::designRate() {
   has_offline_ = false;
   offline_relaxed_ = false;
   const scv::sdp::SolverResult res = offline.solve(design.build(cfg_.sfc_design_error, past, Eigen::Vector2d::Zero()));
-  if (res.status == scv::sdp::SolverStatus::kOptimal || res.status == scv::sdp::SolverStatus::kNearOptimal) {
+  if (usable(res)) {
     const RateSolution s = design.extract(res.x);
     if (s.finite()) {
       has_offline_ = true;
@@ -733,21 +762,11 @@ void LmiController::designRate() {
 }
 
 bool LmiController::rateRelaxed(const RateSolution& s) const {
-  double step2 = std::numeric_limits<double>::infinity(), travel2 = step2;
-  for (const auto& c : bounds_.channel) {
-    if (c.rate) step2 = std::min(step2, c.step * c.step);
-    if (c.travel) travel2 = std::min(travel2, std::min(-c.lo, c.hi) * std::min(-c.lo, c.hi));
-  }
-  // the interior point's slack is never exactly 0: relaxed when a bound grows by > 0.1 %
-  return (std::isfinite(step2) && s.slack > 2e-3 * step2) ||
-         (std::isfinite(travel2) && s.slack_travel > 2e-3 * travel2);
+  return boundRelaxed(s.slack, bounds_.minStep()) || boundRelaxed(s.slack_travel, bounds_.minTravel());
 }
 
 bool LmiController::solveWarm(const scv::sdp::SdpProblem& normalised, bool warm,
                               const std::function<double()>& budget_left) {
-  auto usable = [](const scv::sdp::SolverResult& r) {
-    return r.status == scv::sdp::SolverStatus::kOptimal || r.status == scv::sdp::SolverStatus::kNearOptimal;
-  };
   scv::sdp::SolverOptions& so = solver_.options();
   so.time_budget_ms = budget_left();
   last_result_ = solver_.solve(normalised, warm ? &warm_ : nullptr);
@@ -806,9 +825,6 @@ Eigen::Vector2d LmiController::stepRate(const Eigen::Vector4d& e, const std::vec
     const scv::sdp::SdpProblem normalised = rp.build(e / sigma, past_n, du_prev / sigma, sigma);
     scv::sdp::SolverOptions& so = solver_.options();
     auto budgetLeft = [&]() { return budget_ms > 0.0 ? std::max(1e-3, budget_ms - elapsed()) : 0.0; };
-    auto usable = [](const scv::sdp::SolverResult& r) {
-      return r.status == scv::sdp::SolverStatus::kOptimal || r.status == scv::sdp::SolverStatus::kNearOptimal;
-    };
     so.gap_offset = 1.0 / (sigma * sigma);
     // the warm point as it is (no restoration ray: see the paper form's step above)
     const bool warm = warm_enabled_ && have_warm_ && warm_.x.size() == rp.numDecisionVariables();
@@ -899,12 +915,7 @@ const std::optional<scv::sdp::SdpProblem>& LmiController::lastSdp() const {
 bool LmiController::relaxed(const LmiOnlineProblem& p, const VectorXd& x) const {
   if (!p.constrained()) return false;
   const Eigen::Vector2d sl = p.slack(x);
-  for (int c = 0; c < 2; ++c) {
-    const double b = p.bounds().channel[c].terminal();
-    // the interior point's slack is never exactly 0: relaxed when the bound grows by > 0.1 %
-    if (std::isfinite(b) && sl[c] > 2e-3 * b * b) return true;
-  }
-  return false;
+  return boundRelaxed(sl[0], p.bounds().channel[0].terminal()) || boundRelaxed(sl[1], p.bounds().channel[1].terminal());
 }
 
 Eigen::Vector2d LmiController::clipToBounds(const Eigen::Vector2d& u) const {
@@ -955,10 +966,11 @@ ControlOutput LmiController::step(const ControlInput& in) {
 
   Eigen::Vector2d du = Eigen::Vector2d::Zero();
   ControllerStatus status = ControllerStatus::kOk;
+  // the configured budget, cut to the caller's window (ControlInput::time_left_ms) in real time
+  const double budget_ms = cfg_.time_budget_ms > 0.0 && in.time_left_ms > 0.0
+                               ? std::min(cfg_.time_budget_ms, in.time_left_ms)
+                               : cfg_.time_budget_ms;
   if (rate_problem_) {
-    const double budget_ms = cfg_.time_budget_ms > 0.0 && in.time_left_ms > 0.0
-                                 ? std::min(cfg_.time_budget_ms, in.time_left_ms)
-                                 : cfg_.time_budget_ms;
     du = stepRate(e, past, budget_ms, elapsed, out, status);
   } else if (kind_ == Kind::kSfc) {
     du = has_offline_ ? Eigen::Vector2d(K1o_ * e + K2o_ * ed) : Eigen::Vector2d::Zero();
@@ -985,10 +997,6 @@ ControlOutput LmiController::step(const ControlInput& in) {
           tie_break ? online.buildTieBreak(online.build(e / sigma, past_n, du_prev, sigma), cfg_.tie_break_weight)
                     : online.build(e / sigma, past_n, du_prev, sigma);
       scv::sdp::SolverOptions& so = solver_.options();
-      // the configured budget, cut to the caller's window (ControlInput::time_left_ms) in real time
-      const double budget_ms = cfg_.time_budget_ms > 0.0 && in.time_left_ms > 0.0
-                                   ? std::min(cfg_.time_budget_ms, in.time_left_ms)
-                                   : cfg_.time_budget_ms;
       auto budgetLeft = [&]() { return budget_ms > 0.0 ? std::max(1e-3, budget_ms - elapsed()) : 0.0; };
       so.gap_offset = 1.0 / (sigma * sigma);  // the gap criterion of the paper's scaling (choice 15)
       const bool warm = warm_enabled_ && have_warm_;
@@ -1008,16 +1016,12 @@ ControlOutput LmiController::step(const ControlInput& in) {
       last_result_.primal_objective *= sigma * sigma;
       last_result_.dual_objective *= sigma * sigma;
       out.iterations = last_result_.iterations;
-      // near_optimal points are primal feasible (the certificates hold); only their cost is
-      // approximate, so they are applied as well.
-      if (last_result_.status == scv::sdp::SolverStatus::kOptimal ||
-          last_result_.status == scv::sdp::SolverStatus::kNearOptimal) {
+      if (usable(last_result_)) {
         LmiSolution s = problem_->extract(last_result_.x);
         if (s.finite()) {
           du = kind_ == Kind::kFcv ? Eigen::Vector2d(s.U.head<2>()) : Eigen::Vector2d(s.K1 * e + s.K2 * ed);
           if (du.allFinite()) {
             solved = true;
-            // the slack of the normalised solution, in the paper's scaling (s^2)
             // A relaxed law is not kept as the fallback: its terminal set breaks the bounds.
             if (relaxed(*problem_, last_result_.x)) {
               status = ControllerStatus::kRelaxed;

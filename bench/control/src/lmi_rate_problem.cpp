@@ -186,11 +186,8 @@ LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, cons
   }
   // Each slack weighted relative to its smallest squared bound: relaxing the rate bound (0.08 rad
   // per step) by as much as the travel bound (0.4 rad) would let the terminal law jump.
-  double step2 = std::numeric_limits<double>::infinity(), travel2 = step2;
-  for (const auto& b : bounds_.channel) {
-    if (b.rate) step2 = std::min(step2, b.step * b.step);
-    if (b.travel) travel2 = std::min(travel2, std::min(-b.lo, b.hi) * std::min(-b.lo, b.hi));
-  }
+  const double step = bounds_.minStep(), travel = bounds_.minTravel();
+  const double step2 = step * step, travel2 = travel * travel;
   lp.addLmi(1, "rate slack >= 0").set(0, 0, lp.scalar(slack_));
   lp.addLmi(1, "travel slack >= 0").set(0, 0, lp.scalar(slack_travel_));
   lp.addObjective((cfg.slack_weight / (std::isfinite(step2) ? step2 : 1.0)) * lp.scalar(slack_));

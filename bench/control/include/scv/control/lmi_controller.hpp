@@ -111,6 +111,10 @@ struct LmiInputBounds {
   static constexpr double kMaxNormalised = 100.0;
   std::array<Channel, 2> channel;
   bool any() const { return channel[0].travel || channel[0].rate || channel[1].travel || channel[1].rate; }
+  // The smallest rate step and the smallest travel side min(-lo, hi) over the channels that have
+  // them (infinity where none has): the rate form's terminal bounds.
+  double minStep() const;
+  double minTravel() const;
 };
 // The bounds of ctx.limits (the scenario's actuator section) around u_trim; std::invalid_argument
 // when the trim is not strictly inside a travel range (no move keeps it).
@@ -310,6 +314,7 @@ class LmiController : public Controller {
   Eigen::Vector2d stepRate(const Eigen::Vector4d& e, const std::vector<Eigen::Vector4d>& past, double budget_ms,
                            const std::function<double()>& elapsed, ControlOutput& out, ControllerStatus& status);
   void designRate();
+  void designPaper();  // the paper form's: the same, for problem_ / solvedProblem()
   // One step's solve of `normalised` into last_result_: from warm_ when `warm` (its ray set by the
   // caller), retried cold when the warm solve fails within the budget, iterations and timings
   // summed; keeps the checkpoint as the next warm start. Returns whether a solve cut by the budget
