@@ -59,12 +59,8 @@ mpc:
   # The LMI controllers (and nmpc's fallback law): the bounds above are in their LMIs, designed on
   # 1 % of the planing polytope (mpc.lmi.polytope_scale auto); the pitch weight 10 (paper: 1)
   # keeps the transom off the wall of the 0.8 cavity (docs/constrained.md).
-  # sfc's fixed law (and every LMI controller's law before its first online solve) is designed at
-  # a 0.1 m error: at the 1 m default the design is relaxed and that law diverges here; at 0.1 m
-  # the law settles the 1 m step with a few steps clipped by the controller (docs/constrained.md).
   lmi:
     q_weights: [1.0, 0.1, 10.0, 0.01]
-    sfc_design_error: [-0.1, 0.0, 0.0, 0.0]
   # nmpc (its model has the servo's 8 ms lag, docs/nmpc.md "Servo lag"): the same pitch weight 10
   # and a move weight rho = 20 on |u(j) - u(j-1)|^2; without rho the lag-aware plan chatters between
   # the walls of the 0.8 cavity and diverges (with its defaults even the nominal does).

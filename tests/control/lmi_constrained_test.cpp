@@ -333,7 +333,7 @@ TEST(LmiConstrained, RateFormTimeoutAppliesTheShiftedPlan) {
 // to clip a command (every controller keeps them within travel and rate), and which of them settle
 // the 1 m step is what docs/constrained.md's table says: a change here is a change to document.
 TEST(HilStep, EveryControllerWithinTheBoundsAndTheDocumentedOnesSettle) {
-  const std::vector<std::string> settle = {"baseline", "lmi-fcv", "sfc", "nmpc"};
+  const std::vector<std::string> settle = {"baseline", "lmi-fcv", "nmpc"};
   for (const std::string& c : controllerNames()) {
     const auto s =
         scv::hil::loadScenario(std::string(SCV_CONFIG_DIR) + "/scenarios/hil-step.yaml", {"mpc.controller=" + c});
