@@ -66,6 +66,7 @@ int main(int argc, char** argv) {
   });
   std::vector<double> ours_ms, csdp_ms, ratio, rel_err;
   std::vector<double> iters;
+  scv::sdp::PhaseTimings phases;  // the solver's, summed over the steps (docs/solver.md)
   Eigen::Vector2d prev = ctx.model.u_trim;
   for (const auto& in : inputs) {
     const Eigen::Vector2d du_prev = prev - ctx.model.u_trim;
@@ -74,6 +75,7 @@ int main(int argc, char** argv) {
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     ours_ms.push_back(ms);
     iters.push_back(o.iterations);
+    phases += c.lastResult().timings;
     if (in.step % csdp_every == 0 && in.step >= 3) {
       const auto hist = c.lastHistory();
       const std::vector<Eigen::Vector4d> past(hist.begin() + 1, hist.end());
@@ -96,6 +98,13 @@ int main(int argc, char** argv) {
   std::printf("constrained lmi-fcv (rate form), %s, %zu steps\n", s.name.c_str(), inputs.size());
   std::printf("  ours  step ms  p50 %.3f  p99 %.3f  max %.3f   IPM iterations p50 %.0f  p99 %.0f  max %.0f\n",
               pct(ours_ms, 50), pct(ours_ms, 99), pct(ours_ms, 100), pct(iters, 50), pct(iters, 99), pct(iters, 100));
+  const double per = 1e3 / std::max(phases.solves, 1);
+  std::printf(
+      "  ours  solver phases, ms per solve (%d solves, %d iterations): schur %.3f  step lengths %.3f  "
+      "corrector %.3f  predictor %.3f  factorize %.3f  residuals %.3f  prepare %.3f  total %.3f\n",
+      phases.solves, phases.iterations, per * phases.schur, per * phases.step_lengths, per * phases.corrector,
+      per * phases.predictor, per * phases.factorize, per * phases.residuals, per * phases.prepare,
+      per * phases.total());
   std::printf("  CSDP solve ms  p50 %.3f  p99 %.3f  (%zu instances, every %d-th step, CSDP success only)\n",
               pct(csdp_ms, 50), pct(csdp_ms, 99), csdp_ms.size(), csdp_every);
   std::printf("  CSDP / ours time ratio  p50 %.1f  min %.1f\n", pct(ratio, 50), pct(ratio, 0.0001));
