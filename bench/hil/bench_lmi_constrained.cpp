@@ -30,6 +30,7 @@ double pct(std::vector<double> v, double p) {
 int main(int argc, char** argv) {
   std::string scenario = std::string(SCV_CONFIG_DIR) + "/scenarios/hil-step.yaml";
   int csdp_every = 5;
+  bool per_step = false;  // one line per step: iterations, time, status, objective, command
   std::vector<std::string> sets = {"mpc.controller=lmi-fcv"};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -39,8 +40,11 @@ int main(int argc, char** argv) {
       csdp_every = std::max(1, std::atoi(argv[++i]));
     else if (a == "--set" && i + 1 < argc)
       sets.push_back(argv[++i]);
+    else if (a == "--per-step")
+      per_step = true;
     else {
-      std::fprintf(stderr, "usage: %s [--scenario FILE] [--csdp-every K] [--set key=value ...]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--scenario FILE] [--csdp-every K] [--set key=value ...] [--per-step]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -76,6 +80,10 @@ int main(int argc, char** argv) {
     ours_ms.push_back(ms);
     iters.push_back(o.iterations);
     phases += c.lastResult().timings;
+    if (per_step)
+      std::printf("step %3ld  iterations %2d  ms %.3f  status %d  objective %.4g  du %.3f %.3f\n", in.step,
+                  o.iterations, ms, static_cast<int>(o.status), c.lastResult().primal_objective,
+                  o.u(0) - ctx.model.u_trim(0), o.u(1) - ctx.model.u_trim(1));
     if (in.step % csdp_every == 0 && in.step >= 3) {
       const auto hist = c.lastHistory();
       const std::vector<Eigen::Vector4d> past(hist.begin() + 1, hist.end());
