@@ -70,7 +70,7 @@ set(SCV_CONFIG_DIR ${CMAKE_SOURCE_DIR}/config)
 # list gtest_discover_tests leaves in the ctest scripts: passed through its PROPERTIES, a list of
 # two labels would be split into two property arguments.
 function(scv_add_gtest name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "SERIAL" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
@@ -83,8 +83,12 @@ function(scv_add_gtest name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_LIST ${name}_TESTS)
   # read by ctest after the discovery script (TEST_INCLUDE_FILES are included in order)
   set(label_script ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  set(serial "")
+  if(T_SERIAL)  # tests that share one machine-wide resource (the multi-host namespaces)
+    set(serial " RUN_SERIAL TRUE")
+  endif()
   file(WRITE ${label_script}
-       "foreach(t IN LISTS ${name}_TESTS)\n  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${labels}\")\nendforeach()\n")
+       "foreach(t IN LISTS ${name}_TESTS)\n  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${labels}\"${serial})\nendforeach()\n")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${label_script})
 endfunction()
 

@@ -1,5 +1,5 @@
 // scvbench run SCENARIO.yaml [--out DIR] [--mode lockstep|realtime] [--set key=value ...]
-//                            [--domain N] [--quiet]
+//                            [--domain N] [--placement FILE] [--quiet]
 // Runs the scenario end to end through the four DDS services (see docs/architecture.md).
 #include <unistd.h>
 
@@ -12,7 +12,7 @@ namespace {
 
 const char* kUsage =
     "usage: scvbench run SCENARIO.yaml [--out DIR] [--mode lockstep|realtime] [--set key=value ...]\n"
-    "                    [--domain N] [--quiet]\n"
+    "                    [--domain N] [--placement FILE] [--quiet]\n"
     "  Starts scv-plant, scv-sensor-emulator, scv-mpc and scv-actuator-gateway on a DDS domain of\n"
     "  their own, records every topic to DIR (one CSV per topic) and writes DIR/summary.json.\n"
     "  --out DIR     run directory (default runs/<scenario>-<UTC time>): new, empty, or an earlier\n"
@@ -21,6 +21,8 @@ const char* kUsage =
     "  --mode M      lockstep (deterministic, as fast as possible) or realtime (125 Hz wall clock)\n"
     "  --set k=v     override a scenario key (repeatable), e.g. --set reference.amplitude_m=0.5\n"
     "  --domain N    DDS domain id 0..232 (default: a free one of 1..99, claimed by a lock in /tmp)\n"
+    "  --placement F which host each service runs on and how to reach it (ssh); see docs/deploy.md\n"
+    "                (default: every service on this host)\n"
     "  --quiet       no progress line\n"
     "exit: 0 completed, 1 a service failed / timeout / interrupted, 2 bad input\n";
 
@@ -67,6 +69,10 @@ int runCommand(const std::vector<std::string>& args) {
         std::cerr << "scvbench run: --domain needs an integer, got '" << *v << "'\n";
         return scv::cli::kExitBadInput;
       }
+    } else if (a == "--placement") {
+      auto v = value();
+      if (!v) return scv::cli::kExitBadInput;
+      opt.placement = *v;
     } else if (a == "--quiet") {
       opt.progress = false;
     } else if (!a.empty() && a[0] == '-') {

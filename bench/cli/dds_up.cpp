@@ -1,4 +1,4 @@
-// scvbench up SCENARIO.yaml [--set key=value ...] [--out DIR] [--domain N] [--max-s S]
+// scvbench up SCENARIO.yaml [--set key=value ...] [--out DIR] [--domain N] [--max-s S] [--placement FILE]
 // Starts the bench in real time and keeps it up until SIGINT/SIGTERM or `scvbench down`, so that
 // `scvbench inject` / `scvbench clear` can act on it (docs/faults.md, "Live injection").
 #include <iostream>
@@ -10,7 +10,7 @@
 namespace {
 
 const char* kUsage =
-    "usage: scvbench up SCENARIO.yaml [--set key=value ...] [--out DIR] [--domain N] [--max-s S]\n"
+    "usage: scvbench up SCENARIO.yaml [--set key=value ...] [--out DIR] [--domain N] [--max-s S] [--placement FILE]\n"
     "  Runs the scenario in real time through the four DDS services until stopped (Ctrl-C, SIGTERM or\n"
     "  'scvbench down') or --max-s seconds of bench time (default 3600: the recorder keeps the run in\n"
     "  memory), writing the bench's domain and run directory to the state file that 'scvbench inject'\n"
@@ -37,13 +37,14 @@ int upCommand(const std::vector<std::string>& args) {
     if (a == "--help" || a == "-h") {
       std::cout << kUsage;
       return scv::cli::kExitOk;
-    } else if (a == "--set" || a == "--out" || a == "--domain" || a == "--max-s") {
+    } else if (a == "--set" || a == "--out" || a == "--domain" || a == "--max-s" || a == "--placement") {
       auto v = value();
       if (!v) return scv::cli::kExitBadInput;
       if (a == "--set") user_sets.push_back(*v);
       if (a == "--out" && scv::cli::emptyOutDir("up", *v)) return scv::cli::kExitBadInput;
       if (a == "--out") opt.out_dir = *v;
       if (a == "--max-s") max_s = *v;
+      if (a == "--placement") opt.placement = *v;
       if (a == "--domain") {
         try {
           size_t pos = 0;

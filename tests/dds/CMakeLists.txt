@@ -23,6 +23,9 @@ if(TARGET scv_hil)
   # run dirs under build/test-runs/detection).
   scv_add_gtest(test_detection_integration SOURCES test_detection_integration.cpp LIBS Threads::Threads
                 LABELS integration)
+  # The bench across network namespaces (tests/dds/test_multihost.cpp: domains 156..159, 170,
+  # 173..175; run dirs under build/test-runs/multihost); serial: the namespaces are machine-wide.
+  scv_add_gtest(test_multihost SOURCES test_multihost.cpp LIBS Threads::Threads LABELS multihost SERIAL)
   function(scv_dds_integration_deps)
     foreach(t scvbench scv-plant scv-sensor-emulator scv-mpc scv-actuator-gateway)
       if(TARGET ${t})
@@ -31,6 +34,7 @@ if(TARGET scv_hil)
         add_dependencies(test_detection_integration ${t})
         add_dependencies(test_comm_fault_integration ${t})
         add_dependencies(test_lockstep_process_faults ${t})
+        add_dependencies(test_multihost ${t})
       endif()
     endforeach()
   endfunction()

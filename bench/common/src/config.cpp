@@ -323,6 +323,22 @@ std::vector<double> ConfigReader::numbers(const std::string& key, std::optional<
   return out;
 }
 
+std::vector<std::string> ConfigReader::strings(const std::string& key, std::optional<std::vector<std::string>> def) {
+  state_->used.insert(key);
+  const YAML::Node n = get(key);
+  if (!n.IsDefined()) {
+    if (!def) fail(key, "missing required key (a list of strings)");
+    return *def;
+  }
+  if (!n.IsSequence()) fail(key, "expected a list, e.g. [a, b]");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    if (!n[i].IsScalar()) fail(key, "element " + std::to_string(i) + " is not a scalar");
+    out.push_back(n[i].Scalar());
+  }
+  return out;
+}
+
 ConfigReader ConfigReader::child(const std::string& key) {
   state_->used.insert(key);
   const YAML::Node n = get(key);

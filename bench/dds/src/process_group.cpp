@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -32,17 +33,77 @@ void closeRange(unsigned lo, unsigned hi) {
 }  // namespace
 
 std::string ChildExit::describe() const {
-  if (exited) return "exited with code " + std::to_string(code);
-  return "killed by signal " + std::to_string(signal) + " (" + strsignal(signal) + ")";
+  const std::string on = host.empty() ? "" : " on host " + host;
+  if (!host.empty() && exited && code == kSshFailure) return "lost its ssh connection to host " + host + " (exit 255)";
+  if (exited) return "exited with code " + std::to_string(code) + on;
+  return "killed by signal " + std::to_string(signal) + " (" + strsignal(signal) + ")" + on;
 }
 
 ProcessGroup::~ProcessGroup() {
+  {
+    std::lock_guard lk(mutex_);
+    stopping_ = true;
+  }
+  stop_cv_.notify_all();
+  if (heartbeat_.joinable()) heartbeat_.join();
   if (pgid_ > 0) ::kill(-pgid_, SIGKILL);
-  for (auto& c : children_)
+  for (auto& c : children_) {
     if (c.alive) reap(c, 0);
+    if (c.control >= 0) ::close(c.control);
+  }
 }
 
 pid_t ProcessGroup::spawn(const std::string& name, const std::vector<std::string>& argv, const std::string& log_path) {
+  const pid_t pid = start(name, argv, log_path, -1);
+  std::lock_guard lk(mutex_);
+  children_.push_back({name, pid, true, "", -1});
+  return pid;
+}
+
+pid_t ProcessGroup::spawnRemote(const std::string& name, const std::string& host,
+                                const std::vector<std::string>& launcher, const std::vector<std::string>& argv,
+                                const std::string& log_path) {
+  int sv[2];
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0)
+    throw std::runtime_error(std::string("socketpair: ") + std::strerror(errno));
+  std::vector<std::string> full = launcher;
+  full.insert(full.end(), argv.begin(), argv.end());
+  pid_t pid;
+  try {
+    pid = start(name, full, log_path, sv[1]);
+  } catch (...) {
+    ::close(sv[0]);
+    ::close(sv[1]);
+    throw;
+  }
+  ::close(sv[1]);
+  ::fcntl(sv[0], F_SETFL, O_NONBLOCK);  // a stalled ssh must not stall the supervisor
+  std::lock_guard lk(mutex_);
+  children_.push_back({name, pid, true, host, sv[0]});
+  sendLine(children_.back(), kAliveLine);
+  if (!heartbeat_.joinable()) heartbeat_ = std::thread([this] { heartbeat(); });
+  return pid;
+}
+
+void ProcessGroup::sendLine(const Child& c, const std::string& line) {
+  const std::string l = line + "\n";
+  // MSG_NOSIGNAL: an ssh that has gone away is reaped by poll(), not a SIGPIPE here; a full
+  // buffer (the host cut off) drops the line: remote-exec times out on the missing heartbeats.
+  (void)::send(c.control, l.data(), l.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+}
+
+void ProcessGroup::heartbeat() {
+  std::unique_lock lk(mutex_);
+  while (!stopping_) {
+    for (const auto& c : children_)
+      if (c.alive && c.control >= 0) sendLine(c, kAliveLine);
+    stop_cv_.wait_for(lk, kAlivePeriod, [this] { return stopping_; });
+  }
+}
+
+pid_t ProcessGroup::start(const std::string& name, const std::vector<std::string>& argv, const std::string& log_path,
+                          int stdin_fd) {
+  (void)name;
   if (argv.empty()) throw std::invalid_argument("spawn: empty argv");
   if (::access(argv[0].c_str(), X_OK) != 0)
     throw std::runtime_error("cannot execute " + argv[0] + ": " + std::strerror(errno));
@@ -75,6 +136,7 @@ pid_t ProcessGroup::spawn(const std::string& name, const std::vector<std::string
       ::dup2(log_fd, STDOUT_FILENO);
       ::dup2(log_fd, STDERR_FILENO);
     }
+    if (stdin_fd >= 0) ::dup2(stdin_fd, STDIN_FILENO);
     // Nothing else of the supervisor's: descriptors opened without O_CLOEXEC by libraries (Fast
     // DDS's sockets) would otherwise live on in every service.
     unsigned next = 3;
@@ -92,7 +154,6 @@ pid_t ProcessGroup::spawn(const std::string& name, const std::vector<std::string
   ::setpgid(pid, group == 0 ? pid : group);
   if (pgid_ == 0) pgid_ = pid;
   if (log_fd >= 0) ::close(log_fd);
-  children_.push_back({name, pid, true});
   return pid;
 }
 
@@ -103,13 +164,22 @@ std::optional<ChildExit> ProcessGroup::reap(Child& c, int options) {
     r = ::waitpid(c.pid, &status, options);
   } while (r < 0 && errno == EINTR);
   if (r != c.pid) return std::nullopt;
-  c.alive = false;
+  {
+    std::lock_guard lk(mutex_);
+    c.alive = false;
+  }
   ChildExit e;
   e.name = c.name;
+  e.host = c.host;
   e.pid = c.pid;
   if (WIFEXITED(status)) {
     e.exited = true;
     e.code = WEXITSTATUS(status);
+    if (!c.host.empty() && e.code > 128 && e.code < kSshFailure) {  // remote-exec: 128 + the service's signal
+      e.exited = false;
+      e.signal = e.code - 128;
+      e.code = 0;
+    }
   } else if (WIFSIGNALED(status)) {
     e.signal = WTERMSIG(status);
   }
@@ -127,7 +197,7 @@ std::vector<ChildExit> ProcessGroup::poll() {
 std::vector<ChildExit> ProcessGroup::stop(std::chrono::milliseconds grace) {
   std::vector<ChildExit> out;
   for (auto& c : children_)
-    if (c.alive) ::kill(c.pid, SIGTERM);
+    if (c.alive) signal(c.name, SIGTERM);
   auto deadline = std::chrono::steady_clock::now() + grace;
   while (std::chrono::steady_clock::now() < deadline) {
     auto ended = poll();
@@ -143,8 +213,14 @@ std::vector<ChildExit> ProcessGroup::stop(std::chrono::milliseconds grace) {
 }
 
 void ProcessGroup::signal(const std::string& name, int sig) {
-  for (auto& c : children_)
-    if (c.alive && c.name == name) ::kill(c.pid, sig);
+  std::lock_guard lk(mutex_);
+  for (auto& c : children_) {
+    if (!c.alive || c.name != name) continue;
+    if (c.control >= 0)
+      sendLine(c, "signal " + std::to_string(sig));
+    else
+      ::kill(c.pid, sig);
+  }
 }
 
 std::optional<pid_t> ProcessGroup::pidOf(const std::string& name) const {

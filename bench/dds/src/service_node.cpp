@@ -37,7 +37,12 @@ ServiceArgs parseServiceArgs(int argc, char** argv) {
       a.run_dir = value();
     else if (opt == "--qos")
       a.qos = value();
-    else if (opt == "--epoch") {
+    else if (opt == "--interface" || opt == "--peer" || opt == "--discovery-server") {
+      const NetworkConfig n = parseNetworkArgs({opt, value()});
+      for (const auto& v : n.interfaces) a.network.interfaces.push_back(v);
+      for (const auto& v : n.peers) a.network.peers.push_back(v);
+      for (const auto& v : n.servers) a.network.servers.push_back(v);
+    } else if (opt == "--epoch") {
       std::string v = value();
       char* end = nullptr;
       long long e = std::strtoll(v.c_str(), &end, 10);
@@ -82,7 +87,7 @@ void requestShutdown() { g_shutdown = 1; }
 ServiceNode::ServiceNode(const std::string& name, const ServiceArgs& args, bool follows_clock,
                          const DataPeriods& periods)
     : name_(name), args_(args), follows_clock_(follows_clock) {
-  participant_ = std::make_unique<Participant>(args.domain, name, args.qos);
+  participant_ = std::make_unique<Participant>(args.domain, name, args.qos, args.network);
   participant_->setDataPeriods(periods);
   // real time: every data input watched by its DDS deadline (lockstep: virtual time pauses)
   if (args.mode == Mode::kRealtime) participant_->requestInputDeadlines();

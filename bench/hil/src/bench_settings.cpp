@@ -60,6 +60,7 @@ BenchSettings read(const YAML::Node& bench, const Scenario& s) {
     scv::common::ConfigReader res = r.child("residual");
     b.residual = scv::faults::readResidualMonitorConfig(res);
   }
+  r.skip("network");  // the supervisor's (scv/supervisor/placement.hpp): where the participants talk
   r.rejectUnknown();
   return b;
 }

@@ -94,6 +94,9 @@ void writeLiveState(const LiveBenchState& s) {
   j.set("run_dir", s.run_dir);
   j.set("scenario", s.scenario);
   j.set("qos", s.qos);
+  scv::common::Json net = scv::common::Json::array();
+  for (const auto& a : s.network) net.push(a);
+  j.set("network", net);
   // what `down` checks before it signals the pid: that it is still this process
   j.set("exe", processExe(s.pid));
   j.set("start_time", processStartTime(s.pid));
@@ -131,6 +134,7 @@ LiveBenchState readLiveState() {
     s.run_dir = n["run_dir"].as<std::string>();
     s.scenario = n["scenario"].as<std::string>();
     s.qos = n["qos"].as<std::string>();
+    if (n["network"]) s.network = n["network"].as<std::vector<std::string>>();
     s.exe = n["exe"].as<std::string>();
     // a Json number is a double, which may be written as 1e+08: read back as one
     s.start_time = static_cast<long long>(n["start_time"].as<double>());
@@ -197,7 +201,8 @@ scv::faults::FaultCommand fromIdl(const FaultCommand& c) {
 
 bool publishFaultCommand(const scv::faults::FaultCommand& cmd, const LiveBenchState& bench, std::ostream& err,
                          std::chrono::milliseconds match_timeout) {
-  Participant p(bench.domain, "scvbench", bench.qos.empty() ? defaultQosFile() : bench.qos);
+  Participant p(bench.domain, "scvbench", bench.qos.empty() ? defaultQosFile() : bench.qos,
+                parseNetworkArgs(bench.network));
   auto w = p.makeWriter<FaultCommand>();
   if (!w->waitMatched(kServiceAndRecorderReaders, match_timeout)) {
     err << "the bench on DDS domain " << bench.domain << " does not answer (" << w->matchedReaders() << " of "

@@ -45,6 +45,7 @@ void RealtimeDriver::publishLiveState(int64_t epoch) {
   st.run_dir = s_.site().dir.string();
   st.scenario = s_.options().scenario;
   st.qos = s_.site().qos;
+  st.network = s_.participantNetwork().args();
   try {
     writeLiveState(st);
     s_.log() << "scvbench up: bench running (DDS domain " << st.domain << "); state in " << liveStatePath()

@@ -104,7 +104,8 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
   std::string error;
   {
     Session session(in, opt, site, log);
-    startServices(session);
+    stageRemoteHosts(session);
+    if (session.ok()) startServices(session);
     const auto loop0 = Clock::now();
     if (session.ok()) {
       session.event(0, "run_started", in.scenario.name + " " + toString(in.mode), 0.0);

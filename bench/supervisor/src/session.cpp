@@ -18,7 +18,12 @@ Session::Session(const RunInput& in, const RunOptions& opt, const RunSite& site,
       opt_(opt),
       site_(site),
       log_(log),
-      participant_(site.domain, "supervisor", site.qos),
+      remote_(in.placement && !in.placement->remoteHosts().empty()
+                  ? std::make_unique<RemoteHosts>(*in.placement, site.dir, site.domain)
+                  : nullptr),
+      network_(
+          networkOn(in.network, in.placement ? &*in.placement : nullptr, in.placement ? in.placement->supervisor : "")),
+      participant_(site.domain, "supervisor", site.qos, network_),
       rec_(participant_, site.dir, notify_, in.mode == Mode::kLockstep),
       clock_(participant_.makeWriter<BenchClock>()),
       events_(participant_.makeWriter<BenchEvent>()) {
@@ -75,17 +80,48 @@ void Session::progress(double t, bool final_line) {
 }
 
 std::vector<std::string> Session::serviceArgv(const std::string& name) const {
-  return {(fs::path(opt_.bin_dir) / ("scv-" + name)).string(),
-          "--scenario",
-          site_.resolved_scenario.string(),
-          "--domain",
-          std::to_string(site_.domain),
-          "--mode",
-          toString(in_.mode),
-          "--run-dir",
-          site_.dir.string(),
-          "--qos",
-          site_.qos};
+  const Placement* p = in_.placement ? &*in_.placement : nullptr;
+  const PlacedHost* host = p ? &p->hostOf(name) : nullptr;
+  std::vector<std::string> a;
+  if (host && host->remote()) {
+    const std::string& dir = remote_->stagingDir(*host);
+    a = {host->bin_dir + "/scv-" + name,
+         "--scenario",
+         dir + "/" + site_.resolved_scenario.filename().string(),
+         "--domain",
+         std::to_string(site_.domain),
+         "--mode",
+         toString(in_.mode),
+         "--run-dir",
+         dir,
+         "--qos",
+         dir + "/" + fs::path(site_.qos).filename().string()};
+  } else {
+    a = {(fs::path(opt_.bin_dir) / ("scv-" + name)).string(),
+         "--scenario",
+         site_.resolved_scenario.string(),
+         "--domain",
+         std::to_string(site_.domain),
+         "--mode",
+         toString(in_.mode),
+         "--run-dir",
+         site_.dir.string(),
+         "--qos",
+         site_.qos};
+  }
+  for (const auto& o : networkOn(in_.network, p, host ? host->name : "").args()) a.push_back(o);
+  return a;
+}
+
+void Session::spawnService(const std::string& name, const std::vector<std::string>& extra_args,
+                           const std::string& log) {
+  std::vector<std::string> argv = serviceArgv(name);
+  argv.insert(argv.end(), extra_args.begin(), extra_args.end());
+  const PlacedHost* host = in_.placement ? &in_.placement->hostOf(name) : nullptr;
+  if (host && host->remote())
+    services_.spawnRemote(name, host->name, remote_->launcher(*host), RemoteHosts::quotedArgs(argv), log);
+  else
+    services_.spawn(name, argv, log);
 }
 
 void Session::killByFault(const std::string& service, int signal) {
@@ -105,10 +141,8 @@ void Session::resumeByFault(const std::string& service) {
 }
 
 bool Session::restart(const std::string& service, const std::vector<std::string>& extra_args) {
-  std::vector<std::string> argv = serviceArgv(service);
-  argv.insert(argv.end(), extra_args.begin(), extra_args.end());
   try {
-    services_.spawn(service, argv, (site_.dir / run_file::restartLog(service, ++restarts_)).string());
+    spawnService(service, extra_args, (site_.dir / run_file::restartLog(service, ++restarts_)).string());
   } catch (const std::exception& e) {
     fail(1, "cannot restart " + service + ": " + e.what());
     return false;
@@ -129,6 +163,10 @@ void Session::stop() {
     if (!e.ok()) fail(1, "service " + e.name + " " + e.describe() + " while stopping");
   events_->waitAcknowledged(std::chrono::milliseconds(500));
   rec_.flush();
+  if (remote_)  // what the services wrote on their hosts (can.log, real-time period logs)
+    for (const auto& e :
+         remote_->collect({site_.resolved_scenario.filename().string(), fs::path(site_.qos).filename().string()}))
+      log_ << "scvbench run: " << e << "\n";
   if (in_.mode == Mode::kLockstep) rec_.writeHopLatency(site_.dir / run_file::kHopLatency);
 }
 

@@ -40,6 +40,11 @@ RunInput loadRunInput(const RunOptions& opt) {
   // naming file, key and line and listing the valid names.
   in.faults = scv::faults::parseFaults(in.scenario.faults, in.scenario.file);
   in.mode = scv::dds::parseMode(in.scenario.mode);
+  in.network = readNetwork(in.scenario);
+  if (!opt.placement.empty())
+    in.placement = loadPlacement(
+        opt.placement, std::vector<std::string>(std::begin(scv::hil::kServiceNames), std::end(scv::hil::kServiceNames)),
+        fs::absolute(opt.bin_dir).lexically_normal().string());
   // Lockstep takes process.kill of the sensor-emulator, mpc or gateway, for the rest of the run or
   // (duration_s) with a restart: the supervisor drops it from the tick barrier and marks its
   // topic on its behalf, and a restarted process joins at a tick (--resume); what it cannot do
@@ -99,11 +104,22 @@ RealtimeScheduling::~RealtimeScheduling() {
   if (active_) ::sched_setscheduler(0, old_policy_, &old_param_);
 }
 
+void stageRemoteHosts(Session& s) {
+  if (!s.remoteHosts()) return;
+  try {
+    s.remoteHosts()->stage({s.site().resolved_scenario, s.site().qos});
+  } catch (const std::exception& e) {
+    s.fail(1, e.what());
+  }
+}
+
 void startServices(Session& s) {
   const auto& sc = s.input().scenario;
   try {
-    for (const char* name : scv::hil::kServiceNames)
-      s.services().spawn(name, s.serviceArgv(name), (s.site().dir / run_file::serviceLog(name)).string());
+    for (const char* name : scv::hil::kServiceNames) {
+      if (!s.ok()) break;
+      s.spawnService(name, {}, (s.site().dir / run_file::serviceLog(name)).string());
+    }
   } catch (const std::exception& e) {
     s.fail(1, e.what());
   }
@@ -111,12 +127,17 @@ void startServices(Session& s) {
           << sc.tickPeriod() * 1e3 << " ms, DDS domain " << s.site().domain << ") -> " << s.site().dir.string() << "\n";
 
   const double timeout_s = s.input().bench.startup_timeout_s;
-  const auto deadline = Session::Clock::now() + std::chrono::duration<double>(timeout_s);
+  const auto t0 = Session::Clock::now();
+  const auto deadline = t0 + std::chrono::duration<double>(timeout_s);
   std::vector<std::string> not_ready;
   while (s.ok() && s.check(false)) {
     if (s.recorder().allReady(not_ready) && s.recorder().dataMatched() &&
-        s.clock().matchedReaders() >= kServiceAndRecorderReaders)
+        s.clock().matchedReaders() >= kServiceAndRecorderReaders) {
+      if (s.remoteHosts())  // placed runs: what ssh and discovery across hosts cost
+        s.log() << "scvbench run: services ready in "
+                << std::chrono::duration<double>(Session::Clock::now() - t0).count() << " s\n";
       break;
+    }
     if (Session::Clock::now() > deadline) {
       std::string list;
       for (auto& n : not_ready) list += (list.empty() ? "" : ", ") + n;

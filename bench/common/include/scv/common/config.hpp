@@ -57,6 +57,9 @@ class ConfigReader {
   std::vector<double> numbers(const std::string& key, std::optional<std::vector<double>> def = std::nullopt,
                               std::size_t size = 0);
 
+  // A flow/block sequence of scalars, as written.
+  std::vector<std::string> strings(const std::string& key, std::optional<std::vector<std::string>> def = std::nullopt);
+
   // Sub-map `key` (absent -> empty reader, so defaults apply). Its keys are checked by this
   // reader's rejectUnknown().
   ConfigReader child(const std::string& key);

@@ -40,6 +40,37 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Where a participant talks (docs/deploy.md). The default (every field empty) is the XML
+// profile's transport unchanged: UDPv4 on 127.0.0.1, unicast initial peers on 127.0.0.1.
+struct DiscoveryServer {
+  int id = 0;  // the server's id (`fastdds discovery -i ID`): it fixes the server's GUID prefix
+  std::string address;
+  int port = 11811;
+  std::string str() const;  // ID@ADDRESS:PORT
+};
+struct NetworkConfig {
+  // Allow-list of this host's IPv4 addresses the participant may use (Fast DDS's interface
+  // white list; its unicast locators are these addresses). Empty: 127.0.0.1.
+  std::vector<std::string> interfaces;
+  // Simple discovery: the unicast initial peers (participant ids 0..11 at each). Empty: the
+  // interfaces.
+  std::vector<std::string> peers;
+  // Not empty: discovery through these Fast DDS Discovery Servers (this participant a client of
+  // each: the first is the primary, the others backups that keep discovery alive without it).
+  std::vector<DiscoveryServer> servers;
+
+  bool isDefault() const { return interfaces.empty() && peers.empty() && servers.empty(); }
+  // The options a service gets on its command line for this configuration (parseServiceArgs):
+  // --interface A ... --peer B ... --discovery-server ID@ADDRESS:PORT ...
+  std::vector<std::string> args() const;
+};
+// The inverse of NetworkConfig::args(); throws std::invalid_argument naming the bad option.
+NetworkConfig parseNetworkArgs(const std::vector<std::string>& args);
+// Dotted-quad IPv4 address (no names: a rig's addresses are fixed and name lookup can stall).
+bool isIpv4Address(const std::string& s);
+// "ID@ADDRESS:PORT" (":PORT" optional); throws std::invalid_argument naming the text.
+DiscoveryServer parseDiscoveryServer(const std::string& s);
+
 template <class T>
 class Writer;
 template <class T>
@@ -54,8 +85,10 @@ inline eprosima::fastrtps::Duration_t deadlineDuration(double s) {
 class Participant {
  public:
   // Loads `qos_file` (once per process) and creates a participant of profile scv_participant on
-  // `domain`. `source` is stamped into every sample this participant's writers publish.
-  Participant(int domain, std::string source, const std::string& qos_file = defaultQosFile());
+  // `domain`, its transport and discovery replaced by `network` unless that is the default.
+  // `source` is stamped into every sample this participant's writers publish.
+  Participant(int domain, std::string source, const std::string& qos_file = defaultQosFile(),
+              const NetworkConfig& network = {});
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;

@@ -4,7 +4,8 @@
 //
 // Command line of every service (written by `scvbench run`, documented in docs/architecture.md):
 //   scv-<service> --scenario RUN_DIR/scenario.resolved.yaml --domain N --mode lockstep|realtime
-//                 --run-dir RUN_DIR [--qos FILE]
+//                 --run-dir RUN_DIR [--qos FILE] [--interface ADDR ...] [--peer ADDR ...]
+//                 [--discovery-server ID@ADDR:PORT ...]
 #include <atomic>
 #include <chrono>
 #include <memory>
@@ -28,6 +29,9 @@ struct ServiceArgs {
   Mode mode = Mode::kLockstep;
   std::string run_dir = ".";
   std::string qos = defaultQosFile();
+  // --interface ADDR, --peer ADDR, --discovery-server ID@ADDR:PORT (each repeatable): the
+  // participant's network (NetworkConfig); none: the QoS profile's loopback transport.
+  NetworkConfig network;
   // --epoch NS (real time, a service restarted by a process fault): the run's common epoch
   // (CLOCK_MONOTONIC ns), so it joins the running bench without the start sample it missed.
   int64_t epoch_ns = 0;

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 #include "scv/dds/topics.hpp"
 #include "scv/faults/fault_schedule.hpp"
@@ -27,8 +28,9 @@ struct LiveBenchState {
   std::string run_dir;
   std::string scenario;
   std::string qos;
-  std::string exe;            // /proc/<pid>/exe of the supervisor when it wrote the file
-  long long start_time = -1;  // its start time, clock ticks after boot (/proc/<pid>/stat field 22)
+  std::vector<std::string> network;  // the supervisor's NetworkConfig::args(): the operator's participant uses it
+  std::string exe;                   // /proc/<pid>/exe of the supervisor when it wrote the file
+  long long start_time = -1;         // its start time, clock ticks after boot (/proc/<pid>/stat field 22)
 };
 
 // The start time of process `pid` (/proc/<pid>/stat field 22), -1 if it has none (ended, no access).

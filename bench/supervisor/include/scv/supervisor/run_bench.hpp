@@ -20,6 +20,7 @@ struct RunOptions {
   std::string out_dir;              // --out; empty: runs/<name>-<UTC time>
   std::string bin_dir;              // where scv-plant etc. are
   std::string qos;                  // QoS XML; empty: defaultQosFile()
+  std::string placement;            // --placement FILE (service -> host); empty: every service here
   bool progress = true;             // progress line on stderr
   // `scvbench up`: real time until SIGINT/SIGTERM (or the scenario's duration), which then is a
   // normal end (exit 0); the live state file (scv/supervisor/live_bench.hpp) names the bench meanwhile.

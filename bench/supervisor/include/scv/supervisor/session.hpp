@@ -16,6 +16,7 @@
 #include "scv/dds/process_group.hpp"
 #include "scv/dds/service_node.hpp"
 #include "scv/supervisor/recorder.hpp"
+#include "scv/supervisor/remote_hosts.hpp"
 #include "scv/supervisor/run_bench.hpp"
 #include "scv/supervisor/startup.hpp"
 
@@ -55,8 +56,16 @@ class Session {
   // The progress line on stderr (at most every 250 ms unless final_line).
   void progress(double t, bool final_line);
 
-  // A service's command line (docs/architecture.md, "Processes").
+  // A service's command line (docs/architecture.md, "Processes"): on a remote host its paths are
+  // the host's staging directory's, and every service gets its host's network options.
   std::vector<std::string> serviceArgv(const std::string& name) const;
+  // Starts a service with `extra_args` after its command line, here or on its placed host (ssh);
+  // throws std::runtime_error if it cannot be started.
+  void spawnService(const std::string& name, const std::vector<std::string>& extra_args, const std::string& log);
+  // The supervisor's own participant's network (bench.network on its placed host).
+  const scv::dds::NetworkConfig& participantNetwork() const { return network_; }
+  // A placed run's remote hosts (nullptr: none).
+  const RemoteHosts* remoteHosts() const { return remote_.get(); }
   // Process faults: a service killed (signal 0: SIGKILL) or paused on purpose is not a failure; it
   // is down until resumed or markUp() after a restart. restart() starts a new process with
   // `extra_args` after the usual command line; false (the run failed) if it cannot be started.
@@ -78,6 +87,8 @@ class Session {
   std::string error_;
   Notifier notify_;
   int64_t ticks_done_ = 0;
+  std::unique_ptr<RemoteHosts> remote_;
+  scv::dds::NetworkConfig network_;
   scv::dds::Participant participant_;
   Recorder rec_;
   std::unique_ptr<scv::dds::Writer<scv::dds::BenchClock>> clock_;

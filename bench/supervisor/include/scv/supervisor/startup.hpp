@@ -5,6 +5,7 @@
 #include <sched.h>
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "scv/faults/fault_spec.hpp"
 #include "scv/hil/bench_settings.hpp"
 #include "scv/hil/scenario.hpp"
+#include "scv/supervisor/placement.hpp"
 #include "scv/supervisor/run_bench.hpp"
 
 namespace scv::supervisor {
@@ -23,6 +25,8 @@ struct RunInput {
   scv::hil::BenchSettings bench;
   scv::dds::Mode mode = scv::dds::Mode::kLockstep;
   std::vector<scv::faults::FaultSpec> faults;
+  scv::dds::NetworkConfig network;     // bench.network
+  std::optional<Placement> placement;  // --placement
 };
 // Throws scv::common::ConfigError (file, key, line) or std::invalid_argument. Faults lockstep
 // cannot apply are rejected here, naming the rule.
@@ -56,6 +60,9 @@ class RealtimeScheduling {
   bool active_ = false;
 };
 
+// A placed run: the resolved scenario and the QoS file copied to every remote host (a failure is
+// the session's outcome), before startServices.
+void stageRemoteHosts(Session& s);
 // Spawns the four services and waits until each is ready and every topic matched (within
 // bench.startup_timeout_s); a failure is the session's outcome.
 void startServices(Session& s);

@@ -1,0 +1,188 @@
+// The bench across hosts (docs/deploy.md), on real network namespaces of this machine made by
+// deploy/netns-hosts.sh (four "hosts" 10.77.0.1..4 on a bridge, an sshd on each): plant and
+// sensor emulator on host 1, the mpc on host 2, the actuator gateway on host 3, the supervisor on
+// host 4, started over ssh by the supervisor (`scvbench run --placement`). Needs root, iproute2 and
+// openssh-server: without them the suite fails, naming what is missing.
+//
+// Domains 156..159, 170, 173..175 (one per run); run and staging directories under
+// build/test-runs/multihost. The suite runs serially: the namespaces are one machine-wide resource.
+#include <signal.h>
+
+#include <cstdio>
+
+#include "bench_test_support.hpp"
+
+namespace {
+using namespace scv::test;
+
+const fs::path kRoot = testRunsRoot("multihost");
+const fs::path kNetns = fs::path(SCV_SOURCE_DIR) / "deploy" / "netns-hosts.sh";
+const fs::path kStaging = kRoot / "remote";  // every remote host's work_dir (shared file system)
+const char* kCsvs[] = {"plant_truth.csv", "sensor_sample.csv", "control_command.csv", "actuator_state.csv"};
+
+struct Shell {
+  int code = -1;
+  std::string out;
+};
+Shell sh(const std::string& cmd) {
+  Shell r;
+  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int st = ::pclose(p);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+  return r;
+}
+Shell netns(const std::string& args) { return sh(kNetns.string() + " " + args); }
+
+// `scvbench args...` on host i (its network namespace), in the background.
+pid_t startOnHost(int host, const std::vector<std::string>& args, const fs::path& err_file) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (FILE* f = std::fopen(err_file.c_str(), "w")) {
+      dup2(fileno(f), STDERR_FILENO);
+      dup2(fileno(f), STDOUT_FILENO);
+    }
+    std::vector<std::string> all = {"/usr/sbin/ip", "netns", "exec", "scvh" + std::to_string(host),
+                                    (kBinDir / "scvbench").string()};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// The rig of config/placement/netns-4.yaml, with the staging directories under kRoot.
+fs::path placementFile() {
+  const fs::path p = kRoot / "placement.yaml";
+  std::ofstream(p) << "supervisor: ctl\n"
+                      "ssh_options: [-F, /run/scvbench-netns/ssh_config]\n"
+                      "work_dir: "
+                   << kStaging.string()
+                   << "\n"
+                      "hosts:\n"
+                      "  sim: {address: 10.77.0.1, ssh: root@10.77.0.1}\n"
+                      "  target: {address: 10.77.0.2, ssh: root@10.77.0.2}\n"
+                      "  rig: {address: 10.77.0.3, ssh: root@10.77.0.3}\n"
+                      "  ctl: {address: 10.77.0.4}\n"
+                      "services: {plant: sim, sensor-emulator: sim, mpc: target, actuator-gateway: rig}\n";
+  return p;
+}
+
+std::vector<std::string> runArgs(const fs::path& out, int domain, const std::vector<std::string>& sets,
+                                 bool placed) {
+  std::vector<std::string> a = {"run", (kScenarioDir / "hil-step.yaml").string(), "--out", out.string(), "--domain",
+                                std::to_string(domain), "--quiet"};
+  for (const auto& s : setArgs(sets)) a.push_back(s);
+  if (placed) a.insert(a.end(), {"--placement", placementFile().string()});
+  return a;
+}
+
+// A placed run, its supervisor on host 4, to its end.
+ProcResult placedRun(const fs::path& out, int domain, const std::vector<std::string>& sets) {
+  ProcResult r;
+  const fs::path err = out.string() + ".err";
+  r.code = waitExit(startOnHost(4, runArgs(out, domain, sets, true), err));
+  r.err = readFile(err);
+  return r;
+}
+
+// Processes of this suite still running on any host: every one of them names kRoot (the run
+// directory or a host's staging directory) on its command line.
+std::vector<std::string> leftovers() { return processesOf(kRoot); }
+bool noLeftoversWithin(std::chrono::milliseconds t) {
+  const auto end = std::chrono::steady_clock::now() + t;
+  while (!leftovers().empty()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return true;
+}
+
+void expectSameRecordings(const fs::path& a, const fs::path& b) {
+  for (const char* f : kCsvs) {
+    const std::string fa = readFile(a / f);
+    ASSERT_FALSE(fa.empty()) << a / f;
+    EXPECT_TRUE(fa == readFile(b / f)) << f << " differs between " << a << " and " << b;
+  }
+}
+
+class Multihost : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    fs::create_directories(kRoot);
+    const Shell up = netns("up 4");
+    setup_error_ = up.code == 0 ? "" : "deploy/netns-hosts.sh up 4 failed: " + up.out;
+  }
+  static void TearDownTestSuite() { netns("down"); }
+  void SetUp() override {
+    ASSERT_TRUE(setup_error_.empty()) << setup_error_ << "(this suite needs root, iproute2 and openssh-server)";
+  }
+  void TearDown() override {
+    EXPECT_TRUE(noLeftoversWithin(std::chrono::seconds(5))) << "left running:\n" << [] {
+      std::string s;
+      for (const auto& p : leftovers()) s += "  " + p + "\n";
+      return s;
+    }();
+  }
+  static std::string setup_error_;
+};
+std::string Multihost::setup_error_;
+
+TEST_F(Multihost, LockstepOnFourHostsIsByteIdenticalToOneHost) {
+  int domain = 156;
+  for (const std::string controller : {"baseline", "lmi-fcv"}) {
+    const fs::path local = freshDir(kRoot, "lockstep-local-" + controller);
+    const fs::path placed = freshDir(kRoot, "lockstep-placed-" + controller);
+    const std::vector<std::string> sets = {"mpc.controller=" + controller};
+    const ProcResult l = scvbench(runArgs(local, domain++, sets, false), local.string() + ".err");
+    ASSERT_EQ(l.code, 0) << l.err;
+    const ProcResult p = placedRun(placed, domain++, sets);
+    ASSERT_EQ(p.code, 0) << p.err;
+    expectSameRecordings(local, placed);
+    EXPECT_EQ(jsonField(readFile(placed / "summary.json"), "settling_time_s"),
+              jsonField(readFile(local / "summary.json"), "settling_time_s"));
+    // every service's log came back (through its ssh), the staging directories are gone
+    for (const char* s : {"plant", "sensor-emulator", "mpc", "actuator-gateway"})
+      EXPECT_TRUE(fs::exists(placed / "logs" / (std::string(s) + ".log"))) << s;
+    EXPECT_TRUE(!fs::exists(kStaging) || fs::is_empty(kStaging)) << "staging left in " << kStaging;
+  }
+}
+
+TEST_F(Multihost, DiscoveryServerAndItsBackupCarryTheBench) {
+  const fs::path local = freshDir(kRoot, "ds-local");
+  ASSERT_EQ(scvbench(runArgs(local, 170, {"mpc.controller=baseline"}, false), local.string() + ".err").code, 0);
+  // the primary server on the supervisor's host, the backup on host 1
+  const pid_t primary = startOnHost(4, {"discovery-server", "0@10.77.0.4:11811"}, kRoot / "ds-0.log");
+  const pid_t backup = startOnHost(1, {"discovery-server", "1@10.77.0.1:11811"}, kRoot / "ds-1.log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const std::vector<std::string> sets = {"mpc.controller=baseline", "bench.network.discovery=server",
+                                         "bench.network.servers=[\"0@10.77.0.4:11811\", \"1@10.77.0.1:11811\"]"};
+  const fs::path both = freshDir(kRoot, "ds-both");
+  const ProcResult a = placedRun(both, 173, sets);
+  EXPECT_EQ(a.code, 0) << a.err;
+  expectSameRecordings(local, both);
+  // the primary gone: the backup alone does the discovery
+  ::kill(primary, SIGKILL);
+  waitExit(primary);
+  const fs::path backup_only = freshDir(kRoot, "ds-backup-only");
+  const ProcResult b = placedRun(backup_only, 174, sets);
+  EXPECT_EQ(b.code, 0) << b.err;
+  expectSameRecordings(local, backup_only);
+  ::kill(backup, SIGKILL);
+  waitExit(backup);
+  // and without any server the bench cannot start: the run fails at start-up, not silently
+  const fs::path none = freshDir(kRoot, "ds-none");
+  const ProcResult c = placedRun(none, 175, {"mpc.controller=baseline", "bench.network.discovery=server",
+                                             "bench.network.servers=[\"0@10.77.0.4:11811\"]",
+                                             "bench.startup_timeout_s=4"});
+  EXPECT_EQ(c.code, 1) << c.err;
+  EXPECT_NE(c.err.find("services not ready within"), std::string::npos) << c.err;
+}
+
+}  // namespace
