@@ -91,7 +91,9 @@ host_up() {
   if ! exists "$n"; then
     ip netns add "$n"
     ip -n "$n" link set lo up
-    ip link add "scvh$i-sw" type veth peer name eth0 netns "$n"
+    # a fixed MAC per host, as a real machine's NIC keeps across a reboot: the other hosts' ARP
+    # entries stay right when it comes back
+    ip link add "scvh$i-sw" type veth peer name eth0 address "02:77:00:00:00:$(printf %02x "$i")" netns "$n"
     ip link set "scvh$i-sw" netns $SW
     ip -n $SW link set "scvh$i-sw" master $BR up
     ip -n "$n" addr add "$NET.$i/24" dev eth0

@@ -10,9 +10,9 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
-#include <cstdlib>
 #include <iostream>
 
 #include "command.hpp"
@@ -43,8 +43,8 @@ int discoveryServerCommand(const std::vector<std::string>& args) {
   }
   // the profile, in a directory of the user's alone
   const char* runtime = std::getenv("XDG_RUNTIME_DIR");
-  const std::string dir = (runtime && *runtime ? std::string(runtime) : "/tmp") + "/scvbench-discovery-" +
-                          std::to_string(::getuid());
+  const std::string dir =
+      (runtime && *runtime ? std::string(runtime) : "/tmp") + "/scvbench-discovery-" + std::to_string(::getuid());
   struct stat st {};
   if (::mkdir(dir.c_str(), 0700) != 0 && errno != EEXIST) {
     std::cerr << "scvbench discovery-server: cannot create " << dir << ": " << std::strerror(errno) << "\n";
@@ -54,7 +54,8 @@ int discoveryServerCommand(const std::vector<std::string>& args) {
     std::cerr << "scvbench discovery-server: " << dir << " is not a directory of yours alone (mode 0700)\n";
     return scv::cli::kExitFailed;
   }
-  const std::string xml = dir + "/server-" + std::to_string(s.id) + "-" + s.address + "-" + std::to_string(s.port) + ".xml";
+  const std::string xml =
+      dir + "/server-" + std::to_string(s.id) + "-" + s.address + "-" + std::to_string(s.port) + ".xml";
   char prefix[8];
   std::snprintf(prefix, sizeof prefix, "%02x", s.id);  // byte 2 of the well-known server prefix
   {

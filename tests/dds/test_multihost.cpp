@@ -74,10 +74,10 @@ fs::path placementFile() {
   return p;
 }
 
-std::vector<std::string> runArgs(const fs::path& out, int domain, const std::vector<std::string>& sets,
-                                 bool placed) {
-  std::vector<std::string> a = {"run", (kScenarioDir / "hil-step.yaml").string(), "--out", out.string(), "--domain",
-                                std::to_string(domain), "--quiet"};
+std::vector<std::string> runArgs(const fs::path& out, int domain, const std::vector<std::string>& sets, bool placed) {
+  std::vector<std::string> a = {
+      "run",    (kScenarioDir / "hil-step.yaml").string(), "--out", out.string(), "--domain", std::to_string(domain),
+      "--quiet"};
   for (const auto& s : setArgs(sets)) a.push_back(s);
   if (placed) a.insert(a.end(), {"--placement", placementFile().string()});
   return a;
@@ -124,11 +124,12 @@ class Multihost : public ::testing::Test {
     ASSERT_TRUE(setup_error_.empty()) << setup_error_ << "(this suite needs root, iproute2 and openssh-server)";
   }
   void TearDown() override {
-    EXPECT_TRUE(noLeftoversWithin(std::chrono::seconds(5))) << "left running:\n" << [] {
-      std::string s;
-      for (const auto& p : leftovers()) s += "  " + p + "\n";
-      return s;
-    }();
+    EXPECT_TRUE(noLeftoversWithin(std::chrono::seconds(5))) << "left running:\n"
+                                                            << [] {
+                                                                 std::string s;
+                                                                 for (const auto& p : leftovers()) s += "  " + p + "\n";
+                                                                 return s;
+                                                               }();
   }
   static std::string setup_error_;
 };
@@ -178,11 +179,91 @@ TEST_F(Multihost, DiscoveryServerAndItsBackupCarryTheBench) {
   waitExit(backup);
   // and without any server the bench cannot start: the run fails at start-up, not silently
   const fs::path none = freshDir(kRoot, "ds-none");
-  const ProcResult c = placedRun(none, 175, {"mpc.controller=baseline", "bench.network.discovery=server",
-                                             "bench.network.servers=[\"0@10.77.0.4:11811\"]",
-                                             "bench.startup_timeout_s=4"});
+  const ProcResult c = placedRun(none, 175,
+                                 {"mpc.controller=baseline", "bench.network.discovery=server",
+                                  "bench.network.servers=[\"0@10.77.0.4:11811\"]", "bench.startup_timeout_s=4"});
   EXPECT_EQ(c.code, 1) << c.err;
   EXPECT_NE(c.err.find("services not ready within"), std::string::npos) << c.err;
+}
+
+TEST_F(Multihost, RealTimeOnFourHostsSettlesAsOnOneHost) {
+  const std::vector<std::string> sets = {"mpc.controller=baseline", "mode=realtime"};
+  const fs::path local = freshDir(kRoot, "rt-local");
+  const ProcResult l = scvbench(runArgs(local, 158, sets, false), local.string() + ".err");
+  ASSERT_EQ(l.code, 0) << l.err;
+  const fs::path placed = freshDir(kRoot, "rt-placed");
+  const ProcResult p = placedRun(placed, 159, sets);
+  ASSERT_EQ(p.code, 0) << p.err;
+  const std::string ls = readFile(local / "summary.json"), ps = readFile(placed / "summary.json");
+  // real time is not bit-exact (sample timing); the 1 m step settles within one control period
+  ASSERT_FALSE(jsonField(ps, "settling_time_s").empty()) << ps;
+  EXPECT_NEAR(num(jsonField(ps, "settling_time_s")), num(jsonField(ls, "settling_time_s")), 0.0081);
+  EXPECT_EQ(jsonField(ps, "deadline_misses"), "0") << ps;
+  // the services' own period logs were written on their hosts and fetched back
+  for (const char* s : {"plant", "sensor-emulator", "mpc", "actuator-gateway"})
+    EXPECT_GT(readCsv(placed / ("rt_" + std::string(s) + ".csv")).size(), 180u) << s;
+}
+
+TEST_F(Multihost, SupervisorKilledLeavesNoProcessOnAnyHost) {
+  const fs::path out = freshDir(kRoot, "kill9");
+  const pid_t sup = startOnHost(
+      4, runArgs(out, 156, {"mpc.controller=baseline", "mode=realtime", "duration_s=60"}, true), out.string() + ".err");
+  ASSERT_TRUE(waitRows(out / "control_command.csv", 50, std::chrono::seconds(40))) << readFile(out.string() + ".err");
+  // every service runs on its host: a process of the run on hosts 1, 2 and 3 (their staging dirs)
+  size_t remote = 0;
+  for (const auto& p : leftovers()) remote += p.find(kStaging.string()) != std::string::npos;
+  EXPECT_GE(remote, 4u) << "the services were not started on their hosts";
+  ::kill(sup, SIGKILL);
+  waitExit(sup);
+  // the ssh clients die with the supervisor (PR_SET_PDEATHSIG): every remote-exec sees its stdin
+  // end and kills its service at once, well within the heartbeat timeout
+  EXPECT_TRUE(noLeftoversWithin(std::chrono::milliseconds(3000)));
+  // the staging directories stay (nothing fetched them): the next run of that name replaces them
+  fs::remove_all(kStaging);
+}
+
+TEST_F(Multihost, HostCutOffMidRunIsDetectedAndReported) {
+  const fs::path out = freshDir(kRoot, "cut");
+  const pid_t sup = startOnHost(
+      4, runArgs(out, 157, {"mpc.controller=baseline", "mode=realtime", "duration_s=30"}, true), out.string() + ".err");
+  ASSERT_TRUE(waitRows(out / "control_command.csv", 100, std::chrono::seconds(40))) << readFile(out.string() + ".err");
+  const auto cut = std::chrono::steady_clock::now();
+  ASSERT_EQ(netns("cut 2").code, 0);  // the mpc's host
+  const int code = waitExit(sup);
+  const double cut_to_end_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - cut).count();
+  netns("join 2");
+  EXPECT_EQ(code, 1) << readFile(out.string() + ".err");
+  // the run ends on it in seconds (liveliness lease, ssh keep-alive), not at the scenario's end
+  EXPECT_LT(cut_to_end_s, 15.0);
+  const std::string summary = readFile(out / "summary.json");
+  EXPECT_EQ(jsonField(summary, "verdict"), "\"failed\"") << summary;
+  EXPECT_GT(num(jsonField(summary, "ticks_done")), 100.0) << summary;
+  // the gateway went fail-safe and the lost mpc is in the ledger of detections
+  EXPECT_NE(summary.find("\"signal\": \"command_timeout\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"signal\": \"liveliness_lost\""), std::string::npos) << summary;
+  const std::string events = readFile(out / "bench_event.csv");
+  EXPECT_NE(events.find("fail-safe"), std::string::npos) << events;
+  EXPECT_NE(events.find("run_failed"), std::string::npos) << events;
+  // nothing recorded is lost: every recording ends on a whole line
+  for (const char* f : kCsvs) {
+    const std::string c = readFile(out / f);
+    ASSERT_FALSE(c.empty()) << f;
+    EXPECT_EQ(c.back(), '\n') << f;
+  }
+  // the mpc on the cut host hears no heartbeat and is killed there
+  EXPECT_TRUE(noLeftoversWithin(std::chrono::milliseconds(3000)));
+  fs::remove_all(kStaging);  // host 2's, which could not be fetched
+}
+
+TEST_F(Multihost, RestartedHostIsUsedByTheNextRun) {
+  const fs::path before = freshDir(kRoot, "restart-before");
+  ASSERT_EQ(placedRun(before, 158, {"mpc.controller=baseline"}).code, 0);
+  const Shell r = netns("restart 3");  // the gateway's host: its processes, sshd and interface gone and back
+  ASSERT_EQ(r.code, 0) << r.out;
+  const fs::path after = freshDir(kRoot, "restart-after");
+  const ProcResult p = placedRun(after, 159, {"mpc.controller=baseline"});
+  ASSERT_EQ(p.code, 0) << p.err;
+  expectSameRecordings(before, after);
 }
 
 }  // namespace

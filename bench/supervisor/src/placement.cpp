@@ -31,7 +31,8 @@ Placement loadPlacement(const std::string& file, const std::vector<std::string>&
   const std::string work_dir = r.string("work_dir", std::string("/tmp/scvbench-remote"));
   if (work_dir.empty() || work_dir[0] != '/') r.fail("work_dir", "must be an absolute path");
   scv::common::ConfigReader hosts = r.child("hosts");
-  if (!hosts.node().IsMap() || hosts.node().size() == 0) r.fail("hosts", "missing: a map of host name -> {address, ssh}");
+  if (!hosts.node().IsMap() || hosts.node().size() == 0)
+    r.fail("hosts", "missing: a map of host name -> {address, ssh}");
   std::set<std::string> addresses;
   for (const auto& kv : hosts.node()) {
     const std::string name = kv.first.as<std::string>();

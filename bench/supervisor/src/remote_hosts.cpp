@@ -76,7 +76,8 @@ CommandResult runCommand(const std::vector<std::string>& argv, const std::string
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   bool timed_out = false;
   for (;;) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
       timed_out = true;
       break;
@@ -143,8 +144,8 @@ void RemoteHosts::stage(const std::vector<fs::path>& files) const {
   const auto errors = onEveryHost(staging_, [&](const std::string& name, const std::string& dir) -> std::string {
     const PlacedHost& h = p_.hosts.at(name);
     std::string pipeline = local_tar + " | ";
-    for (const auto& a :
-         ssh(h, "rm -rf " + shellQuote(dir) + " && mkdir -p " + shellQuote(dir) + " && tar -C " + shellQuote(dir) + " -xf -"))
+    for (const auto& a : ssh(h, "rm -rf " + shellQuote(dir) + " && mkdir -p " + shellQuote(dir) + " && tar -C " +
+                                    shellQuote(dir) + " -xf -"))
       pipeline += shellQuote(a) + " ";
     const CommandResult r = runCommand({"sh", "-c", pipeline}, "", std::chrono::seconds(30));
     return r.code == 0 ? "" : "host " + name + " (" + h.ssh + "): cannot stage the run in " + dir + ": " + r.output;
