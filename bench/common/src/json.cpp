@@ -2,10 +2,10 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <stdexcept>
 
 #include "scv/common/csv.hpp"  // formatNumber
+#include "scv/common/line_file.hpp"
 
 namespace scv::common {
 
@@ -129,11 +129,6 @@ std::string Json::dump(int indent) const {
   return out;
 }
 
-void writeJsonFile(const std::string& path, const Json& j) {
-  std::ofstream f(path, std::ios::out | std::ios::trunc | std::ios::binary);
-  if (!f) throw std::runtime_error(path + ": cannot open for writing");
-  f << j.dump(2) << "\n";
-  if (!f) throw std::runtime_error(path + ": write failed");
-}
+void writeJsonFile(const std::string& path, const Json& j) { writeWholeFile(path, j.dump(2) + "\n"); }
 
 }  // namespace scv::common

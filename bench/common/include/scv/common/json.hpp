@@ -62,7 +62,8 @@ class Json {
 
 std::string jsonEscape(const std::string& s);  // with the surrounding quotes
 
-// Writes dump(2) + "\n" to path; std::runtime_error if it cannot.
+// Writes dump(2) + "\n" to path; std::runtime_error "<path>: <reason>" if it cannot (a partly
+// written file is removed).
 void writeJsonFile(const std::string& path, const Json& j);
 
 }  // namespace scv::common
