@@ -24,7 +24,7 @@ set(SCV_DDS_DIR ${CMAKE_SOURCE_DIR}/bench/dds)
 file(GLOB SCV_DDS_SOURCES CONFIGURE_DEPENDS ${SCV_DDS_DIR}/src/*.cpp)
 add_library(scv_dds STATIC ${SCV_IDL_GENERATED} ${SCV_DDS_SOURCES})
 target_include_directories(scv_dds PUBLIC ${SCV_IDL_OUT} ${SCV_DDS_DIR}/include)
-target_link_libraries(scv_dds PUBLIC fastrtps fastcdr Threads::Threads)
+target_link_libraries(scv_dds PUBLIC scv_common fastrtps fastcdr Threads::Threads)
 target_compile_definitions(scv_dds PRIVATE
   SCV_DEFAULT_QOS_FILE="${CMAKE_SOURCE_DIR}/config/qos/scv_bench_qos.xml")
 # Generated code is not ours to warn about.

@@ -58,11 +58,14 @@ int runClosedLoopCommand(const std::vector<std::string>& args) {
     scenario = scv::hil::loadScenario(*scenario_path, sets);
     const std::string dir = out_dir.value_or("runs/" + scenario.name + "-closed-loop");
     const scv::hil::ClosedLoopResult r = scv::hil::runClosedLoop(scenario, dir);
+    if (!r.summary_error.empty())
+      std::cerr << "scvbench closed-loop: cannot write summary.json: " << r.summary_error << "\n";
     if (!r.completed) {
       std::cerr << "scvbench closed-loop: run failed at tick " << r.ticks_done << ": " << r.error
                 << "; recorded up to then in " << dir << "\n";
       return scv::cli::kExitFailed;
     }
+    if (!r.summary_error.empty()) return scv::cli::kExitFailed;
     std::cout << "closed-loop " << scenario.name << ": " << r.ticks_done << " ticks; results in " << dir
               << " (summary.json)\n";
     return scv::cli::kExitOk;

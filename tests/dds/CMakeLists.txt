@@ -23,6 +23,10 @@ if(TARGET scv_hil)
   # run dirs under build/test-runs/detection).
   scv_add_gtest(test_detection_integration SOURCES test_detection_integration.cpp LIBS Threads::Threads
                 LABELS integration)
+  # Recordings and verdict under abnormal ends: kill -9, a full tmpfs, a stopped mpc
+  # (tests/dds/test_recording_integration.cpp: domains 140..147, run dirs under build/test-runs/recording).
+  scv_add_gtest(test_recording_integration SOURCES test_recording_integration.cpp LIBS Threads::Threads
+                LABELS integration)
   function(scv_dds_integration_deps)
     foreach(t scvbench scv-plant scv-sensor-emulator scv-mpc scv-actuator-gateway)
       if(TARGET ${t})
@@ -31,6 +35,7 @@ if(TARGET scv_hil)
         add_dependencies(test_detection_integration ${t})
         add_dependencies(test_comm_fault_integration ${t})
         add_dependencies(test_lockstep_process_faults ${t})
+        add_dependencies(test_recording_integration ${t})
       endif()
     endforeach()
   endfunction()

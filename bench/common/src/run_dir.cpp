@@ -1,5 +1,8 @@
 #include "scv/common/run_dir.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <system_error>
 #include <vector>
 
@@ -20,7 +23,7 @@ bool isBenchFile(const fs::path& p, bool in_logs) {
   if (p.extension() == ".csv") return true;
   for (const char* m : kMarkers)
     if (name == m) return true;
-  return name == "can.log";
+  return name == "can.log" || name == SummaryReserve::kFile;
 }
 
 [[noreturn]] void refuse(const fs::path& dir, const std::string& why) { throw ConfigError(dir.string(), "", 0, why); }
@@ -54,6 +57,21 @@ void prepareRunDir(const fs::path& dir) {
   }
   fs::create_directories(dir, ec);
   if (ec) refuse(dir, "cannot create the run directory: " + ec.message());
+}
+
+SummaryReserve::SummaryReserve(const fs::path& dir, std::size_t bytes) : path_(dir / kFile) {
+  const int fd = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return;
+  reserved_ = ::posix_fallocate(fd, 0, static_cast<off_t>(bytes)) == 0;
+  ::close(fd);
+  if (!reserved_) ::unlink(path_.c_str());
+}
+
+SummaryReserve::~SummaryReserve() { release(); }
+
+void SummaryReserve::release() {
+  ::unlink(path_.c_str());
+  reserved_ = false;
 }
 
 }  // namespace scv::common

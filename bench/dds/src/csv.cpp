@@ -197,39 +197,16 @@ void timingCsvRow(std::string& o, const ControlCommand& c) {
 }
 
 CsvFile::CsvFile(const std::string& path, const std::string& header, std::chrono::milliseconds flush_interval)
-    : path_(path), flush_interval_(flush_interval), last_flush_(std::chrono::steady_clock::now()) {
-  f_ = std::fopen(path.c_str(), "we");  // e: O_CLOEXEC, not inherited by the services
-  if (!f_) throw std::runtime_error("cannot write " + path);
-  std::fputs(header.c_str(), f_);
-  std::fputc('\n', f_);
-  std::fflush(f_);
+    : file_(path, flush_interval) {
+  if (file_.writeLine(header)) file_.flush();
 }
-CsvFile::~CsvFile() { close(); }
-
-void CsvFile::writeLine(const std::string& line) {
-  std::lock_guard lk(m_);
-  if (!f_) return;
-  std::fwrite(line.data(), 1, line.size(), f_);
-  std::fputc('\n', f_);
-  ++lines_;
-  auto now = std::chrono::steady_clock::now();
-  if (now - last_flush_ >= flush_interval_) {
-    std::fflush(f_);
-    last_flush_ = now;
-  }
-}
-void CsvFile::flush() {
-  std::lock_guard lk(m_);
-  if (f_) std::fflush(f_);
-}
-void CsvFile::close() {
-  std::lock_guard lk(m_);
-  if (f_) std::fclose(f_);
-  f_ = nullptr;
-}
+bool CsvFile::writeLine(const std::string& line) { return file_.writeLine(line); }
+bool CsvFile::flush() { return file_.flush(); }
+bool CsvFile::flushIfDue() { return file_.flushIfDue(); }
+bool CsvFile::close() { return file_.close(); }
 uint64_t CsvFile::lines() const {
-  std::lock_guard lk(m_);
-  return lines_;
+  const uint64_t n = file_.lines();
+  return n > 0 ? n - 1 : 0;
 }
 
 }  // namespace scv::dds

@@ -3,6 +3,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <iostream>
 #include <stdexcept>
 
 namespace scv::dds {
@@ -180,17 +181,32 @@ void ServiceNode::publishStatus() {
 }
 
 void ServiceNode::logPeriod(int64_t period, int64_t wake_latency_ns, int64_t interval_ns, bool missed) {
-  if (!period_log_)
-    period_log_ = std::make_unique<CsvFile>(args_.run_dir + "/" + periodLogFile(name_),
-                                            "period,wake_latency_us,interval_us,deadline_missed");
-  std::string row;
-  appendNumber(row, static_cast<long long>(period));
-  row += ',';
-  appendNumber(row, wake_latency_ns * 1e-3);
-  row += ',';
-  appendNumber(row, interval_ns * 1e-3);
-  row += missed ? ",1" : ",0";
-  period_log_->writeLine(row);
+  if (period_log_failed_) return;
+  std::string error;
+  if (!period_log_) {
+    try {
+      period_log_ = std::make_unique<CsvFile>(args_.run_dir + "/" + periodLogFile(name_),
+                                              "period,wake_latency_us,interval_us,deadline_missed");
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  }
+  if (period_log_) {
+    std::string row;
+    appendNumber(row, static_cast<long long>(period));
+    row += ',';
+    appendNumber(row, wake_latency_ns * 1e-3);
+    row += ',';
+    appendNumber(row, interval_ns * 1e-3);
+    row += missed ? ",1" : ",0";
+    if (!period_log_->writeLine(row)) error = period_log_->error();
+  }
+  if (error.empty()) return;
+  // The service goes on with its periods (stopping on its own would look like a crash); the
+  // supervisor ends the run on this state, naming the file.
+  period_log_failed_ = true;
+  std::cerr << "scv-" << name_ << ": cannot record " << error << "\n";
+  setState(ServiceState::kFailed, "cannot record " + error);
 }
 
 void ServiceNode::heartbeatLoop() {

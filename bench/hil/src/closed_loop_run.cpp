@@ -1,11 +1,12 @@
 #include "scv/hil/closed_loop_run.hpp"
 
 #include <filesystem>
-#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include "scv/common/csv.hpp"
 #include "scv/common/json.hpp"
+#include "scv/common/line_file.hpp"
 #include "scv/common/run_dir.hpp"
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/verdict.hpp"
@@ -13,29 +14,40 @@
 namespace scv::hil {
 namespace {
 
-// One CSV line per record, numbers in the shortest round-trip form (as the DDS recorder).
+// One CSV line per record, numbers in the shortest round-trip form (as the DDS recorder), written
+// through scv::common::LineFile: whole lines, every write checked; the first error ends the run
+// naming the file, which keeps what was recorded up to its last whole line.
 class Csv {
  public:
-  Csv(const std::filesystem::path& path, const std::string& header) : out_(path) {
-    if (!out_) throw std::runtime_error("cannot write " + path.string());
-    out_ << header << '\n';
+  Csv(const std::filesystem::path& path, const std::string& header) : out_(path.string()) {
+    out_.writeLine(header);
+    check();
   }
-  Csv& num(double v) { return sep() << scv::common::formatNumber(v), *this; }
-  Csv& integer(long long v) { return sep() << v, *this; }
-  Csv& text(const std::string& s) { return sep() << s, *this; }
+  Csv& num(double v) { return sep() += scv::common::formatNumber(v), *this; }
+  Csv& integer(long long v) { return sep() += std::to_string(v), *this; }
+  Csv& text(const std::string& s) { return sep() += s, *this; }
   void end() {
-    out_ << '\n';
+    out_.writeLine(line_);
+    line_.clear();
     first_ = true;
-    if (!out_) throw std::runtime_error("write error");
+    check();
+  }
+  void close() {
+    out_.close();
+    check();
   }
 
  private:
-  std::ostream& sep() {
-    if (!first_) out_ << ',';
-    first_ = false;
-    return out_;
+  void check() {
+    if (out_.failed()) throw std::runtime_error("cannot record " + out_.error());
   }
-  std::ofstream out_;
+  std::string& sep() {
+    if (!first_) line_ += ',';
+    first_ = false;
+    return line_;
+  }
+  scv::common::LineFile out_;
+  std::string line_;
   bool first_ = true;
 };
 
@@ -51,12 +63,14 @@ ClosedLoopResult runClosedLoop(const Scenario& scenario, const std::string& out_
     YAML::Node copy = YAML::Clone(scenario.resolved);
     copy.remove("file");
     copy.remove("vehicle_file");
-    std::ofstream y(dir / "scenario.resolved.yaml");
+    std::ostringstream y;
     y << "# Fully resolved scenario written by scvbench closed-loop from " << scenario.file << " (vehicle base "
       << (scenario.vehicle_file.empty() ? "built-in defaults" : scenario.vehicle_file) << ")\n"
       << YAML::Dump(copy) << '\n';
-    if (!y) throw std::runtime_error("cannot write " + (dir / "scenario.resolved.yaml").string());
+    scv::common::writeWholeFile((dir / "scenario.resolved.yaml").string(), y.str());
   }
+  // held until the recordings are closed: a run that fills the disk still writes its summary.json
+  scv::common::SummaryReserve summary_space(dir);
   Csv truth(dir / "plant_truth.csv",
             "t_s,tick,seq,source,z_m,w_mps,theta_rad,q_radps,planing_force_N,contact,h_prime,pi1,pi3");
   Csv sensor(dir / "sensor_sample.csv",
@@ -103,6 +117,14 @@ ClosedLoopResult runClosedLoop(const Scenario& scenario, const std::string& out_
   } catch (const std::exception& e) {
     error = e.what();
   }
+  for (Csv* c : {&truth, &sensor, &command, &actuator, &timing}) {
+    try {
+      c->close();
+    } catch (const std::exception& e) {
+      if (error.empty()) error = e.what();
+    }
+  }
+  summary_space.release();
 
   // The metric fields first, then the run's, as `scvbench run` writes them.
   scv::common::Json summary = scv::hil::summaryToJson(loop.summary());
@@ -125,8 +147,12 @@ ClosedLoopResult runClosedLoop(const Scenario& scenario, const std::string& out_
   summary.set("faults", loop.faultLedger().toJson());
   summary.set("unattributed_detections", loop.faultLedger().unattributedJson());
   summary.set("config", scv::hil::yamlToJson(scenario.resolved));
-  scv::common::writeJsonFile((dir / "summary.json").string(), summary);
   ClosedLoopResult r;
+  try {
+    scv::common::writeJsonFile((dir / "summary.json").string(), summary);
+  } catch (const std::exception& e) {
+    r.summary_error = e.what();
+  }
   r.completed = error.empty();
   r.error = error;
   r.ticks_done = loop.ticksDone();

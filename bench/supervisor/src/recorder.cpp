@@ -84,6 +84,8 @@ Recorder::Recorder(Participant& p, const fs::path& dir, Notifier& notify, bool l
         // a heartbeat is proof of life (also of a restarted service, whose new writer is not
         // the one whose liveliness was lost)
         lost_since_.erase(s.service().to_string());
+        if (s.state() == static_cast<int>(ServiceState::kFailed) && failed_service_.empty())
+          failed_service_ = s.service().to_string() + ": " + s.message().to_string();
       },
       false,
       [this](int alive_change, int not_alive_change, const Reader<ServiceStatus>::Handle& h) {
@@ -93,6 +95,25 @@ Recorder::Recorder(Participant& p, const fs::path& dir, Notifier& notify, bool l
         if (not_alive_change > 0) lost_since_.emplace(service, Clock::now());
         if (alive_change > 0) lost_since_.erase(service);
       });
+  flusher_ = std::thread([this] { flushLoop(); });
+}
+
+Recorder::~Recorder() {
+  {
+    std::lock_guard lk(flush_m_);
+    flush_quit_ = true;
+  }
+  flush_cv_.notify_all();
+  flusher_.join();
+}
+
+void Recorder::flushLoop() {
+  // A quarter of the files' interval: a line is on disk at most 1.25 intervals after it arrived.
+  std::unique_lock lk(flush_m_);
+  while (!flush_cv_.wait_for(lk, std::chrono::milliseconds(50), [this] { return flush_quit_; })) {
+    for (auto* f : files_) f->flushIfDue();
+    timing_->flushIfDue();
+  }
 }
 
 Recording Recorder::recording() {
@@ -166,7 +187,14 @@ Reader<TickAck>& Recorder::acks() { return *ack_->reader; }
 
 void Recorder::writeHopLatency(const fs::path& path) {
   std::lock_guard lk(m_);
-  CsvFile f(path.string(), "tick,sensor_to_command_us,command_to_actuator_us");
+  std::unique_ptr<CsvFile> file;
+  try {
+    file = std::make_unique<CsvFile>(path.string(), "tick,sensor_to_command_us,command_to_actuator_us");
+  } catch (const std::exception& e) {
+    if (write_error_.empty()) write_error_ = e.what();
+    return;
+  }
+  CsvFile& f = *file;
   const size_t n = std::min({rx_sensor_.size(), rx_command_.size(), rx_actuator_.size()});
   for (size_t k = 0; k < n; ++k) {
     if (!rx_sensor_[k] || !rx_command_[k] || !rx_actuator_[k]) continue;
@@ -176,13 +204,27 @@ void Recorder::writeHopLatency(const fs::path& path) {
     appendNumber(row, (rx_command_[k] - rx_sensor_[k]) * 1e-3);
     row += ',';
     appendNumber(row, (rx_actuator_[k] - rx_command_[k]) * 1e-3);
-    f.writeLine(row);
+    if (!f.writeLine(row)) break;
   }
+  if (!f.close() && write_error_.empty()) write_error_ = f.error();
 }
 
 void Recorder::flush() {
   for (auto* f : files_) f->flush();
   timing_->flush();
+}
+
+std::string Recorder::writeError() const {
+  for (auto* f : files_)
+    if (std::string e = f->error(); !e.empty()) return e;
+  if (std::string e = timing_->error(); !e.empty()) return e;
+  std::lock_guard lk(m_);
+  return write_error_;
+}
+
+std::string Recorder::failedService() const {
+  std::lock_guard lk(m_);
+  return failed_service_;
 }
 
 std::vector<std::pair<std::string, uint64_t>> Recorder::rowCounts() const {

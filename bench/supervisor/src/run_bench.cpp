@@ -93,7 +93,13 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
   RunResult result;
   result.out_dir = site.dir.string();
   site.resolved_scenario = site.dir / run_file::kResolvedScenario;
-  writeResolvedScenario(site.resolved_scenario, in.scenario);
+  try {
+    writeResolvedScenario(site.resolved_scenario, in.scenario);
+  } catch (const std::exception& e) {
+    return refused(log, 1, std::string("cannot write the resolved scenario: ") + e.what(), e.what());
+  }
+  // held until the recordings are closed: a run that fills the disk still writes its summary.json
+  scv::common::SummaryReserve summary_space(site.dir);
   site.qos = opt.qos.empty() ? scv::dds::defaultQosFile() : opt.qos;
 
   scv::dds::installShutdownHandlers();  // Ctrl-C / SIGTERM: stop the services, keep what was recorded
@@ -131,12 +137,14 @@ RunResult runBench(const RunOptions& opt, std::ostream& log) {
   result.exit_code = code;
   result.error = error;
 
+  summary_space.release();
   scv::hil::RunVerdict verdict;
   try {
     verdict = writeSummary(site.dir / run_file::kSummary, {in, site.domain, rt_sched.has_value(), result}, recording);
   } catch (const std::exception& e) {
     log << "scvbench run: cannot write summary.json: " << e.what() << "\n";
-    if (result.exit_code == 0) result.exit_code = 1, result.error = e.what();
+    if (result.exit_code == 0)
+      result.exit_code = 1, result.error = std::string("cannot write summary.json: ") + e.what();
   }
   if (result.exit_code == 0 && verdict.verdict == "failed") result.exit_code = 1, result.error = verdict.failure;
 

@@ -34,6 +34,10 @@ void Session::fail(int code, const std::string& error) {
 }
 
 bool Session::check(bool stopping) {
+  // A recording that cannot be written ends the run like any failure (also while stopping): the
+  // run's results would be incomplete without anyone knowing.
+  if (const std::string e = rec_.writeError(); !e.empty()) fail(1, "cannot record " + e);
+  if (const std::string e = rec_.failedService(); !e.empty()) fail(1, "service " + e);
   for (const auto& e : services_.poll()) {
     if (killed_by_fault_.erase(e.name) && !e.exited) continue;  // the process fault's own SIGKILL/SIGTERM
     if (!stopping || !e.ok()) fail(1, "service " + e.name + " " + e.describe());
@@ -130,6 +134,7 @@ void Session::stop() {
   events_->waitAcknowledged(std::chrono::milliseconds(500));
   rec_.flush();
   if (in_.mode == Mode::kLockstep) rec_.writeHopLatency(site_.dir / run_file::kHopLatency);
+  check(true);  // a write error of the last flush
 }
 
 }  // namespace scv::supervisor

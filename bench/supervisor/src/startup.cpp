@@ -7,9 +7,11 @@
 #include <ctime>
 #include <fstream>
 #include <ostream>
+#include <sstream>
 #include <stdexcept>
 
 #include "scv/common/config.hpp"
+#include "scv/common/line_file.hpp"
 #include "scv/faults/fault_schedule.hpp"
 #include "scv/supervisor/bench_map.hpp"
 #include "scv/supervisor/session.hpp"
@@ -75,11 +77,11 @@ void writeResolvedScenario(const fs::path& path, const scv::hil::Scenario& s) {
   copy.remove("vehicle_file");
   YAML::Emitter e;
   e << copy;
-  std::ofstream f(path);
+  std::ostringstream f;
   f << "# Fully resolved scenario written by scvbench run from " << s.file << " (vehicle base "
     << (s.vehicle_file.empty() ? "built-in defaults" : s.vehicle_file) << "); the services are started with it.\n"
     << e.c_str() << "\n";
-  if (!f) throw std::runtime_error("cannot write " + path.string());
+  scv::common::writeWholeFile(path.string(), f.str());
 }
 
 RealtimeScheduling::RealtimeScheduling(int priority, std::string& why) {

@@ -6,12 +6,11 @@
 // Wall-clock quantities (ControlCommand.solve_time_ms) are kept out of the topic files: a
 // lockstep recording is then byte-identical from run to run. They go to timing.csv instead.
 #include <chrono>
-#include <cstdio>
-#include <memory>
-#include <mutex>
+#include <cstdint>
 #include <string>
 #include <string_view>
 
+#include "scv/common/line_file.hpp"
 #include "scv/dds/topics.hpp"
 
 namespace scv::dds {
@@ -74,29 +73,28 @@ void csvRow(std::string&, const FaultCommand&);
 const char* timingCsvHeader();
 void timingCsvRow(std::string& out, const ControlCommand& c);
 
-// A CSV file written line by line from any thread. Lines are buffered and flushed at least every
-// `flush_interval` and on flush()/close()/destruction, so that a run that ends abnormally still
-// leaves what it recorded up to (at most) that interval on disk.
+// A CSV file written line by line from any thread (scv::common::LineFile: whole lines, buffered
+// for at most `flush_interval`, every write checked; on the first error the file ends on its last
+// whole line and error() names it), so that a run that ends abnormally still leaves what it recorded
+// up to (at most) that interval on disk. The header is written at once.
 class CsvFile {
  public:
+  // Throws std::runtime_error if the file cannot be created; a header that cannot be written is
+  // the file's first error.
   CsvFile(const std::string& path, const std::string& header,
           std::chrono::milliseconds flush_interval = std::chrono::milliseconds(200));
-  ~CsvFile();
   CsvFile(const CsvFile&) = delete;
   CsvFile& operator=(const CsvFile&) = delete;
-  void writeLine(const std::string& line);  // line without trailing newline
-  void flush();
-  void close();
-  uint64_t lines() const;
-  const std::string& path() const { return path_; }
+  bool writeLine(const std::string& line);  // line without trailing newline; false once failed
+  bool flush();
+  bool flushIfDue();  // flush if the oldest buffered line is flush_interval old
+  bool close();
+  std::string error() const { return file_.error(); }  // "" or "<path>: <reason>"
+  uint64_t lines() const;                              // data rows (the header not counted)
+  const std::string& path() const { return file_.path(); }
 
  private:
-  std::string path_;
-  mutable std::mutex m_;
-  std::FILE* f_ = nullptr;
-  uint64_t lines_ = 0;
-  std::chrono::milliseconds flush_interval_;
-  std::chrono::steady_clock::time_point last_flush_;
+  scv::common::LineFile file_;
 };
 
 }  // namespace scv::dds

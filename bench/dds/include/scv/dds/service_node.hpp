@@ -88,7 +88,8 @@ class ServiceNode {
   // Publishes one status sample now (also done by the heartbeat thread every 100 ms).
   void publishStatus();
   // Real time: one row of RUN_DIR/rt_<service>.csv per period (wall-clock timing, for the jitter
-  // figures of `scvbench perf`).
+  // figures of `scvbench perf`). If the file cannot be written the service reports itself failed
+  // (ServiceStatus state failed, the message naming the file and the error) and records no more.
   void logPeriod(int64_t period, int64_t wake_latency_ns, int64_t interval_ns, bool missed);
 
  private:
@@ -100,6 +101,7 @@ class ServiceNode {
   std::unique_ptr<Writer<TickAck>> ack_;
   std::unique_ptr<Writer<ServiceStatus>> status_;
   std::unique_ptr<CsvFile> period_log_;
+  bool period_log_failed_ = false;
   std::mutex status_m_;
   ServiceStatus status_sample_;
   bool follows_clock_;

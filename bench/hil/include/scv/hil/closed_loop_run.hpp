@@ -18,14 +18,16 @@ namespace scv::hil {
 
 struct ClosedLoopResult {
   bool completed = false;
-  std::string error;  // why the run stopped early (empty when completed)
+  std::string error;          // why the run stopped early (empty when completed), e.g. a recording's write error
+  std::string summary_error;  // why summary.json could not be written (empty when it was)
   long ticks_done = 0;
   RunSummary summary;
 };
 
 // Bad configuration -> scv::common::ConfigError / std::invalid_argument before anything is
 // written; a failure during the run (e.g. a diverging plant) -> completed = false, with what was
-// recorded up to then on disk. std::runtime_error if DIR cannot be written.
+// recorded up to then on disk; a recording that cannot be written fails the run the same way
+// (error names the file). std::runtime_error if DIR's files cannot be created.
 ClosedLoopResult runClosedLoop(const Scenario& scenario, const std::string& out_dir);
 
 }  // namespace scv::hil

@@ -12,6 +12,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -49,6 +50,7 @@ class Recorder {
   using Clock = std::chrono::steady_clock;
   // lockstep: the writers' tick marks are read too (and counted by dataMatched()).
   Recorder(scv::dds::Participant& p, const std::filesystem::path& dir, Notifier& notify, bool lockstep);
+  ~Recorder();
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
@@ -82,7 +84,16 @@ class Recorder {
   // the gateway's. Wall clock, so written apart (hop_latency.csv).
   void writeHopLatency(const std::filesystem::path& path);
 
+  // Writes what every file has buffered (a timer thread also does so for the lines older than the
+  // flush interval, so that a file written rarely, bench_event.csv, is on disk as soon as the
+  // frequent ones).
   void flush();
+  // The first write error of any recording ("<path>: <reason>"), "" if none; the file ends on its
+  // last whole line and records nothing more.
+  std::string writeError() const;
+  // A service that reported itself failed (ServiceStatus state failed, e.g. it cannot write its
+  // own recording): "<service>: <its message>", "" if none.
+  std::string failedService() const;
 
  private:
   template <class T>
@@ -101,12 +112,13 @@ class Recorder {
   template <class Header>
   void onDataSample(const std::string& topic, const Header& h);
   void onMark(const std::string& topic, int64_t tick, uint64_t published);
+  void flushLoop();
 
   scv::dds::Participant& p_;
   std::filesystem::path dir_;
   Notifier& notify_;
   bool lockstep_;
-  std::mutex m_;
+  mutable std::mutex m_;
   std::map<std::string, scv::dds::TopicTickGate> gates_;  // per data topic (lockstep)
   std::string mark_error_;
   std::vector<scv::dds::CsvFile*> files_;
@@ -119,6 +131,8 @@ class Recorder {
   std::map<std::string, scv::dds::ServiceStatus> last_status_;
   std::map<scv::dds::Reader<scv::dds::ServiceStatus>::Handle, std::string> writer_service_;
   std::map<std::string, Clock::time_point> lost_since_;
+  std::string failed_service_;  // the first ServiceStatus in state failed
+  std::string write_error_;     // the first write error (hop_latency.csv, written apart)
   std::vector<int64_t> rx_sensor_, rx_command_, rx_actuator_;
   std::unique_ptr<Channel<scv::dds::PlantTruth>> truth_;
   std::unique_ptr<Channel<scv::dds::SensorSample>> sensor_;
@@ -131,6 +145,10 @@ class Recorder {
   std::unique_ptr<Channel<scv::dds::FaultCommand>> fault_;
   std::unique_ptr<Channel<scv::dds::TickAck>> ack_;
   std::unique_ptr<Channel<scv::dds::ServiceStatus>> status_;
+  std::mutex flush_m_;
+  std::condition_variable flush_cv_;
+  bool flush_quit_ = false;
+  std::thread flusher_;  // started last, joined first (~Recorder)
 };
 
 }  // namespace scv::supervisor
