@@ -164,6 +164,10 @@ TEST(RecordingFullDisk, RealtimeRunOnAFullFileSystemFailsNamingTheFile) {
   ASSERT_FALSE(summary.empty()) << r.err;
   expectFailedNamingTheFile(d, summary);
   EXPECT_GT(checkWholeLines(d), 100u);
+  // how far it got: more than the rows kept, not the whole run
+  const double ticks = num(jsonField(summary, "ticks_done"));
+  EXPECT_GT(ticks, 100);
+  EXPECT_LT(ticks, 30 * 125);
   EXPECT_FALSE(fs::exists(d / ".summary-reserve"));
 }
 

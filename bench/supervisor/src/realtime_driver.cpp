@@ -30,8 +30,8 @@ void RealtimeDriver::run() {
     s_.notifier().waitFor(std::chrono::milliseconds(20));
   }
   if (s_.options().until_stopped) removeLiveState(::getpid());
-  if (s_.ok())
-    s_.setTicksDone(std::clamp<int64_t>(static_cast<int64_t>((monotonicNowNs() - epoch) * 1e-9 / dt), 0, n_ticks));
+  // the bench time elapsed, also of a run that failed: how far it got
+  s_.setTicksDone(std::clamp<int64_t>(static_cast<int64_t>((monotonicNowNs() - epoch) * 1e-9 / dt), 0, n_ticks));
 }
 
 // The state file says "running": published once bench time has started, so that a live injection
