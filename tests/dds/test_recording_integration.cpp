@@ -1,8 +1,9 @@
 // Integration tests of the run's recordings and verdict under abnormal ends (docs/architecture.md,
 // "Run directory" and "Failure handling"): the events recorded before a kill -9 of the supervisor
 // are on disk, a full file system (a real tmpfs mounted as --out) fails `scvbench run` and
-// `scvbench closed-loop` naming the file while every recording ends on a whole line. DDS domains
-// 140..147, run directories under build/test-runs/recording.
+// `scvbench closed-loop` naming the file while every recording ends on a whole line, and a 1 s
+// SIGSTOP of the mpc from outside the bench is a degraded run whose detections are listed as
+// unattributed. DDS domains 140..147, run directories under build/test-runs/recording.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/mount.h>
@@ -189,4 +190,45 @@ TEST(RecordingFullDisk, ClosedLoopOnAFullFileSystemFailsNamingTheFile) {
   // the loop outruns the 200 ms flush interval: the first files may be complete, the rest are not
   checkWholeLines(d);
   EXPECT_FALSE(fs::exists(d / ".summary-reserve"));
+}
+
+// The mpc stopped for 1 s from outside the bench (SIGSTOP, no fault injected) in a real-time run
+// at rest: the gateway's watchdog and the command input's deadline and liveliness report it, no
+// fault explains them, about 125 control steps are missing. The run completes (exit 0) but its
+// verdict is degraded, with reasons naming the missing steps and those detections, which are listed
+// in unattributed_detections.
+TEST(RecordingVerdict, MpcStoppedForOneSecondIsDegradedWithItsDetectionsUnattributed) {
+  const fs::path d = freshDir(kOutRoot, "sigstop-mpc");
+  const pid_t sup =
+      startScvbench({"run", (kScenarioDir / "step.yaml").string(), "--out", d.string(), "--domain", "143", "--mode",
+                     "realtime", "--set", "duration_s=3", "--set", "reference.amplitude_m=0", "--quiet"},
+                    kOutRoot / "sigstop-mpc.err");
+  ASSERT_TRUE(waitRows(d / "plant_truth.csv", 60, std::chrono::seconds(30)));
+  const pid_t mpc = pidOfService(d, "scv-mpc");
+  ASSERT_GT(mpc, 0);
+  kill(mpc, SIGSTOP);
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  kill(mpc, SIGCONT);
+  const int code = waitExit(sup);
+  const std::string err = readFile(kOutRoot / "sigstop-mpc.err");
+  EXPECT_EQ(code, 0) << err;
+  const std::string summary = readFile(d / "summary.json");
+  EXPECT_EQ(jsonField(summary, "verdict"), "\"degraded\"") << summary;
+  EXPECT_EQ(jsonField(summary, "faults"), "[]");
+  const long steps = std::lround(num(jsonField(summary, "control_steps")));
+  EXPECT_LE(steps, 375 - 100) << "a 1 s stop misses about 125 of the 375 control steps";
+  const std::string reasons = jsonField(summary, "degraded_reasons");
+  EXPECT_NE(reasons.find("of 375 control steps computed"), std::string::npos) << reasons;
+  for (const char* signal : {"command_timeout", "deadline_missed", "liveliness_lost"})
+    EXPECT_NE(reasons.find(signal), std::string::npos) << signal << " not among the reasons: " << reasons;
+  EXPECT_NE(err.find("degraded: "), std::string::npos) << err;
+  // the detections themselves
+  const auto at = summary.find("\"unattributed_detections\":");
+  ASSERT_NE(at, std::string::npos);
+  const std::string listed = summary.substr(at, summary.find("\"config\":", at) - at);
+  EXPECT_NE(listed.find("\"signal\": \"command_timeout\""), std::string::npos) << listed;
+  EXPECT_NE(listed.find("\"signal\": \"liveliness_lost\""), std::string::npos) << listed;
+  EXPECT_NE(listed.find("\"subject\": \"mpc\""), std::string::npos) << listed;
+  EXPECT_NE(listed.find("\"signal\": \"deadline_missed\""), std::string::npos) << listed;
+  EXPECT_NE(listed.find("\"subject\": \"command\""), std::string::npos) << listed;
 }

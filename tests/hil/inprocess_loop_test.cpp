@@ -320,13 +320,21 @@ TEST(RunVerdict, OkDegradedAndFailed) {
   d.t_s = 0.5;
   d.signal = scv::faults::DetectionSignal::kLivelinessLost;
   d.subject = "mpc";
-  o.unattributed = {d};
+  scv::faults::Detection timeout = d, again = d;
+  timeout.t_s = 0.6;
+  timeout.signal = scv::faults::DetectionSignal::kCommandTimeout;
+  timeout.subject = "command";
+  again.t_s = 0.7;
+  o.unattributed = {d, timeout, again};
   const auto degraded = scv::hil::judgeRun(o);
   EXPECT_EQ(degraded.verdict, "degraded");
   ASSERT_EQ(degraded.reasons.size(), 3u);
   EXPECT_EQ(degraded.reasons[0], "88 deadline misses");
   EXPECT_EQ(degraded.reasons[1], "only 17 of 125 control steps computed");
-  EXPECT_NE(degraded.reasons[2].find("liveliness_lost on mpc at 0.5 s"), std::string::npos) << degraded.reasons[2];
+  // every kind named, in the order first seen
+  EXPECT_EQ(degraded.reasons[2],
+            "3 detection(s) no injected fault explains: liveliness_lost on mpc at 0.5 s (and 1 more), "
+            "command_timeout on command at 0.6 s");
   EXPECT_TRUE(degraded.failure.empty());
   o.max_deadline_misses = 88;  // at the budget: still degraded
   EXPECT_EQ(scv::hil::judgeRun(o).verdict, "degraded");
@@ -353,7 +361,7 @@ TEST(RunVerdict, ClosedLoopSummaryCarriesIt) {
   std::ifstream g(dir2 + "/summary.json");
   const std::string text2((std::istreambuf_iterator<char>(g)), std::istreambuf_iterator<char>());
   EXPECT_NE(text2.find("\"verdict\": \"degraded\""), std::string::npos) << text2.substr(0, 600);
-  EXPECT_NE(text2.find("no injected fault explains (first: sample_rejected on z"), std::string::npos);
+  EXPECT_NE(text2.find("no injected fault explains: sample_rejected on z at "), std::string::npos);
 }
 
 // summary.json's command and actuator fields agree with what the ticks recorded: max |u| and
