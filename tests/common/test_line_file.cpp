@@ -48,6 +48,19 @@ TEST(LineFile, BuffersWholeLinesUntilTheirIntervalHasPassed) {
   EXPECT_FALSE(f.writeLine("after close"));
 }
 
+// A fast writer does not wait for the interval once kMaxBuffered bytes are buffered.
+TEST(LineFile, AFullBufferIsWrittenBeforeItsInterval) {
+  const fs::path p = tempFile("fast.csv");
+  LineFile f(p.string(), std::chrono::hours(1));
+  const std::string line(99, 'x');
+  size_t lines = 0;
+  while (lines * 100 < LineFile::kMaxBuffered) {
+    ASSERT_TRUE(f.writeLine(line));
+    ++lines;
+  }
+  EXPECT_EQ(fs::file_size(p), lines * 100);
+}
+
 TEST(LineFile, WriteErrorIsKeptNamingTheFileAndLaterLinesAreDropped) {
   LineFile f("/dev/full", std::chrono::hours(1));
   EXPECT_TRUE(f.writeLine("buffered"));

@@ -27,7 +27,7 @@ bool LineFile::writeLine(std::string_view line) {
   buf_.append(line);
   buf_ += '\n';
   ++buffered_lines_;
-  if (now - oldest_ >= flush_interval_) return flushLocked();
+  if (now - oldest_ >= flush_interval_ || buf_.size() >= kMaxBuffered) return flushLocked();
   return true;
 }
 

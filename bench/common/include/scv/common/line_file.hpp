@@ -2,13 +2,16 @@
 // A recording written in whole lines (the CSVs of `scvbench run` and `closed-loop`), from any
 // thread. Lines are buffered in memory and written by write(2) when the oldest buffered line is
 // `flush_interval` old (checked on every writeLine() and by flushIfDue(), which a recorder calls
-// from a timer so that rarely written files follow the same interval), and on flush()/close().
+// from a timer so that rarely written files follow the same interval) or when kMaxBuffered bytes
+// are buffered (a fast writer, `scvbench closed-loop`, keeps its memory bounded), and on
+// flush()/close().
 //
 // Every write is checked. On the first error (a full disk, an I/O error) the file is truncated
 // back to its last complete line, so that it always ends on a whole line, the error is kept
 // ("<path>: No space left on device") and every later line is dropped: what was recorded before
 // the error stays valid, and the caller ends the run naming the file.
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <mutex>
 #include <string>
@@ -18,6 +21,7 @@ namespace scv::common {
 
 class LineFile {
  public:
+  static constexpr std::size_t kMaxBuffered = 64 * 1024;
   // Creates or truncates `path` (close-on-exec: not inherited by child processes). Throws
   // std::runtime_error naming the path and the reason if it cannot be created.
   LineFile(const std::string& path, std::chrono::milliseconds flush_interval = std::chrono::milliseconds(200));
