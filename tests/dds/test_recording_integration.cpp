@@ -172,6 +172,24 @@ TEST(RecordingFullDisk, RealtimeRunOnAFullFileSystemFailsNamingTheFile) {
   EXPECT_FALSE(fs::exists(d / ".summary-reserve"));
 }
 
+// A disk too small for even the summary's reserve (16 KiB: four tmpfs pages, the resolved scenario
+// and the first CSV headers take them): the run fails at its first flush, and summary.json cannot
+// be written either. stderr says so, as well as why the run failed; no torn summary.json is left.
+TEST(RecordingFullDisk, SummaryThatCannotBeWrittenIsReportedOnStderr) {
+  const fs::path d = kOutRoot / "full-no-summary";
+  Tmpfs tmpfs(d, "16k");
+  ASSERT_EQ(tmpfs.error(), "");
+  auto r = runScenario(kScenarioDir / "step.yaml", d, 144);
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("cannot write summary.json: " + (d / "summary.json").string() + ": No space left on device"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("FAILED: cannot record " + d.string() + "/"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "summary.json"));
+  EXPECT_TRUE(processesOf(d).empty());
+  checkWholeLines(d);
+}
+
 // `scvbench closed-loop` writes the same CSVs through the same line writer: a full disk fails it
 // the same way.
 TEST(RecordingFullDisk, ClosedLoopOnAFullFileSystemFailsNamingTheFile) {
@@ -187,7 +205,7 @@ TEST(RecordingFullDisk, ClosedLoopOnAFullFileSystemFailsNamingTheFile) {
   const std::string summary = readFile(d / "summary.json");
   ASSERT_FALSE(summary.empty()) << r.err;
   expectFailedNamingTheFile(d, summary);
-  // the loop outruns the 200 ms flush interval: the first files may be complete, the rest are not
+  // which files are cut short depends on the order in which their buffers reach the disk
   checkWholeLines(d);
   EXPECT_FALSE(fs::exists(d / ".summary-reserve"));
 }
