@@ -26,6 +26,10 @@ if(TARGET scv_hil)
   # The bench across network namespaces (tests/dds/test_multihost.cpp: domains 156..159, 170,
   # 173..175; run dirs under build/test-runs/multihost); serial: the namespaces are machine-wide.
   scv_add_gtest(test_multihost SOURCES test_multihost.cpp LIBS Threads::Threads LABELS multihost SERIAL)
+  # Recordings and verdict under abnormal ends: kill -9, a full tmpfs, a stopped mpc
+  # (tests/dds/test_recording_integration.cpp: domains 140..147, run dirs under build/test-runs/recording).
+  scv_add_gtest(test_recording_integration SOURCES test_recording_integration.cpp LIBS Threads::Threads
+                LABELS integration)
   function(scv_dds_integration_deps)
     foreach(t scvbench scv-plant scv-sensor-emulator scv-mpc scv-actuator-gateway)
       if(TARGET ${t})
@@ -35,6 +39,7 @@ if(TARGET scv_hil)
         add_dependencies(test_comm_fault_integration ${t})
         add_dependencies(test_lockstep_process_faults ${t})
         add_dependencies(test_multihost ${t})
+        add_dependencies(test_recording_integration ${t})
       endif()
     endforeach()
   endfunction()

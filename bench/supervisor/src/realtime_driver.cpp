@@ -30,7 +30,7 @@ void RealtimeDriver::run() {
     s_.notifier().waitFor(std::chrono::milliseconds(20));
   }
   if (s_.options().until_stopped) removeLiveState(::getpid());
-  // also when it failed: the ticks that elapsed before (summary.json's ticks_done, run_failed's time)
+  // the bench time elapsed, also of a run that failed: how far it got
   s_.setTicksDone(std::clamp<int64_t>(static_cast<int64_t>((monotonicNowNs() - epoch) * 1e-9 / dt), 0, n_ticks));
 }
 
