@@ -13,6 +13,7 @@ PACKAGES=(
   gnuplot-nox           # scvbench report renders its PNG figures with gnuplot
   clang-format          # deploy/check-format.sh (a test): the sources follow .clang-format
   qemu-system-x86 busybox-static cpio kmod  # CAN tests run in a real kernel under qemu
+  openssh-client openssh-server fastdds-tools  # placed runs over ssh, the Fast DDS Discovery Server (multihost tests)
 )
 
 missing=()

@@ -1,5 +1,7 @@
 #include "scv/dds/service_node.hpp"
 
+#include "scv/dds/periodic_timer.hpp"
+
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -38,6 +40,8 @@ ServiceArgs parseServiceArgs(int argc, char** argv) {
       a.run_dir = value();
     else if (opt == "--qos")
       a.qos = value();
+    else if (opt == "--remote-clock")
+      a.remote_clock = true;
     else if (opt == "--interface" || opt == "--peer" || opt == "--discovery-server") {
       const NetworkConfig n = parseNetworkArgs({opt, value()});
       for (const auto& v : n.interfaces) a.network.interfaces.push_back(v);
@@ -136,7 +140,11 @@ std::optional<BenchClock> ServiceNode::waitStart() {
   }
   while (auto c = waitClock()) {
     if (c->phase() == static_cast<int>(ClockPhase::kStop)) return c;
-    if (c->epoch_monotonic_ns() > 0) return c;
+    if (c->epoch_monotonic_ns() > 0) {
+      if (args_.remote_clock && c->sent_monotonic_ns() > 0)
+        c->epoch_monotonic_ns(monotonicNowNs() + (c->epoch_monotonic_ns() - c->sent_monotonic_ns()));
+      return c;
+    }
   }
   return std::nullopt;
 }

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "scv/dds/lockstep.hpp"
+#include "scv/dds/periodic_timer.hpp"
 #include "scv/supervisor/bench_map.hpp"
 
 namespace fs = std::filesystem;
@@ -71,6 +72,7 @@ bool Session::publishClock(int64_t tick, double t, ClockPhase phase, int64_t epo
   c.dt_s(in_.scenario.tickPeriod());
   c.phase(static_cast<int>(phase));
   c.epoch_monotonic_ns(epoch_ns);
+  c.sent_monotonic_ns(monotonicNowNs());
   return clock_->publish(c);
 }
 
@@ -114,6 +116,7 @@ std::vector<std::string> Session::serviceArgv(const std::string& name) const {
          site_.qos};
   }
   for (const auto& o : networkOn(in_.network, p, host ? host->name : "").args()) a.push_back(o);
+  if (host && host->remote()) a.push_back("--remote-clock");
   return a;
 }
 
@@ -145,6 +148,12 @@ void Session::resumeByFault(const std::string& service) {
 }
 
 bool Session::restart(const std::string& service, const std::vector<std::string>& extra_args) {
+  if (in_.mode == Mode::kRealtime && in_.placement && in_.placement->hostOf(service).remote()) {
+    // its --epoch is in this host's CLOCK_MONOTONIC, meaningless on another host
+    fail(1, "cannot restart " + service + " on host " + in_.placement->hostOf(service).name +
+                " in real time (a restarted service on another host has no start sample to take bench time from)");
+    return false;
+  }
   try {
     spawnService(service, extra_args, (site_.dir / run_file::restartLog(service, ++restarts_)).string());
   } catch (const std::exception& e) {

@@ -51,6 +51,19 @@ RunInput loadRunInput(const RunOptions& opt) {
   // (duration_s) with a restart: the supervisor drops it from the tick barrier and marks its
   // topic on its behalf, and a restarted process joins at a tick (--resume); what it cannot do
   // yet is rejected up front, naming the rule.
+  // Real time on other hosts: a restarted service there could not take bench time from the start
+  // sample it missed (its --epoch is in this host's clock).
+  if (in.mode == scv::dds::Mode::kRealtime && in.placement)
+    for (size_t i = 0; i < in.faults.size(); ++i) {
+      const auto& f = in.faults[i];
+      if (f.kind == "process.kill" && f.duration_s && in.placement->hostOf(f.target).remote())
+        throw scv::common::ConfigError(
+            in.scenario.file, "faults[" + std::to_string(i) + "].duration_s", 0,
+            "process.kill of " + f.target + " with a restart (duration_s) in real time: " + f.target +
+                " is placed on host " + in.placement->hostOf(f.target).name + " (" + opt.placement +
+                "), where a restarted service has no start "
+                "sample; kill it for the rest of the run, or place it on the supervisor's host");
+    }
   if (in.mode == scv::dds::Mode::kLockstep)
     for (size_t i = 0; i < in.faults.size(); ++i) {
       const auto& f = in.faults[i];
