@@ -3,7 +3,7 @@
 # own its appliers and detectors, the run supervisor its process faults and ledger.
 add_library(scv_faults STATIC
   src/fault_spec.cpp src/fault_schedule.cpp src/appliers.cpp src/ledger.cpp src/detectors.cpp src/fault_cli.cpp
-  src/detector_config.cpp)
+  src/detector_config.cpp src/structured_residual.cpp)
 target_include_directories(scv_faults PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(scv_faults PUBLIC scv_model scv_common yaml-cpp)
 

@@ -145,3 +145,25 @@ TEST(FaultExplains, DeadlineCanTransmitAndResidualSignalsOfTheWiredDetectors) {
     EXPECT_TRUE(explains(spec("pl", k, "plant", 0), {0, DetectionSignal::kModelResidual, "w", ""})) << k;
   EXPECT_FALSE(explains(spec("pl", "plant.force_pulse", "plant", 0), deadline_command));
 }
+
+// The structured residual's sensor_residual names the channel of a sensor step: it goes to a
+// sensor fault on that channel only, never to a plant fault (which can explain any channel's
+// model_residual) nor to the faults upstream of the sensor path; a model_residual is no sensor
+// bias's.
+TEST(FaultExplains, SensorResidualGoesToTheSensorFaultOnItsChannelOnly) {
+  const Detection on_z{1.016, DetectionSignal::kSensorResidual, "z", "mpc: sensor step on z"};
+  EXPECT_TRUE(explains(spec("b", "sensor.bias", "z", 1.0), on_z));
+  EXPECT_FALSE(explains(spec("b", "sensor.bias", "theta", 1.0), on_z));
+  for (const char* k : {"plant.radius_step", "plant.radius_ramp", "plant.speed", "plant.force_pulse"})
+    EXPECT_FALSE(explains(spec("pl", k, "plant", 0), on_z)) << k;
+  EXPECT_FALSE(explains(spec("d", "comm.drop", "sensor", 0), on_z));
+  EXPECT_FALSE(explains(spec("k", "process.kill", "sensor-emulator", 0), on_z));
+  EXPECT_FALSE(explains(spec("b", "sensor.bias", "z", 1.0), {1.0, DetectionSignal::kModelResidual, "z", ""}));
+  FaultLedger l;
+  l.onEvent({FaultEvent::Type::kInjected, 1.0, spec("bias-z", "sensor.bias", "z", 1.0, 0.5), "scenario", ""});
+  l.onEvent({FaultEvent::Type::kInjected, 1.0, spec("pulse", "plant.force_pulse", "plant", 1.0, 0.05), "scenario", ""});
+  EXPECT_EQ(l.onDetection(on_z), std::vector<std::string>{"bias-z"});
+  EXPECT_EQ(l.onDetection({1.024, DetectionSignal::kModelResidual, "w", "mpc: model residual on w"}),
+            std::vector<std::string>{"pulse"});
+  EXPECT_NEAR(*l.entries()[0].detected_at_s, 1.016, 1e-12);
+}

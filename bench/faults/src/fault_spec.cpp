@@ -30,8 +30,9 @@ std::vector<KindSpec> buildKinds() {
                ch,
                {{"offset", cu, 0.1, -100.0, 100.0, {}, "added to the reading"}},
                "adds a constant offset to the channel's reading",
-               "mpc sample validator, only once the biased value leaves the configured bounds",
-               {DS::kSampleRejected},
+               "mpc structured residual, at the onset and at the end of an offset over the channel's residual "
+               "threshold; mpc sample validator once the biased value leaves the configured bounds",
+               {DS::kSensorResidual, DS::kSampleRejected},
                std::nullopt});
   k.push_back({"sensor.drift",
                FaultClass::kSensor,
@@ -294,6 +295,7 @@ constexpr std::pair<DetectionSignal, const char*> kSignalNames[] = {
     {DS::kCanTxError, "can_tx_error"},
     {DS::kActuatorTracking, "actuator_tracking"},
     {DS::kModelResidual, "model_residual"},
+    {DS::kSensorResidual, "sensor_residual"},
     {DS::kComputeOverrun, "compute_overrun"},
 };
 }  // namespace

@@ -13,8 +13,7 @@ MpcTick::MpcTick(const Scenario& s, const BenchSettings& b, scv::control::Contro
     : controller_(scv::control::makeController(s.controllerName(), s.mpc, design, options)),
       reference_(s.reference),
       validator_(b.validation),
-      prediction_(s.vehicle_params, s.control_period_s, design.model.d),
-      residual_(b.residual),
+      residual_(s.vehicle_params, s.control_period_s, design.model.d, b.residual),
       faults_(faults) {
   controller_->reset();
   last_.u = design.model.u_trim;
@@ -39,13 +38,12 @@ MpcStep MpcTick::control(long tick, double t, long step, const SensorReading* sa
   in.x = Vec4(v.x[0], v.x[1], v.x[2], v.x[3]);
   in.x_ref = reference_.at(t);
   in.time_left_ms = time_left_ms;
-  // model residual: this accepted estimate against the prediction made at the previous step
+  // model residual: this accepted estimate against the predictions made at the previous step
   if (v.accepted)
-    if (auto predicted = prediction_.predictionFor(step))
-      if (auto d = residual_.update(t, v.x, scv::faults::toArray(*predicted))) report.detection(*d, tick);
+    if (auto d = residual_.check(t, step, in.x)) report.detection(*d, tick);
   last_ = controller_->step(in);
   // only accepted estimates feed the prediction (a held one is not a measurement of this step)
-  if (v.accepted) prediction_.record(step, in.x, last_.u);
+  if (v.accepted) residual_.record(step, in.x, last_.u);
   out.computed = true;
   return out;
 }

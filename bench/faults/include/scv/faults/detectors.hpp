@@ -234,6 +234,13 @@ class ResidualMonitor {
   explicit ResidualMonitor(ResidualMonitorConfig config = {});
   std::optional<Detection> update(double t, const std::array<double, 4>& measured,
                                   const std::array<double, 4>& predicted);
+  // No sample over threshold counted and no episode open: the next exceedance is an onset.
+  bool quiet() const { return over_ == 0 && !in_episode_; }
+  // Forgets the counts and the episode (the residual it is fed has been replaced).
+  void reset() {
+    over_ = under_ = 0;
+    in_episode_ = false;
+  }
 
  private:
   ResidualMonitorConfig cfg_;

@@ -44,6 +44,7 @@ enum class DetectionSignal {
   kCanTxError,        // gateway: CAN transmit failed
   kActuatorTracking,  // gateway: applied deflection does not follow the command
   kModelResidual,     // mpc: measured state departs from the model's one-step prediction
+  kSensorResidual,    // mpc: the residual isolated a step of one channel's readings (subject: the channel)
   kComputeOverrun,    // mpc: control computation exceeded its period budget
 };
 const char* toString(DetectionSignal s);  // "sample_rejected", ...

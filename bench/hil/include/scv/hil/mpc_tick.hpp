@@ -2,7 +2,8 @@
 // The mpc's control step, shared by the mpc service and InProcessLoop: the sample goes through the
 // sample validator (bench.validation: NaN / out of range / stale rejected, the last good estimate
 // held for at most hold_max_s); with a usable estimate the controller steps on it, and an accepted
-// estimate is checked against the one-step prediction of the previous step (bench.residual). With
+// estimate is checked against the one-step prediction of the previous step (bench.residual; the
+// structured residual names the channel of a sensor step, scv/faults/structured_residual.hpp). With
 // none the last command is held with status kInvalidInput. Timing (when a step runs, its wall-clock
 // window, compute delays) stays with the caller: lockstep, real time or in-process.
 #include <memory>
@@ -12,7 +13,7 @@
 #include "scv/faults/appliers.hpp"
 #include "scv/faults/detectors.hpp"
 #include "scv/faults/fault_spec.hpp"
-#include "scv/faults/one_step_prediction.hpp"
+#include "scv/faults/structured_residual.hpp"
 #include "scv/hil/bench_settings.hpp"
 #include "scv/hil/reference.hpp"
 #include "scv/hil/scenario.hpp"
@@ -52,8 +53,7 @@ class MpcTick {
   std::unique_ptr<scv::control::Controller> controller_;
   ReferenceGenerator reference_;
   scv::faults::SampleValidator validator_;
-  scv::faults::OneStepPrediction prediction_;
-  scv::faults::ResidualMonitor residual_;
+  scv::faults::StructuredResidual residual_;
   scv::faults::ComputeFaultApplier faults_;
   scv::control::ControlOutput last_;
   long last_step_ = -1;
