@@ -42,8 +42,9 @@ faults:
   # Three samples of theta are NaN: the mpc rejects them and holds its last good estimate (0.024 s
   # < hold time), no fail-safe.
   - {id: nan-theta, kind: sensor.nan, target: theta, start_s: 0.4, duration_s: 0.024}
-  # A 5 cm depth bias for 0.5 s: inside the validator's bounds, so it goes unnoticed by it and shows
-  # in the tracking error (the ledger reports detected_at_s: null unless the residual monitor fires).
+  # A 5 cm depth bias for 0.5 s: inside the validator's bounds, so the validator passes it and it
+  # shows in the tracking error; the mpc's structured residual isolates the step on z at its onset
+  # and its end (sensor_residual on z, two samples later each: persist_samples 3).
   - {id: bias-z, kind: sensor.bias, target: z, start_s: 1.0, duration_s: 0.5, params: {offset: 0.05}}
   # The fin jams at 0 rad (trim: 0.099 rad) for 0.1 s: the gateway's tracking monitor reports it
   # after 0.05 s and the depth dips.
