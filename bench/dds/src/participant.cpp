@@ -9,6 +9,7 @@
 #include <arpa/inet.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <set>
 
 #ifndef SCV_DEFAULT_QOS_FILE
@@ -132,6 +133,26 @@ void applyNetwork(DomainParticipantQos& qos, const NetworkConfig& net) {
   disc.discoveryServer_client_syncperiod = eprosima::fastrtps::Duration_t(0, 100000000);
 }
 
+// DDS Security's builtin plugins on the keystore's files (file:// URIs of absolute paths: Fast DDS
+// strips the scheme and opens the rest).
+void applySecurity(DomainParticipantQos& qos, const SecurityConfig& sec) {
+  const auto uri = [](const std::string& f) {
+    return "file://" + std::filesystem::absolute(f).lexically_normal().string();
+  };
+  auto& props = qos.properties().properties();
+  const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
+  const std::string access = "dds.sec.access.builtin.Access-Permissions.";
+  props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+  props.emplace_back(auth + "identity_ca", uri(sec.caFile()));
+  props.emplace_back(auth + "identity_certificate", uri(sec.certificateFile()));
+  props.emplace_back(auth + "private_key", uri(sec.keyFile()));
+  props.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+  props.emplace_back(access + "permissions_ca", uri(sec.caFile()));
+  props.emplace_back(access + "governance", uri(sec.governanceFile()));
+  props.emplace_back(access + "permissions", uri(sec.permissionsFile()));
+  props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
 // Profiles are registered process-wide by the factory; load each file once.
 void loadProfilesOnce(const std::string& file) {
   static std::mutex m;
@@ -144,23 +165,31 @@ void loadProfilesOnce(const std::string& file) {
 }
 }  // namespace
 
-Participant::Participant(int domain, std::string source, const std::string& qos_file, const NetworkConfig& network)
-    : domain_(domain), source_(std::move(source)) {
+Participant::Participant(int domain, std::string source, const std::string& qos_file, const NetworkConfig& network,
+                         const SecurityConfig& security)
+    : domain_(domain), source_(std::move(source)), security_identity_(security.enabled() ? security.identity : "") {
   if (domain < 0 || domain > 232) throw DdsError("DDS domain id must be in 0..232, got " + std::to_string(domain));
   // Fast DDS logs warnings to stdout (e.g. about ports of other participants); keep service logs readable.
   Log::SetVerbosity(Log::Kind::Error);
   loadProfilesOnce(qos_file);
   auto* factory = DomainParticipantFactory::get_instance();
-  if (network.isDefault()) {
+  if (network.isDefault() && !security.enabled()) {
     participant_ = factory->create_participant_with_profile(domain, profiles::kParticipant);
   } else {
     DomainParticipantQos qos;
     if (factory->get_participant_qos_from_profile(profiles::kParticipant, qos) != ReturnCode_t::RETCODE_OK)
       throw DdsError(std::string("no participant profile ") + profiles::kParticipant + " in " + qos_file);
-    applyNetwork(qos, network);
+    if (!network.isDefault()) applyNetwork(qos, network);
+    if (security.enabled()) applySecurity(qos, security);
     participant_ = factory->create_participant(domain, qos);
   }
-  if (!participant_) throw DdsError("cannot create DDS participant on domain " + std::to_string(domain));
+  if (!participant_) {
+    if (security.enabled())  // the plugins' own reason is in the log (Fast DDS logs errors)
+      throw DdsError("cannot create DDS participant on domain " + std::to_string(domain) + " as identity '" +
+                     security.identity + "' of " + security.dir +
+                     ": DDS Security refused its certificate, key, governance or permissions");
+    throw DdsError("cannot create DDS participant on domain " + std::to_string(domain));
+  }
   publisher_ = participant_->create_publisher(PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
   if (!publisher_ || !subscriber_) throw DdsError("cannot create DDS publisher/subscriber");

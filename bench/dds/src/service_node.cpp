@@ -40,6 +40,8 @@ ServiceArgs parseServiceArgs(int argc, char** argv) {
       a.run_dir = value();
     else if (opt == "--qos")
       a.qos = value();
+    else if (opt == "--security-dir")
+      a.security_dir = value();
     else if (opt == "--remote-clock")
       a.remote_clock = true;
     else if (opt == "--interface" || opt == "--peer" || opt == "--discovery-server") {
@@ -92,7 +94,8 @@ void requestShutdown() { g_shutdown = 1; }
 ServiceNode::ServiceNode(const std::string& name, const ServiceArgs& args, bool follows_clock,
                          const DataPeriods& periods)
     : name_(name), args_(args), follows_clock_(follows_clock) {
-  participant_ = std::make_unique<Participant>(args.domain, name, args.qos, args.network);
+  participant_ =
+      std::make_unique<Participant>(args.domain, name, args.qos, args.network, SecurityConfig{args.security_dir, name});
   participant_->setDataPeriods(periods);
   // real time: every data input watched by its DDS deadline (lockstep: virtual time pauses)
   if (args.mode == Mode::kRealtime) participant_->requestInputDeadlines();

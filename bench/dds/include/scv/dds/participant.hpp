@@ -64,6 +64,22 @@ struct NetworkConfig {
   // --interface A ... --peer B ... --discovery-server ID@ADDRESS:PORT ...
   std::vector<std::string> args() const;
 };
+// DDS Security (docs/security.md): which identity of which keystore a participant authenticates
+// with. The keystore (`scvbench security init DIR`) holds the bench CA, the signed governance and,
+// per identity, a key, a certificate and signed permissions. Default (dir empty): no security.
+struct SecurityConfig {
+  std::string dir;       // the keystore
+  std::string identity;  // plant, sensor-emulator, mpc, actuator-gateway, supervisor, operator
+  bool enabled() const { return !dir.empty(); }
+  // The files Fast DDS's builtin plugins read (the identity CA is also the permissions CA).
+  std::string caFile() const { return dir + "/ca.pem"; }
+  std::string governanceFile() const { return dir + "/governance.p7s"; }
+  std::string identityDir() const { return dir + "/identities/" + identity; }
+  std::string certificateFile() const { return identityDir() + "/cert.pem"; }
+  std::string keyFile() const { return identityDir() + "/key.pem"; }
+  std::string permissionsFile() const { return identityDir() + "/permissions.p7s"; }
+};
+
 // The inverse of NetworkConfig::args(); throws std::invalid_argument naming the bad option.
 NetworkConfig parseNetworkArgs(const std::vector<std::string>& args);
 // Dotted-quad IPv4 address (no names: a rig's addresses are fixed and name lookup can stall).
@@ -85,10 +101,12 @@ inline eprosima::fastrtps::Duration_t deadlineDuration(double s) {
 class Participant {
  public:
   // Loads `qos_file` (once per process) and creates a participant of profile scv_participant on
-  // `domain`, its transport and discovery replaced by `network` unless that is the default.
-  // `source` is stamped into every sample this participant's writers publish.
+  // `domain`, its transport and discovery replaced by `network` unless that is the default, with
+  // DDS Security's builtin plugins when `security` is enabled (a writer or reader its permissions
+  // do not allow then fails to be created: DdsError). `source` is stamped into every sample this
+  // participant's writers publish.
   Participant(int domain, std::string source, const std::string& qos_file = defaultQosFile(),
-              const NetworkConfig& network = {});
+              const NetworkConfig& network = {}, const SecurityConfig& security = {});
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -104,6 +122,14 @@ class Participant {
 
   const std::string& source() const { return source_; }
   int domain() const { return domain_; }
+  // The DDS Security identity this participant authenticates with ("" without security).
+  const std::string& securityIdentity() const { return security_identity_; }
+  // Why a writer or reader may be refused: with security, its identity's permissions.
+  std::string refusalReason() const {
+    return security_identity_.empty()
+               ? std::string()
+               : " (DDS Security: not allowed by the permissions of identity '" + security_identity_ + "')";
+  }
 
   // DDS DEADLINE on every data input read through this participant (scv/dds/input_deadline.hpp):
   // call before the readers are started (a real-time service's ServiceNode does).
@@ -157,6 +183,7 @@ class Participant {
                                           const std::function<eprosima::fastdds::dds::TopicDataType*()>& make);
   int domain_;
   std::string source_;
+  std::string security_identity_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
@@ -190,7 +217,7 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     } else {
       writer_ = p.publisher()->create_datawriter_with_profile(p.template topic<T>(topic_name), profile, this, mask);
     }
-    if (!writer_) throw DdsError(std::string("cannot create writer for ") + TopicTraits<T>::kName);
+    if (!writer_) throw DdsError("cannot create writer for " + topic_name + p.refusalReason());
     if constexpr (DeadlineInput<T>::kWatched) p.addDataWriter(writer_);
   }
   ~Writer() override {
@@ -291,7 +318,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
       reader_ = participant_.subscriber()->create_datareader_with_profile(participant_.template topic<T>(topic_name_),
                                                                           profile, this);
     }
-    if (!reader_) throw DdsError(std::string("cannot create reader for ") + TopicTraits<T>::kName);
+    if (!reader_) throw DdsError("cannot create reader for " + topic_name_ + participant_.refusalReason());
   }
 
   // The DDS DEADLINE period this (started) reader requests, s (infinite: none).

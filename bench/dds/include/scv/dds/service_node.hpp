@@ -5,7 +5,7 @@
 // Command line of every service (written by `scvbench run`, documented in docs/architecture.md):
 //   scv-<service> --scenario RUN_DIR/scenario.resolved.yaml --domain N --mode lockstep|realtime
 //                 --run-dir RUN_DIR [--qos FILE] [--interface ADDR ...] [--peer ADDR ...]
-//                 [--discovery-server ID@ADDR:PORT ...] [--remote-clock]
+//                 [--discovery-server ID@ADDR:PORT ...] [--remote-clock] [--security-dir DIR]
 #include <atomic>
 #include <chrono>
 #include <memory>
@@ -32,6 +32,9 @@ struct ServiceArgs {
   // --interface ADDR, --peer ADDR, --discovery-server ID@ADDR:PORT (each repeatable): the
   // participant's network (NetworkConfig); none: the QoS profile's loopback transport.
   NetworkConfig network;
+  // --security-dir DIR: DDS Security with this keystore, as the identity of the service's name
+  // (docs/security.md); none: no security.
+  std::string security_dir;
   // --remote-clock: this service runs on another host than the supervisor; the start sample's
   // epoch is translated into this host's clock (BenchClock::sent_monotonic_ns).
   bool remote_clock = false;
