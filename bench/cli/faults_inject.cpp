@@ -7,6 +7,7 @@
 #include "scv/faults/fault_cli.hpp"
 #if __has_include("scv/supervisor/live_bench.hpp")  // the live bench exists when scv_supervisor is configured
 #include "scv/supervisor/live_bench.hpp"
+#include "scv/supervisor/security.hpp"
 #define SCV_LIVE_BENCH 1
 #endif
 
@@ -36,6 +37,9 @@ int runInject(const std::vector<std::string>& args) {
   try {
     const scv::supervisor::LiveBenchState bench = scv::supervisor::readLiveState();
     if (!scv::supervisor::publishFaultCommand(cmd, bench, std::cerr)) return scv::cli::kExitFailed;
+  } catch (const scv::supervisor::SecurityError& e) {  // the operator's identity, checked before DDS
+    std::cerr << "scvbench inject: " << e.what() << "\n";
+    return scv::cli::kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "scvbench inject: valid fault " << scv::faults::describe(cmd.spec)
               << ", but the bench is not reachable: " << e.what() << "\n";

@@ -60,7 +60,8 @@ BenchSettings read(const YAML::Node& bench, const Scenario& s) {
     scv::common::ConfigReader res = r.child("residual");
     b.residual = scv::faults::readResidualMonitorConfig(res);
   }
-  r.skip("network");  // the supervisor's (scv/supervisor/placement.hpp): where the participants talk
+  r.skip("network");   // the supervisor's (scv/supervisor/placement.hpp): where the participants talk
+  r.skip("security");  // the supervisor's (scv/supervisor/security.hpp): the DDS Security keystore
   r.rejectUnknown();
   return b;
 }

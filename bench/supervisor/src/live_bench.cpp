@@ -18,6 +18,7 @@
 #include "scv/common/json.hpp"
 #include "scv/dds/participant.hpp"
 #include "scv/supervisor/bench_map.hpp"
+#include "scv/supervisor/security.hpp"
 
 namespace fs = std::filesystem;
 
@@ -97,6 +98,7 @@ void writeLiveState(const LiveBenchState& s) {
   scv::common::Json net = scv::common::Json::array();
   for (const auto& a : s.network) net.push(a);
   j.set("network", net);
+  j.set("security_dir", s.security_dir);
   // what `down` checks before it signals the pid: that it is still this process
   j.set("exe", processExe(s.pid));
   j.set("start_time", processStartTime(s.pid));
@@ -135,6 +137,7 @@ LiveBenchState readLiveState() {
     s.scenario = n["scenario"].as<std::string>();
     s.qos = n["qos"].as<std::string>();
     if (n["network"]) s.network = n["network"].as<std::vector<std::string>>();
+    if (n["security_dir"]) s.security_dir = n["security_dir"].as<std::string>();
     s.exe = n["exe"].as<std::string>();
     // a Json number is a double, which may be written as 1e+08: read back as one
     s.start_time = static_cast<long long>(n["start_time"].as<double>());
@@ -200,9 +203,10 @@ scv::faults::FaultCommand fromIdl(const FaultCommand& c) {
 }
 
 bool publishFaultCommand(const scv::faults::FaultCommand& cmd, const LiveBenchState& bench, std::ostream& err,
-                         std::chrono::milliseconds match_timeout) {
+                         std::chrono::milliseconds match_timeout, const std::string& identity) {
+  if (!bench.security_dir.empty()) checkKeystore(bench.security_dir, {identity});
   Participant p(bench.domain, "scvbench", bench.qos.empty() ? defaultQosFile() : bench.qos,
-                parseNetworkArgs(bench.network));
+                parseNetworkArgs(bench.network), SecurityConfig{bench.security_dir, identity});
   auto w = p.makeWriter<FaultCommand>();
   if (!w->waitMatched(kServiceAndRecorderReaders, match_timeout)) {
     err << "the bench on DDS domain " << bench.domain << " does not answer (" << w->matchedReaders() << " of "

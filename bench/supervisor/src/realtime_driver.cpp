@@ -46,6 +46,7 @@ void RealtimeDriver::publishLiveState(int64_t epoch) {
   st.scenario = s_.options().scenario;
   st.qos = s_.site().qos;
   st.network = s_.participantNetwork().args();
+  st.security_dir = s_.input().security_dir;
   try {
     writeLiveState(st);
     s_.log() << "scvbench up: bench running (DDS domain " << st.domain << "); state in " << liveStatePath()

@@ -1,5 +1,7 @@
 #include "scv/supervisor/remote_hosts.hpp"
 
+#include "scv/supervisor/security.hpp"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -11,6 +13,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -136,14 +139,52 @@ std::vector<std::string> onEveryHost(const std::map<std::string, std::string>& s
 }
 }  // namespace
 
-void RemoteHosts::stage(const std::vector<fs::path>& files) const {
+std::vector<std::string> RemoteHosts::servicesOn(const std::string& host) const {
+  std::vector<std::string> s;
+  for (const auto& [svc, h] : p_.services)
+    if (h == host) s.push_back(svc);
+  return s;
+}
+
+namespace {
+// A private temporary directory, removed with everything in it when it goes.
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    std::string t = (fs::temp_directory_path() / "scvbench-stage-XXXXXX").string();
+    if (!::mkdtemp(t.data()))
+      throw std::runtime_error("cannot create a temporary directory: " + std::string(std::strerror(errno)));
+    path = t;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+}  // namespace
+
+void RemoteHosts::stage(const std::vector<fs::path>& files, const std::string& keystore) const {
   // one ssh per host: a tar stream of the files into a fresh staging directory
   std::string local_tar = "tar -cf -";
   for (const auto& f : files)
     local_tar += " -C " + shellQuote(fs::absolute(f).parent_path().string()) + " " + shellQuote(f.filename().string());
+  // each host's part of the keystore, laid out as in the keystore, under kSecurityDir
+  std::optional<TempDir> keys;
+  if (!keystore.empty()) {
+    keys.emplace();
+    for (const auto& [name, dir] : staging_) {
+      const fs::path root = keys->path / name / kSecurityDir;
+      for (const auto& rel : keystoreFilesFor(servicesOn(name))) {
+        fs::create_directories((root / rel).parent_path());
+        fs::copy_file(fs::path(keystore) / rel, root / rel);
+      }
+    }
+  }
   const auto errors = onEveryHost(staging_, [&](const std::string& name, const std::string& dir) -> std::string {
     const PlacedHost& h = p_.hosts.at(name);
-    std::string pipeline = local_tar + " | ";
+    std::string pipeline = local_tar;
+    if (keys) pipeline += " -C " + shellQuote((keys->path / name).string()) + " " + kSecurityDir;
+    pipeline += " | ";
     for (const auto& a : ssh(h, "rm -rf " + shellQuote(dir) + " && mkdir -p " + shellQuote(dir) + " && tar -C " +
                                     shellQuote(dir) + " -xf -"))
       pipeline += shellQuote(a) + " ";

@@ -8,6 +8,7 @@
 #include "scv/dds/lockstep.hpp"
 #include "scv/dds/periodic_timer.hpp"
 #include "scv/supervisor/bench_map.hpp"
+#include "scv/supervisor/security.hpp"
 
 namespace fs = std::filesystem;
 
@@ -24,7 +25,7 @@ Session::Session(const RunInput& in, const RunOptions& opt, const RunSite& site,
                   : nullptr),
       network_(
           networkOn(in.network, in.placement ? &*in.placement : nullptr, in.placement ? in.placement->supervisor : "")),
-      participant_(site.domain, "supervisor", site.qos, network_),
+      participant_(site.domain, "supervisor", site.qos, network_, SecurityConfig{in.security_dir, kSupervisorIdentity}),
       rec_(participant_, site.dir, notify_, in.mode == Mode::kLockstep),
       clock_(participant_.makeWriter<BenchClock>()),
       events_(participant_.makeWriter<BenchEvent>()) {
@@ -117,6 +118,10 @@ std::vector<std::string> Session::serviceArgv(const std::string& name) const {
   }
   for (const auto& o : networkOn(in_.network, p, host ? host->name : "").args()) a.push_back(o);
   if (host && host->remote()) a.push_back("--remote-clock");
+  if (!in_.security_dir.empty())  // on another host: the copy of its own identity's files (stageRemoteHosts)
+    a.insert(a.end(), {"--security-dir", host && host->remote()
+                                             ? remote_->stagingDir(*host) + "/" + std::string(RemoteHosts::kSecurityDir)
+                                             : in_.security_dir});
   return a;
 }
 
@@ -177,8 +182,8 @@ void Session::stop() {
   events_->waitAcknowledged(std::chrono::milliseconds(500));
   rec_.flush();
   if (remote_)  // what the services wrote on their hosts (can.log, real-time period logs)
-    for (const auto& e :
-         remote_->collect({site_.resolved_scenario.filename().string(), fs::path(site_.qos).filename().string()}))
+    for (const auto& e : remote_->collect({site_.resolved_scenario.filename().string(),
+                                           fs::path(site_.qos).filename().string(), RemoteHosts::kSecurityDir}))
       log_ << "scvbench run: " << e << "\n";
   if (in_.mode == Mode::kLockstep) rec_.writeHopLatency(site_.dir / run_file::kHopLatency);
   check(true);  // a write error of the last flush

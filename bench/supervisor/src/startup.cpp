@@ -14,6 +14,7 @@
 #include "scv/common/line_file.hpp"
 #include "scv/faults/fault_schedule.hpp"
 #include "scv/supervisor/bench_map.hpp"
+#include "scv/supervisor/security.hpp"
 #include "scv/supervisor/session.hpp"
 
 namespace fs = std::filesystem;
@@ -43,6 +44,18 @@ RunInput loadRunInput(const RunOptions& opt) {
   in.faults = scv::faults::parseFaults(in.scenario.faults, in.scenario.file);
   in.mode = scv::dds::parseMode(in.scenario.mode);
   in.network = readNetwork(in.scenario);
+  in.security_dir = readSecurityDir(in.scenario);
+  if (!in.security_dir.empty()) {
+    std::vector<std::string> ids(std::begin(scv::hil::kServiceNames), std::end(scv::hil::kServiceNames));
+    ids.emplace_back(kSupervisorIdentity);
+    try {
+      checkKeystore(in.security_dir, ids);
+    } catch (const SecurityError& e) {
+      scv::common::ConfigReader bench(in.scenario.bench, in.scenario.file, "bench");
+      throw scv::common::ConfigError(in.scenario.file, "bench.security.dir", bench.child("security").lineOf("dir"),
+                                     e.what());
+    }
+  }
   if (!opt.placement.empty())
     in.placement = loadPlacement(
         opt.placement, std::vector<std::string>(std::begin(scv::hil::kServiceNames), std::end(scv::hil::kServiceNames)),
@@ -122,7 +135,7 @@ RealtimeScheduling::~RealtimeScheduling() {
 void stageRemoteHosts(Session& s) {
   if (!s.remoteHosts()) return;
   try {
-    s.remoteHosts()->stage({s.site().resolved_scenario, s.site().qos});
+    s.remoteHosts()->stage({s.site().resolved_scenario, s.site().qos}, s.input().security_dir);
   } catch (const std::exception& e) {
     s.fail(1, e.what());
   }

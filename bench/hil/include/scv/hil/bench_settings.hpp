@@ -13,6 +13,7 @@
 //     max_deadline_misses: 10  # more real-time deadline misses fail the run (default: no budget)
 //     test_crash: {service: mpc, at_tick: 40}   # TEST ONLY: that service SIGKILLs itself there
 //     network: {...}           # interfaces and discovery: read by the supervisor (docs/deploy.md)
+//     security: {dir: DIR}     # DDS Security keystore: read by the supervisor (docs/security.md)
 //   and the detectors' settings (scv/faults/detector_config.hpp, docs/faults.md), applied by the mpc
 //   (validation, residual) and the actuator gateway (failsafe, tracking):
 //     validation: {bounds: {z: [lo, hi], ...}, hold_max_s: 0.04, max_age_s: 0, frozen_samples: 0}

@@ -4,8 +4,8 @@
 //
 // State file: $SCVBENCH_UP_STATE if set, else $XDG_RUNTIME_DIR/scvbench-up/current.json, else
 // /tmp/scvbench-up-<uid>/current.json. JSON: {"pid": N, "domain": N, "run_dir": "...",
-// "scenario": "...", "qos": "...", "exe": "...", "start_time": N}. Written once the bench runs
-// (mode 0600), removed when `up` ends. The two default directories are the user's own, mode 0700
+// "scenario": "...", "qos": "...", "network": [...], "security_dir": "...", "exe": "...", "start_time": N}. Written
+// once the bench runs (mode 0600), removed when `up` ends. The two default directories are the user's own, mode 0700
 // (created so, an existing one of the user's tightened to it, anyone else's refused); a state
 // file not owned by the user is refused; and the file's pid counts as the bench only while that
 // process runs the recorded executable and has the recorded start time (a forged or stale file
@@ -29,6 +29,7 @@ struct LiveBenchState {
   std::string scenario;
   std::string qos;
   std::vector<std::string> network;  // the supervisor's NetworkConfig::args(): the operator's participant uses it
+  std::string security_dir;          // bench.security.dir ("": none): the operator authenticates with its identity
   std::string exe;                   // /proc/<pid>/exe of the supervisor when it wrote the file
   long long start_time = -1;         // its start time, clock ticks after boot (/proc/<pid>/stat field 22)
 };
@@ -57,8 +58,11 @@ scv::faults::FaultCommand fromIdl(const scv::dds::FaultCommand& c);
 
 // Publishes `cmd` on the bench's fault-command topic: waits (at most `match_timeout`) until the
 // four services and the recorder read the topic, publishes, waits for their acknowledgement.
-// False (with the reason on err) if the bench did not answer.
+// False (with the reason on err) if the bench did not answer. A secured bench (security_dir) is
+// reached as `identity` (the operator's); its files are checked first (SecurityError naming the
+// bad one).
 bool publishFaultCommand(const scv::faults::FaultCommand& cmd, const LiveBenchState& bench, std::ostream& err,
-                         std::chrono::milliseconds match_timeout = std::chrono::milliseconds(5000));
+                         std::chrono::milliseconds match_timeout = std::chrono::milliseconds(5000),
+                         const std::string& identity = "operator");
 
 }  // namespace scv::supervisor

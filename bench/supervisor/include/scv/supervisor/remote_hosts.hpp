@@ -32,9 +32,15 @@ class RemoteHosts {
   RemoteHosts(const Placement& p, const std::filesystem::path& run_dir, int domain);
 
   const std::string& stagingDir(const PlacedHost& h) const { return staging_.at(h.name); }
-  // Copies `files` (local paths) into every remote host's staging directory; throws
-  // std::runtime_error naming the host and ssh's message.
-  void stage(const std::vector<std::filesystem::path>& files) const;
+  // The staging directory's subdirectory with a host's part of the DDS Security keystore.
+  static constexpr const char* kSecurityDir = "security";
+  // Copies `files` (local paths) into every remote host's staging directory, and with a keystore
+  // (not empty) into its kSecurityDir the files of the identities of the services placed there
+  // (keystoreFilesFor: the CA's certificate, the governance, their own keys, certificates and
+  // permissions; never the CA's key); throws std::runtime_error naming the host and ssh's message.
+  void stage(const std::vector<std::filesystem::path>& files, const std::string& keystore = "") const;
+  // The services placed on remote host `host`.
+  std::vector<std::string> servicesOn(const std::string& host) const;
   // ssh ... HOST -- BIN/scvbench remote-exec --chdir DIR -- : the argv that precedes a service's
   // own command line (quoted for the remote shell by quotedArgs).
   std::vector<std::string> launcher(const PlacedHost& h) const;

@@ -27,9 +27,11 @@ struct RunInput {
   std::vector<scv::faults::FaultSpec> faults;
   scv::dds::NetworkConfig network;     // bench.network
   std::optional<Placement> placement;  // --placement
+  std::string security_dir;            // bench.security.dir, absolute ("": no DDS Security)
 };
 // Throws scv::common::ConfigError (file, key, line) or std::invalid_argument. Faults lockstep
-// cannot apply are rejected here, naming the rule.
+// cannot apply are rejected here, naming the rule; with bench.security, every file the
+// supervisor's and the services' identities use is checked (a bad one is named).
 RunInput loadRunInput(const RunOptions& opt);
 
 // Where the run takes place.
