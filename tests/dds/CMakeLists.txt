@@ -30,6 +30,13 @@ if(TARGET scv_hil)
   # (tests/dds/test_recording_integration.cpp: domains 140..147, run dirs under build/test-runs/recording).
   scv_add_gtest(test_recording_integration SOURCES test_recording_integration.cpp LIBS Threads::Threads
                 LABELS integration)
+  # DDS Security: the keystore, its checks, the secured bench (tests/dds/test_security.cpp: domains
+  # 176..179, keystores and run dirs under build/test-runs/security).
+  if(TARGET scv_supervisor)
+    find_package(OpenSSL REQUIRED)
+    scv_add_gtest(test_security SOURCES test_security.cpp LIBS scv_supervisor OpenSSL::Crypto Threads::Threads
+                  LABELS security integration)
+  endif()
   function(scv_dds_integration_deps)
     foreach(t scvbench scv-plant scv-sensor-emulator scv-mpc scv-actuator-gateway)
       if(TARGET ${t})
@@ -40,6 +47,9 @@ if(TARGET scv_hil)
         add_dependencies(test_lockstep_process_faults ${t})
         add_dependencies(test_multihost ${t})
         add_dependencies(test_recording_integration ${t})
+        if(TARGET test_security)
+          add_dependencies(test_security ${t})
+        endif()
       endif()
     endforeach()
   endfunction()
