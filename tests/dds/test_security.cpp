@@ -207,6 +207,28 @@ TEST(SecurityKeystore, MissingExpiredForeignOrTamperedFilesFailTheRunBeforeAnyth
   fs::remove_all(ks);
 }
 
+TEST(SecurityKeystore, ABadSecuritySectionIsBadInput) {
+  const fs::path out = freshDir(kRoot, "run-bad-section");
+  auto r = runScenario(kScenarioDir / "step.yaml", out, 176,
+                       setArgs({"bench.security.dir=/nonexistent/keys", "bench.security.file=x"}));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("bench.security.file"), std::string::npos) << r.err;
+  r = runScenario(kScenarioDir / "step.yaml", out, 176, setArgs({"bench.security.file=x"}));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("key 'bench.security.dir': missing required key"), std::string::npos) << r.err;
+  r = runScenario(kScenarioDir / "step.yaml", out, 176,
+                  setArgs({"bench.security.dir=/nonexistent/keys", "bench.network.discovery=server",
+                           "bench.network.servers=[\"0@127.0.0.1:11811\"]"}));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("discovery: server is not supported"), std::string::npos) << r.err;
+  r = runScenario(kScenarioDir / "step.yaml", out, 176, setArgs({"bench.security.dir=/nonexistent/keys"}));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("/nonexistent/keys/ca.pem: cannot read: No such file or directory"), std::string::npos) << r.err;
+  fs::remove_all(out);
+  fs::remove(out.string() + ".err");
+  fs::remove(out.string() + ".err.out");
+}
+
 TEST(SecurityKeystore, FastDdsRefusesAParticipantWithTamperedPermissions) {
   const fs::path ks = newKeystore("ks-fastdds");
   // the untouched identity is admitted, and may write what it is granted (so the refusal below is
@@ -303,9 +325,17 @@ TEST(SecuredBench, OnlyAuthenticatedAuthorisedParticipantsTakePart) {
     EXPECT_THROW(mpc.makeWriter<scv::dds::FaultCommand>(), DdsError);
   }
 
+  // The operator's files are checked before inject publishes: a missing key is bad input naming it.
+  const SecurityConfig op{ks.string(), "operator"};
+  fs::rename(op.keyFile(), op.keyFile() + ".away");
+  auto r = scvbench({"inject", "sensor.nan", "--target", "theta", "--id", "no-key"}, kRoot / "live-inject-nokey.err");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find(op.keyFile() + ": cannot read"), std::string::npos) << r.err;
+  fs::rename(op.keyFile() + ".away", op.keyFile());
+
   // The operator's command: injected, applied, in the ledger.
-  auto r = scvbench({"inject", "sensor.nan", "--target", "theta", "--id", "sec-nan", "--for", "0.2"},
-                    kRoot / "live-inject.err");
+  r = scvbench({"inject", "sensor.nan", "--target", "theta", "--id", "sec-nan", "--for", "0.2"},
+               kRoot / "live-inject.err");
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out, "sec-nan\n");
   std::this_thread::sleep_for(std::chrono::milliseconds(600));
@@ -318,6 +348,7 @@ TEST(SecuredBench, OnlyAuthenticatedAuthorisedParticipantsTakePart) {
   const std::string e = faultEntry(summary, "sec-nan");
   ASSERT_FALSE(e.empty()) << summary;
   EXPECT_EQ(jsonField(e, "origin"), "\"live\"");
+  EXPECT_EQ(faultEntry(summary, "no-key"), "") << "the refused command never reached the bench";
   EXPECT_GT(num(jsonField(e, "injected_at_s")), 0.0);
   // the intruder's command never reached the gateway: every applied deflection is the mpc's
   // (at rest: the trim), none is the intruder's 0.4 rad
