@@ -3,7 +3,7 @@
 // recordings as without security, and only authenticated, authorised participants take part.
 //
 // Domains 176..179 (one per test that runs a bench or a participant); keystores and run
-// directories under build/test-runs/security, removed by each test when it passes.
+// directories under build/test-runs/security, removed when every test passed.
 #include <gtest/gtest.h>
 #include <openssl/pem.h>
 #include <openssl/x509.h>
@@ -28,10 +28,23 @@ using scv::dds::SecurityConfig;
 const fs::path kRoot = testRunsRoot("security");
 const char* kDeterministic[] = {"plant_truth.csv", "sensor_sample.csv", "control_command.csv", "actuator_state.csv"};
 
+// Each test's files (keystores, runs, the commands' stderr) in a directory of its own, removed when
+// the test passed (kept for reading otherwise). Its own: ctest runs the tests in parallel processes.
+fs::path root() { return kRoot / ::testing::UnitTest::GetInstance()->current_test_info()->name(); }
+class RemoveFilesOfPassedTests : public ::testing::EmptyTestEventListener {
+  void OnTestEnd(const ::testing::TestInfo& t) override {
+    if (t.result()->Passed()) fs::remove_all(kRoot / t.name());
+  }
+};
+const bool kListening = [] {
+  ::testing::UnitTest::GetInstance()->listeners().Append(new RemoveFilesOfPassedTests);
+  return true;
+}();
+
 // A new keystore made by the command under test.
 fs::path newKeystore(const std::string& name) {
-  const fs::path d = freshDir(kRoot, name);
-  const auto r = scvbench({"security", "init", d.string()}, kRoot / (name + ".init.err"));
+  const fs::path d = freshDir(root(), name);
+  const auto r = scvbench({"security", "init", d.string()}, root() / (name + ".init.err"));
   EXPECT_EQ(r.code, 0) << r.err;
   return d;
 }
@@ -83,7 +96,7 @@ void tamper(const fs::path& signed_file) {
 // (the run directory holds no service log).
 void expectRefusedBeforeStart(const fs::path& ks, const std::string& name, const fs::path& file,
                               const std::string& reason) {
-  const fs::path out = freshDir(kRoot, name);
+  const fs::path out = freshDir(root(), name);
   const auto r = runScenario(kScenarioDir / "step.yaml", out, 176, setArgs({"bench.security.dir=" + ks.string()}));
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("bench.security.dir"), std::string::npos) << r.err;
@@ -115,9 +128,9 @@ TEST(SecurityKeystore, InitWritesTheDocumentedFilesAndItChecksOk) {
   EXPECT_NE(gov.find("<allow_unauthenticated_participants>false"), std::string::npos);
   EXPECT_NE(gov.find("<discovery_protection_kind>ENCRYPT"), std::string::npos);
   EXPECT_NE(gov.find("<data_protection_kind>ENCRYPT"), std::string::npos);
-  auto r = scvbench({"security", "check", ks.string()}, kRoot / "ks-init.check.err");
+  auto r = scvbench({"security", "check", ks.string()}, root() / "ks-init.check.err");
   EXPECT_EQ(r.code, 0) << r.err;
-  r = scvbench({"security", "init", ks.string()}, kRoot / "ks-init.again.err");
+  r = scvbench({"security", "init", ks.string()}, root() / "ks-init.again.err");
   EXPECT_EQ(r.code, 2) << "a keystore is never overwritten";
   EXPECT_NE(r.err.find("not an empty directory"), std::string::npos) << r.err;
   fs::remove_all(ks);
@@ -201,14 +214,14 @@ TEST(SecurityKeystore, MissingExpiredForeignOrTamperedFilesFailTheRunBeforeAnyth
   const SecurityConfig plant{ks.string(), "plant"};
   tamper(plant.permissionsFile());
   expectRefusedBeforeStart(ks, "run-tampered", plant.permissionsFile(), "signature does not verify");
-  const auto r = scvbench({"security", "check", ks.string(), "plant"}, kRoot / "ks-bad.check.err");
+  const auto r = scvbench({"security", "check", ks.string(), "plant"}, root() / "ks-bad.check.err");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find(plant.permissionsFile() + ": signature does not verify"), std::string::npos) << r.err;
   fs::remove_all(ks);
 }
 
 TEST(SecurityKeystore, ABadSecuritySectionIsBadInput) {
-  const fs::path out = freshDir(kRoot, "run-bad-section");
+  const fs::path out = freshDir(root(), "run-bad-section");
   auto r = runScenario(kScenarioDir / "step.yaml", out, 176,
                        setArgs({"bench.security.dir=/nonexistent/keys", "bench.security.file=x"}));
   EXPECT_EQ(r.code, 2) << r.err;
@@ -249,7 +262,7 @@ TEST(SecurityKeystore, FastDdsRefusesAParticipantWithTamperedPermissions) {
 
 TEST(SecuredBench, LockstepRecordingsAreByteIdenticalToTheUnsecuredRun) {
   const fs::path ks = newKeystore("ks-lockstep");
-  const fs::path plain = freshDir(kRoot, "lockstep-plain"), secured = freshDir(kRoot, "lockstep-secured");
+  const fs::path plain = freshDir(root(), "lockstep-plain"), secured = freshDir(root(), "lockstep-secured");
   const fs::path scenario = kScenarioDir / "hil-step.yaml";
   auto r = runScenario(scenario, plain, 177, setArgs({"mpc.controller=baseline"}));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -273,15 +286,15 @@ TEST(SecuredBench, LockstepRecordingsAreByteIdenticalToTheUnsecuredRun) {
 
 TEST(SecuredBench, OnlyAuthenticatedAuthorisedParticipantsTakePart) {
   const fs::path ks = newKeystore("ks-live");
-  const fs::path d = freshDir(kRoot, "live");
-  const fs::path state = kRoot / "live-state" / "current.json";
+  const fs::path d = freshDir(root(), "live");
+  const fs::path state = root() / "live-state" / "current.json";
   fs::remove_all(state.parent_path());
   ::setenv("SCVBENCH_UP_STATE", state.c_str(), 1);  // inherited by every scvbench below
   const pid_t up = startScvbench({"up", (kScenarioDir / "step.yaml").string(), "--out", d.string(), "--domain", "178",
                                   "--set", "reference.amplitude_m=0", "--set", "bench.security.dir=" + ks.string()},
-                                 kRoot / "live-up.err");
+                                 root() / "live-up.err");
   for (int i = 0; i < 600 && !fs::exists(state); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  ASSERT_TRUE(fs::exists(state)) << readFile(kRoot / "live-up.err");
+  ASSERT_TRUE(fs::exists(state)) << readFile(root() / "live-up.err");
   EXPECT_NE(readFile(state).find(ks.string()), std::string::npos) << "the operator commands find the keystore";
 
   {
@@ -328,20 +341,20 @@ TEST(SecuredBench, OnlyAuthenticatedAuthorisedParticipantsTakePart) {
   // The operator's files are checked before inject publishes: a missing key is bad input naming it.
   const SecurityConfig op{ks.string(), "operator"};
   fs::rename(op.keyFile(), op.keyFile() + ".away");
-  auto r = scvbench({"inject", "sensor.nan", "--target", "theta", "--id", "no-key"}, kRoot / "live-inject-nokey.err");
+  auto r = scvbench({"inject", "sensor.nan", "--target", "theta", "--id", "no-key"}, root() / "live-inject-nokey.err");
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find(op.keyFile() + ": cannot read"), std::string::npos) << r.err;
   fs::rename(op.keyFile() + ".away", op.keyFile());
 
   // The operator's command: injected, applied, in the ledger.
   r = scvbench({"inject", "sensor.nan", "--target", "theta", "--id", "sec-nan", "--for", "0.2"},
-               kRoot / "live-inject.err");
+               root() / "live-inject.err");
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out, "sec-nan\n");
   std::this_thread::sleep_for(std::chrono::milliseconds(600));
-  r = scvbench({"down"}, kRoot / "live-down.err");
+  r = scvbench({"down"}, root() / "live-down.err");
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(waitExit(up), 0) << readFile(kRoot / "live-up.err");
+  EXPECT_EQ(waitExit(up), 0) << readFile(root() / "live-up.err");
   ::unsetenv("SCVBENCH_UP_STATE");
 
   const std::string summary = readFile(d / "summary.json");
