@@ -10,7 +10,6 @@
 #include <sys/stat.h>
 
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <thread>
@@ -316,7 +315,7 @@ TEST(SecuredBench, OnlyAuthenticatedAuthorisedParticipantsTakePart) {
     EXPECT_EQ(faults->matchedReaders(), 0);
     scv::dds::ControlCommand c;
     c.delta_f_rad(0.4);
-    EXPECT_TRUE(command->publish(c)) << "written, to no one";
+    for (int i = 0; i < 10; ++i) EXPECT_TRUE(command->publish(c)) << "written, to no one";
   }
   {
     // A valid certificate whose permissions do not grant ControlCommand (the operator's): Fast
@@ -363,12 +362,12 @@ TEST(SecuredBench, OnlyAuthenticatedAuthorisedParticipantsTakePart) {
   EXPECT_EQ(jsonField(e, "origin"), "\"live\"");
   EXPECT_EQ(faultEntry(summary, "no-key"), "") << "the refused command never reached the bench";
   EXPECT_GT(num(jsonField(e, "injected_at_s")), 0.0);
-  // the intruder's command never reached the gateway: every applied deflection is the mpc's
-  // (at rest: the trim), none is the intruder's 0.4 rad
-  const CsvRows act = readCsv(d / "actuator_state.csv");
-  ASSERT_GT(act.size(), 10u);
-  const size_t df = column(act[0], "delta_f_rad");
-  for (size_t i = 1; i < act.size(); ++i) ASSERT_GT(std::abs(num(act[i][df]) - 0.4), 0.05) << "row " << i;
+  // the intruder's command reached no one: the recorder, which reads every ControlCommand the
+  // gateway could read, holds only the mpc's (Writer stamps header.source with the participant's)
+  const CsvRows cmd = readCsv(d / "control_command.csv");
+  ASSERT_GT(cmd.size(), 10u);
+  const size_t src = column(cmd[0], "source");
+  for (size_t i = 1; i < cmd.size(); ++i) ASSERT_EQ(cmd[i][src], "mpc") << "row " << i;
   fs::remove_all(d);
   fs::remove_all(state.parent_path());
   fs::remove_all(ks);
