@@ -4,7 +4,7 @@
 // host 4, started over ssh by the supervisor (`scvbench run --placement`). Needs root, iproute2 and
 // openssh-server: without them the suite fails, naming what is missing.
 //
-// Domains 156..159, 170, 173..175 (one per run); run and staging directories under
+// Domains 156..159, 170, 173..175 (one per run, reused by later tests once a run has ended); run and staging directories under
 // build/test-runs/multihost. The suite runs serially: the namespaces are one machine-wide resource.
 #include <signal.h>
 
@@ -253,6 +253,46 @@ TEST_F(Multihost, HostCutOffMidRunIsDetectedAndReported) {
   // the mpc on the cut host hears no heartbeat and is killed there
   EXPECT_TRUE(noLeftoversWithin(std::chrono::milliseconds(3000)));
   fs::remove_all(kStaging);  // host 2's, which could not be fetched
+}
+
+TEST_F(Multihost, UpInjectClearAndDownWorkOnAPlacedBench) {
+  const fs::path state = kRoot / "up-state.json";
+  fs::remove(state);
+  ::setenv("SCVBENCH_UP_STATE", state.c_str(), 1);  // inherited by every scvbench below
+  const fs::path d = freshDir(kRoot, "up");
+  const pid_t up = startOnHost(
+      4,
+      {"up", (kScenarioDir / "hil-step.yaml").string(), "--out", d.string(), "--domain", "170", "--set",
+       "reference.amplitude_m=0", "--set", "mpc.controller=baseline", "--placement", placementFile().string()},
+      kRoot / "up.err");
+  for (int i = 0; i < 600 && !fs::exists(state); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(fs::exists(state)) << readFile(kRoot / "up.err");
+  // the operator on the supervisor's host: its participant uses the bench's network (state file)
+  const auto inject = [&](const std::vector<std::string>& args, const std::string& name) {
+    ProcResult r;
+    r.code = waitExit(startOnHost(4, args, kRoot / (name + ".err")));
+    r.err = readFile(kRoot / (name + ".err"));
+    return r;
+  };
+  auto r = inject({"inject", "sensor.nan", "--target", "theta", "--id", "placed-nan"}, "inject");
+  EXPECT_EQ(r.code, 0) << r.err;
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  r = inject({"clear", "placed-nan"}, "clear");
+  EXPECT_EQ(r.code, 0) << r.err;
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  r = inject({"down"}, "down");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(waitExit(up), 0) << readFile(kRoot / "up.err");
+  ::unsetenv("SCVBENCH_UP_STATE");
+  // the fault reached the sensor emulator on host 1 and is in the ledger with both ends
+  const std::string e = faultEntry(readFile(d / "summary.json"), "placed-nan");
+  ASSERT_FALSE(e.empty()) << readFile(d / "summary.json");
+  EXPECT_NE(jsonField(e, "cleared_at_s"), "null") << e;
+  const auto sensor = readCsv(d / "sensor_sample.csv");
+  const size_t th = column(sensor[0], "theta_rad");
+  size_t nan = 0;
+  for (size_t i = 1; i < sensor.size(); ++i) nan += std::isnan(num(sensor[i][th]));
+  EXPECT_GT(nan, 10u) << "no NaN theta sample recorded";
 }
 
 TEST_F(Multihost, RestartedHostIsUsedByTheNextRun) {
