@@ -4,8 +4,8 @@
 // host 4, started over ssh by the supervisor (`scvbench run --placement`). Needs root, iproute2 and
 // openssh-server: without them the suite fails, naming what is missing.
 //
-// Domains 156..159, 170, 173..175 (one per run, reused by later tests once a run has ended); run and staging directories under
-// build/test-runs/multihost. The suite runs serially: the namespaces are one machine-wide resource.
+// Domains 156..159, 170, 173..175 (one per run, reused by later tests once a run has ended); run and staging
+// directories under build/test-runs/multihost. The suite runs serially: the namespaces are one machine-wide resource.
 #include <signal.h>
 
 #include <cstdio>
@@ -253,6 +253,35 @@ TEST_F(Multihost, HostCutOffMidRunIsDetectedAndReported) {
   // the mpc on the cut host hears no heartbeat and is killed there
   EXPECT_TRUE(noLeftoversWithin(std::chrono::milliseconds(3000)));
   fs::remove_all(kStaging);  // host 2's, which could not be fetched
+}
+
+TEST_F(Multihost, SupervisorsHostCutOffLeavesNoServiceOnTheOthers) {
+  const fs::path out = freshDir(kRoot, "cut-supervisor");
+  const pid_t sup = startOnHost(
+      4, runArgs(out, 173, {"mpc.controller=baseline", "mode=realtime", "duration_s=30"}, true), out.string() + ".err");
+  ASSERT_TRUE(waitRows(out / "control_command.csv", 100, std::chrono::seconds(40))) << readFile(out.string() + ".err");
+  // the services and their remote-exec on hosts 1..3 (not the ssh clients on host 4)
+  const auto remoteProcesses = [] {
+    size_t n = 0;
+    for (const auto& p : leftovers())
+      n += p.find("/scv-") != std::string::npos && p.find(kStaging.string()) != std::string::npos &&
+           p.find("ssh") == std::string::npos;
+    return n;
+  };
+  ASSERT_GE(remoteProcesses(), 8u);
+  ASSERT_EQ(netns("cut 4").code, 0);  // the supervisor's host: no heartbeat reaches hosts 1..3
+  // remote-exec on each host kills its service after 2 s without a heartbeat; the supervisor,
+  // alone, sees every service's liveliness lost and ends the run itself
+  const auto t0 = std::chrono::steady_clock::now();
+  while (remoteProcesses() > 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5))
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(remoteProcesses(), 0u) << "a service outlived its supervisor's link by 5 s";
+  const int code = waitExit(sup);
+  netns("join 4");
+  EXPECT_EQ(code, 1) << readFile(out.string() + ".err");
+  EXPECT_EQ(jsonField(readFile(out / "summary.json"), "verdict"), "\"failed\"");
+  EXPECT_TRUE(noLeftoversWithin(std::chrono::milliseconds(3000)));
+  fs::remove_all(kStaging);  // not fetched: the hosts were unreachable
 }
 
 TEST_F(Multihost, UpInjectClearAndDownWorkOnAPlacedBench) {
