@@ -53,15 +53,17 @@ inline std::string readFile(const fs::path& p) {
 }
 
 // Starts `scvbench args...` in the background: stderr to err_file, stdout to out_file if given
-// (else inherited). Returns its pid; waitExit() collects it.
+// (else inherited); `prefix` runs it through another program (e.g. ip netns exec HOST). Returns its
+// pid; waitExit() collects it.
 inline pid_t startScvbench(const std::vector<std::string>& args, const fs::path& err_file,
-                           const fs::path& out_file = {}) {
+                           const fs::path& out_file = {}, const std::vector<std::string>& prefix = {}) {
   const pid_t pid = fork();
   if (pid == 0) {
     if (FILE* f = std::fopen(err_file.c_str(), "w")) dup2(fileno(f), STDERR_FILENO);
     if (!out_file.empty())
       if (FILE* o = std::fopen(out_file.c_str(), "w")) dup2(fileno(o), STDOUT_FILENO);
-    std::vector<std::string> all = {(kBinDir / "scvbench").string()};
+    std::vector<std::string> all = prefix;
+    all.push_back((kBinDir / "scvbench").string());
     all.insert(all.end(), args.begin(), args.end());
     std::vector<char*> argv;
     for (auto& a : all) argv.push_back(a.data());

@@ -37,24 +37,10 @@ Shell sh(const std::string& cmd) {
 }
 Shell netns(const std::string& args) { return sh(kNetns.string() + " " + args); }
 
-// `scvbench args...` on host i (its network namespace), in the background.
+// `scvbench args...` on host i (its network namespace), in the background; stdout to err_file.out.
 pid_t startOnHost(int host, const std::vector<std::string>& args, const fs::path& err_file) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (FILE* f = std::fopen(err_file.c_str(), "w")) {
-      dup2(fileno(f), STDERR_FILENO);
-      dup2(fileno(f), STDOUT_FILENO);
-    }
-    std::vector<std::string> all = {"/usr/sbin/ip", "netns", "exec", "scvh" + std::to_string(host),
-                                    (kBinDir / "scvbench").string()};
-    all.insert(all.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (auto& a : all) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
+  return startScvbench(args, err_file, err_file.string() + ".out",
+                       {"/usr/sbin/ip", "netns", "exec", "scvh" + std::to_string(host)});
 }
 
 // The rig of config/placement/netns-4.yaml, with the staging directories under kRoot.

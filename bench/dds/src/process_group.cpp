@@ -54,7 +54,7 @@ ProcessGroup::~ProcessGroup() {
 }
 
 pid_t ProcessGroup::spawn(const std::string& name, const std::vector<std::string>& argv, const std::string& log_path) {
-  const pid_t pid = start(name, argv, log_path, -1);
+  const pid_t pid = start(argv, log_path, -1);
   std::lock_guard lk(mutex_);
   children_.push_back({name, pid, true, "", -1});
   return pid;
@@ -70,7 +70,7 @@ pid_t ProcessGroup::spawnRemote(const std::string& name, const std::string& host
   full.insert(full.end(), argv.begin(), argv.end());
   pid_t pid;
   try {
-    pid = start(name, full, log_path, sv[1]);
+    pid = start(full, log_path, sv[1]);
   } catch (...) {
     ::close(sv[0]);
     ::close(sv[1]);
@@ -101,9 +101,7 @@ void ProcessGroup::heartbeat() {
   }
 }
 
-pid_t ProcessGroup::start(const std::string& name, const std::vector<std::string>& argv, const std::string& log_path,
-                          int stdin_fd) {
-  (void)name;
+pid_t ProcessGroup::start(const std::vector<std::string>& argv, const std::string& log_path, int stdin_fd) {
   if (argv.empty()) throw std::invalid_argument("spawn: empty argv");
   if (::access(argv[0].c_str(), X_OK) != 0)
     throw std::runtime_error("cannot execute " + argv[0] + ": " + std::strerror(errno));

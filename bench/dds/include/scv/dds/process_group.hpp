@@ -79,7 +79,8 @@ class ProcessGroup {
     std::string host;  // remote: its host
     int control = -1;  // remote: the group's end of its stdin socket
   };
-  pid_t start(const std::string& name, const std::vector<std::string>& argv, const std::string& log_path, int stdin_fd);
+  // fork + exec as described above; stdin_fd >= 0 becomes the child's stdin. The caller records it.
+  pid_t start(const std::vector<std::string>& argv, const std::string& log_path, int stdin_fd);
   std::optional<ChildExit> reap(Child& c, int options);
   void sendLine(const Child& c, const std::string& line);  // with mutex_ held
   void heartbeat();
