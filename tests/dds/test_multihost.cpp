@@ -4,8 +4,8 @@
 // host 4, started over ssh by the supervisor (`scvbench run --placement`). Needs root, iproute2 and
 // openssh-server: without them the suite fails, naming what is missing.
 //
-// Domains 156..159, 170, 173..175 (one per run); run and staging directories under
-// build/test-runs/multihost. The suite runs serially: the namespaces are one machine-wide resource.
+// Domains 156..159, 170, 173..175 (one per run, reused by later tests once a run has ended); run and staging
+// directories under build/test-runs/multihost. The suite runs serially: the namespaces are one machine-wide resource.
 #include <signal.h>
 
 #include <cstdio>
@@ -37,24 +37,10 @@ Shell sh(const std::string& cmd) {
 }
 Shell netns(const std::string& args) { return sh(kNetns.string() + " " + args); }
 
-// `scvbench args...` on host i (its network namespace), in the background.
+// `scvbench args...` on host i (its network namespace), in the background; stdout to err_file.out.
 pid_t startOnHost(int host, const std::vector<std::string>& args, const fs::path& err_file) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (FILE* f = std::fopen(err_file.c_str(), "w")) {
-      dup2(fileno(f), STDERR_FILENO);
-      dup2(fileno(f), STDOUT_FILENO);
-    }
-    std::vector<std::string> all = {"/usr/sbin/ip", "netns", "exec", "scvh" + std::to_string(host),
-                                    (kBinDir / "scvbench").string()};
-    all.insert(all.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (auto& a : all) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
+  return startScvbench(args, err_file, err_file.string() + ".out",
+                       {"/usr/sbin/ip", "netns", "exec", "scvh" + std::to_string(host)});
 }
 
 // The rig of config/placement/netns-4.yaml, with the staging directories under kRoot.
@@ -253,6 +239,75 @@ TEST_F(Multihost, HostCutOffMidRunIsDetectedAndReported) {
   // the mpc on the cut host hears no heartbeat and is killed there
   EXPECT_TRUE(noLeftoversWithin(std::chrono::milliseconds(3000)));
   fs::remove_all(kStaging);  // host 2's, which could not be fetched
+}
+
+TEST_F(Multihost, SupervisorsHostCutOffLeavesNoServiceOnTheOthers) {
+  const fs::path out = freshDir(kRoot, "cut-supervisor");
+  const pid_t sup = startOnHost(
+      4, runArgs(out, 173, {"mpc.controller=baseline", "mode=realtime", "duration_s=30"}, true), out.string() + ".err");
+  ASSERT_TRUE(waitRows(out / "control_command.csv", 100, std::chrono::seconds(40))) << readFile(out.string() + ".err");
+  // the services and their remote-exec on hosts 1..3 (not the ssh clients on host 4)
+  const auto remoteProcesses = [] {
+    size_t n = 0;
+    for (const auto& p : leftovers())
+      n += p.find("/scv-") != std::string::npos && p.find(kStaging.string()) != std::string::npos &&
+           p.find("ssh") == std::string::npos;
+    return n;
+  };
+  ASSERT_GE(remoteProcesses(), 8u);
+  ASSERT_EQ(netns("cut 4").code, 0);  // the supervisor's host: no heartbeat reaches hosts 1..3
+  // remote-exec on each host kills its service after 2 s without a heartbeat; the supervisor,
+  // alone, sees every service's liveliness lost and ends the run itself
+  const auto t0 = std::chrono::steady_clock::now();
+  while (remoteProcesses() > 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5))
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(remoteProcesses(), 0u) << "a service outlived its supervisor's link by 5 s";
+  const int code = waitExit(sup);
+  netns("join 4");
+  EXPECT_EQ(code, 1) << readFile(out.string() + ".err");
+  EXPECT_EQ(jsonField(readFile(out / "summary.json"), "verdict"), "\"failed\"");
+  EXPECT_TRUE(noLeftoversWithin(std::chrono::milliseconds(3000)));
+  fs::remove_all(kStaging);  // not fetched: the hosts were unreachable
+}
+
+TEST_F(Multihost, UpInjectClearAndDownWorkOnAPlacedBench) {
+  const fs::path state = kRoot / "up-state.json";
+  fs::remove(state);
+  ::setenv("SCVBENCH_UP_STATE", state.c_str(), 1);  // inherited by every scvbench below
+  const fs::path d = freshDir(kRoot, "up");
+  const pid_t up = startOnHost(
+      4,
+      {"up", (kScenarioDir / "hil-step.yaml").string(), "--out", d.string(), "--domain", "170", "--set",
+       "reference.amplitude_m=0", "--set", "mpc.controller=baseline", "--placement", placementFile().string()},
+      kRoot / "up.err");
+  for (int i = 0; i < 600 && !fs::exists(state); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(fs::exists(state)) << readFile(kRoot / "up.err");
+  // the operator on the supervisor's host: its participant uses the bench's network (state file)
+  const auto inject = [&](const std::vector<std::string>& args, const std::string& name) {
+    ProcResult r;
+    r.code = waitExit(startOnHost(4, args, kRoot / (name + ".err")));
+    r.err = readFile(kRoot / (name + ".err"));
+    return r;
+  };
+  auto r = inject({"inject", "sensor.nan", "--target", "theta", "--id", "placed-nan"}, "inject");
+  EXPECT_EQ(r.code, 0) << r.err;
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  r = inject({"clear", "placed-nan"}, "clear");
+  EXPECT_EQ(r.code, 0) << r.err;
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  r = inject({"down"}, "down");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(waitExit(up), 0) << readFile(kRoot / "up.err");
+  ::unsetenv("SCVBENCH_UP_STATE");
+  // the fault reached the sensor emulator on host 1 and is in the ledger with both ends
+  const std::string e = faultEntry(readFile(d / "summary.json"), "placed-nan");
+  ASSERT_FALSE(e.empty()) << readFile(d / "summary.json");
+  EXPECT_NE(jsonField(e, "cleared_at_s"), "null") << e;
+  const auto sensor = readCsv(d / "sensor_sample.csv");
+  const size_t th = column(sensor[0], "theta_rad");
+  size_t nan = 0;
+  for (size_t i = 1; i < sensor.size(); ++i) nan += std::isnan(num(sensor[i][th]));
+  EXPECT_GT(nan, 10u) << "no NaN theta sample recorded";
 }
 
 TEST_F(Multihost, RestartedHostIsUsedByTheNextRun) {
