@@ -141,6 +141,22 @@ TEST_F(Multihost, LockstepOnFourHostsIsByteIdenticalToOneHost) {
   }
 }
 
+TEST_F(Multihost, SecuredBenchOnFourHostsIsByteIdenticalToOneHostUnsecured) {
+  const fs::path keys = kRoot / "keys";
+  fs::remove_all(keys);
+  const ProcResult init = scvbench({"security", "init", keys.string()}, kRoot / "keys.err");
+  ASSERT_EQ(init.code, 0) << init.err;
+  const fs::path local = freshDir(kRoot, "sec-local");
+  ASSERT_EQ(scvbench(runArgs(local, 174, {"mpc.controller=baseline"}, false), local.string() + ".err").code, 0);
+  // every host gets its own services' identities only (docs/security.md); the run authenticates there
+  const fs::path placed = freshDir(kRoot, "sec-placed");
+  const ProcResult p = placedRun(placed, 175, {"mpc.controller=baseline", "bench.security.dir=" + keys.string()});
+  ASSERT_EQ(p.code, 0) << p.err;
+  expectSameRecordings(local, placed);
+  EXPECT_FALSE(fs::exists(placed / "security")) << "the hosts' key material was fetched back";
+  fs::remove_all(keys);
+}
+
 TEST_F(Multihost, DiscoveryServerAndItsBackupCarryTheBench) {
   const fs::path local = freshDir(kRoot, "ds-local");
   ASSERT_EQ(scvbench(runArgs(local, 170, {"mpc.controller=baseline"}, false), local.string() + ".err").code, 0);
