@@ -29,7 +29,7 @@ include(GoogleTest)
 # The project is split in components so that one can be configured alone while others are
 # being worked on: cmake -DSCV_COMPONENTS="common;model" ...  They are configured in this order
 # (dependencies first), whatever the order given in SCV_COMPONENTS; see docs/architecture.md.
-set(SCV_ALL_COMPONENTS common model sdp control faults hil can dds supervisor services cli)
+set(SCV_ALL_COMPONENTS common model sdp control faults hil can dds supervisor dashboard services cli)
 # "all" (the default) follows SCV_ALL_COMPONENTS, so a build directory picks up a new component.
 set(SCV_COMPONENTS "all" CACHE STRING "components to build (all, or a list)")
 if(SCV_COMPONENTS STREQUAL "all")
@@ -47,6 +47,7 @@ set(SCV_NEEDS_hil common model sdp control faults)
 set(SCV_NEEDS_can "")
 set(SCV_NEEDS_dds "")
 set(SCV_NEEDS_supervisor common model sdp control faults hil dds)
+set(SCV_NEEDS_dashboard common model sdp control faults hil dds supervisor)
 set(SCV_NEEDS_services common model sdp control faults hil dds)
 set(SCV_NEEDS_cli common)
 foreach(comp ${SCV_COMPONENTS})

@@ -14,6 +14,8 @@ PACKAGES=(
   clang-format          # deploy/check-format.sh (a test): the sources follow .clang-format
   qemu-system-x86 busybox-static cpio kmod  # CAN tests run in a real kernel under qemu
   openssh-client openssh-server fastdds-tools  # placed runs over ssh, the Fast DDS Discovery Server (multihost tests)
+  libcpp-httplib-dev    # the dashboard's HTTP server (header-only)
+  chromium              # the dashboard's page tests run it headless
 )
 
 missing=()

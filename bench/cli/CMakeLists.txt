@@ -2,11 +2,12 @@
 # only when that component's library target exists (so partial configurations still build).
 # The dds commands (run, up, down, perf) and the live transport of inject/clear need the run
 # supervisor (scv_supervisor): without it they are left out, and inject/clear then only validate
-# (their __has_include of the live bench is false).
+# (their __has_include of the live bench is false). The dashboard (dashboard_dashboard.cpp, and
+# `up --dashboard`) needs scv_dashboard.
 set(SCV_CLI_SOURCES main.cpp)
 set(SCV_CLI_LIBS)
 foreach(pair "common:scv_common" "model:scv_model" "sdp:scv_sdp" "control:scv_control" "hil:scv_hil"
-             "can:scv_can" "faults:scv_faults" "dds:scv_supervisor")
+             "can:scv_can" "faults:scv_faults" "dds:scv_supervisor" "dashboard:scv_dashboard")
   string(REPLACE ":" ";" pl ${pair})
   list(GET pl 0 comp)
   list(GET pl 1 lib)

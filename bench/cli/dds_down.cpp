@@ -2,12 +2,9 @@
 // writes summary.json and removes the state file) and waits for it to end. Only a state file of
 // the user's naming a live supervisor of the bench is acted on (scv/supervisor/live_bench.hpp).
 #include <signal.h>
-#include <sys/syscall.h>
 #include <unistd.h>
 
-#include <cerrno>
 #include <chrono>
-#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -39,19 +36,9 @@ int downCommand(const std::vector<std::string>& args) {
     std::cerr << "scvbench down: " << e.what() << "\n";
     return scv::cli::kExitFailed;
   }
-  // readLiveState() has checked that the pid is the bench's supervisor (executable, start time);
-  // a pidfd taken now and the start time checked again close the gap in which the process could
-  // end and its pid be reused: the signal goes to the process checked, or to none.
-  const int pidfd = static_cast<int>(::syscall(SYS_pidfd_open, s.pid, 0));
-  if (pidfd < 0 || scv::supervisor::processStartTime(s.pid) != s.start_time) {
-    if (pidfd >= 0) ::close(pidfd);
-    std::cerr << "scvbench down: process " << s.pid << " ended before it could be stopped\n";
-    return scv::cli::kExitFailed;
-  }
-  const long sent = ::syscall(SYS_pidfd_send_signal, pidfd, SIGTERM, nullptr, 0);
-  ::close(pidfd);
-  if (sent != 0) {
-    std::cerr << "scvbench down: cannot signal process " << s.pid << ": " << std::strerror(errno) << "\n";
+  std::ostringstream err;
+  if (!scv::supervisor::signalLiveBench(s, err)) {
+    std::cerr << "scvbench down: " << err.str() << "\n";
     return scv::cli::kExitFailed;
   }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);

@@ -1,9 +1,19 @@
 // scvbench up SCENARIO.yaml [--set key=value ...] [--out DIR] [--domain N] [--max-s S] [--placement FILE]
 // Starts the bench in real time and keeps it up until SIGINT/SIGTERM or `scvbench down`, so that
 // `scvbench inject` / `scvbench clear` can act on it (docs/faults.md, "Live injection").
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
 #include <iostream>
+#include <thread>
 
 #include "command.hpp"
+#if __has_include("scv/dashboard/dashboard.hpp")  // the dashboard exists when scv_dashboard is configured
+#include "dashboard_cli.hpp"
+#include "scv/dds/service_node.hpp"
+#define SCV_DASHBOARD 1
+#endif
 #include "scv/supervisor/live_bench.hpp"
 #include "scv/supervisor/run_bench.hpp"
 
@@ -11,11 +21,13 @@ namespace {
 
 const char* kUsage =
     "usage: scvbench up SCENARIO.yaml [--set key=value ...] [--out DIR] [--domain N] [--max-s S] [--placement FILE]\n"
+    "                   [--dashboard [ADDR:PORT]]\n"
     "  Runs the scenario in real time through the four DDS services until stopped (Ctrl-C, SIGTERM or\n"
     "  'scvbench down') or --max-s seconds of bench time (default 3600: the recorder keeps the run in\n"
     "  memory), writing the bench's domain and run directory to the state file that 'scvbench inject'\n"
     "  and 'scvbench clear' read. The scenario's duration_s is replaced by --max-s; its faults: list\n"
-    "  is scheduled as usual.\n"
+    "  is scheduled as usual. --dashboard serves the live view of the bench from this process\n"
+    "  (default 127.0.0.1:8080; see 'scvbench dashboard --help'); its URL is printed on stdout.\n"
     "exit: 0 stopped, 1 a service failed, 2 bad input\n";
 
 int upCommand(const std::vector<std::string>& args) {
@@ -25,6 +37,8 @@ int upCommand(const std::vector<std::string>& args) {
   opt.progress = false;
   std::string max_s = "3600";
   std::vector<std::string> user_sets;
+  bool dashboard = false;
+  std::string dashboard_listen = "127.0.0.1:8080";
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> const std::string* {
@@ -55,6 +69,11 @@ int upCommand(const std::vector<std::string>& args) {
           return scv::cli::kExitBadInput;
         }
       }
+    } else if (a == "--dashboard") {
+      dashboard = true;
+      // its value is optional: an ADDR:PORT follows, or the next option or the scenario
+      if (i + 1 < args.size() && args[i + 1].find(':') != std::string::npos && args[i + 1][0] != '-')
+        dashboard_listen = args[++i];
     } else if (!a.empty() && a[0] == '-') {
       std::cerr << "scvbench up: unknown option '" << a << "'\n" << kUsage;
       return scv::cli::kExitBadInput;
@@ -82,7 +101,47 @@ int upCommand(const std::vector<std::string>& args) {
   opt.sets = {"duration_s=" + max_s};
   opt.sets.insert(opt.sets.end(), user_sets.begin(), user_sets.end());
   opt.mode = "realtime";
-  return scv::supervisor::runBench(opt, std::cerr).exit_code;
+  if (!dashboard) return scv::supervisor::runBench(opt, std::cerr).exit_code;
+#ifdef SCV_DASHBOARD
+  scv::dashboard::DashboardOptions dopt;
+  if (!scv::cli::parseDashboardListen("up", dashboard_listen, dopt)) return scv::cli::kExitBadInput;
+  // the bench is this process: stopping it is Ctrl-C's path
+  dopt.stop = [](std::ostream&) {
+    scv::dds::requestShutdown();
+    return true;
+  };
+  return scv::cli::serveDashboard("up", dopt, [&](scv::dashboard::Dashboard& d) {
+    // The domain and run directory are chosen by runBench: the dashboard attaches once the state
+    // file names this process.
+    std::atomic<bool> done{false};
+    std::thread attacher([&] {
+      while (!done) {
+        scv::supervisor::LiveBenchState s;
+        try {
+          s = scv::supervisor::readLiveState();
+        } catch (const std::runtime_error&) {
+          // not written yet
+        }
+        if (s.pid == ::getpid()) {
+          try {
+            d.attach(s);
+          } catch (const std::exception& e) {
+            std::cerr << "scvbench up: dashboard cannot attach: " << e.what() << "\n";
+          }
+          return;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+    });
+    const int code = scv::supervisor::runBench(opt, std::cerr).exit_code;
+    done = true;
+    attacher.join();
+    return code;
+  });
+#else
+  std::cerr << "scvbench up: --dashboard: this scvbench has no dashboard (scv_dashboard not configured)\n";
+  return scv::cli::kExitBadInput;
+#endif
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <signal.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
@@ -197,6 +198,25 @@ scv::faults::FaultCommand fromIdl(const FaultCommand& c) {
   for (const auto& p : c.params()) kv.emplace_back(p.key().to_string(), p.value().to_string());
   cmd.spec.params = scv::faults::paramsFromKeyValues(kv);
   return cmd;
+}
+
+bool signalLiveBench(const LiveBenchState& s, std::ostream& err) {
+  // readLiveState() has checked that the pid is the bench's supervisor (executable, start time);
+  // a pidfd taken now and the start time checked again close the gap in which the process could
+  // end and its pid be reused: the signal goes to the process checked, or to none.
+  const int pidfd = static_cast<int>(::syscall(SYS_pidfd_open, s.pid, 0));
+  if (pidfd < 0 || processStartTime(s.pid) != s.start_time) {
+    if (pidfd >= 0) ::close(pidfd);
+    err << "process " << s.pid << " ended before it could be stopped";
+    return false;
+  }
+  const long sent = ::syscall(SYS_pidfd_send_signal, pidfd, SIGTERM, nullptr, 0);
+  ::close(pidfd);
+  if (sent != 0) {
+    err << "cannot signal process " << s.pid << ": " << std::strerror(errno);
+    return false;
+  }
+  return true;
 }
 
 bool publishFaultCommand(const scv::faults::FaultCommand& cmd, const LiveBenchState& bench, std::ostream& err,

@@ -49,6 +49,10 @@ void writeLiveState(const LiveBenchState& s);  // throws std::runtime_error
 // start time: its pid reused, or a forged file).
 LiveBenchState readLiveState();
 void removeLiveState(pid_t owner);  // only if the file is still the owner's
+// Sends SIGTERM to the bench's supervisor (it stops its services and writes summary.json), through
+// a pidfd checked against the recorded start time, so that a pid reused since readLiveState()
+// is never signalled. False (with the reason on err) if it ended or cannot be signalled.
+bool signalLiveBench(const LiveBenchState& bench, std::ostream& err);
 
 // A fault command as sent on the fault-command topic, and back (fromIdl throws
 // scv::faults::FaultError for parameters that do not parse).

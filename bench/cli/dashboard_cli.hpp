@@ -1,0 +1,66 @@
+#pragma once
+// What `scvbench dashboard` and `scvbench up --dashboard` share: the --listen option, the token
+// for an address off loopback, and the server run beside the command's own work.
+#include <functional>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include "command.hpp"
+#include "scv/dashboard/dashboard.hpp"
+
+namespace scv::cli {
+
+// Exit-2 message naming the option when `text` is not an integer in [lo, hi].
+inline bool parseIntOption(const char* command, const std::string& option, const std::string& text, int lo, int hi,
+                           int& out) {
+  try {
+    size_t pos = 0;
+    out = std::stoi(text, &pos);
+    if (pos == text.size() && out >= lo && out <= hi) return true;
+  } catch (const std::exception&) {
+  }
+  std::cerr << "scvbench " << command << ": " << option << " needs an integer in " << lo << ".." << hi << ", got '"
+            << text << "'\n";
+  return false;
+}
+
+// --listen ADDR:PORT; an address off loopback gets a fresh random token.
+inline bool parseDashboardListen(const char* command, const std::string& text, scv::dashboard::DashboardOptions& opt) {
+  try {
+    opt.listen = scv::dashboard::parseListen(text);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "scvbench " << command << ": --listen: " << e.what() << "\n";
+    return false;
+  }
+  opt.token = scv::dashboard::isLoopback(opt.listen.host) ? "" : scv::dashboard::randomToken();
+  return true;
+}
+
+// Binds (exit 1 if it cannot), prints the URL on stdout, serves on a thread while `work` runs with
+// the server, then stops it. Returns work's exit code.
+inline int serveDashboard(const char* command, const scv::dashboard::DashboardOptions& opt,
+                          const std::function<int(scv::dashboard::Dashboard&)>& work) {
+  scv::dashboard::Dashboard d(opt);
+  int port = -1;
+  try {
+    port = d.bind();
+  } catch (const std::exception& e) {
+    std::cerr << "scvbench " << command << ": dashboard: " << e.what() << "\n";
+    return kExitFailed;
+  }
+  std::cout << "dashboard: http://" << opt.listen.host << ":" << port << "/"
+            << (opt.token.empty() ? "" : "?token=" + opt.token) << std::endl;
+  std::thread server([&] { d.serve(); });
+  int code = kExitFailed;
+  try {
+    code = work(d);
+  } catch (const std::exception& e) {
+    std::cerr << "scvbench " << command << ": dashboard: " << e.what() << "\n";
+  }
+  d.stop();
+  server.join();
+  return code;
+}
+
+}  // namespace scv::cli
