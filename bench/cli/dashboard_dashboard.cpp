@@ -38,9 +38,9 @@ int dashboardCommand(const std::vector<std::string>& args) {
       return scv::cli::kExitBadInput;
     }
     const std::string& v = args[++i];
-    if (a == "--listen" && !scv::cli::parseDashboardListen("dashboard", v, opt)) return scv::cli::kExitBadInput;
-    if (a == "--domain" && !scv::cli::parseIntOption("dashboard", a, v, 0, 232, domain))
+    if (a == "--listen" && !scv::cli::parseDashboardListen("dashboard", "--listen", v, opt))
       return scv::cli::kExitBadInput;
+    if (a == "--domain" && !scv::cli::parseIntOption("dashboard", a, v, 0, 232, domain)) return scv::cli::kExitBadInput;
     if (a == "--rate") {
       int hz = 0;
       if (!scv::cli::parseIntOption("dashboard", a, v, 1, 125, hz)) return scv::cli::kExitBadInput;
@@ -59,11 +59,12 @@ int dashboardCommand(const std::vector<std::string>& args) {
   }
   if (bench.domain < 0) bench.domain = domain;
   scv::dds::installShutdownHandlers();
-  return scv::cli::serveDashboard("dashboard", opt, [&](scv::dashboard::Dashboard& d) {
-    d.attach(bench);
-    while (!scv::dds::shutdownRequested()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    return scv::cli::kExitOk;
-  });
+  return scv::cli::serveDashboard(
+      "dashboard", opt, [&](scv::dashboard::Dashboard& d) { d.attach(bench); },
+      [&](scv::dashboard::Dashboard&) {
+        while (!scv::dds::shutdownRequested()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        return scv::cli::kExitOk;
+      });
 }
 
 }  // namespace

@@ -104,13 +104,13 @@ int upCommand(const std::vector<std::string>& args) {
   if (!dashboard) return scv::supervisor::runBench(opt, std::cerr).exit_code;
 #ifdef SCV_DASHBOARD
   scv::dashboard::DashboardOptions dopt;
-  if (!scv::cli::parseDashboardListen("up", dashboard_listen, dopt)) return scv::cli::kExitBadInput;
+  if (!scv::cli::parseDashboardListen("up", "--dashboard", dashboard_listen, dopt)) return scv::cli::kExitBadInput;
   // the bench is this process: stopping it is Ctrl-C's path
   dopt.stop = [](std::ostream&) {
     scv::dds::requestShutdown();
     return true;
   };
-  return scv::cli::serveDashboard("up", dopt, [&](scv::dashboard::Dashboard& d) {
+  return scv::cli::serveDashboard("up", dopt, {}, [&](scv::dashboard::Dashboard& d) {
     // The domain and run directory are chosen by runBench: the dashboard attaches once the state
     // file names this process.
     std::atomic<bool> done{false};

@@ -27,9 +27,10 @@ namespace sdds = scv::dds;
 
 namespace {
 
-// A heartbeat comes every 100 ms; three missed ones mean the service is not running any more
-// (the supervisor's own DDS lease is 200 ms, its verdict waits longer: bench.liveliness_timeout_s).
-constexpr double kAliveWithinS = 0.35;
+// A heartbeat comes every 100 ms; none for 1 s means the service is not running any more. Not
+// tighter: on a loaded machine heartbeats of a live service arrive 0.3-0.5 s apart (the supervisor
+// itself waits bench.liveliness_timeout_s, 2 s, before it calls a service hung).
+constexpr double kAliveWithinS = 1.0;
 // The page shows a ledger, not a log: older events are dropped past this many.
 constexpr size_t kMaxEvents = 500;
 
@@ -260,20 +261,20 @@ struct Dashboard::Impl {
       auto sent = std::make_shared<uint64_t>(0);
       auto first = std::make_shared<bool>(true);
       const auto period = std::chrono::duration<double>(1.0 / opt.stream_hz);
-      res.set_chunked_content_provider(
-          "text/event-stream", [this, sent, first, period](size_t, httplib::DataSink& sink) {
-            if (quit) return false;
-            if (*first) {
-              *first = false;
-              // the browser reconnects after 1 s when the server goes away (EventSource)
-              const std::string retry = "retry: 1000\n\n";
-              if (!sink.write(retry.data(), retry.size())) return false;
-            } else {
-              std::this_thread::sleep_for(period);
-            }
-            const std::string msg = streamMessage(*sent);
-            return !quit && sink.write(msg.data(), msg.size());
-          });
+      res.set_chunked_content_provider("text/event-stream",
+                                       [this, sent, first, period](size_t, httplib::DataSink& sink) {
+                                         if (quit) return false;
+                                         if (*first) {
+                                           *first = false;
+                                           // the browser reconnects after 1 s when the server goes away (EventSource)
+                                           const std::string retry = "retry: 1000\n\n";
+                                           if (!sink.write(retry.data(), retry.size())) return false;
+                                         } else {
+                                           std::this_thread::sleep_for(period);
+                                         }
+                                         const std::string msg = streamMessage(*sent);
+                                         return !quit && sink.write(msg.data(), msg.size());
+                                       });
     });
     http.Post("/api/inject", [this](const httplib::Request& req, httplib::Response& res) {
       // the fields of the page's form, as `scvbench inject`'s arguments
@@ -306,8 +307,10 @@ struct Dashboard::Impl {
           std::lock_guard lk(m);
           b = bench;
         }
-        if (b.pid <= 0) err << "no bench of this user's is up on this domain (no state file names it)";
-        else ok = scv::supervisor::signalLiveBench(b, err);
+        if (b.pid <= 0)
+          err << "no bench of this user's is up on this domain (no state file names it)";
+        else
+          ok = scv::supervisor::signalLiveBench(b, err);
       }
       reply(res, ok ? 200 : 409, ok, ok ? "stopping" : err.str());
     });
@@ -440,8 +443,10 @@ int Dashboard::bind() {
   if (!isLoopback(l.host) && impl_->opt.token.empty())
     throw std::runtime_error("listening on " + l.host + " (off loopback) needs a token");
   int port = l.port;
-  if (port == 0) port = impl_->http.bind_to_any_port(l.host);
-  else if (!impl_->http.bind_to_port(l.host, port)) port = -1;
+  if (port == 0)
+    port = impl_->http.bind_to_any_port(l.host);
+  else if (!impl_->http.bind_to_port(l.host, port))
+    port = -1;
   if (port < 0) throw std::runtime_error("cannot listen on " + l.host + ":" + std::to_string(l.port));
   return port;
 }

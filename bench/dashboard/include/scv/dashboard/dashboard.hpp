@@ -26,8 +26,8 @@ struct DashboardOptions {
   // Not empty: every request and the event stream must carry it (header X-Scv-Token, or
   // ?token=), else 403. Required by bind() for an address off loopback.
   std::string token;
-  std::string web_dir;     // index.html and dashboard.js; default: the source tree's
-  double stream_hz = 25;   // event-stream rate: the newest values, not every 125 Hz sample
+  std::string web_dir;    // index.html and dashboard.js; default: the source tree's
+  double stream_hz = 25;  // event-stream rate: the newest values, not every 125 Hz sample
   // Stops the bench (POST /api/stop); false with the reason on err. Unset: `scvbench down`'s way
   // (SIGTERM to the supervisor of the live state file).
   std::function<bool(std::ostream& err)> stop;
