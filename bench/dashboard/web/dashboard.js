@@ -11,7 +11,8 @@ const deg = (rad) => (rad == null ? null : (rad * 180) / Math.PI);
 const fmt = (v, d = 3) => (v == null || !isFinite(v) ? "-" : Number(v).toFixed(d));
 
 const kWindowS = 10; // seconds of history on every plot
-const kStatus = ["ok", "fallback", "infeasible", "error"];
+// scv::control::ControllerStatus
+const kStatus = ["ok", "fallback", "infeasible", "timeout", "invalid input", "not ready", "relaxed", "clipped"];
 
 // A strip chart over bench time: several series, optional horizontal limit lines.
 class Plot {
