@@ -71,9 +71,9 @@ struct UpBench {
     privateState(name);
     out = freshDir(kRoot, name);
     fs::remove(out.string() + ".out");  // waitUrl must not read a URL of an earlier run
-    pid = startScvbench({"up", (kScenarioDir / "hil-step.yaml").string(), "--domain", std::to_string(kDomain),
-                         "--out", out.string(), "--max-s", "60", "--set", "mpc.controller=baseline", "--set", "reference.amplitude_m=0", "--dashboard",
-                         "127.0.0.1:0"},
+    pid = startScvbench({"up", (kScenarioDir / "hil-step.yaml").string(), "--domain", std::to_string(kDomain), "--out",
+                         out.string(), "--max-s", "60", "--set", "mpc.controller=baseline", "--set",
+                         "reference.amplitude_m=0", "--dashboard", "127.0.0.1:0"},
                         out.string() + ".err", out.string() + ".out");
     url = waitUrl(out.string() + ".out");
     port = portOf(url);
@@ -138,8 +138,10 @@ class Browser {
     std::smatch m;
     if (!std::regex_search(target, m, std::regex("\"targetId\":\"([^\"]+)\"")))
       throw std::runtime_error("no target: " + target);
-    const std::string att = call("Target.attachToTarget", "{\"targetId\":\"" + std::string(m[1]) + "\",\"flatten\":true}");
-    if (!std::regex_search(att, m, std::regex("\"sessionId\":\"([^\"]+)\""))) throw std::runtime_error("no session: " + att);
+    const std::string att =
+        call("Target.attachToTarget", "{\"targetId\":\"" + std::string(m[1]) + "\",\"flatten\":true}");
+    if (!std::regex_search(att, m, std::regex("\"sessionId\":\"([^\"]+)\"")))
+      throw std::runtime_error("no session: " + att);
     session_ = m[1];
   }
   ~Browser() {
@@ -151,7 +153,8 @@ class Browser {
   }
   // The value of a JavaScript expression in the page, as a string.
   std::string eval(const std::string& js) {
-    const std::string r = call("Runtime.evaluate", "{\"expression\":" + jsonString(js) + ",\"returnByValue\":true}", true);
+    const std::string r =
+        call("Runtime.evaluate", "{\"expression\":" + jsonString(js) + ",\"returnByValue\":true}", true);
     return stringField(r, "value");
   }
   // A PNG of the page to `path`.
@@ -205,16 +208,22 @@ class Browser {
         continue;
       }
       const char e = s[++i];
-      if (e == 'n') o += '\n';
-      else if (e == 't') o += '\t';
+      if (e == 'n')
+        o += '\n';
+      else if (e == 't')
+        o += '\t';
       else if (e == 'u' && i + 4 < s.size()) {
         const int cp = std::stoi(s.substr(i + 1, 4), nullptr, 16);
         i += 4;
-        if (cp < 0x80) o += static_cast<char>(cp);
-        else if (cp < 0x800) o += {static_cast<char>(0xC0 | (cp >> 6)), static_cast<char>(0x80 | (cp & 0x3F))};
-        else o += {static_cast<char>(0xE0 | (cp >> 12)), static_cast<char>(0x80 | ((cp >> 6) & 0x3F)),
-                   static_cast<char>(0x80 | (cp & 0x3F))};
-      } else o += e;
+        if (cp < 0x80)
+          o += static_cast<char>(cp);
+        else if (cp < 0x800)
+          o += {static_cast<char>(0xC0 | (cp >> 6)), static_cast<char>(0x80 | (cp & 0x3F))};
+        else
+          o += {static_cast<char>(0xE0 | (cp >> 12)), static_cast<char>(0x80 | ((cp >> 6) & 0x3F)),
+                static_cast<char>(0x80 | (cp & 0x3F))};
+      } else
+        o += e;
     }
     return o;
   }
@@ -268,9 +277,10 @@ TEST(DashboardHttp, StateStreamInjectAndStopOnARealBench) {
   const std::string state = b.waitData();
   EXPECT_GT(jsonInt(state, "truth"), 50) << state;
   EXPECT_NE(state.find("\"attached\":true,\"domain\":199"), std::string::npos) << state;
-  for (const char* s : {"plant", "sensor-emulator", "mpc", "actuator-gateway"}) EXPECT_EQ(aliveOf(state, s), "true") << s;
+  for (const char* s : {"plant", "sensor-emulator", "mpc", "actuator-gateway"})
+    EXPECT_EQ(aliveOf(state, s), "true") << s;
   EXPECT_NE(state.find("\"kind\":\"run_started\""), std::string::npos) << state;  // the ledger so far
-  EXPECT_NE(state.find("\"travel_limit\":true"), std::string::npos) << state;    // hil-step's servo
+  EXPECT_NE(state.find("\"travel_limit\":true"), std::string::npos) << state;     // hil-step's servo
 
   // the stream: messages of the newest values, bench time moving on between them
   httplib::Client c("127.0.0.1", b.port);
@@ -283,8 +293,8 @@ TEST(DashboardHttp, StateStreamInjectAndStopOnARealBench) {
   });
   std::vector<double> t;
   std::smatch m;
-  for (auto it = stream.cbegin(); std::regex_search(it, stream.cend(), m, std::regex("\"truth\":\\{\"t_s\":([0-9.e+-]+)"));
-       it = m.suffix().first)
+  for (auto it = stream.cbegin();
+       std::regex_search(it, stream.cend(), m, std::regex("\"truth\":\\{\"t_s\":([0-9.e+-]+)")); it = m.suffix().first)
     t.push_back(std::stod(m[1]));
   ASSERT_GE(t.size(), 12u) << stream.substr(0, 500);
   EXPECT_EQ(stream.rfind("retry: 1000", 0), 0u);
@@ -397,7 +407,8 @@ TEST(DashboardPage, ShowsLiveDataInjectsFromItsFormAndShowsAKilledServiceAsDown)
   EXPECT_NE(text(page, "z"), "-");
   EXPECT_NE(text(page, "ctrl-status"), "-");
   EXPECT_GT(std::atoi(text(page, "ledger-count").c_str()), 0);  // run_started at least
-  for (const char* s : {"plant", "sensor-emulator", "mpc", "actuator-gateway"}) EXPECT_EQ(dataAlive(page, s), "up") << s;
+  for (const char* s : {"plant", "sensor-emulator", "mpc", "actuator-gateway"})
+    EXPECT_EQ(dataAlive(page, s), "up") << s;
   page.screenshot(kRoot / "page.png");
   EXPECT_GT(fs::file_size(kRoot / "page.png"), 20000u);  // the plots drawn, not a blank page
 
@@ -411,7 +422,8 @@ TEST(DashboardPage, ShowsLiveDataInjectsFromItsFormAndShowsAKilledServiceAsDown)
       "document.getElementById('btn-inject').click(); ''");
   EXPECT_TRUE(waitPage(page, "document.getElementById('msg').textContent === 'ok: page-bias'"))
       << page.eval("document.getElementById('msg').textContent");
-  EXPECT_TRUE(waitPage(page, "document.getElementById('ledger').textContent.includes('inject sensor.bias z (id page-bias)')"));
+  EXPECT_TRUE(
+      waitPage(page, "document.getElementById('ledger').textContent.includes('inject sensor.bias z (id page-bias)')"));
 
   // kill the sensor emulator (a live process fault, restarted after 30 s) from the form too
   page.eval(
