@@ -107,7 +107,7 @@ struct Dashboard::Impl {
     Clock::time_point at;
   };
   std::map<std::string, Heard> services;
-  std::deque<Json> events;  // bench events and fault commands, in arrival order
+  std::deque<Json> events;  // bench events and the fault commands sent from here, in arrival order
   uint64_t events_total = 0;
   std::string bench_phase = "waiting";  // waiting, running, completed, failed (from BenchEvent)
 
@@ -118,7 +118,6 @@ struct Dashboard::Impl {
   std::unique_ptr<sdds::Reader<sdds::ActuatorState>> r_actuator;
   std::unique_ptr<sdds::Reader<sdds::ServiceStatus>> r_status;
   std::unique_ptr<sdds::Reader<sdds::BenchEvent>> r_event;
-  std::unique_ptr<sdds::Reader<sdds::FaultCommand>> r_fault;
 
   void pushEvent(Json e) {
     events.push_back(std::move(e));
@@ -337,6 +336,18 @@ struct Dashboard::Impl {
     }
     std::ostringstream err;
     if (!scv::supervisor::publishFaultCommand(cmd, b, err)) return reply(res, 502, false, err.str());
+    // The commands the page sent join its ledger here: a reader of the fault-command topic would
+    // count as one of the readers `publishFaultCommand` waits for before it publishes.
+    {
+      std::lock_guard lk(m);
+      Json j = Json::object();
+      j.set("type", "command").set("t_s", truth ? Json(truth->header().t_s()) : Json()).set("source", "dashboard");
+      j.set("action", inject ? "inject" : "clear").set("id", cmd.spec.id.empty() ? "all" : cmd.spec.id);
+      j.set("kind", cmd.spec.kind)
+          .set("target", cmd.spec.target)
+          .set("duration_s", cmd.spec.duration_s ? Json(*cmd.spec.duration_s) : Json());
+      pushEvent(std::move(j));
+    }
     reply(res, 200, true, inject ? cmd.spec.id : (cmd.spec.id.empty() ? "all" : cmd.spec.id));
   }
 
@@ -403,18 +414,6 @@ struct Dashboard::Impl {
           ++counts["event"];
         },
         {}, false);
-    r_fault = p.makeReader<sdds::FaultCommand>();
-    r_fault->start(
-        [this](const sdds::FaultCommand& c, const auto&) {
-          std::lock_guard lk(m);
-          Json j = Json::object();
-          j.set("type", "command").set("t_s", c.header().t_s()).set("source", c.header().source().to_string());
-          j.set("action", c.action() == 0 ? "inject" : "clear").set("id", c.id().to_string());
-          j.set("kind", c.kind().to_string()).set("target", c.target().to_string());
-          j.set("duration_s", c.duration_s());
-          pushEvent(std::move(j));
-        },
-        {}, false);
   }
 };
 
@@ -434,7 +433,6 @@ Dashboard::~Dashboard() {
   impl_->r_actuator.reset();
   impl_->r_status.reset();
   impl_->r_event.reset();
-  impl_->r_fault.reset();
   impl_->participant.reset();
 }
 
