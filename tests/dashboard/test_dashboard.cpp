@@ -455,3 +455,48 @@ TEST(DashboardPage, ShowsLiveDataInjectsFromItsFormAndShowsAKilledServiceAsDown)
 }
 
 }  // namespace
+
+namespace {
+
+using namespace scv::test;
+
+TEST(DashboardPage, ReconnectsWhenTheServerRestarts) {
+  UpBench b("reconnect");
+  ASSERT_GT(b.port, 0) << readFile(b.out.string() + ".err");
+  ASSERT_GT(jsonInt(b.waitData(), "truth"), 50);
+  // a second server attached to the same bench, the one the page reads and that is restarted
+  auto startDashboard = [&](const std::string& listen, const std::string& name) {
+    const fs::path out = kRoot / (name + ".out");
+    fs::remove(out);
+    const pid_t pid = startScvbench({"dashboard", "--listen", listen}, kRoot / (name + ".err"), out);
+    return std::make_pair(pid, waitUrl(out));
+  };
+  auto [first, url] = startDashboard("127.0.0.1:0", "reconnect-1");
+  ASSERT_FALSE(url.empty());
+  std::shared_ptr<void> stop_first(nullptr, [pid = first](void*) {
+    if (::kill(pid, SIGTERM) == 0) waitExit(pid);
+  });
+  Browser page(url);
+  ASSERT_TRUE(waitPage(page, "Number(document.getElementById('samples').textContent) > 10"));
+
+  ::kill(first, SIGTERM);
+  EXPECT_EQ(waitExit(first), 0);
+  EXPECT_TRUE(waitPage(page, "document.getElementById('conn').textContent === 'reconnecting'"));
+  const int before = std::atoi(text(page, "samples").c_str());
+
+  auto [second, url2] = startDashboard("127.0.0.1:" + std::to_string(portOf(url)), "reconnect-2");
+  ASSERT_EQ(url2, url);
+  std::shared_ptr<void> stop_second(nullptr, [pid = second](void*) {
+    if (::kill(pid, SIGTERM) == 0) waitExit(pid);
+  });
+  EXPECT_TRUE(waitPage(page, "document.getElementById('conn').textContent === 'connected'"));
+  EXPECT_TRUE(
+      waitPage(page, "Number(document.getElementById('samples').textContent) > " + std::to_string(before + 10)));
+  EXPECT_EQ(dataAlive(page, "mpc"), "up");
+
+  httplib::Client c("127.0.0.1", b.port);
+  ASSERT_EQ(c.Post("/api/stop", "", "application/x-www-form-urlencoded")->status, 200);
+  EXPECT_EQ(b.stop(), 0);
+}
+
+}  // namespace
