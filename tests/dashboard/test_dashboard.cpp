@@ -67,14 +67,17 @@ struct UpBench {
   pid_t pid = -1;
   std::string url;
   int port = -1;
+  // SCHED_FIFO for the bench (root, as the tests run): headless Chromium beside it takes a core,
+  // and at SCHED_OTHER its late commands perturbed the loop until the plant diverged
   explicit UpBench(const std::string& name) {
     privateState(name);
     out = freshDir(kRoot, name);
     fs::remove(out.string() + ".out");  // waitUrl must not read a URL of an earlier run
-    pid = startScvbench({"up", (kScenarioDir / "hil-step.yaml").string(), "--domain", std::to_string(kDomain), "--out",
-                         out.string(), "--max-s", "60", "--set", "mpc.controller=baseline", "--set",
-                         "reference.amplitude_m=0", "--dashboard", "127.0.0.1:0"},
-                        out.string() + ".err", out.string() + ".out");
+    pid =
+        startScvbench({"up", (kScenarioDir / "hil-step.yaml").string(), "--domain", std::to_string(kDomain), "--out",
+                       out.string(), "--max-s", "60", "--set", "mpc.controller=baseline", "--set",
+                       "reference.amplitude_m=0", "--set", "bench.realtime_priority=50", "--dashboard", "127.0.0.1:0"},
+                      out.string() + ".err", out.string() + ".out");
     url = waitUrl(out.string() + ".out");
     port = portOf(url);
   }
