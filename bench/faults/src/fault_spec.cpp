@@ -410,8 +410,9 @@ FaultSpec normalizeFault(FaultSpec spec) {
   std::vector<std::string> valid_params;
   for (const auto& p : kind->params) valid_params.push_back(p.name);
   for (const auto& [name, value] : spec.params) {
-    auto it =
-        std::find_if(kind->params.begin(), kind->params.end(), [&](const ParamSpec& p) { return p.name == name; });
+    // the name by copy: clang 14 cannot capture a structured binding in a lambda
+    auto it = std::find_if(kind->params.begin(), kind->params.end(),
+                           [&, key = name](const ParamSpec& p) { return p.name == key; });
     if (it == kind->params.end())
       throw FaultError("params." + name, "unknown parameter '" + name + "' for fault kind " + kind->name +
                                              (valid_params.empty() ? "; it takes no parameters"
