@@ -26,6 +26,19 @@ TEST(ControllerFactory, BuildsTheBaselineAndRejectsUnknownNames) {
   }
 }
 
+// controllerNames() (controller_config.cpp, what a scenario may name) and the factory's table are
+// two lists: every listed name must build.
+TEST(ControllerFactory, BuildsEveryListedController) {
+  const scv::model::VehicleParams p;
+  ControllerContext ctx;
+  ctx.model = scv::model::discretize(scv::model::buildLpvModel(p), 0.008, "zoh");
+  for (const std::string& name : controllerNames()) {
+    const auto c = makeController(name, YAML::Load("controller: " + name), ctx);
+    ASSERT_NE(c, nullptr) << name;
+    EXPECT_EQ(c->name(), name);
+  }
+}
+
 TEST(ControllerStatusNames, AreStableAndDistinct) {
   EXPECT_STREQ(toString(ControllerStatus::kOk), "ok");
   EXPECT_STREQ(toString(ControllerStatus::kFallback), "fallback");

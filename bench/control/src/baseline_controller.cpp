@@ -13,44 +13,6 @@ namespace scv::control {
 
 using Eigen::MatrixXd;
 
-BaselineConfig parseBaselineConfig(const YAML::Node& mpc, const std::string& file) {
-  BaselineConfig c;
-  YAML::Node section;  // stays null when absent (a missing key of a const node is not a valid node)
-  if (mpc.IsDefined() && mpc.IsMap() && mpc["baseline"]) section = mpc["baseline"];
-  scv::common::ConfigReader r(section, file, "mpc.baseline");
-  const std::vector<double> q = r.numbers("q_weights", std::vector<double>{1.0, 0.01, 1.0, 0.001}, 4);
-  for (double v : q)
-    if (v < 0.0) r.fail("q_weights", "weights must be >= 0");
-  if (q[0] <= 0.0)
-    r.fail("q_weights", "the depth weight must be > 0 (depth tracking would be unobservable in the cost)");
-  const std::vector<double> rw = r.numbers("r_weights", std::vector<double>{1.0, 1.0}, 2);
-  for (double v : rw)
-    if (v <= 0.0) r.fail("r_weights", "weights must be > 0");
-  c.q_weights = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
-  const std::vector<double> sq = r.numbers("saturation_q_weights", std::vector<double>{1.0, 0.1, 10.0, 0.01}, 4);
-  for (double v : sq)
-    if (v < 0.0) r.fail("saturation_q_weights", "weights must be >= 0");
-  if (sq[0] <= 0.0) r.fail("saturation_q_weights", "the depth weight must be > 0");
-  c.saturation_q_weights = Eigen::Vector4d(sq[0], sq[1], sq[2], sq[3]);
-  c.r_weights = Eigen::Vector2d(rw[0], rw[1]);
-  c.design_vertex = r.integer("design_vertex", -1);
-  if (c.design_vertex < -1) r.fail("design_vertex", "must be -1 (the pi = 0 vertex) or a vertex index");
-  c.riccati_max_iterations = r.integer("riccati_max_iterations", c.riccati_max_iterations);
-  if (c.riccati_max_iterations < 1) r.fail("riccati_max_iterations", "must be >= 1");
-  c.riccati_tolerance = r.positive("riccati_tolerance", c.riccati_tolerance);
-  const std::string sat = r.choice("saturation", std::string("auto"), std::vector<std::string>{"auto", "on", "off"});
-  c.saturation = sat == "on"    ? BaselineConfig::Saturation::kOn
-                 : sat == "off" ? BaselineConfig::Saturation::kOff
-                                : BaselineConfig::Saturation::kAuto;
-  const std::vector<double> sw =
-      r.numbers("rate_weights", std::vector<double>{c.rate_weights[0], c.rate_weights[1]}, 2);
-  for (double v : sw)
-    if (v <= 0.0) r.fail("rate_weights", "weights must be > 0");
-  c.rate_weights = Eigen::Vector2d(sw[0], sw[1]);
-  r.rejectUnknown();
-  return c;
-}
-
 RiccatiSolution solveDiscreteRiccati(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q, const MatrixXd& R,
                                      int max_iterations, double tolerance) {
   const auto n = A.rows();

@@ -66,12 +66,6 @@ const std::vector<std::pair<std::string, Builder>>& builders() {
 
 }  // namespace
 
-std::vector<std::string> controllerNames() {
-  std::vector<std::string> names;
-  for (const auto& [name, builder] : builders()) names.push_back(name);
-  return names;
-}
-
 std::unique_ptr<Controller> makeController(const std::string& name, const YAML::Node& mpc, const ControllerContext& ctx,
                                            const ControllerOptions& options) {
   for (const auto& [n, builder] : builders())

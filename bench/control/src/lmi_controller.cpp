@@ -24,64 +24,6 @@ using scv::sdp::SdpEntry;
 using scv::sdp::SdpProblem;
 using Mat24 = Eigen::Matrix<double, 2, 4>;
 
-LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::string& file) {
-  LmiControllerConfig c;
-  YAML::Node section;
-  if (mpc.IsDefined() && mpc.IsMap()) {
-    if (mpc["horizon"]) {
-      scv::common::ConfigReader top(mpc, file, "mpc");
-      c.horizon = top.integer("horizon");
-      if (c.horizon < 1) top.fail("horizon", "must be >= 1");
-    }
-    if (mpc["lmi"]) section = mpc["lmi"];  // a missing section means all defaults
-  }
-  scv::common::ConfigReader r(section, file, "mpc.lmi");
-  const std::vector<double> q = r.numbers("q_weights", std::vector<double>{1.0, 0.01, 1.0, 0.001}, 4);
-  for (double v : q)
-    if (v <= 0.0) r.fail("q_weights", "weights must be > 0 (Qbar^{1/2} enters the LMIs)");
-  const std::vector<double> rw = r.numbers("r_weights", std::vector<double>{1.0, 1.0}, 2);
-  for (double v : rw)
-    if (v <= 0.0) r.fail("r_weights", "weights must be > 0");
-  c.q_weights = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
-  c.r_weights = Eigen::Vector2d(rw[0], rw[1]);
-  c.lyapunov = r.choice("lyapunov", std::string("common"), {"common", "vertex"});
-  c.max_horizon = r.integer("max_horizon", c.max_horizon);
-  if (c.max_horizon < 1) r.fail("max_horizon", "must be >= 1");
-  c.time_budget_ms = r.nonNegative("time_budget_ms", c.time_budget_ms);
-  c.warm_start = r.boolean("warm_start", c.warm_start);
-  c.gap_tolerance = r.positive("gap_tolerance", c.gap_tolerance);
-  if (c.gap_tolerance >= 1e-2) r.fail("gap_tolerance", "must be < 1e-2");
-  c.max_iterations = r.integer("max_iterations", c.max_iterations);
-  if (c.max_iterations < 1) r.fail("max_iterations", "must be >= 1");
-  const std::vector<double> e = r.numbers("sfc_design_error", std::vector<double>{-1.0, 0.0, 0.0, 0.0}, 4);
-  c.sfc_design_error = Eigen::Vector4d(e[0], e[1], e[2], e[3]);
-  if (c.sfc_design_error.norm() == 0.0) r.fail("sfc_design_error", "must not be zero (the design would be unbounded)");
-  c.tie_break = r.choice("tie_break", c.tie_break, {"min-norm", "none"});
-  c.tie_break_weight = r.positive("tie_break_weight", c.tie_break_weight);
-  c.eq30_split = r.boolean("eq30_split", c.eq30_split);
-  c.lanes = r.choice("lanes", c.lanes, {"auto", "portable", "off"});
-  if (c.tie_break_weight > 1e-1) r.fail("tie_break_weight", "must be <= 1e-1 (the cost it adds grows with it)");
-  c.constraints = r.choice("constraints", c.constraints, {"auto", "on", "off"});
-  c.slack_weight = r.positive("slack_weight", c.slack_weight);
-  if (c.slack_weight > 1e8) r.fail("slack_weight", "must be <= 1e8 (the IPM's conditioning)");
-  const std::vector<double> rv = r.numbers("rate_weights", std::vector<double>{0.1, 0.1}, 2);
-  for (double v : rv)
-    if (v <= 0.0) r.fail("rate_weights", "weights must be > 0");
-  c.rate_weights = Eigen::Vector2d(rv[0], rv[1]);
-  // "auto" (the default): 1 for the paper's unconstrained problem, kBoundedPolytopeScale with
-  // actuator bounds in the LMIs (resolved by the controller, which knows the bounds).
-  if (r.has("polytope_scale") &&
-      !(section["polytope_scale"].IsScalar() && section["polytope_scale"].as<std::string>() == "auto")) {
-    c.polytope_scale = r.positive("polytope_scale");
-    if (c.polytope_scale > 1.0) r.fail("polytope_scale", "must be in (0, 1] (a sub-polytope of the model's) or auto");
-  } else {
-    if (r.has("polytope_scale")) r.skip("polytope_scale");
-    c.polytope_scale = 0.0;
-  }
-  r.rejectUnknown();
-  return c;
-}
-
 double LmiInputBounds::Channel::terminal() const {
   double b = std::numeric_limits<double>::infinity();
   if (travel) b = std::min(-lo, hi);

@@ -15,34 +15,6 @@ namespace scv::control {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-LmpcConfig parseLmpcConfig(const YAML::Node& mpc, const std::string& file) {
-  LmpcConfig c;
-  YAML::Node section;  // stays null when absent
-  if (mpc.IsDefined() && mpc.IsMap() && mpc["lmpc"]) section = mpc["lmpc"];
-  scv::common::ConfigReader r(section, file, "mpc.lmpc");
-  c.horizon = r.integer("horizon", c.horizon);
-  if (c.horizon < 1 || c.horizon > 200) r.fail("horizon", "must be in [1, 200]");
-  const std::vector<double> q = r.numbers("q_weights", std::vector<double>{10.0, 0.1, 10.0, 0.01}, 4);
-  for (double v : q)
-    if (v < 0.0) r.fail("q_weights", "weights must be >= 0");
-  if (q[0] <= 0.0) r.fail("q_weights", "the depth weight must be > 0");
-  const std::vector<double> rw = r.numbers("r_weights", std::vector<double>{0.1, 0.1}, 2);
-  for (double v : rw)
-    if (v <= 0.0) r.fail("r_weights", "weights must be > 0 (the QP's Hessian must be positive definite)");
-  c.q_weights = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
-  c.r_weights = Eigen::Vector2d(rw[0], rw[1]);
-  c.terminal_weight = r.choice("terminal_weight", c.terminal_weight, {"stage", "riccati"});
-  c.design_vertex = r.integer("design_vertex", c.design_vertex);
-  if (c.design_vertex < -1) r.fail("design_vertex", "must be -1 (the pi = 0 vertex) or a vertex index");
-  c.time_budget_ms = r.nonNegative("time_budget_ms", c.time_budget_ms);
-  c.warm_start = r.boolean("warm_start", c.warm_start);
-  c.tolerance = r.inOpenInterval("tolerance", 0.0, 1e-2, c.tolerance);
-  c.max_iterations = r.integer("max_iterations", c.max_iterations);
-  if (c.max_iterations < 1) r.fail("max_iterations", "must be >= 1");
-  r.rejectUnknown();
-  return c;
-}
-
 LmpcController::LmpcController(const ControllerContext& ctx, const LmpcConfig& cfg)
     : model_(ctx.model), limits_(ctx.limits), cfg_(cfg), T_(ctx.model.T), hist_(ctx.model.d) {
   vertex_ = designVertexIndex(model_, cfg_.design_vertex, "lmpc");

@@ -21,41 +21,6 @@ using Eigen::VectorXd;
 using scv::model::Vec2;
 using scv::model::Vec4;
 
-NmpcConfig parseNmpcConfig(const YAML::Node& mpc, const std::string& file) {
-  NmpcConfig c;
-  YAML::Node section;  // stays null when absent
-  if (mpc.IsDefined() && mpc.IsMap() && mpc["nmpc"]) section = mpc["nmpc"];
-  scv::common::ConfigReader r(section, file, "mpc.nmpc");
-  c.horizon = r.integer("horizon", c.horizon);
-  if (c.horizon < 1 || c.horizon > 200) r.fail("horizon", "must be in [1, 200]");
-  const std::vector<double> q = r.numbers("q_weights", std::vector<double>{1.0, 0.01, 1.0, 0.001}, 4);
-  for (double v : q)
-    if (v < 0.0) r.fail("q_weights", "weights must be >= 0");
-  if (q[0] <= 0.0) r.fail("q_weights", "the depth weight must be > 0");
-  const std::vector<double> rw = r.numbers("r_weights", std::vector<double>{0.01, 0.01}, 2);
-  for (double v : rw)
-    if (v <= 0.0) r.fail("r_weights", "weights must be > 0 (the Gauss-Newton Hessian must be positive definite)");
-  c.q_weights = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
-  c.r_weights = Eigen::Vector2d(rw[0], rw[1]);
-  c.rate_weight = r.nonNegative("rate_weight", c.rate_weight);
-  c.terminal_weight = r.choice("terminal_weight", c.terminal_weight, {"stage", "riccati"});
-  c.substeps = r.integer("substeps", c.substeps);
-  if (c.substeps < 1 || c.substeps > 64) r.fail("substeps", "must be in [1, 64]");
-  c.contact_smoothing = r.nonNegative("contact_smoothing", c.contact_smoothing);
-  c.hessian = r.choice("hessian", c.hessian, {"gauss-newton", "limited-memory"});
-  c.tolerance = r.inOpenInterval("tolerance", 0.0, 1e-2, c.tolerance);
-  c.acceptable_tolerance = r.inOpenInterval("acceptable_tolerance", 0.0, 1.0, c.acceptable_tolerance);
-  if (c.acceptable_tolerance < c.tolerance) r.fail("acceptable_tolerance", "must be >= mpc.nmpc.tolerance");
-  c.mu_strategy = r.choice("mu_strategy", c.mu_strategy, {"monotone", "adaptive"});
-  c.max_iterations = r.integer("max_iterations", c.max_iterations);
-  if (c.max_iterations < 1) r.fail("max_iterations", "must be >= 1");
-  c.time_budget_ms = r.nonNegative("time_budget_ms", c.time_budget_ms);
-  c.warm_start = r.boolean("warm_start", c.warm_start);
-  c.timeout_reaction = r.choice("timeout_reaction", c.timeout_reaction, {"lmi", "iterate"});
-  r.rejectUnknown();
-  return c;
-}
-
 namespace {
 constexpr double kIpoptInf = 2e19;  // Ipopt's "no bound" (nlp_lower/upper_bound_inf 1e19)
 }
