@@ -8,6 +8,7 @@
 #include "command.hpp"
 #include "scv/common/config.hpp"
 #include "scv/common/csv.hpp"
+#include "scv/model/input_schedule.hpp"
 #include "scv/model/plant.hpp"
 
 namespace {
@@ -34,35 +35,6 @@ std::string defaultConfigPath() {
 #else
   return "config/vehicle.yaml";
 #endif
-}
-
-struct InputSchedule {
-  std::vector<double> t, df, dc;
-  // Index of the row in force at time s (the last row with t <= s).
-  std::size_t at(double s, std::size_t hint) const {
-    while (hint + 1 < t.size() && t[hint + 1] <= s + 1e-12) ++hint;
-    return hint;
-  }
-};
-
-InputSchedule readInput(const std::string& path) {
-  const auto table = scv::common::readCsv(path, {"t", "delta_f", "delta_c"});
-  if (table.rows.empty()) throw scv::common::CsvError(path, 2, "no input rows");
-  InputSchedule s;
-  const auto ct = table.column("t"), cf = table.column("delta_f"), cc = table.column("delta_c");
-  for (std::size_t i = 0; i < table.rows.size(); ++i) {
-    const double t = table.rows[i][ct];
-    if (i > 0 && !(t > s.t.back()))
-      throw scv::common::CsvError(path, table.lines[i],
-                                  "time not increasing (t = " + scv::common::formatNumber(t) + " after " +
-                                      scv::common::formatNumber(s.t.back()) + ")");
-    s.t.push_back(t);
-    s.df.push_back(table.rows[i][cf]);
-    s.dc.push_back(table.rows[i][cc]);
-  }
-  if (s.t.front() > 0)
-    throw scv::common::CsvError(path, table.lines[0], "the first row must be at t <= 0 (the input at t = 0 is needed)");
-  return s;
 }
 
 int badInput(const std::string& msg) {
@@ -117,11 +89,11 @@ int runSimulate(const std::vector<std::string>& args) {
   }
 
   scv::model::VehicleParams params;
-  InputSchedule sched;
+  scv::model::InputSchedule sched;
   try {
     if (dt) overrides.push_back("integrator.dt=" + scv::common::formatNumber(*dt));
     params = scv::model::loadVehicleParams(config.value_or(defaultConfigPath()), overrides);
-    sched = readInput(*input);
+    sched = scv::model::readInputSchedule(*input);
   } catch (const scv::common::ConfigError& e) {
     return badInput(e.what());
   } catch (const scv::common::CsvError& e) {
