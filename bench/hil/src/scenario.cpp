@@ -103,7 +103,9 @@ std::string fmt(double v) {
 void mergeInto(YAML::Node base, const YAML::Node& overrides) {
   for (auto it = overrides.begin(); it != overrides.end(); ++it) {
     const std::string key = it->first.as<std::string>();
-    const YAML::Node& over = it->second;
+    // a handle, not a reference: `it->` returns a temporary proxy, so a reference into it would
+    // dangle once this statement ends (AddressSanitizer: stack-use-after-scope)
+    const YAML::Node over = it->second;
     if (over.IsMap() && base[key] && base[key].IsMap()) {
       mergeInto(base[key], over);
     } else {
