@@ -146,3 +146,13 @@ TEST(CandumpLog, PythonCanReadsTheBenchLog) {
   unlink(path.c_str());
   unlink(out.c_str());
 }
+
+// A stream without newlines (/dev/zero) is refused at the line cap, naming the line.
+TEST(CandumpLog, EndlessLineIsRefusedAtTheLineCap) {
+  try {
+    (void)readCanLog("/dev/zero");
+    FAIL() << "accepted /dev/zero";
+  } catch (const CanConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/zero:1: line longer than 4096 bytes"), std::string::npos) << e.what();
+  }
+}

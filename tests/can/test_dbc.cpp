@@ -104,3 +104,13 @@ TEST(Dbc, MissingFileIsAConfigError) {
     EXPECT_STREQ(e.what(), "/nonexistent/x.dbc: cannot open DBC file");
   }
 }
+
+// An endless stream (/dev/zero) is refused at the size cap, not read into memory whole.
+TEST(Dbc, EndlessInputIsRefusedAtTheSizeCap) {
+  try {
+    (void)loadDbc("/dev/zero");
+    FAIL() << "accepted /dev/zero";
+  } catch (const CanConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/zero: larger than 16 MiB"), std::string::npos) << e.what();
+  }
+}

@@ -117,3 +117,14 @@ TEST(ReadCsv, ErrorsNameFileAndLine) {
   EXPECT_EQ(e.line, 0);
   EXPECT_EQ(e.reason, "cannot open file");
 }
+
+// A stream without newlines (/dev/zero) is refused at the line cap, naming the line.
+TEST(CsvReader, EndlessLineIsRefusedAtTheLineCap) {
+  try {
+    (void)readCsv("/dev/zero");
+    FAIL() << "accepted /dev/zero";
+  } catch (const CsvError& e) {
+    EXPECT_EQ(e.line, 1);
+    EXPECT_NE(e.reason.find("line longer than 1048576 bytes"), std::string::npos) << e.what();
+  }
+}

@@ -3,6 +3,7 @@
 #include <cctype>
 #include <ctime>
 #include <fstream>
+#include <istream>
 #include <stdexcept>
 
 #include "scv/can/parse_number.hpp"
@@ -21,6 +22,21 @@ int hexValue(char c) {
 }
 
 [[noreturn]] void bad(const std::string& where, const std::string& what) { throw CanConfigError(where + ": " + what); }
+
+// std::getline with a cap: false at the end of the stream, throws past max_bytes (a stream without
+// newlines, /dev/zero or a binary file, would otherwise be read into memory whole).
+bool readLine(std::istream& in, std::string& line, std::size_t max_bytes, const std::string& where) {
+  line.clear();
+  std::streambuf* sb = in.rdbuf();
+  for (;;) {
+    const int c = sb->sbumpc();
+    if (c == std::char_traits<char>::eof()) return !line.empty();
+    if (c == '\n') return true;
+    if (line.size() >= max_bytes)
+      bad(where, "line longer than " + std::to_string(max_bytes) + " bytes (not a candump log?)");
+    line.push_back(static_cast<char>(c));
+  }
+}
 
 }  // namespace
 
@@ -131,9 +147,11 @@ std::vector<LogEntry> readCanLog(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw CanConfigError(path + ": cannot open CAN log");
   std::vector<LogEntry> out;
+  // candump's lines are under 100 bytes; a line of 4 KiB is no candump line
+  constexpr std::size_t kMaxLine = 4096;
   std::string line;
   int n = 0;
-  while (std::getline(in, line)) {
+  while (readLine(in, line, kMaxLine, path + ":" + std::to_string(n + 1))) {
     ++n;
     bool blank = true;
     for (char c : line)

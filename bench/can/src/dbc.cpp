@@ -232,11 +232,20 @@ Dbc parseDbc(const std::string& text, const std::string& file) {
 }
 
 Dbc loadDbc(const std::string& path) {
-  std::ifstream f(path);
+  // Read with a cap: an endless stream (/dev/zero) would otherwise be read into memory whole. The
+  // bench's DBC is 2.5 KB; a vehicle's full DBC a few MB.
+  constexpr std::size_t kMaxBytes = std::size_t{16} << 20;
+  std::ifstream f(path, std::ios::binary);
   if (!f) throw CanConfigError(path + ": cannot open DBC file");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return parseDbc(ss.str(), path);
+  std::string text;
+  char buf[1 << 16];
+  while (f.read(buf, sizeof buf) || f.gcount() > 0) {
+    text.append(buf, static_cast<std::size_t>(f.gcount()));
+    if (text.size() > kMaxBytes)
+      throw CanConfigError(path + ": larger than " + std::to_string(kMaxBytes >> 20) + " MiB (not a DBC file?)");
+  }
+  if (f.bad()) throw CanConfigError(path + ": cannot read DBC file");
+  return parseDbc(text, path);
 }
 
 }  // namespace scv::can

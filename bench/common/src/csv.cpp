@@ -104,6 +104,23 @@ std::vector<double> CsvTable::columnValues(const std::string& name) const {
   return v;
 }
 
+namespace {
+// std::getline with a cap: false at the end of the stream, throws past max_bytes (a stream without
+// newlines, /dev/zero or a binary file, would otherwise be read into memory whole).
+bool readLine(std::istream& in, std::string& line, std::size_t max_bytes, const std::string& path, int line_no) {
+  line.clear();
+  std::streambuf* sb = in.rdbuf();
+  for (;;) {
+    const int c = sb->sbumpc();
+    if (c == std::char_traits<char>::eof()) return !line.empty();
+    if (c == '\n') return true;
+    if (line.size() >= max_bytes)
+      throw CsvError(path, line_no, "line longer than " + std::to_string(max_bytes) + " bytes (not a CSV file?)");
+    line.push_back(static_cast<char>(c));
+  }
+}
+}  // namespace
+
 CsvTable readCsv(const std::string& path, const std::vector<std::string>& required_columns) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CsvError(path, 0, "cannot open file");
@@ -112,7 +129,7 @@ CsvTable readCsv(const std::string& path, const std::vector<std::string>& requir
   std::string line;
   int lineNo = 0;
   bool haveHeader = false;
-  while (std::getline(in, line)) {
+  while (readLine(in, line, kMaxLineBytes, path, lineNo + 1)) {
     ++lineNo;
     if (trim(line).empty()) {
       if (!haveHeader) throw CsvError(path, lineNo, "expected a header line, got an empty line");

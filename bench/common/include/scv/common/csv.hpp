@@ -52,9 +52,13 @@ struct CsvTable {
   std::vector<double> columnValues(const std::string& name) const;
 };
 
+// The longest line readCsv accepts: a CSV line of the bench is under 1 KiB.
+inline constexpr std::size_t kMaxLineBytes = std::size_t{1} << 20;
+
 // Reads a CSV with a header line. Errors (CsvError, naming file and line): cannot open, empty file,
 // empty or duplicate column name, missing required column, row with the wrong number of cells,
-// non-numeric cell, NaN/Inf cell. Blank lines are skipped; surrounding spaces and CR are ignored.
+// non-numeric cell, NaN/Inf cell, a line longer than kMaxLineBytes. Blank lines are skipped; surrounding spaces and CR
+// are ignored.
 CsvTable readCsv(const std::string& path, const std::vector<std::string>& required_columns = {});
 
 }  // namespace scv::common
