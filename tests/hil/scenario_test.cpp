@@ -278,4 +278,7 @@ TEST(Scenario, LmiFcvHorizonBeyondItsLimitIsRefused) {
       writeTemp("h12.yaml", "name: h\nmpc: {controller: lmi-fcv, horizon: 12, lmi: {max_horizon: 12}}\n")));
   EXPECT_NO_THROW(loadScenario(writeTemp("base.yaml", "name: h\nmpc: {controller: baseline, horizon: 1000}\n")));
   expectError("name: h\nmpc:\n  controller: lmi-fcv\n  lmi:\n    max_horizon: 0\n", "mpc.lmi.max_horizon", 5);
+  // the LMI controllers' section is validated at load, with its line (not when the mpc builds the law)
+  expectError("name: h\nmpc:\n  controller: lmi-fcv\n  lmi:\n    q_weigths: [1, 1, 1, 1]\n", "mpc.lmi.q_weigths", 5);
+  expectError("name: h\nmpc:\n  controller: sfc\n  lmi: 3\n", "mpc.lmi", 4);
 }

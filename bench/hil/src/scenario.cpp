@@ -341,7 +341,10 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& s
     if (m.has("baseline") || controller == "baseline") (void)scv::control::parseBaselineConfig(mpc, path);
     if (m.has("lmpc") || controller == "lmpc") (void)scv::control::parseLmpcConfig(mpc, path);
     if (m.has("nmpc") || controller == "nmpc") (void)scv::control::parseNmpcConfig(mpc, path);
-    if (controller == "nmpc") (void)scv::control::parseLmiControllerConfig(mpc, path);  // its fallback law
+    // mpc.lmi: the LMI controllers' own section, and nmpc's fallback law; refused here with its line
+    // rather than when the mpc service builds the controller
+    if (controller == "lmi-fcv" || controller == "lmi-ordinary" || controller == "sfc" || controller == "nmpc")
+      (void)scv::control::parseLmiControllerConfig(mpc, path);
     YAML::Node out = (mpc.IsDefined() && !mpc.IsNull()) ? YAML::Clone(mpc) : YAML::Node(YAML::NodeType::Map);
     // The controllers' own sections are validated by the factory; any other key is a typo (e.g.
     // `contoller:` would otherwise silently run the default controller). A new controller section
