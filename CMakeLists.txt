@@ -16,6 +16,22 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# SCV_FUZZ=ON (with clang++): the libFuzzer targets of tests/fuzz instead of the tests, and every
+# library instrumented for coverage, AddressSanitizer and UndefinedBehaviorSanitizer (any report
+# aborts: it is a finding). Only the components the parsers live in are configured; deploy/fuzz.sh
+# builds this into build-fuzz/ (docs/fuzzing.md).
+option(SCV_FUZZ "build the libFuzzer targets (tests/fuzz) instead of the bench and its tests" OFF)
+if(SCV_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SCV_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ "
+                        "-DCMAKE_C_COMPILER=clang (got ${CMAKE_CXX_COMPILER_ID})")
+  endif()
+  # -O1 after the build type's flags: fast enough to fuzz, asserts kept (Debug has no NDEBUG).
+  add_compile_options(-O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(GTest REQUIRED)
@@ -34,6 +50,9 @@ set(SCV_ALL_COMPONENTS common model sdp control faults hil can dds supervisor se
 set(SCV_COMPONENTS "all" CACHE STRING "components to build (all, or a list)")
 if(SCV_COMPONENTS STREQUAL "all")
   set(SCV_COMPONENTS ${SCV_ALL_COMPONENTS})
+  if(SCV_FUZZ)  # the parsers' libraries: no DDS, no services
+    set(SCV_COMPONENTS common model sdp control faults hil can)
+  endif()
 endif()
 # What each component needs (a configuration without them stops here, naming what is missing).
 # dds is the transport library alone; supervisor (scvbench run/up/down/perf and the live transport
@@ -113,6 +132,10 @@ foreach(comp ${SCV_ALL_COMPONENTS})
     list(APPEND SCV_TEST_DIRS tests/${comp})
   endif()
 endforeach()
-foreach(dir ${SCV_TEST_DIRS})
-  add_subdirectory(${dir})
-endforeach()
+if(SCV_FUZZ)
+  add_subdirectory(tests/fuzz)
+else()
+  foreach(dir ${SCV_TEST_DIRS})
+    add_subdirectory(${dir})
+  endforeach()
+endif()

@@ -12,6 +12,7 @@ PACKAGES=(
   can-utils iproute2 python3-can  # python3-can: a test reads the bench's can.log with python-can
   gnuplot-nox           # scvbench report renders its PNG figures with gnuplot
   clang-format          # deploy/check-format.sh (a test): the sources follow .clang-format
+  clang libclang-rt-dev # deploy/fuzz.sh: the parsers' libFuzzer targets (libclang-rt: libFuzzer, ASan, UBSan; only a Recommends of clang)
   qemu-system-x86 busybox-static cpio kmod  # CAN tests run in a real kernel under qemu
   openssh-client openssh-server fastdds-tools  # placed runs over ssh, the Fast DDS Discovery Server (multihost tests)
 )

@@ -1,0 +1,3 @@
+#scv-fuzz:must-reject
+duration_s: 1
+duration_s: 2

@@ -1,0 +1,4 @@
+#scv-fuzz:must-reject
+mpc:
+  controller: lmi-fcv
+  controller: baseline

@@ -1,0 +1,2 @@
+#scv-fuzz:must-reject
+duration_s: 2147483647

@@ -1,0 +1,3 @@
+#scv-fuzz:must-reject
+initial_state:
+  z: 1e308

@@ -1,0 +1,5 @@
+#scv-fuzz:must-reject
+name: step
+--set
+mpc.controller=lmi-fcv
+mpc.horizon=1000

@@ -1,0 +1,3 @@
+#scv-fuzz:must-reject
+integrator:
+  dt: 1e-12

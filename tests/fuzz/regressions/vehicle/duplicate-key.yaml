@@ -1,0 +1,4 @@
+#scv-fuzz:must-reject
+vehicle:
+  V: 75
+  V: 60
