@@ -121,8 +121,9 @@ TEST(BenchNetwork, BadSectionsAreRefusedNamingTheKey) {
   EXPECT_EQ(networkError({"bench.network.servers=[\"0@10.0.0.1\"]"}).key, "bench.network.servers");
   EXPECT_EQ(networkError({"bench.network.discovery=server", "bench.network.servers=[\"x@10.0.0.1\"]"}).key,
             "bench.network.servers");
-  EXPECT_EQ(networkError({"bench.network.discovery=server", "bench.network.servers=[\"0@1.2.3.4\", \"0@1.2.3.5\"]"}).key,
-            "bench.network.servers");
+  EXPECT_EQ(
+      networkError({"bench.network.discovery=server", "bench.network.servers=[\"0@1.2.3.4\", \"0@1.2.3.5\"]"}).key,
+      "bench.network.servers");
   EXPECT_EQ(networkError({"bench.network.interfaces=[eth0]"}).key, "bench.network.interfaces");
   EXPECT_EQ(networkError({"bench.network.discovery=multicast"}).key, "bench.network.discovery");
   EXPECT_EQ(networkError({"bench.network.peer=[1.2.3.4]"}).key, "bench.network.peer");
@@ -130,7 +131,8 @@ TEST(BenchNetwork, BadSectionsAreRefusedNamingTheKey) {
 
 TEST(BenchNetwork, DiscoveryServerSpecs) {
   EXPECT_EQ(scv::dds::parseDiscoveryServer("3@192.168.1.7:7412").str(), "3@192.168.1.7:7412");
-  for (const char* bad : {"@1.2.3.4", "1.2.3.4", "256@1.2.3.4", "1@1.2.3.4:0", "1@1.2.3.4:65536", "1@host", "1@1.2.3.4:x"})
+  for (const char* bad :
+       {"@1.2.3.4", "1.2.3.4", "256@1.2.3.4", "1@1.2.3.4:0", "1@1.2.3.4:65536", "1@host", "1@1.2.3.4:x"})
     EXPECT_THROW(scv::dds::parseDiscoveryServer(bad), std::invalid_argument) << bad;
   EXPECT_THROW(scv::dds::parseNetworkArgs({"--interface", "eth0"}), std::invalid_argument);
   EXPECT_THROW(scv::dds::parseNetworkArgs({"--peer"}), std::invalid_argument);
