@@ -16,10 +16,11 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
-# SCV_FUZZ=ON (with clang++): the libFuzzer targets of tests/fuzz instead of the tests, and every
-# library instrumented for coverage, AddressSanitizer and UndefinedBehaviorSanitizer (any report
-# aborts: it is a finding). Only the components the parsers live in are configured; deploy/fuzz.sh
-# builds this into build-fuzz/ (docs/fuzzing.md).
+# SCV_FUZZ=ON (with clang++): the libFuzzer targets of tests/fuzz instead of the tests, everything
+# compiled with coverage, AddressSanitizer and UndefinedBehaviorSanitizer (any report aborts: it is
+# a finding). Only the components the parsers live in are configured, and the target `fuzzers`
+# builds none of their libraries (tests/fuzz compiles the parsers' own sources); deploy/fuzz.sh
+# builds it into build-fuzz/ (docs/fuzzing.md).
 option(SCV_FUZZ "build the libFuzzer targets (tests/fuzz) instead of the bench and its tests" OFF)
 if(SCV_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

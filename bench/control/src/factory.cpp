@@ -1,5 +1,6 @@
 // The controller factory: one entry per controller name. The LMI controllers ("lmi-fcv",
-// "lmi-ordinary", "sfc") are added here by their authors.
+// "lmi-ordinary", "sfc") are added here by their authors; a new name is also listed in
+// controllerNames() (controller_config.cpp), which scenarios are checked against.
 #include <functional>
 #include <stdexcept>
 #include <utility>
