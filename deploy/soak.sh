@@ -77,7 +77,7 @@ rows = {}
 for line in open(samples).read().splitlines()[1:]:
     t, pid, name, kb = line.split(",")
     rows.setdefault((name, pid), []).append((float(t), int(kb)))
-print(f"{'process':<18}{'pid':>8}{'RSS start KB':>14}{'RSS end KB':>12}{'growth KB/s':>13}  (fit after {warmup:g} s)")
+print(f"{'process':<22}{'pid':>8}{'RSS start KB':>14}{'RSS end KB':>12}{'growth KB/s':>13}  (fit after {warmup:g} s)")
 for (name, pid), pts in sorted(rows.items()):
     fit = [(t, kb) for t, kb in pts if t >= warmup]
     slope = float("nan")
@@ -87,7 +87,7 @@ for (name, pid), pts in sorted(rows.items()):
         mk = sum(k for _, k in fit) / n
         den = sum((t - mt) ** 2 for t, _ in fit)
         slope = sum((t - mt) * (k - mk) for t, k in fit) / den if den > 0 else float("nan")
-    print(f"{name:<18}{pid:>8}{pts[0][1]:>14}{pts[-1][1]:>12}{slope:>13.2f}")
+    print(f"{name:<22}{pid:>8}{pts[0][1]:>14}{pts[-1][1]:>12}{slope:>13.2f}")
 total = 0
 print("recording:")
 for root, _, files in os.walk(run_dir):
