@@ -1,5 +1,6 @@
 // The controller factory: one entry per controller name. The LMI controllers ("lmi-fcv",
-// "lmi-ordinary", "sfc") are added here by their authors.
+// "lmi-ordinary", "sfc") are added here by their authors; a new name is also listed in
+// controllerNames() (controller_config.cpp), which scenarios are checked against.
 #include <functional>
 #include <stdexcept>
 #include <utility>
@@ -65,12 +66,6 @@ const std::vector<std::pair<std::string, Builder>>& builders() {
 }
 
 }  // namespace
-
-std::vector<std::string> controllerNames() {
-  std::vector<std::string> names;
-  for (const auto& [name, builder] : builders()) names.push_back(name);
-  return names;
-}
 
 std::unique_ptr<Controller> makeController(const std::string& name, const YAML::Node& mpc, const ControllerContext& ctx,
                                            const ControllerOptions& options) {
