@@ -69,15 +69,20 @@ struct UpBench {
   int port = -1;
   // SCHED_FIFO for the bench (root, as the tests run): headless Chromium beside it takes a core,
   // and at SCHED_OTHER its late commands perturbed the loop until the plant diverged
-  explicit UpBench(const std::string& name) {
+  explicit UpBench(const std::string& name, const std::vector<std::string>& extra = {}) {
     privateState(name);
     out = freshDir(kRoot, name);
     fs::remove(out.string() + ".out");  // waitUrl must not read a URL of an earlier run
-    pid =
-        startScvbench({"up", (kScenarioDir / "hil-step.yaml").string(), "--domain", std::to_string(kDomain), "--out",
-                       out.string(), "--max-s", "60", "--set", "mpc.controller=baseline", "--set",
-                       "reference.amplitude_m=0", "--set", "bench.realtime_priority=50", "--dashboard", "127.0.0.1:0"},
-                      out.string() + ".err", out.string() + ".out");
+    std::vector<std::string> args = {"up",          (kScenarioDir / "hil-step.yaml").string(),
+                                     "--domain",    std::to_string(kDomain),
+                                     "--out",       out.string(),
+                                     "--max-s",     "60",
+                                     "--set",       "mpc.controller=baseline",
+                                     "--set",       "reference.amplitude_m=0",
+                                     "--set",       "bench.realtime_priority=50",
+                                     "--dashboard", "127.0.0.1:0"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    pid = startScvbench(args, out.string() + ".err", out.string() + ".out");
     url = waitUrl(out.string() + ".out");
     port = portOf(url);
   }
@@ -337,6 +342,33 @@ TEST(DashboardHttp, StateStreamInjectAndStopOnARealBench) {
   EXPECT_EQ(jsonField(fault, "origin"), "\"live\"");
   EXPECT_NE(jsonField(fault, "injected_at_s"), "null");
   EXPECT_EQ(jsonField(summary, "completed"), "true");
+}
+
+TEST(DashboardHttp, SecuredBenchIsWatchedAndCommandedAsItsOperator) {
+  const fs::path keys = kRoot / "keys";
+  fs::remove_all(keys);
+  const ProcResult init = scvbench({"security", "init", keys.string()}, kRoot / "keys.err");
+  ASSERT_EQ(init.code, 0) << init.err;
+  UpBench b("secured", {"--set", "bench.security.dir=" + keys.string()});
+  ASSERT_GT(b.port, 0) << readFile(b.out.string() + ".err");
+  // every topic the page shows reaches the dashboard through the operator's permissions
+  const std::string state = b.waitData();
+  EXPECT_GT(jsonInt(state, "truth"), 50) << state;
+  for (const char* s : {"plant", "sensor-emulator", "mpc", "actuator-gateway"})
+    EXPECT_EQ(aliveOf(state, s), "true") << s;
+  httplib::Client c("127.0.0.1", b.port);
+  auto r =
+      c.Post("/api/inject", "kind=sensor.nan&target=theta&id=sec-nan&for=0.2", "application/x-www-form-urlencoded");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  r = c.Post("/api/stop", "", "application/x-www-form-urlencoded");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(b.stop(), 0) << readFile(b.out.string() + ".err");
+  const std::string e = faultEntry(readFile(b.out / "summary.json"), "sec-nan");
+  EXPECT_FALSE(e.empty()) << readFile(b.out / "summary.json");
+  fs::remove_all(keys);
 }
 
 TEST(DashboardHttp, OffLoopbackEveryRequestNeedsTheToken) {

@@ -154,7 +154,9 @@ TEST(SecurityKeystore, EachIdentityMayPublishOnlyItsOwnTopics) {
   EXPECT_EQ(publishers("scv_topic_mark_command"), (V{"mpc", "supervisor"}));
   const auto op = scv::supervisor::grantsOf("operator");
   EXPECT_EQ(op.publish, V{"scv_fault_command"});
-  EXPECT_TRUE(op.subscribe.empty());
+  // the operator reads what the dashboard shows, nothing it could act on
+  EXPECT_EQ(op.subscribe, (V{"scv_plant_truth", "scv_sensor_sample", "scv_control_command", "scv_actuator_state",
+                             "scv_service_status", "scv_bench_event"}));
   const auto gw = scv::supervisor::grantsOf("actuator-gateway");
   EXPECT_NE(std::find(gw.subscribe.begin(), gw.subscribe.end(), "scv_control_command"), gw.subscribe.end());
   EXPECT_THROW(scv::supervisor::grantsOf("fin-servo"), std::out_of_range);

@@ -17,6 +17,7 @@
 #include "scv/faults/fault_cli.hpp"
 #include "scv/hil/bench_settings.hpp"
 #include "scv/hil/scenario.hpp"
+#include "scv/supervisor/security.hpp"
 // last: it includes <resolv.h>, whose _res macro breaks Eigen headers included after it
 #include <httplib.h>
 
@@ -352,9 +353,13 @@ struct Dashboard::Impl {
   }
 
   void subscribe() {
-    participant = std::make_unique<sdds::Participant>(bench.domain, "dashboard",
-                                                      bench.qos.empty() ? sdds::defaultQosFile() : bench.qos,
-                                                      sdds::parseNetworkArgs(bench.network));
+    // a secured bench is watched as its operator (the identity that may inject, clear and read)
+    if (!bench.security_dir.empty())
+      scv::supervisor::checkKeystore(bench.security_dir, {scv::supervisor::kOperatorIdentity});
+    participant = std::make_unique<sdds::Participant>(
+        bench.domain, "dashboard", bench.qos.empty() ? sdds::defaultQosFile() : bench.qos,
+        sdds::parseNetworkArgs(bench.network),
+        sdds::SecurityConfig{bench.security_dir, bench.security_dir.empty() ? "" : scv::supervisor::kOperatorIdentity});
     auto& p = *participant;
     // The callbacks only copy the sample under the lock: a reader that keeps up never makes the
     // bench's reliable writers wait.

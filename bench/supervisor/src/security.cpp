@@ -316,7 +316,12 @@ std::vector<std::string> securityIdentities() {
 TopicGrants grantsOf(const std::string& identity) {
   TopicGrants g;
   if (identity == kOperatorIdentity) {
-    g.publish = {TopicTraits<FaultCommand>::kName};  // inject, clear: nothing else, and it reads nothing
+    g.publish = {TopicTraits<FaultCommand>::kName};  // inject, clear: nothing else
+    // what the live view (the dashboard, as the operator) shows: the four data topics, the
+    // services' heartbeats and the bench's events; never the marks, acks or clock it has no use for
+    for (const char* t : kDataTopics) g.subscribe.push_back(dataTopic(t));
+    g.subscribe.emplace_back(TopicTraits<ServiceStatus>::kName);
+    g.subscribe.emplace_back(TopicTraits<BenchEvent>::kName);
     return g;
   }
   if (identity == kSupervisorIdentity) {
