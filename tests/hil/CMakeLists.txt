@@ -82,3 +82,10 @@ summary.json
 timing.csv
 $")
 endif()
+
+# scvbench campaign: run list, local executor (determinism across --jobs, --limit, resume), strict
+# campaign files, Wilson interval. Runs scvbench, so it is built first.
+if("cli" IN_LIST SCV_COMPONENTS)
+  scv_add_gtest(hil_campaign_tests SOURCES campaign_test.cpp LIBS scv_hil LABELS integration)
+  add_dependencies(hil_campaign_tests scvbench)
+endif()

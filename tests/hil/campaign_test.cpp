@@ -1,0 +1,169 @@
+// scvbench campaign: the run list from the file alone, the local executor's determinism across
+// --jobs, --limit, resume, strict campaign files, and the Wilson interval.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "scv/common/config.hpp"
+#include "scv/hil/campaign.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBin = std::string(SCV_BIN_DIR) + "/scvbench";
+
+fs::path scratch(const std::string& name) {
+  fs::path p = fs::temp_directory_path() / ("scv-campaign-test-" + std::to_string(::getpid())) / name;
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A 2 x 2 grid x 2 samples of the paper's step, shortened to keep the test quick; the random
+// draw makes every sample different, so a mix-up of runs between workers would show.
+fs::path writeSmallCampaign(const fs::path& dir, const std::string& extra = "") {
+  const fs::path f = dir / "small.yaml";
+  std::ofstream(f) << "base: " << SCV_CONFIG_DIR << "/scenarios/step.yaml\n"
+                   << "runner: closed-loop\nseed: 11\nsamples: 2\n"
+                   << "grid:\n  duration_s: [0.3, 0.4]\n  reference.amplitude_m: [0.5, 1.0]\n"
+                   << "random:\n  initial_state.z: {uniform: [-0.02, 0.02]}\n"
+                   << "pass:\n  rms_depth_error_m: {max: 0.35}\n"
+                   << extra;
+  return f;
+}
+
+struct Cmd {
+  int rc;
+  std::string out;
+};
+
+Cmd run(const std::string& args) {
+  const std::string cmd = kBin + " campaign " + args + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[512];
+  while (p && fgets(buf, sizeof buf, p)) out += buf;
+  const int st = p ? ::pclose(p) : -1;
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+long lines(const std::string& s) { return static_cast<long>(std::count(s.begin(), s.end(), '\n')); }
+
+}  // namespace
+
+TEST(Campaign, RunListIsTheGridCrossProductTimesSamplesWithDrawsFromTheSeed) {
+  const fs::path d = scratch("expand");
+  const auto c = scv::hil::loadCampaign(writeSmallCampaign(d).string());
+  const auto a = scv::hil::expandCampaign(c), b = scv::hil::expandCampaign(c);
+  ASSERT_EQ(a.size(), 8u);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].params, b[i].params);  // the file alone decides
+    ASSERT_EQ(a[i].params.size(), 3u);
+    EXPECT_EQ(a[i].params[0].second, i < 4 ? "0.3" : "0.4");          // first key outermost
+    EXPECT_EQ(a[i].params[1].second, (i / 2) % 2 ? "1.0" : "0.5");    // samples innermost
+    const double z = std::stod(a[i].params[2].second);
+    EXPECT_GE(z, -0.02);
+    EXPECT_LE(z, 0.02);
+  }
+  EXPECT_NE(a[0].params[2].second, a[1].params[2].second);
+}
+
+TEST(Campaign, WilsonIntervalMatchesTheClosedForm) {
+  // k = 8 of n = 10, z = 1.96: p = 0.8, z^2 = 3.8416, denom = 1.38416,
+  // center = (0.8 + 0.19208) / 1.38416 = 0.716738, half = 1.96 / 1.38416 * sqrt(0.016 + 0.009604)
+  // = 1.416021 * 0.160013 = 0.226582 -> [0.490156, 0.943320].
+  const auto [lo, hi] = scv::hil::wilsonInterval(8, 10, 1.96);
+  EXPECT_NEAR(lo, 0.490156, 1e-5);
+  EXPECT_NEAR(hi, 0.943320, 1e-5);
+  const auto [lo0, hi0] = scv::hil::wilsonInterval(0, 0);
+  EXPECT_EQ(lo0, 0.0);
+  EXPECT_EQ(hi0, 1.0);
+  EXPECT_GT(scv::hil::wilsonInterval(10, 10).first, 0.6);  // all passed is not certainty
+  EXPECT_LT(scv::hil::wilsonInterval(10, 10).first, 0.8);
+}
+
+TEST(Campaign, ResultsAreByteIdenticalWithOneAndTwoJobs) {
+  const fs::path d = scratch("jobs");
+  const fs::path f = writeSmallCampaign(d);
+  const Cmd one = run(f.string() + " --out " + (d / "j1").string() + " --jobs 1");
+  const Cmd two = run(f.string() + " --out " + (d / "j2").string() + " --jobs 2");
+  ASSERT_EQ(one.rc, 0) << one.out;
+  ASSERT_EQ(two.rc, 0) << two.out;
+  const std::string r1 = slurp(d / "j1/results.csv"), r2 = slurp(d / "j2/results.csv");
+  EXPECT_EQ(lines(r1), 9);  // header + 8 runs
+  EXPECT_EQ(r1, r2);
+  EXPECT_NE(r1.find("index,duration_s,reference.amplitude_m,initial_state.z,settling_time_s"), std::string::npos);
+  EXPECT_EQ(lines(slurp(d / "j2/timing.csv")), 9);
+  const std::string s = slurp(d / "j1/summary.json");
+  EXPECT_NE(s.find("\"done\": 8"), std::string::npos) << s;
+  EXPECT_NE(s.find("\"pass_rate_wilson95\": ["), std::string::npos) << s;
+}
+
+TEST(Campaign, LimitRunsTheFirstKAndASecondInvocationRedoesNothing) {
+  const fs::path d = scratch("resume");
+  const fs::path f = writeSmallCampaign(d), out = d / "out";
+  const Cmd first = run(f.string() + " --out " + out.string() + " --limit 3 --jobs 2");
+  ASSERT_EQ(first.rc, 0) << first.out;
+  EXPECT_EQ(lines(slurp(out / "results.csv")), 4);
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(fs::exists(out / "runs" / std::to_string(i) / "summary.json"));
+  EXPECT_FALSE(fs::exists(out / "runs/3"));
+  const auto t2 = fs::last_write_time(out / "runs/2/summary.json");
+
+  const Cmd again = run(f.string() + " --out " + out.string() + " --jobs 2");
+  ASSERT_EQ(again.rc, 0) << again.out;
+  EXPECT_NE(again.out.find("8 runs, 3 already done, 5 run now"), std::string::npos) << again.out;
+  EXPECT_EQ(fs::last_write_time(out / "runs/2/summary.json"), t2);
+  const Cmd third = run(f.string() + " --out " + out.string());
+  EXPECT_NE(third.out.find("8 runs, 8 already done, 0 run now"), std::string::npos) << third.out;
+
+  // the resumed campaign's results equal an uninterrupted one's
+  const fs::path full = d / "full";
+  ASSERT_EQ(run(f.string() + " --out " + full.string()).rc, 0);
+  EXPECT_EQ(slurp(out / "results.csv"), slurp(full / "results.csv"));
+}
+
+TEST(Campaign, BadFilesExit2NamingFileKeyAndLine) {
+  const fs::path d = scratch("bad");
+  const fs::path f1 = writeSmallCampaign(d, "bogus: 1\n");
+  Cmd r = run(f1.string() + " --out " + (d / "o").string());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("small.yaml:12: key 'bogus': unknown key"), std::string::npos) << r.out;
+
+  const fs::path f2 = d / "metric.yaml";
+  std::ofstream(f2) << "base: " << SCV_CONFIG_DIR << "/scenarios/step.yaml\nseed: 1\n"
+                    << "pass:\n  settling_time: {max: 1}\n";
+  r = run(f2.string() + " --out " + (d / "o").string());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("metric.yaml:4: key 'pass.settling_time': unknown metric"), std::string::npos) << r.out;
+
+  const fs::path f3 = d / "key.yaml";
+  std::ofstream(f3) << "base: " << SCV_CONFIG_DIR << "/scenarios/step.yaml\nseed: 1\n"
+                    << "grid:\n  mpc.controlr: [baseline]\n";
+  r = run(f3.string() + " --out " + (d / "o").string());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("key.yaml:4: key 'grid.mpc.controlr': rejected by the base scenario"), std::string::npos)
+      << r.out;
+
+  const fs::path f4 = d / "dist.yaml";
+  std::ofstream(f4) << "base: " << SCV_CONFIG_DIR << "/scenarios/step.yaml\nseed: 1\nsamples: 2\n"
+                    << "random:\n  initial_state.z: {uniform: [0.1, -0.1]}\n";
+  r = run(f4.string() + " --out " + (d / "o").string());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("dist.yaml:5: key 'random.initial_state.z.uniform': expected lo < hi"), std::string::npos)
+      << r.out;
+  EXPECT_FALSE(fs::exists(d / "o"));  // nothing written before the file is valid
+}
