@@ -203,8 +203,8 @@ int runCampaignCommand(const std::vector<std::string>& args) {
         const double rate = el > 0 ? done / el : 0.0;
         const double eta = rate > 0 ? (todo.size() - done) / rate : 0.0;
         char buf[160];
-        std::snprintf(buf, sizeof buf, "\rcampaign: %zu/%zu runs, %.2f runs/s, ETA %.0f s   ",
-                      skipped + done, runs.size(), rate, eta);
+        std::snprintf(buf, sizeof buf, "\rcampaign: %zu/%zu runs, %.2f runs/s, ETA %.0f s   ", skipped + done,
+                      runs.size(), rate, eta);
         std::cerr << buf << std::flush;
       }
     }
@@ -247,10 +247,10 @@ int runCampaignCommand(const std::vector<std::string>& args) {
   }
   const auto [lo, hi] = scv::hil::wilsonInterval(n_passed, n_done);
   std::ofstream js(*out + "/summary.json");
-  js << "{\n  \"campaign\": " << scv::common::jsonEscape(c.file) << ",\n  \"runs\": " << runs.size() << ",\n  \"done\": " << n_done
-     << ",\n  \"completed\": " << n_completed << ",\n  \"failed\": " << (n_done - n_completed)
-     << ",\n  \"passed\": " << n_passed << ",\n  \"pass_rate\": "
-     << (n_done ? scv::hil::formatNumber(static_cast<double>(n_passed) / n_done) : "null")
+  js << "{\n  \"campaign\": " << scv::common::jsonEscape(c.file) << ",\n  \"runs\": " << runs.size()
+     << ",\n  \"done\": " << n_done << ",\n  \"completed\": " << n_completed
+     << ",\n  \"failed\": " << (n_done - n_completed) << ",\n  \"passed\": " << n_passed
+     << ",\n  \"pass_rate\": " << (n_done ? scv::hil::formatNumber(static_cast<double>(n_passed) / n_done) : "null")
      << ",\n  \"pass_rate_wilson95\": [" << scv::hil::formatNumber(lo) << ", " << scv::hil::formatNumber(hi)
      << "],\n  \"metrics\": {";
   bool first = true;
@@ -272,8 +272,7 @@ int runCampaignCommand(const std::vector<std::string>& args) {
   std::cout << "campaign " << c.file << ": " << runs.size() << " runs, " << skipped << " already done, " << done
             << " run now, " << n_passed << " passed; results in " << *out << "\n";
   if (g_stop) return scv::cli::kExitFailed;
-  return n_completed == n_done && n_done == static_cast<long>(runs.size()) ? scv::cli::kExitOk
-                                                                           : scv::cli::kExitFailed;
+  return n_completed == n_done && n_done == static_cast<long>(runs.size()) ? scv::cli::kExitOk : scv::cli::kExitFailed;
 }
 
 }  // namespace

@@ -73,8 +73,8 @@ TEST(Campaign, RunListIsTheGridCrossProductTimesSamplesWithDrawsFromTheSeed) {
   for (std::size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i].params, b[i].params);  // the file alone decides
     ASSERT_EQ(a[i].params.size(), 3u);
-    EXPECT_EQ(a[i].params[0].second, i < 4 ? "0.3" : "0.4");          // first key outermost
-    EXPECT_EQ(a[i].params[1].second, (i / 2) % 2 ? "1.0" : "0.5");    // samples innermost
+    EXPECT_EQ(a[i].params[0].second, i < 4 ? "0.3" : "0.4");        // first key outermost
+    EXPECT_EQ(a[i].params[1].second, (i / 2) % 2 ? "1.0" : "0.5");  // samples innermost
     const double z = std::stod(a[i].params[2].second);
     EXPECT_GE(z, -0.02);
     EXPECT_LE(z, 0.02);

@@ -27,9 +27,9 @@ std::string formatNumber(double v) {
 }
 
 const std::vector<std::string>& campaignMetricNames() {
-  static const std::vector<std::string> names = {
-      "settling_time_s",     "overshoot_pct",       "peak_planing_force_N",  "wall_contacts",
-      "rms_depth_error_m",   "max_abs_delta_f_rad", "max_abs_delta_c_rad",   "actuator_clipped_steps"};
+  static const std::vector<std::string> names = {"settling_time_s",     "overshoot_pct",         "peak_planing_force_N",
+                                                 "wall_contacts",       "rms_depth_error_m",     "max_abs_delta_f_rad",
+                                                 "max_abs_delta_c_rad", "actuator_clipped_steps"};
   return names;
 }
 
@@ -40,10 +40,8 @@ std::map<std::string, std::optional<double>> campaignMetrics(const RunSummary& s
   m["peak_planing_force_N"] = s.peak_planing_force_N;
   m["wall_contacts"] = static_cast<double>(s.wall_contacts);
   m["rms_depth_error_m"] = s.rms_depth_error_m;
-  m["max_abs_delta_f_rad"] =
-      s.max_abs_delta_rad ? std::optional<double>((*s.max_abs_delta_rad)[0]) : std::nullopt;
-  m["max_abs_delta_c_rad"] =
-      s.max_abs_delta_rad ? std::optional<double>((*s.max_abs_delta_rad)[1]) : std::nullopt;
+  m["max_abs_delta_f_rad"] = s.max_abs_delta_rad ? std::optional<double>((*s.max_abs_delta_rad)[0]) : std::nullopt;
+  m["max_abs_delta_c_rad"] = s.max_abs_delta_rad ? std::optional<double>((*s.max_abs_delta_rad)[1]) : std::nullopt;
   m["actuator_clipped_steps"] = static_cast<double>(s.actuator_clipped_steps);
   return m;
 }
@@ -120,7 +118,8 @@ Campaign loadCampaign(const std::string& path) {
     CampaignRandom cr;
     cr.key = key;
     const int kinds = d.has("uniform") + d.has("normal") + d.has("choice");
-    if (kinds != 1) rr.fail(key, "expected exactly one of {uniform: [lo, hi]}, {normal: [mu, sigma]}, {choice: [a, b, ...]}");
+    if (kinds != 1)
+      rr.fail(key, "expected exactly one of {uniform: [lo, hi]}, {normal: [mu, sigma]}, {choice: [a, b, ...]}");
     std::string probe;
     if (d.has("uniform")) {
       auto v = d.numbers("uniform", std::nullopt, 2);
@@ -185,7 +184,8 @@ std::vector<CampaignRun> expandCampaign(const Campaign& c) {
     for (int s = 0; s < c.samples; ++s) {
       CampaignRun run;
       run.index = static_cast<long>(runs.size());
-      for (std::size_t i = 0; i < c.grid.size(); ++i) run.params.emplace_back(c.grid[i].first, c.grid[i].second[digit[i]]);
+      for (std::size_t i = 0; i < c.grid.size(); ++i)
+        run.params.emplace_back(c.grid[i].first, c.grid[i].second[digit[i]]);
       for (const CampaignRandom& cr : c.random) {
         std::string v;
         switch (cr.kind) {

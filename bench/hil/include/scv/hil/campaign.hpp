@@ -17,8 +17,8 @@ namespace scv::hil {
 struct CampaignRandom {
   enum class Kind { kUniform, kNormal, kChoice } kind = Kind::kUniform;
   std::string key;
-  double a = 0.0, b = 0.0;              // uniform [lo, hi] / normal (mu, sigma)
-  std::vector<std::string> choices;     // choice
+  double a = 0.0, b = 0.0;           // uniform [lo, hi] / normal (mu, sigma)
+  std::vector<std::string> choices;  // choice
 };
 
 struct CampaignPass {
