@@ -50,12 +50,13 @@ std::string runDir(const std::string& out, long i) { return out + "/runs/" + std
   fs::remove_all(tmp, ec);
   fs::create_directories(tmp, ec);
   const auto t0 = std::chrono::steady_clock::now();
-  std::string status = "failed", error;
+  std::string status = "failed", error, run_verdict = "failed";
   std::map<std::string, std::optional<double>> metrics;
   try {
     const scv::hil::Scenario s = scv::hil::loadScenario(c.base, run.sets());
     const scv::hil::ClosedLoopResult r = scv::hil::runClosedLoop(s, tmp);
     metrics = scv::hil::campaignMetrics(r.summary);
+    run_verdict = r.verdict;
     if (r.completed && r.summary_error.empty()) status = "completed";
     error = r.completed ? r.summary_error : r.error;
   } catch (const std::exception& e) {
@@ -66,6 +67,7 @@ std::string runDir(const std::string& out, long i) { return out + "/runs/" + std
   {
     std::ofstream m(tmp + "/metrics.txt");
     m << "status=" << status << "\n";
+    m << "run_verdict=" << run_verdict << "\n";
     for (const auto& n : scv::hil::campaignMetricNames()) {
       auto it = metrics.find(n);
       m << n << "=" << (it != metrics.end() && it->second ? scv::hil::formatNumber(*it->second) : "") << "\n";
@@ -219,7 +221,7 @@ int runCampaignCommand(const std::vector<std::string>& args) {
   for (const auto& [k, v] : runs.empty() ? std::vector<std::pair<std::string, std::string>>{} : runs[0].params)
     res << "," << csvField(k);
   for (const auto& n : names) res << "," << n;
-  res << ",status,verdict\n";
+  res << ",status,run_verdict,verdict\n";
   tim << "index,wall_s\n";
   long n_done = 0, n_completed = 0, n_passed = 0;
   std::map<std::string, std::vector<double>> values;
@@ -242,7 +244,8 @@ int runCampaignCommand(const std::vector<std::string>& args) {
     const bool pass = completed && scv::hil::campaignPasses(c, mv);
     n_completed += completed;
     n_passed += pass;
-    res << "," << (m["status"].empty() ? "failed" : m["status"]) << "," << (pass ? "pass" : "fail") << "\n";
+    res << "," << (m["status"].empty() ? "failed" : m["status"]) << "," << m["run_verdict"] << ","
+        << (pass ? "pass" : "fail") << "\n";
     tim << r.index << "," << m["wall_s"] << "\n";
   }
   const auto [lo, hi] = scv::hil::wilsonInterval(n_passed, n_done);

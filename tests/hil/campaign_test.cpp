@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "scv/common/config.hpp"
 #include "scv/hil/campaign.hpp"
@@ -108,6 +109,28 @@ TEST(Campaign, ResultsAreByteIdenticalWithOneAndTwoJobs) {
   EXPECT_EQ(r1, r2);
   EXPECT_NE(r1.find("index,duration_s,reference.amplitude_m,initial_state.z,settling_time_s"), std::string::npos);
   EXPECT_EQ(lines(slurp(d / "j2/timing.csv")), 9);
+  // every row: a completed, ok run whose campaign verdict is its criterion (rms <= 0.35) applied
+  std::istringstream rows(r1);
+  std::string row;
+  std::getline(rows, row);
+  EXPECT_NE(row.find(",actuator_clipped_steps,status,run_verdict,verdict"), std::string::npos) << row;
+  long passed = 0, n = 0;
+  while (std::getline(rows, row)) {
+    std::vector<std::string> f;
+    std::stringstream ss(row);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    ASSERT_EQ(f.size(), 15u) << row;
+    EXPECT_EQ(f[12], "completed") << row;
+    EXPECT_EQ(f[13], "ok") << row;
+    const bool pass = std::stod(f[8]) <= 0.35;
+    EXPECT_EQ(f[14], pass ? "pass" : "fail") << row;
+    passed += pass;
+    ++n;
+  }
+  EXPECT_EQ(n, 8);
+  EXPECT_GT(passed, 0);  // both verdicts occur, so the criterion is exercised both ways
+  EXPECT_LT(passed, n);
+  EXPECT_NE(slurp(d / "j1/summary.json").find("\"passed\": " + std::to_string(passed) + ","), std::string::npos);
   const std::string s = slurp(d / "j1/summary.json");
   EXPECT_NE(s.find("\"done\": 8"), std::string::npos) << s;
   EXPECT_NE(s.find("\"pass_rate_wilson95\": ["), std::string::npos) << s;

@@ -157,6 +157,7 @@ ClosedLoopResult runClosedLoop(const Scenario& scenario, const std::string& out_
   r.error = error;
   r.ticks_done = loop.ticksDone();
   r.summary = loop.summary();
+  r.verdict = verdict.verdict;
   return r;
 }
 

@@ -21,6 +21,7 @@ struct ClosedLoopResult {
   std::string error;          // why the run stopped early (empty when completed), e.g. a recording's write error
   std::string summary_error;  // why summary.json could not be written (empty when it was)
   long ticks_done = 0;
+  std::string verdict;  // summary.json's: ok / degraded / failed (judgeRun)
   RunSummary summary;
 };
 
