@@ -17,26 +17,35 @@ namespace scv::control {
 
 std::vector<std::string> controllerNames() { return {"baseline", "lmi-fcv", "lmi-ordinary", "sfc", "lmpc", "nmpc"}; }
 
+namespace {
+// A state weight vector Q (4 entries >= 0, the depth's > 0: depth tracking must be in the cost).
+Eigen::Vector4d stateWeights(scv::common::ConfigReader& r, const std::string& key, std::vector<double> def,
+                             const std::string& depth_reason = "the depth weight must be > 0") {
+  const std::vector<double> q = r.numbers(key, std::move(def), 4);
+  for (double v : q)
+    if (v < 0.0) r.fail(key, "weights must be >= 0");
+  if (q[0] <= 0.0) r.fail(key, depth_reason);
+  return Eigen::Vector4d(q[0], q[1], q[2], q[3]);
+}
+// An input weight vector R (2 entries > 0); `reason` is the failure message.
+Eigen::Vector2d inputWeights(scv::common::ConfigReader& r, const std::string& key, std::vector<double> def,
+                             const std::string& reason = "weights must be > 0") {
+  const std::vector<double> w = r.numbers(key, std::move(def), 2);
+  for (double v : w)
+    if (v <= 0.0) r.fail(key, reason);
+  return Eigen::Vector2d(w[0], w[1]);
+}
+}  // namespace
+
 BaselineConfig parseBaselineConfig(const YAML::Node& mpc, const std::string& file) {
   BaselineConfig c;
   YAML::Node section;  // stays null when absent (a missing key of a const node is not a valid node)
   if (mpc.IsDefined() && mpc.IsMap() && mpc["baseline"]) section = mpc["baseline"];
   scv::common::ConfigReader r(section, file, "mpc.baseline");
-  const std::vector<double> q = r.numbers("q_weights", std::vector<double>{1.0, 0.01, 1.0, 0.001}, 4);
-  for (double v : q)
-    if (v < 0.0) r.fail("q_weights", "weights must be >= 0");
-  if (q[0] <= 0.0)
-    r.fail("q_weights", "the depth weight must be > 0 (depth tracking would be unobservable in the cost)");
-  const std::vector<double> rw = r.numbers("r_weights", std::vector<double>{1.0, 1.0}, 2);
-  for (double v : rw)
-    if (v <= 0.0) r.fail("r_weights", "weights must be > 0");
-  c.q_weights = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
-  const std::vector<double> sq = r.numbers("saturation_q_weights", std::vector<double>{1.0, 0.1, 10.0, 0.01}, 4);
-  for (double v : sq)
-    if (v < 0.0) r.fail("saturation_q_weights", "weights must be >= 0");
-  if (sq[0] <= 0.0) r.fail("saturation_q_weights", "the depth weight must be > 0");
-  c.saturation_q_weights = Eigen::Vector4d(sq[0], sq[1], sq[2], sq[3]);
-  c.r_weights = Eigen::Vector2d(rw[0], rw[1]);
+  c.q_weights = stateWeights(r, "q_weights", {1.0, 0.01, 1.0, 0.001},
+                             "the depth weight must be > 0 (depth tracking would be unobservable in the cost)");
+  c.r_weights = inputWeights(r, "r_weights", {1.0, 1.0});
+  c.saturation_q_weights = stateWeights(r, "saturation_q_weights", {1.0, 0.1, 10.0, 0.01});
   c.design_vertex = r.integer("design_vertex", -1);
   if (c.design_vertex < -1) r.fail("design_vertex", "must be -1 (the pi = 0 vertex) or a vertex index");
   c.riccati_max_iterations = r.integer("riccati_max_iterations", c.riccati_max_iterations);
@@ -46,11 +55,7 @@ BaselineConfig parseBaselineConfig(const YAML::Node& mpc, const std::string& fil
   c.saturation = sat == "on"    ? BaselineConfig::Saturation::kOn
                  : sat == "off" ? BaselineConfig::Saturation::kOff
                                 : BaselineConfig::Saturation::kAuto;
-  const std::vector<double> sw =
-      r.numbers("rate_weights", std::vector<double>{c.rate_weights[0], c.rate_weights[1]}, 2);
-  for (double v : sw)
-    if (v <= 0.0) r.fail("rate_weights", "weights must be > 0");
-  c.rate_weights = Eigen::Vector2d(sw[0], sw[1]);
+  c.rate_weights = inputWeights(r, "rate_weights", {c.rate_weights[0], c.rate_weights[1]});
   r.rejectUnknown();
   return c;
 }
@@ -95,10 +100,7 @@ LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::s
   c.constraints = r.choice("constraints", c.constraints, {"auto", "on", "off"});
   c.slack_weight = r.positive("slack_weight", c.slack_weight);
   if (c.slack_weight > 1e8) r.fail("slack_weight", "must be <= 1e8 (the IPM's conditioning)");
-  const std::vector<double> rv = r.numbers("rate_weights", std::vector<double>{0.1, 0.1}, 2);
-  for (double v : rv)
-    if (v <= 0.0) r.fail("rate_weights", "weights must be > 0");
-  c.rate_weights = Eigen::Vector2d(rv[0], rv[1]);
+  c.rate_weights = inputWeights(r, "rate_weights", {0.1, 0.1});
   // "auto" (the default): 1 for the paper's unconstrained problem, kBoundedPolytopeScale with
   // actuator bounds in the LMIs (resolved by the controller, which knows the bounds).
   if (r.has("polytope_scale") &&
@@ -120,15 +122,9 @@ LmpcConfig parseLmpcConfig(const YAML::Node& mpc, const std::string& file) {
   scv::common::ConfigReader r(section, file, "mpc.lmpc");
   c.horizon = r.integer("horizon", c.horizon);
   if (c.horizon < 1 || c.horizon > 200) r.fail("horizon", "must be in [1, 200]");
-  const std::vector<double> q = r.numbers("q_weights", std::vector<double>{10.0, 0.1, 10.0, 0.01}, 4);
-  for (double v : q)
-    if (v < 0.0) r.fail("q_weights", "weights must be >= 0");
-  if (q[0] <= 0.0) r.fail("q_weights", "the depth weight must be > 0");
-  const std::vector<double> rw = r.numbers("r_weights", std::vector<double>{0.1, 0.1}, 2);
-  for (double v : rw)
-    if (v <= 0.0) r.fail("r_weights", "weights must be > 0 (the QP's Hessian must be positive definite)");
-  c.q_weights = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
-  c.r_weights = Eigen::Vector2d(rw[0], rw[1]);
+  c.q_weights = stateWeights(r, "q_weights", {10.0, 0.1, 10.0, 0.01});
+  c.r_weights =
+      inputWeights(r, "r_weights", {0.1, 0.1}, "weights must be > 0 (the QP's Hessian must be positive definite)");
   c.terminal_weight = r.choice("terminal_weight", c.terminal_weight, {"stage", "riccati"});
   c.design_vertex = r.integer("design_vertex", c.design_vertex);
   if (c.design_vertex < -1) r.fail("design_vertex", "must be -1 (the pi = 0 vertex) or a vertex index");
@@ -148,15 +144,9 @@ NmpcConfig parseNmpcConfig(const YAML::Node& mpc, const std::string& file) {
   scv::common::ConfigReader r(section, file, "mpc.nmpc");
   c.horizon = r.integer("horizon", c.horizon);
   if (c.horizon < 1 || c.horizon > 200) r.fail("horizon", "must be in [1, 200]");
-  const std::vector<double> q = r.numbers("q_weights", std::vector<double>{1.0, 0.01, 1.0, 0.001}, 4);
-  for (double v : q)
-    if (v < 0.0) r.fail("q_weights", "weights must be >= 0");
-  if (q[0] <= 0.0) r.fail("q_weights", "the depth weight must be > 0");
-  const std::vector<double> rw = r.numbers("r_weights", std::vector<double>{0.01, 0.01}, 2);
-  for (double v : rw)
-    if (v <= 0.0) r.fail("r_weights", "weights must be > 0 (the Gauss-Newton Hessian must be positive definite)");
-  c.q_weights = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
-  c.r_weights = Eigen::Vector2d(rw[0], rw[1]);
+  c.q_weights = stateWeights(r, "q_weights", {1.0, 0.01, 1.0, 0.001});
+  c.r_weights = inputWeights(r, "r_weights", {0.01, 0.01},
+                             "weights must be > 0 (the Gauss-Newton Hessian must be positive definite)");
   c.rate_weight = r.nonNegative("rate_weight", c.rate_weight);
   c.terminal_weight = r.choice("terminal_weight", c.terminal_weight, {"stage", "riccati"});
   c.substeps = r.integer("substeps", c.substeps);
