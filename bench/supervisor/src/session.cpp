@@ -89,39 +89,21 @@ void Session::progress(double t, bool final_line) {
 std::vector<std::string> Session::serviceArgv(const std::string& name) const {
   const Placement* p = in_.placement ? &*in_.placement : nullptr;
   const PlacedHost* host = p ? &p->hostOf(name) : nullptr;
-  std::vector<std::string> a;
-  if (host && host->remote()) {
-    const std::string& dir = remote_->stagingDir(*host);
-    a = {host->bin_dir + "/scv-" + name,
-         "--scenario",
-         dir + "/" + site_.resolved_scenario.filename().string(),
-         "--domain",
-         std::to_string(site_.domain),
-         "--mode",
-         toString(in_.mode),
-         "--run-dir",
-         dir,
-         "--qos",
-         dir + "/" + fs::path(site_.qos).filename().string()};
-  } else {
-    a = {(fs::path(opt_.bin_dir) / ("scv-" + name)).string(),
-         "--scenario",
-         site_.resolved_scenario.string(),
-         "--domain",
-         std::to_string(site_.domain),
-         "--mode",
-         toString(in_.mode),
-         "--run-dir",
-         site_.dir.string(),
-         "--qos",
-         site_.qos};
-  }
+  // on another host the paths are its staging directory's (stageRemoteHosts copied the files there)
+  const bool remote = host && host->remote();
+  const std::string dir = remote ? remote_->stagingDir(*host) : site_.dir.string();
+  const std::string bin = remote ? host->bin_dir + "/scv-" + name : (fs::path(opt_.bin_dir) / ("scv-" + name)).string();
+  const std::string scenario =
+      remote ? dir + "/" + site_.resolved_scenario.filename().string() : site_.resolved_scenario.string();
+  const std::string qos = remote ? dir + "/" + fs::path(site_.qos).filename().string() : site_.qos;
+  std::vector<std::string> a = {bin,      "--scenario",       scenario,    "--domain", std::to_string(site_.domain),
+                                "--mode", toString(in_.mode), "--run-dir", dir,        "--qos",
+                                qos};
   for (const auto& o : networkOn(in_.network, p, host ? host->name : "").args()) a.push_back(o);
-  if (host && host->remote()) a.push_back("--remote-clock");
+  if (remote) a.push_back("--remote-clock");
   if (!in_.security_dir.empty())  // on another host: the copy of its own identity's files (stageRemoteHosts)
-    a.insert(a.end(), {"--security-dir", host && host->remote()
-                                             ? remote_->stagingDir(*host) + "/" + std::string(RemoteHosts::kSecurityDir)
-                                             : in_.security_dir});
+    a.insert(a.end(),
+             {"--security-dir", remote ? dir + "/" + std::string(RemoteHosts::kSecurityDir) : in_.security_dir});
   return a;
 }
 
