@@ -1,6 +1,7 @@
 // scvbench remote-exec: the far end of a service placed on another host (docs/deploy.md). The
 // supervisor runs `ssh HOST BIN/scvbench remote-exec [--chdir DIR] -- BIN/scv-SERVICE ARGS...`;
 // not meant to be typed by hand (scv/dds/remote_exec.hpp has the protocol).
+#include <cstdlib>
 #include <iostream>
 
 #include "command.hpp"
@@ -14,8 +15,17 @@ int remoteExecCommand(const std::vector<std::string>& args) {
   for (; i < args.size() && args[i] != "--"; ++i) {
     if (args[i] == "--chdir" && i + 1 < args.size())
       o.chdir = args[++i];
-    else {
-      std::cerr << "usage: scvbench remote-exec [--chdir DIR] -- PROGRAM [ARGS...]\n"
+    else if (args[i] == "--realtime-priority" && i + 1 < args.size()) {
+      const std::string& v = args[++i];
+      char* end = nullptr;
+      const long n = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || n < 0 || n > 98) {
+        std::cerr << "scvbench remote-exec: --realtime-priority " << v << ": must be 0 (off) or 1..98\n";
+        return scv::cli::kExitBadInput;
+      }
+      o.realtime_priority = static_cast<int>(n);
+    } else {
+      std::cerr << "usage: scvbench remote-exec [--chdir DIR] [--realtime-priority N] -- PROGRAM [ARGS...]\n"
                    "  (started by the supervisor over ssh for a placed service; see docs/deploy.md)\n";
       return (args[i] == "--help" || args[i] == "-h") ? scv::cli::kExitOk : scv::cli::kExitBadInput;
     }

@@ -189,7 +189,9 @@ TEST_F(Multihost, DiscoveryServerAndItsBackupCarryTheBench) {
 }
 
 TEST_F(Multihost, RealTimeOnFourHostsSettlesAsOnOneHost) {
-  const std::vector<std::string> sets = {"mpc.controller=baseline", "mode=realtime"};
+  // SCHED_FIFO as a rig runs it (root, as the tests run): at SCHED_OTHER the tests beside this one
+  // (qemu) delayed samples enough to move the local run's settling by five periods
+  const std::vector<std::string> sets = {"mpc.controller=baseline", "mode=realtime", "bench.realtime_priority=50"};
   const fs::path local = freshDir(kRoot, "rt-local");
   const ProcResult l = scvbench(runArgs(local, 158, sets, false), local.string() + ".err");
   ASSERT_EQ(l.code, 0) << l.err;
@@ -201,9 +203,13 @@ TEST_F(Multihost, RealTimeOnFourHostsSettlesAsOnOneHost) {
   ASSERT_FALSE(jsonField(ps, "settling_time_s").empty()) << ps;
   EXPECT_NEAR(num(jsonField(ps, "settling_time_s")), num(jsonField(ls, "settling_time_s")), 0.0081);
   EXPECT_EQ(jsonField(ps, "deadline_misses"), "0") << ps;
-  // the services' own period logs were written on their hosts and fetched back
-  for (const char* s : {"plant", "sensor-emulator", "mpc", "actuator-gateway"})
+  // the services' own period logs were written on their hosts and fetched back; each ran at
+  // SCHED_FIFO there (a policy is not inherited over ssh: remote-exec sets it)
+  for (const char* s : {"plant", "sensor-emulator", "mpc", "actuator-gateway"}) {
     EXPECT_GT(readCsv(placed / ("rt_" + std::string(s) + ".csv")).size(), 180u) << s;
+    const std::string log = readFile(placed / "logs" / (std::string(s) + ".log"));
+    EXPECT_NE(log.find("SCHED_FIFO priority 50"), std::string::npos) << s << ":\n" << log;
+  }
 }
 
 TEST_F(Multihost, SupervisorKilledLeavesNoProcessOnAnyHost) {

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -34,6 +35,16 @@ int remoteExec(const RemoteExecOptions& o, std::ostream& err) {
   sigemptyset(&sa.sa_mask);
   for (int s : {SIGTERM, SIGINT, SIGHUP}) ::sigaction(s, &sa, nullptr);
   ::signal(SIGPIPE, SIG_IGN);
+  if (o.realtime_priority > 0) {  // before the fork: the service inherits it
+    sched_param sp{};
+    sp.sched_priority = o.realtime_priority;
+    if (::sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+      err << "scvbench remote-exec: cannot switch to SCHED_FIFO " << o.realtime_priority << ": " << std::strerror(errno)
+          << " (needs root, CAP_SYS_NICE or an rtprio limit on this host)\n"
+          << std::flush;
+      return 1;
+    }
+  }
 
   std::vector<char*> cargv;
   for (const auto& a : o.argv) cargv.push_back(const_cast<char*>(a.c_str()));

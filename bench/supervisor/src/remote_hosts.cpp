@@ -194,11 +194,13 @@ void RemoteHosts::stage(const std::vector<fs::path>& files, const std::string& k
   if (!errors.empty()) throw std::runtime_error(errors.front());
 }
 
-std::vector<std::string> RemoteHosts::launcher(const PlacedHost& h) const {
+std::vector<std::string> RemoteHosts::launcher(const PlacedHost& h, int realtime_priority) const {
   std::vector<std::string> a = ssh(h, "");
   a.push_back("--");
-  for (const auto& s : quotedArgs({h.bin_dir + "/scvbench", "remote-exec", "--chdir", stagingDir(h), "--"}))
-    a.push_back(s);
+  std::vector<std::string> far = {h.bin_dir + "/scvbench", "remote-exec", "--chdir", stagingDir(h)};
+  if (realtime_priority > 0) far.insert(far.end(), {"--realtime-priority", std::to_string(realtime_priority)});
+  far.push_back("--");
+  for (const auto& s : quotedArgs(far)) a.push_back(s);
   return a;
 }
 

@@ -112,8 +112,10 @@ void Session::spawnService(const std::string& name, const std::vector<std::strin
   std::vector<std::string> argv = serviceArgv(name);
   argv.insert(argv.end(), extra_args.begin(), extra_args.end());
   const PlacedHost* host = in_.placement ? &in_.placement->hostOf(name) : nullptr;
+  // SCHED_FIFO reaches local services by inheritance (run_bench.cpp), placed ones through remote-exec
+  const int rt = in_.mode == scv::dds::Mode::kRealtime ? in_.bench.realtime_priority : 0;
   if (host && host->remote())
-    services_.spawnRemote(name, host->name, remote_->launcher(*host), RemoteHosts::quotedArgs(argv), log);
+    services_.spawnRemote(name, host->name, remote_->launcher(*host, rt), RemoteHosts::quotedArgs(argv), log);
   else
     services_.spawn(name, argv, log);
 }

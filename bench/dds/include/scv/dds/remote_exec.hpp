@@ -16,6 +16,9 @@ struct RemoteExecOptions {
   std::vector<std::string> argv;  // PROGRAM ARGS...
   std::chrono::milliseconds alive_timeout{2000};
   std::string chdir;  // run the program in this directory (empty: the current one)
+  // SCHED_FIFO priority for remote-exec and the program (0: leave the policy as sshd gave it).
+  // A policy is not carried over ssh: a real-time bench's placed services ask for it here.
+  int realtime_priority = 0;
 };
 
 // Runs the service as above; messages (why it was killed) go to `err`.

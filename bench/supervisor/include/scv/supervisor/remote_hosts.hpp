@@ -43,7 +43,8 @@ class RemoteHosts {
   std::vector<std::string> servicesOn(const std::string& host) const;
   // ssh ... HOST -- BIN/scvbench remote-exec --chdir DIR -- : the argv that precedes a service's
   // own command line (quoted for the remote shell by quotedArgs).
-  std::vector<std::string> launcher(const PlacedHost& h) const;
+  // realtime_priority > 0: remote-exec puts itself and the service at SCHED_FIFO that priority
+  std::vector<std::string> launcher(const PlacedHost& h, int realtime_priority = 0) const;
   static std::vector<std::string> quotedArgs(const std::vector<std::string>& argv);
   // Fetches every file of each staging directory but `skip` into `run_dir` (an existing file of the
   // same name is kept: the supervisor's own copy), then removes the staging directories. Returns
