@@ -476,6 +476,20 @@ TEST(DashboardPage, ShowsLiveDataInjectsFromItsFormAndShowsAKilledServiceAsDown)
   EXPECT_EQ(page.eval("document.getElementById('svc-sensor-emulator').className"), "svc down");  // drawn red
   page.screenshot(kRoot / "page-killed.png");
 
+  // with the emulator down the form still commands the services that are up (the dashboard does
+  // not wait for the reader of a service it shows down)
+  EXPECT_TRUE(waitPage(page, "document.getElementById('msg').textContent === 'ok: page-kill'"))
+      << page.eval("document.getElementById('msg').textContent");
+  page.eval(
+      "document.getElementById('f-kind').value = 'actuator.stuck';"
+      "document.getElementById('f-target').value = 'fin';"
+      "document.getElementById('f-id').value = 'page-after-kill';"
+      "document.getElementById('f-for').value = '0.2';"
+      "document.getElementById('f-params').value = '';"
+      "document.getElementById('btn-inject').click(); ''");
+  EXPECT_TRUE(waitPage(page, "document.getElementById('msg').textContent === 'ok: page-after-kill'"))
+      << page.eval("document.getElementById('msg').textContent");
+
   // the stop button (its confirm() answered yes)
   page.eval("window.confirm = () => true; document.getElementById('btn-stop').click(); ''");
   EXPECT_EQ(b.stop(), 0) << readFile(b.out.string() + ".err");
@@ -486,6 +500,9 @@ TEST(DashboardPage, ShowsLiveDataInjectsFromItsFormAndShowsAKilledServiceAsDown)
   const std::string kill = faultEntry(summary, "page-kill");
   ASSERT_FALSE(kill.empty());
   EXPECT_EQ(jsonField(kill, "kind"), "\"process.kill\"");
+  const std::string after = faultEntry(summary, "page-after-kill");
+  ASSERT_FALSE(after.empty()) << summary.substr(0, 2000);
+  EXPECT_NE(jsonField(after, "injected_at_s"), "null") << after;
   EXPECT_EQ(jsonField(summary, "completed"), "true");
 }
 

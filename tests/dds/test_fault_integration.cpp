@@ -245,6 +245,82 @@ TEST(LiveFaults, InjectAndClearOnABenchStartedWithUp) {
   EXPECT_NE(readFile(d / "fault_command.csv").find("live-nan"), std::string::npos);
 }
 
+// A service a process fault took down reads no fault command: the state file names it, and the
+// operator's later commands wait for the others only (they used to wait out the 5 s match
+// timeout and fail with "does not answer" for the rest of the run).
+TEST(LiveFaults, CommandsStillReachTheBenchWhileAServiceIsDown) {
+  const fs::path state = kOutRoot / "up-down-state.json";
+  fs::create_directories(kOutRoot);
+  fs::remove(state);
+  ::setenv("SCVBENCH_UP_STATE", state.c_str(), 1);
+  const fs::path d = freshDir("live-down");
+  const pid_t up = startScvbench({"up", (kScenarios / "step.yaml").string(), "--out", d.string(), "--domain", "145",
+                                  "--set", "reference.amplitude_m=0", "--set", "mpc.controller=baseline"},
+                                 kOutRoot / "live-down-up.err");
+  for (int i = 0; i < 600 && !fs::exists(state); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(fs::exists(state)) << readFile(kOutRoot / "live-down-up.err");
+  EXPECT_NE(readFile(state).find("\"down\": []"), std::string::npos) << readFile(state);
+
+  auto r = scvbench({"inject", "process.kill", "--target", "mpc", "--id", "mpc-gone"}, kOutRoot / "live-down-k.err");
+  ASSERT_EQ(r.code, 0) << r.err;
+  bool listed = false;
+  for (int i = 0; i < 100 && !listed; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    listed = readFile(state).find("\"mpc\"") != std::string::npos;
+  }
+  EXPECT_TRUE(listed) << "the state file does not name the killed mpc:\n" << readFile(state);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  r = scvbench({"inject", "sensor.bias", "--target", "z", "--id", "bias-after"}, kOutRoot / "live-down-b.err");
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.code, 0) << r.err;
+  // discovery of the three services and the recorder, not the 5 s timeout
+  EXPECT_LT(took, 4.0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  r = scvbench({"clear", "bias-after"}, kOutRoot / "live-down-c.err");
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = scvbench({"down"}, kOutRoot / "live-down-d.err");
+  EXPECT_EQ(r.code, 0) << r.err;
+  waitExit(up);
+  ::unsetenv("SCVBENCH_UP_STATE");
+
+  const std::string summary = readFile(d / "summary.json");
+  const std::string e = faultEntry(summary, "bias-after");
+  ASSERT_FALSE(e.empty()) << summary;
+  EXPECT_EQ(jsonField(e, "origin"), "\"live\"");
+  EXPECT_NE(jsonField(e, "cleared_at_s"), "null") << e;
+  // the sensor emulator applied it: z carries the 0.1 m offset while it was active
+  const double t_in = num(jsonField(e, "injected_at_s")), t_out = num(jsonField(e, "cleared_at_s"));
+  // (the reading minus the truth of its tick, averaged: the emulator's noise is zero-mean)
+  auto sensor = readCsv(d / "sensor_sample.csv");
+  auto truth = readCsv(d / "plant_truth.csv");
+  ASSERT_GT(sensor.size(), 10u);
+  ASSERT_GT(truth.size(), 10u);
+  std::map<std::string, double> z_true;
+  for (size_t i = 1; i < truth.size(); ++i)
+    z_true[truth[i][column(truth[0], "tick")]] = num(truth[i][column(truth[0], "z_m")]);
+  double sum_on = 0.0, sum_off = 0.0;
+  size_t on = 0, off = 0;
+  const size_t st = column(sensor[0], "t_s"), sk = column(sensor[0], "tick"), sz = column(sensor[0], "z_m");
+  for (size_t i = 1; i < sensor.size(); ++i) {
+    const auto it = z_true.find(sensor[i][sk]);
+    if (it == z_true.end()) continue;
+    const double t = num(sensor[i][st]), dz = num(sensor[i][sz]) - it->second;
+    if (t >= t_in + 1e-9 && t < t_out - 1e-9) {
+      sum_on += dz;
+      ++on;
+    } else if (t < t_in - 0.05) {
+      sum_off += dz;
+      ++off;
+    }
+  }
+  ASSERT_GT(on, 20u);
+  ASSERT_GT(off, 20u);
+  EXPECT_NEAR(sum_on / on, 0.1, 0.01);
+  EXPECT_NEAR(sum_off / off, 0.0, 0.01);
+  EXPECT_FALSE(faultEntry(summary, "mpc-gone").empty()) << summary;
+}
+
 // Process class: SIGKILL of the mpc in a real-time run, restarted 0.3 s later. The gateway goes to
 // its fail-safe (hold) within two periods after the deadline of the last command it got, the bench
 // reports it (summary faults, detection by the gateway), plant, emulator and gateway keep running

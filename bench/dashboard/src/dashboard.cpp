@@ -334,6 +334,14 @@ struct Dashboard::Impl {
       std::lock_guard lk(m);
       if (!attached) return reply(res, 409, false, "not attached to a bench yet");
       b = bench;
+      // the services heard and since gone silent (the page shows them down) read no command; the
+      // ones never heard are waited for, as they may only be in discovery
+      b.down.clear();
+      const auto now = Clock::now();
+      for (const auto& [name, seen] : services) {
+        const bool failed = seen.status.state() == static_cast<int>(sdds::ServiceState::kFailed);
+        if (failed || std::chrono::duration<double>(now - seen.at).count() >= kAliveWithinS) b.down.push_back(name);
+      }
     }
     std::ostringstream err;
     if (!scv::supervisor::publishFaultCommand(cmd, b, err)) return reply(res, 502, false, err.str());

@@ -100,6 +100,9 @@ void writeLiveState(const LiveBenchState& s) {
   for (const auto& a : s.network) net.push(a);
   j.set("network", net);
   j.set("security_dir", s.security_dir);
+  scv::common::Json down = scv::common::Json::array();
+  for (const auto& d : s.down) down.push(d);
+  j.set("down", down);
   // what `down` checks before it signals the pid: that it is still this process
   j.set("exe", processExe(s.pid));
   j.set("start_time", processStartTime(s.pid));
@@ -139,6 +142,7 @@ LiveBenchState readLiveState() {
     s.qos = n["qos"].as<std::string>();
     if (n["network"]) s.network = n["network"].as<std::vector<std::string>>();
     if (n["security_dir"]) s.security_dir = n["security_dir"].as<std::string>();
+    if (n["down"]) s.down = n["down"].as<std::vector<std::string>>();
     s.exe = n["exe"].as<std::string>();
     // a Json number is a double, which may be written as 1e+08: read back as one
     s.start_time = static_cast<long long>(n["start_time"].as<double>());
@@ -228,9 +232,18 @@ bool publishFaultCommand(const scv::faults::FaultCommand& cmd, const LiveBenchSt
   Participant p(bench.domain, "scvbench", bench.qos.empty() ? defaultQosFile() : bench.qos,
                 parseNetworkArgs(bench.network), SecurityConfig{bench.security_dir, identity});
   auto w = p.makeWriter<FaultCommand>();
-  if (!w->waitMatched(kServiceAndRecorderReaders, match_timeout)) {
+  // A service a process fault took down has no reader to match (a new participant never
+  // discovers a dead one; a paused one is dropped after its 2 s lease) and would make every
+  // later command wait out the timeout and fail.
+  const int expected = kServiceAndRecorderReaders - static_cast<int>(bench.down.size());
+  if (!w->waitMatched(expected, match_timeout)) {
     err << "the bench on DDS domain " << bench.domain << " does not answer (" << w->matchedReaders() << " of "
-        << kServiceAndRecorderReaders << " fault-command readers matched)\n";
+        << expected << " fault-command readers matched";
+    if (!bench.down.empty()) {
+      err << "; down by a process fault:";
+      for (const auto& d : bench.down) err << " " << d;
+    }
+    err << ")\n";
     return false;
   }
   FaultCommand c = toIdl(cmd);

@@ -25,6 +25,7 @@ void RealtimeDriver::run() {
   while (s_.check(false) && monotonicNowNs() < end) {
     if (s_.stopRequested()) break;
     applyProcessFaults(std::max(0.0, (monotonicNowNs() - epoch) * 1e-9), epoch);
+    if (s_.options().until_stopped) updateLiveState();
     const double t = std::max(0.0, (monotonicNowNs() - epoch) * 1e-9);
     s_.progress(std::min(t, s_.input().scenario.duration_s), false);
     s_.notifier().waitFor(std::chrono::milliseconds(20));
@@ -39,7 +40,7 @@ void RealtimeDriver::run() {
 // applied at t = 0).
 void RealtimeDriver::publishLiveState(int64_t epoch) {
   while (monotonicNowNs() < epoch) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  LiveBenchState st;
+  LiveBenchState& st = live_state_;
   st.pid = ::getpid();
   st.domain = s_.site().domain;
   st.run_dir = s_.site().dir.string();
@@ -53,6 +54,17 @@ void RealtimeDriver::publishLiveState(int64_t epoch) {
              << "; stop with Ctrl-C or 'scvbench down'\n";
   } catch (const std::exception& e) {
     s_.fail(1, e.what());
+  }
+}
+
+void RealtimeDriver::updateLiveState() {
+  const std::vector<std::string> down(s_.downByFault().begin(), s_.downByFault().end());
+  if (live_state_.pid <= 0 || down == live_state_.down) return;
+  live_state_.down = down;
+  try {
+    writeLiveState(live_state_);
+  } catch (const std::exception& e) {
+    s_.log() << "scvbench up: cannot update the state file: " << e.what() << "\n";
   }
 }
 

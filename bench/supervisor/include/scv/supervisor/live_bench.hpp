@@ -32,6 +32,9 @@ struct LiveBenchState {
   std::string security_dir;          // bench.security.dir ("": none): the operator authenticates with its identity
   std::string exe;                   // /proc/<pid>/exe of the supervisor when it wrote the file
   long long start_time = -1;         // its start time, clock ticks after boot (/proc/<pid>/stat field 22)
+  // services a process fault has taken down (killed and not restarted, or paused), rewritten when
+  // that set changes: they read no fault command, so an operator waits for the others only
+  std::vector<std::string> down;
 };
 
 // The start time of process `pid` (/proc/<pid>/stat field 22), -1 if it has none (ended, no access).
@@ -61,7 +64,8 @@ scv::dds::FaultCommand toIdl(const scv::faults::FaultCommand& cmd);
 scv::faults::FaultCommand fromIdl(const scv::dds::FaultCommand& c);
 
 // Publishes `cmd` on the bench's fault-command topic: waits (at most `match_timeout`) until the
-// four services and the recorder read the topic, publishes, waits for their acknowledgement.
+// recorder and the four services but those `bench.down` names read the topic, publishes, waits
+// for their acknowledgement.
 // False (with the reason on err) if the bench did not answer. A secured bench (security_dir) is
 // reached as `identity` (the operator's); its files are checked first (SecurityError naming the
 // bad one).

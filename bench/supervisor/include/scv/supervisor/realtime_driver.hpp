@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "scv/faults/appliers.hpp"
+#include "scv/supervisor/live_bench.hpp"
 #include "scv/supervisor/session.hpp"
 
 namespace scv::supervisor {
@@ -20,10 +21,13 @@ class RealtimeDriver {
 
  private:
   void publishLiveState(int64_t epoch);
+  // rewrites the state file when the set of services down by a process fault has changed
+  void updateLiveState();
   void applyProcessFaults(double t_bench, int64_t epoch);
 
   Session& s_;
   scv::faults::ProcessFaultApplier process_faults_;
+  LiveBenchState live_state_;  // as last written (pid <= 0: not yet)
 };
 
 }  // namespace scv::supervisor

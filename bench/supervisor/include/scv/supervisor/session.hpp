@@ -74,6 +74,7 @@ class Session {
   void resumeByFault(const std::string& service);
   bool restart(const std::string& service, const std::vector<std::string>& extra_args);
   void markUp(const std::string& service) { down_by_fault_.erase(service); }
+  const std::set<std::string>& downByFault() const { return down_by_fault_; }
 
   // Stop clock, the grace period, then SIGTERM/SIGKILL for what is left; the recorder flushed.
   void stop();
