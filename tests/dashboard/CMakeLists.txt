@@ -1,9 +1,11 @@
 # The live bench view against a real `scvbench up` bench (real time): its HTTP endpoints with
 # httplib's client, and the page in headless Chromium (tests/dashboard/test_dashboard.cpp: DDS
 # domain 199, so they run serially; run dirs and screenshots under build/test-runs/dashboard).
+# Without chromium the bench still configures and builds; the page tests then fail, naming it.
 find_program(SCV_CHROMIUM chromium)
 if(NOT SCV_CHROMIUM)
-  message(FATAL_ERROR "tests/dashboard need Debian's chromium (headless): install it (deploy/install-deps.sh)")
+  message(WARNING "chromium not found: the DashboardPage tests will fail until it is installed (deploy/install-deps.sh)")
+  set(SCV_CHROMIUM "/usr/bin/chromium")
 endif()
 scv_add_gtest(test_dashboard SOURCES test_dashboard.cpp LIBS PkgConfig::SCV_HTTPLIB Threads::Threads LABELS dashboard SERIAL)
 target_include_directories(test_dashboard PRIVATE ${CMAKE_SOURCE_DIR}/tests/dds)

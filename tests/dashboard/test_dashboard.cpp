@@ -124,6 +124,9 @@ struct UpBench {
 class Browser {
  public:
   explicit Browser(const std::string& url) {
+    if (::access(SCV_CHROMIUM, X_OK) != 0)
+      throw std::runtime_error(std::string(SCV_CHROMIUM) +
+                               " is missing: the page tests need Debian's chromium (deploy/install-deps.sh)");
     profile_ = kRoot / "chromium-profile";
     fs::remove_all(profile_);
     int to_chrome[2], from_chrome[2];
