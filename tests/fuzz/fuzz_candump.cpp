@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   }
   scv::fuzz::accepted(raw);
   for (const auto& e : log) {
-    if (e.frame.dlc > 8) scv::fuzz::broken("accepted dlc " + std::to_string(e.frame.dlc));
+    if (e.frame.dlc > (e.frame.fd ? 64 : 8)) scv::fuzz::broken("accepted dlc " + std::to_string(e.frame.dlc));
     const std::string line = scv::can::formatLogLine(e);
     scv::can::LogEntry back;
     try {

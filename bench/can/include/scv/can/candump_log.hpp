@@ -1,7 +1,10 @@
 #pragma once
 // candump's log format (candump -l / -L, read by canplayer and python-can):
 //   (1700000000.123456) vcan0 110#0102030405060708
-// one frame per line; ids of 3 hex digits are standard, 8 digits extended; "R" after '#' is an RTR.
+// one frame per line; ids of 3 hex digits are standard, 8 digits extended (an error frame when
+// CAN_ERR_FLAG 0x20000000 is set: 20000080#...); "R" after '#' is an RTR; "##<flags>" a CAN FD
+// frame; "_<dlc>" after 8 data bytes a raw DLC of 9..15. candump's "DROPCOUNT: ..." lines and
+// '#' comments are skipped; anything else that is not a frame line is an error.
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -21,11 +24,18 @@ struct LogEntry {
 
 std::string formatFrame(const CanFrame& f);    // "110#0102..." (candump's ID#DATA)
 std::string formatLogLine(const LogEntry& e);  // "(sec.usec) iface ID#DATA"
-// Throws CanConfigError "FILE:LINE: ..." for a malformed line (CAN FD "##" frames are rejected too).
+// Throws CanConfigError "FILE:LINE: ..." for a malformed line.
 CanFrame parseFrame(const std::string& text, const std::string& where);
 LogEntry parseLogLine(const std::string& line, const std::string& where);
-// Blank lines are skipped; any malformed line throws (naming file and line).
-std::vector<LogEntry> readCanLog(const std::string& path);
+// What readCanLog skipped.
+struct CanLogInfo {
+  uint64_t dropcount_lines = 0;  // candump's "DROPCOUNT: dropped N CAN frames on 'IF' socket ..."
+  uint64_t dropped_frames = 0;   // the sum of their N
+  uint64_t comment_lines = 0;    // lines starting with '#'
+};
+bool isDropCountLine(const std::string& line);
+// Blank, comment and DROPCOUNT lines are skipped; any malformed line throws (naming file and line).
+std::vector<LogEntry> readCanLog(const std::string& path, CanLogInfo* info = nullptr);
 
 // Appends frames to a log file; flushed after every frame so that a killed process leaves a
 // complete log (a frame every 8 ms makes this cheap).
@@ -39,7 +49,11 @@ class CanLogWriter {
   bool isOpen() const { return file_ != nullptr; }
   // Stamped with the current wall-clock time (CLOCK_REALTIME), as candump does.
   void write(const std::string& iface, const CanFrame& frame);
+  // Stamped with a given CLOCK_REALTIME time (a received frame's kernel or hardware stamp).
+  void write(const std::string& iface, const CanFrame& frame, int64_t sec, int64_t nsec);
   void write(const LogEntry& entry);
+  // candump -l's line for frames the kernel dropped on the socket (frames > 0; total: since open).
+  void writeDropCount(const std::string& iface, uint64_t frames, uint64_t total);
 
  private:
   std::FILE* file_ = nullptr;
