@@ -26,6 +26,8 @@ struct FakeBus {
   std::deque<int> open_results;
   std::deque<int> send_results;
   std::deque<std::pair<int, CanFrame>> rx;  // (errno or 0, frame)
+  std::deque<RxInfo> rx_info;               // the kernel's stamp / drop counter of each rx frame (optional)
+  std::vector<CanSocketOptions> options;    // the options of every open()
   std::vector<CanFrame> sent;
   std::vector<std::string> opened;  // interface names passed to open()
   int open_calls = 0, send_calls = 0;
@@ -38,6 +40,7 @@ class FakeCanSocket : public CanSocket {
   int open(const std::string& iface) override {
     ++bus_.open_calls;
     bus_.opened.push_back(iface);
+    bus_.options.push_back(options_);
     int r = 0;
     if (!bus_.open_results.empty()) {
       r = bus_.open_results.front();
@@ -58,7 +61,7 @@ class FakeCanSocket : public CanSocket {
     if (r == 0) bus_.sent.push_back(f);
     return r;
   }
-  int receive(CanFrame& f, int timeout_ms) override {
+  int receive(CanFrame& f, int timeout_ms, RxInfo* info = nullptr) override {
     if (bus_.rx.empty()) {
       if (bus_.clock && timeout_ms > 0) bus_.clock->t += timeout_ms * 1e-3;
       return EAGAIN;
@@ -66,6 +69,12 @@ class FakeCanSocket : public CanSocket {
     auto [err, frame] = bus_.rx.front();
     bus_.rx.pop_front();
     if (err == 0) f = frame;
+    if (!bus_.rx_info.empty()) {
+      if (info) *info = bus_.rx_info.front();
+      bus_.rx_info.pop_front();
+    } else if (info) {
+      *info = RxInfo{};
+    }
     return err;
   }
 

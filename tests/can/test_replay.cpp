@@ -49,7 +49,7 @@ struct Rig {
       }
       return r;
     }
-    int receive(CanFrame&, int) override { return EAGAIN; }
+    int receive(CanFrame&, int, RxInfo*) override { return EAGAIN; }
     std::vector<double> sent_at;
   };
 };

@@ -83,10 +83,14 @@ std::string Replayer::outputIface(const std::string& logged) const {
 ReplayStats Replayer::play(const std::vector<LogEntry>& log) {
   ReplayStats st;
   std::map<std::string, std::unique_ptr<CanSocket>> sockets;
+  // CAN FD frames need a CANFD_MTU socket (CAN_RAW_FD_FRAMES), which sends classic frames as well.
+  CanSocketOptions so;
+  for (const auto& e : log) so.fd = so.fd || e.frame.fd;
   for (const auto& e : log) {
     const std::string out = outputIface(e.iface);
     if (!sockets.count(out)) {
       auto s = open_socket_();
+      s->setOptions(so);
       const int err = s->open(out);
       if (err != 0) throw std::runtime_error("cannot open CAN interface " + out + ": " + std::strerror(err));
       sockets[out] = std::move(s);
