@@ -10,6 +10,7 @@
 #include "scv/can/candump_log.hpp"
 #include "scv/can/codec.hpp"
 #include "scv/can/dbc.hpp"
+#include "scv/can/gateway_link.hpp"
 #include "scv/can/parse_number.hpp"
 #include "scv/can/protocol.hpp"
 
@@ -22,16 +23,34 @@ const char* kCanUsage =
     "  encode: prints ID#DATA for cansend; AliveCounter from --counter, Crc8 computed (CRC-8 SAE J1850)\n"
     "  --dbc   default config/can/supercav.dbc\n";
 
+// The classes of an error frame (linux/can/error.h) and the bus state it reports.
+std::string errorFrameText(const scv::can::CanFrame& f) {
+  static const std::pair<uint32_t, const char*> kClasses[] = {
+      {0x001, "tx-timeout"},  {0x002, "lost-arbitration"}, {0x004, "controller"}, {0x008, "protocol"},
+      {0x010, "transceiver"}, {0x020, "no-ack"},           {0x040, "bus-off"},    {0x080, "bus-error"},
+      {0x100, "restarted"},   {0x200, "error-counter"}};
+  std::string s;
+  for (const auto& [bit, name] : kClasses)
+    if (f.id & bit) s += (s.empty() ? "" : ",") + std::string(name);
+  scv::can::CanLinkStats st;
+  scv::can::applyErrorFrame(f, st);
+  return "class=" + (s.empty() ? std::string("none") : s) + " state=" + st.bus_state;
+}
+
 int decode(const std::string& log_path, const scv::can::Dbc& dbc) {
   const scv::can::CanProtocol protocol(dbc);
-  const auto log = scv::can::readCanLog(log_path);
-  int bad = 0;
+  scv::can::CanLogInfo info;
+  const auto log = scv::can::readCanLog(log_path, &info);
+  int bad = 0, errors = 0;
   for (const auto& e : log) {
     std::ostringstream os;
     os << "(" << e.sec << "." << std::setw(6) << std::setfill('0') << e.usec << ") " << e.iface << " "
        << scv::can::formatFrame(e.frame);
-    const scv::can::MessageDef* m = dbc.findMessage(e.frame.id, e.frame.extended);
-    if (!m) {
+    const scv::can::MessageDef* m = e.frame.error ? nullptr : dbc.findMessage(e.frame.id, e.frame.extended);
+    if (e.frame.error) {
+      os << " error-frame " << errorFrameText(e.frame);
+      ++errors;
+    } else if (!m) {
       os << " unknown";
     } else if (e.frame.rtr || e.frame.dlc != m->dlc) {
       os << " " << m->name << " malformed(dlc " << int(e.frame.dlc) << ", expected " << m->dlc << ")";
@@ -47,7 +66,12 @@ int decode(const std::string& log_path, const scv::can::Dbc& dbc) {
     }
     std::cout << os.str() << "\n";
   }
-  std::cerr << log.size() << " frames, " << bad << " malformed or with a CRC error\n";
+  std::cerr << log.size() << " frames, " << bad << " malformed or with a CRC error";
+  if (errors) std::cerr << ", " << errors << " error frames";
+  if (info.dropcount_lines)
+    std::cerr << ", " << info.dropped_frames << " frames dropped by the receiver (" << info.dropcount_lines
+              << " DROPCOUNT lines)";
+  std::cerr << "\n";
   return scv::cli::kExitOk;
 }
 

@@ -22,6 +22,7 @@ class CanActuator : public scv::hil::Actuator {
     applied_.applied = trim;
     // A missing interface is not an error here: the link reports it and keeps retrying.
     if (!link_.ifaceUp()) std::cerr << "actuator-gateway: " << link_.lastError() << "\n";
+    if (!link_.setupReport().empty()) std::cerr << "actuator-gateway: " << link_.setupReport() << "\n";
   }
 
   scv::hil::ActuatorOutput step(const Demand& d, scv::faults::ActuatorFaultApplier&) override {

@@ -16,8 +16,9 @@ namespace scv::services {
 
 const char* const kFinServoUsage =
     "usage: scv-fin-servo [--scenario FILE] [--iface IFACE] [--dbc FILE] [--mode lockstep|realtime]\n"
-    "                     [--log FILE] [--duration S] [--tau S] [--rate RAD_S] [--travel RAD] [--period S]\n"
+    "                     [--log FILE] [--duration S] [--tau S] [--rate RAD_S] [--travel RAD] [--period S] [--fd]\n"
     "  --scenario: a (resolved) scenario; its can.iface, can.dbc and can.servo section are used.\n"
+    "  --fd: CAN FD (CANFD_MTU socket, feedback as FD frames), as the scenario's can.fd.\n"
     "  Options given on the command line override the scenario.\n";
 
 namespace {
@@ -44,6 +45,7 @@ FinServoOptions parseFinServoArgs(const std::vector<std::string>& args) {
     const auto link = scv::can::parseCanLinkConfig(root["can"], file, SCV_SOURCE_DIR);
     o.iface = link.iface;
     o.dbc = link.dbc_path;
+    o.fd = link.fd;
     if (root["can"] && root["can"]["servo"]) o.servo = scv::can::parseServoConfig(root["can"]["servo"], file);
   }
   for (size_t i = 0; i < args.size(); ++i) {
@@ -62,7 +64,9 @@ FinServoOptions parseFinServoArgs(const std::vector<std::string>& args) {
       o.mode = value();
       if (o.mode != "lockstep" && o.mode != "realtime")
         throw scv::can::CanConfigError("--mode must be lockstep or realtime");
-    } else if (a == "--log")
+    } else if (a == "--fd")
+      o.fd = true;
+    else if (a == "--log")
       o.log = value();
     else if (a == "--duration")
       o.duration_s = number(a, value());
@@ -88,6 +92,24 @@ FinServoService::FinServoService(const FinServoOptions& o)
       clock_(scv::can::systemClock()),
       model_(o.servo) {
   if (!o.log.empty()) log_ = std::make_unique<scv::can::CanLogWriter>(o.log);
+  // Kernel filters: only FIN_CMD (and error frames) reach the socket; heartbeats and foreign
+  // traffic are not queued, so they cannot overflow it.
+  scv::can::CanSocketOptions so;
+  so.filters = {scv::can::exactIdFilter(protocol_.finCommandId(), false)};
+  so.error_frames = true;
+  so.fd = o.fd;
+  socket_->setOptions(so);
+}
+
+int FinServoService::receive(scv::can::CanFrame& f, int timeout_ms, scv::can::RxInfo& info) {
+  const int err = socket_->receive(f, timeout_ms, &info);
+  if ((err == 0 || err == EBADMSG) && info.has_drops && info.drops != socket_drops_) {
+    const uint32_t lost = info.drops - socket_drops_;
+    rx_dropped_overflow_ += lost;
+    socket_drops_ = info.drops;
+    if (log_) log_->writeDropCount(opt_.iface, lost, info.drops);
+  }
+  return err;
 }
 
 int FinServoService::Run(const volatile int& stop) {
@@ -106,7 +128,10 @@ int FinServoService::Run(const volatile int& stop) {
   }
   std::cerr << "scv-fin-servo: commands=" << commands_ << " rejected=" << rejected_
             << " counter_errors=" << counter_errors_ << " feedback_sent=" << sent_ << " feedback_dropped=" << dropped_
-            << " overruns=" << overruns_ << "\n";
+            << " overruns=" << overruns_ << " rx_dropped_overflow=" << rx_dropped_overflow_
+            << " error_frames=" << bus_.rx_error_frames << " bus_off=" << bus_.bus_off
+            << " error_passive=" << bus_.bus_error_passive << " restarts=" << bus_.bus_restarts
+            << " bus_state=" << bus_.bus_state << "\n";
   return 0;
 }
 
@@ -114,9 +139,10 @@ int FinServoService::Run(const volatile int& stop) {
 // CAN stays deterministic.
 void FinServoService::runLockstepOnce() {
   scv::can::CanFrame f;
-  const int err = socket_->receive(f, 100);
+  scv::can::RxInfo info;
+  const int err = receive(f, 100, info);
   if (err == 0) {
-    if (handle(f)) answer(opt_.servo.period_s);
+    if (handle(f, info)) answer(opt_.servo.period_s);
   } else if (err != EAGAIN && err != EBADMSG) {
     lost(err);
   }
@@ -127,9 +153,10 @@ void FinServoService::runRealtimePeriod(double& next_tick) {
   while (true) {
     const int left_ms = static_cast<int>((next_tick - clock_.now()) * 1000.0);
     scv::can::CanFrame f;
-    const int err = socket_->receive(f, std::max(0, left_ms));
+    scv::can::RxInfo info;
+    const int err = receive(f, std::max(0, left_ms), info);
     if (err == 0) {
-      handle(f);
+      handle(f, info);
       continue;
     }
     if (err != EAGAIN && err != EBADMSG) {
@@ -150,6 +177,7 @@ void FinServoService::runRealtimePeriod(double& next_tick) {
 bool FinServoService::reopen() {
   const int err = socket_->open(opt_.iface);
   if (err == 0) {
+    socket_drops_ = 0;  // a new socket counts from 0
     if (reported_down_) std::cerr << "scv-fin-servo: " << opt_.iface << " is back\n";
     reported_down_ = false;
     return true;
@@ -166,8 +194,17 @@ void FinServoService::lost(int err) {
   reported_down_ = true;
 }
 
-bool FinServoService::handle(const scv::can::CanFrame& f) {
-  if (log_) log_->write(opt_.iface, f);
+bool FinServoService::handle(const scv::can::CanFrame& f, const scv::can::RxInfo& info) {
+  if (log_) {  // stamped when the frame arrived, as candump -l
+    if (info.has_stamp)
+      log_->write(opt_.iface, f, info.sec, info.nsec);
+    else
+      log_->write(opt_.iface, f);
+  }
+  if (f.error) {
+    scv::can::applyErrorFrame(f, bus_);
+    return false;
+  }
   if (f.id != protocol_.finCommandId() || f.extended) return false;  // heartbeats and foreign frames
   scv::can::FrameCheck chk;
   const scv::can::FinCommand cmd = protocol_.decodeFinCommand(f, &chk);
@@ -198,7 +235,11 @@ void FinServoService::answer(double dt) {
   fb.cmd_counter_echo = applied_counter_;
   fb.counter = counter_;
   counter_ = (counter_ + 1) & 0x0F;
-  const scv::can::CanFrame frame = protocol_.encodeFeedback(fb);
+  scv::can::CanFrame frame = protocol_.encodeFeedback(fb);
+  if (opt_.fd) {
+    frame.fd = true;
+    frame.fd_flags = scv::can::CanFrame::kFdBrs;
+  }
   int err = socket_->send(frame);
   for (int r = 0; (err == ENOBUFS || err == EAGAIN) && r < 3; ++r) {
     clock_.sleepFor(0.0002);

@@ -14,6 +14,7 @@
 
 #include "scv/can/can_socket.hpp"
 #include "scv/can/candump_log.hpp"
+#include "scv/can/gateway_link.hpp"
 #include "scv/can/protocol.hpp"
 #include "scv/can/servo_model.hpp"
 
@@ -27,6 +28,7 @@ struct FinServoOptions {
   std::string mode = "lockstep";
   std::string log;
   double duration_s = 0;  // 0: until SIGTERM/SIGINT
+  bool fd = false;        // CAN FD: answers as FD frames, CANFD_MTU socket (scenario can.fd, --fd)
   scv::can::ServoConfig servo;
 };
 
@@ -46,7 +48,9 @@ class FinServoService {
   bool reopen();
   void lost(int err);
   // True for a FIN_CMD frame (valid or rejected): one that the servo answers in lockstep.
-  bool handle(const scv::can::CanFrame& f);
+  bool handle(const scv::can::CanFrame& f, const scv::can::RxInfo& info);
+  // receive() with the drop counter and error frames accounted for.
+  int receive(scv::can::CanFrame& f, int timeout_ms, scv::can::RxInfo& info);
   void answer(double dt);
 
   // parameters
@@ -67,6 +71,9 @@ class FinServoService {
   bool reported_down_ = false;
   // perf counters
   uint64_t commands_ = 0, rejected_ = 0, counter_errors_ = 0, sent_ = 0, dropped_ = 0, overruns_ = 0;
+  uint64_t rx_dropped_overflow_ = 0;  // SO_RXQ_OVFL: frames the kernel dropped on the socket
+  uint32_t socket_drops_ = 0;         // that counter's last value on the open socket
+  scv::can::CanLinkStats bus_;        // error frames and bus state (the bus_* fields)
 };
 
 }  // namespace scv::services

@@ -6,8 +6,11 @@
 
 #include <cmath>
 
+#include <fstream>
+
 #include "fakes.hpp"
 #include "scv/can/gateway_link.hpp"
+#include "scv/can/socketcan_detail.hpp"
 
 using namespace scv::can;
 using namespace scv::can::test;
@@ -316,7 +319,14 @@ TEST(GatewayLinkConfig, StatsAsJson) {
   s.iface_recoveries = 1;
   const std::string j = statsJson(s);
   EXPECT_NE(j.find("\"tx_dropped_enobufs\": 3,"), std::string::npos) << j;
-  EXPECT_NE(j.find("\"iface_recoveries\": 1}"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"iface_recoveries\": 1,"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"rx_dropped_overflow\": 0,"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"bus_off\": 0,"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"bus_state\": \"error-active\"}"), std::string::npos) << j;
+  // valid JSON (YAML reads JSON): every key once
+  const YAML::Node n = YAML::Load(j);
+  EXPECT_EQ(n["tx_dropped_enobufs"].as<int>(), 3);
+  EXPECT_EQ(n["bus_state"].as<std::string>(), "error-active");
   EXPECT_EQ(j.front(), '{');
 }
 
@@ -349,4 +359,267 @@ TEST(GatewayLinkConfig, BadKeysNameFileLineAndKey) {
     EXPECT_EQ(e.key, "can.heartbeat_period_s");
     EXPECT_EQ(e.reason, "expected a number");
   }
+}
+
+// The gateway's socket queues only ACT_FB (CAN_RAW_FILTER) and the error frames
+// (CAN_RAW_ERR_FILTER); CAN FD only with can.fd, which then sends every frame as FD with BRS.
+TEST(GatewayLink, KernelFiltersErrorFramesAndFdModeOnTheSocket) {
+  {
+    LinkRig r;
+    ASSERT_EQ(r.bus.options.size(), 1u);
+    const CanSocketOptions& o = r.bus.options[0];
+    ASSERT_EQ(o.filters.size(), 1u);
+    EXPECT_EQ(o.filters[0].first, 0x210u);
+    EXPECT_EQ(o.filters[0].second, 0x7FFu | 0x80000000u);  // CAN_SFF_MASK | CAN_EFF_FLAG: standard 0x210 only
+    EXPECT_TRUE(o.error_frames);
+    EXPECT_FALSE(o.fd);
+    r.link->sendFinCommand(0, Vec2(0.1, 0));
+    ASSERT_EQ(r.bus.sent.size(), 1u);
+    EXPECT_FALSE(r.bus.sent[0].fd);
+  }
+  EXPECT_EQ(exactIdFilter(0x1ABCDE01, true), std::make_pair(0x1ABCDE01u | 0x80000000u, 0x1FFFFFFFu | 0x80000000u));
+  CanLinkConfig c = config();
+  c.fd = true;
+  c.heartbeat_period_s = 0.1;
+  LinkRig r(c);
+  EXPECT_TRUE(r.bus.options[0].fd);
+  r.link->sendFinCommand(0, Vec2(0.1, 0));
+  ASSERT_EQ(r.bus.sent.size(), 2u);  // command + heartbeat
+  for (const auto& f : r.bus.sent) {
+    EXPECT_TRUE(f.fd);
+    EXPECT_EQ(f.fd_flags, CanFrame::kFdBrs);
+    EXPECT_EQ(f.dlc, 8);
+  }
+  FrameCheck chk;
+  CanFrame plain = r.bus.sent[0];
+  plain.fd = false;
+  plain.fd_flags = 0;
+  EXPECT_EQ(r.p().decodeFinCommand(plain, &chk).counter, 0);
+  EXPECT_TRUE(chk.ok());
+  // FD feedback is taken like classic feedback
+  CanFrame fb = r.feedback(0.2, -0.1, 0);
+  fb.fd = true;
+  r.bus.rx = {{0, fb}};
+  const auto got = r.link->poll();
+  ASSERT_EQ(got.feedback.size(), 1u);
+  EXPECT_NEAR(got.feedback[0].values.measured[0], 0.2, 0.5e-4);
+}
+
+// Received frames are logged with the kernel's receive stamp (hardware when there is one), not the
+// time the link read them.
+TEST(GatewayLink, ReceivedFramesAreLoggedWithTheirReceiveStamp) {
+  const std::string path = ::testing::TempDir() + "/stamp-link-" + std::to_string(getpid()) + ".log";
+  unlink(path.c_str());
+  {
+    LinkRig r(config(), path);
+    RxInfo sw;
+    sw.has_stamp = true;
+    sw.sec = 1700000000;
+    sw.nsec = 5000999;
+    RxInfo hw = sw;
+    hw.hardware = true;
+    hw.sec = 1700000001;
+    hw.nsec = 7000;
+    r.bus.rx = {{0, r.feedback(0.05, -0.01, 0)}, {0, r.feedback(0.05, -0.01, 1)}};
+    r.bus.rx_info = {sw, hw};
+    r.link->poll();
+    EXPECT_EQ(r.link->stats().rx_hw_timestamps, 1u);
+  }
+  const auto log = readCanLog(path);
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_EQ(log[0].sec, 1700000000);
+  EXPECT_EQ(log[0].usec, 5000);
+  EXPECT_EQ(log[1].sec, 1700000001);
+  EXPECT_EQ(log[1].usec, 7);
+  unlink(path.c_str());
+}
+
+// SO_RXQ_OVFL: the socket's running drop total comes with each frame; the link counts the
+// increments, writes candump's DROPCOUNT line, reports them in the heartbeat (RxOverflow, state
+// degraded) and starts over on a new socket.
+TEST(GatewayLink, ReceiveQueueDropsAreCountedLoggedAndInTheHeartbeat) {
+  const std::string path = ::testing::TempDir() + "/drops-link-" + std::to_string(getpid()) + ".log";
+  unlink(path.c_str());
+  CanLinkConfig c = config();
+  c.heartbeat_period_s = 0.1;
+  {
+    LinkRig r(c, path);
+    r.link->sendFinCommand(0, Vec2(0.1, 0));  // first heartbeat: running
+    auto drops = [](uint32_t n) {
+      RxInfo i;
+      i.has_drops = true;
+      i.drops = n;
+      return i;
+    };
+    r.bus.rx = {{0, r.feedback(0, 0, 0)}, {0, r.feedback(0, 0, 1)}, {0, r.feedback(0, 0, 2)}, {0, r.feedback(0, 0, 3)}};
+    r.bus.rx_info = {drops(0), drops(3), drops(3), drops(10)};
+    r.link->poll();
+    EXPECT_EQ(r.link->stats().rx_dropped_overflow, 10u);
+    r.link->sendFinCommand(0.1, Vec2(0.1, 0));
+    FrameCheck chk;
+    ASSERT_EQ(r.bus.sent.back().id, 0x710u);
+    const Heartbeat hb = r.p().decodeHeartbeat(r.bus.sent.back(), &chk);
+    EXPECT_TRUE(chk.ok());
+    EXPECT_EQ(hb.rx_overflow, 10u);
+    EXPECT_EQ(hb.state, 2);
+    EXPECT_NE(statsJson(r.link->stats()).find("\"rx_dropped_overflow\": 10,"), std::string::npos);
+    // interface lost and back: the new socket's counter starts at 0
+    r.bus.rx = {{ENETDOWN, CanFrame{}}};
+    r.link->poll();
+    r.clock.t += 1.0;
+    r.bus.rx = {{0, r.feedback(0, 0, 4)}};
+    r.bus.rx_info = {drops(2)};
+    r.link->poll();
+    EXPECT_EQ(r.link->stats().iface_recoveries, 1u);
+    EXPECT_EQ(r.link->stats().rx_dropped_overflow, 12u);
+  }
+  CanLogInfo info;
+  readCanLog(path, &info);
+  EXPECT_EQ(info.dropcount_lines, 3u);
+  EXPECT_EQ(info.dropped_frames, 12u);
+  unlink(path.c_str());
+}
+
+// Error frames (linux/can/error.h) move the bus state: warning, passive, bus-off, restarted; each
+// transition counted, logged as candump does (CAN_ERR_FLAG in the id), the heartbeat degraded.
+TEST(GatewayLink, ErrorFramesAreCountedLoggedAndSetTheBusState) {
+  const std::string path = ::testing::TempDir() + "/err-link-" + std::to_string(getpid()) + ".log";
+  unlink(path.c_str());
+  auto err = [](uint32_t cls, uint8_t d1) {
+    CanFrame f;
+    f.error = true;
+    f.id = cls;
+    f.dlc = 8;
+    f.data[1] = d1;
+    return f;
+  };
+  CanLinkConfig c = config();
+  c.heartbeat_period_s = 0.1;
+  {
+    LinkRig r(c, path);
+    r.bus.rx = {{0, err(0x004, 0x08)}};  // controller: tx warning
+    r.link->poll();
+    EXPECT_EQ(r.link->stats().bus_state, "error-warning");
+    r.bus.rx = {{0, err(0x004, 0x20)}, {0, err(0x004, 0x20)}, {0, err(0x088, 0)}};  // tx passive (twice), protocol
+    r.link->poll();
+    EXPECT_EQ(r.link->stats().bus_state, "error-passive");
+    r.link->sendFinCommand(0, Vec2(0.1, 0));
+    FrameCheck chk;
+    EXPECT_EQ(r.p().decodeHeartbeat(r.bus.sent.back(), &chk).state, 2);
+    r.bus.rx = {{0, err(0x040, 0)}};  // bus-off
+    r.link->poll();
+    EXPECT_EQ(r.link->stats().bus_state, "bus-off");
+    r.bus.rx = {{0, err(0x100, 0)}};  // restarted
+    r.link->poll();
+    const CanLinkStats& s = r.link->stats();
+    EXPECT_EQ(s.bus_state, "error-active");
+    EXPECT_EQ(s.rx_error_frames, 6u);
+    EXPECT_EQ(s.bus_error_warning, 1u);
+    EXPECT_EQ(s.bus_error_passive, 1u);  // transitions, not frames
+    EXPECT_EQ(s.bus_off, 1u);
+    EXPECT_EQ(s.bus_restarts, 1u);
+    EXPECT_EQ(s.bus_errors, 1u);
+    EXPECT_EQ(s.rx_feedback, 0u);
+    EXPECT_EQ(s.rx_malformed, 0u);
+    r.bus.rx = {{0, err(0x004, 0x40)}};  // back to error-active (CAN_ERR_CRTL_ACTIVE)
+    r.link->poll();
+  }
+  const auto log = readCanLog(path);
+  ASSERT_EQ(log.size(), 9u);  // seven error frames, the command and the heartbeat sent
+  EXPECT_EQ(formatFrame(log[0].frame), "20000004#0008000000000000");
+  EXPECT_TRUE(log.back().frame.error);
+  unlink(path.c_str());
+}
+
+TEST(GatewayLinkConfig, FdBitrateRestartKeysAndTheIpLinkSetUp) {
+  const YAML::Node n = YAML::Load(
+      "can:\n  enabled: true\n  iface: can0\n  fd: true\n  bitrate: 500000\n  data_bitrate: 2000000\n"
+      "  restart_ms: 100\n");
+  const CanLinkConfig c = parseCanLinkConfig(n["can"], "s.yaml", "/repo");
+  EXPECT_TRUE(c.fd);
+  EXPECT_EQ(c.bitrate, 500000);
+  EXPECT_EQ(c.data_bitrate, 2000000);
+  EXPECT_EQ(c.restart_ms, 100);
+  const auto cmds = ipLinkSetupCommands(c, "/usr/sbin/ip");
+  ASSERT_EQ(cmds.size(), 3u);
+  auto join = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (const auto& a : v) s += (s.empty() ? "" : " ") + a;
+    return s;
+  };
+  EXPECT_EQ(join(cmds[0]), "/usr/sbin/ip link set dev can0 down");
+  EXPECT_EQ(join(cmds[1]),
+            "/usr/sbin/ip link set dev can0 type can bitrate 500000 dbitrate 2000000 fd on restart-ms 100");
+  EXPECT_EQ(join(cmds[2]), "/usr/sbin/ip link set dev can0 up");
+  CanLinkConfig classic;
+  classic.iface = "can1";
+  classic.bitrate = 250000;
+  EXPECT_EQ(join(ipLinkSetupCommands(classic)[1]), "ip link set dev can1 type can bitrate 250000 fd off");
+  classic.bitrate = 0;
+  classic.restart_ms = 0;
+  EXPECT_EQ(join(ipLinkSetupCommands(classic)[1]), "ip link set dev can1 type can restart-ms 0");
+  EXPECT_TRUE(ipLinkSetupCommands(CanLinkConfig{}).empty());  // nothing asked: the interface is left alone
+  const CanLinkConfig dflt = parseCanLinkConfig(YAML::Load("{enabled: true}"), "s.yaml", "/r");
+  EXPECT_FALSE(dflt.fd);  // classic CAN is the default
+  EXPECT_EQ(dflt.bitrate, 0);
+  EXPECT_EQ(dflt.restart_ms, -1);
+  auto err = [](const std::string& yaml) {
+    try {
+      parseCanLinkConfig(YAML::Load(yaml)["can"], "s.yaml", "/repo");
+    } catch (const CanConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(err("can:\n  fd: yes please\n"), "s.yaml:2: can.fd: expected true or false");
+  EXPECT_EQ(err("can:\n  bitrate: 500k\n"), "s.yaml:2: can.bitrate: expected a number");
+  EXPECT_EQ(err("can:\n  bitrate: 100\n"),
+            "s.yaml:2: can.bitrate: must be an integer bit rate in 1000..15000000 bit/s");
+  EXPECT_EQ(err("can:\n  restart_ms: 1.5\n"),
+            "s.yaml:2: can.restart_ms: must be an integer in 0..60000 ms (0: no automatic restart)");
+  EXPECT_EQ(err("can:\n  bitrate: 500000\n  data_bitrate: 2000000\n"),
+            "s.yaml:3: can.data_bitrate: needs can.fd: true");
+  EXPECT_EQ(err("can:\n  fd: true\n  data_bitrate: 2000000\n"),
+            "s.yaml:3: can.data_bitrate: needs can.bitrate (the arbitration bit rate)");
+}
+
+// recvmsg's control messages as the kernel builds them: the software stamp (SCM_TIMESTAMPNS), the
+// hardware stamp (SCM_TIMESTAMPING ts[2], preferred) and the drop counter (SO_RXQ_OVFL).
+TEST(SocketCan, ReceiveControlMessagesGiveTheStampAndTheDropCounter) {
+  alignas(cmsghdr) char buf[512] = {};
+  msghdr msg{};
+  msg.msg_control = buf;
+  msg.msg_controllen = sizeof buf;
+  size_t used = 0;
+  auto add = [&](int type, const void* data, size_t n) {
+    cmsghdr* c = reinterpret_cast<cmsghdr*>(buf + used);
+    c->cmsg_level = SOL_SOCKET;
+    c->cmsg_type = type;
+    c->cmsg_len = CMSG_LEN(n);
+    std::memcpy(CMSG_DATA(c), data, n);
+    used += CMSG_SPACE(n);
+    msg.msg_controllen = used;
+  };
+  const timespec sw{1700000000, 123456789};
+  add(SO_TIMESTAMPNS, &sw, sizeof sw);
+  const uint32_t drops = 42;
+  add(SO_RXQ_OVFL, &drops, sizeof drops);
+  RxInfo info;
+  parseRxControl(msg, info);
+  EXPECT_TRUE(info.has_stamp);
+  EXPECT_FALSE(info.hardware);
+  EXPECT_EQ(info.sec, 1700000000);
+  EXPECT_EQ(info.nsec, 123456789);
+  EXPECT_TRUE(info.has_drops);
+  EXPECT_EQ(info.drops, 42u);
+  timespec ts3[3] = {{0, 0}, {0, 0}, {1700000005, 5}};
+  add(SO_TIMESTAMPING, ts3, sizeof ts3);
+  parseRxControl(msg, info);
+  EXPECT_TRUE(info.hardware);
+  EXPECT_EQ(info.sec, 1700000005);
+  EXPECT_EQ(info.nsec, 5);
+  msg.msg_controllen = 0;
+  parseRxControl(msg, info);
+  EXPECT_FALSE(info.has_stamp);
+  EXPECT_FALSE(info.has_drops);
 }

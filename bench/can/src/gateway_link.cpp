@@ -2,8 +2,12 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <unistd.h>
+
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <sstream>
@@ -94,12 +98,24 @@ CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file,
       c.actuator_source = string();
       if (c.actuator_source != "model" && c.actuator_source != "can")
         fail(v, dotted, "must be model or can, not '" + c.actuator_source + "'");
+    } else if (key == "fd") {
+      c.fd = boolean();
+    } else if (key == "bitrate" || key == "data_bitrate") {
+      const double d = number(0.0);
+      if (d != std::floor(d) || d < 1000 || d > 15000000)
+        fail(v, dotted, "must be an integer bit rate in 1000..15000000 bit/s");
+      (key == "bitrate" ? c.bitrate : c.data_bitrate) = static_cast<long>(d);
+    } else if (key == "restart_ms") {
+      const double d = number(0.0);
+      if (d != std::floor(d) || d > 60000)
+        fail(v, dotted, "must be an integer in 0..60000 ms (0: no automatic restart)");
+      c.restart_ms = static_cast<long>(d);
     } else if (key == "servo") {
       // Read by the fin-servo emulator (parseServoConfig).
     } else {
       fail(kv.first, dotted,
            "unknown key (valid: enabled, iface, dbc, feedback_timeout_s, max_tx_retries, tx_retry_backoff_s, "
-           "reopen_period_s, heartbeat_period_s, log, actuator_source, servo)");
+           "reopen_period_s, heartbeat_period_s, log, actuator_source, fd, bitrate, data_bitrate, restart_ms, servo)");
     }
   }
   if (c.actuator_source == "can" && !c.enabled)
@@ -107,7 +123,50 @@ CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file,
   if (c.max_tx_retries > 0 && c.max_tx_retries * c.tx_retry_backoff_s > 0.004)
     fail(can["max_tx_retries"] ? can["max_tx_retries"] : can["tx_retry_backoff_s"], "can.max_tx_retries",
          "times can.tx_retry_backoff_s exceeds 4 ms (half a control period)");
+  if (c.data_bitrate > 0 && !c.fd) fail(can["data_bitrate"], "can.data_bitrate", "needs can.fd: true");
+  if (c.data_bitrate > 0 && c.bitrate == 0)
+    fail(can["data_bitrate"], "can.data_bitrate", "needs can.bitrate (the arbitration bit rate)");
   return c;
+}
+
+std::vector<std::vector<std::string>> ipLinkSetupCommands(const CanLinkConfig& c, const std::string& ip) {
+  if (c.bitrate <= 0 && c.restart_ms < 0) return {};
+  std::vector<std::string> type = {ip, "link", "set", "dev", c.iface, "type", "can"};
+  if (c.bitrate > 0) {
+    type.insert(type.end(), {"bitrate", std::to_string(c.bitrate)});
+    if (c.fd && c.data_bitrate > 0) type.insert(type.end(), {"dbitrate", std::to_string(c.data_bitrate)});
+    type.insert(type.end(), {"fd", c.fd ? "on" : "off"});
+  }
+  if (c.restart_ms >= 0) type.insert(type.end(), {"restart-ms", std::to_string(c.restart_ms)});
+  return {{ip, "link", "set", "dev", c.iface, "down"}, type, {ip, "link", "set", "dev", c.iface, "up"}};
+}
+
+void applyErrorFrame(const CanFrame& f, CanLinkStats& s) {
+  // linux/can/error.h: the class in the id, details in the data bytes.
+  constexpr uint32_t kLostArb = 0x002, kCrtl = 0x004, kProt = 0x008, kAck = 0x020, kBusOff = 0x040, kBusError = 0x080,
+                     kRestarted = 0x100;
+  constexpr uint8_t kRxWarning = 0x04, kTxWarning = 0x08, kRxPassive = 0x10, kTxPassive = 0x20, kActive = 0x40;
+  (void)kLostArb;
+  ++s.rx_error_frames;
+  if (f.id & (kProt | kAck | kBusError)) ++s.bus_errors;
+  auto enter = [&](const char* state, uint64_t& counter) {
+    if (s.bus_state != state) ++counter;
+    s.bus_state = state;
+  };
+  if (f.id & kCrtl) {
+    const uint8_t d1 = f.dlc > 1 ? f.data[1] : 0;
+    if (d1 & (kRxPassive | kTxPassive))
+      enter("error-passive", s.bus_error_passive);
+    else if (d1 & (kRxWarning | kTxWarning))
+      enter("error-warning", s.bus_error_warning);
+    else if (d1 & kActive)
+      s.bus_state = "error-active";
+  }
+  if (f.id & kBusOff) enter("bus-off", s.bus_off);
+  if (f.id & kRestarted) {
+    ++s.bus_restarts;
+    s.bus_state = "error-active";
+  }
 }
 
 std::string statsJson(const CanLinkStats& s) {
@@ -121,7 +180,12 @@ std::string statsJson(const CanLinkStats& s) {
      << ", \"rx_foreign\": " << s.rx_foreign << ", \"rx_malformed\": " << s.rx_malformed
      << ", \"rx_crc_errors\": " << s.rx_crc_errors << ", \"rx_counter_errors\": " << s.rx_counter_errors
      << ", \"rx_out_of_range\": " << s.rx_out_of_range << ", \"feedback_timeouts\": " << s.feedback_timeouts
-     << ", \"iface_down_events\": " << s.iface_down_events << ", \"iface_recoveries\": " << s.iface_recoveries << "}";
+     << ", \"iface_down_events\": " << s.iface_down_events << ", \"iface_recoveries\": " << s.iface_recoveries
+     << ", \"rx_dropped_overflow\": " << s.rx_dropped_overflow << ", \"rx_hw_timestamps\": " << s.rx_hw_timestamps
+     << ", \"rx_error_frames\": " << s.rx_error_frames << ", \"bus_errors\": " << s.bus_errors
+     << ", \"bus_error_warning\": " << s.bus_error_warning << ", \"bus_error_passive\": " << s.bus_error_passive
+     << ", \"bus_off\": " << s.bus_off << ", \"bus_restarts\": " << s.bus_restarts << ", \"bus_state\": \""
+     << s.bus_state << "\"}";
   return os.str();
 }
 
@@ -133,7 +197,58 @@ GatewayCanLink::GatewayCanLink(const CanLinkConfig& config, const std::string& l
       clock_(clock ? *clock : systemClock()) {
   // Throws with the path if the run directory is not writable.
   if (!log_path.empty()) log_ = std::make_unique<CanLogWriter>(log_path);
+  // Kernel filters: only the servo's feedback (and the controller's error frames) is queued on the
+  // socket, so foreign traffic costs nothing and cannot overflow the receive queue.
+  CanSocketOptions o;
+  const MessageDef* fb = protocol_.dbc().findMessage(kFeedbackMessage);
+  o.filters = {exactIdFilter(protocol_.feedbackId(), fb->extended)};
+  o.error_frames = true;
+  o.fd = cfg_.fd;
+  socket_->setOptions(o);
+  setUpInterface();  // can.bitrate / can.restart_ms on a real interface (nothing when not asked)
   ensureOpen();
+}
+
+void GatewayCanLink::setUpInterface() {
+  const auto cmds = ipLinkSetupCommands(cfg_, "");
+  if (cmds.empty()) return;
+  std::string ip = "ip";
+  for (const char* p : {"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"})
+    if (::access(p, X_OK) == 0) {
+      ip = p;
+      break;
+    }
+  // The interface's kind: vcan (nothing to set), can (a controller), or not a CAN interface.
+  std::string kind;
+  if (std::FILE* p = ::popen((ip + " -details -json link show dev " + cfg_.iface + " 2>/dev/null").c_str(), "r")) {
+    char buf[4096];
+    std::string out;
+    size_t n = 0;
+    while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+    ::pclose(p);
+    const size_t k = out.find("\"info_kind\":\"");
+    if (k != std::string::npos) kind = out.substr(k + 13, out.find('"', k + 13) - (k + 13));
+  }
+  if (kind == "vcan") {
+    setup_report_ = cfg_.iface + " is a virtual CAN interface (vcan): can.bitrate / can.restart_ms not applied";
+    return;
+  }
+  if (kind != "can") {
+    setup_report_ =
+        cfg_.iface + ": not a CAN controller interface (kind '" + kind + "'): can.bitrate / can.restart_ms not applied";
+    return;
+  }
+  std::string done;
+  for (auto cmd : ipLinkSetupCommands(cfg_, ip)) {
+    std::string line;
+    for (const auto& a : cmd) line += (line.empty() ? "" : " ") + a;
+    if (std::system((line + " 2>&1").c_str()) != 0) {
+      setup_report_ = cfg_.iface + ": '" + line + "' failed (needs root or CAP_NET_ADMIN)";
+      return;
+    }
+    done = line;
+  }
+  setup_report_ = cfg_.iface + ": set up with '" + done + "'";
 }
 
 GatewayCanLink::~GatewayCanLink() = default;
@@ -161,6 +276,7 @@ bool GatewayCanLink::ensureOpen() {
     return false;
   }
   up_ = true;
+  socket_drops_ = 0;  // a new socket counts from 0
   if (down_reported_) ++stats_.iface_recoveries;
   down_reported_ = false;
   ever_up_ = true;
@@ -168,7 +284,12 @@ bool GatewayCanLink::ensureOpen() {
   return true;
 }
 
-int GatewayCanLink::transmit(const CanFrame& frame) {
+int GatewayCanLink::transmit(const CanFrame& classic) {
+  CanFrame frame = classic;
+  if (cfg_.fd) {  // can.fd: the same payload as a CAN FD frame with bit rate switch
+    frame.fd = true;
+    frame.fd_flags = CanFrame::kFdBrs;
+  }
   if (tx_fail_injected_) {
     ++stats_.tx_failed_injected;
     return ECANCELED;
@@ -230,9 +351,12 @@ SendResult GatewayCanLink::sendFinCommand(double t, const Vec2& deflections) {
     Heartbeat hb;
     // Degraded: a link error is active, or frames were lost / corrupted since the last heartbeat.
     const uint64_t errors = stats_.tx_dropped_enobufs + stats_.tx_failed_down + stats_.tx_failed_other +
-                            stats_.rx_crc_errors + stats_.rx_counter_errors + stats_.rx_malformed;
-    const bool degraded = !last_error_.empty() || errors != errors_at_last_heartbeat_;
+                            stats_.rx_crc_errors + stats_.rx_counter_errors + stats_.rx_malformed +
+                            stats_.rx_dropped_overflow + stats_.rx_error_frames;
+    const bool degraded =
+        !last_error_.empty() || errors != errors_at_last_heartbeat_ || stats_.bus_state != "error-active";
     errors_at_last_heartbeat_ = errors;
+    hb.rx_overflow = static_cast<uint32_t>(std::min<uint64_t>(stats_.rx_dropped_overflow, 255));
     hb.state = degraded ? 2 : 1;
     hb.counter = hb_counter_;
     hb_counter_ = (hb_counter_ + 1) & 0x0F;
@@ -246,9 +370,19 @@ SendResult GatewayCanLink::sendFinCommand(double t, const Vec2& deflections) {
   return res;
 }
 
-void GatewayCanLink::handleFrame(const CanFrame& frame, CanPollResult& out) {
+void GatewayCanLink::handleFrame(const CanFrame& frame, const RxInfo& info, CanPollResult& out) {
   ++stats_.rx_frames;
-  if (log_) log_->write(cfg_.iface, frame);
+  if (info.hardware) ++stats_.rx_hw_timestamps;
+  if (log_) {  // stamped when the frame arrived (kernel or hardware), as candump -l
+    if (info.has_stamp)
+      log_->write(cfg_.iface, frame, info.sec, info.nsec);
+    else
+      log_->write(cfg_.iface, frame);
+  }
+  if (frame.error) {
+    applyErrorFrame(frame, stats_);
+    return;
+  }
   if (frame.id != protocol_.feedbackId() || frame.extended != protocol_.dbc().findMessage(kFeedbackMessage)->extended) {
     ++stats_.rx_foreign;
     return;
@@ -312,10 +446,18 @@ CanPollResult GatewayCanLink::poll(double wait_s) {
       if (left > 0) timeout_ms = std::max(1, static_cast<int>(std::ceil(left * 1000.0)));
     }
     CanFrame f;
-    const int err = socket_->receive(f, timeout_ms);
+    RxInfo info;
+    const int err = socket_->receive(f, timeout_ms, &info);
+    if ((err == 0 || err == EBADMSG) && info.has_drops && info.drops != socket_drops_) {
+      // SO_RXQ_OVFL is the socket's running total: the difference is what was lost before this frame
+      const uint32_t lost = info.drops - socket_drops_;
+      stats_.rx_dropped_overflow += lost;
+      socket_drops_ = info.drops;
+      if (log_) log_->writeDropCount(cfg_.iface, lost, info.drops);
+    }
     if (err == 0) {
       const size_t before = out.feedback.size();
-      handleFrame(f, out);
+      handleFrame(f, info, out);
       if (out.feedback.size() > before) got_feedback = true;
       continue;
     }

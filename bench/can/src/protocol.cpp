@@ -132,6 +132,8 @@ const std::vector<SignalField<Heartbeat>>& heartbeatFields() {
        [](Heartbeat& v, double x, const SignalDef&) { v.tx_dropped = static_cast<uint32_t>(x); }},
       {"RxErrors", [](const Heartbeat& v, const EncodeState&) { return static_cast<double>(v.rx_errors); },
        [](Heartbeat& v, double x, const SignalDef&) { v.rx_errors = static_cast<uint32_t>(x); }},
+      {"RxOverflow", [](const Heartbeat& v, const EncodeState&) { return static_cast<double>(v.rx_overflow); },
+       [](Heartbeat& v, double x, const SignalDef&) { v.rx_overflow = static_cast<uint32_t>(x); }},
   };
   return t;
 }

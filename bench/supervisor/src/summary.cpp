@@ -1,6 +1,9 @@
 #include "scv/supervisor/summary.hpp"
 
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
+#include <filesystem>
 #include <map>
 
 #include "scv/dds/lockstep.hpp"
@@ -126,6 +129,15 @@ scv::hil::RunVerdict writeSummary(const std::filesystem::path& path, const RunFa
   j.set("faults", ledger.toJson());
   j.set("unattributed_detections", ledger.unattributedJson());
   j.set("config", scv::hil::yamlToJson(scenario.resolved));
+  // The gateway's CAN counters (DIR/can_stats.json, written with can.enabled): receive-queue drops,
+  // error frames and the bus state among them. Absent without CAN; a torn file is left out.
+  const std::filesystem::path can_stats = path.parent_path() / "can_stats.json";
+  if (std::filesystem::exists(can_stats)) {
+    try {
+      j.set("can", scv::hil::yamlToJson(YAML::LoadFile(can_stats.string())));
+    } catch (const YAML::Exception&) {
+    }
+  }
   scv::common::writeJsonFile(path.string(), j);
   return verdict;
 }

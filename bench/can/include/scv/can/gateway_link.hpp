@@ -6,7 +6,10 @@
 //    every reopen_period_s and recovers when the interface is back (iface_down_events/recoveries);
 //  - transmit queue full (ENOBUFS, or EAGAIN on the socket buffer): bounded retry, then the frame is
 //    dropped and counted; the loop never blocks longer than max_tx_retries * tx_retry_backoff_s;
-//  - foreign ids and malformed frames (wrong dlc, RTR, bad size): ignored and counted;
+//  - foreign ids: not queued at all (kernel filter: ACT_FB and error frames only);
+//  - malformed frames (wrong dlc, RTR, bad size): ignored and counted;
+//  - receive-queue overflow (SO_RXQ_OVFL) counted; error frames counted, bus state tracked;
+//  - received frames logged with their kernel (or hardware) receive stamp;
 //  - feedback with a CRC error: values discarded, counted, reported (crc_ok = false);
 //  - feedback counter not in sequence: values used (they are the newest), flagged and counted.
 #include <cstdint>
@@ -39,7 +42,20 @@ struct CanLinkConfig {
   // frames still go out on the bus) or "can" (the servo's ACT_FB feedback frames). In can:, not
   // actuator:, because the actuator section describes the modelled actuator (see docs/can.md).
   std::string actuator_source = "model";
+  // CAN FD (can.fd): FIN_CMD and heartbeats go out as CAN FD frames (BRS set) on a CANFD_MTU socket,
+  // feedback is taken in either format. false (default): classic CAN only.
+  bool fd = false;
+  // A real interface (not vcan) is set up with `ip link set IFACE type can ...` when any of these is
+  // given: can.bitrate (bit/s), can.data_bitrate (CAN FD data phase, needs can.fd), can.restart_ms
+  // (automatic restart after bus-off; 0: none). 0 / -1: leave the interface as it is.
+  long bitrate = 0;
+  long data_bitrate = 0;
+  long restart_ms = -1;
 };
+
+// The ip(8) command lines that set a real CAN interface up as `c` asks (down, type can ..., up);
+// empty when c asks for nothing.
+std::vector<std::vector<std::string>> ipLinkSetupCommands(const CanLinkConfig& c, const std::string& ip = "ip");
 
 // The scenario's can: section. Keys: enabled, iface, dbc (relative paths are resolved against the
 // repository root `source_dir`), feedback_timeout_s, max_tx_retries, tx_retry_backoff_s,
@@ -79,7 +95,21 @@ struct CanLinkStats {
   uint64_t feedback_timeouts = 0;  // poll(wait > 0) returned without feedback
   uint64_t iface_down_events = 0;  // transitions up -> down/missing (and a missing one at start)
   uint64_t iface_recoveries = 0;   // transitions down -> up
+  // Receive fidelity.
+  uint64_t rx_dropped_overflow = 0;  // frames the kernel dropped on the receive socket (SO_RXQ_OVFL)
+  uint64_t rx_hw_timestamps = 0;     // received frames stamped by the interface's hardware clock
+  // Error frames (CAN_RAW_ERR_FILTER) and the controller's state.
+  uint64_t rx_error_frames = 0;
+  uint64_t bus_errors = 0;                 // protocol / ACK / bus errors reported
+  uint64_t bus_error_warning = 0;          // transitions to error-warning (a counter above 96)
+  uint64_t bus_error_passive = 0;          // transitions to error-passive (a counter above 127)
+  uint64_t bus_off = 0;                    // transitions to bus-off
+  uint64_t bus_restarts = 0;               // controller restarts (after bus-off)
+  std::string bus_state = "error-active";  // error-active | error-warning | error-passive | bus-off
 };
+
+// Applies an error frame (linux/can/error.h classes) to the counters and the bus state.
+void applyErrorFrame(const CanFrame& f, CanLinkStats& s);
 
 // The counters as one JSON object (for DIR/can_stats.json and logs).
 std::string statsJson(const CanLinkStats& s);
@@ -124,6 +154,8 @@ class GatewayCanLink {
   const std::string& lastError() const { return last_error_; }  // "" while healthy
   const CanProtocol& protocol() const { return protocol_; }
   const CanLinkConfig& config() const { return cfg_; }
+  // What the set-up of a real interface did (can.bitrate, can.restart_ms): "" when nothing was asked.
+  const std::string& setupReport() const { return setup_report_; }
 
   // Fault injection ("CAN transmit failure"): while on, no frame is handed to the socket; each
   // attempt counts in tx_failed_injected as a failed transmission.
@@ -134,7 +166,8 @@ class GatewayCanLink {
   bool ensureOpen();
   void markDown(int err, const char* during);
   int transmit(const CanFrame& frame);
-  void handleFrame(const CanFrame& frame, CanPollResult& out);
+  void handleFrame(const CanFrame& frame, const RxInfo& info, CanPollResult& out);
+  void setUpInterface();
 
   CanLinkConfig cfg_;
   CanProtocol protocol_;
@@ -156,6 +189,10 @@ class GatewayCanLink {
   uint64_t errors_at_last_heartbeat_ = 0;
   std::optional<uint8_t> last_fb_counter_;
   std::optional<ActuatorFeedback> latest_;
+  uint32_t socket_drops_ = 0;  // SO_RXQ_OVFL value of the open socket seen last
+  uint64_t drops_at_last_heartbeat_ = 0;
+  std::string state_at_last_heartbeat_ = "error-active";
+  std::string setup_report_;
 };
 
 }  // namespace scv::can

@@ -43,6 +43,7 @@ struct Heartbeat {
   uint8_t counter = 0;
   uint32_t tx_dropped = 0;  // saturates at the signal maximum
   uint32_t rx_errors = 0;
+  uint32_t rx_overflow = 0;  // frames dropped on the receive socket (SO_RXQ_OVFL); saturates
 };
 
 // What a received frame's checks found.
