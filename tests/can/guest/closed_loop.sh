@@ -45,9 +45,15 @@ echo "closed-loop: can.log has $n_cmd FIN_CMD and $n_fb ACT_FB frames"
 [ "$n_fb" -eq "$steps" ] || fail "$n_fb ACT_FB frames for $steps control steps"
 [ -s can/can_stats.json ] || fail "no can/can_stats.json"
 cat can/can_stats.json
-for k in feedback_timeouts rx_crc_errors rx_counter_errors tx_dropped_enobufs tx_failed_down; do
+for k in feedback_timeouts rx_crc_errors rx_counter_errors tx_dropped_enobufs tx_failed_down rx_dropped_overflow \
+         rx_error_frames; do
   [ "$(field can/can_stats.json $k)" = "0" ] || fail "can_stats.json: $k is not 0"
 done
+# summary.json carries the same counters in its "can" object.
+grep -q '"can": *{' can/summary.json || fail "summary.json has no can object"
+[ "$(field can/summary.json rx_dropped_overflow)" = "0" ] || fail "summary.json: can.rx_dropped_overflow is not 0"
+[ "$(field can/summary.json tx_commands)" = "$steps" ] || fail "summary.json: can.tx_commands is not $steps"
+grep -q '"bus_state": *"error-active"' can/summary.json || fail "summary.json: can.bus_state is not error-active"
 scvbench can decode can/can.log > decoded.txt 2>/dev/null || fail "scvbench can decode failed"
 grep -q 'crc=BAD' decoded.txt && fail "a frame of the run has a bad CRC"
 

@@ -43,6 +43,8 @@ std::vector<LogEntry> onlyId(const std::vector<LogEntry>& log, uint32_t id) {
 constexpr double kCandumpStartup = 0.7;
 
 void addVcan(const std::string& name) {
+  // groups share the guest: an interface an earlier group created is replaced by a fresh one
+  sh(std::string(kIp) + " link del dev " + name + " 2>/dev/null");
   ASSERT_EQ(sh(std::string(kIp) + " link add dev " + name + " type vcan && " + kIp + " link set up " + name), 0);
 }
 
@@ -130,14 +132,14 @@ TEST(GuestRx, CansendFramesAreDecodedOrRejectedAsSpecified) {
   EXPECT_TRUE(got[2].counter_ok);
   EXPECT_TRUE(got[2].values.status.cmd_timeout);
   const CanLinkStats& s = link.stats();
-  EXPECT_EQ(s.rx_frames, 6u);
-  EXPECT_EQ(s.rx_foreign, 1u);
+  EXPECT_EQ(s.rx_frames, 5u);  // the foreign 0x123 is not queued on the socket (CAN_RAW_FILTER)
+  EXPECT_EQ(s.rx_foreign, 0u);
   EXPECT_EQ(s.rx_malformed, 2u);
   EXPECT_EQ(s.rx_crc_errors, 1u);
   EXPECT_EQ(s.rx_counter_errors, 0u);
   ASSERT_TRUE(link.latestFeedback());
   EXPECT_NEAR(link.latestFeedback()->values.measured[0], -0.2, kHalfLsb);
-  EXPECT_EQ(readCanLog("rx.log").size(), 6u);  // every received frame logged (incl. rejected)
+  EXPECT_EQ(readCanLog("rx.log").size(), 5u);  // every received frame logged (incl. rejected)
 }
 
 TEST(GuestRx, CanplayerFramesReachTheLinkInOrder) {
@@ -428,4 +430,269 @@ TEST(GuestServo, RealTimeServoSendsFeedbackEachPeriodAndFlagsCommandTimeout) {
   ASSERT_FALSE(r.feedback.empty());
   EXPECT_FALSE(r.feedback.back().values.status.cmd_timeout);
   EXPECT_EQ(servo.stop(SIGTERM), 0);
+}
+
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// "key=N" in the servo's exit line.
+long servoCounter(const std::string& text, const std::string& key) {
+  const size_t k = text.find(" " + key + "=");
+  if (k == std::string::npos) return -1;
+  return std::stol(text.substr(k + key.size() + 2));
+}
+
+void setMtu(const std::string& iface, int mtu) {
+  ASSERT_EQ(sh(std::string(kIp) + " link set " + iface + " down && " + kIp + " link set " + iface + " mtu " +
+               std::to_string(mtu) + " && " + kIp + " link set " + iface + " up"),
+            0);
+}
+
+}  // namespace
+
+// The link's can.log stamps a received frame with the kernel's receive time (SO_TIMESTAMPNS), not
+// the time it was read: 40 ACT_FB frames sent 10 ms apart and read in one go 0.5 s later carry the
+// same stamps as candump -L's (within 1 ms), spanning the 0.4 s they took on the bus.
+TEST(GuestStamps, ReceiveStampsAgreeWithCandumpWithin1ms) {
+  Background dump("candump -L vcan0 > dump.log");
+  sleepSeconds(kCandumpStartup);
+  GatewayCanLink link(linkConfig(), "stamp.log");
+  ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+  auto tx = makeSocketCanSocket();
+  ASSERT_EQ(tx->open("vcan0"), 0);
+  Period period(0.010);
+  for (int k = 0; k < 40; ++k) {
+    ActuatorFeedbackValues v;
+    v.measured = Vec2(0.001 * k, 0);
+    v.counter = static_cast<uint8_t>(k & 0x0F);
+    ASSERT_EQ(tx->send(link.protocol().encodeFeedback(v)), 0);
+    period.wait();
+  }
+  sleepSeconds(0.5);  // the frames wait in the socket's queue
+  size_t n = 0;
+  for (int i = 0; i < 20 && n < 40; ++i) n += link.poll(0.05).feedback.size();
+  ASSERT_EQ(n, 40u);
+  sleepSeconds(0.3);
+  dump.stop(SIGINT);
+  const auto ours = readCanLog("stamp.log");
+  const auto theirs = onlyId(readCanLog("dump.log"), 0x210);
+  ASSERT_EQ(ours.size(), 40u);
+  ASSERT_EQ(theirs.size(), 40u);
+  double max_diff = 0;
+  for (size_t k = 0; k < 40; ++k) {
+    ASSERT_EQ(formatFrame(ours[k].frame), formatFrame(theirs[k].frame)) << k;
+    const double d = std::abs(static_cast<double>(ours[k].timeUs() - theirs[k].timeUs())) * 1e-6;
+    max_diff = std::max(max_diff, d);
+    EXPECT_LE(d, 1e-3) << "frame " << k;
+  }
+  const double span = (ours.back().timeUs() - ours.front().timeUs()) * 1e-6;
+  std::printf(
+      "receive stamps vs candump -L: max |difference| %.6f ms over 40 frames; span %.3f s (sent over 0.39 s, "
+      "read at once)\n",
+      max_diff * 1e3, span);
+  EXPECT_GT(span, 0.3);                          // stamps of reading would all fall within a few ms
+  EXPECT_EQ(link.stats().rx_hw_timestamps, 0u);  // vcan has no hardware clock
+}
+
+// A cangen flood (3000 ACT_FB-id frames and 3000 foreign ones, no gap) while the link does not
+// read: the kernel's receive queue overflows; SO_RXQ_OVFL counts every frame lost, candump-style
+// DROPCOUNT lines go to the log, and the foreign frames are never queued (CAN_RAW_FILTER), so
+// none is read or logged.
+TEST(GuestFlood, FloodOverflowIsCountedAndForeignFramesAreNotRead) {
+  GatewayCanLink link(linkConfig(), "flood.log");
+  ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+  ASSERT_EQ(sh("cangen vcan0 -g 0 -I 210 -L 8 -D r -n 3000 -i && cangen vcan0 -g 0 -I 123 -L 8 -D r -n 3000 -i"), 0);
+  auto drain = [&] {
+    uint64_t before = ~0ULL;
+    for (int polls = 0; link.stats().rx_frames != before && polls < 200; ++polls) {
+      before = link.stats().rx_frames;
+      link.poll(0.05);
+    }
+  };
+  drain();
+  // The kernel hands the drop total over with the next frame queued: frames lost after the last
+  // queued one show up with the next one (here a single cansend).
+  ASSERT_EQ(sh("cansend vcan0 210#0000000000000000"), 0);
+  drain();
+  const CanLinkStats& s = link.stats();
+  std::printf("flood: %llu of 3001 ACT_FB-id frames read, %llu dropped (SO_RXQ_OVFL), %llu foreign read\n",
+              (unsigned long long)s.rx_frames, (unsigned long long)s.rx_dropped_overflow,
+              (unsigned long long)s.rx_foreign);
+  EXPECT_GT(s.rx_dropped_overflow, 0u);
+  EXPECT_EQ(s.rx_frames + s.rx_dropped_overflow, 3001u);  // every frame read or counted as dropped
+  EXPECT_EQ(s.rx_foreign, 0u);
+  CanLogInfo info;
+  const auto log = readCanLog("flood.log", &info);
+  EXPECT_EQ(log.size(), s.rx_frames);
+  EXPECT_TRUE(onlyId(log, 0x123).empty());
+  EXPECT_GT(info.dropcount_lines, 0u);
+  EXPECT_EQ(info.dropped_frames, s.rx_dropped_overflow);
+  EXPECT_NE(statsJson(s).find("\"rx_dropped_overflow\": " + std::to_string(s.rx_dropped_overflow) + ","),
+            std::string::npos);
+}
+
+// The servo's socket likewise: stopped (SIGSTOP) during a flood of FIN_CMD-id frames, it counts
+// what its queue lost once it runs again, and reads none of the foreign frames.
+TEST(GuestFlood, ServoCountsItsReceiveOverflowAndReadsNoForeignFrames) {
+  Background servo("scv-fin-servo --iface vcan0 --log servo.log 2> servo.err");
+  GatewayCanLink link(linkConfig(), "");
+  int warmup = 0;
+  for (; warmup < 100; ++warmup) {
+    link.sendFinCommand(0, Vec2::Zero());
+    if (!link.poll(0.1).feedback.empty()) break;
+  }
+  ASSERT_LT(warmup, 100) << "fin servo never answered";
+  link.poll(0.2);
+  const int warm_commands = warmup + 1;
+  ASSERT_EQ(sh("kill -STOP $(pidof scv-fin-servo)"), 0);
+  ASSERT_EQ(sh("cangen vcan0 -g 0 -I 110 -L 8 -D r -n 3000 -i && cangen vcan0 -g 0 -I 321 -L 8 -D r -n 3000 -i"), 0);
+  ASSERT_EQ(sh("kill -CONT $(pidof scv-fin-servo)"), 0);
+  sleepSeconds(3.0);
+  link.sendFinCommand(0, Vec2::Zero());  // the next frame queued brings the drop total
+  sleepSeconds(1.0);
+  EXPECT_EQ(servo.stop(SIGTERM), 0);
+  const std::string err = slurp("servo.err");
+  std::printf("servo: %s", err.c_str());
+  const long commands = servoCounter(err, "commands"), dropped = servoCounter(err, "rx_dropped_overflow");
+  EXPECT_GT(dropped, 0) << err;
+  // every flood frame handled or counted as dropped (the warm-up commands the servo saw, 1 to
+  // warm_commands of them, and the last command come on top)
+  EXPECT_GE(commands + dropped, 3000 + 1 + 1) << err;
+  EXPECT_LE(commands + dropped, 3000 + 1 + warm_commands) << err;
+  CanLogInfo info;
+  const auto log = readCanLog("servo.log", &info);
+  EXPECT_TRUE(onlyId(log, 0x321).empty());
+  EXPECT_TRUE(onlyId(log, 0x710).empty());  // heartbeats are not for the servo either
+  EXPECT_EQ(static_cast<long>(info.dropped_frames), dropped);
+}
+
+// Error frames (cansend of CAN_ERR_FLAG frames on vcan, as a controller reports them): the link
+// subscribes (CAN_RAW_ERR_FILTER), tracks error-passive / bus-off / restart, logs them as candump
+// does; scvbench replay plays the log back (candump with an error mask sees the same error frames) and a second
+// link on the replay's bus reaches the same state.
+TEST(GuestErrorFrames, ErrorFramesAreRecordedCountedAndReplayed) {
+  addVcan("vcan1");
+  GatewayCanLink link(linkConfig(), "err.log");
+  ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+  const char* frames[] = {"20000004#0020000000000000", "20000040#0000000000000000", "20000100#0000000000000000",
+                          "20000004#0010000000000000"};
+  for (const char* f : frames) ASSERT_EQ(sh(std::string("cansend vcan0 ") + f), 0) << f;
+  double until = monotonic() + 3.0;
+  while (link.stats().rx_error_frames < 4 && monotonic() < until) link.poll(0.1);
+  const CanLinkStats& s = link.stats();
+  EXPECT_EQ(s.rx_error_frames, 4u);
+  EXPECT_EQ(s.bus_error_passive, 2u);  // passive, bus-off, restarted (active), passive again
+  EXPECT_EQ(s.bus_off, 1u);
+  EXPECT_EQ(s.bus_restarts, 1u);
+  EXPECT_EQ(s.bus_state, "error-passive");
+  const auto log = readCanLog("err.log");
+  ASSERT_EQ(log.size(), 4u);
+  for (size_t k = 0; k < 4; ++k) EXPECT_EQ(formatFrame(log[k].frame), frames[k]);
+  EXPECT_EQ(sh("scvbench can decode err.log > decoded.txt 2> decoded.err"), 0);
+  EXPECT_NE(slurp("decoded.txt").find("20000040#0000000000000000 error-frame class=bus-off state=bus-off"),
+            std::string::npos)
+      << slurp("decoded.txt");
+  // replayed onto vcan1: candump (every data frame, error mask all) and a link there see the same
+  // error frames
+  Background dump("candump -L vcan1,0:0,#FFFFFFFF > replayed.log");
+  sleepSeconds(kCandumpStartup);
+  GatewayCanLink link1(linkConfig("vcan1"), "");
+  ASSERT_EQ(sh("scvbench replay err.log --iface vcan1"), 0);
+  until = monotonic() + 3.0;
+  while (link1.stats().rx_error_frames < 4 && monotonic() < until) link1.poll(0.1);
+  sleepSeconds(0.3);
+  dump.stop(SIGINT);
+  EXPECT_EQ(link1.stats().rx_error_frames, 4u);
+  EXPECT_EQ(link1.stats().bus_off, 1u);
+  EXPECT_EQ(link1.stats().bus_state, "error-passive");
+  const auto rep = readCanLog("replayed.log");
+  ASSERT_EQ(rep.size(), 4u) << slurp("replayed.log");
+  for (size_t k = 0; k < 4; ++k) EXPECT_EQ(formatFrame(rep[k].frame), frames[k]);
+}
+
+// can.bitrate / can.restart_ms are for real controllers: on vcan the link says so and runs as usual.
+TEST(GuestErrorFrames, BitrateOnAVirtualInterfaceIsReportedNotApplied) {
+  CanLinkConfig c = linkConfig();
+  c.bitrate = 500000;
+  c.restart_ms = 100;
+  GatewayCanLink link(c, "");
+  EXPECT_NE(
+      link.setupReport().find("vcan0 is a virtual CAN interface (vcan): can.bitrate / can.restart_ms not applied"),
+      std::string::npos)
+      << link.setupReport();
+  EXPECT_TRUE(link.ifaceUp());
+  EXPECT_TRUE(link.sendFinCommand(0, Vec2(0.1, 0)).sent);
+}
+
+// CAN FD (can.fd): on vcan with mtu 72 the link sends FIN_CMD as FD frames (candump: "110##1..."),
+// the servo (--fd) answers in FD, every command is answered; scvbench replay sends the recorded FD
+// frames back out, candump sees the same "##" frames. A classic interface (mtu 16) refuses FD.
+TEST(GuestFd, FdRoundTripThroughTheServoCandumpAndReplay) {
+  setMtu("vcan0", 72);
+  addVcan("vcan1");
+  setMtu("vcan1", 72);
+  Background servo("scv-fin-servo --iface vcan0 --fd 2> servo.err");
+  Background dump("candump -L vcan0 > fd.log");
+  sleepSeconds(kCandumpStartup);
+  CanLinkConfig c = linkConfig();
+  c.fd = true;
+  GatewayCanLink link(c, "gw.log");
+  ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+  int warmup = 0;
+  for (; warmup < 100; ++warmup) {
+    link.sendFinCommand(0, Vec2::Zero());
+    if (link.awaitCommandAnswer(0.1)) break;
+  }
+  ASSERT_LT(warmup, 100) << "fin servo never answered";
+  for (int k = 0; k < 20; ++k) {
+    const Vec2 u(0.01 * k, -0.005 * k);
+    ASSERT_TRUE(link.sendFinCommand(0.008 * k, u).sent) << link.lastError();
+    const auto fb = link.awaitCommandAnswer(1.0);
+    ASSERT_TRUE(fb) << k;
+  }
+  sleepSeconds(0.3);
+  dump.stop(SIGINT);
+  EXPECT_EQ(servo.stop(SIGTERM), 0);
+  const auto cap = readCanLog("fd.log");
+  const auto cmds = onlyId(cap, 0x110), fbs = onlyId(cap, 0x210);
+  ASSERT_GE(cmds.size(), 21u);
+  ASSERT_GE(fbs.size(), 21u);
+  // Debian's 6.1 kernel also sets CANFD_FDF (0x04) on FD frames it delivers: candump prints
+  // "110##5..." (BRS | FDF) for the "110##1..." (BRS) the link sent; compared without it.
+  auto withoutFdf = [](CanFrame f) {
+    f.fd_flags &= CanFrame::kFdBrs | CanFrame::kFdEsi;
+    return formatFrame(f);
+  };
+  for (const auto& e : cmds) {
+    EXPECT_TRUE(e.frame.fd);
+    EXPECT_EQ(withoutFdf(e.frame).substr(0, 6), "110##1");
+  }
+  for (const auto& e : fbs) EXPECT_TRUE(e.frame.fd);
+  // the link's own log: the same FD frames
+  const auto own = onlyId(readCanLog("gw.log"), 0x110);
+  ASSERT_EQ(own.size(), cmds.size());
+  for (size_t k = 0; k < own.size(); ++k) EXPECT_EQ(withoutFdf(own[k].frame), withoutFdf(cmds[k].frame)) << k;
+  // replay the capture onto vcan1
+  Background dump1("candump -L vcan1 > fd1.log");
+  sleepSeconds(kCandumpStartup);
+  ASSERT_EQ(sh("scvbench replay fd.log --iface vcan1"), 0);
+  sleepSeconds(0.3);
+  dump1.stop(SIGINT);
+  const auto rep = readCanLog("fd1.log");
+  ASSERT_EQ(rep.size(), cap.size());
+  for (size_t k = 0; k < rep.size(); ++k) EXPECT_EQ(withoutFdf(rep[k].frame), withoutFdf(cap[k].frame)) << k;
+  // classic MTU: an FD frame cannot be sent
+  setMtu("vcan1", 16);
+  auto s16 = makeSocketCanSocket();
+  CanSocketOptions o;
+  o.fd = true;
+  s16->setOptions(o);
+  ASSERT_EQ(s16->open("vcan1"), 0);
+  EXPECT_NE(s16->send(cmds[0].frame), 0);
 }
