@@ -24,6 +24,18 @@ if("cli" IN_LIST SCV_COMPONENTS)
     COMMAND scvbench can decode ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log)
   set_tests_properties(can_cli_decode_flags_crc PROPERTIES LABELS "unit;can"
     PASS_REGULAR_EXPRESSION "110#E803C0FE000003A2 FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=162 crc=ok\n.*110#E803C0FE00000380 FIN_CMD .* crc=BAD\n.*123#11 unknown")
+  # Every line form canplayer reads: FD frames decode like classic ones, error frames print their
+  # class and state, DROPCOUNT lines are summed.
+  add_test(NAME can_cli_decode_canplayer_forms
+    COMMAND sh -c "$0 can decode $1 2>&1; echo rc=$?" $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_SOURCE_DIR}/data/canplayer_forms.log)
+  set_tests_properties(can_cli_decode_canplayer_forms PROPERTIES LABELS "unit;can"
+    PASS_REGULAR_EXPRESSION "110##1E803C0FE000003A2 FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=162 crc=ok\n.*20000044#0010000000000000 error-frame class=controller,bus-off state=bus-off\n.*123#1122334455667788_C unknown\n.*123#R8_F unknown\n.*1ABCDE01##3000102030405060708090A0B unknown\n6 frames, 0 malformed or with a CRC error, 1 error frames, 3 frames dropped by the receiver \\(1 DROPCOUNT lines\\)\nrc=0")
+  # A bad line among them: exit 2 naming file and line.
+  add_test(NAME can_cli_decode_bad_line
+    COMMAND sh -c "cp $1 $2 && printf '(1.000000) vcan0 110##1E8033\\n' >> $2 && $0 can decode $2 2>&1; echo rc=$?"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_SOURCE_DIR}/data/canplayer_forms.log ${CMAKE_CURRENT_BINARY_DIR}/bad_forms.log)
+  set_tests_properties(can_cli_decode_bad_line PROPERTIES LABELS "unit;can"
+    PASS_REGULAR_EXPRESSION "bad_forms.log:9: frame data 'E8033' has an odd number of hex digits.*rc=2")
   # Bad input exits 2, naming the problem (PASS_REGULAR_EXPRESSION ignores the exit code: printed).
   add_test(NAME can_cli_replay_bad_input
     COMMAND sh -c "$0 replay ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log --speed 0 --iface vcan0; test $? -eq 2" $<TARGET_FILE:scvbench>)
