@@ -538,7 +538,8 @@ TEST(GuestFlood, FloodOverflowIsCountedAndForeignFramesAreNotRead) {
 }
 
 // The servo's socket likewise: stopped (SIGSTOP) during a flood of FIN_CMD-id frames, it counts
-// what its queue lost once it runs again, and reads none of the foreign frames.
+// what its queue lost once it runs again, and reads none of the foreign frames; it counts error
+// frames and the bus state as the gateway does.
 TEST(GuestFlood, ServoCountsItsReceiveOverflowAndReadsNoForeignFrames) {
   Background servo("scv-fin-servo --iface vcan0 --log servo.log 2> servo.err");
   GatewayCanLink link(linkConfig(), "");
@@ -555,6 +556,8 @@ TEST(GuestFlood, ServoCountsItsReceiveOverflowAndReadsNoForeignFrames) {
   ASSERT_EQ(sh("kill -CONT $(pidof scv-fin-servo)"), 0);
   sleepSeconds(3.0);
   link.sendFinCommand(0, Vec2::Zero());  // the next frame queued brings the drop total
+  // and a controller's bus-off report reaches the servo's socket too (CAN_RAW_ERR_FILTER)
+  ASSERT_EQ(sh("cansend vcan0 20000040#0000000000000000"), 0);
   sleepSeconds(1.0);
   EXPECT_EQ(servo.stop(SIGTERM), 0);
   const std::string err = slurp("servo.err");
@@ -565,6 +568,9 @@ TEST(GuestFlood, ServoCountsItsReceiveOverflowAndReadsNoForeignFrames) {
   // warm_commands of them, and the last command come on top)
   EXPECT_GE(commands + dropped, 3000 + 1 + 1) << err;
   EXPECT_LE(commands + dropped, 3000 + 1 + warm_commands) << err;
+  EXPECT_EQ(servoCounter(err, "error_frames"), 1) << err;
+  EXPECT_EQ(servoCounter(err, "bus_off"), 1) << err;
+  EXPECT_NE(err.find(" bus_state=bus-off"), std::string::npos) << err;
   CanLogInfo info;
   const auto log = readCanLog("servo.log", &info);
   EXPECT_TRUE(onlyId(log, 0x321).empty());
