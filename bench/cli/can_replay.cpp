@@ -1,4 +1,4 @@
-// scvbench replay LOG --iface IFACE [--speed X] [--map from=to]... [--ids ID,...]
+// scvbench replay LOG --iface IFACE [--speed X] [--map OUT=LOGGED]... [--ids ID,...]
 // Plays a candump log onto a CAN bus with its recorded timing, as canplayer does.
 #include <iostream>
 
@@ -8,12 +8,14 @@
 namespace {
 
 const char* kReplayUsage =
-    "usage: scvbench replay LOG --iface IFACE [--speed X] [--map from=to]... [--ids ID[,ID...]]\n"
+    "usage: scvbench replay LOG --iface IFACE [--speed X] [--map OUT=LOGGED]... [--ids ID[,ID...]]\n"
     "  LOG          candump log: lines '(seconds.microseconds) iface ID#DATA' (candump -l, DIR/can.log)\n"
     "  --iface      output interface for frames whose logged interface is not mapped\n"
     "  --speed X    time scale, > 0 (2: twice as fast); default 1\n"
-    "  --map a=b    frames logged on interface a are sent on interface b (repeatable)\n"
-    "  --ids        replay only these hex ids (e.g. 210 to replay the servo's feedback only)\n"
+    "  --map OUT=LOGGED  frames logged on interface LOGGED are sent on OUT (canplayer's\n"
+    "               <write-if>=<log-if>; repeatable); LOGGED must occur in the log (else exit 2)\n"
+    "  --ids        replay only these hex ids, as candump writes them: up to 3 digits an 11-bit id\n"
+    "               (210: the servo's feedback), 8 digits a 29-bit one (00000210)\n"
     "exit: 0 all frames sent, 1 a frame could not be sent or the interface failed, 2 bad input\n";
 
 int runReplay(const std::vector<std::string>& args) {
@@ -27,6 +29,7 @@ int runReplay(const std::vector<std::string>& args) {
   try {
     cl = scv::can::parseReplayArgs(args);
     log = scv::can::readCanLog(cl.log_path);
+    scv::can::checkReplayMap(cl.options, log, cl.log_path);
   } catch (const scv::can::CanConfigError& e) {
     std::cerr << e.what() << "\n" << kReplayUsage;
     return scv::cli::kExitBadInput;

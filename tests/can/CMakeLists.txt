@@ -52,6 +52,19 @@ if("cli" IN_LIST SCV_COMPONENTS)
     COMMAND sh -c "$0 can encode FIN_CMD FinDeflectionCmd=nan 2>&1; echo rc=$?" $<TARGET_FILE:scvbench>)
   set_tests_properties(can_cli_encode_nan PROPERTIES
     PASS_REGULAR_EXPRESSION "encode: 'nan' is not a finite number.*rc=2")
+  # --map takes canplayer's order OUT=LOGGED: the reversed one (sample.log is logged on vcan0) is bad
+  # input naming the fix, before any interface is opened; --ids with 4 digits is neither 11- nor 29-bit.
+  add_test(NAME can_cli_replay_reversed_map
+    COMMAND sh -c "$0 replay $1 --iface vcan9 --map vcan0=vcan1 2>&1; echo rc=$?" $<TARGET_FILE:scvbench>
+            ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log)
+  set_tests_properties(can_cli_replay_reversed_map PROPERTIES PASS_REGULAR_EXPRESSION
+    "--map vcan0=vcan1: .*sample.log has no frame logged on vcan1 \\(logged: vcan0\\); --map takes canplayer's order OUT=LOGGED; did you mean --map vcan1=vcan0\\?.*rc=2")
+  add_test(NAME can_cli_replay_ids_ambiguous
+    COMMAND sh -c "$0 replay $1 --iface vcan0 --ids 0110 2>&1; echo rc=$?" $<TARGET_FILE:scvbench>
+            ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log)
+  set_tests_properties(can_cli_replay_ids_ambiguous PROPERTIES PASS_REGULAR_EXPRESSION
+    "--ids: '0110': write an 11-bit id with up to 3 hex digits \\(110\\) and a 29-bit one with 8.*rc=2")
+  set_tests_properties(can_cli_replay_reversed_map can_cli_replay_ids_ambiguous PROPERTIES LABELS "unit;can")
   set_tests_properties(can_cli_replay_timestamp_out_of_range can_cli_decode_dbc_length_out_of_range
     can_cli_encode_counter_out_of_range can_cli_encode_nan PROPERTIES LABELS "unit;can")
 endif()

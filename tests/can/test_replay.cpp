@@ -83,7 +83,7 @@ TEST(Replay, MapsInterfacesAndFiltersIds) {
   ReplayOptions o;
   o.default_iface = "vcan0";
   o.iface_map["can1"] = "vcan9";
-  o.only_ids = {0x710, 0x110};
+  o.only_ids = {{0x710, false}, {0x110, false}};
   const ReplayStats st = rig.make(o).play(sampleLog());
   EXPECT_EQ(st.sent, 3u);
   EXPECT_EQ(st.skipped, 1u);
@@ -145,12 +145,14 @@ TEST(Replay, UnopenableInterfaceIsAnError) {
 
 TEST(ReplayArgs, ParsesTheDocumentedFlags) {
   const ReplayCommandLine cl = parseReplayArgs({"run/can.log", "--iface", "vcan1", "--speed", "2.5", "--map",
-                                                "vcan0=vcan1", "--map", "can1=vcan2", "--ids", "210,1abc"});
+                                                "vcan1=vcan0", "--map", "vcan2=can1", "--ids", "210,00001abc"});
   EXPECT_EQ(cl.log_path, "run/can.log");
   EXPECT_EQ(cl.options.default_iface, "vcan1");
   EXPECT_DOUBLE_EQ(cl.options.speed, 2.5);
+  // canplayer's order: OUT=LOGGED
   EXPECT_EQ(cl.options.iface_map.at("can1"), "vcan2");
-  EXPECT_EQ(cl.options.only_ids, (std::set<uint32_t>{0x210, 0x1ABC}));
+  EXPECT_EQ(cl.options.iface_map.at("vcan0"), "vcan1");
+  EXPECT_EQ(cl.options.only_ids, (std::set<CanId>{{0x210, false}, {0x1ABC, true}}));
 }
 
 TEST(ReplayArgs, BadInputNamesTheOption) {
@@ -168,9 +170,69 @@ TEST(ReplayArgs, BadInputNamesTheOption) {
   EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--speed", "fast"}),
             "scvbench replay: --speed 'fast' must be a number > 0");
   EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--map", "vcan0"}),
-            "scvbench replay: --map 'vcan0' must be from=to (logged interface = output interface)");
+            "scvbench replay: --map 'vcan0' must be OUT=LOGGED (output interface = logged interface, as canplayer's "
+            "<write-if>=<log-if>)");
+  EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--map", "vcan1=can0", "--map", "vcan2=can0"}),
+            "scvbench replay: --map 'vcan2=can0': frames logged on can0 are already mapped to vcan1");
+  EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--ids", "800"}),
+            "scvbench replay: --ids: '800' is beyond the 11-bit range 000..7FF");
+  EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--ids", "0110"}),
+            "scvbench replay: --ids: '0110': write an 11-bit id with up to 3 hex digits (110) and a 29-bit one with 8 "
+            "(00000110), as candump does");
+  EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--ids", "20000000"}),
+            "scvbench replay: --ids: '20000000' is beyond the 29-bit range 00000000..1FFFFFFF");
   EXPECT_EQ(err({"x.log", "--iface"}), "scvbench replay: --iface needs a value");
   EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--loop"}), "scvbench replay: unknown option '--loop'");
   EXPECT_EQ(err({"x.log", "--iface", "vcan0", "--ids", "21x"}),
             "scvbench replay: --ids: '21x' is not a hex CAN id (e.g. 210)");
+}
+
+// --ids 110 is the 11-bit id only: a 29-bit frame 0x110 is another frame (and --ids 00000110 the reverse).
+TEST(Replay, IdFilterRespectsTheExtendedFlag) {
+  std::vector<LogEntry> log;
+  for (int k = 0; k < 4; ++k) {
+    LogEntry e;
+    e.sec = 1;
+    e.usec = 1000 * k;
+    e.iface = "vcan0";
+    e.frame.id = 0x110;
+    e.frame.extended = k % 2 == 1;
+    e.frame.dlc = 1;
+    e.frame.data[0] = static_cast<uint8_t>(k);
+    log.push_back(e);
+  }
+  for (bool ext : {false, true}) {
+    Rig rig;
+    ReplayOptions o;
+    o.default_iface = "vcan0";
+    o.only_ids = parseReplayArgs({"x.log", "--iface", "vcan0", "--ids", ext ? "00000110" : "110"}).options.only_ids;
+    const ReplayStats st = rig.make(o).play(log);
+    EXPECT_EQ(st.sent, 2u);
+    EXPECT_EQ(st.skipped, 2u);
+    ASSERT_EQ(rig.buses["vcan0"].sent.size(), 2u);
+    for (const auto& f : rig.buses["vcan0"].sent) EXPECT_EQ(f.extended, ext);
+  }
+}
+
+// A map whose logged side is not in the log (the reversed order LOGGED=OUT, typically) is bad input
+// naming it, not a silent replay of everything onto --iface.
+TEST(Replay, MapNamingNoLoggedInterfaceIsRefused) {
+  std::vector<LogEntry> log(2);
+  log[0].iface = "vcan0";
+  log[1].iface = "can1";
+  auto err = [&](std::vector<std::string> a) {
+    try {
+      checkReplayMap(parseReplayArgs(a).options, log, "rec.log");
+    } catch (const CanConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(err({"rec.log", "--iface", "vcan9", "--map", "vcan1=vcan0", "--map", "vcan2=can1"}), "");
+  EXPECT_EQ(err({"rec.log", "--iface", "vcan9", "--map", "vcan0=vcan1"}),
+            "scvbench replay: --map vcan0=vcan1: rec.log has no frame logged on vcan1 (logged: can1, vcan0); --map "
+            "takes canplayer's order OUT=LOGGED; did you mean --map vcan1=vcan0?");
+  EXPECT_EQ(err({"rec.log", "--iface", "vcan9", "--map", "x=y"}),
+            "scvbench replay: --map x=y: rec.log has no frame logged on y (logged: can1, vcan0); --map takes "
+            "canplayer's order OUT=LOGGED");
 }

@@ -1,5 +1,6 @@
 #include "scv/can/replay.hpp"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -13,7 +14,8 @@ namespace {
 
 [[noreturn]] void badArg(const std::string& what) { throw CanConfigError("scvbench replay: " + what); }
 
-uint32_t parseId(const std::string& s) {
+// As candump's log writes ids: 1..3 hex digits an 11-bit id, 8 a 29-bit one.
+CanId parseId(const std::string& s) {
   size_t used = 0;
   unsigned long v = 0;
   try {
@@ -21,8 +23,18 @@ uint32_t parseId(const std::string& s) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (s.empty() || used != s.size() || v > 0x1FFFFFFFUL) badArg("--ids: '" + s + "' is not a hex CAN id (e.g. 210)");
-  return static_cast<uint32_t>(v);
+  if (s.empty() || used != s.size() || !std::isxdigit(static_cast<unsigned char>(s[0])))
+    badArg("--ids: '" + s + "' is not a hex CAN id (e.g. 210)");
+  if (s.size() <= 3) {
+    if (v > 0x7FF) badArg("--ids: '" + s + "' is beyond the 11-bit range 000..7FF");
+    return {static_cast<uint32_t>(v), false};
+  }
+  if (s.size() == 8) {
+    if (v > 0x1FFFFFFFUL) badArg("--ids: '" + s + "' is beyond the 29-bit range 00000000..1FFFFFFF");
+    return {static_cast<uint32_t>(v), true};
+  }
+  badArg("--ids: '" + s +
+         "': write an 11-bit id with up to 3 hex digits (110) and a 29-bit one with 8 (00000110), as candump does");
 }
 
 }  // namespace
@@ -46,8 +58,13 @@ ReplayCommandLine parseReplayArgs(const std::vector<std::string>& args) {
       const std::string v = value();
       const size_t eq = v.find('=');
       if (eq == std::string::npos || eq == 0 || eq + 1 == v.size())
-        badArg("--map '" + v + "' must be from=to (logged interface = output interface)");
-      cl.options.iface_map[v.substr(0, eq)] = v.substr(eq + 1);
+        badArg("--map '" + v +
+               "' must be OUT=LOGGED (output interface = logged interface, as canplayer's <write-if>=<log-if>)");
+      const std::string out = v.substr(0, eq), logged = v.substr(eq + 1);
+      if (cl.options.iface_map.count(logged))
+        badArg("--map '" + v + "': frames logged on " + logged + " are already mapped to " +
+               cl.options.iface_map[logged]);
+      cl.options.iface_map[logged] = out;
     } else if (a == "--ids") {
       std::string v = value();
       size_t b = 0;
@@ -68,6 +85,20 @@ ReplayCommandLine parseReplayArgs(const std::vector<std::string>& args) {
   if (cl.log_path.empty()) badArg("missing LOG (a candump log file)");
   if (cl.options.default_iface.empty()) badArg("missing --iface IFACE");
   return cl;
+}
+
+void checkReplayMap(const ReplayOptions& options, const std::vector<LogEntry>& log, const std::string& log_path) {
+  std::set<std::string> logged;
+  for (const auto& e : log) logged.insert(e.iface);
+  for (const auto& [from, to] : options.iface_map) {
+    if (logged.count(from)) continue;
+    std::string names;
+    for (const auto& n : logged) names += (names.empty() ? "" : ", ") + n;
+    std::string hint;
+    if (logged.count(to)) hint = "; did you mean --map " + from + "=" + to + "?";
+    badArg("--map " + to + "=" + from + ": " + log_path + " has no frame logged on " + from +
+           " (logged: " + (names.empty() ? "none" : names) + "); --map takes canplayer's order OUT=LOGGED" + hint);
+  }
 }
 
 Replayer::Replayer(ReplayOptions options, SocketFactory open_socket, Clock& clock)
@@ -96,7 +127,7 @@ ReplayStats Replayer::play(const std::vector<LogEntry>& log) {
   const int64_t t0_us = log.front().timeUs();
   const double start = clock_.now();
   for (const auto& e : log) {
-    if (!opt_.only_ids.empty() && !opt_.only_ids.count(e.frame.id)) {
+    if (!opt_.only_ids.empty() && !opt_.only_ids.count(CanId{e.frame.id, e.frame.extended})) {
       ++st.skipped;
       continue;
     }

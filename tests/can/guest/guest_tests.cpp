@@ -230,7 +230,7 @@ TEST(GuestReplay, ReplayReproducesIdsDataOrderAndTiming) {
     Background dump("candump -L vcan1 > " + cap);
     sleepSeconds(kCandumpStartup);
     std::ostringstream cmd;
-    cmd << "scvbench replay rec.log --iface vcan9 --map vcan0=vcan1 --speed " << speed;
+    cmd << "scvbench replay rec.log --iface vcan9 --map vcan1=vcan0 --speed " << speed;  // OUT=LOGGED, as canplayer
     ASSERT_EQ(sh(cmd.str()), 0) << cmd.str();
     sleepSeconds(0.3);
     dump.stop(SIGINT);

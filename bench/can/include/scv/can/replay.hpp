@@ -15,22 +15,36 @@
 
 namespace scv::can {
 
+// A frame identifier with its format: 0x110 standard (11-bit) and 0x110 extended (29-bit) differ.
+struct CanId {
+  uint32_t id = 0;
+  bool extended = false;
+  auto operator<=>(const CanId&) const = default;
+};
+
 struct ReplayOptions {
-  std::string default_iface;                     // --iface: where frames of unmapped interfaces go
-  std::map<std::string, std::string> iface_map;  // --map from=to: logged interface -> output interface
-  double speed = 1.0;                            // --speed: > 0; 2 plays twice as fast
-  std::set<uint32_t> only_ids;                   // --ids: replay only these ids (empty: all)
-  int max_retries = 20;                          // per frame on ENOBUFS/EAGAIN
+  std::string default_iface;  // --iface: where frames of unmapped interfaces go
+  // --map OUT=LOGGED (canplayer's order, <write-if>=<log-if>): logged interface -> output interface
+  std::map<std::string, std::string> iface_map;
+  double speed = 1.0;        // --speed: > 0; 2 plays twice as fast
+  std::set<CanId> only_ids;  // --ids: replay only these ids (empty: all)
+  int max_retries = 20;      // per frame on ENOBUFS/EAGAIN
   double retry_backoff_s = 0.0005;
 };
 
-// Parses the scvbench replay arguments: LOG --iface IFACE [--speed X] [--map from=to]... [--ids a,b]
+// Parses the scvbench replay arguments: LOG --iface IFACE [--speed X] [--map OUT=LOGGED]... [--ids a,b]
+// --ids as candump writes ids: up to 3 hex digits an 11-bit id (<= 7FF), exactly 8 a 29-bit one.
 // Throws CanConfigError naming the bad option.
 struct ReplayCommandLine {
   std::string log_path;
   ReplayOptions options;
 };
 ReplayCommandLine parseReplayArgs(const std::vector<std::string>& args);
+
+// Every --map must name, on its right, an interface the log has frames of; a map that does not
+// (typically the reversed order, LOGGED=OUT) throws CanConfigError naming it, the logged
+// interfaces and the right order, instead of sending those frames to --iface.
+void checkReplayMap(const ReplayOptions& options, const std::vector<LogEntry>& log, const std::string& log_path);
 
 struct ReplayStats {
   uint64_t sent = 0;
