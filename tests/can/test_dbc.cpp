@@ -114,3 +114,56 @@ TEST(Dbc, EndlessInputIsRefusedAtTheSizeCap) {
     EXPECT_NE(std::string(e.what()).find("/dev/zero: larger than 16 MiB"), std::string::npos) << e.what();
   }
 }
+
+// GenMsgCycleTime: the project DBC gives the bench's real periods (the control period for FIN_CMD,
+// the servo's period for ACT_FB, the heartbeat period).
+TEST(Dbc, ProjectFileHasTheBenchCycleTimes) {
+  const Dbc dbc = loadDbc(kDbcPath);
+  ASSERT_TRUE(dbc.findMessage("FIN_CMD")->cycleTimeS());
+  EXPECT_DOUBLE_EQ(*dbc.findMessage("FIN_CMD")->cycleTimeS(), 0.008);
+  EXPECT_DOUBLE_EQ(*dbc.findMessage("ACT_FB")->cycleTimeS(), 0.008);
+  EXPECT_DOUBLE_EQ(*dbc.findMessage("GW_HEARTBEAT")->cycleTimeS(), 0.1);
+  const AttributeDef* a = dbc.findAttribute("GenMsgCycleTime");
+  ASSERT_NE(a, nullptr);
+  EXPECT_EQ(a->object, "BO_");
+  EXPECT_EQ(a->type, "INT");
+}
+
+TEST(Dbc, AttributesAreParsedWithDefaultsAndChecked) {
+  const std::string head =
+      "BO_ 16 A: 8 N\n SG_ S : 0|8@1+ (1,0) [0|1] \"\" N\nBO_ 17 B: 8 N\n"
+      "BA_DEF_ BO_ \"GenMsgCycleTime\" INT 0 10000;\nBA_DEF_ \"BusType\" STRING ;\n"
+      "BA_DEF_ BO_ \"GenMsgSendType\" ENUM \"Cyclic\",\"Event\";\nBA_DEF_ SG_ \"GenSigStartValue\" FLOAT -1 1;\n"
+      "BA_DEF_DEF_ \"GenMsgCycleTime\" 0;\n";
+  const Dbc dbc = parseDbc(head +
+                               "BA_ \"BusType\" \"CAN\";\nBA_ \"GenMsgCycleTime\" BO_ 16 20;\n"
+                               "BA_ \"GenMsgSendType\" BO_ 17 \"Event\";\nBA_ \"GenSigStartValue\" SG_ 16 S 0.5;\n",
+                           "t.dbc");
+  EXPECT_DOUBLE_EQ(*dbc.findMessage("A")->cycleTimeS(), 0.02);
+  EXPECT_DOUBLE_EQ(*dbc.findMessage("B")->cycleTimeS(), 0.0);         // the default
+  EXPECT_EQ(dbc.findMessage("B")->attribute("GenMsgSendType"), 1.0);  // ENUM index
+  EXPECT_EQ(errorOf(head + "BA_ \"GenMsgCycleTime\" BO_ 16 -5;\n"),
+            "t.dbc:9: attribute GenMsgCycleTime: -5 not in 0..10000 (BA_DEF_ at line 4)");
+  EXPECT_EQ(errorOf(head + "BA_ \"GenMsgCycleTime\" BO_ 16 2.5;\n"),
+            "t.dbc:9: attribute GenMsgCycleTime: 2.5 is not an integer");
+  EXPECT_EQ(errorOf(head + "BA_ \"GenMsgCycleTime\" BO_ 99 10;\n"),
+            "t.dbc:9: attribute GenMsgCycleTime: no message with id 99");
+  EXPECT_EQ(errorOf(head + "BA_ \"CycleTime\" BO_ 16 10;\n"),
+            "t.dbc:9: attribute CycleTime is not defined (no BA_DEF_)");
+  EXPECT_EQ(errorOf(head + "BA_ \"GenMsgCycleTime\" 10;\n"),
+            "t.dbc:9: attribute GenMsgCycleTime is defined for BO_ (line 4), not for the network");
+  EXPECT_EQ(errorOf(head + "BA_ \"GenMsgCycleTime\" BO_ 16 \"fast\";\n"),
+            "t.dbc:9: attribute GenMsgCycleTime: expected a number, not a string");
+  EXPECT_EQ(errorOf(head + "BA_ \"GenMsgCycleTime\" BO_ 16 10;\nBA_ \"GenMsgCycleTime\" BO_ 16 20;\n"),
+            "t.dbc:10: attribute GenMsgCycleTime given twice for message A");
+  EXPECT_EQ(errorOf(head + "BA_ \"GenMsgCycleTime\" BO_ 16 10\n"), "t.dbc:9: BA_ must end with ';' on its line");
+  EXPECT_EQ(errorOf(head + "BA_ \"GenMsgSendType\" BO_ 16 \"Often\";\n"),
+            "t.dbc:9: attribute GenMsgSendType: 'Often' is not one of its ENUM values");
+  EXPECT_EQ(errorOf("BA_DEF_ BO_ \"GenMsgCycleTime\" FLOAT 0 100;\n"),
+            "t.dbc:1: BA_DEF_ GenMsgCycleTime must be 'BA_DEF_ BO_ \"GenMsgCycleTime\" INT <min >= 0> <max>;' (ms)");
+  EXPECT_EQ(errorOf("BA_DEF_ BO_ \"X\" INT 5 1;\n"), "t.dbc:1: BA_DEF_ X: minimum > maximum");
+  EXPECT_EQ(errorOf("BA_DEF_ BO_ \"X\" INT 0 1;\nBA_DEF_ BO_ \"X\" INT 0 1;\n"),
+            "t.dbc:2: duplicate attribute X (first at line 1)");
+  EXPECT_EQ(errorOf("BA_DEF_ BO_ \"X\" REAL 0 1;\n"),
+            "t.dbc:1: BA_DEF_ X: unknown type 'REAL' (INT, HEX, FLOAT, STRING, ENUM)");
+}

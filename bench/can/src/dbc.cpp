@@ -18,6 +18,24 @@ const SignalDef* MessageDef::findSignal(const std::string& signal_name) const {
   return nullptr;
 }
 
+std::optional<double> MessageDef::attribute(const std::string& attr) const {
+  auto it = attributes.find(attr);
+  if (it == attributes.end()) return std::nullopt;
+  return it->second;
+}
+
+std::optional<double> MessageDef::cycleTimeS() const {
+  const std::optional<double> ms = attribute("GenMsgCycleTime");
+  if (!ms) return std::nullopt;
+  return *ms * 1e-3;
+}
+
+const AttributeDef* Dbc::findAttribute(const std::string& name) const {
+  for (const auto& a : attributes)
+    if (a.name == name) return &a;
+  return nullptr;
+}
+
 const MessageDef* Dbc::findMessage(const std::string& name) const {
   for (const auto& m : messages)
     if (m.name == name) return &m;
@@ -76,6 +94,54 @@ std::vector<int> signalBits(const SignalDef& s) {
   return bits;
 }
 
+// The tokens of an attribute statement after its keyword: "quoted strings" (quotes removed, kept
+// apart by `quoted`), words, commas dropped; the statement must end with ';' on its line.
+struct Token {
+  std::string text;
+  bool quoted = false;
+};
+std::vector<Token> attributeTokens(const std::string& rest, const std::string& file, int line, const char* kw) {
+  std::vector<Token> out;
+  size_t i = 0;
+  bool ended = false;
+  while (i < rest.size()) {
+    const char c = rest[i];
+    if (std::isspace(static_cast<unsigned char>(c)) || c == ',') {
+      ++i;
+    } else if (c == ';') {
+      ended = true;
+      ++i;
+      while (i < rest.size() && std::isspace(static_cast<unsigned char>(rest[i]))) ++i;
+      if (i != rest.size()) fail(file, line, std::string(kw) + ": text after ';'");
+    } else if (c == '"') {
+      const size_t e = rest.find('"', i + 1);
+      if (e == std::string::npos) fail(file, line, std::string(kw) + ": unterminated string");
+      out.push_back({rest.substr(i + 1, e - i - 1), true});
+      i = e + 1;
+    } else {
+      size_t e = i;
+      while (e < rest.size() && !std::isspace(static_cast<unsigned char>(rest[e])) && rest[e] != ';' &&
+             rest[e] != ',' && rest[e] != '"')
+        ++e;
+      out.push_back({rest.substr(i, e - i), false});
+      i = e;
+    }
+  }
+  if (!ended) fail(file, line, std::string(kw) + " must end with ';' on its line");
+  return out;
+}
+
+bool isObjectType(const std::string& s) { return s == "BU_" || s == "BO_" || s == "SG_" || s == "EV_"; }
+
+// A BA_ or BA_DEF_DEF_ value, resolved once all definitions are known.
+struct PendingValue {
+  std::string attribute;
+  std::string object;  // "" network, BU_, BO_, SG_, EV_; "default" for BA_DEF_DEF_
+  long long message_id = -1;
+  Token value;
+  int line = 0;
+};
+
 // Number token, as DBC writes it: 1, -1.5, 1e-4, +2.
 const std::string kNum = R"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)";
 
@@ -96,9 +162,6 @@ Dbc parseDbc(const std::string& text, const std::string& file) {
                                                    "BS_",
                                                    "BU_",
                                                    "CM_",
-                                                   "BA_DEF_",
-                                                   "BA_DEF_DEF_",
-                                                   "BA_",
                                                    "VAL_",
                                                    "VAL_TABLE_",
                                                    "SIG_VALTYPE_",
@@ -125,7 +188,8 @@ Dbc parseDbc(const std::string& text, const std::string& file) {
   int line_no = 0;
   MessageDef* current = nullptr;
   bool in_ns_block = false;
-  bool in_string = false;  // inside a multi-line quoted string of a skipped statement (CM_ ...)
+  bool in_string = false;             // inside a multi-line quoted string of a skipped statement (CM_ ...)
+  std::vector<PendingValue> pending;  // BA_ and BA_DEF_DEF_ values, checked at the end
   while (std::getline(in, raw_line)) {
     ++line_no;
     if (in_string) {
@@ -214,6 +278,78 @@ Dbc parseDbc(const std::string& text, const std::string& file) {
       current->signals.push_back(s);
       continue;
     }
+    if (startsWithKeyword(line, "BA_DEF_")) {
+      const auto t = attributeTokens(line.substr(7), file, line_no, "BA_DEF_");
+      size_t k = 0;
+      AttributeDef a;
+      a.line = line_no;
+      if (k < t.size() && !t[k].quoted && isObjectType(t[k].text)) a.object = t[k++].text;
+      if (k >= t.size() || !t[k].quoted || t[k].text.empty())
+        fail(file, line_no, "BA_DEF_: expected the attribute name in quotes");
+      a.name = t[k++].text;
+      if (k >= t.size() || t[k].quoted)
+        fail(file, line_no, "BA_DEF_ " + a.name + ": expected INT, HEX, FLOAT, STRING or ENUM");
+      a.type = t[k++].text;
+      if (a.type == "INT" || a.type == "HEX" || a.type == "FLOAT") {
+        if (t.size() != k + 2 || t[k].quoted || t[k + 1].quoted)
+          fail(file, line_no, "BA_DEF_ " + a.name + ": " + a.type + " needs <min> <max>");
+        a.minimum = parseNumber(t[k].text, file, line_no, "attribute minimum");
+        a.maximum = parseNumber(t[k + 1].text, file, line_no, "attribute maximum");
+        if (a.minimum > a.maximum) fail(file, line_no, "BA_DEF_ " + a.name + ": minimum > maximum");
+        if (a.type != "FLOAT" && (a.minimum != std::floor(a.minimum) || a.maximum != std::floor(a.maximum)))
+          fail(file, line_no, "BA_DEF_ " + a.name + ": " + a.type + " bounds must be integers");
+      } else if (a.type == "ENUM") {
+        for (; k < t.size(); ++k) {
+          if (!t[k].quoted) fail(file, line_no, "BA_DEF_ " + a.name + ": ENUM values must be quoted");
+          a.enum_values.push_back(t[k].text);
+        }
+      } else if (a.type == "STRING") {
+        if (k != t.size()) fail(file, line_no, "BA_DEF_ " + a.name + ": STRING takes no bounds");
+      } else {
+        fail(file, line_no, "BA_DEF_ " + a.name + ": unknown type '" + a.type + "' (INT, HEX, FLOAT, STRING, ENUM)");
+      }
+      if (const AttributeDef* other = dbc.findAttribute(a.name))
+        fail(file, line_no, "duplicate attribute " + a.name + " (first at line " + std::to_string(other->line) + ")");
+      // The bench's own attributes have a fixed meaning: check their definitions.
+      if (a.name == "GenMsgCycleTime" && (a.object != "BO_" || a.type != "INT" || a.minimum < 0))
+        fail(file, line_no,
+             "BA_DEF_ GenMsgCycleTime must be 'BA_DEF_ BO_ \"GenMsgCycleTime\" INT <min >= 0> <max>;' (ms)");
+      if (a.name == "E2EDataID" && (a.object != "BO_" || a.type != "INT" || a.minimum < 0 || a.maximum > 65535))
+        fail(file, line_no, "BA_DEF_ E2EDataID must be 'BA_DEF_ BO_ \"E2EDataID\" INT <min >= 0> <max <= 65535>;'");
+      dbc.attributes.push_back(a);
+      current = nullptr;
+      continue;
+    }
+    if (startsWithKeyword(line, "BA_DEF_DEF_") || startsWithKeyword(line, "BA_")) {
+      const bool is_default = startsWithKeyword(line, "BA_DEF_DEF_");
+      const char* kw = is_default ? "BA_DEF_DEF_" : "BA_";
+      const auto t = attributeTokens(line.substr(is_default ? 11 : 3), file, line_no, kw);
+      PendingValue pv;
+      pv.line = line_no;
+      size_t k = 0;
+      if (k >= t.size() || !t[k].quoted || t[k].text.empty())
+        fail(file, line_no, std::string(kw) + ": expected the attribute name in quotes");
+      pv.attribute = t[k++].text;
+      if (is_default) {
+        pv.object = "default";
+      } else if (k < t.size() && !t[k].quoted && isObjectType(t[k].text)) {
+        pv.object = t[k++].text;
+        const size_t names = pv.object == "SG_" ? 2 : 1;
+        if (t.size() < k + names + 1)
+          fail(file, line_no, "BA_ " + pv.attribute + ": " + pv.object + " needs its object and a value");
+        if (pv.object == "BO_" || pv.object == "SG_") {
+          const std::optional<long long> id = scv::can::parseInteger(t[k].text, 0, 0xFFFFFFFFLL);
+          if (!id) fail(file, line_no, "BA_ " + pv.attribute + ": bad message id '" + t[k].text + "'");
+          pv.message_id = *id;
+        }
+        k += names;
+      }
+      if (t.size() != k + 1) fail(file, line_no, std::string(kw) + " " + pv.attribute + ": expected one value");
+      pv.value = t[k];
+      pending.push_back(pv);
+      current = nullptr;
+      continue;
+    }
     bool known = false;
     for (const auto& kw : skipped) {
       if (startsWithKeyword(line, kw)) {
@@ -228,6 +364,57 @@ Dbc parseDbc(const std::string& text, const std::string& file) {
       if (line[i] == '"' && (i == 0 || line[i - 1] != '\\')) in_string = !in_string;
   }
   if (in_string) fail(file, line_no, "unterminated string");
+  // Attribute values: defined attribute of the right object type, value in its range.
+  for (const PendingValue& pv : pending) {
+    AttributeDef* a = nullptr;
+    for (auto& d : dbc.attributes)
+      if (d.name == pv.attribute) a = &d;
+    if (!a) fail(file, pv.line, "attribute " + pv.attribute + " is not defined (no BA_DEF_)");
+    if (pv.object != "default" && pv.object != a->object)
+      fail(file, pv.line,
+           "attribute " + pv.attribute + " is defined for " + (a->object.empty() ? "the network" : a->object) +
+               " (line " + std::to_string(a->line) + "), not for " + (pv.object.empty() ? "the network" : pv.object));
+    std::optional<double> number;
+    if (a->type == "STRING") {
+      if (!pv.value.quoted) fail(file, pv.line, "attribute " + pv.attribute + ": STRING value must be quoted");
+    } else if (a->type == "ENUM" && pv.value.quoted) {
+      bool found = false;
+      for (size_t i = 0; i < a->enum_values.size(); ++i)
+        if (a->enum_values[i] == pv.value.text) found = true, number = static_cast<double>(i);
+      if (!found)
+        fail(file, pv.line, "attribute " + pv.attribute + ": '" + pv.value.text + "' is not one of its ENUM values");
+    } else {
+      if (pv.value.quoted) fail(file, pv.line, "attribute " + pv.attribute + ": expected a number, not a string");
+      number = parseNumber(pv.value.text, file, pv.line, "attribute value");
+      double lo = a->minimum, hi = a->maximum;
+      if (a->type == "ENUM") lo = 0, hi = static_cast<double>(a->enum_values.size()) - 1;
+      if (a->type != "FLOAT" && *number != std::floor(*number))
+        fail(file, pv.line, "attribute " + pv.attribute + ": " + pv.value.text + " is not an integer");
+      // A DBC's [0, 0] range means "unbounded", as for signals.
+      if (!(a->type != "ENUM" && lo == 0 && hi == 0) && (*number < lo || *number > hi)) {
+        std::ostringstream os;
+        os << "attribute " << pv.attribute << ": " << pv.value.text << " not in " << lo << ".." << hi
+           << " (BA_DEF_ at line " << a->line << ")";
+        fail(file, pv.line, os.str());
+      }
+    }
+    if (pv.object == "default") {
+      a->default_value = number;
+    } else if (pv.object == "BO_" && number) {
+      const bool ext = (pv.message_id & 0x80000000LL) != 0;
+      MessageDef* msg = nullptr;
+      for (auto& m : dbc.messages)
+        if (m.id == static_cast<uint32_t>(pv.message_id & 0x1FFFFFFFLL) && m.extended == ext) msg = &m;
+      if (!msg)
+        fail(file, pv.line, "attribute " + pv.attribute + ": no message with id " + std::to_string(pv.message_id));
+      if (msg->attributes.count(pv.attribute))
+        fail(file, pv.line, "attribute " + pv.attribute + " given twice for message " + msg->name);
+      msg->attributes[pv.attribute] = *number;
+    }
+  }
+  for (const auto& a : dbc.attributes)
+    if (a.object == "BO_" && a.default_value)
+      for (auto& m : dbc.messages) m.attributes.emplace(a.name, *a.default_value);
   return dbc;
 }
 

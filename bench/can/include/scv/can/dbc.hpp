@@ -4,9 +4,18 @@
 //   BO_ <id> <name>: <dlc> <transmitter>
 //    SG_ <name> : <start>|<length>@<1 = Intel little endian | 0 = Motorola big endian><+|-> (<factor>,<offset>)
 //    [<min>|<max>] "<unit>" <receivers>
-// Other sections (VERSION, NS_, BS_, BU_, CM_, BA_DEF_, BA_, VAL_, ...) are recognised and skipped.
+//   BA_DEF_ [BU_|BO_|SG_|EV_] "<attribute>" INT|HEX|FLOAT <min> <max>;  (or STRING; ENUM "a","b",...;)
+//   BA_DEF_DEF_ "<attribute>" <default>;
+//   BA_ "<attribute>" [BO_ <id>|BU_ <node>|SG_ <id> <signal>|EV_ <var>] <value>;
+// Attributes: every BA_ must name an attribute defined by BA_DEF_ for its object type, a BO_ one an
+// existing message; numeric values must lie in the definition's [min, max] (INT/HEX integers).
+// Message attributes are kept (MessageDef::attributes), the others checked and dropped. The bench's
+// own attributes: GenMsgCycleTime (INT, ms >= 0) and E2EDataID (INT 0..65535, see protocol.hpp).
+// Other sections (VERSION, NS_, BS_, BU_, CM_, VAL_, ...) are recognised and skipped.
 // Multiplexed signals and signals that do not fit the frame are rejected with file:line.
 #include <cstdint>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,13 +43,30 @@ struct MessageDef {
   std::string transmitter;
   std::vector<SignalDef> signals;
   int line = 0;
+  // Numeric BO_ attributes: BA_ values, and BA_DEF_DEF_ defaults for those without a BA_.
+  std::map<std::string, double> attributes;
 
   const SignalDef* findSignal(const std::string& signal_name) const;
+  std::optional<double> attribute(const std::string& attr) const;
+  // GenMsgCycleTime in seconds, if the DBC gives one (0 means "not cyclic" in the DBC convention).
+  std::optional<double> cycleTimeS() const;
+};
+
+struct AttributeDef {
+  std::string name;
+  std::string object;  // "" (network), "BU_", "BO_", "SG_", "EV_"
+  std::string type;    // INT, HEX, FLOAT, STRING, ENUM
+  double minimum = 0, maximum = 0;
+  std::vector<std::string> enum_values;
+  std::optional<double> default_value;  // numeric BA_DEF_DEF_
+  int line = 0;
 };
 
 struct Dbc {
   std::string file;  // where it was read from ("<string>" when parsed from memory)
   std::vector<MessageDef> messages;
+  std::vector<AttributeDef> attributes;
+  const AttributeDef* findAttribute(const std::string& name) const;
 
   const MessageDef* findMessage(const std::string& name) const;
   const MessageDef* findMessage(uint32_t id, bool extended) const;
