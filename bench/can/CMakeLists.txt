@@ -10,6 +10,7 @@ add_library(scv_can STATIC
   src/socketcan.cpp
   src/replay.cpp
   src/gateway_link.cpp
-  src/servo_model.cpp)
+  src/servo_model.cpp
+  src/e2e.cpp)
 target_include_directories(scv_can PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(scv_can PUBLIC Eigen3::Eigen yaml-cpp)

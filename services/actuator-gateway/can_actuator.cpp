@@ -40,6 +40,7 @@ class CanActuator : public scv::hil::Actuator {
       }
       out = applied_;
     }
+    for (const std::string& line : link_.takeReports()) std::cerr << "actuator-gateway: " << line << "\n";
     if (link_.lastError() != reported_error_) {
       reported_error_ = link_.lastError();
       std::cerr << "actuator-gateway: "
@@ -63,8 +64,11 @@ class CanActuator : public scv::hil::Actuator {
       // nor a sign that the servo stopped answering (the long wait stays on for the next frame).
       if (d.tx_failed) return std::nullopt;
       const double timeout = link_.config().feedback_timeout_s;
+      const uint64_t accepted = link_.stats().rx_accepted;
       auto fb = link_.awaitCommandAnswer(servo_answered_ ? std::max(timeout, kLockstepFeedbackWait_s) : timeout);
-      servo_answered_ = fb.has_value();
+      // Alive: it answered this command, or at least sent good feedback meanwhile (e.g. its answer to
+      // a command it rejected, after lost frames: the counter rule's resynchronisation).
+      servo_answered_ = fb.has_value() || link_.stats().rx_accepted > accepted;
       return fb;
     }
     link_.poll();

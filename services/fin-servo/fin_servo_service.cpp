@@ -6,7 +6,9 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "scv/can/dbc.hpp"
 #include "scv/can/gateway_link.hpp"
@@ -16,8 +18,10 @@ namespace scv::services {
 
 const char* const kFinServoUsage =
     "usage: scv-fin-servo [--scenario FILE] [--iface IFACE] [--dbc FILE] [--mode lockstep|realtime]\n"
-    "                     [--log FILE] [--duration S] [--tau S] [--rate RAD_S] [--travel RAD] [--period S]\n"
-    "  --scenario: a (resolved) scenario; its can.iface, can.dbc and can.servo section are used.\n"
+    "                     [--log FILE] [--stats FILE] [--duration S] [--tau S] [--rate RAD_S] [--travel RAD]\n"
+    "                     [--period S] [--command-timeout S]\n"
+    "  --scenario: a (resolved) scenario; its can.iface, can.dbc, can.e2e and can.servo sections are used.\n"
+    "  --stats: the counters (commands, rejections per reason, ...) as JSON when the servo stops.\n"
     "  Options given on the command line override the scenario.\n";
 
 namespace {
@@ -44,6 +48,7 @@ FinServoOptions parseFinServoArgs(const std::vector<std::string>& args) {
     const auto link = scv::can::parseCanLinkConfig(root["can"], file, SCV_SOURCE_DIR);
     o.iface = link.iface;
     o.dbc = link.dbc_path;
+    o.e2e = link.e2e;
     if (root["can"] && root["can"]["servo"]) o.servo = scv::can::parseServoConfig(root["can"]["servo"], file);
   }
   for (size_t i = 0; i < args.size(); ++i) {
@@ -64,6 +69,10 @@ FinServoOptions parseFinServoArgs(const std::vector<std::string>& args) {
         throw scv::can::CanConfigError("--mode must be lockstep or realtime");
     } else if (a == "--log")
       o.log = value();
+    else if (a == "--stats")
+      o.stats = value();
+    else if (a == "--command-timeout")
+      o.servo.command_timeout_s = number(a, value());
     else if (a == "--duration")
       o.duration_s = number(a, value());
     else if (a == "--tau")
@@ -86,6 +95,7 @@ FinServoService::FinServoService(const FinServoOptions& o)
       protocol_(scv::can::loadDbc(o.dbc)),
       socket_(scv::can::makeSocketCanSocket()),
       clock_(scv::can::systemClock()),
+      counter_check_(o.e2e),
       model_(o.servo) {
   if (!o.log.empty()) log_ = std::make_unique<scv::can::CanLogWriter>(o.log);
 }
@@ -104,9 +114,21 @@ int FinServoService::Run(const volatile int& stop) {
     else
       runRealtimePeriod(next_tick);
   }
-  std::cerr << "scv-fin-servo: commands=" << commands_ << " rejected=" << rejected_
-            << " counter_errors=" << counter_errors_ << " feedback_sent=" << sent_ << " feedback_dropped=" << dropped_
-            << " overruns=" << overruns_ << "\n";
+  std::cerr << "scv-fin-servo: commands=" << st_.commands << " rejected=" << st_.rejected;
+  for (int r = 1; r < scv::can::kE2EReasonCount; ++r)
+    std::cerr << " rejected_" << scv::can::reasonName(static_cast<scv::can::E2EReason>(r)) << "="
+              << st_.by_reason.by_reason[r];
+  std::cerr << " resyncs=" << st_.by_reason.resyncs << " counter_errors=" << st_.counter_errors
+            << " timeouts=" << st_.timeouts << " feedback_sent=" << st_.sent << " feedback_dropped=" << st_.dropped
+            << " overruns=" << st_.overruns << "\n";
+  if (!opt_.stats.empty()) {
+    std::ofstream f(opt_.stats);
+    f << finServoStatsJson(st_) << "\n";
+    if (!f) {
+      std::cerr << "scv-fin-servo: cannot write " << opt_.stats << "\n";
+      return 1;
+    }
+  }
   return 0;
 }
 
@@ -141,10 +163,18 @@ void FinServoService::runRealtimePeriod(double& next_tick) {
       break;
     }
   }
-  status_.cmd_timeout = clock_.now() - last_cmd_time_ > opt_.servo.command_timeout_s;
+  const bool timed_out = clock_.now() - last_cmd_time_ > opt_.servo.command_timeout_s;
+  if (timed_out && !status_.cmd_timeout) {
+    // Fail-safe: no accepted command for command_timeout_s: hold the position where it is.
+    ++st_.timeouts;
+    command_ = model_.position();
+    std::cerr << "scv-fin-servo: no accepted FIN_CMD for " << opt_.servo.command_timeout_s
+              << " s: command timeout, position held\n";
+  }
+  status_.cmd_timeout = timed_out;
   answer(opt_.servo.period_s);
   next_tick += opt_.servo.period_s;
-  if (next_tick < clock_.now()) ++overruns_, next_tick = clock_.now() + opt_.servo.period_s;
+  if (next_tick < clock_.now()) ++st_.overruns, next_tick = clock_.now() + opt_.servo.period_s;
 }
 
 bool FinServoService::reopen() {
@@ -171,19 +201,47 @@ bool FinServoService::handle(const scv::can::CanFrame& f) {
   if (f.id != protocol_.finCommandId() || f.extended) return false;  // heartbeats and foreign frames
   scv::can::FrameCheck chk;
   const scv::can::FinCommand cmd = protocol_.decodeFinCommand(f, &chk);
-  ++commands_;
-  if (!chk.length_ok || !chk.crc_ok) {
-    ++rejected_;
-    status_.cmd_rejected = true;
+  ++st_.commands;
+  scv::can::E2EReason r = chk.reason();
+  if (r == scv::can::E2EReason::kOk) r = counter_check_.check(cmd.counter);
+  if (r != scv::can::E2EReason::kOk) {
+    reject(r);
     return true;
   }
-  if (last_counter_ && !scv::can::counterInSequence(*last_counter_, cmd.counter)) ++counter_errors_;
+  if (counter_check_.lastWasResync()) ++st_.by_reason.resyncs;
+  st_.by_reason.lost += counter_check_.lastLost();
+  if (last_counter_ && !scv::can::counterInSequence(*last_counter_, cmd.counter)) ++st_.counter_errors;
   last_counter_ = cmd.counter;
   status_.cmd_rejected = false;
+  reject_reason_ = scv::can::E2EReason::kOk;
   command_ = cmd.deflection;
   applied_counter_ = cmd.counter;
   last_cmd_time_ = clock_.now();
   return true;
+}
+
+// A rejected command is never applied: the last accepted one stays in force (until the command
+// timeout, real time), the answer says why.
+void FinServoService::reject(scv::can::E2EReason r) {
+  ++st_.rejected;
+  st_.by_reason.add(r);
+  status_.cmd_rejected = true;
+  reject_reason_ = r;
+  if (auto line = reporter_.onReject(clock_.now(), "CAN FIN_CMD", r, st_.rejected))
+    std::cerr << "scv-fin-servo: " << *line << "; the last accepted command is kept\n";
+}
+
+std::string finServoStatsJson(const FinServoStats& s) {
+  std::ostringstream os;
+  os << "{\"commands\": " << s.commands << ", \"rejected\": " << s.rejected;
+  for (int r = 1; r < scv::can::kE2EReasonCount; ++r)
+    os << ", \"rejected_" << scv::can::reasonName(static_cast<scv::can::E2EReason>(r))
+       << "\": " << s.by_reason.by_reason[r];
+  os << ", \"resyncs\": " << s.by_reason.resyncs << ", \"lost\": " << s.by_reason.lost
+     << ", \"counter_errors\": " << s.counter_errors << ", \"timeouts\": " << s.timeouts
+     << ", \"feedback_sent\": " << s.sent << ", \"feedback_dropped\": " << s.dropped << ", \"overruns\": " << s.overruns
+     << "}";
+  return os.str();
 }
 
 void FinServoService::answer(double dt) {
@@ -196,6 +254,7 @@ void FinServoService::answer(double dt) {
   fb.status.fin_rate_limit = out.rate_limited[0];
   fb.status.cav_rate_limit = out.rate_limited[1];
   fb.cmd_counter_echo = applied_counter_;
+  fb.cmd_reject_reason = reject_reason_;
   fb.counter = counter_;
   counter_ = (counter_ + 1) & 0x0F;
   const scv::can::CanFrame frame = protocol_.encodeFeedback(fb);
@@ -205,10 +264,10 @@ void FinServoService::answer(double dt) {
     err = socket_->send(frame);
   }
   if (err == 0) {
-    ++sent_;
+    ++st_.sent;
     if (log_) log_->write(opt_.iface, frame);
   } else if (err == ENOBUFS || err == EAGAIN) {
-    ++dropped_;
+    ++st_.dropped;
   } else {
     lost(err);
   }

@@ -5,7 +5,13 @@
 //                       so a lockstep bench over CAN stays deterministic;
 //   realtime:           steps on its own absolute-deadline timer every period_s with the latest
 //                       command and sends feedback each period; CmdTimeout when commands stop.
-// Bad command frames (CRC, length) are answered with CmdRejected and the previous command kept.
+// Command frames failing an end-to-end check (scv/can/e2e.hpp: DLC, CRC with the data ID, reserved
+// bits, DBC range, counter rule) are never applied: the answer carries CmdRejected and
+// CmdRejectReason, the last accepted command is kept; each is counted per reason and logged
+// (rate-limited). Real time: without an accepted command for command_timeout_s the servo sets
+// CmdTimeout and holds its position (fail-safe) until a command is accepted again. A gateway whose
+// counter jumped (restart, more than max_delta frames lost) is accepted again after the counter
+// rule's resynchronisation (resync_frames frames of the new sequence), never on its first frame.
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -26,9 +32,22 @@ struct FinServoOptions {
   std::string dbc;  // default: the repository's config/can/supercav.dbc
   std::string mode = "lockstep";
   std::string log;
+  std::string stats;      // --stats FILE: the counters as JSON when the servo stops
   double duration_s = 0;  // 0: until SIGTERM/SIGINT
   scv::can::ServoConfig servo;
+  scv::can::E2EConfig e2e;  // the scenario's can.e2e
 };
+
+// The servo's counters (printed at the end, and --stats FILE as JSON).
+struct FinServoStats {
+  uint64_t commands = 0;  // FIN_CMD frames received (accepted or rejected)
+  uint64_t rejected = 0;  // of them rejected (sum of the reasons)
+  scv::can::E2ERejections by_reason;
+  uint64_t counter_errors = 0;  // accepted commands whose counter is not the previous accepted + 1
+  uint64_t timeouts = 0;        // real time: command timeouts entered (position held)
+  uint64_t sent = 0, dropped = 0, overruns = 0;
+};
+std::string finServoStatsJson(const FinServoStats& s);
 
 // --scenario first (its can.iface, can.dbc and can.servo), then the options, which override it.
 // Throws scv::can::CanConfigError on bad input (exit 2).
@@ -47,6 +66,7 @@ class FinServoService {
   void lost(int err);
   // True for a FIN_CMD frame (valid or rejected): one that the servo answers in lockstep.
   bool handle(const scv::can::CanFrame& f);
+  void reject(scv::can::E2EReason r);
   void answer(double dt);
 
   // parameters
@@ -60,13 +80,15 @@ class FinServoService {
   scv::can::ServoModel model_;
   Eigen::Vector2d command_ = Eigen::Vector2d::Zero();
   scv::can::ServoStatus status_;
+  scv::can::E2EReason reject_reason_ = scv::can::E2EReason::kOk;  // of the last command, if rejected
+  scv::can::E2ECounterCheck counter_check_;
+  scv::can::RejectionReporter reporter_;
   std::optional<uint8_t> last_counter_;
   uint8_t counter_ = 0;
   uint8_t applied_counter_ = 0;  // echoed in ACT_FB.CmdCounterEcho
   double last_cmd_time_ = 0;
   bool reported_down_ = false;
-  // perf counters
-  uint64_t commands_ = 0, rejected_ = 0, counter_errors_ = 0, sent_ = 0, dropped_ = 0, overruns_ = 0;
+  FinServoStats st_;
 };
 
 }  // namespace scv::services

@@ -2,7 +2,7 @@
 # qemu harness that runs the guest tests on vcan in a real Linux kernel.
 scv_add_gtest(can_unit_tests
   SOURCES test_dbc.cpp test_codec.cpp test_protocol.cpp test_candump_log.cpp test_replay.cpp
-          test_gateway_link.cpp test_servo_model.cpp
+          test_gateway_link.cpp test_servo_model.cpp test_e2e.cpp
   LIBS scv_can LABELS unit can)  # as the can_cli_* tests: `ctest -L can` runs every CAN test
 target_include_directories(can_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
@@ -19,11 +19,11 @@ if("cli" IN_LIST SCV_COMPONENTS)
   add_test(NAME can_cli_encode_fin_command
     COMMAND scvbench can encode FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 --counter 3)
   set_tests_properties(can_cli_encode_fin_command PROPERTIES LABELS "unit;can"
-    PASS_REGULAR_EXPRESSION "^110#E803C0FE000003A2\n$")
+    PASS_REGULAR_EXPRESSION "^110#E803C0FE0000030C\n$")
   add_test(NAME can_cli_decode_flags_crc
     COMMAND scvbench can decode ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log)
   set_tests_properties(can_cli_decode_flags_crc PROPERTIES LABELS "unit;can"
-    PASS_REGULAR_EXPRESSION "110#E803C0FE000003A2 FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=162 crc=ok\n.*110#E803C0FE00000380 FIN_CMD .* crc=BAD\n.*123#11 unknown")
+    PASS_REGULAR_EXPRESSION "110#E803C0FE0000030C FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=12 crc=ok\n.*110#E803C0FE00000380 FIN_CMD .* crc=BAD\n.*123#11 unknown")
   # Bad input exits 2, naming the problem (PASS_REGULAR_EXPRESSION ignores the exit code: printed).
   add_test(NAME can_cli_replay_bad_input
     COMMAND sh -c "$0 replay ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log --speed 0 --iface vcan0; test $? -eq 2" $<TARGET_FILE:scvbench>)

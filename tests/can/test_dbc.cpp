@@ -37,7 +37,7 @@ TEST(Dbc, ProjectFileDefinesTheThreeMessages) {
   EXPECT_DOUBLE_EQ(f->maximum, 1.0);
   EXPECT_EQ(f->unit, "rad");
   EXPECT_EQ(dbc.findMessage("ACT_FB")->id, 0x210u);
-  EXPECT_EQ(dbc.findMessage("ACT_FB")->signals.size(), 12u);
+  EXPECT_EQ(dbc.findMessage("ACT_FB")->signals.size(), 13u);
   EXPECT_EQ(dbc.findMessage("GW_HEARTBEAT")->id, 0x710u);
   EXPECT_EQ(dbc.findMessage(0x210, false)->name, "ACT_FB");
   EXPECT_EQ(dbc.findMessage(0x210, true), nullptr);
@@ -116,13 +116,16 @@ TEST(Dbc, EndlessInputIsRefusedAtTheSizeCap) {
 }
 
 // GenMsgCycleTime: the project DBC gives the bench's real periods (the control period for FIN_CMD,
-// the servo's period for ACT_FB, the heartbeat period).
-TEST(Dbc, ProjectFileHasTheBenchCycleTimes) {
+// the servo's period for ACT_FB, the heartbeat period), and distinct E2E data IDs.
+TEST(Dbc, ProjectFileHasCycleTimesAndDataIds) {
   const Dbc dbc = loadDbc(kDbcPath);
   ASSERT_TRUE(dbc.findMessage("FIN_CMD")->cycleTimeS());
   EXPECT_DOUBLE_EQ(*dbc.findMessage("FIN_CMD")->cycleTimeS(), 0.008);
   EXPECT_DOUBLE_EQ(*dbc.findMessage("ACT_FB")->cycleTimeS(), 0.008);
   EXPECT_DOUBLE_EQ(*dbc.findMessage("GW_HEARTBEAT")->cycleTimeS(), 0.1);
+  EXPECT_EQ(dbc.findMessage("FIN_CMD")->attribute("E2EDataID"), 0x1110);
+  EXPECT_EQ(dbc.findMessage("ACT_FB")->attribute("E2EDataID"), 0x1120);
+  EXPECT_EQ(dbc.findMessage("GW_HEARTBEAT")->attribute("E2EDataID"), 0x1170);
   const AttributeDef* a = dbc.findAttribute("GenMsgCycleTime");
   ASSERT_NE(a, nullptr);
   EXPECT_EQ(a->object, "BO_");

@@ -170,7 +170,7 @@ TEST(GatewayLink, ForeignAndMalformedFramesAreIgnoredAndCounted) {
   EXPECT_TRUE(pr.iface_up);
 }
 
-TEST(GatewayLink, CrcErrorsAreFlaggedAndNotUsedCounterErrorsAreFlagged) {
+TEST(GatewayLink, CrcErrorsAndRepeatedCountersAreNotUsedLostFramesAreFlagged) {
   LinkRig r;
   CanFrame bad = r.feedback(0.3, 0, 1);
   bad.data[0] ^= 0x01;
@@ -185,12 +185,15 @@ TEST(GatewayLink, CrcErrorsAreFlaggedAndNotUsedCounterErrorsAreFlagged) {
   EXPECT_FALSE(pr.feedback[1].crc_ok);
   EXPECT_FALSE(pr.feedback[1].usable());
   EXPECT_TRUE(pr.feedback[2].counter_ok);   // 0 -> 1: the CRC-bad frame did not move the sequence
-  EXPECT_FALSE(pr.feedback[3].counter_ok);  // 1 -> 3: one lost
-  EXPECT_FALSE(pr.feedback[4].counter_ok);  // 3 -> 3: repeated
+  EXPECT_FALSE(pr.feedback[3].counter_ok);  // 1 -> 3: one lost (accepted: delta 2 <= max_delta)
+  EXPECT_TRUE(pr.feedback[3].usable());
+  EXPECT_FALSE(pr.feedback[4].counter_ok);  // 3 -> 3: repeated, rejected
+  EXPECT_EQ(pr.feedback[4].reason, E2EReason::kRepeated);
   EXPECT_EQ(r.link->stats().rx_crc_errors, 1u);
   EXPECT_EQ(r.link->stats().rx_counter_errors, 2u);
+  EXPECT_EQ(r.link->stats().rx_lost, 1u);
   ASSERT_TRUE(r.link->latestFeedback());
-  EXPECT_NEAR(r.link->latestFeedback()->values.measured[0], 0.13, 0.5e-4);  // newest usable
+  EXPECT_NEAR(r.link->latestFeedback()->values.measured[0], 0.12, 0.5e-4);  // newest accepted
 }
 
 TEST(GatewayLink, PollWaitsForFeedbackAndCountsATimeout) {

@@ -48,13 +48,15 @@ TEST(Protocol, SaturatedCommandIsFlaggedOnTheWire) {
   EXPECT_TRUE(cmd.saturated_flag);
 }
 
-TEST(Protocol, CrcIsSaeJ1850OverBytesZeroToSix) {
+TEST(Protocol, CrcIsSaeJ1850OverTheDataIdAndBytesZeroToSix) {
   const CanProtocol p(projectDbc());
   const CanFrame f = p.encodeFinCommand(Vec2(0.1, -0.032), 3);
-  // 110#E803C0FE000003 + CRC, the CRC computed independently over the seven bytes.
+  // 110#E803C0FE000003 + CRC over FIN_CMD's data ID 0x1110 (10 11) and the seven bytes.
   const uint8_t expected_payload[7] = {0xE8, 0x03, 0xC0, 0xFE, 0x00, 0x00, 0x03};
   for (int i = 0; i < 7; ++i) EXPECT_EQ(f.data[i], expected_payload[i]) << i;
-  EXPECT_EQ(f.data[7], crc8SaeJ1850(expected_payload, 7));
+  const uint8_t with_id[9] = {0x10, 0x11, 0xE8, 0x03, 0xC0, 0xFE, 0x00, 0x00, 0x03};
+  EXPECT_EQ(f.data[7], crc8SaeJ1850(with_id, 9));
+  EXPECT_EQ(f.data[7], 0x0C);  // as docs/can.md's example 110#E803C0FE0000030C
 }
 
 TEST(Protocol, EverySingleBitFlipIsDetected) {
@@ -104,6 +106,7 @@ TEST(Protocol, FeedbackStatusBitsAndRange) {
   const ActuatorFeedbackValues w = p.decodeFeedback(wild, &chk);
   EXPECT_TRUE(chk.crc_ok);
   EXPECT_FALSE(chk.in_range);
+  EXPECT_EQ(chk.reason(), E2EReason::kRange);
   EXPECT_DOUBLE_EQ(w.measured[0], 1.0);
 }
 
@@ -177,7 +180,7 @@ TEST(Protocol, FeedbackAndHeartbeatBytesFollowTheDbcLayout) {
   EXPECT_EQ(fb.id, 0x210u);
   EXPECT_EQ(fb.dlc, 8);
   for (int i = 0; i < 7; ++i) EXPECT_EQ(fb.data[i], fb_payload[i]) << "feedback byte " << i;
-  EXPECT_EQ(fb.data[7], crc8SaeJ1850(fb_payload, 7));
+  EXPECT_EQ(fb.data[7], e2eCrc(0x1120, fb_payload, 7));
   FrameCheck chk;
   const ActuatorFeedbackValues d = p.decodeFeedback(fb, &chk);
   EXPECT_TRUE(chk.ok());
@@ -197,7 +200,7 @@ TEST(Protocol, FeedbackAndHeartbeatBytesFollowTheDbcLayout) {
   const uint8_t hb_payload[7] = {0x02, 0x09, 0xFF, 0xFF, 0x34, 0x12, 0x00};
   EXPECT_EQ(hf.id, 0x710u);
   for (int i = 0; i < 7; ++i) EXPECT_EQ(hf.data[i], hb_payload[i]) << "heartbeat byte " << i;
-  EXPECT_EQ(hf.data[7], crc8SaeJ1850(hb_payload, 7));
+  EXPECT_EQ(hf.data[7], e2eCrc(0x1170, hb_payload, 7));
 }
 
 // A non-finite deflection is flagged invalid (the caller must not send the frame), on either channel

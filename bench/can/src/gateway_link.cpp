@@ -94,12 +94,35 @@ CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file,
       c.actuator_source = string();
       if (c.actuator_source != "model" && c.actuator_source != "can")
         fail(v, dotted, "must be model or can, not '" + c.actuator_source + "'");
+    } else if (key == "e2e") {
+      if (!v.IsMap()) fail(v, dotted, "must be a map {max_delta_counter, resync_frames}");
+      for (const auto& e : v) {
+        const std::string ekey = e.first.as<std::string>();
+        const std::string edotted = dotted + "." + ekey;
+        auto integer = [&](int lo, int hi) {
+          double d = 0;
+          try {
+            d = e.second.as<double>();
+          } catch (const YAML::Exception&) {
+            fail(e.second, edotted, "expected an integer");
+          }
+          if (!std::isfinite(d) || d != std::floor(d) || d < lo || d > hi)
+            fail(e.second, edotted, "must be an integer in " + std::to_string(lo) + ".." + std::to_string(hi));
+          return static_cast<int>(d);
+        };
+        if (ekey == "max_delta_counter")
+          c.e2e.max_delta = integer(1, 7);
+        else if (ekey == "resync_frames")
+          c.e2e.resync_frames = integer(2, 15);
+        else
+          fail(e.first, edotted, "unknown key (valid: max_delta_counter, resync_frames)");
+      }
     } else if (key == "servo") {
       // Read by the fin-servo emulator (parseServoConfig).
     } else {
       fail(kv.first, dotted,
            "unknown key (valid: enabled, iface, dbc, feedback_timeout_s, max_tx_retries, tx_retry_backoff_s, "
-           "reopen_period_s, heartbeat_period_s, log, actuator_source, servo)");
+           "reopen_period_s, heartbeat_period_s, log, actuator_source, e2e, servo)");
     }
   }
   if (c.actuator_source == "can" && !c.enabled)
@@ -118,10 +141,16 @@ std::string statsJson(const CanLinkStats& s) {
      << ", \"tx_failed_other\": " << s.tx_failed_other << ", \"tx_failed_injected\": " << s.tx_failed_injected
      << ", \"commands_saturated\": " << s.commands_saturated << ", \"commands_invalid\": " << s.commands_invalid
      << ", \"rx_frames\": " << s.rx_frames << ", \"rx_feedback\": " << s.rx_feedback
-     << ", \"rx_foreign\": " << s.rx_foreign << ", \"rx_malformed\": " << s.rx_malformed
-     << ", \"rx_crc_errors\": " << s.rx_crc_errors << ", \"rx_counter_errors\": " << s.rx_counter_errors
-     << ", \"rx_out_of_range\": " << s.rx_out_of_range << ", \"feedback_timeouts\": " << s.feedback_timeouts
-     << ", \"iface_down_events\": " << s.iface_down_events << ", \"iface_recoveries\": " << s.iface_recoveries << "}";
+     << ", \"rx_accepted\": " << s.rx_accepted << ", \"rx_foreign\": " << s.rx_foreign
+     << ", \"rx_malformed\": " << s.rx_malformed << ", \"rx_crc_errors\": " << s.rx_crc_errors
+     << ", \"rx_counter_errors\": " << s.rx_counter_errors << ", \"rx_out_of_range\": " << s.rx_out_of_range
+     << ", \"rx_rejected\": " << s.rx_rejected << ", \"rx_rejected_dlc\": " << s.rx_rejected_dlc
+     << ", \"rx_rejected_crc\": " << s.rx_rejected_crc << ", \"rx_rejected_reserved\": " << s.rx_rejected_reserved
+     << ", \"rx_rejected_range\": " << s.rx_rejected_range << ", \"rx_rejected_repeated\": " << s.rx_rejected_repeated
+     << ", \"rx_rejected_stale\": " << s.rx_rejected_stale << ", \"rx_rejected_skipped\": " << s.rx_rejected_skipped
+     << ", \"rx_resyncs\": " << s.rx_resyncs << ", \"rx_lost\": " << s.rx_lost
+     << ", \"feedback_timeouts\": " << s.feedback_timeouts << ", \"iface_down_events\": " << s.iface_down_events
+     << ", \"iface_recoveries\": " << s.iface_recoveries << "}";
   return os.str();
 }
 
@@ -130,7 +159,8 @@ GatewayCanLink::GatewayCanLink(const CanLinkConfig& config, const std::string& l
     : cfg_(config),
       protocol_(loadDbc(config.dbc_path)),
       socket_(socket ? std::move(socket) : makeSocketCanSocket()),
-      clock_(clock ? *clock : systemClock()) {
+      clock_(clock ? *clock : systemClock()),
+      fb_counter_check_(config.e2e) {
   // Throws with the path if the run directory is not writable.
   if (!log_path.empty()) log_ = std::make_unique<CanLogWriter>(log_path);
   ensureOpen();
@@ -230,15 +260,18 @@ SendResult GatewayCanLink::sendFinCommand(double t, const Vec2& deflections) {
     Heartbeat hb;
     // Degraded: a link error is active, or frames were lost / corrupted since the last heartbeat.
     const uint64_t errors = stats_.tx_dropped_enobufs + stats_.tx_failed_down + stats_.tx_failed_other +
-                            stats_.rx_crc_errors + stats_.rx_counter_errors + stats_.rx_malformed;
+                            stats_.rx_crc_errors + stats_.rx_counter_errors + stats_.rx_malformed +
+                            stats_.rx_rejected_reserved + stats_.rx_rejected_range;
     const bool degraded = !last_error_.empty() || errors != errors_at_last_heartbeat_;
     errors_at_last_heartbeat_ = errors;
     hb.state = degraded ? 2 : 1;
     hb.counter = hb_counter_;
     hb_counter_ = (hb_counter_ + 1) & 0x0F;
     hb.tx_dropped = static_cast<uint32_t>(std::min<uint64_t>(stats_.tx_dropped_enobufs + stats_.tx_failed_down, 65535));
-    hb.rx_errors = static_cast<uint32_t>(
-        std::min<uint64_t>(stats_.rx_crc_errors + stats_.rx_counter_errors + stats_.rx_malformed, 65535));
+    hb.rx_errors =
+        static_cast<uint32_t>(std::min<uint64_t>(stats_.rx_crc_errors + stats_.rx_counter_errors + stats_.rx_malformed +
+                                                     stats_.rx_rejected_reserved + stats_.rx_rejected_range,
+                                                 65535));
     if (transmit(protocol_.encodeHeartbeat(hb)) == 0) ++stats_.tx_heartbeats;
     next_heartbeat_t_ = (next_heartbeat_t_ ? *next_heartbeat_t_ : t) + cfg_.heartbeat_period_s;
     if (*next_heartbeat_t_ <= t) next_heartbeat_t_ = t + cfg_.heartbeat_period_s;  // after a long gap
@@ -258,24 +291,64 @@ void GatewayCanLink::handleFrame(const CanFrame& frame, CanPollResult& out) {
   fb.values = protocol_.decodeFeedback(frame, &chk);
   if (!chk.length_ok) {
     ++stats_.rx_malformed;
+    reject(E2EReason::kDlc);
     return;
   }
   ++stats_.rx_feedback;
   fb.rx_time = clock_.now();
   fb.crc_ok = chk.crc_ok;
   fb.in_range = chk.in_range;
-  if (!chk.crc_ok) {
-    ++stats_.rx_crc_errors;
-  } else {
+  fb.reason = chk.reason();
+  if (fb.reason == E2EReason::kCrc) ++stats_.rx_crc_errors;
+  if (fb.reason == E2EReason::kRange) ++stats_.rx_out_of_range;
+  if (fb.reason == E2EReason::kOk) {
     if (last_fb_counter_ && !counterInSequence(*last_fb_counter_, fb.values.counter)) {
       fb.counter_ok = false;
       ++stats_.rx_counter_errors;
     }
-    last_fb_counter_ = fb.values.counter;
-    if (!chk.in_range) ++stats_.rx_out_of_range;
-    latest_ = fb;
+    // Only frames that passed checks 1-4 reach the counter rule; rejected ones never move it.
+    fb.reason = fb_counter_check_.check(fb.values.counter);
+    if (fb.reason == E2EReason::kOk) {
+      last_fb_counter_ = fb.values.counter;
+      stats_.rx_lost += fb_counter_check_.lastLost();
+      if (fb_counter_check_.lastWasResync()) ++stats_.rx_resyncs;
+      ++stats_.rx_accepted;
+      latest_ = fb;
+    }
   }
+  if (fb.reason != E2EReason::kOk) reject(fb.reason);
   out.feedback.push_back(fb);
+}
+
+void GatewayCanLink::reject(E2EReason r) {
+  ++stats_.rx_rejected;
+  switch (r) {
+    case E2EReason::kDlc:
+      ++stats_.rx_rejected_dlc;
+      break;
+    case E2EReason::kCrc:
+      ++stats_.rx_rejected_crc;
+      break;
+    case E2EReason::kReserved:
+      ++stats_.rx_rejected_reserved;
+      break;
+    case E2EReason::kRange:
+      ++stats_.rx_rejected_range;
+      break;
+    case E2EReason::kRepeated:
+      ++stats_.rx_rejected_repeated;
+      break;
+    case E2EReason::kStale:
+      ++stats_.rx_rejected_stale;
+      break;
+    case E2EReason::kSkipped:
+      ++stats_.rx_rejected_skipped;
+      break;
+    case E2EReason::kOk:
+      break;
+  }
+  if (auto line = reporter_.onReject(clock_.now(), "CAN ACT_FB", r, stats_.rx_rejected))
+    reports_.push_back(*line + "; the last accepted feedback is kept");
 }
 
 std::optional<ActuatorFeedback> GatewayCanLink::awaitCommandAnswer(double timeout_s) {

@@ -29,13 +29,36 @@ void requireSignals(const Dbc& dbc, const MessageDef& m, const std::vector<const
                          ".AliveCounter must be 4-bit unsigned, factor 1, offset 0");
 }
 
-uint8_t crcOf(const MessageDef& m, const CanFrame& f) {
+uint8_t crcOf(const MessageDef& m, uint16_t data_id, const CanFrame& f) {
   const int crc_byte = m.findSignal("Crc8")->start_bit / 8;
   uint8_t buf[8];
   size_t n = 0;
   for (int i = 0; i < f.dlc && i < 8; ++i)
     if (i != crc_byte) buf[n++] = f.data[i];
-  return crc8SaeJ1850(buf, n);
+  return e2eCrc(data_id, buf, n);
+}
+
+uint16_t requireDataId(const Dbc& dbc, const MessageDef& m) {
+  const std::optional<double> id = m.attribute("E2EDataID");
+  if (!id)
+    throw CanConfigError(dbc.file + ":" + std::to_string(m.line) + ": message " + m.name +
+                         " needs an E2EDataID attribute (BA_ \"E2EDataID\" BO_ " + std::to_string(m.id) +
+                         " <0..65535>;)");
+  return static_cast<uint16_t>(*id);
+}
+
+// Bits of the frame that no signal covers (bit b of byte i is bit 8 i + b).
+uint64_t reservedBits(const MessageDef& m) {
+  uint64_t used = 0;
+  for (const auto& s : m.signals) {
+    int pos = s.start_bit;
+    for (int i = 0; i < s.length; ++i) {
+      used |= uint64_t{1} << pos;
+      pos = s.little_endian ? pos + 1 : ((pos % 8 == 0) ? pos + 15 : pos - 1);
+    }
+  }
+  const uint64_t frame = m.dlc >= 8 ? ~uint64_t{0} : ((uint64_t{1} << (8 * m.dlc)) - 1);
+  return frame & ~used;
 }
 
 double get(const MessageDef& m, const CanFrame& f, const char* name) {
@@ -114,6 +137,12 @@ const std::vector<SignalField<ActuatorFeedbackValues>>& feedbackFields() {
       {"CmdCounterEcho",
        [](const ActuatorFeedbackValues& v, const EncodeState&) { return counter4(v.cmd_counter_echo); },
        [](ActuatorFeedbackValues& v, double x, const SignalDef&) { v.cmd_counter_echo = static_cast<uint8_t>(x); }},
+      {"CmdRejectReason",
+       [](const ActuatorFeedbackValues& v, const EncodeState&) { return static_cast<double>(v.cmd_reject_reason); },
+       [](ActuatorFeedbackValues& v, double x, const SignalDef&) {
+         v.cmd_reject_reason =
+             x >= 0 && x < kE2EReasonCount ? static_cast<E2EReason>(static_cast<int>(x)) : E2EReason::kOk;
+       }},
       {"AliveCounter", [](const ActuatorFeedbackValues& v, const EncodeState&) { return counter4(v.counter); },
        [](ActuatorFeedbackValues& v, double x, const SignalDef&) { v.counter = static_cast<uint8_t>(x); }},
   };
@@ -187,6 +216,28 @@ CanProtocol::CanProtocol(const Dbc& dbc)
   requireSignals(dbc, cmd_.def(), signalsOf(finCommandFields()));
   requireSignals(dbc, fb_.def(), signalsOf(feedbackFields()));
   requireSignals(dbc, hb_.def(), signalsOf(heartbeatFields()));
+  cmd_id_ = requireDataId(dbc, cmd_.def());
+  fb_id_ = requireDataId(dbc, fb_.def());
+  hb_id_ = requireDataId(dbc, hb_.def());
+  if (cmd_id_ == fb_id_ || cmd_id_ == hb_id_ || fb_id_ == hb_id_)
+    throw CanConfigError(dbc.file + ": the E2EDataID of FIN_CMD, ACT_FB and GW_HEARTBEAT must differ (" +
+                         std::to_string(cmd_id_) + ", " + std::to_string(fb_id_) + ", " + std::to_string(hb_id_) + ")");
+  cmd_reserved_ = reservedBits(cmd_.def());
+  fb_reserved_ = reservedBits(fb_.def());
+  hb_reserved_ = reservedBits(hb_.def());
+}
+
+uint16_t CanProtocol::dataIdOf(const MessageCodec& c) const {
+  return &c == &cmd_ ? cmd_id_ : &c == &fb_ ? fb_id_ : hb_id_;
+}
+
+uint8_t e2eCrc(uint16_t data_id, const uint8_t* bytes, size_t n) {
+  uint8_t buf[2 + 64];
+  buf[0] = static_cast<uint8_t>(data_id & 0xFF);
+  buf[1] = static_cast<uint8_t>(data_id >> 8);
+  if (n > 64) n = 64;
+  std::copy(bytes, bytes + n, buf + 2);
+  return crc8SaeJ1850(buf, n + 2);
 }
 
 const MessageCodec& CanProtocol::codecFor(const CanFrame& f) const {
@@ -198,7 +249,7 @@ const MessageCodec& CanProtocol::codecFor(const CanFrame& f) const {
 
 void CanProtocol::sealCrc(CanFrame& frame) const {
   const MessageCodec& c = codecFor(frame);
-  insertRaw(frame.data.data(), *c.def().findSignal("Crc8"), crcOf(c.def(), frame));
+  insertRaw(frame.data.data(), *c.def().findSignal("Crc8"), crcOf(c.def(), dataIdOf(c), frame));
 }
 
 FrameCheck CanProtocol::check(const MessageCodec& codec, const CanFrame& frame) const {
@@ -209,7 +260,11 @@ FrameCheck CanProtocol::check(const MessageCodec& codec, const CanFrame& frame) 
     chk.crc_ok = false;
     return chk;
   }
-  chk.crc_ok = static_cast<uint8_t>(get(m, frame, "Crc8")) == crcOf(m, frame);
+  chk.crc_ok = static_cast<uint8_t>(get(m, frame, "Crc8")) == crcOf(m, dataIdOf(codec), frame);
+  uint64_t bits = 0;
+  for (int i = 0; i < frame.dlc && i < 8; ++i) bits |= uint64_t{frame.data[i]} << (8 * i);
+  const uint64_t reserved = &codec == &cmd_ ? cmd_reserved_ : &codec == &fb_ ? fb_reserved_ : hb_reserved_;
+  chk.reserved_ok = (bits & reserved) == 0;
   for (const auto& s : m.signals) {
     const double v = decodeSignal(frame.data.data(), s);
     auto [lo, hi] = physicalRange(s);

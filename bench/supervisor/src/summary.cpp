@@ -1,5 +1,7 @@
 #include "scv/supervisor/summary.hpp"
 
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
 #include <map>
 
@@ -78,6 +80,23 @@ scv::faults::FaultLedger faultLedgerOf(std::vector<BenchEvent> events) {
   return ledger;
 }
 
+// The actuator gateway's CAN counters (DIR/can_stats.json, written when it stops; a flat object of
+// integers), or null when the run had no CAN link or the file cannot be read.
+scv::common::Json canStatsOf(const std::filesystem::path& run_dir) {
+  const std::filesystem::path p = run_dir / "can_stats.json";
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(p, ec)) return {};
+  try {
+    const YAML::Node n = YAML::LoadFile(p.string());
+    if (!n.IsMap()) return {};
+    scv::common::Json j = scv::common::Json::object();
+    for (const auto& kv : n) j.set(kv.first.as<std::string>(), kv.second.as<unsigned long long>());
+    return j;
+  } catch (const YAML::Exception&) {
+    return {};
+  }
+}
+
 scv::hil::RunVerdict writeSummary(const std::filesystem::path& path, const RunFacts& f, const Recording& rec) {
   using scv::common::Json;
   const scv::hil::Scenario& scenario = f.in.scenario;
@@ -125,6 +144,7 @@ scv::hil::RunVerdict writeSummary(const std::filesystem::path& path, const RunFa
   j.set("recorded_rows", rec_rows);
   j.set("faults", ledger.toJson());
   j.set("unattributed_detections", ledger.unattributedJson());
+  j.set("can", canStatsOf(path.parent_path()));  // the gateway's CAN link counters (null without CAN)
   j.set("config", scv::hil::yamlToJson(scenario.resolved));
   scv::common::writeJsonFile(path.string(), j);
   return verdict;

@@ -429,3 +429,209 @@ TEST(GuestServo, RealTimeServoSendsFeedbackEachPeriodAndFlagsCommandTimeout) {
   EXPECT_FALSE(r.feedback.back().values.status.cmd_timeout);
   EXPECT_EQ(servo.stop(SIGTERM), 0);
 }
+
+namespace {
+std::string readFile(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+// "key": N in a flat JSON object (the servo's --stats file)
+long jsonField(const std::string& json, const std::string& key) {
+  const size_t at = json.find("\"" + key + "\": ");
+  if (at == std::string::npos) return -1;
+  return std::stol(json.substr(at + key.size() + 4));
+}
+}  // namespace
+
+// End-to-end protection at the gateway end on a real bus: ACT_FB frames from cansend with repeated,
+// stale and skipped counters, an out-of-range value with a valid CRC, a reserved bit, another
+// message's data ID and a short frame are rejected, counted per reason and never become the latest
+// feedback; good frames around them are accepted.
+TEST(GuestE2E, GatewayRejectsInjectedFeedbackPerReason) {
+  GatewayCanLink link(linkConfig(), "e2e-gw.log");
+  ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+  const CanProtocol& p = link.protocol();
+  auto fb = [&](double pos, uint8_t counter) {
+    ActuatorFeedbackValues v;
+    v.measured = Vec2(pos, 0.0);
+    v.counter = counter;
+    return p.encodeFeedback(v);
+  };
+  CanFrame wild = fb(0.0, 2);
+  wild.data[0] = 0xFF;
+  wild.data[1] = 0x7F;  // raw 0x7FFF = 3.28 rad
+  p.sealCrc(wild);
+  CanFrame reserved = fb(0.4, 2);
+  reserved.data[4] |= 0x80;  // bit 39
+  p.sealCrc(reserved);
+  CanFrame other_id = fb(0.4, 2);
+  other_id.data[7] = e2eCrc(p.finCommandDataId(), other_id.data.data(), 7);
+  const std::vector<std::pair<std::string, E2EReason>> frames = {{formatFrame(fb(0.10, 0)), E2EReason::kOk},
+                                                                 {formatFrame(fb(0.11, 1)), E2EReason::kOk},
+                                                                 {formatFrame(fb(0.5, 1)), E2EReason::kRepeated},
+                                                                 {formatFrame(fb(0.5, 14)), E2EReason::kStale},
+                                                                 {formatFrame(fb(0.5, 6)), E2EReason::kSkipped},
+                                                                 {formatFrame(wild), E2EReason::kRange},
+                                                                 {formatFrame(reserved), E2EReason::kReserved},
+                                                                 {formatFrame(other_id), E2EReason::kCrc},
+                                                                 {"210#F401", E2EReason::kDlc},
+                                                                 {formatFrame(fb(0.12, 2)), E2EReason::kOk}};
+  for (const auto& [f, why] : frames) ASSERT_EQ(sh("cansend vcan0 " + f), 0) << f;
+  std::vector<ActuatorFeedback> got;
+  const double until = monotonic() + 5.0;
+  while (link.stats().rx_frames < frames.size() && monotonic() < until) {
+    auto r = link.poll(0.1);
+    got.insert(got.end(), r.feedback.begin(), r.feedback.end());
+  }
+  ASSERT_EQ(got.size(), frames.size() - 1);  // the short frame is not decoded
+  size_t g = 0;
+  for (const auto& [f, why] : frames) {
+    if (why == E2EReason::kDlc) continue;
+    EXPECT_EQ(got[g].reason, why) << f;
+    EXPECT_EQ(got[g].usable(), why == E2EReason::kOk) << f;
+    ++g;
+  }
+  const CanLinkStats& s = link.stats();
+  std::printf("gateway e2e: %s\n", statsJson(s).c_str());
+  EXPECT_EQ(s.rx_rejected, 7u);
+  for (uint64_t n : {s.rx_rejected_dlc, s.rx_rejected_crc, s.rx_rejected_reserved, s.rx_rejected_range,
+                     s.rx_rejected_repeated, s.rx_rejected_stale, s.rx_rejected_skipped})
+    EXPECT_EQ(n, 1u);
+  ASSERT_TRUE(link.latestFeedback());
+  EXPECT_NEAR(link.latestFeedback()->values.measured[0], 0.12, kHalfLsb);
+  const auto reports = link.takeReports();
+  ASSERT_FALSE(reports.empty());
+  EXPECT_EQ(reports[0].rfind("CAN ACT_FB rejected (repeated)", 0), 0u) << reports[0];
+}
+
+// End-to-end protection at the servo end: while scv-fin-servo runs (lockstep, ideal servo), FIN_CMD
+// frames from cansend with a repeated, stale or skipped counter, an out-of-range deflection with a
+// valid CRC, a reserved bit or ACT_FB's data ID are never applied: each answer keeps the last good
+// position and carries CmdRejected and the reason; the next real command is accepted. Counted per
+// reason in the servo's --stats file and logged.
+TEST(GuestE2E, ServoRejectsInjectedCommandsAndKeepsTheLastGoodOne) {
+  Background servo(
+      "scv-fin-servo --iface vcan0 --tau 0 --rate 0 --travel 0 --command-timeout 60 --stats servo.json "
+      "2> servo.err");
+  GatewayCanLink link(linkConfig(), "");
+  ASSERT_TRUE(link.ifaceUp()) << link.lastError();
+  const CanProtocol& p = link.protocol();
+  int warmup = 0;
+  for (; warmup < 100; ++warmup) {
+    link.sendFinCommand(0, Vec2(0.2, 0.0));
+    if (!link.poll(0.1).feedback.empty()) break;
+  }
+  ASSERT_LT(warmup, 100) << "fin servo never answered";
+  link.poll(0.05);
+  // The last good command: 0.2 rad with counter c.
+  ASSERT_TRUE(link.sendFinCommand(0.008, Vec2(0.2, 0.0)).sent);
+  const uint8_t c = static_cast<uint8_t>((warmup + 1) & 0x0F);
+  auto r0 = link.poll(0.5);
+  ASSERT_EQ(r0.feedback.size(), 1u);
+  EXPECT_EQ(r0.feedback[0].values.cmd_counter_echo, c);
+  EXPECT_NEAR(r0.feedback[0].values.measured[0], 0.2, kHalfLsb);
+
+  auto cmd = [&](double u, int counter) {
+    return p.encodeFinCommand(Vec2(u, 0.0), static_cast<uint8_t>(counter & 0x0F));
+  };
+  CanFrame wild = cmd(0.0, c + 1);
+  wild.data[0] = 0xFF;
+  wild.data[1] = 0x7F;  // raw 0x7FFF = 3.28 rad
+  p.sealCrc(wild);
+  CanFrame reserved = cmd(0.6, c + 1);
+  reserved.data[5] |= 0x01;  // bit 40
+  p.sealCrc(reserved);
+  CanFrame other_id = cmd(0.6, c + 1);
+  other_id.data[7] = e2eCrc(p.feedbackDataId(), other_id.data.data(), 7);
+  const std::vector<std::pair<CanFrame, E2EReason>> injected = {
+      {cmd(0.6, c), E2EReason::kRepeated}, {cmd(0.6, c - 3), E2EReason::kStale}, {cmd(0.6, c + 5), E2EReason::kSkipped},
+      {wild, E2EReason::kRange},           {reserved, E2EReason::kReserved},     {other_id, E2EReason::kCrc}};
+  for (const auto& [f, why] : injected) {
+    ASSERT_EQ(sh("cansend vcan0 " + formatFrame(f)), 0);
+    const CanPollResult r = link.poll(1.0);
+    ASSERT_EQ(r.feedback.size(), 1u) << reasonName(why);
+    const ActuatorFeedbackValues& a = r.feedback[0].values;
+    EXPECT_TRUE(a.status.cmd_rejected) << reasonName(why);
+    EXPECT_EQ(a.cmd_reject_reason, why) << reasonName(why);
+    EXPECT_EQ(a.cmd_counter_echo, c) << reasonName(why);  // still the last good command's
+    EXPECT_NEAR(a.measured[0], 0.2, kHalfLsb) << reasonName(why);
+  }
+  // The next real command (counter c + 1) is in sequence with the last accepted one: applied.
+  ASSERT_TRUE(link.sendFinCommand(0.016, Vec2(0.3, 0.0)).sent);
+  const CanPollResult r1 = link.poll(1.0);
+  ASSERT_EQ(r1.feedback.size(), 1u);
+  EXPECT_FALSE(r1.feedback[0].values.status.cmd_rejected);
+  EXPECT_EQ(r1.feedback[0].values.cmd_reject_reason, E2EReason::kOk);
+  EXPECT_EQ(r1.feedback[0].values.cmd_counter_echo, (c + 1) & 0x0F);
+  EXPECT_NEAR(r1.feedback[0].values.measured[0], 0.3, kHalfLsb);
+  EXPECT_EQ(servo.stop(SIGTERM), 0);
+  const std::string stats = readFile("servo.json");
+  const std::string err = readFile("servo.err");
+  std::printf("servo e2e: %s\n", stats.c_str());
+  EXPECT_EQ(jsonField(stats, "rejected"), 6) << stats;
+  for (const char* k : {"rejected_repeated", "rejected_stale", "rejected_skipped", "rejected_range",
+                        "rejected_reserved", "rejected_crc"})
+    EXPECT_EQ(jsonField(stats, k), 1) << k << " in " << stats;
+  EXPECT_EQ(jsonField(stats, "rejected_dlc"), 0) << stats;
+  EXPECT_NE(
+      err.find("scv-fin-servo: CAN FIN_CMD rejected (repeated); 1 rejected so far; the last accepted command is kept"),
+      std::string::npos)
+      << err;
+}
+
+// Safe behaviour of the servo (real time): rejected commands keep the last accepted one in force
+// (the position moves towards it, never to the rejected value); after command_timeout_s without an
+// accepted command the servo sets CmdTimeout and holds its position.
+TEST(GuestE2E, RealTimeServoKeepsTheLastGoodCommandThenHoldsAtTheTimeout) {
+  Background servo(
+      "scv-fin-servo --iface vcan0 --mode realtime --period 0.008 --tau 0.1 --rate 0 --travel 0 "
+      "--command-timeout 0.3 2> servo.err");
+  GatewayCanLink link(linkConfig(), "");
+  ASSERT_TRUE(link.ifaceUp());
+  double until = monotonic() + 10.0;
+  while (link.poll(0.1).feedback.empty() && monotonic() < until) {
+  }
+  // Good commands towards 0.3 rad for ~40 ms, then only a repeated (rejected) frame asking 0.8 rad.
+  for (int k = 0; k < 5; ++k) {
+    link.sendFinCommand(0.008 * k, Vec2(0.3, 0.0));
+    sleepSeconds(0.008);
+  }
+  const CanFrame repeated = link.protocol().encodeFinCommand(Vec2(0.8, 0.0), 4);  // the last good counter again
+  auto raw = makeSocketCanSocket();
+  ASSERT_EQ(raw->open("vcan0"), 0);
+  std::vector<ActuatorFeedback> got;
+  const double t_end = monotonic() + 1.0;
+  while (monotonic() < t_end) {
+    raw->send(repeated);
+    auto r = link.poll(0.02);
+    got.insert(got.end(), r.feedback.begin(), r.feedback.end());
+  }
+  ASSERT_GT(got.size(), 40u);
+  bool saw_reject = false, saw_timeout = false;
+  double held = 0;
+  int held_frames = 0;
+  for (const auto& f : got) {
+    const auto& v = f.values;
+    EXPECT_LE(v.measured[0], 0.3 + kHalfLsb);  // never towards the rejected 0.8
+    if (v.status.cmd_rejected) {
+      saw_reject = true;
+      EXPECT_EQ(v.cmd_reject_reason, E2EReason::kRepeated);
+    }
+    if (v.status.cmd_timeout) {
+      if (!saw_timeout) held = v.measured[0];
+      saw_timeout = true;
+      EXPECT_NEAR(v.measured[0], held, kHalfLsb);  // held where it was
+      ++held_frames;
+    }
+  }
+  std::printf("real-time servo under rejected commands: %zu frames, held at %.4f rad for %d frames\n", got.size(), held,
+              held_frames);
+  EXPECT_TRUE(saw_reject);
+  EXPECT_TRUE(saw_timeout);
+  EXPECT_GT(held_frames, 20);
+  EXPECT_GT(held, 0.05);  // it had moved towards the last good command before the timeout
+  EXPECT_EQ(servo.stop(SIGTERM), 0);
+  EXPECT_NE(readFile("servo.err").find("command timeout, position held"), std::string::npos);
+}

@@ -7,12 +7,15 @@
 //  - transmit queue full (ENOBUFS, or EAGAIN on the socket buffer): bounded retry, then the frame is
 //    dropped and counted; the loop never blocks longer than max_tx_retries * tx_retry_backoff_s;
 //  - foreign ids and malformed frames (wrong dlc, RTR, bad size): ignored and counted;
-//  - feedback with a CRC error: values discarded, counted, reported (crc_ok = false);
-//  - feedback counter not in sequence: values used (they are the newest), flagged and counted.
+//  - feedback failing an end-to-end check (e2e.hpp: CRC with the data ID, reserved bits, DBC range,
+//    counter rule): never used, counted per reason, reported (takeReports); the last accepted
+//    feedback stays the latest;
+//  - feedback accepted after lost frames (counter delta 2..max_delta): used, flagged, counted.
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "scv/can/can_socket.hpp"
@@ -39,23 +42,27 @@ struct CanLinkConfig {
   // frames still go out on the bus) or "can" (the servo's ACT_FB feedback frames). In can:, not
   // actuator:, because the actuator section describes the modelled actuator (see docs/can.md).
   std::string actuator_source = "model";
+  // can.e2e: {max_delta_counter, resync_frames}: the counter rule of both ends (e2e.hpp).
+  E2EConfig e2e;
 };
 
 // The scenario's can: section. Keys: enabled, iface, dbc (relative paths are resolved against the
 // repository root `source_dir`), feedback_timeout_s, max_tx_retries, tx_retry_backoff_s,
 // reopen_period_s, heartbeat_period_s, log, and servo (the fin-servo emulator's section, see
-// servo_model.hpp; not read here), actuator_source (model|can; can needs enabled: true).
+// servo_model.hpp; not read here), actuator_source (model|can; can needs enabled: true), e2e
+// (max_delta_counter 1..7, resync_frames 2..15).
 // Unknown or ill-typed keys throw CanConfigError
 // "FILE:LINE: can.KEY: ...".
 CanLinkConfig parseCanLinkConfig(const YAML::Node& can, const std::string& file, const std::string& source_dir);
 
 struct ActuatorFeedback {
-  ActuatorFeedbackValues values;  // measured positions, status bits, counter
-  bool crc_ok = true;             // false: values must not be used (they are still decoded, for logs)
-  bool counter_ok = true;         // false: a frame was lost or repeated since the previous one
-  bool in_range = true;           // false: a value outside the DBC range (saturated to it)
-  double rx_time = 0.0;           // monotonic clock at reception, s
-  bool usable() const { return crc_ok; }
+  ActuatorFeedbackValues values;      // measured positions, status bits, counter
+  bool crc_ok = true;                 // false: CRC mismatch (values still decoded, for logs)
+  bool counter_ok = true;             // false: not the previous accepted counter + 1 (lost, repeated, stale)
+  bool in_range = true;               // false: a value outside the DBC range (decoded saturated to it)
+  E2EReason reason = E2EReason::kOk;  // the end-to-end verdict: kOk accepted, else why rejected
+  double rx_time = 0.0;               // monotonic clock at reception, s
+  bool usable() const { return reason == E2EReason::kOk; }
 };
 
 struct CanLinkStats {
@@ -70,12 +77,25 @@ struct CanLinkStats {
   uint64_t commands_saturated = 0;  // a deflection clamped to the signal range
   uint64_t commands_invalid = 0;    // NaN/Inf command: last valid command re-sent instead
   uint64_t rx_frames = 0;
-  uint64_t rx_feedback = 0;   // ACT_FB frames decoded (including CRC/counter errors)
-  uint64_t rx_foreign = 0;    // ids the gateway does not consume
-  uint64_t rx_malformed = 0;  // ACT_FB with wrong dlc/RTR, or a frame of bad size
-  uint64_t rx_crc_errors = 0;
-  uint64_t rx_counter_errors = 0;
-  uint64_t rx_out_of_range = 0;
+  uint64_t rx_feedback = 0;        // ACT_FB frames decoded (including CRC/counter errors)
+  uint64_t rx_accepted = 0;        // ACT_FB frames that passed every end-to-end check
+  uint64_t rx_foreign = 0;         // ids the gateway does not consume
+  uint64_t rx_malformed = 0;       // ACT_FB with wrong dlc/RTR, or a frame of bad size
+  uint64_t rx_crc_errors = 0;      // ACT_FB rejected: CRC (or another message's data ID)
+  uint64_t rx_counter_errors = 0;  // ACT_FB passing checks 1-4 whose counter is not the last accepted + 1
+  uint64_t rx_out_of_range = 0;    // ACT_FB rejected: a signal outside its DBC range
+  // End-to-end rejections of ACT_FB per reason (dlc = rx_malformed's ACT_FB part, crc = rx_crc_errors,
+  // range = rx_out_of_range), their sum, resynchronisations and frames lost before accepted ones.
+  uint64_t rx_rejected = 0;
+  uint64_t rx_rejected_dlc = 0;
+  uint64_t rx_rejected_crc = 0;
+  uint64_t rx_rejected_reserved = 0;
+  uint64_t rx_rejected_range = 0;
+  uint64_t rx_rejected_repeated = 0;
+  uint64_t rx_rejected_stale = 0;
+  uint64_t rx_rejected_skipped = 0;
+  uint64_t rx_resyncs = 0;
+  uint64_t rx_lost = 0;
   uint64_t feedback_timeouts = 0;  // poll(wait > 0) returned without feedback
   uint64_t iface_down_events = 0;  // transitions up -> down/missing (and a missing one at start)
   uint64_t iface_recoveries = 0;   // transitions down -> up
@@ -124,6 +144,9 @@ class GatewayCanLink {
   const std::string& lastError() const { return last_error_; }  // "" while healthy
   const CanProtocol& protocol() const { return protocol_; }
   const CanLinkConfig& config() const { return cfg_; }
+  // Log lines about rejected feedback since the last call (rate-limited: the first at once, then at
+  // most one a second with the count since), for the caller to print.
+  std::vector<std::string> takeReports() { return std::exchange(reports_, {}); }
 
   // Fault injection ("CAN transmit failure"): while on, no frame is handed to the socket; each
   // attempt counts in tx_failed_injected as a failed transmission.
@@ -135,6 +158,7 @@ class GatewayCanLink {
   void markDown(int err, const char* during);
   int transmit(const CanFrame& frame);
   void handleFrame(const CanFrame& frame, CanPollResult& out);
+  void reject(E2EReason r);
 
   CanLinkConfig cfg_;
   CanProtocol protocol_;
@@ -155,6 +179,9 @@ class GatewayCanLink {
   std::optional<double> next_heartbeat_t_;
   uint64_t errors_at_last_heartbeat_ = 0;
   std::optional<uint8_t> last_fb_counter_;
+  E2ECounterCheck fb_counter_check_;
+  RejectionReporter reporter_;
+  std::vector<std::string> reports_;
   std::optional<ActuatorFeedback> latest_;
 };
 
