@@ -27,7 +27,8 @@ uint8_t bitwiseCrc8(const std::vector<uint8_t>& bytes) {
   uint8_t crc = 0xFF;
   for (uint8_t b : bytes) {
     crc ^= b;
-    for (int i = 0; i < 8; ++i) crc = (crc & 0x80) ? static_cast<uint8_t>((crc << 1) ^ 0x1D) : static_cast<uint8_t>(crc << 1);
+    for (int i = 0; i < 8; ++i)
+      crc = (crc & 0x80) ? static_cast<uint8_t>((crc << 1) ^ 0x1D) : static_cast<uint8_t>(crc << 1);
   }
   return crc ^ 0xFF;
 }
@@ -92,7 +93,8 @@ TEST(E2ECrc, DataIdMismatchIsACrcRejection) {
   p.decodeFinCommand(cmd, &chk);
   EXPECT_EQ(chk.reason(), E2EReason::kOk);
   // Without the data ID (the old CRC over bytes 0..6 only) the frame is rejected too.
-  cmd.data[7] = bitwiseCrc8({cmd.data[0], cmd.data[1], cmd.data[2], cmd.data[3], cmd.data[4], cmd.data[5], cmd.data[6]});
+  cmd.data[7] =
+      bitwiseCrc8({cmd.data[0], cmd.data[1], cmd.data[2], cmd.data[3], cmd.data[4], cmd.data[5], cmd.data[6]});
   p.decodeFinCommand(cmd, &chk);
   EXPECT_EQ(chk.reason(), E2EReason::kCrc);
 }
@@ -172,7 +174,7 @@ TEST(E2ECounter, InSequenceAcrossTheWrapAround) {
 }
 
 TEST(E2ECounter, RepeatedStaleAndSkippedAreRejectedAndDoNotMoveTheReference) {
-  E2ECounterCheck c;  // max_delta 2, resync 3
+  E2ECounterCheck c;                             // max_delta 2, resync 3
   EXPECT_EQ(c.check(14), E2EReason::kOk);        // first frame: the reference
   EXPECT_EQ(c.check(14), E2EReason::kRepeated);  // delta 0
   EXPECT_EQ(c.check(13), E2EReason::kStale);     // delta 15: one behind
@@ -269,15 +271,21 @@ TEST(E2EGateway, RejectedFeedbackIsNeverUsedAndCountedPerReason) {
   other_id.id = p.feedbackId();
   CanFrame short_fb = feedbackFrame(p, 0.9, 2);
   short_fb.dlc = 4;
-  r.bus.rx = {{0, feedbackFrame(p, 0.10, 0)}, {0, feedbackFrame(p, 0.11, 1)}, {0, feedbackFrame(p, 0.9, 1)},  // repeated
-              {0, feedbackFrame(p, 0.9, 0)},                                                               // stale
-              {0, feedbackFrame(p, 0.9, 5)},                                                               // skipped
-              {0, wild},       {0, reserved}, {0, other_id}, {0, short_fb}, {0, feedbackFrame(p, 0.12, 2)}};
+  r.bus.rx = {{0, feedbackFrame(p, 0.10, 0)},
+              {0, feedbackFrame(p, 0.11, 1)},
+              {0, feedbackFrame(p, 0.9, 1)},  // repeated
+              {0, feedbackFrame(p, 0.9, 0)},  // stale
+              {0, feedbackFrame(p, 0.9, 5)},  // skipped
+              {0, wild},
+              {0, reserved},
+              {0, other_id},
+              {0, short_fb},
+              {0, feedbackFrame(p, 0.12, 2)}};
   const CanPollResult pr = r.link->poll();
   ASSERT_EQ(pr.feedback.size(), 9u);  // the short one is not decoded
-  const std::vector<E2EReason> want = {E2EReason::kOk,       E2EReason::kOk,   E2EReason::kRepeated,
+  const std::vector<E2EReason> want = {E2EReason::kOk,       E2EReason::kOk,      E2EReason::kRepeated,
                                        E2EReason::kStale,    E2EReason::kSkipped, E2EReason::kRange,
-                                       E2EReason::kReserved, E2EReason::kCrc,  E2EReason::kOk};
+                                       E2EReason::kReserved, E2EReason::kCrc,     E2EReason::kOk};
   for (size_t i = 0; i < want.size(); ++i) {
     EXPECT_EQ(pr.feedback[i].reason, want[i]) << i;
     EXPECT_EQ(pr.feedback[i].usable(), want[i] == E2EReason::kOk) << i;
@@ -342,6 +350,41 @@ TEST(E2EGateway, AwaitCommandAnswerIgnoresRejectedAnswers) {
   EXPECT_NEAR(fb->values.measured[0], 0.2, 0.5e-4);
 }
 
+// The servo's rejections as its answers report them (CmdRejected, CmdRejectReason) are counted per
+// reason in the gateway's stats, from accepted feedback only.
+TEST(E2EGateway, RejectionsReportedByTheServoAreCountedPerReason) {
+  Rig r;
+  const CanProtocol& p = r.link->protocol();
+  auto answer = [&](uint8_t counter, bool rejected, E2EReason why) {
+    ActuatorFeedbackValues v;
+    v.counter = counter;
+    v.status.cmd_rejected = rejected;
+    v.cmd_reject_reason = why;
+    return p.encodeFeedback(v);
+  };
+  CanFrame corrupt = answer(3, true, E2EReason::kRange);
+  corrupt.data[0] ^= 0x01;  // not accepted itself: not counted
+  r.bus.rx = {{0, answer(0, false, E2EReason::kOk)},      {0, answer(1, true, E2EReason::kStale)},
+              {0, answer(2, true, E2EReason::kStale)},    {0, corrupt},
+              {0, answer(3, true, E2EReason::kReserved)}, {0, answer(4, false, E2EReason::kOk)}};
+  r.link->poll();
+  const CanLinkStats& s = r.link->stats();
+  EXPECT_EQ(s.servo_rejected, 3u);
+  EXPECT_EQ(s.servo_rejected_by_reason[static_cast<int>(E2EReason::kStale)], 2u);
+  EXPECT_EQ(s.servo_rejected_by_reason[static_cast<int>(E2EReason::kReserved)], 1u);
+  const std::string j = statsJson(s);
+  for (const char* k : {"\"servo_rejected\": 3", "\"servo_rejected_stale\": 2", "\"servo_rejected_reserved\": 1",
+                        "\"servo_rejected_range\": 0"})
+    EXPECT_NE(j.find(k), std::string::npos) << k << " in " << j;
+  const auto reports = r.link->takeReports();
+  ASSERT_EQ(reports.size(), 2u);  // the servo's first report, the corrupt frame's own rejection
+  EXPECT_EQ(
+      reports[0],
+      "CAN FIN_CMD (reported by the servo) rejected (stale); 1 rejected so far; the servo keeps its last accepted "
+      "command");
+  EXPECT_EQ(reports[1], "CAN ACT_FB rejected (crc); 1 rejected so far; the last accepted feedback is kept");
+}
+
 TEST(E2EConfigKeys, ParsedAndCheckedWithFileLineAndKey) {
   const CanLinkConfig c =
       parseCanLinkConfig(YAML::Load("can:\n  e2e: {max_delta_counter: 3, resync_frames: 4}\n")["can"], "s.yaml", "/r");
@@ -357,8 +400,10 @@ TEST(E2EConfigKeys, ParsedAndCheckedWithFileLineAndKey) {
     }
     return std::string();
   };
-  EXPECT_EQ(err("can:\n  e2e:\n    max_delta_counter: 8\n"), "s.yaml:3: can.e2e.max_delta_counter: must be an integer in 1..7");
-  EXPECT_EQ(err("can:\n  e2e:\n    resync_frames: 1\n"), "s.yaml:3: can.e2e.resync_frames: must be an integer in 2..15");
+  EXPECT_EQ(err("can:\n  e2e:\n    max_delta_counter: 8\n"),
+            "s.yaml:3: can.e2e.max_delta_counter: must be an integer in 1..7");
+  EXPECT_EQ(err("can:\n  e2e:\n    resync_frames: 1\n"),
+            "s.yaml:3: can.e2e.resync_frames: must be an integer in 2..15");
   EXPECT_EQ(err("can:\n  e2e:\n    max_delta: 2\n"),
             "s.yaml:3: can.e2e.max_delta: unknown key (valid: max_delta_counter, resync_frames)");
   EXPECT_EQ(err("can:\n  e2e: 2\n"), "s.yaml:2: can.e2e: must be a map {max_delta_counter, resync_frames}");

@@ -149,7 +149,10 @@ std::string statsJson(const CanLinkStats& s) {
      << ", \"rx_rejected_range\": " << s.rx_rejected_range << ", \"rx_rejected_repeated\": " << s.rx_rejected_repeated
      << ", \"rx_rejected_stale\": " << s.rx_rejected_stale << ", \"rx_rejected_skipped\": " << s.rx_rejected_skipped
      << ", \"rx_resyncs\": " << s.rx_resyncs << ", \"rx_lost\": " << s.rx_lost
-     << ", \"feedback_timeouts\": " << s.feedback_timeouts << ", \"iface_down_events\": " << s.iface_down_events
+     << ", \"servo_rejected\": " << s.servo_rejected;
+  for (int r = 1; r < kE2EReasonCount; ++r)
+    os << ", \"servo_rejected_" << reasonName(static_cast<E2EReason>(r)) << "\": " << s.servo_rejected_by_reason[r];
+  os << ", \"feedback_timeouts\": " << s.feedback_timeouts << ", \"iface_down_events\": " << s.iface_down_events
      << ", \"iface_recoveries\": " << s.iface_recoveries << "}";
   return os.str();
 }
@@ -314,6 +317,14 @@ void GatewayCanLink::handleFrame(const CanFrame& frame, CanPollResult& out) {
       if (fb_counter_check_.lastWasResync()) ++stats_.rx_resyncs;
       ++stats_.rx_accepted;
       latest_ = fb;
+      if (fb.values.status.cmd_rejected) {
+        const E2EReason why = fb.values.cmd_reject_reason;
+        ++stats_.servo_rejected;
+        ++stats_.servo_rejected_by_reason[static_cast<int>(why)];
+        if (auto line = servo_reporter_.onReject(clock_.now(), "CAN FIN_CMD (reported by the servo)", why,
+                                                 stats_.servo_rejected))
+          reports_.push_back(*line + "; the servo keeps its last accepted command");
+      }
     }
   }
   if (fb.reason != E2EReason::kOk) reject(fb.reason);

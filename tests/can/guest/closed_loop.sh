@@ -73,6 +73,7 @@ done
 grep -rq 'actuator-gateway: CAN ACT_FB rejected (range)' can/ || fail "no log line for the rejected feedback"
 cat servo.json
 [ "$(field servo.json rejected)" = "0" ] || fail "servo.json: the servo rejected a command"
+[ "$(field can/can_stats.json servo_rejected)" = "0" ] || fail "can_stats.json: servo_rejected is not 0"
 scvbench can decode can/can.log > decoded.txt 2>/dev/null || fail "scvbench can decode failed"
 [ "$(grep -c 'crc=BAD' decoded.txt)" = "1" ] || fail "frames with a bad CRC other than the injected one"
 
@@ -109,6 +110,9 @@ cat servo_tx.json
 [ "$(field servo_tx.json rejected_stale)" = "2" ] || fail "servo_tx.json: rejected_stale is not 2"
 [ "$(field servo_tx.json rejected)" = "2" ] || fail "servo_tx.json: rejected is not 2"
 [ "$(field servo_tx.json resyncs)" = "1" ] || fail "servo_tx.json: resyncs is not 1"
+# the gateway counts the servo's two rejections from its answers (CmdRejected, CmdRejectReason)
+[ "$(field tx/can_stats.json servo_rejected_stale)" = "2" ] || fail "can_stats.json: servo_rejected_stale is not 2"
+[ "$(field tx/can_stats.json servo_rejected)" = "2" ] || fail "can_stats.json: servo_rejected is not 2"
 for k in rx_crc_errors rx_counter_errors rx_rejected tx_dropped_enobufs tx_failed_down; do
   [ "$(field tx/can_stats.json $k)" = "0" ] || fail "can_stats.json (can_tx_failure run): $k is not 0"
 done

@@ -33,8 +33,11 @@ inline constexpr int kE2EReasonCount = 8;
 const char* reasonName(E2EReason r);  // "ok", "dlc", "crc", "reserved", "range", "repeated", "stale", "skipped"
 
 struct E2EConfig {
-  int max_delta = 2;      // accepted counter deltas 1..max_delta (delta > 1: delta - 1 frames lost); 1..7
-  int resync_frames = 3;  // consecutive out-of-sequence frames in sequence with each other that re-establish the reference; >= 2
+  // accepted counter deltas 1..max_delta (delta > 1: delta - 1 frames lost); 1..7
+  int max_delta = 2;
+  // consecutive out-of-sequence frames, in sequence with each other, that re-establish the
+  // reference (the last of them is accepted); >= 2
+  int resync_frames = 3;
 };
 
 // The counter rule, for frames that passed checks 1-4. delta = (counter - reference) mod 16:

@@ -11,6 +11,7 @@
 //    counter rule): never used, counted per reason, reported (takeReports); the last accepted
 //    feedback stays the latest;
 //  - feedback accepted after lost frames (counter delta 2..max_delta): used, flagged, counted.
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -96,7 +97,12 @@ struct CanLinkStats {
   uint64_t rx_rejected_skipped = 0;
   uint64_t rx_resyncs = 0;
   uint64_t rx_lost = 0;
-  uint64_t feedback_timeouts = 0;  // poll(wait > 0) returned without feedback
+  // Accepted ACT_FB frames that report a command the servo rejected (CmdRejected = 1), total and
+  // per CmdRejectReason: lockstep, one per rejected command (each is answered); real time, one per
+  // servo period until the servo accepts a command again.
+  uint64_t servo_rejected = 0;
+  std::array<uint64_t, kE2EReasonCount> servo_rejected_by_reason{};  // index: E2EReason
+  uint64_t feedback_timeouts = 0;                                    // poll(wait > 0) returned without feedback
   uint64_t iface_down_events = 0;  // transitions up -> down/missing (and a missing one at start)
   uint64_t iface_recoveries = 0;   // transitions down -> up
 };
@@ -181,6 +187,7 @@ class GatewayCanLink {
   std::optional<uint8_t> last_fb_counter_;
   E2ECounterCheck fb_counter_check_;
   RejectionReporter reporter_;
+  RejectionReporter servo_reporter_;
   std::vector<std::string> reports_;
   std::optional<ActuatorFeedback> latest_;
 };
