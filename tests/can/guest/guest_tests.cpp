@@ -558,6 +558,24 @@ TEST(GuestE2E, ServoRejectsInjectedCommandsAndKeepsTheLastGoodOne) {
     EXPECT_EQ(a.cmd_counter_echo, c) << reasonName(why);  // still the last good command's
     EXPECT_NEAR(a.measured[0], 0.2, kHalfLsb) << reasonName(why);
   }
+  // 300 random FIN_CMD frames from cangen (the issue: one such frame used to be applied): none is.
+  Background gen("cangen vcan0 -I 110 -L 8 -D r -n 300 -g 4");
+  size_t answers = 0, moved = 0;
+  const double gen_until = monotonic() + 30.0;
+  while (monotonic() < gen_until) {
+    const CanPollResult r = link.poll(0.5);
+    for (const auto& a : r.feedback) {
+      ++answers;
+      if (!a.values.status.cmd_rejected || a.values.cmd_counter_echo != c ||
+          std::abs(a.values.measured[0] - 0.2) > kHalfLsb)
+        ++moved;
+    }
+    if (!gen.running() && r.feedback.empty()) break;
+  }
+  std::printf("cangen: %zu answers to random FIN_CMD frames, %zu not a rejection at the last good position\n", answers,
+              moved);
+  EXPECT_GE(answers, 270u);  // every frame the servo read was answered (a few may be lost under TCG)
+  EXPECT_EQ(moved, 0u);
   // The next real command (counter c + 1) is in sequence with the last accepted one: applied.
   ASSERT_TRUE(link.sendFinCommand(0.016, Vec2(0.3, 0.0)).sent);
   const CanPollResult r1 = link.poll(1.0);
@@ -570,10 +588,12 @@ TEST(GuestE2E, ServoRejectsInjectedCommandsAndKeepsTheLastGoodOne) {
   const std::string stats = readFile("servo.json");
   const std::string err = readFile("servo.err");
   std::printf("servo e2e: %s\n", stats.c_str());
-  EXPECT_EQ(jsonField(stats, "rejected"), 6) << stats;
+  // the six injected ones once each, and every random frame the servo answered
+  EXPECT_EQ(jsonField(stats, "rejected"), static_cast<long>(6 + answers)) << stats;
   for (const char* k : {"rejected_repeated", "rejected_stale", "rejected_skipped", "rejected_range",
                         "rejected_reserved", "rejected_crc"})
-    EXPECT_EQ(jsonField(stats, k), 1) << k << " in " << stats;
+    EXPECT_GE(jsonField(stats, k), 1) << k << " in " << stats;
+  EXPECT_GE(jsonField(stats, "rejected_crc"), static_cast<long>(answers * 9 / 10)) << stats;  // random: mostly CRC
   EXPECT_EQ(jsonField(stats, "rejected_dlc"), 0) << stats;
   EXPECT_NE(
       err.find("scv-fin-servo: CAN FIN_CMD rejected (repeated); 1 rejected so far; the last accepted command is kept"),
