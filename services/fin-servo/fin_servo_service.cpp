@@ -6,7 +6,9 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "scv/can/dbc.hpp"
 #include "scv/can/gateway_link.hpp"
@@ -16,8 +18,10 @@ namespace scv::services {
 
 const char* const kFinServoUsage =
     "usage: scv-fin-servo [--scenario FILE] [--iface IFACE] [--dbc FILE] [--mode lockstep|realtime]\n"
-    "                     [--log FILE] [--duration S] [--tau S] [--rate RAD_S] [--travel RAD] [--period S] [--fd]\n"
-    "  --scenario: a (resolved) scenario; its can.iface, can.dbc and can.servo section are used.\n"
+    "                     [--log FILE] [--stats FILE] [--duration S] [--tau S] [--rate RAD_S] [--travel RAD]\n"
+    "                     [--period S] [--command-timeout S] [--fd]\n"
+    "  --scenario: a (resolved) scenario; its can.iface, can.dbc, can.fd, can.e2e and can.servo sections are used.\n"
+    "  --stats: the counters (commands, rejections per reason, ...) as JSON when the servo stops.\n"
     "  --fd: CAN FD (CANFD_MTU socket, feedback as FD frames), as the scenario's can.fd.\n"
     "  Options given on the command line override the scenario.\n";
 
@@ -46,6 +50,7 @@ FinServoOptions parseFinServoArgs(const std::vector<std::string>& args) {
     o.iface = link.iface;
     o.dbc = link.dbc_path;
     o.fd = link.fd;
+    o.e2e = link.e2e;
     if (root["can"] && root["can"]["servo"]) o.servo = scv::can::parseServoConfig(root["can"]["servo"], file);
   }
   for (size_t i = 0; i < args.size(); ++i) {
@@ -68,6 +73,10 @@ FinServoOptions parseFinServoArgs(const std::vector<std::string>& args) {
       o.fd = true;
     else if (a == "--log")
       o.log = value();
+    else if (a == "--stats")
+      o.stats = value();
+    else if (a == "--command-timeout")
+      o.servo.command_timeout_s = number(a, value());
     else if (a == "--duration")
       o.duration_s = number(a, value());
     else if (a == "--tau")
@@ -90,6 +99,7 @@ FinServoService::FinServoService(const FinServoOptions& o)
       protocol_(scv::can::loadDbc(o.dbc)),
       socket_(scv::can::makeSocketCanSocket()),
       clock_(scv::can::systemClock()),
+      counter_check_(o.e2e),
       model_(o.servo) {
   if (!o.log.empty()) log_ = std::make_unique<scv::can::CanLogWriter>(o.log);
   // Kernel filters: only FIN_CMD (and error frames) reach the socket; heartbeats and foreign
@@ -105,7 +115,7 @@ int FinServoService::receive(scv::can::CanFrame& f, int timeout_ms, scv::can::Rx
   const int err = socket_->receive(f, timeout_ms, &info);
   if ((err == 0 || err == EBADMSG) && info.has_drops && info.drops != socket_drops_) {
     const uint32_t lost = info.drops - socket_drops_;
-    rx_dropped_overflow_ += lost;
+    st_.rx_dropped_overflow += lost;
     socket_drops_ = info.drops;
     if (log_) log_->writeDropCount(opt_.iface, lost, info.drops);
   }
@@ -126,12 +136,24 @@ int FinServoService::Run(const volatile int& stop) {
     else
       runRealtimePeriod(next_tick);
   }
-  std::cerr << "scv-fin-servo: commands=" << commands_ << " rejected=" << rejected_
-            << " counter_errors=" << counter_errors_ << " feedback_sent=" << sent_ << " feedback_dropped=" << dropped_
-            << " overruns=" << overruns_ << " rx_dropped_overflow=" << rx_dropped_overflow_
-            << " error_frames=" << bus_.rx_error_frames << " bus_off=" << bus_.bus_off
-            << " error_passive=" << bus_.bus_error_passive << " restarts=" << bus_.bus_restarts
-            << " bus_state=" << bus_.bus_state << "\n";
+  std::cerr << "scv-fin-servo: commands=" << st_.commands << " rejected=" << st_.rejected;
+  for (int r = 1; r < scv::can::kE2EReasonCount; ++r)
+    std::cerr << " rejected_" << scv::can::reasonName(static_cast<scv::can::E2EReason>(r)) << "="
+              << st_.by_reason.by_reason[r];
+  std::cerr << " resyncs=" << st_.by_reason.resyncs << " counter_errors=" << st_.counter_errors
+            << " timeouts=" << st_.timeouts << " feedback_sent=" << st_.sent << " feedback_dropped=" << st_.dropped
+            << " overruns=" << st_.overruns << " rx_dropped_overflow=" << st_.rx_dropped_overflow
+            << " error_frames=" << st_.bus.rx_error_frames << " bus_off=" << st_.bus.bus_off
+            << " error_passive=" << st_.bus.bus_error_passive << " restarts=" << st_.bus.bus_restarts
+            << " bus_state=" << st_.bus.bus_state << "\n";
+  if (!opt_.stats.empty()) {
+    std::ofstream f(opt_.stats);
+    f << finServoStatsJson(st_) << "\n";
+    if (!f) {
+      std::cerr << "scv-fin-servo: cannot write " << opt_.stats << "\n";
+      return 1;
+    }
+  }
   return 0;
 }
 
@@ -168,10 +190,18 @@ void FinServoService::runRealtimePeriod(double& next_tick) {
       break;
     }
   }
-  status_.cmd_timeout = clock_.now() - last_cmd_time_ > opt_.servo.command_timeout_s;
+  const bool timed_out = clock_.now() - last_cmd_time_ > opt_.servo.command_timeout_s;
+  if (timed_out && !status_.cmd_timeout) {
+    // Fail-safe: no accepted command for command_timeout_s: hold the position where it is.
+    ++st_.timeouts;
+    command_ = model_.position();
+    std::cerr << "scv-fin-servo: no accepted FIN_CMD for " << opt_.servo.command_timeout_s
+              << " s: command timeout, position held\n";
+  }
+  status_.cmd_timeout = timed_out;
   answer(opt_.servo.period_s);
   next_tick += opt_.servo.period_s;
-  if (next_tick < clock_.now()) ++overruns_, next_tick = clock_.now() + opt_.servo.period_s;
+  if (next_tick < clock_.now()) ++st_.overruns, next_tick = clock_.now() + opt_.servo.period_s;
 }
 
 bool FinServoService::reopen() {
@@ -202,25 +232,55 @@ bool FinServoService::handle(const scv::can::CanFrame& f, const scv::can::RxInfo
       log_->write(opt_.iface, f);
   }
   if (f.error) {
-    scv::can::applyErrorFrame(f, bus_);
+    scv::can::applyErrorFrame(f, st_.bus);
     return false;
   }
   if (f.id != protocol_.finCommandId() || f.extended) return false;  // heartbeats and foreign frames
   scv::can::FrameCheck chk;
   const scv::can::FinCommand cmd = protocol_.decodeFinCommand(f, &chk);
-  ++commands_;
-  if (!chk.length_ok || !chk.crc_ok) {
-    ++rejected_;
-    status_.cmd_rejected = true;
+  ++st_.commands;
+  scv::can::E2EReason r = chk.reason();
+  if (r == scv::can::E2EReason::kOk) r = counter_check_.check(cmd.counter);
+  if (r != scv::can::E2EReason::kOk) {
+    reject(r);
     return true;
   }
-  if (last_counter_ && !scv::can::counterInSequence(*last_counter_, cmd.counter)) ++counter_errors_;
+  if (counter_check_.lastWasResync()) ++st_.by_reason.resyncs;
+  st_.by_reason.lost += counter_check_.lastLost();
+  if (last_counter_ && !scv::can::counterInSequence(*last_counter_, cmd.counter)) ++st_.counter_errors;
   last_counter_ = cmd.counter;
   status_.cmd_rejected = false;
+  reject_reason_ = scv::can::E2EReason::kOk;
   command_ = cmd.deflection;
   applied_counter_ = cmd.counter;
   last_cmd_time_ = clock_.now();
   return true;
+}
+
+// A rejected command is never applied: the last accepted one stays in force (until the command
+// timeout, real time), the answer says why.
+void FinServoService::reject(scv::can::E2EReason r) {
+  ++st_.rejected;
+  st_.by_reason.add(r);
+  status_.cmd_rejected = true;
+  reject_reason_ = r;
+  if (auto line = reporter_.onReject(clock_.now(), "CAN FIN_CMD", r, st_.rejected))
+    std::cerr << "scv-fin-servo: " << *line << "; the last accepted command is kept\n";
+}
+
+std::string finServoStatsJson(const FinServoStats& s) {
+  std::ostringstream os;
+  os << "{\"commands\": " << s.commands << ", \"rejected\": " << s.rejected;
+  for (int r = 1; r < scv::can::kE2EReasonCount; ++r)
+    os << ", \"rejected_" << scv::can::reasonName(static_cast<scv::can::E2EReason>(r))
+       << "\": " << s.by_reason.by_reason[r];
+  os << ", \"resyncs\": " << s.by_reason.resyncs << ", \"lost\": " << s.by_reason.lost
+     << ", \"counter_errors\": " << s.counter_errors << ", \"timeouts\": " << s.timeouts
+     << ", \"feedback_sent\": " << s.sent << ", \"feedback_dropped\": " << s.dropped << ", \"overruns\": " << s.overruns
+     << ", \"rx_dropped_overflow\": " << s.rx_dropped_overflow << ", \"rx_error_frames\": " << s.bus.rx_error_frames
+     << ", \"bus_error_passive\": " << s.bus.bus_error_passive << ", \"bus_off\": " << s.bus.bus_off
+     << ", \"bus_restarts\": " << s.bus.bus_restarts << ", \"bus_state\": \"" << s.bus.bus_state << "\"}";
+  return os.str();
 }
 
 void FinServoService::answer(double dt) {
@@ -233,6 +293,7 @@ void FinServoService::answer(double dt) {
   fb.status.fin_rate_limit = out.rate_limited[0];
   fb.status.cav_rate_limit = out.rate_limited[1];
   fb.cmd_counter_echo = applied_counter_;
+  fb.cmd_reject_reason = reject_reason_;
   fb.counter = counter_;
   counter_ = (counter_ + 1) & 0x0F;
   scv::can::CanFrame frame = protocol_.encodeFeedback(fb);
@@ -246,10 +307,10 @@ void FinServoService::answer(double dt) {
     err = socket_->send(frame);
   }
   if (err == 0) {
-    ++sent_;
+    ++st_.sent;
     if (log_) log_->write(opt_.iface, frame);
   } else if (err == ENOBUFS || err == EAGAIN) {
-    ++dropped_;
+    ++st_.dropped;
   } else {
     lost(err);
   }

@@ -2,7 +2,7 @@
 # qemu harness that runs the guest tests on vcan in a real Linux kernel.
 scv_add_gtest(can_unit_tests
   SOURCES test_dbc.cpp test_codec.cpp test_protocol.cpp test_candump_log.cpp test_replay.cpp
-          test_gateway_link.cpp test_servo_model.cpp
+          test_gateway_link.cpp test_servo_model.cpp test_e2e.cpp
   LIBS scv_can LABELS unit can)  # as the can_cli_* tests: `ctest -L can` runs every CAN test
 target_include_directories(can_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
@@ -19,17 +19,17 @@ if("cli" IN_LIST SCV_COMPONENTS)
   add_test(NAME can_cli_encode_fin_command
     COMMAND scvbench can encode FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 --counter 3)
   set_tests_properties(can_cli_encode_fin_command PROPERTIES LABELS "unit;can"
-    PASS_REGULAR_EXPRESSION "^110#E803C0FE000003A2\n$")
+    PASS_REGULAR_EXPRESSION "^110#E803C0FE0000030C\n$")
   add_test(NAME can_cli_decode_flags_crc
     COMMAND scvbench can decode ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log)
   set_tests_properties(can_cli_decode_flags_crc PROPERTIES LABELS "unit;can"
-    PASS_REGULAR_EXPRESSION "110#E803C0FE000003A2 FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=162 crc=ok\n.*110#E803C0FE00000380 FIN_CMD .* crc=BAD\n.*123#11 unknown")
+    PASS_REGULAR_EXPRESSION "110#E803C0FE0000030C FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=12 crc=ok\n.*110#E803C0FE00000380 FIN_CMD .* crc=BAD\n.*123#11 unknown")
   # Every line form canplayer reads: FD frames decode like classic ones, error frames print their
   # class and state, DROPCOUNT lines are summed.
   add_test(NAME can_cli_decode_canplayer_forms
     COMMAND sh -c "$0 can decode $1 2>&1; echo rc=$?" $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_SOURCE_DIR}/data/canplayer_forms.log)
   set_tests_properties(can_cli_decode_canplayer_forms PROPERTIES LABELS "unit;can"
-    PASS_REGULAR_EXPRESSION "110##1E803C0FE000003A2 FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=162 crc=ok\n.*20000044#0010000000000000 error-frame class=controller,bus-off state=bus-off\n.*123#1122334455667788_C unknown\n.*123#R8_F unknown\n.*1ABCDE01##3000102030405060708090A0B unknown\n6 frames, 0 malformed or with a CRC error, 1 error frames, 3 frames dropped by the receiver \\(1 DROPCOUNT lines\\)\nrc=0")
+    PASS_REGULAR_EXPRESSION "110##1E803C0FE0000030C FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=12 crc=ok\n.*20000044#0010000000000000 error-frame class=controller,bus-off state=bus-off\n.*123#1122334455667788_C unknown\n.*123#R8_F unknown\n.*1ABCDE01##3000102030405060708090A0B unknown\n6 frames, 0 malformed or with a CRC error, 1 error frames, 3 frames dropped by the receiver \\(1 DROPCOUNT lines\\)\nrc=0")
   # A bad line among them: exit 2 naming file and line.
   add_test(NAME can_cli_decode_bad_line
     COMMAND sh -c "cp $1 $2 && printf '(1.000000) vcan0 110##1E8033\\n' >> $2 && $0 can decode $2 2>&1; echo rc=$?"
@@ -64,6 +64,19 @@ if("cli" IN_LIST SCV_COMPONENTS)
     COMMAND sh -c "$0 can encode FIN_CMD FinDeflectionCmd=nan 2>&1; echo rc=$?" $<TARGET_FILE:scvbench>)
   set_tests_properties(can_cli_encode_nan PROPERTIES
     PASS_REGULAR_EXPRESSION "encode: 'nan' is not a finite number.*rc=2")
+  # --map takes canplayer's order OUT=LOGGED: the reversed one (sample.log is logged on vcan0) is bad
+  # input naming the fix, before any interface is opened; --ids with 4 digits is neither 11- nor 29-bit.
+  add_test(NAME can_cli_replay_reversed_map
+    COMMAND sh -c "$0 replay $1 --iface vcan9 --map vcan0=vcan1 2>&1; echo rc=$?" $<TARGET_FILE:scvbench>
+            ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log)
+  set_tests_properties(can_cli_replay_reversed_map PROPERTIES PASS_REGULAR_EXPRESSION
+    "--map vcan0=vcan1: .*sample.log has no frame logged on vcan1 \\(logged: vcan0\\); --map takes canplayer's order OUT=LOGGED; did you mean --map vcan1=vcan0\\?.*rc=2")
+  add_test(NAME can_cli_replay_ids_ambiguous
+    COMMAND sh -c "$0 replay $1 --iface vcan0 --ids 0110 2>&1; echo rc=$?" $<TARGET_FILE:scvbench>
+            ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log)
+  set_tests_properties(can_cli_replay_ids_ambiguous PROPERTIES PASS_REGULAR_EXPRESSION
+    "--ids: '0110': write an 11-bit id with up to 3 hex digits \\(110\\) and a 29-bit one with 8.*rc=2")
+  set_tests_properties(can_cli_replay_reversed_map can_cli_replay_ids_ambiguous PROPERTIES LABELS "unit;can")
   set_tests_properties(can_cli_replay_timestamp_out_of_range can_cli_decode_dbc_length_out_of_range
     can_cli_encode_counter_out_of_range can_cli_encode_nan PROPERTIES LABELS "unit;can")
 endif()

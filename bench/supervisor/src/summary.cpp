@@ -81,6 +81,22 @@ scv::faults::FaultLedger faultLedgerOf(std::vector<BenchEvent> events) {
   return ledger;
 }
 
+// The actuator gateway's CAN counters (DIR/can_stats.json, written when it stops: counters and the
+// bus state), or null when the run had no CAN link or the file cannot be read.
+scv::common::Json canStatsOf(const std::filesystem::path& run_dir) {
+  const std::filesystem::path p = run_dir / "can_stats.json";
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(p, ec)) return {};
+  try {
+    // counters, and the bus state as a string
+    const YAML::Node n = YAML::LoadFile(p.string());
+    if (!n.IsMap()) return {};
+    return scv::hil::yamlToJson(n);
+  } catch (const YAML::Exception&) {
+    return {};
+  }
+}
+
 scv::hil::RunVerdict writeSummary(const std::filesystem::path& path, const RunFacts& f, const Recording& rec) {
   using scv::common::Json;
   const scv::hil::Scenario& scenario = f.in.scenario;
@@ -128,16 +144,8 @@ scv::hil::RunVerdict writeSummary(const std::filesystem::path& path, const RunFa
   j.set("recorded_rows", rec_rows);
   j.set("faults", ledger.toJson());
   j.set("unattributed_detections", ledger.unattributedJson());
+  j.set("can", canStatsOf(path.parent_path()));  // the gateway's CAN link counters (null without CAN)
   j.set("config", scv::hil::yamlToJson(scenario.resolved));
-  // The gateway's CAN counters (DIR/can_stats.json, written with can.enabled): receive-queue drops,
-  // error frames and the bus state among them. Absent without CAN; a torn file is left out.
-  const std::filesystem::path can_stats = path.parent_path() / "can_stats.json";
-  if (std::filesystem::exists(can_stats)) {
-    try {
-      j.set("can", scv::hil::yamlToJson(YAML::LoadFile(can_stats.string())));
-    } catch (const YAML::Exception&) {
-    }
-  }
   scv::common::writeJsonFile(path.string(), j);
   return verdict;
 }
