@@ -17,6 +17,7 @@ PACKAGES=(
   openssh-client openssh-server fastdds-tools  # placed runs over ssh, the Fast DDS Discovery Server (multihost tests)
   libcpp-httplib-dev    # the dashboard's HTTP server (header-only)
   chromium              # the dashboard's page tests run it headless
+  slurm-wlm munge       # scvbench campaign --executor slurm; its tests start a single-node cluster (deploy/slurm-single-node.sh)
 )
 
 missing=()
