@@ -89,3 +89,16 @@ if("cli" IN_LIST SCV_COMPONENTS)
   scv_add_gtest(hil_campaign_tests SOURCES campaign_test.cpp LIBS scv_hil LABELS integration)
   add_dependencies(hil_campaign_tests scvbench)
 endif()
+
+# scvbench campaign --executor slurm against a real single-node Slurm started on this machine by
+# deploy/slurm-single-node.sh (fixture slurm_up / slurm_down; needs root, slurm-wlm and munge: a
+# missing one fails, never skips). Label slurm, serial (one cluster, fixed ports).
+if("cli" IN_LIST SCV_COMPONENTS)
+  add_test(NAME slurm_up COMMAND ${SCV_SOURCE_DIR}/deploy/slurm-single-node.sh up)
+  add_test(NAME slurm_down COMMAND ${SCV_SOURCE_DIR}/deploy/slurm-single-node.sh down)
+  add_test(NAME hil_campaign_slurm
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign_slurm_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${SCV_CONFIG_DIR})
+  set_tests_properties(slurm_up PROPERTIES FIXTURES_SETUP slurm LABELS slurm RUN_SERIAL TRUE)
+  set_tests_properties(slurm_down PROPERTIES FIXTURES_CLEANUP slurm LABELS slurm RUN_SERIAL TRUE)
+  set_tests_properties(hil_campaign_slurm PROPERTIES FIXTURES_REQUIRED slurm LABELS slurm RUN_SERIAL TRUE TIMEOUT 300)
+endif()

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -113,17 +114,19 @@ TEST(Campaign, ResultsAreByteIdenticalWithOneAndTwoJobs) {
   std::istringstream rows(r1);
   std::string row;
   std::getline(rows, row);
-  EXPECT_NE(row.find(",actuator_clipped_steps,status,run_verdict,verdict"), std::string::npos) << row;
+  EXPECT_NE(row.find(",actuator_clipped_steps,fault_detection_latency_s,faults_undetected,status,run_verdict,verdict"),
+            std::string::npos)
+      << row;
   long passed = 0, n = 0;
   while (std::getline(rows, row)) {
     std::vector<std::string> f;
     std::stringstream ss(row);
     for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-    ASSERT_EQ(f.size(), 15u) << row;
-    EXPECT_EQ(f[12], "completed") << row;
-    EXPECT_EQ(f[13], "ok") << row;
+    ASSERT_EQ(f.size(), 17u) << row;
+    EXPECT_EQ(f[14], "completed") << row;
+    EXPECT_EQ(f[15], "ok") << row;
     const bool pass = std::stod(f[8]) <= 0.35;
-    EXPECT_EQ(f[14], pass ? "pass" : "fail") << row;
+    EXPECT_EQ(f[16], pass ? "pass" : "fail") << row;
     passed += pass;
     ++n;
   }
@@ -189,4 +192,138 @@ TEST(Campaign, BadFilesExit2NamingFileKeyAndLine) {
   EXPECT_NE(r.out.find("dist.yaml:5: key 'random.initial_state.z.uniform': expected lo < hi"), std::string::npos)
       << r.out;
   EXPECT_FALSE(fs::exists(d / "o"));  // nothing written before the file is valid
+}
+
+TEST(Campaign, BadExecutorRunnerAndDomainsExit2NamingFileKeyAndLine) {
+  const fs::path d = scratch("bad-exec");
+  const std::string head = std::string("base: ") + SCV_CONFIG_DIR + "/scenarios/step.yaml\nseed: 1\n";
+  struct Case {
+    std::string body, expect;
+  } cases[] = {
+      {"executor: pbs\n", "e.yaml:3: key 'executor'"},
+      {"runner: simulate\n", "e.yaml:3: key 'runner'"},
+      {"domains: [151, 153]\n", "e.yaml:3: key 'domains': only the run runner"},
+      {"runner: run\ndomains: [153, 151]\n", "e.yaml:4: key 'domains': expected [lo, hi]"},
+      {"slurm:\n  runs_per_task: -1\n", "e.yaml:4: key 'slurm.runs_per_task'"},
+      {"slurm:\n  partition: x\n", "e.yaml:4: key 'slurm.partition': unknown key"},
+      {"report:\n  worst_by: nothing\n", "e.yaml:4: key 'report.worst_by': unknown metric"},
+      {"keep: some\n", "e.yaml:3: key 'keep'"},
+  };
+  for (const auto& cs : cases) {
+    std::ofstream(d / "e.yaml") << head << cs.body;
+    const Cmd r = run((d / "e.yaml").string() + " --out " + (d / "o").string());
+    EXPECT_EQ(r.rc, 2) << cs.body << r.out;
+    EXPECT_NE(r.out.find(cs.expect), std::string::npos) << cs.body << r.out;
+  }
+  std::ofstream(d / "e.yaml") << head;
+  Cmd r = run((d / "e.yaml").string() + " --out " + (d / "o").string() + " --executor pbs");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("--executor: unknown executor 'pbs'"), std::string::npos) << r.out;
+  std::ofstream(d / "e.yaml") << head << "runner: run\ndomains: [151, 152]\n";
+  r = run((d / "e.yaml").string() + " --out " + (d / "o").string() + " --jobs 3");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("key 'domains' gives 2"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(d / "o"));
+}
+
+TEST(Campaign, SlurmExecutorWithoutSlurmFailsNamingWhatIsMissing) {
+  const fs::path d = scratch("noslurm");
+  const fs::path f = writeSmallCampaign(d);
+  const std::string cmd = "PATH=/nonexistent " + kBin + " campaign " + f.string() + " --out " + (d / "o").string() +
+                          " --executor slurm 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[512];
+  while (p && fgets(buf, sizeof buf, p)) out += buf;
+  const int st = ::pclose(p);
+  EXPECT_EQ(WEXITSTATUS(st), 1) << out;
+  EXPECT_NE(out.find("'sbatch' not found on PATH (install slurm-wlm"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(d / "o/runs/0"));
+}
+
+// The run runner: each run through the DDS lockstep bench (scvbench run), the parallel runs on
+// distinct domains of the campaign's range; the same deterministic columns as closed-loop, and the
+// same metrics as the in-process loop for these short steps.
+TEST(Campaign, RunRunnerUsesTheDdsBenchOnDistinctDomains) {
+  const fs::path d = scratch("runner-run");
+  const fs::path f = d / "run.yaml";
+  const std::string common = std::string("base: ") + SCV_CONFIG_DIR + "/scenarios/step.yaml\nseed: 3\nsamples: 2\n" +
+                             "grid:\n  duration_s: [0.2]\n  reference.amplitude_m: [0.5, 1.0]\n";
+  std::ofstream(f) << common << "runner: run\ndomains: [151, 153]\n";
+  std::ofstream(d / "cl.yaml") << common << "runner: closed-loop\n";
+  const Cmd r = run(f.string() + " --out " + (d / "o").string() + " --jobs 2");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const Cmd cl = run((d / "cl.yaml").string() + " --out " + (d / "cl").string());
+  ASSERT_EQ(cl.rc, 0) << cl.out;
+  const std::string rr = slurp(d / "o/results.csv"), rc = slurp(d / "cl/results.csv");
+  EXPECT_EQ(lines(rr), 5);
+  EXPECT_EQ(rr.substr(0, rr.find('\n')), rc.substr(0, rc.find('\n')));  // same columns
+  EXPECT_EQ(rr, rc);  // lockstep bench == in-process loop on these runs
+  std::set<std::string> domains;
+  for (int i = 0; i < 4; ++i) {
+    const std::string s = slurp(d / "o/runs" / std::to_string(i) / "summary.json");
+    const auto at = s.find("\"domain\": ");
+    ASSERT_NE(at, std::string::npos) << "run " << i << " is not a scvbench run: " << s.substr(0, 200);
+    const int dom = std::stoi(s.substr(at + 10));
+    EXPECT_GE(dom, 151);
+    EXPECT_LE(dom, 153);
+    domains.insert(std::to_string(dom));
+  }
+  EXPECT_GE(domains.size(), 2u);  // two workers at a time: two domains
+}
+
+// DIR/report/: report.md lists counts, the pass rate with its interval, quantiles and the worst run
+// by the criterion's margin, with a command that reproduces that run's metrics; SVG figures.
+TEST(Campaign, ReportListsTheWorstRunWithACommandThatReproducesIt) {
+  const fs::path d = scratch("report");
+  const fs::path f = writeSmallCampaign(d, "report:\n  worst_by: rms_depth_error_m\n  worst: 2\n");
+  ASSERT_EQ(run(f.string() + " --out " + (d / "o").string() + " --jobs 2").rc, 0);
+  const std::string md = slurp(d / "o/report/report.md");
+  ASSERT_FALSE(md.empty());
+  EXPECT_NE(md.find("| 8 | 8 | 8 | 0 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("95 % Wilson interval"), std::string::npos);
+  EXPECT_NE(md.find("| rms_depth_error_m | 8 |"), std::string::npos) << md;
+  // the worst run: the largest rms (criterion max 0.35: smallest margin), from results.csv
+  std::istringstream rows(slurp(d / "o/results.csv"));
+  std::string row;
+  std::getline(rows, row);
+  long worst = -1;
+  double worst_rms = -1;
+  while (std::getline(rows, row)) {
+    std::vector<std::string> c;
+    std::stringstream ss(row);
+    for (std::string x; std::getline(ss, x, ',');) c.push_back(x);
+    if (std::stod(c[8]) > worst_rms) {
+      worst_rms = std::stod(c[8]);
+      worst = std::stol(c[0]);
+    }
+  }
+  const auto at = md.find("### run " + std::to_string(worst) + ": rms_depth_error_m = ");
+  ASSERT_NE(at, std::string::npos) << md;
+  EXPECT_LT(at, md.find("### run ", at + 1) == std::string::npos ? md.size() : md.find("### run ", at + 1));
+  EXPECT_EQ(md.find("### run "), at);  // listed first
+  const auto c0 = md.find("```sh\n", at) + 6, c1 = md.find("\n```", c0);
+  const std::string cmd = md.substr(c0, c1 - c0);
+  EXPECT_NE(cmd.find(" closed-loop "), std::string::npos) << cmd;
+  const std::string sh = "cd " + d.string() + " && " + cmd + " >/dev/null 2>&1";
+  ASSERT_EQ(std::system(sh.c_str()), 0) << cmd;
+  // the reproduced run's summary metrics equal the campaign run's
+  const auto a =
+      scv::hil::campaignMetricsFromSummary((d / ("repro-" + std::to_string(worst)) / "summary.json").string());
+  const auto b = scv::hil::campaignMetricsFromSummary((d / "o/runs" / std::to_string(worst) / "summary.json").string());
+  EXPECT_EQ(a, b);
+  ASSERT_TRUE(a.at("rms_depth_error_m"));
+  EXPECT_EQ(scv::hil::formatNumber(*a.at("rms_depth_error_m")), scv::hil::formatNumber(worst_rms));
+  // figures: a histogram per metric, the criterion's metric against each parameter, the 2-D map
+  for (const char* svg : {"hist_rms_depth_error_m.svg", "scatter_rms_depth_error_m_vs_initial_state_z.svg"}) {
+    const std::string s = slurp(d / "o/report" / svg);
+    EXPECT_NE(s.find("<svg"), std::string::npos) << svg;
+    EXPECT_NE(s.find("</svg>"), std::string::npos) << svg;
+  }
+  // two grid keys: the pass/fail map, one cell per grid point with its passed/done count
+  const std::string map = slurp(d / "o/report/passmap.svg");
+  long cells = 0;
+  for (const char* k : {">0/2<", ">1/2<", ">2/2<"})
+    for (auto p = map.find(k); p != std::string::npos; p = map.find(k, p + 1)) ++cells;
+  EXPECT_EQ(cells, 4) << map;
 }

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <stdexcept>
+
+#include <yaml-cpp/yaml.h>
 
 #include "scv/common/config.hpp"
 #include "scv/hil/scenario.hpp"
@@ -27,23 +30,81 @@ std::string formatNumber(double v) {
 }
 
 const std::vector<std::string>& campaignMetricNames() {
-  static const std::vector<std::string> names = {"settling_time_s",     "overshoot_pct",         "peak_planing_force_N",
-                                                 "wall_contacts",       "rms_depth_error_m",     "max_abs_delta_f_rad",
-                                                 "max_abs_delta_c_rad", "actuator_clipped_steps"};
+  static const std::vector<std::string> names = {
+      "settling_time_s",           "overshoot_pct",       "peak_planing_force_N", "wall_contacts",
+      "rms_depth_error_m",         "max_abs_delta_f_rad", "max_abs_delta_c_rad",  "actuator_clipped_steps",
+      "fault_detection_latency_s", "faults_undetected"};
   return names;
 }
 
-std::map<std::string, std::optional<double>> campaignMetrics(const RunSummary& s) {
+namespace {
+
+std::optional<double> jsonNumber(const YAML::Node& n) {
+  if (!n || !n.IsScalar() || n.Scalar() == "null" || n.Scalar() == "~") return std::nullopt;
+  const std::string& t = n.Scalar();
+  double v = 0.0;
+  auto res = std::from_chars(t.data(), t.data() + t.size(), v);
+  if (res.ec != std::errc() || res.ptr != t.data() + t.size()) return std::nullopt;
+  return v;
+}
+
+}  // namespace
+
+std::map<std::string, std::optional<double>> campaignMetricsFromSummary(const std::string& summary_json,
+                                                                        std::string* verdict, bool* completed) {
+  YAML::Node s;
+  try {
+    s = YAML::LoadFile(summary_json);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error("cannot read " + summary_json + ": " + e.what());
+  }
   std::map<std::string, std::optional<double>> m;
-  m["settling_time_s"] = s.settling_time_s;
-  m["overshoot_pct"] = s.overshoot_pct;
-  m["peak_planing_force_N"] = s.peak_planing_force_N;
-  m["wall_contacts"] = static_cast<double>(s.wall_contacts);
-  m["rms_depth_error_m"] = s.rms_depth_error_m;
-  m["max_abs_delta_f_rad"] = s.max_abs_delta_rad ? std::optional<double>((*s.max_abs_delta_rad)[0]) : std::nullopt;
-  m["max_abs_delta_c_rad"] = s.max_abs_delta_rad ? std::optional<double>((*s.max_abs_delta_rad)[1]) : std::nullopt;
-  m["actuator_clipped_steps"] = static_cast<double>(s.actuator_clipped_steps);
+  for (const char* k : {"settling_time_s", "overshoot_pct", "peak_planing_force_N", "wall_contacts",
+                        "rms_depth_error_m", "actuator_clipped_steps"})
+    m[k] = jsonNumber(s[k]);
+  const YAML::Node d = s["max_abs_delta_rad"];
+  m["max_abs_delta_f_rad"] = d && d.IsSequence() && d.size() == 2 ? jsonNumber(d[0]) : std::nullopt;
+  m["max_abs_delta_c_rad"] = d && d.IsSequence() && d.size() == 2 ? jsonNumber(d[1]) : std::nullopt;
+  std::optional<double> latency;
+  long undetected = 0, faults = 0;
+  if (const YAML::Node f = s["faults"]; f && f.IsSequence()) {
+    for (const auto& e : f) {
+      ++faults;
+      const auto l = jsonNumber(e["detection_latency_s"]);
+      if (!l) {
+        ++undetected;
+      } else if (!latency || *l > *latency) {
+        latency = l;
+      }
+    }
+  }
+  m["fault_detection_latency_s"] = faults > 0 && undetected == 0 ? latency : std::nullopt;
+  m["faults_undetected"] = static_cast<double>(undetected);
+  if (verdict) *verdict = s["verdict"] && s["verdict"].IsScalar() ? s["verdict"].Scalar() : "";
+  if (completed) *completed = s["completed"] && s["completed"].IsScalar() && s["completed"].Scalar() == "true";
   return m;
+}
+
+namespace {
+
+std::string shellWord(const std::string& s) {
+  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.,/=:+@%") ==
+                        std::string::npos)
+    return s;
+  std::string q = "'";
+  for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+
+}  // namespace
+
+std::string campaignReproCommand(const Campaign& c, const CampaignRun& run, const std::string& bin,
+                                 const std::string& out_dir) {
+  std::string cmd = shellWord(bin) + (c.runner == "run" ? " run " : " closed-loop ") + shellWord(c.base);
+  for (const auto& s : run.sets()) cmd += " --set " + shellWord(s);
+  if (c.runner == "run") cmd += " --quiet";
+  cmd += " --out " + shellWord(out_dir);
+  return cmd;
 }
 
 bool campaignPasses(const Campaign& c, const std::map<std::string, std::optional<double>>& m) {
@@ -95,7 +156,24 @@ Campaign loadCampaign(const std::string& path) {
   } catch (const ConfigError& e) {
     r.fail("base", std::string("the base scenario is invalid: ") + e.what());
   }
-  c.runner = r.choice("runner", std::string("closed-loop"), {"closed-loop"});
+  c.runner = r.choice("runner", std::string("closed-loop"), {"closed-loop", "run"});
+  c.keep = r.choice("keep", std::string("all"), {"all", "summary"});
+  c.executor = r.choice("executor", std::string("local"), {"local", "slurm"});
+  if (r.has("domains")) {
+    const auto d = r.numbers("domains", std::nullopt, 2);
+    const auto whole = [](double x) { return std::floor(x) == x && x >= 0 && x <= 232; };
+    if (!whole(d[0]) || !whole(d[1]) || d[0] > d[1])
+      r.fail("domains", "expected [lo, hi], integers 0 <= lo <= hi <= 232");
+    if (c.runner != "run") r.fail("domains", "only the run runner uses DDS domains (runner: run)");
+    c.domains = std::make_pair(static_cast<int>(d[0]), static_cast<int>(d[1]));
+  }
+  {
+    ConfigReader sl = r.child("slurm");
+    c.runs_per_task = sl.integer("runs_per_task", 0);
+    if (c.runs_per_task < 0) sl.fail("runs_per_task", "expected an integer >= 0 (0: automatic)");
+    c.sbatch_args = sl.strings("sbatch_args", std::vector<std::string>{});
+    sl.rejectUnknown();
+  }
   const int seed = r.integer("seed");
   if (seed < 0) r.fail("seed", "expected an integer >= 0");
   c.seed = static_cast<std::uint64_t>(seed);
@@ -162,6 +240,15 @@ Campaign loadCampaign(const std::string& path) {
     cp.is_max = b.has("max");
     cp.bound = b.number(cp.is_max ? "max" : "min");
     c.pass.push_back(cp);
+  }
+  {
+    ConfigReader rep = r.child("report");
+    c.worst_by = rep.string("worst_by", c.pass.empty() ? std::string("rms_depth_error_m") : c.pass.front().metric);
+    if (std::find(names.begin(), names.end(), c.worst_by) == names.end())
+      rep.fail("worst_by", "unknown metric '" + c.worst_by + "'");
+    c.worst_count = rep.integer("worst", 5);
+    if (c.worst_count < 1) rep.fail("worst", "expected an integer >= 1");
+    rep.rejectUnknown();
   }
   r.rejectUnknown();
   return c;
