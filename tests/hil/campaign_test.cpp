@@ -327,3 +327,58 @@ TEST(Campaign, ReportListsTheWorstRunWithACommandThatReproducesIt) {
     for (auto p = map.find(k); p != std::string::npos; p = map.find(k, p + 1)) ++cells;
   EXPECT_EQ(cells, 4) << map;
 }
+
+// $name keys are campaign variables: recorded as parameters, not applied, substituted for ${name}
+// in the other values (a fault's random onset); the substituted values are what is validated.
+TEST(Campaign, VariablesAreSubstitutedIntoTheOtherValuesAndValidatedThere) {
+  const fs::path d = scratch("vars");
+  const std::string head = std::string("base: ") + SCV_CONFIG_DIR + "/scenarios/step.yaml\nseed: 5\nsamples: 3\n";
+  std::ofstream(d / "v.yaml") << head
+                              << "grid:\n  faults: [\"[{id: f, kind: sensor.bias, target: z, start_s: ${onset}, "
+                                 "params: {offset: 0.05}}]\"]\n"
+                              << "random:\n  $onset: {uniform: [0.1, 0.5]}\n";
+  const auto c = scv::hil::loadCampaign((d / "v.yaml").string());
+  const auto runs = scv::hil::expandCampaign(c);
+  ASSERT_EQ(runs.size(), 3u);
+  for (const auto& r : runs) {
+    ASSERT_EQ(r.params.size(), 2u);
+    EXPECT_EQ(r.params[1].first, "$onset");
+    const auto sets = r.sets();
+    ASSERT_EQ(sets.size(), 1u);  // the variable itself is not a scenario key
+    EXPECT_NE(sets[0].find("start_s: " + r.params[1].second + ","), std::string::npos) << sets[0];
+    const double onset = std::stod(r.params[1].second);
+    EXPECT_GE(onset, 0.1);
+    EXPECT_LE(onset, 0.5);
+  }
+  // an onset range that makes the fault invalid is caught at the key using it
+  std::ofstream(d / "bad.yaml") << head
+                                << "grid:\n  faults: [\"[{id: f, kind: sensor.bias, target: z, start_s: ${onset}}]\"]\n"
+                                << "random:\n  $onset: {uniform: [-2, -1]}\n";
+  Cmd r = run((d / "bad.yaml").string() + " --out " + (d / "o").string());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("bad.yaml:5: key 'grid.faults': rejected by the base scenario with faults=[{id: f, kind: "
+                       "sensor.bias, target: z, start_s: -2}]: "),
+            std::string::npos)
+      << r.out;
+  std::ofstream(d / "name.yaml") << head << "random:\n  $on-set: {uniform: [0, 1]}\n";
+  r = run((d / "name.yaml").string() + " --out " + (d / "o").string());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("name.yaml:5: key 'random.$on-set': a variable name"), std::string::npos) << r.out;
+}
+
+// Every example campaign of config/campaigns/ is valid and its first run completes.
+TEST(Campaign, ExampleCampaignsLoadAndTheirFirstRunCompletes) {
+  const fs::path d = scratch("examples");
+  long n = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(SCV_CONFIG_DIR) / "campaigns")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++n;
+    EXPECT_NO_THROW((void)scv::hil::expandCampaign(scv::hil::loadCampaign(e.path().string()))) << e.path();
+    const fs::path out = d / e.path().stem();
+    const Cmd r = run(e.path().string() + " --out " + out.string() + " --limit 1");
+    EXPECT_EQ(r.rc, 0) << e.path() << r.out;
+    EXPECT_NE(slurp(out / "results.csv").find("\n0,"), std::string::npos) << e.path();
+    EXPECT_TRUE(fs::exists(out / "report/report.md")) << e.path();
+  }
+  EXPECT_GE(n, 4);  // step-sweep, robustness-step, robustness-constrained, fault-onsets
+}

@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "scv/common/config.hpp"
+#include "scv/faults/fault_schedule.hpp"
 #include "scv/hil/scenario.hpp"
 
 namespace scv::hil {
@@ -17,9 +18,37 @@ namespace fs = std::filesystem;
 using scv::common::ConfigError;
 using scv::common::ConfigReader;
 
+namespace {
+
+// ${name} in `text` -> the value of variable $name in vars (unknown names are left as they are).
+std::string substitute(const std::string& text, const std::vector<std::pair<std::string, std::string>>& vars) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size();) {
+    const auto open = text.find("${", i);
+    if (open == std::string::npos) {
+      out += text.substr(i);
+      break;
+    }
+    const auto close = text.find('}', open);
+    if (close == std::string::npos) {
+      out += text.substr(i);
+      break;
+    }
+    out += text.substr(i, open - i);
+    const std::string name = "$" + text.substr(open + 2, close - open - 2);
+    auto it = std::find_if(vars.begin(), vars.end(), [&](const auto& kv) { return kv.first == name; });
+    out += it != vars.end() ? it->second : text.substr(open, close - open + 1);
+    i = close + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<std::string> CampaignRun::sets() const {
   std::vector<std::string> out;
-  for (const auto& [k, v] : params) out.push_back(k + "=" + v);
+  for (const auto& [k, v] : params)
+    if (k.empty() || k[0] != '$') out.push_back(k + "=" + substitute(v, params));
   return out;
 }
 
@@ -130,8 +159,10 @@ namespace {
 // A scenario key the base scenario rejects is reported at the campaign's key and line (the
 // scenario loader would only say "--set", line 0).
 void checkOverride(const Campaign& c, const ConfigReader& r, const std::string& key, const std::string& value) {
+  if (!key.empty() && key[0] == '$') return;  // a variable: checked where it is used
   try {
-    (void)loadScenario(c.base, {key + "=" + value});
+    const Scenario s = loadScenario(c.base, {key + "=" + value});
+    (void)scv::faults::parseFaults(s.faults, s.file);  // the faults are checked when a run starts
   } catch (const ConfigError& e) {
     r.fail(key, "rejected by the base scenario with " + key + "=" + value + ": " + e.reason);
   } catch (const std::invalid_argument& e) {
@@ -180,12 +211,21 @@ Campaign loadCampaign(const std::string& path) {
   c.samples = r.integer("samples", 1);
   if (c.samples < 1) r.fail("samples", "expected an integer >= 1");
 
+  // Scenario overrides are checked once every variable ($name keys, substituted for ${name} in the
+  // other values) has a probe value: its first grid value or its distribution's lo / mu / first choice.
+  struct Deferred {
+    ConfigReader reader;
+    std::string key, value;
+  };
+  std::vector<Deferred> deferred;
+  std::vector<std::pair<std::string, std::string>> vars;
   ConfigReader g = r.child("grid");
   for (const auto& kv : g.node()) {
     const std::string key = kv.first.Scalar();
     std::vector<std::string> values = g.strings(key);
     if (values.empty()) g.fail(key, "expected at least one value");
-    for (const auto& v : values) checkOverride(c, g, key, v);
+    for (const auto& v : values) deferred.push_back({g, key, v});
+    vars.emplace_back(key, values.front());
     c.grid.emplace_back(key, std::move(values));
   }
 
@@ -217,12 +257,22 @@ Campaign loadCampaign(const std::string& path) {
       cr.choices = d.strings("choice");
       if (cr.choices.empty()) d.fail("choice", "expected at least one value");
       cr.kind = CampaignRandom::Kind::kChoice;
-      for (const auto& v : cr.choices) checkOverride(c, rr, key, v);
+      for (const auto& v : cr.choices) deferred.push_back({rr, key, v});
+      probe = cr.choices.front();
     }
     d.rejectUnknown();
-    if (!probe.empty()) checkOverride(c, rr, key, probe);
+    deferred.push_back({rr, key, probe});
+    vars.emplace_back(key, probe);
     c.random.push_back(std::move(cr));
   }
+
+  for (const auto& [k, v] : vars)
+    if (k[0] == '$' &&
+        (k.size() < 2 || k.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_", 1) !=
+                             std::string::npos))
+      (std::find_if(c.grid.begin(), c.grid.end(), [&](const auto& e) { return e.first == k; }) != c.grid.end() ? g : rr)
+          .fail(k, "a variable name is $ followed by [A-Za-z0-9_]");
+  for (const Deferred& d : deferred) checkOverride(c, d.reader, d.key, substitute(d.value, vars));
 
   ConfigReader p = r.child("pass");
   const auto& names = campaignMetricNames();
@@ -247,6 +297,13 @@ Campaign loadCampaign(const std::string& path) {
     if (std::find(names.begin(), names.end(), c.worst_by) == names.end())
       rep.fail("worst_by", "unknown metric '" + c.worst_by + "'");
     c.worst_count = rep.integer("worst", 5);
+    std::vector<std::string> params;
+    for (const auto& [k, v] : c.grid) params.push_back(k);
+    for (const auto& x : c.random) params.push_back(x.key);
+    const bool varies_controller = std::find(params.begin(), params.end(), "mpc.controller") != params.end();
+    c.group_by = rep.string("group_by", varies_controller ? std::string("mpc.controller") : std::string());
+    if (!c.group_by.empty() && std::find(params.begin(), params.end(), c.group_by) == params.end())
+      rep.fail("group_by", "'" + c.group_by + "' is not a grid or random key of this campaign");
     if (c.worst_count < 1) rep.fail("worst", "expected an integer >= 1");
     rep.rejectUnknown();
   }

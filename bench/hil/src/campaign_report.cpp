@@ -73,8 +73,7 @@ struct Axis {
 
 class Svg {
  public:
-  Svg(const std::string& title, const std::string& xlabel, const std::string& ylabel, Axis x, Axis y)
-      : x_(x), y_(y) {
+  Svg(const std::string& title, const std::string& xlabel, const std::string& ylabel, Axis x, Axis y) : x_(x), y_(y) {
     o_ << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kW << "\" height=\"" << kH
        << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
        << "<text x=\"" << kW / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">" << xmlEscape(title)
@@ -93,8 +92,9 @@ class Svg {
   double Y(double v) const { return kH - kB - (v - y_.lo) / (y_.hi - y_.lo) * (kH - kT - kB); }
   std::ostringstream& out() { return o_; }
   void legend(int k, const std::string& label, const std::string& color) {
-    o_ << "<rect x=\"" << kW - kR - 150 << "\" y=\"" << kT + 8 + 16 * k << "\" width=\"10\" height=\"10\" fill=\"" << color
-       << "\"/><text x=\"" << kW - kR - 135 << "\" y=\"" << kT + 17 + 16 * k << "\">" << xmlEscape(label) << "</text>\n";
+    o_ << "<rect x=\"" << kW - kR - 150 << "\" y=\"" << kT + 8 + 16 * k << "\" width=\"10\" height=\"10\" fill=\""
+       << color << "\"/><text x=\"" << kW - kR - 135 << "\" y=\"" << kT + 17 + 16 * k << "\">" << xmlEscape(label)
+       << "</text>\n";
   }
   void write(const std::string& path) {
     o_ << "</svg>\n";
@@ -145,10 +145,10 @@ void writeCampaignReport(const Campaign& c, const std::vector<CampaignRun>& runs
   std::vector<std::string> keys;
   if (!runs.empty())
     for (const auto& [k, v] : runs[0].params) keys.push_back(k);
-  const bool by_controller = std::find(keys.begin(), keys.end(), "mpc.controller") != keys.end();
+  const bool by_controller = !c.group_by.empty();
   std::vector<std::string> groups;
   for (const auto& row : rows) {
-    const std::string g = by_controller ? param(*by_index[row.index], "mpc.controller") : "all";
+    const std::string g = by_controller ? param(*by_index[row.index], c.group_by) : "all";
     if (std::find(groups.begin(), groups.end(), g) == groups.end()) groups.push_back(g);
   }
 
@@ -161,7 +161,8 @@ void writeCampaignReport(const Campaign& c, const std::vector<CampaignRun>& runs
   const auto [lo, hi] = wilsonInterval(passed, static_cast<long>(rows.size()));
   md << "# Campaign report: " << c.file << "\n\n"
      << "Base scenario `" << c.base << "`, runner `" << c.runner << "`, seed " << c.seed << ".\n\n"
-     << "| runs | done | completed | failed | passed | pass rate | 95 % Wilson interval |\n|---|---|---|---|---|---|---|\n"
+     << "| runs | done | completed | failed | passed | pass rate | 95 % Wilson interval "
+        "|\n|---|---|---|---|---|---|---|\n"
      << "| " << runs.size() << " | " << rows.size() << " | " << completed << " | " << rows.size() - completed << " | "
      << passed << " | " << (rows.empty() ? std::string("n/a") : num(100.0 * passed / rows.size()) + " %") << " | ["
      << num(100 * lo) << " %, " << num(100 * hi) << " %] |\n\n";
@@ -171,17 +172,23 @@ void writeCampaignReport(const Campaign& c, const std::vector<CampaignRun>& runs
     md << ".\n\n";
   }
   if (by_controller && groups.size() > 1) {
-    md << "| controller | done | passed | pass rate | 95 % Wilson interval |\n|---|---|---|---|---|\n";
+    md << "| " << c.group_by << " | done | passed | pass rate | 95 % Wilson interval | " << c.worst_by
+       << ": n | median | p95 | max |\n"
+       << "|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& g : groups) {
       long n = 0, k = 0;
+      std::vector<double> v;
       for (const auto& r : rows)
-        if (param(*by_index[r.index], "mpc.controller") == g) {
+        if (param(*by_index[r.index], c.group_by) == g) {
           ++n;
           k += r.pass;
+          if (auto it = r.metrics.find(c.worst_by); it != r.metrics.end() && it->second) v.push_back(*it->second);
         }
+      std::sort(v.begin(), v.end());
       const auto [glo, ghi] = wilsonInterval(k, n);
       md << "| " << g << " | " << n << " | " << k << " | " << num(100.0 * k / n) << " % | [" << num(100 * glo) << " %, "
-         << num(100 * ghi) << " %] |\n";
+         << num(100 * ghi) << " %] | " << v.size() << " | " << (v.empty() ? "" : num(quantile(v, 0.5))) << " | "
+         << (v.empty() ? "" : num(quantile(v, 0.95))) << " | " << (v.empty() ? "" : num(v.back())) << " |\n";
     }
     md << "\n";
   }
@@ -195,7 +202,7 @@ void writeCampaignReport(const Campaign& c, const std::vector<CampaignRun>& runs
     for (const auto& r : rows)
       if (auto it = r.metrics.find(n); it != r.metrics.end() && it->second) {
         all.push_back(*it->second);
-        per_group[by_controller ? param(*by_index[r.index], "mpc.controller") : "all"].push_back(*it->second);
+        per_group[by_controller ? param(*by_index[r.index], c.group_by) : "all"].push_back(*it->second);
       }
     if (all.empty()) {
       md << "| " << n << " | 0 | | | | | |\n";
@@ -321,7 +328,8 @@ void writeCampaignReport(const Campaign& c, const std::vector<CampaignRun>& runs
     if (p.metric == c.worst_by) crit = &p;
   auto margin = [&](const CampaignRow& r) {
     auto it = r.metrics.find(c.worst_by);
-    if (r.status != "completed" || it == r.metrics.end() || !it->second) return -std::numeric_limits<double>::infinity();
+    if (r.status != "completed" || it == r.metrics.end() || !it->second)
+      return -std::numeric_limits<double>::infinity();
     const double v = *it->second;
     if (!crit) return -v;
     return crit->is_max ? crit->bound - v : v - crit->bound;
@@ -340,8 +348,8 @@ void writeCampaignReport(const Campaign& c, const std::vector<CampaignRun>& runs
     const CampaignRun& run = *by_index[r->index];
     auto it = r->metrics.find(c.worst_by);
     md << "### run " << r->index << ": " << c.worst_by << " = "
-       << (it != r->metrics.end() && it->second ? formatNumber(*it->second) : std::string("null")) << ", "
-       << r->status << ", " << (r->pass ? "pass" : "fail") << "\n\n";
+       << (it != r->metrics.end() && it->second ? formatNumber(*it->second) : std::string("null")) << ", " << r->status
+       << ", " << (r->pass ? "pass" : "fail") << "\n\n";
     for (const auto& [k, v] : run.params) md << "- `" << k << "` = " << v << "\n";
     md << "\n```sh\n" << campaignReproCommand(c, run, bin, "repro-" + std::to_string(r->index)) << "\n```\n\n";
   }

@@ -52,6 +52,9 @@ struct Campaign {
   // metrics.txt, scenario.resolved.yaml and run.log: ~10 kB a run instead of ~80 kB).
   std::string keep = "all";
   int worst_count = 5;
+  // `report: {group_by: KEY}`: the parameter whose values split the histograms and pass rates
+  // (default: mpc.controller when the campaign varies it).
+  std::string group_by;
 };
 
 struct CampaignRun {
