@@ -42,8 +42,9 @@ const char* kUsage =
     "  and DIR/report/.\n"
     "  --executor local   N forked worker processes (default 1; the default executor)\n"
     "  --executor slurm   one Slurm job array (sbatch --array) of N-run chunks (--runs-per-task,\n"
-    "                     default: at most 64 tasks), at most N tasks at a time with --jobs; DIR must\n"
-    "                     be shared with the compute nodes; --sbatch-arg passes ARG to sbatch\n"
+    "                     default: two tasks per CPU of the cluster), at most N tasks at a time with\n"
+    "                     --jobs; DIR must be shared with the compute nodes; --sbatch-arg passes\n"
+    "                     ARG to sbatch\n"
     "  Exit: 0 every run completed, 1 some run or Slurm task failed, 2 bad input (file, key, line).\n";
 
 const char* kTaskUsage =
@@ -314,7 +315,20 @@ long executeSlurm(const Campaign& c, const std::vector<const CampaignRun*>& todo
   for (const auto& e : fs::directory_iterator(sdir, ec))
     if (e.path().filename().string().rfind("task-", 0) == 0) fs::remove(e.path(), ec);
   const std::size_t n = todo.size();
-  std::size_t per = o.runs_per_task > 0 ? static_cast<std::size_t>(o.runs_per_task) : (n + 63) / 64;
+  // Automatic chunks: two waves of tasks over the cluster's CPUs (sinfo's total), since a task
+  // costs ~1 s of scheduling (docs/performance.md); 64 tasks when sinfo cannot tell.
+  std::size_t auto_tasks = 64;
+  {
+    std::string cpus;
+    if (runShell("sinfo -h -o %C 2>/dev/null", cpus) == 0) {
+      const auto slash = cpus.rfind('/');
+      if (slash != std::string::npos) {
+        const long total = std::atol(cpus.c_str() + slash + 1);
+        if (total > 0) auto_tasks = static_cast<std::size_t>(2 * total);
+      }
+    }
+  }
+  std::size_t per = o.runs_per_task > 0 ? static_cast<std::size_t>(o.runs_per_task) : (n + auto_tasks - 1) / auto_tasks;
   per = std::max<std::size_t>(per, 1);
   const std::size_t tasks = (n + per - 1) / per;
   {
@@ -345,7 +359,11 @@ long executeSlurm(const Campaign& c, const std::vector<const CampaignRun*>& todo
   std::cerr << "scvbench campaign: slurm job " << job << ", " << tasks << " array tasks of up to " << per << " runs\n";
   std::ofstream(sdir + "/job_id") << job << "\n";
   bool cancelled = false;
+  long polls_since_cancel = 0;
   for (;;) {
+    // stopped and squeue still cannot tell (slurmctld gone?): give up after 10 s; the tasks that
+    // did not report are named below
+    if (cancelled && ++polls_since_cancel > 40) break;
     ::usleep(250 * 1000);
     if (g_stop && !cancelled) {
       std::string ignored;

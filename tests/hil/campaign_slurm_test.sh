@@ -3,7 +3,8 @@
 # deploy/slurm-single-node.sh (ctest fixture slurm_up / slurm_down, label slurm):
 #   1. the same campaign through slurm and local (--jobs 1 and 2): byte-identical results.csv
 #   2. resume: --limit 3 through slurm, then the whole campaign: the 3 done runs are not redone
-#      (not in the second array's task list, their summary.json untouched), results equal
+#      (not in the second array's task list, their summary.json untouched), results equal; the
+#      5 others go in automatic chunks (two tasks per CPU of the cluster)
 #   3. nothing left to do: no job is submitted
 #   4. tasks that cannot write the shared directory (run as nobody): exit 1, each task named
 # Missing Slurm is a failure, never a skip.
@@ -59,6 +60,10 @@ echo "ok: slurm = local --jobs 1 = local --jobs 2 (results.csv byte-identical)"
 before=$(stat -c %Y.%y "$T/r/runs/2/summary.json")
 "$BIN" campaign "$T/c.yaml" --out "$T/r" --executor slurm >"$T/r.out" 2>&1 || fail "slurm resume: $(cat "$T/r.out")"
 grep -q "8 runs, 3 already done, 5 run now" "$T/r.out" || fail "resume did not run exactly the 5 missing: $(cat "$T/r.out")"
+# automatic chunks: two tasks per CPU of the cluster (sinfo), so 5 runs on N CPUs -> ceil(5 / 2N) a task
+cpus=$(sinfo -h -o %C | cut -d/ -f4)
+per=$(((5 + 2 * cpus - 1) / (2 * cpus)))
+grep -q "array tasks of up to $per runs" "$T/r.out" || fail "automatic chunks: expected $per runs a task ($cpus CPUs): $(cat "$T/r.out")"
 [ "$(tr ' ' '\n' <"$T/r/slurm/tasks.txt" | sort -n | tr '\n' ' ')" = "3 4 5 6 7 " ] ||
   fail "the resumed array's tasks list $(cat "$T/r/slurm/tasks.txt")"
 [ "$(stat -c %Y.%y "$T/r/runs/2/summary.json")" = "$before" ] || fail "a done run was redone"
