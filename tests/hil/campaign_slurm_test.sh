@@ -7,6 +7,9 @@
 #      5 others go in automatic chunks (two tasks per CPU of the cluster)
 #   3. nothing left to do: no job is submitted
 #   4. tasks that cannot write the shared directory (run as nobody): exit 1, each task named
+#   5. runner run (the DDS bench) in parallel array tasks on domains 151-153 = local
+#   6. Ctrl-C (SIGINT) while the array runs: the job is cancelled (scancel), exit 1, the unfinished
+#      task named; a re-invocation finishes the campaign
 # Missing Slurm is a failure, never a skip.
 # usage: campaign_slurm_test.sh BIN_DIR CONFIG_DIR
 set -euo pipefail
@@ -56,7 +59,7 @@ echo "ok: slurm = local --jobs 1 = local --jobs 2 (results.csv byte-identical)"
 
 # 2. resume
 "$BIN" campaign "$T/c.yaml" --out "$T/r" --executor slurm --limit 3 >/dev/null 2>&1 || fail "slurm --limit 3"
-[ "$(ls -d "$T"/r/runs/*/ | wc -l)" -eq 3 ] || fail "--limit 3 did not leave 3 runs: $(ls "$T/r/runs")"
+[ "$(ls "$T/r/runs" | wc -l)" -eq 3 ] || fail "--limit 3 did not leave 3 runs: $(ls "$T/r/runs")"
 before=$(stat -c %Y.%y "$T/r/runs/2/summary.json")
 "$BIN" campaign "$T/c.yaml" --out "$T/r" --executor slurm >"$T/r.out" 2>&1 || fail "slurm resume: $(cat "$T/r.out")"
 grep -q "8 runs, 3 already done, 5 run now" "$T/r.out" || fail "resume did not run exactly the 5 missing: $(cat "$T/r.out")"
@@ -89,3 +92,57 @@ grep -q "task 0 did not finish" "$T/f.out" && grep -q "task 1 did not finish" "$
   fail "failed tasks not named: $(cat "$T/f.out")"
 grep -q "4 runs not done" "$T/f.out" || fail "$(cat "$T/f.out")"
 echo "ok: failed tasks named, exit 1"
+
+# 5. runner run through slurm: one run per task, two tasks at a time, distinct domains
+cat >"$T/run.yaml" <<YAML
+base: $CFG/scenarios/step.yaml
+runner: run
+domains: [151, 153]
+seed: 3
+samples: 2
+keep: summary
+grid:
+  duration_s: [0.2]
+  reference.amplitude_m: [0.5, 1.0]
+YAML
+"$BIN" campaign "$T/run.yaml" --out "$T/rs" --executor slurm --runs-per-task 1 >"$T/rs.out" 2>&1 ||
+  fail "runner run through slurm: $(cat "$T/rs.out")"
+"$BIN" campaign "$T/run.yaml" --out "$T/rl" --jobs 2 >/dev/null 2>&1 || fail "runner run, local"
+cmp "$T/rs/results.csv" "$T/rl/results.csv" || fail "runner run: slurm and local results differ"
+grep -h -o '"domain": [0-9]*' "$T"/rs/runs/*/summary.json | sort -u | grep -qv '"domain": 15[123]' &&
+  fail "a run outside domains 151-153: $(grep -h -o '"domain": [0-9]*' "$T"/rs/runs/*/summary.json)"
+echo "ok: runner run through slurm on domains 151-153 = local"
+
+# 6. Ctrl-C while the array runs
+cat >"$T/long.yaml" <<YAML
+base: $CFG/scenarios/step.yaml
+seed: 4
+samples: 60
+keep: summary
+grid:
+  mpc.controller: [lmi-fcv]
+random:
+  initial_state.z: {uniform: [-0.01, 0.01]}
+YAML
+"$BIN" campaign "$T/long.yaml" --out "$T/int" --executor slurm --runs-per-task 60 >"$T/int.out" 2>&1 &
+pid=$!
+for _ in $(seq 200); do
+  [ -n "$(ls "$T/int/runs" 2>/dev/null | grep -v tmp)" ] && break
+  sleep 0.05
+done
+[ -n "$(ls "$T/int/runs" 2>/dev/null | grep -v tmp)" ] || fail "no run finished within 10 s: $(cat "$T/int.out")"
+kill -INT $pid
+set +e
+wait $pid
+rc=$?
+set -e
+[ $rc -eq 1 ] || fail "Ctrl-C: exit $rc, expected 1: $(cat "$T/int.out")"
+job=$(cat "$T/int/slurm/job_id")
+[ -z "$(squeue -h -j "$job" -o %i 2>/dev/null)" ] || fail "job $job still queued after Ctrl-C"
+grep -q "task 0 exit=1 runs=60 not_done=" "$T/int.out" || fail "the cancelled task not named: $(cat "$T/int.out")"
+done_at_stop=$(ls "$T/int/runs" | grep -vc '[.]tmp$' || true)
+[ "$done_at_stop" -ge 1 ] || fail "no run done at the stop"
+[ "$done_at_stop" -lt 60 ] || fail "Ctrl-C came too late to test (all 60 runs done)"
+"$BIN" campaign "$T/long.yaml" --out "$T/int" --executor slurm >"$T/int2.out" 2>&1 || fail "resume after Ctrl-C: $(cat "$T/int2.out")"
+grep -q "60 runs, $done_at_stop already done" "$T/int2.out" || fail "$(cat "$T/int2.out")"
+echo "ok: Ctrl-C cancels the array ($done_at_stop of 60 runs done), the resume finishes it"
