@@ -138,6 +138,7 @@ int runDdsBench(const Campaign& c, const CampaignRun& run, const std::string& di
   const std::string final_dir = runDir(out, run.index), tmp = final_dir + ".tmp";
   std::error_code ec;
   fs::remove_all(tmp, ec);
+  fs::remove(tmp + ".log", ec);  // runner run's log of a killed earlier attempt
   const auto t0 = std::chrono::steady_clock::now();
   std::string status = "failed", error, run_verdict = "failed";
   std::map<std::string, std::optional<double>> metrics;

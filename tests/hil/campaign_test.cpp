@@ -21,8 +21,19 @@ namespace {
 
 const std::string kBin = std::string(SCV_BIN_DIR) + "/scvbench";
 
+fs::path scratchRoot() { return fs::temp_directory_path() / ("scv-campaign-test-" + std::to_string(::getpid())); }
+
+// The scratch directories go when the test program ends (a campaign's run directories add up).
+struct RemoveScratch : ::testing::Environment {
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(scratchRoot(), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kRemoveScratch = ::testing::AddGlobalTestEnvironment(new RemoveScratch);
+
 fs::path scratch(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("scv-campaign-test-" + std::to_string(::getpid())) / name;
+  fs::path p = scratchRoot() / name;
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
