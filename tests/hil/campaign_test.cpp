@@ -281,6 +281,19 @@ TEST(Campaign, RunRunnerUsesTheDdsBenchOnDistinctDomains) {
     domains.insert(std::to_string(dom));
   }
   EXPECT_GE(domains.size(), 2u);  // two workers at a time: two domains
+
+  // the report's worst run is reproduced by its `scvbench run` command (on the range's first domain)
+  const std::string md = slurp(d / "o/report/report.md");
+  const auto at = md.find("### run ");
+  ASSERT_NE(at, std::string::npos) << md;
+  const long worst = std::stol(md.substr(at + 8));
+  const auto c0 = md.find("```sh\n", at) + 6, c1 = md.find("\n```", c0);
+  const std::string cmd = md.substr(c0, c1 - c0);
+  EXPECT_NE(cmd.find(" run "), std::string::npos) << cmd;
+  EXPECT_NE(cmd.find(" --domain 151"), std::string::npos) << cmd;
+  ASSERT_EQ(std::system(("cd " + d.string() + " && " + cmd + " >/dev/null 2>&1").c_str()), 0) << cmd;
+  EXPECT_EQ(scv::hil::campaignMetricsFromSummary((d / ("repro-" + std::to_string(worst)) / "summary.json").string()),
+            scv::hil::campaignMetricsFromSummary((d / "o/runs" / std::to_string(worst) / "summary.json").string()));
 }
 
 // DIR/report/: report.md lists counts, the pass rate with its interval, quantiles and the worst run

@@ -132,6 +132,7 @@ std::string campaignReproCommand(const Campaign& c, const CampaignRun& run, cons
   std::string cmd = shellWord(bin) + (c.runner == "run" ? " run " : " closed-loop ") + shellWord(c.base);
   for (const auto& s : run.sets()) cmd += " --set " + shellWord(s);
   if (c.runner == "run") cmd += " --quiet";
+  if (c.runner == "run" && c.domains) cmd += " --domain " + std::to_string(c.domains->first);
   cmd += " --out " + shellWord(out_dir);
   return cmd;
 }
