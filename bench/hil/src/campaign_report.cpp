@@ -73,7 +73,9 @@ struct Axis {
 
 class Svg {
  public:
-  Svg(const std::string& title, const std::string& xlabel, const std::string& ylabel, Axis x, Axis y) : x_(x), y_(y) {
+  Svg(const std::string& title, const std::string& xlabel, const std::string& ylabel, Axis x, Axis y,
+      bool numeric_ticks = true)
+      : x_(x), y_(y) {
     o_ << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kW << "\" height=\"" << kH
        << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
        << "<text x=\"" << kW / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">" << xmlEscape(title)
@@ -81,7 +83,7 @@ class Svg {
        << "</text>\n<text x=\"16\" y=\"" << kH / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 16 " << kH / 2
        << ")\">" << xmlEscape(ylabel) << "</text>\n<rect x=\"" << kL << "\" y=\"" << kT << "\" width=\"" << kW - kL - kR
        << "\" height=\"" << kH - kT - kB << "\" fill=\"none\" stroke=\"black\"/>\n";
-    for (int i = 0; i <= 4; ++i) {
+    for (int i = 0; i <= (numeric_ticks ? 4 : -1); ++i) {
       const double fx = x_.lo + (x_.hi - x_.lo) * i / 4, fy = y_.lo + (y_.hi - y_.lo) * i / 4;
       o_ << "<text x=\"" << px(X(fx)) << "\" y=\"" << kH - kB + 16 << "\" text-anchor=\"middle\">" << num(fx)
          << "</text>\n<text x=\"" << kL - 6 << "\" y=\"" << px(Y(fy) + 4) << "\" text-anchor=\"end\">" << num(fy)
@@ -294,7 +296,7 @@ void writeCampaignReport(const Campaign& c, const std::vector<CampaignRun>& runs
       ++e.second;
     }
     Axis xa{0, static_cast<double>(vx.size())}, ya{0, static_cast<double>(vy.size())};
-    Svg svg("pass fraction over the grid", kx, ky, xa, ya);
+    Svg svg("pass fraction over the grid", kx, ky, xa, ya, false);  // categories: labelled in the cells
     for (std::size_t i = 0; i < vx.size(); ++i)
       for (std::size_t j = 0; j < vy.size(); ++j) {
         const auto it = cell.find({vx[i], vy[j]});
@@ -312,7 +314,7 @@ void writeCampaignReport(const Campaign& c, const std::vector<CampaignRun>& runs
         svg.out() << "<rect x=\"" << px(x0) << "\" y=\"" << px(y0) << "\" width=\"" << px(x1 - x0) << "\" height=\""
                   << px(y1 - y0) << "\" fill=\"" << fill << "\" stroke=\"white\"/>\n<text x=\"" << px((x0 + x1) / 2)
                   << "\" y=\"" << px((y0 + y1) / 2 + 4) << "\" text-anchor=\"middle\">" << label << "</text>\n"
-                  << "<text x=\"" << px((x0 + x1) / 2) << "\" y=\"" << px(kH - kB + 30) << "\" text-anchor=\"middle\">"
+                  << "<text x=\"" << px((x0 + x1) / 2) << "\" y=\"" << px(kH - kB + 16) << "\" text-anchor=\"middle\">"
                   << (j == 0 ? xmlEscape(vx[i]) : "") << "</text>\n";
         if (i == 0)
           svg.out() << "<text x=\"" << px(x0 + 4) << "\" y=\"" << px(y0 + 14) << "\">" << xmlEscape(ky) << "="
