@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -20,8 +21,19 @@ namespace {
 
 const std::string kBin = std::string(SCV_BIN_DIR) + "/scvbench";
 
+fs::path scratchRoot() { return fs::temp_directory_path() / ("scv-campaign-test-" + std::to_string(::getpid())); }
+
+// The scratch directories go when the test program ends (a campaign's run directories add up).
+struct RemoveScratch : ::testing::Environment {
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(scratchRoot(), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kRemoveScratch = ::testing::AddGlobalTestEnvironment(new RemoveScratch);
+
 fs::path scratch(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("scv-campaign-test-" + std::to_string(::getpid())) / name;
+  fs::path p = scratchRoot() / name;
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
@@ -113,17 +125,19 @@ TEST(Campaign, ResultsAreByteIdenticalWithOneAndTwoJobs) {
   std::istringstream rows(r1);
   std::string row;
   std::getline(rows, row);
-  EXPECT_NE(row.find(",actuator_clipped_steps,status,run_verdict,verdict"), std::string::npos) << row;
+  EXPECT_NE(row.find(",actuator_clipped_steps,fault_detection_latency_s,faults_undetected,status,run_verdict,verdict"),
+            std::string::npos)
+      << row;
   long passed = 0, n = 0;
   while (std::getline(rows, row)) {
     std::vector<std::string> f;
     std::stringstream ss(row);
     for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-    ASSERT_EQ(f.size(), 15u) << row;
-    EXPECT_EQ(f[12], "completed") << row;
-    EXPECT_EQ(f[13], "ok") << row;
+    ASSERT_EQ(f.size(), 17u) << row;
+    EXPECT_EQ(f[14], "completed") << row;
+    EXPECT_EQ(f[15], "ok") << row;
     const bool pass = std::stod(f[8]) <= 0.35;
-    EXPECT_EQ(f[14], pass ? "pass" : "fail") << row;
+    EXPECT_EQ(f[16], pass ? "pass" : "fail") << row;
     passed += pass;
     ++n;
   }
@@ -189,4 +203,206 @@ TEST(Campaign, BadFilesExit2NamingFileKeyAndLine) {
   EXPECT_NE(r.out.find("dist.yaml:5: key 'random.initial_state.z.uniform': expected lo < hi"), std::string::npos)
       << r.out;
   EXPECT_FALSE(fs::exists(d / "o"));  // nothing written before the file is valid
+}
+
+TEST(Campaign, BadExecutorRunnerAndDomainsExit2NamingFileKeyAndLine) {
+  const fs::path d = scratch("bad-exec");
+  const std::string head = std::string("base: ") + SCV_CONFIG_DIR + "/scenarios/step.yaml\nseed: 1\n";
+  struct Case {
+    std::string body, expect;
+  } cases[] = {
+      {"executor: pbs\n", "e.yaml:3: key 'executor'"},
+      {"runner: simulate\n", "e.yaml:3: key 'runner'"},
+      {"domains: [151, 153]\n", "e.yaml:3: key 'domains': only the run runner"},
+      {"runner: run\ndomains: [153, 151]\n", "e.yaml:4: key 'domains': expected [lo, hi]"},
+      {"slurm:\n  runs_per_task: -1\n", "e.yaml:4: key 'slurm.runs_per_task'"},
+      {"slurm:\n  partition: x\n", "e.yaml:4: key 'slurm.partition': unknown key"},
+      {"report:\n  worst_by: nothing\n", "e.yaml:4: key 'report.worst_by': unknown metric"},
+      {"keep: some\n", "e.yaml:3: key 'keep'"},
+  };
+  for (const auto& cs : cases) {
+    std::ofstream(d / "e.yaml") << head << cs.body;
+    const Cmd r = run((d / "e.yaml").string() + " --out " + (d / "o").string());
+    EXPECT_EQ(r.rc, 2) << cs.body << r.out;
+    EXPECT_NE(r.out.find(cs.expect), std::string::npos) << cs.body << r.out;
+  }
+  std::ofstream(d / "e.yaml") << head;
+  Cmd r = run((d / "e.yaml").string() + " --out " + (d / "o").string() + " --executor pbs");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("--executor: unknown executor 'pbs'"), std::string::npos) << r.out;
+  std::ofstream(d / "e.yaml") << head << "runner: run\ndomains: [151, 152]\n";
+  r = run((d / "e.yaml").string() + " --out " + (d / "o").string() + " --jobs 3");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("key 'domains' gives 2"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(d / "o"));
+}
+
+TEST(Campaign, SlurmExecutorWithoutSlurmFailsNamingWhatIsMissing) {
+  const fs::path d = scratch("noslurm");
+  const fs::path f = writeSmallCampaign(d);
+  const std::string cmd = "PATH=/nonexistent " + kBin + " campaign " + f.string() + " --out " + (d / "o").string() +
+                          " --executor slurm 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[512];
+  while (p && fgets(buf, sizeof buf, p)) out += buf;
+  const int st = ::pclose(p);
+  EXPECT_EQ(WEXITSTATUS(st), 1) << out;
+  EXPECT_NE(out.find("'sbatch' not found on PATH (install slurm-wlm"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(d / "o/runs/0"));
+}
+
+// The run runner: each run through the DDS lockstep bench (scvbench run), the parallel runs on
+// distinct domains of the campaign's range; the same deterministic columns as closed-loop, and the
+// same metrics as the in-process loop for these short steps.
+TEST(Campaign, RunRunnerUsesTheDdsBenchOnDistinctDomains) {
+  const fs::path d = scratch("runner-run");
+  const fs::path f = d / "run.yaml";
+  const std::string common = std::string("base: ") + SCV_CONFIG_DIR + "/scenarios/step.yaml\nseed: 3\nsamples: 2\n" +
+                             "grid:\n  duration_s: [0.2]\n  reference.amplitude_m: [0.5, 1.0]\n";
+  std::ofstream(f) << common << "runner: run\ndomains: [151, 153]\n";
+  std::ofstream(d / "cl.yaml") << common << "runner: closed-loop\n";
+  const Cmd r = run(f.string() + " --out " + (d / "o").string() + " --jobs 2");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const Cmd cl = run((d / "cl.yaml").string() + " --out " + (d / "cl").string());
+  ASSERT_EQ(cl.rc, 0) << cl.out;
+  const std::string rr = slurp(d / "o/results.csv"), rc = slurp(d / "cl/results.csv");
+  EXPECT_EQ(lines(rr), 5);
+  EXPECT_EQ(rr.substr(0, rr.find('\n')), rc.substr(0, rc.find('\n')));  // same columns
+  EXPECT_EQ(rr, rc);  // lockstep bench == in-process loop on these runs
+  std::set<std::string> domains;
+  for (int i = 0; i < 4; ++i) {
+    const std::string s = slurp(d / "o/runs" / std::to_string(i) / "summary.json");
+    const auto at = s.find("\"domain\": ");
+    ASSERT_NE(at, std::string::npos) << "run " << i << " is not a scvbench run: " << s.substr(0, 200);
+    const int dom = std::stoi(s.substr(at + 10));
+    EXPECT_GE(dom, 151);
+    EXPECT_LE(dom, 153);
+    domains.insert(std::to_string(dom));
+  }
+  EXPECT_GE(domains.size(), 2u);  // two workers at a time: two domains
+
+  // the report's worst run is reproduced by its `scvbench run` command (on the range's first domain)
+  const std::string md = slurp(d / "o/report/report.md");
+  const auto at = md.find("### run ");
+  ASSERT_NE(at, std::string::npos) << md;
+  const long worst = std::stol(md.substr(at + 8));
+  const auto c0 = md.find("```sh\n", at) + 6, c1 = md.find("\n```", c0);
+  const std::string cmd = md.substr(c0, c1 - c0);
+  EXPECT_NE(cmd.find(" run "), std::string::npos) << cmd;
+  EXPECT_NE(cmd.find(" --domain 151"), std::string::npos) << cmd;
+  ASSERT_EQ(std::system(("cd " + d.string() + " && " + cmd + " >/dev/null 2>&1").c_str()), 0) << cmd;
+  EXPECT_EQ(scv::hil::campaignMetricsFromSummary((d / ("repro-" + std::to_string(worst)) / "summary.json").string()),
+            scv::hil::campaignMetricsFromSummary((d / "o/runs" / std::to_string(worst) / "summary.json").string()));
+}
+
+// DIR/report/: report.md lists counts, the pass rate with its interval, quantiles and the worst run
+// by the criterion's margin, with a command that reproduces that run's metrics; SVG figures.
+TEST(Campaign, ReportListsTheWorstRunWithACommandThatReproducesIt) {
+  const fs::path d = scratch("report");
+  const fs::path f = writeSmallCampaign(d, "report:\n  worst_by: rms_depth_error_m\n  worst: 2\n");
+  ASSERT_EQ(run(f.string() + " --out " + (d / "o").string() + " --jobs 2").rc, 0);
+  const std::string md = slurp(d / "o/report/report.md");
+  ASSERT_FALSE(md.empty());
+  EXPECT_NE(md.find("| 8 | 8 | 8 | 0 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("95 % Wilson interval"), std::string::npos);
+  EXPECT_NE(md.find("| rms_depth_error_m | 8 |"), std::string::npos) << md;
+  // the worst run: the largest rms (criterion max 0.35: smallest margin), from results.csv
+  std::istringstream rows(slurp(d / "o/results.csv"));
+  std::string row;
+  std::getline(rows, row);
+  long worst = -1;
+  double worst_rms = -1;
+  while (std::getline(rows, row)) {
+    std::vector<std::string> c;
+    std::stringstream ss(row);
+    for (std::string x; std::getline(ss, x, ',');) c.push_back(x);
+    if (std::stod(c[8]) > worst_rms) {
+      worst_rms = std::stod(c[8]);
+      worst = std::stol(c[0]);
+    }
+  }
+  const auto at = md.find("### run " + std::to_string(worst) + ": rms_depth_error_m = ");
+  ASSERT_NE(at, std::string::npos) << md;
+  EXPECT_LT(at, md.find("### run ", at + 1) == std::string::npos ? md.size() : md.find("### run ", at + 1));
+  EXPECT_EQ(md.find("### run "), at);  // listed first
+  const auto c0 = md.find("```sh\n", at) + 6, c1 = md.find("\n```", c0);
+  const std::string cmd = md.substr(c0, c1 - c0);
+  EXPECT_NE(cmd.find(" closed-loop "), std::string::npos) << cmd;
+  const std::string sh = "cd " + d.string() + " && " + cmd + " >/dev/null 2>&1";
+  ASSERT_EQ(std::system(sh.c_str()), 0) << cmd;
+  // the reproduced run's summary metrics equal the campaign run's
+  const auto a =
+      scv::hil::campaignMetricsFromSummary((d / ("repro-" + std::to_string(worst)) / "summary.json").string());
+  const auto b = scv::hil::campaignMetricsFromSummary((d / "o/runs" / std::to_string(worst) / "summary.json").string());
+  EXPECT_EQ(a, b);
+  ASSERT_TRUE(a.at("rms_depth_error_m"));
+  EXPECT_EQ(scv::hil::formatNumber(*a.at("rms_depth_error_m")), scv::hil::formatNumber(worst_rms));
+  // figures: a histogram per metric, the criterion's metric against each parameter, the 2-D map
+  for (const char* svg : {"hist_rms_depth_error_m.svg", "scatter_rms_depth_error_m_vs_initial_state_z.svg"}) {
+    const std::string s = slurp(d / "o/report" / svg);
+    EXPECT_NE(s.find("<svg"), std::string::npos) << svg;
+    EXPECT_NE(s.find("</svg>"), std::string::npos) << svg;
+  }
+  // two grid keys: the pass/fail map, one cell per grid point with its passed/done count
+  const std::string map = slurp(d / "o/report/passmap.svg");
+  long cells = 0;
+  for (const char* k : {">0/2<", ">1/2<", ">2/2<"})
+    for (auto p = map.find(k); p != std::string::npos; p = map.find(k, p + 1)) ++cells;
+  EXPECT_EQ(cells, 4) << map;
+}
+
+// $name keys are campaign variables: recorded as parameters, not applied, substituted for ${name}
+// in the other values (a fault's random onset); the substituted values are what is validated.
+TEST(Campaign, VariablesAreSubstitutedIntoTheOtherValuesAndValidatedThere) {
+  const fs::path d = scratch("vars");
+  const std::string head = std::string("base: ") + SCV_CONFIG_DIR + "/scenarios/step.yaml\nseed: 5\nsamples: 3\n";
+  std::ofstream(d / "v.yaml") << head
+                              << "grid:\n  faults: [\"[{id: f, kind: sensor.bias, target: z, start_s: ${onset}, "
+                                 "params: {offset: 0.05}}]\"]\n"
+                              << "random:\n  $onset: {uniform: [0.1, 0.5]}\n";
+  const auto c = scv::hil::loadCampaign((d / "v.yaml").string());
+  const auto runs = scv::hil::expandCampaign(c);
+  ASSERT_EQ(runs.size(), 3u);
+  for (const auto& r : runs) {
+    ASSERT_EQ(r.params.size(), 2u);
+    EXPECT_EQ(r.params[1].first, "$onset");
+    const auto sets = r.sets();
+    ASSERT_EQ(sets.size(), 1u);  // the variable itself is not a scenario key
+    EXPECT_NE(sets[0].find("start_s: " + r.params[1].second + ","), std::string::npos) << sets[0];
+    const double onset = std::stod(r.params[1].second);
+    EXPECT_GE(onset, 0.1);
+    EXPECT_LE(onset, 0.5);
+  }
+  // an onset range that makes the fault invalid is caught at the key using it
+  std::ofstream(d / "bad.yaml") << head
+                                << "grid:\n  faults: [\"[{id: f, kind: sensor.bias, target: z, start_s: ${onset}}]\"]\n"
+                                << "random:\n  $onset: {uniform: [-2, -1]}\n";
+  Cmd r = run((d / "bad.yaml").string() + " --out " + (d / "o").string());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("bad.yaml:5: key 'grid.faults': rejected by the base scenario with faults=[{id: f, kind: "
+                       "sensor.bias, target: z, start_s: -2}]: "),
+            std::string::npos)
+      << r.out;
+  std::ofstream(d / "name.yaml") << head << "random:\n  $on-set: {uniform: [0, 1]}\n";
+  r = run((d / "name.yaml").string() + " --out " + (d / "o").string());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("name.yaml:5: key 'random.$on-set': a variable name"), std::string::npos) << r.out;
+}
+
+// Every example campaign of config/campaigns/ is valid and its first run completes.
+TEST(Campaign, ExampleCampaignsLoadAndTheirFirstRunCompletes) {
+  const fs::path d = scratch("examples");
+  long n = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(SCV_CONFIG_DIR) / "campaigns")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++n;
+    EXPECT_NO_THROW((void)scv::hil::expandCampaign(scv::hil::loadCampaign(e.path().string()))) << e.path();
+    const fs::path out = d / e.path().stem();
+    const Cmd r = run(e.path().string() + " --out " + out.string() + " --limit 1");
+    EXPECT_EQ(r.rc, 0) << e.path() << r.out;
+    EXPECT_NE(slurp(out / "results.csv").find("\n0,"), std::string::npos) << e.path();
+    EXPECT_TRUE(fs::exists(out / "report/report.md")) << e.path();
+  }
+  EXPECT_GE(n, 4);  // step-sweep, robustness-step, robustness-constrained, fault-onsets
 }

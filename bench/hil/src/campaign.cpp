@@ -4,8 +4,12 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <stdexcept>
+
+#include <yaml-cpp/yaml.h>
 
 #include "scv/common/config.hpp"
+#include "scv/faults/fault_schedule.hpp"
 #include "scv/hil/scenario.hpp"
 
 namespace scv::hil {
@@ -14,9 +18,37 @@ namespace fs = std::filesystem;
 using scv::common::ConfigError;
 using scv::common::ConfigReader;
 
+namespace {
+
+// ${name} in `text` -> the value of variable $name in vars (unknown names are left as they are).
+std::string substitute(const std::string& text, const std::vector<std::pair<std::string, std::string>>& vars) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size();) {
+    const auto open = text.find("${", i);
+    if (open == std::string::npos) {
+      out += text.substr(i);
+      break;
+    }
+    const auto close = text.find('}', open);
+    if (close == std::string::npos) {
+      out += text.substr(i);
+      break;
+    }
+    out += text.substr(i, open - i);
+    const std::string name = "$" + text.substr(open + 2, close - open - 2);
+    auto it = std::find_if(vars.begin(), vars.end(), [&](const auto& kv) { return kv.first == name; });
+    out += it != vars.end() ? it->second : text.substr(open, close - open + 1);
+    i = close + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<std::string> CampaignRun::sets() const {
   std::vector<std::string> out;
-  for (const auto& [k, v] : params) out.push_back(k + "=" + v);
+  for (const auto& [k, v] : params)
+    if (k.empty() || k[0] != '$') out.push_back(k + "=" + substitute(v, params));
   return out;
 }
 
@@ -27,23 +59,82 @@ std::string formatNumber(double v) {
 }
 
 const std::vector<std::string>& campaignMetricNames() {
-  static const std::vector<std::string> names = {"settling_time_s",     "overshoot_pct",         "peak_planing_force_N",
-                                                 "wall_contacts",       "rms_depth_error_m",     "max_abs_delta_f_rad",
-                                                 "max_abs_delta_c_rad", "actuator_clipped_steps"};
+  static const std::vector<std::string> names = {
+      "settling_time_s",           "overshoot_pct",       "peak_planing_force_N", "wall_contacts",
+      "rms_depth_error_m",         "max_abs_delta_f_rad", "max_abs_delta_c_rad",  "actuator_clipped_steps",
+      "fault_detection_latency_s", "faults_undetected"};
   return names;
 }
 
-std::map<std::string, std::optional<double>> campaignMetrics(const RunSummary& s) {
+namespace {
+
+std::optional<double> jsonNumber(const YAML::Node& n) {
+  if (!n || !n.IsScalar() || n.Scalar() == "null" || n.Scalar() == "~") return std::nullopt;
+  const std::string& t = n.Scalar();
+  double v = 0.0;
+  auto res = std::from_chars(t.data(), t.data() + t.size(), v);
+  if (res.ec != std::errc() || res.ptr != t.data() + t.size()) return std::nullopt;
+  return v;
+}
+
+}  // namespace
+
+std::map<std::string, std::optional<double>> campaignMetricsFromSummary(const std::string& summary_json,
+                                                                        std::string* verdict, bool* completed) {
+  YAML::Node s;
+  try {
+    s = YAML::LoadFile(summary_json);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error("cannot read " + summary_json + ": " + e.what());
+  }
   std::map<std::string, std::optional<double>> m;
-  m["settling_time_s"] = s.settling_time_s;
-  m["overshoot_pct"] = s.overshoot_pct;
-  m["peak_planing_force_N"] = s.peak_planing_force_N;
-  m["wall_contacts"] = static_cast<double>(s.wall_contacts);
-  m["rms_depth_error_m"] = s.rms_depth_error_m;
-  m["max_abs_delta_f_rad"] = s.max_abs_delta_rad ? std::optional<double>((*s.max_abs_delta_rad)[0]) : std::nullopt;
-  m["max_abs_delta_c_rad"] = s.max_abs_delta_rad ? std::optional<double>((*s.max_abs_delta_rad)[1]) : std::nullopt;
-  m["actuator_clipped_steps"] = static_cast<double>(s.actuator_clipped_steps);
+  for (const char* k : {"settling_time_s", "overshoot_pct", "peak_planing_force_N", "wall_contacts",
+                        "rms_depth_error_m", "actuator_clipped_steps"})
+    m[k] = jsonNumber(s[k]);
+  const YAML::Node d = s["max_abs_delta_rad"];
+  m["max_abs_delta_f_rad"] = d && d.IsSequence() && d.size() == 2 ? jsonNumber(d[0]) : std::nullopt;
+  m["max_abs_delta_c_rad"] = d && d.IsSequence() && d.size() == 2 ? jsonNumber(d[1]) : std::nullopt;
+  std::optional<double> latency;
+  long undetected = 0, faults = 0;
+  if (const YAML::Node f = s["faults"]; f && f.IsSequence()) {
+    for (const auto& e : f) {
+      ++faults;
+      const auto l = jsonNumber(e["detection_latency_s"]);
+      if (!l) {
+        ++undetected;
+      } else if (!latency || *l > *latency) {
+        latency = l;
+      }
+    }
+  }
+  m["fault_detection_latency_s"] = faults > 0 && undetected == 0 ? latency : std::nullopt;
+  m["faults_undetected"] = static_cast<double>(undetected);
+  if (verdict) *verdict = s["verdict"] && s["verdict"].IsScalar() ? s["verdict"].Scalar() : "";
+  if (completed) *completed = s["completed"] && s["completed"].IsScalar() && s["completed"].Scalar() == "true";
   return m;
+}
+
+namespace {
+
+std::string shellWord(const std::string& s) {
+  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.,/=:+@%") ==
+                        std::string::npos)
+    return s;
+  std::string q = "'";
+  for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+
+}  // namespace
+
+std::string campaignReproCommand(const Campaign& c, const CampaignRun& run, const std::string& bin,
+                                 const std::string& out_dir) {
+  std::string cmd = shellWord(bin) + (c.runner == "run" ? " run " : " closed-loop ") + shellWord(c.base);
+  for (const auto& s : run.sets()) cmd += " --set " + shellWord(s);
+  if (c.runner == "run") cmd += " --quiet";
+  if (c.runner == "run" && c.domains) cmd += " --domain " + std::to_string(c.domains->first);
+  cmd += " --out " + shellWord(out_dir);
+  return cmd;
 }
 
 bool campaignPasses(const Campaign& c, const std::map<std::string, std::optional<double>>& m) {
@@ -69,8 +160,10 @@ namespace {
 // A scenario key the base scenario rejects is reported at the campaign's key and line (the
 // scenario loader would only say "--set", line 0).
 void checkOverride(const Campaign& c, const ConfigReader& r, const std::string& key, const std::string& value) {
+  if (!key.empty() && key[0] == '$') return;  // a variable: checked where it is used
   try {
-    (void)loadScenario(c.base, {key + "=" + value});
+    const Scenario s = loadScenario(c.base, {key + "=" + value});
+    (void)scv::faults::parseFaults(s.faults, s.file);  // the faults are checked when a run starts
   } catch (const ConfigError& e) {
     r.fail(key, "rejected by the base scenario with " + key + "=" + value + ": " + e.reason);
   } catch (const std::invalid_argument& e) {
@@ -95,19 +188,45 @@ Campaign loadCampaign(const std::string& path) {
   } catch (const ConfigError& e) {
     r.fail("base", std::string("the base scenario is invalid: ") + e.what());
   }
-  c.runner = r.choice("runner", std::string("closed-loop"), {"closed-loop"});
+  c.runner = r.choice("runner", std::string("closed-loop"), {"closed-loop", "run"});
+  c.keep = r.choice("keep", std::string("all"), {"all", "summary"});
+  c.executor = r.choice("executor", std::string("local"), {"local", "slurm"});
+  if (r.has("domains")) {
+    const auto d = r.numbers("domains", std::nullopt, 2);
+    const auto whole = [](double x) { return std::floor(x) == x && x >= 0 && x <= 232; };
+    if (!whole(d[0]) || !whole(d[1]) || d[0] > d[1])
+      r.fail("domains", "expected [lo, hi], integers 0 <= lo <= hi <= 232");
+    if (c.runner != "run") r.fail("domains", "only the run runner uses DDS domains (runner: run)");
+    c.domains = std::make_pair(static_cast<int>(d[0]), static_cast<int>(d[1]));
+  }
+  {
+    ConfigReader sl = r.child("slurm");
+    c.runs_per_task = sl.integer("runs_per_task", 0);
+    if (c.runs_per_task < 0) sl.fail("runs_per_task", "expected an integer >= 0 (0: automatic)");
+    c.sbatch_args = sl.strings("sbatch_args", std::vector<std::string>{});
+    sl.rejectUnknown();
+  }
   const int seed = r.integer("seed");
   if (seed < 0) r.fail("seed", "expected an integer >= 0");
   c.seed = static_cast<std::uint64_t>(seed);
   c.samples = r.integer("samples", 1);
   if (c.samples < 1) r.fail("samples", "expected an integer >= 1");
 
+  // Scenario overrides are checked once every variable ($name keys, substituted for ${name} in the
+  // other values) has a probe value: its first grid value or its distribution's lo / mu / first choice.
+  struct Deferred {
+    ConfigReader reader;
+    std::string key, value;
+  };
+  std::vector<Deferred> deferred;
+  std::vector<std::pair<std::string, std::string>> vars;
   ConfigReader g = r.child("grid");
   for (const auto& kv : g.node()) {
     const std::string key = kv.first.Scalar();
     std::vector<std::string> values = g.strings(key);
     if (values.empty()) g.fail(key, "expected at least one value");
-    for (const auto& v : values) checkOverride(c, g, key, v);
+    for (const auto& v : values) deferred.push_back({g, key, v});
+    vars.emplace_back(key, values.front());
     c.grid.emplace_back(key, std::move(values));
   }
 
@@ -139,12 +258,22 @@ Campaign loadCampaign(const std::string& path) {
       cr.choices = d.strings("choice");
       if (cr.choices.empty()) d.fail("choice", "expected at least one value");
       cr.kind = CampaignRandom::Kind::kChoice;
-      for (const auto& v : cr.choices) checkOverride(c, rr, key, v);
+      for (const auto& v : cr.choices) deferred.push_back({rr, key, v});
+      probe = cr.choices.front();
     }
     d.rejectUnknown();
-    if (!probe.empty()) checkOverride(c, rr, key, probe);
+    deferred.push_back({rr, key, probe});
+    vars.emplace_back(key, probe);
     c.random.push_back(std::move(cr));
   }
+
+  for (const auto& [k, v] : vars)
+    if (k[0] == '$' &&
+        (k.size() < 2 || k.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_", 1) !=
+                             std::string::npos))
+      (std::find_if(c.grid.begin(), c.grid.end(), [&](const auto& e) { return e.first == k; }) != c.grid.end() ? g : rr)
+          .fail(k, "a variable name is $ followed by [A-Za-z0-9_]");
+  for (const Deferred& d : deferred) checkOverride(c, d.reader, d.key, substitute(d.value, vars));
 
   ConfigReader p = r.child("pass");
   const auto& names = campaignMetricNames();
@@ -162,6 +291,22 @@ Campaign loadCampaign(const std::string& path) {
     cp.is_max = b.has("max");
     cp.bound = b.number(cp.is_max ? "max" : "min");
     c.pass.push_back(cp);
+  }
+  {
+    ConfigReader rep = r.child("report");
+    c.worst_by = rep.string("worst_by", c.pass.empty() ? std::string("rms_depth_error_m") : c.pass.front().metric);
+    if (std::find(names.begin(), names.end(), c.worst_by) == names.end())
+      rep.fail("worst_by", "unknown metric '" + c.worst_by + "'");
+    c.worst_count = rep.integer("worst", 5);
+    std::vector<std::string> params;
+    for (const auto& [k, v] : c.grid) params.push_back(k);
+    for (const auto& x : c.random) params.push_back(x.key);
+    const bool varies_controller = std::find(params.begin(), params.end(), "mpc.controller") != params.end();
+    c.group_by = rep.string("group_by", varies_controller ? std::string("mpc.controller") : std::string());
+    if (!c.group_by.empty() && std::find(params.begin(), params.end(), c.group_by) == params.end())
+      rep.fail("group_by", "'" + c.group_by + "' is not a grid or random key of this campaign");
+    if (c.worst_count < 1) rep.fail("worst", "expected an integer >= 1");
+    rep.rejectUnknown();
   }
   r.rejectUnknown();
   return c;
