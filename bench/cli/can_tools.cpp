@@ -4,6 +4,7 @@
 #include <iomanip>
 #include <iostream>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "command.hpp"
@@ -19,7 +20,9 @@ namespace {
 const char* kCanUsage =
     "usage: scvbench can decode LOG [--dbc FILE]\n"
     "       scvbench can encode MESSAGE SIGNAL=VALUE... [--dbc FILE] [--counter N]\n"
-    "  decode: one line per frame: time iface ID MESSAGE SIGNAL=VALUE... and crc=ok|BAD (or 'unknown')\n"
+    "  decode: one line per frame: time iface ID MESSAGE SIGNAL=VALUE... e2e=VERDICT crc=ok|BAD (or 'unknown')\n"
+    "          VERDICT: ok, or the first failing end-to-end frame check: dlc, crc, reserved, range\n"
+    "          (the counter rule needs the receiver's history and is not applied)\n"
     "  encode: prints ID#DATA for cansend; AliveCounter from --counter, Crc8 computed (CRC-8 SAE J1850)\n"
     "  --dbc   default config/can/supercav.dbc\n";
 
@@ -37,11 +40,27 @@ std::string errorFrameText(const scv::can::CanFrame& f) {
   return "class=" + (s.empty() ? std::string("none") : s) + " state=" + st.bus_state;
 }
 
+// The end-to-end verdict of one frame of the protocol's messages: checks 1-4 of e2e.hpp (DLC, CRC
+// over the data ID, reserved bits, DBC range), the first failing one; nothing for other messages.
+std::optional<scv::can::E2EReason> e2eVerdict(const scv::can::CanProtocol& protocol, const scv::can::CanFrame& f) {
+  if (f.extended) return std::nullopt;
+  scv::can::FrameCheck chk;
+  if (f.id == protocol.finCommandId())
+    protocol.decodeFinCommand(f, &chk);
+  else if (f.id == protocol.feedbackId())
+    protocol.decodeFeedback(f, &chk);
+  else if (f.id == protocol.heartbeatId())
+    protocol.decodeHeartbeat(f, &chk);
+  else
+    return std::nullopt;
+  return chk.reason();
+}
+
 int decode(const std::string& log_path, const scv::can::Dbc& dbc) {
   const scv::can::CanProtocol protocol(dbc);
   scv::can::CanLogInfo info;
   const auto log = scv::can::readCanLog(log_path, &info);
-  int bad = 0, errors = 0;
+  int bad = 0, errors = 0, rejected = 0;
   for (const auto& e : log) {
     std::ostringstream os;
     os << "(" << e.sec << "." << std::setw(6) << std::setfill('0') << e.usec << ") " << e.iface << " "
@@ -54,6 +73,10 @@ int decode(const std::string& log_path, const scv::can::Dbc& dbc) {
       os << " unknown";
     } else if (e.frame.rtr || e.frame.dlc != m->dlc) {
       os << " " << m->name << " malformed(dlc " << int(e.frame.dlc) << ", expected " << m->dlc << ")";
+      if (const auto v = e2eVerdict(protocol, e.frame)) {
+        os << " e2e=" << scv::can::reasonName(*v);
+        ++rejected;
+      }
       ++bad;
     } else {
       os << " " << m->name;
@@ -61,12 +84,17 @@ int decode(const std::string& log_path, const scv::can::Dbc& dbc) {
       scv::can::CanFrame sealed = e.frame;
       protocol.sealCrc(sealed);
       const bool crc_ok = sealed == e.frame;
-      os << " crc=" << (crc_ok ? "ok" : "BAD");
+      if (const auto v = e2eVerdict(protocol, e.frame)) {
+        os << " e2e=" << scv::can::reasonName(*v);
+        if (*v != scv::can::E2EReason::kOk) ++rejected;
+      }
+      os << " crc=" << (crc_ok ? "ok" : "BAD");  // last, as before the verdict: scripts match "crc=ok$"
       if (!crc_ok) ++bad;
     }
     std::cout << os.str() << "\n";
   }
   std::cerr << log.size() << " frames, " << bad << " malformed or with a CRC error";
+  if (rejected) std::cerr << ", " << rejected << " failing an end-to-end frame check (e2e != ok)";
   if (errors) std::cerr << ", " << errors << " error frames";
   if (info.dropcount_lines)
     std::cerr << ", " << info.dropped_frames << " frames dropped by the receiver (" << info.dropcount_lines

@@ -23,13 +23,20 @@ if("cli" IN_LIST SCV_COMPONENTS)
   add_test(NAME can_cli_decode_flags_crc
     COMMAND scvbench can decode ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log)
   set_tests_properties(can_cli_decode_flags_crc PROPERTIES LABELS "unit;can"
-    PASS_REGULAR_EXPRESSION "110#E803C0FE0000030C FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=12 crc=ok\n.*110#E803C0FE00000380 FIN_CMD .* crc=BAD\n.*123#11 unknown")
+    PASS_REGULAR_EXPRESSION "110#E803C0FE0000030C FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=12 e2e=ok crc=ok\n.*110#E803C0FE00000380 FIN_CMD .* e2e=crc crc=BAD\n.*123#11 unknown")
   # Every line form canplayer reads: FD frames decode like classic ones, error frames print their
   # class and state, DROPCOUNT lines are summed.
   add_test(NAME can_cli_decode_canplayer_forms
     COMMAND sh -c "$0 can decode $1 2>&1; echo rc=$?" $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_SOURCE_DIR}/data/canplayer_forms.log)
   set_tests_properties(can_cli_decode_canplayer_forms PROPERTIES LABELS "unit;can"
-    PASS_REGULAR_EXPRESSION "110##1E803C0FE0000030C FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=12 crc=ok\n.*20000044#0010000000000000 error-frame class=controller,bus-off state=bus-off\n.*123#1122334455667788_C unknown\n.*123#R8_F unknown\n.*1ABCDE01##3000102030405060708090A0B unknown\n6 frames, 0 malformed or with a CRC error, 1 error frames, 3 frames dropped by the receiver \\(1 DROPCOUNT lines\\)\nrc=0")
+    PASS_REGULAR_EXPRESSION "110##1E803C0FE0000030C FIN_CMD FinDeflectionCmd=0.1 CavitatorDeflectionCmd=-0.032 CmdSaturated=0 AliveCounter=3 Crc8=12 e2e=ok crc=ok\n.*20000044#0010000000000000 error-frame class=controller,bus-off state=bus-off\n.*123#1122334455667788_C unknown\n.*123#R8_F unknown\n.*1ABCDE01##3000102030405060708090A0B unknown\n6 frames, 0 malformed or with a CRC error, 1 error frames, 3 frames dropped by the receiver \\(1 DROPCOUNT lines\\)\nrc=0")
+  # The end-to-end verdict of every frame before crc=ok|BAD (kept last on the line for scripts): ok,
+  # or the first failing frame check (dlc, crc, reserved, range); one frame of each, none for a
+  # foreign id. The flags_crc and canplayer_forms tests above check that "crc=ok" still ends the line.
+  add_test(NAME can_cli_decode_e2e_verdict
+    COMMAND sh -c "$0 can decode $1 2>&1; echo rc=$?" $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_SOURCE_DIR}/data/e2e_verdicts.log)
+  set_tests_properties(can_cli_decode_e2e_verdict PROPERTIES LABELS "unit;can"
+    PASS_REGULAR_EXPRESSION "110#E803C0FE0000030C FIN_CMD [^\n]* e2e=ok crc=ok\n[^\n]*210#F40100000000011D ACT_FB FinPositionMeas=0.05 [^\n]* e2e=ok crc=ok\n[^\n]*710#0102000000000031 GW_HEARTBEAT GatewayState=1 [^\n]* e2e=ok crc=ok\n[^\n]*210#F40100000000011E ACT_FB [^\n]* e2e=crc crc=BAD\n[^\n]*210#F4010000000011D0 ACT_FB [^\n]* e2e=reserved crc=ok\n[^\n]*210#FF7F0000000005B3 ACT_FB FinPositionMeas=[^ ]* [^\n]* e2e=range crc=ok\n[^\n]*210#F40100000000054B ACT_FB [^\n]* e2e=crc crc=BAD\n[^\n]*210#F401 ACT_FB malformed\\(dlc 2, expected 8\\) e2e=dlc\n[^\n]*123#11 unknown\n9 frames, 3 malformed or with a CRC error, 5 failing an end-to-end frame check \\(e2e != ok\\)\nrc=0")
   # A bad line among them: exit 2 naming file and line.
   add_test(NAME can_cli_decode_bad_line
     COMMAND sh -c "cp $1 $2 && printf '(1.000000) vcan0 110##1E8033\\n' >> $2 && $0 can decode $2 2>&1; echo rc=$?"
