@@ -22,6 +22,13 @@ add_test(NAME can_guest_vcan
           --timeout 400)
 set_tests_properties(can_guest_vcan PROPERTIES LABELS "can" TIMEOUT 450)
 
+# The harness's prerequisites for --can-controllers on the host (nothing boots): a missing driver
+# module or qemu device is exit 2 naming it.
+add_test(NAME can_guest_harness_prereqs
+  COMMAND ${SCV_SOURCE_DIR}/tests/can/qemu/test-harness-prereqs.sh ${SCV_SOURCE_DIR}/tests/can/qemu/run-in-guest.sh
+          ${CMAKE_CURRENT_BINARY_DIR}/harness-prereqs)
+set_tests_properties(can_guest_harness_prereqs PROPERTIES LABELS "unit;can" PASS_REGULAR_EXPRESSION "harness-prereqs: PASS")
+
 # Benchmarks through the guest kernel (run with bench.list; see docs/performance.md).
 add_executable(can_guest_benchmarks guest_benchmarks.cpp)
 target_link_libraries(can_guest_benchmarks PRIVATE scv_can benchmark::benchmark)

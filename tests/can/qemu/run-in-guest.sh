@@ -61,9 +61,12 @@ for m in "${modules[@]}" "${hw_modules[@]}"; do [ -f "$moddir/$m" ] || die "kern
 command -v qemu-system-x86_64 >/dev/null || die "qemu-system-x86_64 not installed (deploy/install-deps.sh: qemu-system-x86)"
 qemu_can=()
 if [ "$can_controllers" -gt 0 ]; then
-  qemu-system-x86_64 -device help 2>/dev/null | grep -q '"kvaser_pci"' ||
+  # (captured first: with pipefail, grep -q closing the pipe early could fail the pipeline)
+  qemu_devices=$(qemu-system-x86_64 -device help 2>/dev/null || true)
+  qemu_objects=$(qemu-system-x86_64 -object help 2>/dev/null || true)
+  grep -q '"kvaser_pci"' <<<"$qemu_devices" ||
     die "qemu device kvaser_pci missing: this qemu-system-x86_64 ($(qemu-system-x86_64 --version | head -n1)) emulates no Kvaser PCIcanx (needed for --can-controllers)"
-  qemu-system-x86_64 -object help 2>/dev/null | grep -qx ' *can-bus' ||
+  grep -qx ' *can-bus' <<<"$qemu_objects" ||
     die "qemu object can-bus missing: this qemu-system-x86_64 has no CAN bus emulation (needed for --can-controllers)"
   qemu_can=(-object can-bus,id=canbus0)
   for _ in $(seq "$can_controllers"); do qemu_can+=(-device kvaser_pci,canbus=canbus0); done
