@@ -55,6 +55,23 @@ function(scv_can_add_closed_loop_test)
     # Three lockstep runs of four DDS processes under TCG (model path, CAN path, CAN path with
     # actuator.can_tx_failure): 274 s measured on a host at load 3 (two runs took ~85 s idle).
     set_tests_properties(can_guest_closed_loop PROPERTIES LABELS "can" TIMEOUT 760)
+
+    # The same loop over two real controller drivers (qemu's kvaser_pci, SJA1000, on one emulated
+    # bus) and the controllers' error behaviour (hw.list, hw_closed_loop.sh).
+    file(READ ${guest_dir}/hw.list _hw)
+    string(REPLACE "CONFIG_DIR" "${SCV_CONFIG_DIR}" _hw "${_hw}")
+    file(WRITE ${CMAKE_BINARY_DIR}/tests/can/guest/hw.list "${_hw}")
+    add_test(NAME can_guest_hw
+      COMMAND ${SCV_SOURCE_DIR}/tests/can/qemu/run-in-guest.sh
+              --tests ${CMAKE_BINARY_DIR}/tests/can/guest/hw.list --can-controllers 2
+              --bin $<TARGET_FILE:can_guest_tests>
+              --bin $<TARGET_FILE:scvbench> --bin $<TARGET_FILE:scv-fin-servo>
+              --bin $<TARGET_FILE:scv-plant> --bin $<TARGET_FILE:scv-sensor-emulator>
+              --bin $<TARGET_FILE:scv-mpc> --bin $<TARGET_FILE:scv-actuator-gateway>
+              --copy ${SCV_CONFIG_DIR}=${SCV_CONFIG_DIR}
+              --copy ${guest_dir}/hw_closed_loop.sh=/scv/tests/hw_closed_loop.sh
+              --memory 1024 --timeout 300 --test-timeout 240)
+    set_tests_properties(can_guest_hw PROPERTIES LABELS "can" TIMEOUT 330)
   endif()
 endfunction()
 cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL scv_can_add_closed_loop_test)

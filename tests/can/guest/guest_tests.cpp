@@ -928,3 +928,146 @@ TEST(GuestE2E, RealTimeServoKeepsTheLastGoodCommandThenHoldsAtTheTimeout) {
   EXPECT_EQ(servo.stop(SIGTERM), 0);
   EXPECT_NE(readFile("servo.err").find("command timeout, position held"), std::string::npos);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Real controller drivers (hw.list; run-in-guest.sh --can-controllers 2): can0 and can1 are qemu's
+// emulated Kvaser PCIcanx (SJA1000, driver kvaser_pci + sja1000 + can-dev) on one emulated bus,
+// freshly probed before each group: down, no bit timing.
+
+namespace {
+
+std::string ipDetails(const std::string& iface) {
+  sh(std::string(kIp) + " -details -statistics link show dev " + iface + " > ipd.txt 2>&1");
+  return slurp("ipd.txt");
+}
+
+uint64_t ifaceCounter(const std::string& iface, const std::string& counter) {
+  std::ifstream in("/sys/class/net/" + iface + "/statistics/" + counter);
+  uint64_t v = 0;
+  in >> v;
+  return v;
+}
+
+CanLinkConfig hwConfig(const std::string& iface = "can0") {
+  CanLinkConfig c = linkConfig(iface);
+  c.bitrate = 500000;
+  c.restart_ms = 100;
+  return c;
+}
+
+}  // namespace
+
+// The gateway link's set-up of a real controller (can.bitrate, can.restart_ms): a down, unconfigured
+// SJA1000 is brought up at 500 kbit/s with restart-ms 100, error-active.
+TEST(GuestHw, LinkSetsUpADownUnconfiguredController) {
+  std::string d = ipDetails("can0");
+  ASSERT_NE(d.find("can state STOPPED"), std::string::npos) << d;
+  ASSERT_EQ(d.find("bitrate"), std::string::npos) << d;
+  // unconfigured: the kernel refuses to bring it up without bit timing
+  EXPECT_NE(sh(std::string(kIp) + " link set dev can0 up 2>/dev/null"), 0);
+  GatewayCanLink link(hwConfig(), "");
+  EXPECT_EQ(link.setupReport(), std::string("can0: set up with '") + kIp + " link set dev can0 up'")
+      << link.setupReport();
+  EXPECT_TRUE(link.ifaceUp()) << link.lastError();
+  d = ipDetails("can0");
+  EXPECT_NE(d.find("can state ERROR-ACTIVE"), std::string::npos) << d;
+  EXPECT_NE(d.find("restart-ms 100"), std::string::npos) << d;
+  EXPECT_NE(d.find("bitrate 500000 "), std::string::npos) << d;
+  EXPECT_NE(d.find("parentbus pci"), std::string::npos) << d;  // a PCI controller, not vcan
+  EXPECT_TRUE(link.sendFinCommand(0, Vec2(0.1, 0)).sent);
+}
+
+// What qemu's SJA1000 emulation does without a second node (hw/net/can/can_sja1000.c): every
+// transmission completes at once, acknowledged or not. So the gateway alone on the bus (can1 down,
+// nobody to ACK) never sees the ACK errors a real bus gives (error-warning after 12 frames,
+// error-passive after 16): no error frame, the controller stays error-active with both error
+// counters 0, every frame is "sent". This pins the emulation's limit: if qemu ever emulates ACK
+// errors this test fails and docs/can.md must be updated (the link's handling of the error frames
+// is tested on vcan by the errors group).
+TEST(GuestHw, AloneOnTheEmulatedBusEveryFrameCompletesWithoutErrorFrames) {
+  GatewayCanLink link(hwConfig(), "alone.log");
+  ASSERT_TRUE(link.ifaceUp()) << link.setupReport() << " " << link.lastError();
+  std::string d = ipDetails("can1");
+  ASSERT_EQ(d.find("UP"), std::string::npos) << d;  // can1 stays down: no node to acknowledge
+  const uint64_t tx0 = ifaceCounter("can0", "tx_packets");
+  for (int k = 0; k < 200; ++k) {
+    ASSERT_TRUE(link.sendFinCommand(0.008 * k, Vec2(0.05, 0.01)).sent) << k;
+    link.poll(0.002);
+  }
+  sleepSeconds(0.2);
+  link.poll();
+  const CanLinkStats& s = link.stats();
+  d = ipDetails("can0");
+  std::printf("alone on the bus: sent %llu, error frames %llu, bus state %s, can0 tx_packets %llu\n%s",
+              (unsigned long long)s.tx_commands, (unsigned long long)s.rx_error_frames, s.bus_state.c_str(),
+              (unsigned long long)(ifaceCounter("can0", "tx_packets") - tx0), d.c_str());
+  EXPECT_EQ(s.tx_commands, 200u);
+  EXPECT_EQ(s.tx_dropped_enobufs + s.tx_failed_down + s.tx_failed_other, 0u);
+  EXPECT_EQ(ifaceCounter("can0", "tx_packets") - tx0, 200u);  // the driver's TX-complete interrupts
+  EXPECT_EQ(s.rx_error_frames, 0u);
+  EXPECT_EQ(s.bus_state, "error-active");
+  EXPECT_NE(d.find("can state ERROR-ACTIVE (berr-counter tx 0 rx 0)"), std::string::npos) << d;
+  EXPECT_EQ(ifaceCounter("can1", "rx_packets"), 0u);  // a controller in reset mode receives nothing
+}
+
+// The emulated controller never reaches bus-off, so the restart paths cannot be exercised; what the
+// kernel does with a manual restart is (can_restart_now): refused with EINVAL while restart-ms is
+// set (the gateway's can0, restart-ms 100: the automatic restart owns it), with EBUSY while not
+// bus-off (can1, restart-ms 0, error-active). Taking the controller down and up (the socket side of
+// a bus-off recovery) is exercised: the gateway loses the interface (ENETDOWN), counts it, recovers
+// onto the same configuration (bit rate and restart-ms kept by the driver), and every frame the
+// kernel took reaches can1.
+TEST(GuestHw, RestartRefusedWhileErrorActiveDownUpRecoversWithItsConfiguration) {
+  ASSERT_EQ(sh(std::string(kIp) + " link set dev can1 type can bitrate 500000 && " + kIp + " link set dev can1 up"), 0);
+  GatewayCanLink link(hwConfig(), "downup.log");
+  ASSERT_TRUE(link.ifaceUp()) << link.setupReport() << " " << link.lastError();
+  EXPECT_NE(sh(std::string(kIp) + " link set dev can0 type can restart 2> restart0.err"), 0);
+  EXPECT_NE(slurp("restart0.err").find("Invalid argument"), std::string::npos) << slurp("restart0.err");
+  EXPECT_NE(sh(std::string(kIp) + " link set dev can1 type can restart 2> restart1.err"), 0);
+  EXPECT_NE(slurp("restart1.err").find("Device or resource busy"), std::string::npos) << slurp("restart1.err");
+  auto rx = makeSocketCanSocket();
+  ASSERT_EQ(rx->open("can1"), 0);
+  uint64_t on_can1 = 0, after_up = 0;
+  Period period(0.008);
+  for (int k = 0; k < 150; ++k) {
+    if (k == 40) {
+      ASSERT_EQ(sh(std::string(kIp) + " link set dev can0 down"), 0);
+    }
+    if (k == 80) {
+      ASSERT_EQ(sh(std::string(kIp) + " link set dev can0 up"), 0);
+    }
+    link.sendFinCommand(0.008 * k, Vec2(0.05, 0.01));
+    link.poll();
+    if (k == 60) {
+      EXPECT_FALSE(link.ifaceUp());
+      EXPECT_EQ(link.lastError().rfind("CAN interface can0: interface is down", 0), 0u) << link.lastError();
+    }
+    CanFrame f;
+    while (rx->receive(f, 0) == 0)
+      if (f.id == link.protocol().finCommandId()) {
+        ++on_can1;
+        after_up += k > 80;
+      }
+    period.wait();
+  }
+  sleepSeconds(0.1);
+  CanFrame f;
+  while (rx->receive(f, 0) == 0) on_can1 += f.id == link.protocol().finCommandId();
+  const CanLinkStats& s = link.stats();
+  const std::string d = ipDetails("can0");
+  std::printf("down/up: down events %llu, recoveries %llu, failed (down) %llu, sent %llu, on can1 %llu\n%s",
+              (unsigned long long)s.iface_down_events, (unsigned long long)s.iface_recoveries,
+              (unsigned long long)s.tx_failed_down, (unsigned long long)s.tx_commands, (unsigned long long)on_can1,
+              d.c_str());
+  EXPECT_EQ(s.iface_down_events, 1u);
+  EXPECT_EQ(s.iface_recoveries, 1u);
+  EXPECT_TRUE(link.ifaceUp());
+  EXPECT_GT(s.tx_failed_down, 30u);
+  EXPECT_EQ(on_can1, s.tx_commands);  // every frame the kernel took crossed the bus
+  EXPECT_GT(after_up, 60u);
+  EXPECT_EQ(s.rx_error_frames, 0u);
+  EXPECT_EQ(s.bus_state, "error-active");
+  EXPECT_NE(d.find("can state ERROR-ACTIVE"), std::string::npos) << d;
+  EXPECT_NE(d.find("bitrate 500000 "), std::string::npos) << d;
+  EXPECT_NE(d.find("restart-ms 100"), std::string::npos) << d;
+}
