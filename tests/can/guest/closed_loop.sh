@@ -11,8 +11,12 @@ field() { grep -o "\"$2\": *[^,}]*" "$1" | head -n1 | sed 's/.*: *//'; }
 
 /usr/sbin/ip link set lo up
 
+now() { cut -d' ' -f1 /proc/uptime; }
+
 # Reference: the gateway's actuator model (ideal actuators in step.yaml), no CAN.
+t0=$(now)
 scvbench run "$scenario" --out model > model.out 2>&1 || { cat model.out; fail "model-path run failed"; }
+t1=$(now)
 
 # Over CAN, with an ideal servo (no lag, rate or travel limit: the actuator step.yaml describes), so
 # the only difference to the model path is the bus: 1e-4 rad quantisation of command and feedback.
@@ -24,6 +28,7 @@ scvbench run "$scenario" --out model > model.out 2>&1 || { cat model.out; fail "
 scv-fin-servo --iface vcan0 --tau 0 --rate 0 --travel 0 --log servo.log --stats servo.json 2> servo.err &
 servo=$!
 sleep 1
+t2=$(now)
 scvbench run "$scenario" --out can --set can.enabled=true --set can.actuator_source=can > can.out 2>&1 &
 run=$!
 n=0
@@ -36,12 +41,16 @@ done
 for f in 210#FF7F0000000005B3 210#F4010000000015A4 210#F40100000000054B; do cansend vcan0 $f; sleep 0.3; done
 wait $run
 rc=$?
+t3=$(now)
 kill -TERM $servo; wait $servo
 servo_rc=$?
 cat can.out | tail -n 5
 [ $rc -eq 0 ] || { cat can.out; fail "CAN run exit $rc"; }
 [ $servo_rc -eq 0 ] || fail "fin servo exit $servo_rc"
 cat servo.err
+# guest time of the two runs (compared with the same loop over real controllers in docs/can.md)
+awk -v a="$t0" -v b="$t1" -v c="$t2" -v d="$t3" \
+  'BEGIN { printf "closed-loop: guest time: model path %.1f s, over vcan %.1f s\n", b - a, d - c }'
 
 steps=$(field can/summary.json control_steps)
 settle_can=$(field can/summary.json settling_time_s)
