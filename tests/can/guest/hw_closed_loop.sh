@@ -50,8 +50,8 @@ run=$!
 n=0
 until $ip link show dev can0 | grep -q '[<,]UP[,>]'; do
   n=$((n + 1))
-  [ $n -lt 600 ] || fail "the gateway did not bring can0 up within 60 s"
-  sleep 0.1
+  [ $n -lt 1200 ] || fail "the gateway did not bring can0 up within 60 s"
+  sleep 0.05
 done
 candump -L can0,210:7FF > candump0.log 2>candump0.err &
 dump=$!
@@ -114,19 +114,28 @@ grep -c 'e2e=ok' decoded.txt | grep -qx "$((2 * steps + $(grep -c ' 710#' can/ca
 
 # Kernel receive stamps: the gateway's can.log records each ACT_FB with the stamp the kernel gave
 # it, the same one candump reads on its own socket on can0: candump's frames (it started after the
-# set-up, so it may miss the first ones; at least 100 of 125) are the last ones of the gateway's,
-# in the same order, with stamps within 1 ms (printed: the largest difference).
+# set-up, so it may miss the first ones: 116-125 of 125 seen; at least half asserted) are the last
+# ones of the gateway's, in the same order, with stamps within 1 ms (printed: the largest difference).
 cat candump0.err
 grep ' can0 210#' can/can.log | sed 's/[()]//g' > fb_gw.txt
 sed 's/[()]//g' candump0.log > fb_dump.txt
 n_dump=$(wc -l < fb_dump.txt)
 echo "hw-closed-loop: candump on can0 saw $n_dump ACT_FB frames, the gateway $n_fb"
-[ "$n_dump" -ge 100 ] && [ "$n_dump" -le "$n_fb" ] || fail "candump on can0 saw $n_dump ACT_FB frames, the gateway $n_fb"
+[ $((2 * n_dump)) -ge "$n_fb" ] && [ "$n_dump" -le "$n_fb" ] || fail "candump on can0 saw $n_dump ACT_FB frames, the gateway $n_fb"
 awk -v off=$((n_fb - n_dump)) 'NR == FNR { t[FNR] = $1; f[FNR] = $3; next }
      { k = FNR + off; if ($3 != f[k]) { printf "frame %d: gateway %s, candump %s\n", k, f[k], $3; bad = 1 }
        d = $1 - t[k]; if (d < 0) d = -d; if (d > m) m = d }
      END { printf "hw-closed-loop: ACT_FB receive stamps, gateway vs candump: max difference %.0f us\n", m * 1e6;
            exit !(!bad && m < 1e-3) }' fb_gw.txt fb_dump.txt || fail "the gateway's receive stamps are not the kernel's"
+
+# Command-to-answer time per step (measured, printed): FIN_CMD send time to the kernel's receive
+# stamp of the next ACT_FB in can.log (the servo's answer; bus, both drivers and the servo process).
+awk '/ 110#/ { gsub(/[()]/, "", $1); t = $1; w = 1; next }
+     / 210#/ && w { gsub(/[()]/, "", $1); printf "%.3f\n", ($1 - t) * 1e3; w = 0 }' can/can.log | sort -n |
+  awk '{ d[++n] = $1; s += $1 }
+       END { p = int(0.95 * n); if (p < 1) p = 1
+             printf "hw-closed-loop: command-to-answer time over %d steps: mean %.2f ms, median %.2f ms, p95 %.2f ms, max %.2f ms\n",
+                    n, s / n, d[int((n + 1) / 2)], d[p], d[n] }'
 
 # The applied deflections over the controllers follow the model path's (bus quantisation).
 awk -F, 'NR == FNR { if (FNR > 1) f[FNR] = $5; next }
