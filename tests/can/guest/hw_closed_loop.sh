@@ -134,8 +134,8 @@ awk '/ 110#/ { gsub(/[()]/, "", $1); t = $1; w = 1; next }
      / 210#/ && w { gsub(/[()]/, "", $1); printf "%.3f\n", ($1 - t) * 1e3; w = 0 }' can/can.log | sort -n |
   awk '{ d[++n] = $1; s += $1 }
        END { p = int(0.95 * n); if (p < 1) p = 1
-             printf "hw-closed-loop: command-to-answer time over %d steps: mean %.2f ms, median %.2f ms, p95 %.2f ms, max %.2f ms\n",
-                    n, s / n, d[int((n + 1) / 2)], d[p], d[n] }'
+             printf "hw-closed-loop: command-to-answer time over %d steps: min %.2f ms, median %.2f ms, p95 %.2f ms, max %.2f ms, mean %.2f ms\n",
+                    n, d[1], d[int((n + 1) / 2)], d[p], d[n], s / n }'
 
 # The applied deflections over the controllers follow the model path's (bus quantisation).
 awk -F, 'NR == FNR { if (FNR > 1) f[FNR] = $5; next }
