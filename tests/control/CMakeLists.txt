@@ -49,6 +49,10 @@ if(TARGET scv_sdp_csdp AND TARGET scv_hil)
   scv_add_gtest(control_lmi_constrained_tests SOURCES lmi_constrained_test.cpp
     LIBS scv_control scv_model scv_common scv_sdp_csdp scv_hil)
   target_include_directories(control_lmi_constrained_tests PRIVATE ${SCV_SOURCE_DIR}/tests/sdp)
+  # mpc.lmi.terminal: scaled (the rate form's scaled terminal set)
+  scv_add_gtest(control_lmi_scaled_terminal_tests SOURCES lmi_scaled_terminal_test.cpp
+    LIBS scv_control scv_model scv_common scv_sdp_csdp scv_hil)
+  target_include_directories(control_lmi_scaled_terminal_tests PRIVATE ${SCV_SOURCE_DIR}/tests/sdp)
 endif()
 
 # nmpc: its model and derivatives, the NLP's optimality, the linear case, configuration, reactions,

@@ -111,6 +111,11 @@ LmiControllerConfig parseLmiControllerConfig(const YAML::Node& mpc, const std::s
     if (r.has("polytope_scale")) r.skip("polytope_scale");
     c.polytope_scale = 0.0;
   }
+  c.terminal = r.choice("terminal", c.terminal, {"online", "scaled"});
+  const std::vector<double> te = r.numbers("terminal_design_error", std::vector<double>{-0.1, 0.0, 0.0, 0.0}, 4);
+  c.terminal_design_error = Eigen::Vector4d(te[0], te[1], te[2], te[3]);
+  if (c.terminal_design_error.norm() == 0.0)
+    r.fail("terminal_design_error", "must not be zero (the design would be unbounded)");
   r.rejectUnknown();
   return c;
 }

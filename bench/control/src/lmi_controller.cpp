@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <stdexcept>
 #include <tuple>
@@ -542,6 +543,12 @@ bool usable(const scv::sdp::SolverResult& r) {
 // 0, so relaxed when the bound grows by more than 0.1 %.
 bool boundRelaxed(double s, double b) { return std::isfinite(b) && s > 2e-3 * b * b; }
 
+std::string scientific(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3e", v);
+  return buf;
+}
+
 }  // namespace
 
 LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiControllerConfig& cfg)
@@ -563,6 +570,17 @@ LmiController::LmiController(Kind kind, const ControllerContext& ctx, const LmiC
     ctx_.model.u_trim = trim;
   }
   // With a rate limit the bounds are certified in rate form (lmi_rate_problem.hpp).
+  if (cfg_.terminal == "scaled") {
+    if (!(bounds_.channel[0].rate || bounds_.channel[1].rate))
+      throw std::invalid_argument(
+          "mpc.lmi.terminal: scaled is a variant of the rate form, which needs a rate limit in the scenario's actuator "
+          "section (and mpc.lmi.constraints not off)");
+    if (kind_ == Kind::kOrdinary)
+      throw std::invalid_argument(
+          "mpc.lmi.terminal: scaled fixes the terminal law, which is all lmi-ordinary solves for (use sfc)");
+  } else if (cfg_.terminal != "online") {
+    throw std::invalid_argument("mpc.lmi.terminal: '" + cfg_.terminal + "' is not online or scaled");
+  }
   if (bounds_.channel[0].rate || bounds_.channel[1].rate)
     rate_problem_ = std::make_unique<LmiRateProblem>(ctx_.model, cfg_, ctx_.V, bounds_, cfg_.rate_weights);
   problem_ = std::make_unique<LmiOnlineProblem>(ctx_.model, cfg_, ctx_.V, LmiOnlineProblem::Eq30Form::kPaper, bounds_);
@@ -686,6 +704,38 @@ void LmiController::designRate() {
     }
   }
   if (kind_ == Kind::kSfc) last_result_ = res;
+  if (cfg_.terminal == "scaled") {
+    // The scaled terminal set: the shape (Q, Kd~, Y1, Y2) / lambda2 of the N = 0 design at
+    // terminal_design_error with eq. 30 tightened (the untightened optimum is on eq. 30's boundary,
+    // lambda_min(F_i) ~ -1e-16 ||F_i||: not certifiable), times the online lambda2. Its decrease
+    // LMIs are certified here, once, by direct eigenvalue computation: the online problem no longer
+    // contains them.
+    const LmiRateProblem shaped(ctx_.model, off, ctx_.V, bounds_, cfg_.rate_weights, nullptr, kShapeDesignMargin);
+    const std::vector<Eigen::Vector4d> past_t(shaped.delay(), cfg_.terminal_design_error);
+    const scv::sdp::SolverResult rt =
+        offline.solve(shaped.build(cfg_.terminal_design_error, past_t, Eigen::Vector2d::Zero()));
+    const RateSolution t = usable(rt) ? shaped.extract(rt.x) : RateSolution();
+    if (!usable(rt) || !t.finite() || !(t.lambda2 > 0.0))
+      throw std::runtime_error(
+          "mpc.lmi.terminal: scaled: the offline design (N = 0 at terminal_design_error) failed (" +
+          std::string(scv::sdp::toString(rt.status)) + "): no terminal set to scale");
+    const RateTerminalShape shape = RateTerminalShape::of(t);
+    RateSolution unit = t;
+    unit.lambda2 = 1.0;
+    unit.Q = shape.Q;
+    unit.Kd = shape.Kd;
+    unit.Y1 = shape.Y1;
+    unit.Y2 = shape.Y2;
+    shape_margin_ = std::numeric_limits<double>::infinity();
+    for (const auto& [lmin, norm] : shaped.decreaseEigenvalues(unit))
+      shape_margin_ = std::min(shape_margin_, norm > 0.0 ? lmin / norm : -1.0);
+    if (!(shape_margin_ >= kShapeTolerance))
+      throw std::runtime_error(
+          "mpc.lmi.terminal: scaled: the offline design does not satisfy the decrease LMIs strictly "
+          "(min lambda_min(F_i) / ||F_i|| = " +
+          scientific(shape_margin_) + ", needs >= 1e-12)");
+    rate_problem_ = std::make_unique<LmiRateProblem>(ctx_.model, cfg_, ctx_.V, bounds_, cfg_.rate_weights, &shape);
+  }
   have_initial_warm_ = false;
   if (warm_enabled_) {
     const LmiRateProblem& rp = *rate_problem_;

@@ -25,9 +25,23 @@ bool RateSolution::finite() const {
          std::isfinite(slack_travel) && Q.allFinite() && Kd.allFinite() && law.Ka.allFinite() && law.K2.allFinite();
 }
 
+RateTerminalShape RateTerminalShape::of(const RateSolution& s) {
+  if (!(s.lambda2 > 0.0) || !std::isfinite(s.lambda2))
+    throw std::invalid_argument("RateTerminalShape: the solution's lambda2 must be > 0");
+  RateTerminalShape t;
+  t.Q = s.Q / s.lambda2;
+  t.Kd = s.Kd / s.lambda2;
+  t.Y1 = s.Y1 / s.lambda2;
+  t.Y2 = s.Y2 / s.lambda2;
+  return t;
+}
+
 LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, const LmiControllerConfig& cfg, double V,
-                               const LmiInputBounds& bounds, const Eigen::Vector2d& rate_weight)
+                               const LmiInputBounds& bounds, const Eigen::Vector2d& rate_weight,
+                               const RateTerminalShape* shape, double decrease_margin)
     : N_(cfg.horizon), d_(model.d), bounds_(bounds) {
+  if (!(decrease_margin >= 0.0 && decrease_margin < 1.0))
+    throw std::invalid_argument("LMI rate problem: the decrease margin must be in [0, 1)");
   if (N_ < 0) throw std::invalid_argument("LMI rate problem: horizon must be >= 0");
   if (d_ < 1) throw std::invalid_argument("LMI rate problem: delay d must be >= 1");
   if (model.A.empty() || model.A.size() != model.Ad.size())
@@ -56,6 +70,20 @@ LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, cons
     Adr.topRows(4) = red.Adr[v];
     Adra_.push_back(Adr);
   }
+  if (shape) {
+    if (shape->Q.rows() != 6 || shape->Q.cols() != 6 || shape->Kd.rows() != r_ || shape->Kd.cols() != r_ ||
+        shape->Y1.rows() != 2 || shape->Y1.cols() != 6 || shape->Y2.rows() != 2 || shape->Y2.cols() != r_)
+      throw std::invalid_argument("LMI rate problem: the terminal shape's dimensions do not match the model");
+    if (!shape->Q.allFinite() || !shape->Kd.allFinite() || !shape->Y1.allFinite() || !shape->Y2.allFinite() ||
+        Eigen::SelfAdjointEigenSolver<MatrixXd>(shape->Q).eigenvalues().minCoeff() <= 0.0 ||
+        Eigen::SelfAdjointEigenSolver<MatrixXd>(shape->Kd).eigenvalues().minCoeff() <= 0.0)
+      throw std::invalid_argument(
+          "LMI rate problem: the terminal shape's Q0, Kd0 must be finite and positive definite");
+    scaled_ = true;
+    shape_ = *shape;
+    shape_law_.Ka = shape_.Y1 * shape_.Q.inverse();
+    shape_law_.K2 = shape_.Y2 * shape_.Kd.inverse() * Cd;
+  }
 
   LmiProblem lp;
   if (N_ > 0) {
@@ -67,10 +95,12 @@ LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, cons
     lambda1_ = lp.addScalar("lambda1");
   }
   lambda2_ = lp.addScalar("lambda2");
-  Qv_ = lp.addSymmetricMatrix(6, "Q");
-  Kdv_ = lp.addSymmetricMatrix(r_, "Kd");
-  Y1_ = lp.addMatrix(2, 6, "Y1");
-  Y2_ = lp.addMatrix(2, r_, "Y2");
+  if (!scaled_) {
+    Qv_ = lp.addSymmetricMatrix(6, "Q");
+    Kdv_ = lp.addSymmetricMatrix(r_, "Kd");
+    Y1_ = lp.addMatrix(2, 6, "Y1");
+    Y2_ = lp.addMatrix(2, r_, "Y2");
+  }
   slack_ = lp.addScalar("s_rate");
   slack_travel_ = lp.addScalar("s_travel");
   m_dec_ = lp.numVariables();
@@ -105,7 +135,15 @@ LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, cons
     u(1, 0) = lp.scalar(u_first_ + 2 * i + 1);
     return u;
   };
-  const AffineMatrix Q = Qv_.expr(), Kd = Kdv_.expr(), Y1 = Y1_.expr(), Y2 = Y2_.expr();
+  // scaled: lambda2 times the constant shape
+  auto times = [&](const MatrixXd& m) {
+    AffineMatrix a(static_cast<int>(m.rows()), static_cast<int>(m.cols()));
+    for (int i = 0; i < m.rows(); ++i)
+      for (int j = 0; j < m.cols(); ++j) a(i, j) = m(i, j) * l2;
+    return a;
+  };
+  const AffineMatrix Q = scaled_ ? times(shape_.Q) : Qv_.expr(), Kd = scaled_ ? times(shape_.Kd) : Kdv_.expr();
+  const AffineMatrix Y1 = scaled_ ? times(shape_.Y1) : Y1_.expr(), Y2 = scaled_ ? times(shape_.Y2) : Y2_.expr();
   const int nv = numVertices();
   for (int v = 0; v < nv; ++v) {
     std::map<int, AffineMatrix> x;  // time offset i -> xa(k+i)
@@ -134,22 +172,26 @@ LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, cons
       }
     }
   }
-  // eq. 30 in the augmented coordinates, per vertex (E1 = Q, E2 = Kd~).
-  for (int v = 0; v < nv; ++v) {
+  // eq. 30 in the augmented coordinates, per vertex (E1 = Q, E2 = Kd~); scaled: certified offline.
+  for (int v = 0; v < (scaled_ ? 0 : nv); ++v) {
     const int o1 = 0, o2 = 6, o3 = 6 + r_, o4 = 12 + r_, o5 = 14 + r_, o6 = 20 + r_, size = 20 + 2 * r_;
     LmiBlock& b = lp.addLmi(size, "decrease, vertex " + std::to_string(v + 1));
-    b.setSub(o1, o1, Q);
-    b.setSub(o2, o2, Kd);
+    // the diagonal blocks, times (1 - margin) when tightened (untouched without: bit for bit)
+    const AffineMatrix Qd = decrease_margin > 0.0 ? (1.0 - decrease_margin) * Q : Q;
+    const AffineMatrix Kdd = decrease_margin > 0.0 ? (1.0 - decrease_margin) * Kd : Kd;
+    const AffineExpr l2d = decrease_margin > 0.0 ? (1.0 - decrease_margin) * l2 : l2;
+    b.setSub(o1, o1, Qd);
+    b.setSub(o2, o2, Kdd);
     b.setSub(o3, o1, MatrixXd(Aa_[v]) * Q + MatrixXd(Ba_) * Y1);
     b.setSub(o3, o2, Adra_[v] * Kd + MatrixXd(Ba_) * Y2);
-    b.setSub(o3, o3, Q);
+    b.setSub(o3, o3, Qd);
     b.setSub(o4, o1, Rh * Y1);
     b.setSub(o4, o2, Rh * Y2);
-    b.setIdentity(o4, 2, l2);
+    b.setIdentity(o4, 2, l2d);
     b.setSub(o5, o1, Qh * Q);
-    b.setIdentity(o5, 6, l2);
+    b.setIdentity(o5, 6, l2d);
     b.setSub(o6, o1, Cda_ * Q);
-    b.setSub(o6, o6, Kd);
+    b.setSub(o6, o6, Kdd);
   }
   // The bounds: hard on the free moves, relaxed by s on the terminal set.
   for (int c = 0; c < 2; ++c) {
@@ -171,7 +213,15 @@ LmiRateProblem::LmiRateProblem(const scv::model::DiscreteDelayModel& model, cons
         b.set(0, 1, du - lp.scalar(p_travel_m_[c]));
       }
     }
-    if (p_term_rate_[c] >= 0) {  // max |c' v| on the terminal set = sqrt(c' [Y1 Y2] S^-1 [Y1 Y2]' c)
+    if (p_term_rate_[c] >= 0 && scaled_) {  // the Schur complement of the block below, exact for lambda2 > 0
+      MatrixXd S0 = MatrixXd::Zero(6 + r_, 6 + r_);
+      S0.topLeftCorner(6, 6) = shape_.Q;
+      S0.bottomRightCorner(r_, r_) = shape_.Kd;
+      VectorXd y(6 + r_);
+      y << shape_.Y1.row(c).transpose(), shape_.Y2.row(c).transpose();
+      const double gamma = y.dot(S0.ldlt().solve(y));  // max |c' v|^2 on the lambda2 = 1 set
+      lp.addLmi(1, "terminal rate bound " + ch).set(0, 0, lp.scalar(p_term_rate_[c]) + lp.scalar(slack_) - gamma * l2);
+    } else if (p_term_rate_[c] >= 0) {  // max |c' v| on the terminal set = sqrt(c' [Y1 Y2] S^-1 [Y1 Y2]' c)
       LmiBlock& b = lp.addLmi(1 + 6 + r_, "terminal rate bound " + ch);
       b.set(0, 0, lp.scalar(p_term_rate_[c]) + lp.scalar(slack_));
       for (int k = 0; k < 6; ++k) b.set(0, 1 + k, Y1(c, k));
@@ -241,11 +291,71 @@ RateSolution LmiRateProblem::extract(const VectorXd& x) const {
   s.lambda2 = x[lambda2_];
   s.slack = x[slack_];
   s.slack_travel = x[slack_travel_];
+  if (scaled_) {
+    s.Q = s.lambda2 * shape_.Q;
+    s.Kd = s.lambda2 * shape_.Kd;
+    s.Y1 = s.lambda2 * shape_.Y1;
+    s.Y2 = s.lambda2 * shape_.Y2;
+    s.law = shape_law_;  // the same law for every lambda2 > 0
+    return s;
+  }
   s.Q = Qv_.value(x);
   s.Kd = Kdv_.value(x);
-  s.law.Ka = Y1_.value(x) * s.Q.inverse();
-  s.law.K2 = Y2_.value(x) * s.Kd.inverse() * Cda_.leftCols(4);
+  s.Y1 = Y1_.value(x);
+  s.Y2 = Y2_.value(x);
+  s.law.Ka = s.Y1 * s.Q.inverse();
+  s.law.K2 = s.Y2 * s.Kd.inverse() * Cda_.leftCols(4);
   return s;
+}
+
+VectorXd LmiRateProblem::embed(const RateSolution& s) const {
+  VectorXd x = VectorXd::Zero(m_dec_);
+  if (N_ > 0) {
+    x.segment(u_first_, 2 * N_) = s.V;
+    x[lambda1_] = s.lambda1;
+  }
+  x[lambda2_] = s.lambda2;
+  x[slack_] = s.slack;
+  x[slack_travel_] = s.slack_travel;
+  if (!scaled_) {
+    for (int i = 0; i < 6; ++i)
+      for (int j = i; j < 6; ++j) x[Qv_.index(i, j)] = s.Q(i, j);
+    for (int i = 0; i < r_; ++i)
+      for (int j = i; j < r_; ++j) x[Kdv_.index(i, j)] = s.Kd(i, j);
+    for (int i = 0; i < 2; ++i) {
+      for (int j = 0; j < 6; ++j) x[Y1_.index(i, j)] = s.Y1(i, j);
+      for (int j = 0; j < r_; ++j) x[Y2_.index(i, j)] = s.Y2(i, j);
+    }
+  }
+  return x;
+}
+
+std::vector<std::pair<double, double>> LmiRateProblem::decreaseEigenvalues(const RateSolution& s) const {
+  // The block of the constructor's eq. 30, entry by entry, as a dense matrix.
+  const int o1 = 0, o2 = 6, o3 = 6 + r_, o4 = 12 + r_, o5 = 14 + r_, o6 = 20 + r_, size = 20 + 2 * r_;
+  const MatrixXd Qh = Qa_.cwiseSqrt(), Rh = Rv_.cwiseSqrt();
+  std::vector<std::pair<double, double>> out;
+  for (int v = 0; v < numVertices(); ++v) {
+    MatrixXd F = MatrixXd::Zero(size, size);
+    F.block(o1, o1, 6, 6) = s.Q;
+    F.block(o2, o2, r_, r_) = s.Kd;
+    F.block(o3, o1, 6, 6) = Aa_[v] * s.Q + Ba_ * s.Y1;
+    F.block(o3, o2, 6, r_) = Adra_[v] * s.Kd + Ba_ * s.Y2;
+    F.block(o3, o3, 6, 6) = s.Q;
+    F.block(o4, o1, 2, 6) = Rh * s.Y1;
+    F.block(o4, o2, 2, r_) = Rh * s.Y2;
+    F.block(o4, o4, 2, 2) = s.lambda2 * MatrixXd::Identity(2, 2);
+    F.block(o5, o1, 6, 6) = Qh * s.Q;
+    F.block(o5, o5, 6, 6) = s.lambda2 * MatrixXd::Identity(6, 6);
+    F.block(o6, o1, r_, 6) = Cda_ * s.Q;
+    F.block(o6, o6, r_, r_) = s.Kd;
+    const MatrixXd L = F.triangularView<Eigen::Lower>();
+    F = L + L.transpose();
+    F.diagonal() *= 0.5;
+    const VectorXd ev = Eigen::SelfAdjointEigenSolver<MatrixXd>(F, Eigen::EigenvaluesOnly).eigenvalues();
+    out.emplace_back(ev.minCoeff(), ev.cwiseAbs().maxCoeff());
+  }
+  return out;
 }
 
 std::vector<Vec6> LmiRateProblem::predict(int v, const VectorXd& V, const Eigen::Vector4d& e0,

@@ -88,6 +88,13 @@ struct LmiControllerConfig {
   // "auto", the default): 1 without actuator bounds in the LMIs, kBoundedPolytopeScale with them
   // (docs/constrained.md: with +/-0.5 rad and 10 rad/s the full polytope certifies millimetres).
   double polytope_scale = 0.0;
+  // The rate form's terminal set (docs/constrained.md): "online" (Q, Kd~, Y1, Y2 decision variables,
+  // the decrease LMIs in every step's SDP) or "scaled" (the offline design's set times a scalar:
+  // the decrease LMIs certified once at construction and dropped; lmi-fcv and sfc, needs a rate limit).
+  std::string terminal = "online";
+  // scaled: the held error history of the shape's offline design (the N = 0 rate problem, du(k-1) = 0,
+  // eq. 30 tightened). Measured on hil-step.yaml (docs/constrained.md): 1 m diverges, 0.1 m settles.
+  Eigen::Vector4d terminal_design_error{-0.1, 0.0, 0.0, 0.0};
   static constexpr double kBoundedPolytopeScale = 0.01;
 };
 
@@ -289,6 +296,13 @@ class LmiController : public Controller {
   const LmiInputBounds& bounds() const { return bounds_; }
   // The rate form's problem (when a rate limit is on), else nullptr.
   const LmiRateProblem* rateProblem() const { return rate_problem_.get(); }
+  // mpc.lmi.terminal: scaled: the construction's certificate of the offline shape (lambda2 = 1):
+  // min over the vertices of lambda_min(F_i) / ||F_i||_2 of the eq. 30 blocks (>= kShapeTolerance,
+  // or the constructor throws). 0 with terminal: online.
+  double shapeDecreaseMargin() const { return shape_margin_; }
+  static constexpr double kShapeTolerance = 1e-12;
+  // scaled: the offline design's eq. 30 tightened to F_i >= m D_i (LmiRateProblem's decrease_margin).
+  static constexpr double kShapeDesignMargin = 1e-3;
   bool hasCertifiedLaw() const { return has_certified_; }
   const Eigen::Matrix<double, 2, 4>& certifiedK1() const { return K1c_; }
   const Eigen::Matrix<double, 2, 4>& certifiedK2() const { return K2c_; }
@@ -307,6 +321,7 @@ class LmiController : public Controller {
   LmiControllerConfig cfg_;
   LmiInputBounds bounds_;  // empty with constraints "off" or no limits
   bool offline_relaxed_ = false;
+  double shape_margin_ = 0.0;
   // Rate form (a rate limit is on): the problem, its fallback law v = Ka [e; du(k-1)] + K2 e(k-d)
   // (the offline design, then the last unrelaxed online law) and one step of it.
   std::unique_ptr<LmiRateProblem> rate_problem_;

@@ -16,7 +16,18 @@
 //   |v_j| <= r  and  lo <= du(k-1) + v_0 + ... + v_j <= hi.
 // Stage cost |e|^2_Qbar + |du|^2_Rbar (on xa: blkdiag(Qbar, Rbar)) + |v|^2_Rv.
 // Common Lyapunov matrices (E1 = Q, E2 = Kd~), eq. 30 as printed (four blocks per vertex).
+//
+// The scaled terminal set (mpc.lmi.terminal: scaled; docs/constrained.md): eq. 30 is linear and
+// homogeneous in (Q, Kd~, Y1, Y2, lambda2), so a shape (Q0, Kd0, Y10, Y20) that satisfies it with
+// lambda2 = 1 (the offline design divided by its lambda2) satisfies it with everything times
+// alpha > 0, with the same terminal law. With (Q, Kd~, Y1, Y2) = lambda2 (Q0, Kd0, Y10, Y20) the
+// decrease blocks are dropped (certified once, offline), lambda2 is the set's scale, and the
+// terminal bounds become linear in it:
+//   rate    r^2 + s - lambda2 c'[Y10 Y20] blkdiag(Q0, Kd0)^-1 [Y10 Y20]'c >= 0  (1 x 1)
+//   travel  b^2 + s - lambda2 Q0(4 + c, 4 + c) >= 0                           (1 x 1)
+// A restriction of the online problem: its points are the online problem's points.
 #include <Eigen/Dense>
+#include <utility>
 #include <vector>
 
 #include "scv/control/lmi_controller.hpp"
@@ -45,15 +56,34 @@ struct RateSolution {
   double slack = 0.0, slack_travel = 0.0;  // of the terminal rate bounds, of the terminal travel bounds
   Eigen::MatrixXd Q;                       // 6 x 6
   Eigen::MatrixXd Kd;                      // r x r
+  Eigen::MatrixXd Y1, Y2;                  // 2 x 6, 2 x r (Ka = Y1 Q^-1, K2 = Y2 Kd^-1 Cd)
   RateLaw law;
   bool finite() const;
 };
 
+// The fixed shape of the scaled terminal set: (Q, Kd~, Y1, Y2) = lambda2 (Q, Kd, Y1, Y2) of this.
+struct RateTerminalShape {
+  Eigen::MatrixXd Q, Kd, Y1, Y2;  // 6 x 6, r x r, 2 x 6, 2 x r
+  // A solution divided by its lambda2 (> 0).
+  static RateTerminalShape of(const RateSolution& s);
+};
+
 class LmiRateProblem {
  public:
-  // bounds: on du = u - u_trim; `rate_weight` the Rv diagonal on the moves v.
+  // bounds: on du = u - u_trim; `rate_weight` the Rv diagonal on the moves v. With `shape` the
+  // scaled-terminal-set problem (the decrease LMIs dropped; certify the shape with
+  // decreaseEigenvalues first), without it the online problem. decrease_margin m in [0, 1): eq. 30
+  // tightened to F_i >= m D_i (D_i its diagonal blocks: Q, Kd~, Q, lambda2 I, lambda2 I, Kd~; still
+  // linear and homogeneous), so that its solution satisfies eq. 30 strictly (the scaled set's
+  // offline design; the optimum of the untightened one is on its boundary).
   LmiRateProblem(const scv::model::DiscreteDelayModel& model, const LmiControllerConfig& cfg, double V,
-                 const LmiInputBounds& bounds, const Eigen::Vector2d& rate_weight);
+                 const LmiInputBounds& bounds, const Eigen::Vector2d& rate_weight,
+                 const RateTerminalShape* shape = nullptr, double decrease_margin = 0.0);
+
+  bool scaled() const { return scaled_; }
+  // The eq. 30 block matrices (the LMI as the online problem states it, F_i >= 0) at (Q, Kd~, Y1,
+  // Y2, lambda2) of `s`, by direct computation: per vertex lambda_min(F_i) and ||F_i||_2.
+  std::vector<std::pair<double, double>> decreaseEigenvalues(const RateSolution& s) const;
 
   int horizon() const { return N_; }
   int delay() const { return d_; }
@@ -69,6 +99,10 @@ class LmiRateProblem {
   // U -> s U, all others -> s^2 (the problem is homogeneous in the data, bounds included).
   Eigen::VectorXd scaleSolution(const Eigen::VectorXd& x, double s) const;
   RateSolution extract(const Eigen::VectorXd& x) const;
+  // The inverse of extract: s as this problem's decision vector (online: V, lambda1, lambda2, Q,
+  // Kd~, Y1, Y2, slacks; scaled: V, lambda1, lambda2, slacks), e.g. a scaled solution as a point
+  // of the online problem.
+  Eigen::VectorXd embed(const RateSolution& s) const;
 
   // Independent a posteriori checks from the recovered solution, by direct matrix computation.
   struct Certificate {
@@ -95,6 +129,9 @@ class LmiRateProblem {
   Eigen::Matrix<double, 6, 2> Ba_;
   Eigen::MatrixXd Cda_;  // r x 6
   int m_dec_ = 0, m_par_ = 0;
+  bool scaled_ = false;
+  RateTerminalShape shape_;  // scaled: the fixed shape; its law is the terminal law
+  RateLaw shape_law_;
   int u_first_ = -1, lambda1_ = -1, lambda2_ = -1, slack_ = -1, slack_travel_ = -1;
   scv::sdp::SymMatrixVar Qv_, Kdv_;
   scv::sdp::MatrixVar Y1_, Y2_;
