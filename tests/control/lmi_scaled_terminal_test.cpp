@@ -119,8 +119,8 @@ TEST(LmiScaledTerminal, ConstructionCertifiesTheOfflineShapeOrRefuses) {
   EXPECT_THROW(LmiController(LmiController::Kind::kOrdinary, ctx, cfg), std::invalid_argument);
   EXPECT_NO_THROW(LmiController(LmiController::Kind::kSfc, ctx, cfg));
   // without a rate limit there is no rate form to scale
-  const auto travel = hilStep({"mpc.lmi.terminal=scaled", "actuator.fin.rate_limit=false",
-                               "actuator.cavitator.rate_limit=false"});
+  const auto travel =
+      hilStep({"mpc.lmi.terminal=scaled", "actuator.fin.rate_limit=false", "actuator.cavitator.rate_limit=false"});
   EXPECT_THROW(LmiController(LmiController::Kind::kFcv, scv::hil::controllerContext(travel), configOf(travel)),
                std::invalid_argument);
   // a shape design that fails (data of 1e150: no finite solution) is an error, not a silent
@@ -131,7 +131,7 @@ TEST(LmiScaledTerminal, ConstructionCertifiesTheOfflineShapeOrRefuses) {
   try {
     LmiController bad(LmiController::Kind::kFcv, ctx, capped);
     ADD_FAILURE() << "a failed offline design accepted";
-  } catch (const std::runtime_error& e) {
+  } catch (const std::invalid_argument& e) {  // a configuration error: scvbench exits 2
     EXPECT_NE(std::string(e.what()).find("offline design"), std::string::npos) << e.what();
   }
   capped.terminal = "online";
@@ -300,8 +300,7 @@ TEST(LmiScaledTerminal, ClosedLoopHilStepEveryCavityVariant) {
     std::printf(
         "cavity %s: settling %.3f s, relaxed %ld of %ld, margins move %.2e terminal %.2e rate %.2e travel %.2e, "
         "decrease max eig %.2e\n",
-        rf.c_str(), settling, f.relaxed, f.steps, f.min_move, f.min_terminal, f.min_rate, f.min_travel,
-        f.max_decrease);
+        rf.c_str(), settling, f.relaxed, f.steps, f.min_move, f.min_terminal, f.min_rate, f.min_travel, f.max_decrease);
     ASSERT_TRUE(f.summary.settling_time_s.has_value()) << rf;
     EXPECT_LE(settling, 0.6) << rf;
   }

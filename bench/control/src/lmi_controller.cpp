@@ -716,7 +716,7 @@ void LmiController::designRate() {
         offline.solve(shaped.build(cfg_.terminal_design_error, past_t, Eigen::Vector2d::Zero()));
     const RateSolution t = usable(rt) ? shaped.extract(rt.x) : RateSolution();
     if (!usable(rt) || !t.finite() || !(t.lambda2 > 0.0))
-      throw std::runtime_error(
+      throw std::invalid_argument(
           "mpc.lmi.terminal: scaled: the offline design (N = 0 at terminal_design_error) failed (" +
           std::string(scv::sdp::toString(rt.status)) + "): no terminal set to scale");
     const RateTerminalShape shape = RateTerminalShape::of(t);
@@ -730,7 +730,7 @@ void LmiController::designRate() {
     for (const auto& [lmin, norm] : shaped.decreaseEigenvalues(unit))
       shape_margin_ = std::min(shape_margin_, norm > 0.0 ? lmin / norm : -1.0);
     if (!(shape_margin_ >= kShapeTolerance))
-      throw std::runtime_error(
+      throw std::invalid_argument(
           "mpc.lmi.terminal: scaled: the offline design does not satisfy the decrease LMIs strictly "
           "(min lambda_min(F_i) / ||F_i|| = " +
           scientific(shape_margin_) + ", needs >= 1e-12)");
