@@ -20,6 +20,7 @@
 #include "scv/control/lmi_rate_problem.hpp"
 #include "scv/hil/inprocess_loop.hpp"
 #include "scv/hil/scenario.hpp"
+#include "scv/model/lpv.hpp"
 #include "scv/sdp/csdp_reference.hpp"
 #include "scv/sdp/ipm_solver.hpp"
 
@@ -156,6 +157,46 @@ TEST(LmiScaledTerminal, ShapeDecreaseHoldsInThePForm) {
     std::printf("lambda2 %g: decrease max eig %.3e (scale %.3e), construction margin %.3e\n", lambda2,
                 cert.decrease_max_eig, cert.decrease_scale, c.shapeDecreaseMargin());
   }
+}
+
+// Why the shape's design is tightened: the untightened N = 0 optimum is on eq. 30's boundary (the
+// certificate rejects it), the tightened one inside it by far more than the rounding.
+TEST(LmiScaledTerminal, CertificateRejectsTheUntightenedDesign) {
+  const auto s = hilStep({"mpc.lmi.terminal=scaled"});
+  const ControllerContext ctx = scv::hil::controllerContext(s);
+  LmiController c(LmiController::Kind::kFcv, ctx, configOf(s));  // the design polytope is the controller's
+  LmiControllerConfig off = configOf(s);
+  off.horizon = 0;
+  auto margin = [&](double m) {
+    // the controller's design model: the 1 % polytope (docs/constrained.md)
+    scv::model::VehicleParams p = ctx.params;
+    p.pi1_min *= LmiControllerConfig::kBoundedPolytopeScale;
+    p.pi1_max *= LmiControllerConfig::kBoundedPolytopeScale;
+    p.pi3_min *= LmiControllerConfig::kBoundedPolytopeScale;
+    p.pi3_max *= LmiControllerConfig::kBoundedPolytopeScale;
+    scv::model::DiscreteDelayModel model =
+        scv::model::discretize(scv::model::buildLpvModel(p), ctx.model.T, ctx.model.method);
+    model.u_trim = ctx.model.u_trim;
+    const LmiRateProblem design(model, off, ctx.V, c.bounds(), off.rate_weights, nullptr, m);
+    const std::vector<Eigen::Vector4d> past(design.delay(), off.terminal_design_error);
+    SolverOptions so = tightOptions();
+    const SolverResult r = IpmSolver(so).solve(design.build(off.terminal_design_error, past, Eigen::Vector2d::Zero()));
+    EXPECT_TRUE(testgen::usable(r)) << toString(r.status);
+    RateSolution t = design.extract(r.x);
+    const RateTerminalShape shape = RateTerminalShape::of(t);
+    t.lambda2 = 1.0;
+    t.Q = shape.Q;
+    t.Kd = shape.Kd;
+    t.Y1 = shape.Y1;
+    t.Y2 = shape.Y2;
+    double worst = std::numeric_limits<double>::infinity();
+    for (const auto& [lmin, norm] : design.decreaseEigenvalues(t)) worst = std::min(worst, lmin / norm);
+    return worst;
+  };
+  const double untightened = margin(0.0), tightened = margin(LmiController::kShapeDesignMargin);
+  std::printf("min lambda_min(F_i) / ||F_i||: untightened %.2e, tightened %.2e\n", untightened, tightened);
+  EXPECT_LT(untightened, LmiController::kShapeTolerance);
+  EXPECT_GE(tightened, 1e3 * LmiController::kShapeTolerance);
 }
 
 // A restriction of the online problem on the 1 m step's states: the cost bound is >= the online
