@@ -17,6 +17,14 @@ if("cli" IN_LIST SCV_COMPONENTS)
             $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/summary-bad)
   set_tests_properties(hil_cli_summary_bad_input PROPERTIES LABELS unit
     PASS_REGULAR_EXPRESSION "summary-bad/summary.json:[0-9]+: not JSON: .*rc=2")
+  # The residual predicts with the deflection the scenario's servo reaches, not the command: the
+  # constrained lmi-fcv's moves on the rate bound (hil-step: 8 ms lag) raise no detection, so the
+  # 1 m step ends "ok" with none unattributed (with the command it was a 1.8x "sensor step" on w).
+  add_test(NAME hil_cli_lagging_servo_raises_no_residual_alarm
+    COMMAND sh -c "$0 closed-loop ${SCV_CONFIG_DIR}/scenarios/hil-step.yaml --set mpc.controller=lmi-fcv --out $1 >/dev/null && tr -d '\\n ' < $1/summary.json"
+            $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/lagging-servo)
+  set_tests_properties(hil_cli_lagging_servo_raises_no_residual_alarm PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "\"verdict\":\"ok\".*\"unattributed_detections\":\\[\\]")
   # scvbench roa: a coarse real search writes roa.json and roa.md and prints the table; bad flags
   # exit 2 naming the flag.
   add_test(NAME hil_cli_roa_baseline_coarse

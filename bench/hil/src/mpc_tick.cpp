@@ -14,6 +14,9 @@ MpcTick::MpcTick(const Scenario& s, const BenchSettings& b, scv::control::Contro
       reference_(s.reference),
       validator_(b.validation),
       residual_(s.vehicle_params, s.control_period_s, design.model.d, b.residual),
+      expected_actuator_(s.actuator, design.model.u_trim),
+      tick_s_(s.tickPeriod()),
+      ticks_per_step_(s.sensor_decimation),
       faults_(faults) {
   controller_->reset();
   last_.u = design.model.u_trim;
@@ -43,7 +46,10 @@ MpcStep MpcTick::control(long tick, double t, long step, const SensorReading* sa
     if (auto d = residual_.check(t, step, in.x)) report.detection(*d, tick);
   last_ = controller_->step(in);
   // only accepted estimates feed the prediction (a held one is not a measurement of this step)
-  if (v.accepted) residual_.record(step, in.x, last_.u);
+  // the deflection the actuator reaches over the next control step (the gateway steps it every tick)
+  Vec2 expected = last_.u;
+  for (int i = 0; i < ticks_per_step_; ++i) expected = expected_actuator_.step(tick_s_, last_.u).applied;
+  if (v.accepted) residual_.record(step, in.x, expected);
   out.computed = true;
   return out;
 }

@@ -54,6 +54,11 @@ class MpcTick {
   ReferenceGenerator reference_;
   scv::faults::SampleValidator validator_;
   scv::faults::StructuredResidual residual_;
+  // The scenario's actuator (travel, rate, lag) driven by the commands: the deflection the one-step
+  // prediction of the residual assumes, not the command, which a lagging servo does not follow
+  ActuatorModel expected_actuator_;
+  double tick_s_;
+  int ticks_per_step_;
   scv::faults::ComputeFaultApplier faults_;
   scv::control::ControlOutput last_;
   long last_step_ = -1;
