@@ -113,10 +113,8 @@ FinServoService::FinServoService(const FinServoOptions& o)
 
 int FinServoService::receive(scv::can::CanFrame& f, int timeout_ms, scv::can::RxInfo& info) {
   const int err = socket_->receive(f, timeout_ms, &info);
-  if ((err == 0 || err == EBADMSG) && info.has_drops && info.drops != socket_drops_) {
-    const uint32_t lost = info.drops - socket_drops_;
+  if (const uint32_t lost = drops_.lostBefore(err, info)) {
     st_.rx_dropped_overflow += lost;
-    socket_drops_ = info.drops;
     if (log_) log_->writeDropCount(opt_.iface, lost, info.drops);
   }
   return err;
@@ -207,7 +205,7 @@ void FinServoService::runRealtimePeriod(double& next_tick) {
 bool FinServoService::reopen() {
   const int err = socket_->open(opt_.iface);
   if (err == 0) {
-    socket_drops_ = 0;  // a new socket counts from 0
+    drops_.reset();  // a new socket counts from 0
     if (reported_down_) std::cerr << "scv-fin-servo: " << opt_.iface << " is back\n";
     reported_down_ = false;
     return true;
@@ -247,8 +245,8 @@ bool FinServoService::handle(const scv::can::CanFrame& f, const scv::can::RxInfo
   }
   if (counter_check_.lastWasResync()) ++st_.by_reason.resyncs;
   st_.by_reason.lost += counter_check_.lastLost();
-  if (last_counter_ && !scv::can::counterInSequence(*last_counter_, cmd.counter)) ++st_.counter_errors;
-  last_counter_ = cmd.counter;
+  // accepted out of sequence: after lost frames, or a resynchronisation
+  if (counter_check_.lastLost() > 0 || counter_check_.lastWasResync()) ++st_.counter_errors;
   status_.cmd_rejected = false;
   reject_reason_ = scv::can::E2EReason::kOk;
   command_ = cmd.deflection;

@@ -89,13 +89,12 @@ class FinServoService {
   scv::can::E2EReason reject_reason_ = scv::can::E2EReason::kOk;  // of the last command, if rejected
   scv::can::E2ECounterCheck counter_check_;
   scv::can::RejectionReporter reporter_;
-  std::optional<uint8_t> last_counter_;
   uint8_t counter_ = 0;
   uint8_t applied_counter_ = 0;  // echoed in ACT_FB.CmdCounterEcho
   double last_cmd_time_ = 0;
   bool reported_down_ = false;
   FinServoStats st_;
-  uint32_t socket_drops_ = 0;  // SO_RXQ_OVFL's last value on the open socket
+  scv::can::RxDropCounter drops_;  // SO_RXQ_OVFL of the open socket
 };
 
 }  // namespace scv::services

@@ -309,7 +309,7 @@ bool GatewayCanLink::ensureOpen() {
     return false;
   }
   up_ = true;
-  socket_drops_ = 0;  // a new socket counts from 0
+  drops_.reset();  // a new socket counts from 0
   if (down_reported_) ++stats_.iface_recoveries;
   down_reported_ = false;
   ever_up_ = true;
@@ -439,14 +439,15 @@ void GatewayCanLink::handleFrame(const CanFrame& frame, const RxInfo& info, CanP
   if (fb.reason == E2EReason::kCrc) ++stats_.rx_crc_errors;
   if (fb.reason == E2EReason::kRange) ++stats_.rx_out_of_range;
   if (fb.reason == E2EReason::kOk) {
-    if (last_fb_counter_ && !counterInSequence(*last_fb_counter_, fb.values.counter)) {
+    // the counter rule's reference is the last accepted frame's counter
+    const std::optional<uint8_t>& last = fb_counter_check_.reference();
+    if (last && !counterInSequence(*last, fb.values.counter)) {
       fb.counter_ok = false;
       ++stats_.rx_counter_errors;
     }
     // Only frames that passed checks 1-4 reach the counter rule; rejected ones never move it.
     fb.reason = fb_counter_check_.check(fb.values.counter);
     if (fb.reason == E2EReason::kOk) {
-      last_fb_counter_ = fb.values.counter;
       stats_.rx_lost += fb_counter_check_.lastLost();
       if (fb_counter_check_.lastWasResync()) ++stats_.rx_resyncs;
       ++stats_.rx_accepted;
@@ -532,11 +533,8 @@ CanPollResult GatewayCanLink::poll(double wait_s) {
     CanFrame f;
     RxInfo info;
     const int err = socket_->receive(f, timeout_ms, &info);
-    if ((err == 0 || err == EBADMSG) && info.has_drops && info.drops != socket_drops_) {
-      // SO_RXQ_OVFL is the socket's running total: the difference is what was lost before this frame
-      const uint32_t lost = info.drops - socket_drops_;
+    if (const uint32_t lost = drops_.lostBefore(err, info)) {
       stats_.rx_dropped_overflow += lost;
-      socket_drops_ = info.drops;
       if (log_) log_->writeDropCount(cfg_.iface, lost, info.drops);
     }
     if (err == 0) {

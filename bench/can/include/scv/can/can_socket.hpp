@@ -2,6 +2,7 @@
 // The link to the bus, behind an interface so that the gateway link's error handling can be tested
 // on a host without CAN (FakeCanSocket in the tests) and run for real on SocketCAN (vcan in the qemu
 // guest, a real interface on a rig).
+#include <cerrno>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -24,6 +25,24 @@ struct RxInfo {
   // cumulative. has_drops false: no counter came with the frame.
   bool has_drops = false;
   uint32_t drops = 0;
+};
+
+// SO_RXQ_OVFL is the open socket's running total: what a reader lost is the difference to the
+// total it saw last. One per socket; reset() when the socket is reopened (a new one counts from 0).
+class RxDropCounter {
+ public:
+  // The frames the kernel dropped before this receive (receive()'s error code and info), 0 if none
+  // or if no counter came with it.
+  uint32_t lostBefore(int err, const RxInfo& info) {
+    if ((err != 0 && err != EBADMSG) || !info.has_drops || info.drops == last_) return 0;
+    const uint32_t lost = info.drops - last_;
+    last_ = info.drops;
+    return lost;
+  }
+  void reset() { last_ = 0; }
+
+ private:
+  uint32_t last_ = 0;
 };
 
 // Socket set-up applied at every open() (set before open).

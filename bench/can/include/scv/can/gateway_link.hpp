@@ -217,14 +217,12 @@ class GatewayCanLink {
   std::optional<Vec2> last_valid_cmd_;
   std::optional<double> next_heartbeat_t_;
   uint64_t errors_at_last_heartbeat_ = 0;
-  std::optional<uint8_t> last_fb_counter_;
   E2ECounterCheck fb_counter_check_;
   RejectionReporter reporter_;
   RejectionReporter servo_reporter_;
   std::vector<std::string> reports_;
   std::optional<ActuatorFeedback> latest_;
-  uint32_t socket_drops_ = 0;  // SO_RXQ_OVFL value of the open socket seen last
-  uint64_t drops_at_last_heartbeat_ = 0;
+  RxDropCounter drops_;  // SO_RXQ_OVFL of the open socket
   std::string state_at_last_heartbeat_ = "error-active";
   std::string setup_report_;
 };
