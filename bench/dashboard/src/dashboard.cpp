@@ -106,6 +106,11 @@ struct Dashboard::Impl {
   struct Heard {
     sdds::ServiceStatus status;
     Clock::time_point at;
+    // heard within kAliveWithinS and not failed: what the page shows as up
+    bool alive(Clock::time_point now) const {
+      return std::chrono::duration<double>(now - at).count() < kAliveWithinS &&
+             status.state() != static_cast<int>(sdds::ServiceState::kFailed);
+    }
   };
   std::map<std::string, Heard> services;
   std::deque<Json> events;  // bench events and the fault commands sent from here, in arrival order
@@ -140,8 +145,7 @@ struct Dashboard::Impl {
         const auto& st = it->second.status;
         static const char* states[] = {"starting", "ready", "running", "stopping", "failed"};
         const int k = st.state();
-        const bool failed = k == static_cast<int>(sdds::ServiceState::kFailed);
-        s.set("alive", age < kAliveWithinS && !failed)
+        s.set("alive", it->second.alive(now))
             .set("state", k >= 0 && k <= 4 ? states[k] : "unknown")
             .set("deadline_misses", st.deadline_misses())
             .set("ticks_done", st.ticks_done())
@@ -338,10 +342,8 @@ struct Dashboard::Impl {
       // ones never heard are waited for, as they may only be in discovery
       b.down.clear();
       const auto now = Clock::now();
-      for (const auto& [name, seen] : services) {
-        const bool failed = seen.status.state() == static_cast<int>(sdds::ServiceState::kFailed);
-        if (failed || std::chrono::duration<double>(now - seen.at).count() >= kAliveWithinS) b.down.push_back(name);
-      }
+      for (const auto& [name, seen] : services)
+        if (!seen.alive(now)) b.down.push_back(name);
     }
     std::ostringstream err;
     if (!scv::supervisor::publishFaultCommand(cmd, b, err)) return reply(res, 502, false, err.str());
