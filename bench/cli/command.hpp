@@ -22,6 +22,20 @@ inline bool emptyOutDir(const char* command, const std::string& dir) {
   return true;
 }
 
+// Exit-2 message naming the option when `text` is not an integer in [lo, hi].
+inline bool parseIntOption(const char* command, const std::string& option, const std::string& text, int lo, int hi,
+                           int& out) {
+  try {
+    size_t pos = 0;
+    out = std::stoi(text, &pos);
+    if (pos == text.size() && out >= lo && out <= hi) return true;
+  } catch (const std::exception&) {
+  }
+  std::cerr << "scvbench " << command << ": " << option << " needs an integer in " << lo << ".." << hi << ", got '"
+            << text << "'\n";
+  return false;
+}
+
 struct Command {
   std::string summary;                                           // one line for `scvbench help`
   std::function<int(const std::vector<std::string>& args)> run;  // args after the subcommand name

@@ -11,20 +11,6 @@
 
 namespace scv::cli {
 
-// Exit-2 message naming the option when `text` is not an integer in [lo, hi].
-inline bool parseIntOption(const char* command, const std::string& option, const std::string& text, int lo, int hi,
-                           int& out) {
-  try {
-    size_t pos = 0;
-    out = std::stoi(text, &pos);
-    if (pos == text.size() && out >= lo && out <= hi) return true;
-  } catch (const std::exception&) {
-  }
-  std::cerr << "scvbench " << command << ": " << option << " needs an integer in " << lo << ".." << hi << ", got '"
-            << text << "'\n";
-  return false;
-}
-
 // `option` ADDR:PORT (--listen, up's --dashboard); an address off loopback gets a fresh random token.
 inline bool parseDashboardListen(const char* command, const char* option, const std::string& text,
                                  scv::dashboard::DashboardOptions& opt) {

@@ -1,7 +1,6 @@
 // scvbench remote-exec: the far end of a service placed on another host (docs/deploy.md). The
 // supervisor runs `ssh HOST BIN/scvbench remote-exec [--chdir DIR] -- BIN/scv-SERVICE ARGS...`;
 // not meant to be typed by hand (scv/dds/remote_exec.hpp has the protocol).
-#include <cstdlib>
 #include <iostream>
 
 #include "command.hpp"
@@ -16,14 +15,10 @@ int remoteExecCommand(const std::vector<std::string>& args) {
     if (args[i] == "--chdir" && i + 1 < args.size())
       o.chdir = args[++i];
     else if (args[i] == "--realtime-priority" && i + 1 < args.size()) {
-      const std::string& v = args[++i];
-      char* end = nullptr;
-      const long n = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || n < 0 || n > 98) {
-        std::cerr << "scvbench remote-exec: --realtime-priority " << v << ": must be 0 (off) or 1..98\n";
+      // 0: off, else a SCHED_FIFO priority
+      if (!scv::cli::parseIntOption("remote-exec", args[i], args[i + 1], 0, 98, o.realtime_priority))
         return scv::cli::kExitBadInput;
-      }
-      o.realtime_priority = static_cast<int>(n);
+      ++i;
     } else {
       std::cerr << "usage: scvbench remote-exec [--chdir DIR] [--realtime-priority N] -- PROGRAM [ARGS...]\n"
                    "  (started by the supervisor over ssh for a placed service; see docs/deploy.md)\n";

@@ -39,4 +39,11 @@ if("cli" IN_LIST SCV_COMPONENTS)
             $<TARGET_FILE:scvbench> ${CMAKE_CURRENT_BINARY_DIR}/placed-restart)
   set_tests_properties(supervisor_cli_run_placed_realtime_restart PROPERTIES LABELS unit
     PASS_REGULAR_EXPRESSION "key 'faults\\[0\\].duration_s': process.kill of mpc with a restart \\(duration_s\\) in real time: mpc is placed on host t.*\nrc=2\n$")
+  # remote-exec's --realtime-priority: a SCHED_FIFO priority 1..98 or 0 (off); anything else is exit 2
+  # before the program starts (it would have printed 'started')
+  add_test(NAME supervisor_cli_remote_exec_bad_priority
+    COMMAND sh -c "$0 remote-exec --realtime-priority 99 -- /bin/echo started 2>&1; echo rc=$?; $0 remote-exec --realtime-priority x -- /bin/echo started 2>&1; echo rc=$?"
+            $<TARGET_FILE:scvbench>)
+  set_tests_properties(supervisor_cli_remote_exec_bad_priority PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "^scvbench remote-exec: --realtime-priority needs an integer in 0..98, got '99'\nrc=2\nscvbench remote-exec: --realtime-priority needs an integer in 0..98, got 'x'\nrc=2\n$")
 endif()
