@@ -33,6 +33,7 @@ MpcStep MpcTick::control(long tick, double t, long step, const SensorReading* sa
   if (!v.usable()) {  // no estimate to compute with: the last command is held
     last_.status = scv::control::ControllerStatus::kInvalidInput;
     last_.solve_time_ms = 0.0;
+    followActuator();  // the servo keeps moving towards the held command
     return out;
   }
   scv::control::ControlInput in;
@@ -45,13 +46,17 @@ MpcStep MpcTick::control(long tick, double t, long step, const SensorReading* sa
   if (v.accepted)
     if (auto d = residual_.check(t, step, in.x)) report.detection(*d, tick);
   last_ = controller_->step(in);
+  const Vec2 expected = followActuator();
   // only accepted estimates feed the prediction (a held one is not a measurement of this step)
-  // the deflection the actuator reaches over the next control step (the gateway steps it every tick)
-  Vec2 expected = last_.u;
-  for (int i = 0; i < ticks_per_step_; ++i) expected = expected_actuator_.step(tick_s_, last_.u).applied;
   if (v.accepted) residual_.record(step, in.x, expected);
   out.computed = true;
   return out;
+}
+
+Vec2 MpcTick::followActuator() {
+  // the gateway steps the actuator every bench tick, ticks_per_step_ of them per control step
+  for (int i = 1; i < ticks_per_step_; ++i) expected_actuator_.step(tick_s_, last_.u);
+  return expected_actuator_.step(tick_s_, last_.u).applied;
 }
 
 }  // namespace scv::hil

@@ -50,6 +50,10 @@ class MpcTick {
   scv::faults::ComputeFaultApplier& faults() { return faults_; }
 
  private:
+  // Steps expected_actuator_ over one control step with the command in force (last_.u); returns
+  // the deflection it reaches.
+  Vec2 followActuator();
+
   std::unique_ptr<scv::control::Controller> controller_;
   ReferenceGenerator reference_;
   scv::faults::SampleValidator validator_;
