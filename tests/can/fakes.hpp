@@ -1,12 +1,16 @@
 #pragma once
 // Test doubles for the CAN link: a fake clock (time moves only when told, or when the code under
-// test sleeps/waits) and a scripted socket (open/send results, frames to receive).
+// test sleeps/waits) and a scripted socket (open/send results, frames to receive); and the message
+// a can: section is refused with.
+#include <yaml-cpp/yaml.h>
+
 #include <cerrno>
 #include <deque>
 #include <string>
 #include <vector>
 
 #include "scv/can/can_socket.hpp"
+#include "scv/can/gateway_link.hpp"
 
 namespace scv::can::test {
 
@@ -82,5 +86,16 @@ class FakeCanSocket : public CanSocket {
   FakeBus& bus_;
   bool open_ = false;
 };
+
+// parseCanLinkConfig's CanConfigError for the document `yaml` (its can: section, file "s.yaml",
+// repository "/repo"); "" if it is accepted.
+inline std::string canConfigError(const std::string& yaml) {
+  try {
+    parseCanLinkConfig(YAML::Load(yaml)["can"], "s.yaml", "/repo");
+  } catch (const CanConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
 
 }  // namespace scv::can::test

@@ -392,14 +392,7 @@ TEST(E2EConfigKeys, ParsedAndCheckedWithFileLineAndKey) {
   EXPECT_EQ(c.e2e.resync_frames, 4);
   EXPECT_EQ(CanLinkConfig{}.e2e.max_delta, 2);
   EXPECT_EQ(CanLinkConfig{}.e2e.resync_frames, 3);
-  auto err = [](const std::string& yaml) {
-    try {
-      parseCanLinkConfig(YAML::Load(yaml)["can"], "s.yaml", "/repo");
-    } catch (const CanConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
+  const auto err = [](const std::string& yaml) { return canConfigError(yaml); };
   EXPECT_EQ(err("can:\n  e2e:\n    max_delta_counter: 8\n"),
             "s.yaml:3: can.e2e.max_delta_counter: must be an integer in 1..7");
   EXPECT_EQ(err("can:\n  e2e:\n    resync_frames: 1\n"),

@@ -334,14 +334,7 @@ TEST(GatewayLinkConfig, StatsAsJson) {
 }
 
 TEST(GatewayLinkConfig, BadKeysNameFileLineAndKey) {
-  auto err = [](const std::string& yaml) {
-    try {
-      parseCanLinkConfig(YAML::Load(yaml)["can"], "s.yaml", "/repo");
-    } catch (const CanConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
+  const auto err = [](const std::string& yaml) { return canConfigError(yaml); };
   EXPECT_EQ(err("can:\n  enabled: true\n  ifac: vcan0\n").substr(0, 26), "s.yaml:3: can.ifac: unknow");
   EXPECT_EQ(err("can:\n  feedback_timeout_s: soon\n"), "s.yaml:2: can.feedback_timeout_s: expected a number");
   EXPECT_EQ(err("can:\n  max_tx_retries: 1.5\n"), "s.yaml:2: can.max_tx_retries: must be an integer in 0..100");
@@ -566,14 +559,7 @@ TEST(GatewayLinkConfig, FdBitrateRestartKeysAndTheIpLinkSetUp) {
   EXPECT_FALSE(dflt.fd);  // classic CAN is the default
   EXPECT_EQ(dflt.bitrate, 0);
   EXPECT_EQ(dflt.restart_ms, -1);
-  auto err = [](const std::string& yaml) {
-    try {
-      parseCanLinkConfig(YAML::Load(yaml)["can"], "s.yaml", "/repo");
-    } catch (const CanConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
+  const auto err = [](const std::string& yaml) { return canConfigError(yaml); };
   EXPECT_EQ(err("can:\n  fd: yes please\n"), "s.yaml:2: can.fd: expected true or false");
   EXPECT_EQ(err("can:\n  bitrate: 500k\n"), "s.yaml:2: can.bitrate: expected a number");
   EXPECT_EQ(err("can:\n  bitrate: 100\n"),
